@@ -1,0 +1,155 @@
+//! Planner parameters (thesis Table 6.1 defaults) as validated domain values.
+
+use super::unicycle::{Input, State};
+
+/// Which over-approximation of the linearisation error Algorithm 1 computes
+/// (see INTERPRETATION.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorBoundMode {
+    /// A valid bound: drift term kept, θ range hulled with θ* and widened by the
+    /// rotation during the step, |c| in γ.
+    Sound,
+    /// The thesis's reading, which reproduces its tables but is not a valid bound.
+    Thesis,
+}
+
+impl ErrorBoundMode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Sound => "sound",
+            Self::Thesis => "thesis",
+        }
+    }
+
+    /// The sound mode keeps the constant term h f(x*, u*) that (5.37) drops.
+    pub fn keeps_drift(self) -> bool {
+        matches!(self, Self::Sound)
+    }
+}
+
+/// Where the operating point x* comes from at each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Linearization {
+    /// x* = the current state centre at every step (how the thesis's tables were made).
+    Current,
+    /// x* fixed for the whole run: the literal LTI reading of §5.3.
+    Fixed,
+}
+
+impl Linearization {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Current => "current",
+            Self::Fixed => "fixed",
+        }
+    }
+}
+
+/// The input set U (5.64): dv ∈ [0, dv_max] (m/s), dω ∈ [−dω_max, dω_max] (rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputLimits {
+    pub dv_max: f64,
+    pub dw_max: f64,
+}
+
+/// Diagonals of Q, Q_f and R of (4.5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    pub position: [f64; 2],
+    pub terminal: [f64; 2],
+    pub input: [f64; 2],
+}
+
+/// Walls (4.4): o ≤ p ≤ q; `None` is no wall.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Walls {
+    pub x_min: Option<f64>,
+    pub x_max: Option<f64>,
+    pub y_min: Option<f64>,
+    pub y_max: Option<f64>,
+}
+
+/// Coordinates of this magnitude or more are "no wall" (the thesis writes 1e99).
+pub const NO_WALL_MAGNITUDE: f64 = 1e20;
+
+impl Walls {
+    /// Builds walls, treating |value| ≥ 1e20 as absent.
+    pub fn new(
+        x_min: Option<f64>,
+        x_max: Option<f64>,
+        y_min: Option<f64>,
+        y_max: Option<f64>,
+    ) -> Self {
+        let keep = |v: Option<f64>| v.filter(|v| v.abs() < NO_WALL_MAGNITUDE);
+        Self {
+            x_min: keep(x_min),
+            x_max: keep(x_max),
+            y_min: keep(y_min),
+            y_max: keep(y_max),
+        }
+    }
+
+    /// The least signed distance from the box c ± r (position part) to any wall:
+    /// negative when the box crosses it; `None` without walls.
+    pub fn clearance(&self, center: [f64; 2], radius: [f64; 2]) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        let mut take = |d: f64| best = Some(best.map_or(d, |b: f64| b.min(d)));
+        if let Some(q) = self.x_max {
+            take(q - (center[0] + radius[0]));
+        }
+        if let Some(o) = self.x_min {
+            take((center[0] - radius[0]) - o);
+        }
+        if let Some(q) = self.y_max {
+            take(q - (center[1] + radius[1]));
+        }
+        if let Some(o) = self.y_min {
+            take((center[1] - radius[1]) - o);
+        }
+        best
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x_min.is_none() && self.x_max.is_none() && self.y_min.is_none() && self.y_max.is_none()
+    }
+}
+
+/// Everything one MPC step needs besides the state set and the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerConfig {
+    /// h (s).
+    pub step: f64,
+    /// N.
+    pub horizon: usize,
+    /// x* for `Linearization::Fixed` (default: the state centre).
+    pub operating_state: Option<State>,
+    /// u* (default [0.05, 0]).
+    pub operating_input: Input,
+    pub input_limits: InputLimits,
+    pub weights: Weights,
+    pub error_bound: ErrorBoundMode,
+    pub linearization: Linearization,
+}
+
+impl Default for PlannerConfig {
+    /// Thesis Table 6.1.
+    fn default() -> Self {
+        Self {
+            step: 0.1,
+            horizon: 4,
+            operating_state: None,
+            operating_input: Input::new(0.05, 0.0),
+            input_limits: InputLimits {
+                dv_max: 1.0,
+                dw_max: std::f64::consts::FRAC_PI_4,
+            },
+            weights: Weights {
+                position: [1e4, 1e4],
+                terminal: [1e6, 1e6],
+                input: [1e3, 1e3],
+            },
+            error_bound: ErrorBoundMode::Sound,
+            linearization: Linearization::Current,
+        }
+    }
+}

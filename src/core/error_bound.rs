@@ -1,0 +1,146 @@
+//! Algorithm 1 (thesis §5.4.1, eqs. (5.48)–(5.67)): sequential estimation of the Lagrange
+//! remainder L_{k+j}, j = 0..N, over the reachable sets T̃_{k+j} of the delta model under
+//! every input in U.
+//!
+//! The Hessians (5.55)/(5.56) depend on (θ, v) only, and the θ row of A_k is [0, 0, 1]
+//! while B_k's is [0, h]; so the θ interval of T̃_{k+j} — all that (5.51) needs — follows
+//! the exact recursion c_{j+1} = c_j + drift_θ, d_{j+1} = d_j + h·dω_max. The full sets
+//! (5.66) are available from [`reachable_estimates`] (figures, tests), and a test checks the
+//! two agree.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::config::{ErrorBoundMode, InputLimits};
+use super::interval::{max_abs_cos, max_abs_sin, max_abs_v_cos, max_abs_v_sin, Interval};
+use super::unicycle::{Input, LinearModel, State};
+use super::zonotope::Zonotope;
+
+/// Relative and absolute inflation of sound bounds, to absorb floating-point rounding.
+const SOUND_INFLATION_REL: f64 = 1e-9;
+const SOUND_INFLATION_ABS: f64 = 1e-12;
+
+/// Inputs of Algorithm 1 for one control step.
+#[derive(Debug, Clone, Copy)]
+pub struct ErrorBoundInput<'a> {
+    /// T_k: the current state set in delta coordinates (centre x_k − x*), (5.63)/(5.68).
+    pub delta_set: &'a Zonotope,
+    /// x*.
+    pub x_op: &'a State,
+    /// u*.
+    pub u_op: &'a Input,
+    pub limits: InputLimits,
+    pub model: &'a LinearModel,
+    /// h (s).
+    pub step: f64,
+    /// N.
+    pub horizon: usize,
+    pub mode: ErrorBoundMode,
+}
+
+/// The zonotope U of (5.64): (diag(dv_max/2, dω_max), [dv_max/2, 0]).
+pub fn input_set(limits: InputLimits) -> Zonotope {
+    Zonotope::axis_box(
+        DVector::from_vec(vec![0.5 * limits.dv_max, 0.0]),
+        &DVector::from_vec(vec![0.5 * limits.dv_max, limits.dw_max]),
+    )
+}
+
+/// The Lagrange-remainder box of (5.51)/(5.61) for a θ-deviation interval c ± d
+/// (relative to θ*): the half-widths [h l_x, h l_y, 0] of L.
+fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
+    let h = input.step;
+    let theta_op = input.x_op[2];
+    let (v_op, w_op) = (input.u_op[0], input.u_op[1]);
+    let InputLimits { dv_max, dw_max } = input.limits;
+    // γ_v of (5.52): |c_v| + |g_v| of the input block of Z (5.67) = dv_max.
+    let gamma_v = dv_max;
+    let (theta_range, v_range, gamma_theta) = match input.mode {
+        ErrorBoundMode::Thesis => {
+            // INTERPRETATION.md: γ_θ = d, θ_ζ ∈ θ* + [c − d, c + d], v_ζ ∈ [0, dv_max].
+            let theta = Interval::centered(theta_op + c, d);
+            (theta, Interval::new(0.0, dv_max), d)
+        }
+        ErrorBoundMode::Sound => {
+            // ζ lies on the segment from z* to z, so hull with θ*; and the remainder must
+            // hold along the whole step, during which θ turns by t·ω, ω ∈ ω* + [−dω, dω].
+            let start = Interval::centered(theta_op + c, d).hull(&Interval::point(theta_op));
+            let turn = Interval::new(w_op - dw_max, w_op + dw_max).hull(&Interval::point(0.0));
+            let theta = start.add(&Interval::new(h * turn.lo, h * turn.hi));
+            let gamma = theta.max_distance_from(theta_op);
+            let v = Interval::new(v_op, v_op + dv_max).hull(&Interval::point(v_op));
+            (theta, v, gamma)
+        }
+    };
+    // (5.51) with the only non-zero entries of J_1 (5.55) and J_2 (5.56).
+    let l_x = 0.5
+        * (max_abs_v_cos(&v_range, &theta_range) * gamma_theta * gamma_theta
+            + 2.0 * max_abs_sin(&theta_range) * gamma_theta * gamma_v);
+    let l_y = 0.5
+        * (max_abs_v_sin(&v_range, &theta_range) * gamma_theta * gamma_theta
+            + 2.0 * max_abs_cos(&theta_range) * gamma_theta * gamma_v);
+    // (5.61): the discrete-time generator is h·l.
+    let mut half = State::new(h * l_x, h * l_y, 0.0);
+    if input.mode == ErrorBoundMode::Sound {
+        half = half.map(|r| r * (1.0 + SOUND_INFLATION_REL) + SOUND_INFLATION_ABS);
+    }
+    half
+}
+
+/// Algorithm 1: the half-widths of L_{k+j} = (diag(h l_x, h l_y, 0), 0), j = 0..N.
+pub fn estimate(input: &ErrorBoundInput<'_>) -> Vec<State> {
+    let mut out = Vec::with_capacity(input.horizon + 1);
+    let gth = input.delta_set.generators().row(2);
+    let mut c = input.delta_set.center()[2];
+    let mut d: f64 = gth.iter().map(|g| g.abs()).sum();
+    let drift_theta = if input.mode.keeps_drift() {
+        input.model.drift[2]
+    } else {
+        0.0
+    };
+    // θ row of B_k·U: centre h·0 (c_U,ω = 0), half-width h·dω_max.
+    let b_theta_w = input.model.b[(2, 1)];
+    let b_theta_v = input.model.b[(2, 0)];
+    let dv_half = 0.5 * input.limits.dv_max;
+    for j in 0..=input.horizon {
+        out.push(remainder_half_widths(input, c, d));
+        if j < input.horizon {
+            // (5.66) restricted to θ: A's θ row is [0, 0, 1], L has no θ part.
+            c += b_theta_v * dv_half + drift_theta;
+            d += b_theta_v.abs() * dv_half + b_theta_w.abs() * input.limits.dw_max;
+        }
+    }
+    out
+}
+
+/// L_{k+j} as a zonotope (5.61): centre 0, diagonal generators.
+pub fn model_error_set(half_widths: &State) -> Zonotope {
+    Zonotope::axis_box(
+        DVector::zeros(3),
+        &DVector::from_column_slice(half_widths.as_slice()),
+    )
+}
+
+/// The full reachable estimates T̃_{k+j}, j = 0..N (5.65)–(5.66), with the L sets from
+/// [`estimate`]. Used for figures (thesis Fig. 6.7) and to check the θ recursion.
+pub fn reachable_estimates(input: &ErrorBoundInput<'_>, half_widths: &[State]) -> Vec<Zonotope> {
+    let a = DMatrix::from_column_slice(3, 3, input.model.a.as_slice());
+    let b = DMatrix::from_column_slice(3, 2, input.model.b.as_slice());
+    let bu = input_set(input.limits).linear_map(&b);
+    let drift = if input.mode.keeps_drift() {
+        DVector::from_column_slice(input.model.drift.as_slice())
+    } else {
+        DVector::zeros(3)
+    };
+    let mut sets = Vec::with_capacity(input.horizon + 1);
+    let mut t = input.delta_set.clone();
+    for j in 0..=input.horizon {
+        sets.push(t.clone());
+        if j < input.horizon {
+            t = t
+                .affine_map(&a, &drift)
+                .minkowski_sum(&bu)
+                .minkowski_sum(&model_error_set(&half_widths[j]));
+        }
+    }
+    sets
+}

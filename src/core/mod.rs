@@ -1,0 +1,19 @@
+//! The numerics: synchronous, allocation-aware, no transport or JSON in sight.
+//!
+//! | thesis | module |
+//! |---|---|
+//! | (4.1), (5.33)–(5.47) unicycle, exact flow, linearisation, A, B | [`unicycle`] |
+//! | (5.1)–(5.6) zonotopes | [`zonotope`] |
+//! | Algorithm 1, (5.48)–(5.67) | [`error_bound`] |
+//! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
+//! | Algorithm 2, (5.72) closed loop | [`session`] |
+
+pub mod config;
+pub mod conic;
+pub mod error_bound;
+pub mod interval;
+pub mod mpc;
+pub mod planner;
+pub mod session;
+pub mod unicycle;
+pub mod zonotope;
