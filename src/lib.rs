@@ -1,1 +1,21 @@
+//! # zonoplan
+//!
+//! Passively safe trajectories for a unicycle with an uncertain state. Given the state set
+//! X_k (a zonotope), a reference position and walls, zonoplan over-approximates the
+//! linearisation error over the MPC horizon by a Lagrange remainder (thesis Algorithm 1),
+//! propagates the whole uncertainty set through the linear model (5.70), tightens the wall
+//! constraints by its extent (5.71) and solves the MPC (4.5) with Clarabel; the closed loop
+//! (Algorithm 2) repeats that against the exact unicycle.
+//!
+//! Layers, each importing only the one below it:
+//! - [`core`]: the numerics (equation by equation; see its module table);
+//! - [`service`]: validation, limits, scenarios, the one API the transports call;
+//! - transports: [`api`] (the JSON wire model) and the CLI (`cli`).
+//!
+//! Error-bound modes: `sound` (default, a valid bound) and `thesis` (reproduces the thesis's
+//! tables; not a valid bound). See `INTERPRETATION.md` in the specification.
+
+pub mod api;
+pub mod cli;
 pub mod core;
+pub mod service;

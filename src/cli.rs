@@ -1,0 +1,297 @@
+//! The command line: `simulate`, `scenarios`, `plan`. Every failure is one line on stderr and
+//! a non-zero exit status, never a panic.
+
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::api::json::{ConfigJson, PlanRequestJson, SessionRequestJson};
+use crate::api::render;
+use crate::core::session::SessionMetrics;
+use crate::service::request::{PlanRequest, SessionRequest};
+use crate::service::{scenarios, PlannerService, ServiceError};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "zonoplan",
+    version,
+    about = "Passively safe trajectory planning with zonotopes (MPC + Lagrange-remainder error bounds)"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ErrorBoundArg {
+    Sound,
+    Thesis,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum LinearizationArg {
+    Current,
+    Fixed,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a closed-loop simulation (Algorithm 2) of a Chapter 6 scenario and print its metrics.
+    Simulate {
+        /// Scenario name (see `zonoplan scenarios`).
+        #[arg(long, default_value = scenarios::DEFAULT, conflicts_with = "all")]
+        scenario: String,
+        /// Run every scenario and print one table row each.
+        #[arg(long)]
+        all: bool,
+        /// Error-bound mode of Algorithm 1.
+        #[arg(long, value_enum, default_value = "sound")]
+        error_bound: ErrorBoundArg,
+        /// Operating point: the current state centre each step, or fixed for the run.
+        #[arg(long, value_enum, default_value = "current")]
+        linearization: LinearizationArg,
+        /// Write the session response (API.md JSON) to this file.
+        #[arg(long, conflicts_with = "all")]
+        json: Option<PathBuf>,
+        /// With --json: include every step's plan (predicted sets, L, tightening).
+        #[arg(long, requires = "json")]
+        include_plans: bool,
+    },
+    /// List the scenario presets.
+    Scenarios,
+    /// Solve one MPC step for a plan request (API.md JSON) and print the plan response.
+    Plan {
+        /// The request file (`-` for standard input).
+        #[arg(long)]
+        request: PathBuf,
+    },
+}
+
+/// Parses the arguments and runs the command.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    let service = PlannerService::default();
+    match cli.command {
+        Command::Scenarios => {
+            let mut out = std::io::stdout().lock();
+            for s in scenarios::all() {
+                writeln!(
+                    out,
+                    "{:<22} {} ({})",
+                    s.name, s.spec.description, s.spec.source
+                )
+                .map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        }
+        Command::Plan { request } => {
+            let text = read_input(&request)?;
+            let wire: PlanRequestJson = parse_json(&text, &request)?;
+            let req = PlanRequest::try_from(wire).map_err(|e| e.to_string())?;
+            let step = service.plan(&req).map_err(describe)?;
+            let json = render::plan(&step, req.config.error_bound);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
+            );
+            Ok(())
+        }
+        Command::Simulate {
+            scenario,
+            all,
+            error_bound,
+            linearization,
+            json,
+            include_plans,
+        } => {
+            let config = ConfigJson {
+                error_bound: Some(match error_bound {
+                    ErrorBoundArg::Sound => "sound".into(),
+                    ErrorBoundArg::Thesis => "thesis".into(),
+                }),
+                linearization: Some(match linearization {
+                    LinearizationArg::Current => "current".into(),
+                    LinearizationArg::Fixed => "fixed".into(),
+                }),
+                ..ConfigJson::default()
+            };
+            if all {
+                simulate_all(&service, &config)
+            } else {
+                simulate_one(&service, &scenario, config, json.as_deref(), include_plans)
+            }
+        }
+    }
+}
+
+fn read_input(path: &Path) -> Result<String, String> {
+    if path == Path::new("-") {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut s)
+            .map_err(|e| format!("reading standard input: {e}"))?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))
+    }
+}
+
+/// Deserialises with the JSON pointer of the first offending field in the message.
+fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, String> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let pointer = e.path().to_string();
+        format!(
+            "{}: at {}: {}",
+            path.display(),
+            if pointer == "." { "/".into() } else { pointer },
+            e.inner()
+        )
+    })
+}
+
+fn describe(e: ServiceError) -> String {
+    match e {
+        ServiceError::InvalidArgument(v) => v
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join("; "),
+        other => other.to_string(),
+    }
+}
+
+fn session_request(
+    name: &str,
+    config: ConfigJson,
+    include_plans: bool,
+) -> Result<SessionRequest, String> {
+    SessionRequest::from_json(SessionRequestJson {
+        scenario: Some(name.to_string()),
+        config: Some(config),
+        include_plans: Some(include_plans),
+        ..SessionRequestJson::default()
+    })
+    .map_err(|e| e.to_string())
+}
+
+fn simulate_one(
+    service: &PlannerService,
+    name: &str,
+    config: ConfigJson,
+    json: Option<&Path>,
+    include_plans: bool,
+) -> Result<(), String> {
+    let req = session_request(name, config, include_plans)?;
+    let mode = req.spec.config.error_bound;
+    let mut steps = Vec::new();
+    let outcome = service
+        .run_session(&req, |step| {
+            if json.is_some() {
+                steps.push(render::session_step(&step, mode, include_plans));
+            }
+            ControlFlow::Continue(())
+        })
+        .map_err(describe)?;
+    let m = &outcome.metrics;
+    let preset = scenarios::get(name).map(|s| &s.spec);
+    println!(
+        "scenario {name}: {} ({})",
+        preset.map_or("", |p| p.description.as_str()),
+        preset.map_or("", |p| p.source.as_str())
+    );
+    println!(
+        "error bound {}, linearization {}, N = {}, h = {} s, K = {}",
+        mode.as_str(),
+        req.spec.config.linearization.as_str(),
+        req.spec.config.horizon,
+        req.spec.config.step,
+        m.steps
+    );
+    println!(
+        "e_p = {:.5} m at t(e_p) = {}",
+        m.min_position_error, m.min_error_step
+    );
+    println!(
+        "infeasible steps {}, violations {}, min clearance {}",
+        m.infeasible_steps,
+        m.violations,
+        clearance(m)
+    );
+    println!(
+        "elapsed {:.2} ms ({:.1} µs per step)",
+        m.elapsed_ms,
+        1e3 * m.elapsed_ms / m.steps.max(1) as f64
+    );
+    if let Some(path) = json {
+        let body = render::session(steps, &outcome.final_state, m);
+        let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n")
+            .map_err(|e| format!("writing {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn clearance(m: &SessionMetrics) -> String {
+    m.min_clearance
+        .map_or("- (no wall)".into(), |c| format!("{c:.4} m"))
+}
+
+fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), String> {
+    let all = scenarios::all();
+    let bar = ProgressBar::new(all.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut rows = Vec::new();
+    for s in all {
+        bar.set_message(s.name.clone());
+        let req = session_request(&s.name, config.clone(), false)?;
+        let outcome = service
+            .run_session(&req, |_| ControlFlow::Continue(()))
+            .map_err(describe)?;
+        rows.push((s.name.clone(), outcome.metrics));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "{:<22} {:>9} {:>7} {:>6} {:>10} {:>10} {:>13} {:>10}",
+        "scenario",
+        "e_p (m)",
+        "t(e_p)",
+        "steps",
+        "infeasible",
+        "violations",
+        "clearance (m)",
+        "time (ms)"
+    );
+    for (name, m) in rows {
+        println!(
+            "{:<22} {:>9.5} {:>7} {:>6} {:>10} {:>10} {:>13} {:>10.2}",
+            name,
+            m.min_position_error,
+            m.min_error_step,
+            m.steps,
+            m.infeasible_steps,
+            m.violations,
+            m.min_clearance.map_or("-".into(), |c| format!("{c:.4}")),
+            m.elapsed_ms
+        );
+    }
+    Ok(())
+}

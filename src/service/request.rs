@@ -1,0 +1,404 @@
+//! Parse, don't validate: wire requests become domain requests here, or a list of every
+//! offending field. Both transports go through these conversions (gRPC maps its messages
+//! onto the same wire model first), so both accept and reject exactly the same inputs.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::scenarios::{self, Scenario};
+use super::validate::{limits, FieldViolation, Violations};
+use crate::api::json::{
+    ConfigJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson, ZonotopeJson,
+};
+use crate::core::config::{
+    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
+};
+use crate::core::session::{MeasurementUpdate, SessionSpec};
+use crate::core::unicycle::{Input, State};
+use crate::core::zonotope::Zonotope;
+
+/// A validated POST /v1/plan request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    pub state: Zonotope,
+    pub reference: [f64; 2],
+    pub walls: Walls,
+    pub config: PlannerConfig,
+}
+
+/// A validated POST /v1/sessions request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionRequest {
+    pub spec: SessionSpec,
+    pub include_plans: bool,
+}
+
+/// The request was not acceptable; each violation names its field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid request: {}", .0.iter().map(|v| v.to_string()).collect::<Vec<_>>().join("; "))]
+pub struct InvalidRequest(pub Vec<FieldViolation>);
+
+fn finish<T>(v: Violations, value: Option<T>) -> Result<T, InvalidRequest> {
+    match value {
+        Some(value) if v.is_empty() => Ok(value),
+        _ => {
+            let mut list = v.into_vec();
+            if list.is_empty() {
+                list.push(FieldViolation {
+                    field: String::new(),
+                    message: "invalid request".into(),
+                });
+            }
+            Err(InvalidRequest(list))
+        }
+    }
+}
+
+/// A 3-D zonotope; `max_generators` bounds its generator count.
+fn zonotope3(
+    v: &mut Violations,
+    field: &str,
+    z: &ZonotopeJson,
+    position_bound: f64,
+) -> Option<Zonotope> {
+    let center = v.vector::<3>(&format!("{field}/center"), &z.center, position_bound);
+    if let Some(c) = &center {
+        v.number(
+            &format!("{field}/center/2"),
+            c[2],
+            -limits::MAX_ANGLE,
+            limits::MAX_ANGLE,
+        );
+    }
+    let g = generators3(v, &format!("{field}/generators"), &z.generators);
+    let (center, g) = (center?, g?);
+    Zonotope::new(DVector::from_column_slice(&center), g).ok()
+}
+
+fn generators3(v: &mut Violations, field: &str, gens: &[Vec<f64>]) -> Option<DMatrix<f64>> {
+    if gens.len() > limits::MAX_GENERATORS {
+        v.push(
+            field,
+            format!(
+                "at most {} generators are allowed, got {}",
+                limits::MAX_GENERATORS,
+                gens.len()
+            ),
+        );
+        return None;
+    }
+    let mut g = DMatrix::zeros(3, gens.len());
+    let mut ok = true;
+    for (j, col) in gens.iter().enumerate() {
+        match v.vector::<3>(&format!("{field}/{j}"), col, limits::MAX_GENERATOR_ENTRY) {
+            Some(c) => g.set_column(j, &nalgebra::Vector3::from(c)),
+            None => ok = false,
+        }
+    }
+    ok.then_some(g)
+}
+
+fn walls(v: &mut Violations, field: &str, w: &WallsJson) -> Walls {
+    let mut wall = |name: &str, x: Option<f64>| -> Option<f64> {
+        let x = x?;
+        if !x.is_finite() {
+            v.push(format!("{field}/{name}"), "must be a finite number or null");
+            return None;
+        }
+        Some(x)
+    };
+    let walls = Walls::new(
+        wall("x_min", w.x_min),
+        wall("x_max", w.x_max),
+        wall("y_min", w.y_min),
+        wall("y_max", w.y_max),
+    );
+    for (name, x) in [
+        ("x_min", walls.x_min),
+        ("x_max", walls.x_max),
+        ("y_min", walls.y_min),
+        ("y_max", walls.y_max),
+    ] {
+        if let Some(x) = x {
+            if x.abs() > limits::MAX_COORDINATE {
+                v.push(
+                    format!("{field}/{name}"),
+                    format!(
+                        "must be at most {} in magnitude (or >= 1e20 for no wall), got {x}",
+                        limits::MAX_COORDINATE
+                    ),
+                );
+            }
+        }
+    }
+    if let (Some(lo), Some(hi)) = (walls.x_min, walls.x_max) {
+        if lo >= hi {
+            v.push(format!("{field}/x_min"), "must be below x_max");
+        }
+    }
+    if let (Some(lo), Some(hi)) = (walls.y_min, walls.y_max) {
+        if lo >= hi {
+            v.push(format!("{field}/y_min"), "must be below y_max");
+        }
+    }
+    walls
+}
+
+/// Config over the Table 6.1 defaults.
+pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<PlannerConfig> {
+    let mut cfg = PlannerConfig::default();
+    let mut ok = true;
+    if let Some(h) = c.step {
+        match v.number(
+            &format!("{field}/step"),
+            h,
+            limits::MIN_STEP,
+            limits::MAX_STEP,
+        ) {
+            Some(h) => cfg.step = h,
+            None => ok = false,
+        }
+    }
+    if let Some(n) = c.horizon {
+        if n == 0 || n > limits::MAX_HORIZON {
+            v.push(
+                format!("{field}/horizon"),
+                format!("must be between 1 and {}, got {n}", limits::MAX_HORIZON),
+            );
+            ok = false;
+        } else {
+            cfg.horizon = n as usize;
+        }
+    }
+    if let Some(op) = &c.operating_point {
+        if let Some(s) = &op.state {
+            match v.vector::<3>(
+                &format!("{field}/operating_point/state"),
+                s,
+                limits::MAX_COORDINATE,
+            ) {
+                Some(s) if s[2].abs() <= limits::MAX_ANGLE => {
+                    cfg.operating_state = Some(State::from(s))
+                }
+                Some(_) => {
+                    v.push(
+                        format!("{field}/operating_point/state/2"),
+                        format!("must be at most {} in magnitude", limits::MAX_ANGLE),
+                    );
+                    ok = false;
+                }
+                None => ok = false,
+            }
+        }
+        if let Some(u) = &op.input {
+            match v.vector::<2>(
+                &format!("{field}/operating_point/input"),
+                u,
+                limits::MAX_INPUT,
+            ) {
+                Some(u) => cfg.operating_input = Input::from(u),
+                None => ok = false,
+            }
+        }
+    }
+    if let Some(l) = &c.input_limits {
+        let mut lim = cfg.input_limits;
+        if let Some(x) = l.dv_max {
+            match v.positive(
+                &format!("{field}/input_limits/dv_max"),
+                x,
+                limits::MAX_INPUT,
+            ) {
+                Some(x) => lim.dv_max = x,
+                None => ok = false,
+            }
+        }
+        if let Some(x) = l.dw_max {
+            match v.positive(
+                &format!("{field}/input_limits/dw_max"),
+                x,
+                limits::MAX_INPUT,
+            ) {
+                Some(x) => lim.dw_max = x,
+                None => ok = false,
+            }
+        }
+        cfg.input_limits = InputLimits { ..lim };
+    }
+    if let Some(w) = &c.weights {
+        let mut weights: Weights = cfg.weights;
+        let mut weight = |name: &str, x: &Option<Vec<f64>>, slot: &mut [f64; 2]| {
+            if let Some(x) = x {
+                let f = format!("{field}/weights/{name}");
+                match v.vector::<2>(&f, x, limits::MAX_WEIGHT) {
+                    Some(w) if w.iter().all(|w| *w >= 0.0) => *slot = w,
+                    Some(_) => {
+                        v.push(f, "weights must be >= 0");
+                        ok = false;
+                    }
+                    None => ok = false,
+                }
+            }
+        };
+        weight("position", &w.position, &mut weights.position);
+        weight("terminal", &w.terminal, &mut weights.terminal);
+        weight("input", &w.input, &mut weights.input);
+        cfg.weights = weights;
+    }
+    if let Some(m) = &c.error_bound {
+        match m.as_str() {
+            "sound" => cfg.error_bound = ErrorBoundMode::Sound,
+            "thesis" => cfg.error_bound = ErrorBoundMode::Thesis,
+            other => {
+                v.push(
+                    format!("{field}/error_bound"),
+                    format!("must be one of sound, thesis; got {other:?}"),
+                );
+                ok = false;
+            }
+        }
+    }
+    if let Some(m) = &c.linearization {
+        match m.as_str() {
+            "current" => cfg.linearization = Linearization::Current,
+            "fixed" => cfg.linearization = Linearization::Fixed,
+            other => {
+                v.push(
+                    format!("{field}/linearization"),
+                    format!("must be one of current, fixed; got {other:?}"),
+                );
+                ok = false;
+            }
+        }
+    }
+    ok.then_some(cfg)
+}
+
+impl TryFrom<PlanRequestJson> for PlanRequest {
+    type Error = InvalidRequest;
+
+    fn try_from(r: PlanRequestJson) -> Result<Self, Self::Error> {
+        let mut v = Violations::default();
+        let state = zonotope3(&mut v, "/state", &r.state, limits::MAX_COORDINATE);
+        let reference = v.vector::<2>("/reference", &r.reference, limits::MAX_COORDINATE);
+        let walls = walls(&mut v, "/walls", &r.walls.unwrap_or_default());
+        let config = config(&mut v, "/config", &r.config.unwrap_or_default());
+        let value = match (state, reference, config) {
+            (Some(state), Some(reference), Some(config)) => Some(PlanRequest {
+                state,
+                reference,
+                walls,
+                config,
+            }),
+            _ => None,
+        };
+        finish(v, value)
+    }
+}
+
+fn measurement(
+    v: &mut Violations,
+    m: &MeasurementJson,
+) -> (Option<DMatrix<f64>>, Option<MeasurementUpdate>) {
+    let g = m
+        .generators
+        .as_ref()
+        .map_or(Some(DMatrix::zeros(3, 0)), |g| {
+            generators3(v, "/measurement/generators", g)
+        });
+    let update = match m.update.as_deref() {
+        None | Some("replace") => Some(MeasurementUpdate::Replace),
+        Some(other) => {
+            v.push(
+                "/measurement/update",
+                format!("must be replace; got {other:?}"),
+            );
+            None
+        }
+    };
+    (g, update)
+}
+
+impl SessionRequest {
+    /// Resolves the named scenario (default `"default"`) and overlays the request.
+    ///
+    /// # Errors
+    /// Every invalid field, including an unknown scenario name.
+    pub fn from_json(r: SessionRequestJson) -> Result<Self, InvalidRequest> {
+        let mut v = Violations::default();
+        let name = r.scenario.as_deref().unwrap_or(scenarios::DEFAULT);
+        let Some(Scenario { spec: base, .. }) = scenarios::get(name) else {
+            v.push(
+                "/scenario",
+                format!(
+                    "unknown scenario {name:?}; known: {}",
+                    scenarios::names().collect::<Vec<_>>().join(", ")
+                ),
+            );
+            return finish::<Self>(v, None);
+        };
+        let initial = r.initial_state.as_ref().unwrap_or(&base.initial_state);
+        let initial_state = zonotope3(&mut v, "/initial_state", initial, limits::MAX_COORDINATE);
+        let reference = v.vector::<2>(
+            "/reference",
+            r.reference.as_ref().unwrap_or(&base.reference),
+            limits::MAX_COORDINATE,
+        );
+        let walls = walls(&mut v, "/walls", r.walls.as_ref().unwrap_or(&base.walls));
+        let merged = r.config.clone().unwrap_or_default().overlay(&base.config);
+        let config = config(&mut v, "/config", &merged);
+        let duration = v.positive("/duration", r.duration.unwrap_or(base.duration), 1e6);
+        let m = match &r.measurement {
+            Some(m) => MeasurementJson {
+                generators: m
+                    .generators
+                    .clone()
+                    .or_else(|| base.measurement.generators.clone()),
+                update: m.update.clone().or_else(|| base.measurement.update.clone()),
+            },
+            None => base.measurement.clone(),
+        };
+        let (generators, update) = measurement(&mut v, &m);
+        if let (Some(cfg), Some(d)) = (&config, duration) {
+            let k = (d / cfg.step).round();
+            if k < 1.0 || k > limits::MAX_STEPS as f64 {
+                v.push(
+                    "/duration",
+                    format!(
+                        "duration / step must round to between 1 and {} steps, got {k}",
+                        limits::MAX_STEPS
+                    ),
+                );
+            }
+        }
+        let value = match (
+            initial_state,
+            reference,
+            config,
+            duration,
+            generators,
+            update,
+        ) {
+            (
+                Some(initial_state),
+                Some(reference),
+                Some(config),
+                Some(duration),
+                Some(g),
+                Some(u),
+            ) => Some(SessionRequest {
+                spec: SessionSpec {
+                    initial_state,
+                    reference,
+                    walls,
+                    config,
+                    duration,
+                    measurement_generators: g,
+                    update: u,
+                },
+                include_plans: r.include_plans.unwrap_or(false),
+            }),
+            _ => None,
+        };
+        finish(v, value)
+    }
+}
