@@ -73,7 +73,18 @@ enum Command {
 
 /// Parses the arguments and runs the command.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: clap's own output, exit 0.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("{}", one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
@@ -81,6 +92,17 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// clap's multi-line usage errors folded into one line.
+fn one_line(text: &str) -> String {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:")
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn run(cli: Cli) -> Result<(), String> {
@@ -149,17 +171,15 @@ fn read_input(path: &Path) -> Result<String, String> {
     }
 }
 
-/// Deserialises with the JSON pointer of the first offending field in the message.
+/// Deserialises, naming the offending field by its JSON pointer.
 fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, String> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let pointer = e.path().to_string();
-        format!(
-            "{}: at {}: {}",
-            path.display(),
-            if pointer == "." { "/".into() } else { pointer },
-            e.inner()
-        )
+    crate::api::parse::from_json_str(text).map_err(|v| {
+        let field = if v.field.is_empty() {
+            "/"
+        } else {
+            v.field.as_str()
+        };
+        format!("{}: at {field}: {}", path.display(), v.message)
     })
 }
 

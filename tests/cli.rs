@@ -1,0 +1,141 @@
+//! The real binary, as a user runs it: output, JSON files, and one-line errors.
+
+use std::process::Command;
+
+fn zonoplan(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
+        .args(args)
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("zonoplan-cli-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn simulate_default_prints_metrics() {
+    let (code, out, err) = zonoplan(&[
+        "simulate",
+        "--scenario",
+        "default",
+        "--error-bound",
+        "thesis",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("e_p = 0.0018"), "{out}");
+    assert!(out.contains("t(e_p) = 24"), "{out}");
+    assert!(out.contains("violations 0"), "{out}");
+}
+
+#[test]
+fn simulate_writes_the_session_response() {
+    let path = temp_path("session.json");
+    let p = path.to_str().unwrap();
+    let (code, _, err) = zonoplan(&[
+        "simulate",
+        "--scenario",
+        "wall-0.15",
+        "--json",
+        p,
+        "--include-plans",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(v["steps"].as_array().unwrap().len(), 30);
+    assert_eq!(v["metrics"]["steps"], 30);
+    assert_eq!(v["metrics"]["violations"], 0);
+    let plan = &v["steps"][0]["plan"];
+    assert_eq!(plan["status"], "optimal");
+    assert_eq!(plan["predicted"].as_array().unwrap().len(), 5);
+    assert_eq!(plan["model_error"].as_array().unwrap().len(), 5);
+    assert_eq!(plan["controls"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn simulate_all_prints_one_row_per_scenario() {
+    let (code, out, err) = zonoplan(&["simulate", "--all", "--error-bound", "thesis"]);
+    assert_eq!(code, 0, "{err}");
+    let rows = out.lines().filter(|l| !l.starts_with("scenario")).count();
+    assert_eq!(rows, 16, "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("wall-0.15") && l.contains("0.0748")),
+        "{out}"
+    );
+}
+
+#[test]
+fn scenarios_lists_sixteen_presets() {
+    let (code, out, _) = zonoplan(&["scenarios"]);
+    assert_eq!(code, 0);
+    assert_eq!(out.lines().count(), 16);
+    assert!(out.starts_with("default"));
+}
+
+#[test]
+fn plan_reads_a_request_file() {
+    let path = temp_path("plan.json");
+    std::fs::write(
+        &path,
+        r#"{"state": {"center": [0, 0, 1.2566370614359172],
+                      "generators": [[0.01,0,0],[0,0.01,0],[0,0,0.01]]},
+            "reference": [0.15, 2], "walls": {"x_max": 0.22},
+            "config": {"error_bound": "thesis"}}"#,
+    )
+    .unwrap();
+    let (code, out, err) = zonoplan(&["plan", "--request", path.to_str().unwrap()]);
+    std::fs::remove_file(&path).ok();
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "optimal");
+    assert_eq!(v["controls"].as_array().unwrap().len(), 4);
+    assert_eq!(v["tightening"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn bad_input_is_one_line_and_a_failure() {
+    let path = temp_path("bad.json");
+    std::fs::write(
+        &path,
+        r#"{"state": {"center": [0, 0]}, "reference": [0, 1], "bogus": 1}"#,
+    )
+    .unwrap();
+    let p = path.to_str().unwrap().to_string();
+    std::fs::write(
+        temp_path("nan.json"),
+        r#"{"state": {"center": [0, 0]}, "reference": [0, 1]}"#,
+    )
+    .unwrap();
+    let nan = temp_path("nan.json").to_str().unwrap().to_string();
+    for args in [
+        vec!["simulate", "--scenario", "nope"],
+        vec!["simulate", "--error-bound", "loose"],
+        vec!["plan", "--request", "/nonexistent/request.json"],
+        vec!["plan", "--request", &p],
+        vec!["plan", "--request", &nan],
+        vec!["frobnicate"],
+    ] {
+        let (code, _, err) = zonoplan(&args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!err.trim().is_empty(), "{args:?}");
+    }
+    let (_, _, err) = zonoplan(&["plan", "--request", &p]);
+    assert!(err.contains("bogus"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let (_, _, err) = zonoplan(&["simulate", "--error-bound", "loose"]);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("sound"), "{err}");
+    let (_, _, err) = zonoplan(&["plan", "--request", &nan]);
+    assert!(err.contains("/state/center"), "{err}");
+    std::fs::remove_file(&path).ok();
+    std::fs::remove_file(temp_path("nan.json")).ok();
+}
