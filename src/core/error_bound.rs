@@ -81,7 +81,10 @@ fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
     // (5.61): the discrete-time generator is h·l.
     let mut half = State::new(h * l_x, h * l_y, 0.0);
     if input.mode == ErrorBoundMode::Sound {
-        half = half.map(|r| r * (1.0 + SOUND_INFLATION_REL) + SOUND_INFLATION_ABS);
+        // θ has no remainder (5.61): only the x and y half-widths are inflated.
+        for r in half.iter_mut().take(2) {
+            *r = *r * (1.0 + SOUND_INFLATION_REL) + SOUND_INFLATION_ABS;
+        }
     }
     half
 }
