@@ -40,6 +40,8 @@ enum LinearizationArg {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Serve the REST and gRPC APIs until SIGTERM/SIGINT (then drain and exit 0).
+    Serve(ServeArgs),
     /// Run a closed-loop simulation (Algorithm 2) of a Chapter 6 scenario and print its metrics.
     Simulate {
         /// Scenario name (see `zonoplan scenarios`).
@@ -69,6 +71,64 @@ enum Command {
         #[arg(long)]
         request: PathBuf,
     },
+}
+
+#[derive(Debug, clap::Args)]
+struct ServeArgs {
+    /// REST listen address.
+    #[arg(long, env = "ZONOPLAN_HTTP_ADDR", default_value = "127.0.0.1:8080")]
+    http: std::net::SocketAddr,
+    /// gRPC listen address.
+    #[arg(long, env = "ZONOPLAN_GRPC_ADDR", default_value = "127.0.0.1:50051")]
+    grpc: std::net::SocketAddr,
+    /// Log format on stderr.
+    #[arg(long, env = "ZONOPLAN_LOG_FORMAT", value_enum, default_value = "text")]
+    log_format: crate::telemetry::LogFormat,
+    /// Requests admitted at once; more are shed with 503 / RESOURCE_EXHAUSTED.
+    #[arg(long, env = "ZONOPLAN_MAX_IN_FLIGHT", default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    max_in_flight: u32,
+    /// Solver threads (default: the number of cores).
+    #[arg(long, env = "ZONOPLAN_COMPUTE_THREADS", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    compute_threads: Option<u32>,
+    /// Compute budget per request (ms); a shorter gRPC deadline wins.
+    #[arg(long, env = "ZONOPLAN_BUDGET_MS", default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    budget_ms: u64,
+    /// Pause between readiness turning off and the listeners closing (ms).
+    #[arg(long, env = "ZONOPLAN_DRAIN_MS", default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=600_000))]
+    drain_ms: u64,
+}
+
+fn serve(args: ServeArgs) -> Result<(), String> {
+    use crate::server::{self, AppState, ServeConfig};
+    use crate::service::runner::RunnerLimits;
+    crate::telemetry::init_tracing(args.log_format);
+    let defaults = RunnerLimits::default();
+    let limits = RunnerLimits {
+        max_in_flight: args.max_in_flight as usize,
+        compute_threads: args
+            .compute_threads
+            .map_or(defaults.compute_threads, |n| n as usize),
+        budget: std::time::Duration::from_millis(args.budget_ms),
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| format!("starting the runtime: {e}"))?;
+    runtime.block_on(async move {
+        let cfg = ServeConfig {
+            http: args.http,
+            grpc: args.grpc,
+            drain_delay: std::time::Duration::from_millis(args.drain_ms),
+        };
+        let (http, grpc) = server::bind(&cfg)
+            .await
+            .map_err(|e| format!("binding {} / {}: {e}", cfg.http, cfg.grpc))?;
+        let state = AppState::new(PlannerService::default(), limits);
+        tokio::spawn(server::shutdown_on_signal(state.clone()));
+        server::run(state, http, grpc, cfg.drain_delay)
+            .await
+            .map_err(|e| format!("serving: {e}"))
+    })
 }
 
 /// Parses the arguments and runs the command.
@@ -108,6 +168,7 @@ fn one_line(text: &str) -> String {
 fn run(cli: Cli) -> Result<(), String> {
     let service = PlannerService::default();
     match cli.command {
+        Command::Serve(args) => serve(args),
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
             for s in scenarios::all() {

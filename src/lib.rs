@@ -18,4 +18,8 @@
 pub mod api;
 pub mod cli;
 pub mod core;
+pub mod grpc;
+pub mod http;
+pub mod server;
 pub mod service;
+pub mod telemetry;

@@ -11,7 +11,15 @@ use crate::service::validate::{pointer_escape, FieldViolation};
 /// A [`FieldViolation`] whose `field` is the JSON pointer of the bad value (for an unknown
 /// field, the pointer of that field, as serde_path_to_error records it) and whose message is serde's.
 pub fn from_json_str<T: DeserializeOwned>(text: &str) -> Result<T, FieldViolation> {
-    let de = &mut serde_json::Deserializer::from_str(text);
+    from_json_slice(text.as_bytes())
+}
+
+/// [`from_json_str`] for raw bytes (a request body); invalid UTF-8 is reported at the root.
+///
+/// # Errors
+/// As [`from_json_str`].
+pub fn from_json_slice<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, FieldViolation> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(de).map_err(|e| FieldViolation {
         field: to_pointer(e.path()),
         message: e.inner().to_string(),

@@ -3,10 +3,14 @@
 
 pub mod error;
 pub mod request;
+pub mod runner;
 pub mod scenarios;
 pub mod validate;
 
 use std::ops::ControlFlow;
+use std::time::Instant;
+
+use crate::core::conic::SolveOutcome;
 
 use crate::core::mpc::QpSettings;
 use crate::core::planner::{PlanStep, Planner};
@@ -40,6 +44,65 @@ impl PlannerService {
         let step = planner.plan(&req.state, &x_op);
         ensure_finite_plan(&step)?;
         Ok(step)
+    }
+
+    /// [`Self::plan`] within a deadline: Clarabel's `time_limit` is cut to the time left.
+    ///
+    /// # Errors
+    /// `DeadlineExceeded` if the time is gone before or during the solve.
+    pub fn plan_until(
+        &self,
+        req: &PlanRequest,
+        deadline: Instant,
+        budget_ms: u64,
+    ) -> Result<PlanStep, ServiceError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(ServiceError::DeadlineExceeded { budget_ms });
+        }
+        let mut settings = self.settings;
+        settings.time_limit = settings.time_limit.min(left.as_secs_f64());
+        let step = Self::new(settings).plan(req)?;
+        if step.qp.outcome == SolveOutcome::SolverFailure && Instant::now() >= deadline {
+            return Err(ServiceError::DeadlineExceeded { budget_ms });
+        }
+        Ok(step)
+    }
+
+    /// [`Self::run_session`] within a deadline and until `cancelled` says the client is
+    /// gone (checked after every step, so a run stops within one step).
+    ///
+    /// # Errors
+    /// `DeadlineExceeded` when the deadline passes mid-run.
+    pub fn run_session_until(
+        &self,
+        req: &SessionRequest,
+        deadline: Instant,
+        budget_ms: u64,
+        cancelled: impl Fn() -> bool,
+        mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
+    ) -> Result<SessionOutcome, ServiceError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(ServiceError::DeadlineExceeded { budget_ms });
+        }
+        let mut settings = self.settings;
+        settings.time_limit = settings.time_limit.min(left.as_secs_f64());
+        let mut expired = false;
+        let outcome = Self::new(settings).run_session(req, |step| {
+            if cancelled() {
+                return ControlFlow::Break(());
+            }
+            if Instant::now() >= deadline {
+                expired = true;
+                return ControlFlow::Break(());
+            }
+            on_step(step)
+        })?;
+        if expired {
+            return Err(ServiceError::DeadlineExceeded { budget_ms });
+        }
+        Ok(outcome)
     }
 
     /// A closed-loop session (Algorithm 2); each step goes to `on_step` as it is made.

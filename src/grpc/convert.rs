@@ -1,0 +1,251 @@
+//! Protobuf messages ↔ the JSON wire model. Requests are mapped onto the wire model and then
+//! validated by the same conversions as REST, so both transports accept, reject and answer
+//! alike; replies are rendered to the wire model first, so the numbers are the same bits.
+
+use super::pb;
+use crate::api::json::{
+    ConfigJson, InputLimitsJson, MeasurementJson, MetricsJson, OperatingPointJson, PlanRequestJson,
+    PlanResponseJson, ScenarioJson, SessionRequestJson, SessionStepJson, WallsJson, WeightsJson,
+    ZonotopeJson,
+};
+use crate::service::validate::FieldViolation;
+
+fn non_empty(v: &[f64]) -> Option<Vec<f64>> {
+    (!v.is_empty()).then(|| v.to_vec())
+}
+
+fn columns(gens: &[pb::Vector]) -> Vec<Vec<f64>> {
+    gens.iter().map(|g| g.values.clone()).collect()
+}
+
+fn zonotope_in(z: &pb::Zonotope) -> ZonotopeJson {
+    ZonotopeJson {
+        center: z.center.clone(),
+        generators: columns(&z.generators),
+    }
+}
+
+fn walls_in(w: &pb::Walls) -> WallsJson {
+    WallsJson {
+        x_min: w.x_min,
+        x_max: w.x_max,
+        y_min: w.y_min,
+        y_max: w.y_max,
+    }
+}
+
+fn config_in(c: &pb::Config) -> ConfigJson {
+    ConfigJson {
+        step: c.step,
+        horizon: c.horizon,
+        operating_point: c.operating_point.as_ref().map(|op| OperatingPointJson {
+            state: non_empty(&op.state),
+            input: non_empty(&op.input),
+        }),
+        input_limits: c.input_limits.as_ref().map(|l| InputLimitsJson {
+            dv_max: l.dv_max,
+            dw_max: l.dw_max,
+        }),
+        weights: c.weights.as_ref().map(|w| WeightsJson {
+            position: non_empty(&w.position),
+            terminal: non_empty(&w.terminal),
+            input: non_empty(&w.input),
+        }),
+        error_bound: c.error_bound.clone(),
+        linearization: c.linearization.clone(),
+    }
+}
+
+/// # Errors
+/// A missing `state` (a required message).
+pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequestJson, FieldViolation> {
+    let state = r.state.as_ref().ok_or_else(|| FieldViolation {
+        field: "/state".into(),
+        message: "is required".into(),
+    })?;
+    Ok(PlanRequestJson {
+        state: zonotope_in(state),
+        reference: r.reference.clone(),
+        walls: r.walls.as_ref().map(walls_in),
+        config: r.config.as_ref().map(config_in),
+    })
+}
+
+pub fn session_request(r: &pb::SessionRequest) -> SessionRequestJson {
+    SessionRequestJson {
+        scenario: r.scenario.clone(),
+        initial_state: r.initial_state.as_ref().map(zonotope_in),
+        reference: non_empty(&r.reference),
+        walls: r.walls.as_ref().map(walls_in),
+        config: r.config.as_ref().map(config_in),
+        duration: r.duration,
+        measurement: r.measurement.as_ref().map(|m| MeasurementJson {
+            generators: m.generators.as_ref().map(|g| columns(&g.generators)),
+            update: m.update.clone(),
+        }),
+        include_plans: r.include_plans,
+    }
+}
+
+fn vector(values: &[f64]) -> pb::Vector {
+    pb::Vector {
+        values: values.to_vec(),
+    }
+}
+
+pub fn zonotope_out(z: &ZonotopeJson) -> pb::Zonotope {
+    pb::Zonotope {
+        center: z.center.clone(),
+        generators: z.generators.iter().map(|g| vector(g)).collect(),
+    }
+}
+
+pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
+    pb::PlanResponse {
+        status: p.status.clone(),
+        controls: p.controls.iter().flatten().map(|u| vector(u)).collect(),
+        predicted: p.predicted.iter().flatten().map(zonotope_out).collect(),
+        model_error: p.model_error.iter().map(zonotope_out).collect(),
+        tightening: p.tightening.iter().map(|r| vector(r)).collect(),
+        cost: p.cost,
+        solver: Some(pb::SolverInfo {
+            iterations: p.solver.iterations,
+            solve_time_us: p.solver.solve_time_us,
+        }),
+        timing_us: Some(pb::Timing {
+            error_estimation: p.timing_us.error_estimation,
+            solve: p.timing_us.solve,
+            total: p.timing_us.total,
+        }),
+        operating_point: p.operating_point.to_vec(),
+        error_bound: p.error_bound.clone(),
+    }
+}
+
+pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
+    pb::SessionStep {
+        k: s.k as u64,
+        time: s.time,
+        state: Some(zonotope_out(&s.state)),
+        control: Some(vector(&s.control)),
+        status: s.status.clone(),
+        applied: s.applied.clone(),
+        plan: s.plan.as_ref().map(plan_response),
+    }
+}
+
+pub fn metrics(m: &MetricsJson) -> pb::Metrics {
+    pb::Metrics {
+        min_position_error: m.min_position_error,
+        min_error_step: m.min_error_step as u64,
+        steps: m.steps as u64,
+        violations: m.violations as u64,
+        min_clearance: m.min_clearance,
+        infeasible_steps: m.infeasible_steps as u64,
+        elapsed_ms: m.elapsed_ms,
+    }
+}
+
+fn walls_out(w: &WallsJson) -> pb::Walls {
+    pb::Walls {
+        x_min: w.x_min,
+        x_max: w.x_max,
+        y_min: w.y_min,
+        y_max: w.y_max,
+    }
+}
+
+fn config_out(c: &ConfigJson) -> pb::Config {
+    pb::Config {
+        step: c.step,
+        horizon: c.horizon,
+        operating_point: c.operating_point.as_ref().map(|op| pb::OperatingPoint {
+            state: op.state.clone().unwrap_or_default(),
+            input: op.input.clone().unwrap_or_default(),
+        }),
+        input_limits: c.input_limits.as_ref().map(|l| pb::InputLimits {
+            dv_max: l.dv_max,
+            dw_max: l.dw_max,
+        }),
+        weights: c.weights.as_ref().map(|w| pb::Weights {
+            position: w.position.clone().unwrap_or_default(),
+            terminal: w.terminal.clone().unwrap_or_default(),
+            input: w.input.clone().unwrap_or_default(),
+        }),
+        error_bound: c.error_bound.clone(),
+        linearization: c.linearization.clone(),
+    }
+}
+
+pub fn scenario(name: &str, s: &ScenarioJson) -> pb::Scenario {
+    pb::Scenario {
+        name: name.to_string(),
+        description: s.description.clone(),
+        source: s.source.clone(),
+        initial_state: Some(zonotope_out(&s.initial_state)),
+        reference: s.reference.clone(),
+        walls: Some(walls_out(&s.walls)),
+        config: Some(config_out(&s.config)),
+        duration: s.duration,
+        measurement: Some(pb::Measurement {
+            generators: s
+                .measurement
+                .generators
+                .as_ref()
+                .map(|g| pb::GeneratorList {
+                    generators: g.iter().map(|c| vector(c)).collect(),
+                }),
+            update: s.measurement.update.clone(),
+        }),
+    }
+}
+
+/// A JSON pointer of the wire model as the protobuf field path of BadRequest
+/// (`/state/generators/0/1` → `state.generators[0].values[1]`).
+pub fn field_path(pointer: &str) -> String {
+    let segments: Vec<&str> = pointer.split('/').filter(|s| !s.is_empty()).collect();
+    let mut out = String::new();
+    let mut prev_was_generator_index = false;
+    for (i, seg) in segments.iter().enumerate() {
+        if seg.parse::<usize>().is_ok() {
+            if prev_was_generator_index {
+                out.push_str(".values");
+                prev_was_generator_index = false;
+            } else {
+                prev_was_generator_index = i > 0 && segments[i - 1] == "generators";
+            }
+            out.push_str(&format!("[{seg}]"));
+        } else {
+            prev_was_generator_index = false;
+            if !out.is_empty() {
+                out.push('.');
+            }
+            // The measurement's generators are wrapped in a GeneratorList.
+            if *seg == "generators" && i > 0 && segments[i - 1] == "measurement" {
+                out.push_str("generators.");
+            }
+            out.push_str(&seg.replace("~1", "/").replace("~0", "~"));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::field_path;
+
+    #[test]
+    fn pointers_become_protobuf_paths() {
+        assert_eq!(field_path("/state/center/2"), "state.center[2]");
+        assert_eq!(
+            field_path("/state/generators/0/1"),
+            "state.generators[0].values[1]"
+        );
+        assert_eq!(field_path("/config/horizon"), "config.horizon");
+        assert_eq!(
+            field_path("/measurement/generators/3/0"),
+            "measurement.generators.generators[3].values[0]"
+        );
+        assert_eq!(field_path("/reference"), "reference");
+    }
+}

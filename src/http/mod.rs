@@ -1,0 +1,232 @@
+//! The REST transport (axum): wire JSON ↔ domain, nothing else. Every error body is
+//! problem+json; every request gets a span and metrics keyed by its matched route.
+
+pub mod problem;
+mod sessions;
+
+use std::future::Future;
+use std::time::Instant;
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{DefaultBodyLimit, MatchedPath, Path, Request, State};
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use tokio::net::TcpListener;
+use tower_http::catch_panic::CatchPanicLayer;
+use tracing::Instrument;
+
+use self::problem::Problem;
+use crate::api::json::PlanRequestJson;
+use crate::api::parse::from_json_slice;
+use crate::api::render;
+use crate::server::AppState;
+use crate::service::request::PlanRequest;
+use crate::service::scenarios;
+use crate::service::validate::{limits, FieldViolation};
+use crate::service::ServiceError;
+
+/// The contract, served as written.
+pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
+
+/// The REST router (tested in-process and served by [`serve`]).
+pub fn router(state: AppState) -> Router {
+    Router::new()
+        .route("/v1/plan", post(plan))
+        .route("/v1/sessions", post(sessions::run))
+        .route("/v1/scenarios", get(list_scenarios))
+        .route("/v1/scenarios/{name}", get(get_scenario))
+        .route("/healthz", get(healthz))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .route("/openapi.yaml", get(openapi))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::max(limits::MAX_BODY_BYTES))
+        .layer(middleware::from_fn_with_state(state.clone(), track))
+        .layer(CatchPanicLayer::custom(|_| {
+            tracing::error!("handler panicked");
+            Problem::from(&ServiceError::Internal("panic".into())).into_response()
+        }))
+        .with_state(state)
+}
+
+/// Serves the router on a bound listener until `shutdown` resolves, then drains.
+///
+/// # Errors
+/// If the listener fails.
+pub async fn serve(
+    state: AppState,
+    listener: TcpListener,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    axum::serve(listener, router(state))
+        .with_graceful_shutdown(shutdown)
+        .await?;
+    Ok(())
+}
+
+/// One span per request (route, method, status, latency) and the request metrics.
+async fn track(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_string(), |m| m.as_str().to_string());
+    let method = req.method().to_string();
+    let span = tracing::info_span!("http", %route, %method, status = tracing::field::Empty, latency_us = tracing::field::Empty);
+    let started = Instant::now();
+    let res = next.run(req).instrument(span.clone()).await;
+    let elapsed = started.elapsed();
+    let status = res.status().as_u16();
+    span.record("status", status);
+    span.record("latency_us", elapsed.as_micros() as u64);
+    span.in_scope(|| tracing::info!(status, latency_us = elapsed.as_micros() as u64, "request"));
+    state
+        .metrics
+        .http_requests
+        .with_label_values(&[route.as_str(), method.as_str(), &status.to_string()])
+        .inc();
+    state
+        .metrics
+        .http_duration
+        .with_label_values(&[route.as_str()])
+        .observe(elapsed.as_secs_f64());
+    res
+}
+
+/// The body, or the problem its rejection deserves (413 over the limit).
+pub(crate) fn body_or_problem(body: Result<Bytes, BytesRejection>) -> Result<Bytes, Problem> {
+    body.map_err(|r| {
+        let status = r.status();
+        if status == StatusCode::PAYLOAD_TOO_LARGE {
+            Problem::new(
+                status,
+                "too-large",
+                "Content too large",
+                format!(
+                    "the request body is limited to {} bytes",
+                    limits::MAX_BODY_BYTES
+                ),
+            )
+        } else {
+            Problem::new(
+                status,
+                "malformed-request",
+                "Unreadable request body",
+                r.body_text(),
+            )
+        }
+    })
+}
+
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Problem> {
+    from_json_slice(bytes).map_err(|v: FieldViolation| Problem::malformed(&v))
+}
+
+async fn plan(
+    State(state): State<AppState>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, Problem> {
+    let bytes = body_or_problem(body)?;
+    let wire: PlanRequestJson = parse(&bytes)?;
+    let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let admission = state.admit("http", None).map_err(|e| Problem::from(&e))?;
+    let (service, deadline, budget_ms) = (
+        state.service,
+        admission.deadline,
+        admission.budget.as_millis() as u64,
+    );
+    let mode = req.config.error_bound;
+    let step = state
+        .runner
+        .compute(&admission, move || {
+            service.plan_until(&req, deadline, budget_ms)
+        })
+        .await;
+    drop(admission);
+    state.metrics.in_flight.set(state.runner.in_flight() as i64);
+    let step = step.map_err(|e| Problem::from(&e))?;
+    state
+        .metrics
+        .plan_compute
+        .observe(step.timing.total_us * 1e-6);
+    state
+        .metrics
+        .observe_qp(step.qp.iterations, render::status(step.qp.outcome));
+    Ok(Json(render::plan(&step, mode)).into_response())
+}
+
+fn scenario_json(s: &scenarios::Scenario) -> serde_json::Value {
+    let mut obj = serde_json::Map::new();
+    obj.insert("name".into(), s.name.clone().into());
+    if let Ok(serde_json::Value::Object(rest)) = serde_json::to_value(&s.spec) {
+        obj.extend(rest);
+    }
+    serde_json::Value::Object(obj)
+}
+
+async fn list_scenarios() -> Json<serde_json::Value> {
+    let all: Vec<_> = scenarios::all().iter().map(scenario_json).collect();
+    Json(serde_json::json!({ "scenarios": all }))
+}
+
+async fn get_scenario(Path(name): Path<String>) -> Result<Json<serde_json::Value>, Problem> {
+    scenarios::get(&name)
+        .map(|s| Json(scenario_json(s)))
+        .ok_or_else(|| {
+            Problem::not_found(format!(
+                "unknown scenario {name:?}; known: {}",
+                scenarios::names().collect::<Vec<_>>().join(", ")
+            ))
+        })
+}
+
+async fn healthz() -> Json<serde_json::Value> {
+    Json(serde_json::json!({ "status": "ok" }))
+}
+
+async fn readyz(State(state): State<AppState>) -> Response {
+    if state.is_ready() {
+        Json(serde_json::json!({ "status": "ready" })).into_response()
+    } else {
+        Problem::from(&ServiceError::ShuttingDown).into_response()
+    }
+}
+
+async fn metrics(State(state): State<AppState>) -> Response {
+    let mut res = state.metrics.encode().into_response();
+    res.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),
+    );
+    res
+}
+
+async fn openapi() -> Response {
+    let mut res = OPENAPI_YAML.into_response();
+    res.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/yaml"),
+    );
+    res
+}
+
+async fn not_found(req: Request) -> Problem {
+    Problem::not_found(format!(
+        "no route for {} {}",
+        req.method(),
+        req.uri().path()
+    ))
+}
+
+async fn method_not_allowed(req: Request) -> Problem {
+    Problem::new(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method-not-allowed",
+        "Method not allowed",
+        format!("{} is not allowed on {}", req.method(), req.uri().path()),
+    )
+}

@@ -1,0 +1,181 @@
+//! Tracing (text or JSON logs) and the Prometheus metrics of the service. Names carry their
+//! units; labels are low-cardinality (matched route, method, status).
+
+use prometheus::{
+    Encoder, Histogram, HistogramOpts, HistogramVec, IntCounterVec, IntGauge, Opts, Registry,
+    TextEncoder,
+};
+use tracing_subscriber::EnvFilter;
+
+/// Log output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    Text,
+    Json,
+}
+
+/// Installs the global subscriber (RUST_LOG filters; default `info`). A second call is a
+/// no-op, so tests may start several servers.
+pub fn init_tracing(format: LogFormat) {
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let _ = match format {
+        LogFormat::Text => builder.try_init(),
+        LogFormat::Json => builder
+            .json()
+            .flatten_event(true)
+            .with_current_span(true)
+            .try_init(),
+    };
+}
+
+/// Request latency buckets (s): 50 µs .. 30 s, dense where plan requests fall.
+const LATENCY_BUCKETS: &[f64] = &[
+    0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0,
+    2.5, 5.0, 10.0, 30.0,
+];
+/// Interior-point iterations per QP.
+const ITERATION_BUCKETS: &[f64] = &[
+    2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0, 50.0, 100.0,
+];
+
+/// Every metric the service exports.
+#[derive(Clone)]
+pub struct Metrics {
+    registry: Registry,
+    pub http_requests: IntCounterVec,
+    pub http_duration: HistogramVec,
+    pub grpc_requests: IntCounterVec,
+    pub grpc_duration: HistogramVec,
+    pub plan_compute: Histogram,
+    pub solver_iterations: Histogram,
+    pub solver_status: IntCounterVec,
+    pub shed: IntCounterVec,
+    pub in_flight: IntGauge,
+    pub session_steps: IntCounterVec,
+}
+
+impl Metrics {
+    /// # Panics
+    /// Never with these static names and buckets (registration only fails on duplicates).
+    pub fn new() -> Self {
+        let registry = Registry::new();
+        let counter = |name: &str, help: &str, labels: &[&str]| {
+            let c = IntCounterVec::new(Opts::new(name, help), labels).expect("valid metric");
+            registry
+                .register(Box::new(c.clone()))
+                .expect("unique metric");
+            c
+        };
+        let histogram = |name: &str, help: &str, labels: &[&str], buckets: &[f64]| {
+            let h = HistogramVec::new(
+                HistogramOpts::new(name, help).buckets(buckets.to_vec()),
+                labels,
+            )
+            .expect("valid metric");
+            registry
+                .register(Box::new(h.clone()))
+                .expect("unique metric");
+            h
+        };
+        let http_requests = counter(
+            "zonoplan_http_requests_total",
+            "HTTP requests by matched route and status.",
+            &["route", "method", "status"],
+        );
+        let http_duration = histogram(
+            "zonoplan_http_request_duration_seconds",
+            "HTTP request latency by matched route.",
+            &["route"],
+            LATENCY_BUCKETS,
+        );
+        let grpc_requests = counter(
+            "zonoplan_grpc_requests_total",
+            "gRPC requests by method and status code.",
+            &["method", "code"],
+        );
+        let grpc_duration = histogram(
+            "zonoplan_grpc_request_duration_seconds",
+            "gRPC request latency by method.",
+            &["method"],
+            LATENCY_BUCKETS,
+        );
+        let plan_compute = histogram(
+            "zonoplan_plan_compute_duration_seconds",
+            "Compute time of one plan step (Algorithm 1 + QP).",
+            &[],
+            LATENCY_BUCKETS,
+        )
+        .with_label_values(&[] as &[&str]);
+        let solver_iterations = histogram(
+            "zonoplan_solver_iterations",
+            "Clarabel interior-point iterations per QP.",
+            &[],
+            ITERATION_BUCKETS,
+        )
+        .with_label_values(&[] as &[&str]);
+        let solver_status = counter(
+            "zonoplan_solver_outcomes_total",
+            "QP outcomes.",
+            &["status"],
+        );
+        let shed = counter(
+            "zonoplan_requests_shed_total",
+            "Requests refused at the concurrency limit.",
+            &["transport"],
+        );
+        let session_steps = counter(
+            "zonoplan_session_steps_total",
+            "Closed-loop steps simulated.",
+            &["transport"],
+        );
+        let in_flight = IntGauge::new(
+            "zonoplan_requests_in_flight",
+            "Requests admitted and not yet finished.",
+        )
+        .expect("valid metric");
+        registry
+            .register(Box::new(in_flight.clone()))
+            .expect("unique metric");
+        #[cfg(target_os = "linux")]
+        {
+            let _ = registry.register(Box::new(
+                prometheus::process_collector::ProcessCollector::for_self(),
+            ));
+        }
+        Self {
+            registry,
+            http_requests,
+            http_duration,
+            grpc_requests,
+            grpc_duration,
+            plan_compute,
+            solver_iterations,
+            solver_status,
+            shed,
+            in_flight,
+            session_steps,
+        }
+    }
+
+    /// Records one QP: its iterations and outcome.
+    pub fn observe_qp(&self, iterations: u32, status: &str) {
+        self.solver_iterations.observe(f64::from(iterations));
+        self.solver_status.with_label_values(&[status]).inc();
+    }
+
+    /// The Prometheus text exposition format 0.0.4.
+    pub fn encode(&self) -> String {
+        let mut buf = Vec::new();
+        let _ = TextEncoder::new().encode(&self.registry.gather(), &mut buf);
+        String::from_utf8(buf).unwrap_or_default()
+    }
+}
+
+impl Default for Metrics {
+    fn default() -> Self {
+        Self::new()
+    }
+}
