@@ -133,13 +133,19 @@ impl GrpcPlanner {
         Ok(convert::plan_response(&render::plan(&step, mode)))
     }
 
-    fn session_inner(&self, request: Request<pb::SessionRequest>) -> Result<SessionStream, Status> {
+    /// Starts the session; its final code is recorded when the stream ends.
+    fn session_inner(
+        &self,
+        request: Request<pb::SessionRequest>,
+        started: Instant,
+    ) -> Result<SessionStream, Status> {
         let deadline = client_deadline(request.metadata());
         let wire = convert::session_request(request.get_ref());
         let req = SessionRequest::from_json(wire).map_err(|e| to_status(&e.into()))?;
         let state = self.state.clone();
         let admission = state.admit("grpc", deadline).map_err(|e| to_status(&e))?;
         let (tx, rx) = mpsc::channel::<Result<pb::SessionEvent, Status>>(16);
+        let this = self.clone();
         tokio::spawn(async move {
             let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
             let service = state.service;
@@ -189,6 +195,13 @@ impl GrpcPlanner {
                 Ok(_) => None,
                 Err(e) => Some(Err(to_status(&e))),
             };
+            let code = match &last {
+                Some(Err(status)) => status.code(),
+                // Stopped early: the client went away.
+                None => tonic::Code::Cancelled,
+                Some(Ok(_)) => tonic::Code::Ok,
+            };
+            this.record("RunSession", started, code);
             if let Some(last) = last {
                 let _ = tx.send(last).await;
             }
@@ -219,8 +232,10 @@ impl Planner for GrpcPlanner {
         request: Request<pb::SessionRequest>,
     ) -> Result<Response<Self::RunSessionStream>, Status> {
         let started = Instant::now();
-        let result = self.session_inner(request).map(Response::new);
-        self.finish("RunSession", started, result)
+        match self.session_inner(request, started) {
+            Ok(stream) => Ok(Response::new(stream)),
+            Err(status) => self.finish("RunSession", started, Err(status)),
+        }
     }
 
     async fn list_scenarios(

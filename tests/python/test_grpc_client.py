@@ -1,0 +1,398 @@
+"""zonoplan's gRPC API as a real client in another language sees it.
+
+The stubs are generated from ``proto/`` at test time (grpc_tools.protoc into a temporary
+directory), so a proto that no longer matches the server shows up here. The server is the
+built binary (env ``ZONOPLAN_BIN``, default ``target/debug/zonoplan``), started on free
+loopback ports, polled on ``grpc.health.v1.Health/Check`` until SERVING, and stopped with
+SIGTERM at the end, when it must exit 0.
+
+Run with ``bash .ci/python_grpc.sh`` (or ``python3 -m pytest -q tests/python`` after
+``cargo build``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import grpc
+import pytest
+from google.rpc import error_details_pb2
+from grpc_health.v1 import health_pb2, health_pb2_grpc
+from grpc_status import rpc_status
+
+REPO = Path(__file__).resolve().parents[2]
+PROTO_DIR = REPO / "proto"
+PROTO_FILE = PROTO_DIR / "zonoplan" / "v1" / "planner.proto"
+
+STARTUP_TIMEOUT_S = 60.0
+SHUTDOWN_TIMEOUT_S = 30.0
+RPC_TIMEOUT_S = 60.0
+
+# The default scenario's state (thesis Table 6.1).
+THETA0 = 1.2566370614359172
+DEFAULT_CENTER = [0.0, 0.0, THETA0]
+DEFAULT_GENERATORS = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+DEFAULT_REFERENCE = [0.15, 2.0]
+DEFAULT_X_MAX = 0.22
+HORIZON = 4
+SCENARIO_COUNT = 16
+
+
+# --------------------------------------------------------------------------------------
+# Fixtures: generated stubs, the server process, a channel.
+# --------------------------------------------------------------------------------------
+
+
+class Stubs:
+    """The generated modules: ``pb`` (messages) and ``grpc`` (service stubs)."""
+
+    def __init__(self, pb, pb_grpc):
+        self.pb = pb
+        self.grpc = pb_grpc
+
+
+@pytest.fixture(scope="session")
+def stubs(tmp_path_factory) -> Stubs:
+    out = tmp_path_factory.mktemp("zonoplan_stubs")
+    cmd = [
+        sys.executable,
+        "-m",
+        "grpc_tools.protoc",
+        f"-I{PROTO_DIR}",
+        f"--python_out={out}",
+        f"--grpc_python_out={out}",
+        str(PROTO_FILE),
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, f"protoc failed ({done.returncode}):\n{done.stderr}"
+    generated = out / "zonoplan" / "v1"
+    assert (generated / "planner_pb2.py").is_file(), sorted(out.rglob("*"))
+    assert (generated / "planner_pb2_grpc.py").is_file(), sorted(out.rglob("*"))
+    # planner_pb2_grpc imports `zonoplan.v1.planner_pb2`, so the root goes on sys.path.
+    sys.path.insert(0, str(out))
+    importlib.invalidate_caches()
+    pb = importlib.import_module("zonoplan.v1.planner_pb2")
+    pb_grpc = importlib.import_module("zonoplan.v1.planner_pb2_grpc")
+    return Stubs(pb, pb_grpc)
+
+
+def _binary() -> Path:
+    raw = os.environ.get("ZONOPLAN_BIN", "target/debug/zonoplan")
+    path = Path(raw)
+    if not path.is_absolute():
+        path = REPO / path
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        pytest.fail(
+            f"server binary {path} not found or not executable: run `cargo build` "
+            "or set ZONOPLAN_BIN"
+        )
+    return path
+
+
+def _free_ports(n: int) -> list[int]:
+    """n distinct free loopback ports (held open together so they differ)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def _log_tail(path: Path, lines: int = 40) -> str:
+    try:
+        text = path.read_text(errors="replace")
+    except OSError:
+        return "<no log>"
+    return "\n".join(text.splitlines()[-lines:])
+
+
+class Server:
+    def __init__(self, proc: subprocess.Popen, http_port: int, grpc_port: int, log: Path):
+        self.proc = proc
+        self.http_port = http_port
+        self.grpc_port = grpc_port
+        self.log = log
+
+    @property
+    def grpc_target(self) -> str:
+        return f"127.0.0.1:{self.grpc_port}"
+
+
+def _wait_serving(proc: subprocess.Popen, target: str, deadline: float) -> str | None:
+    """Polls Health/Check until SERVING; returns None when serving, else why not."""
+    why = "no answer yet"
+    with grpc.insecure_channel(target) as channel:
+        health = health_pb2_grpc.HealthStub(channel)
+        while time.monotonic() < deadline:
+            if proc.poll() is not None:
+                return f"server exited early with status {proc.returncode}"
+            try:
+                reply = health.Check(health_pb2.HealthCheckRequest(service=""), timeout=1.0)
+                if reply.status == health_pb2.HealthCheckResponse.SERVING:
+                    return None
+                why = f"health status {reply.status}"
+            except grpc.RpcError as e:
+                why = f"health check: {e.code()}"
+            time.sleep(0.1)
+    return f"not SERVING within {STARTUP_TIMEOUT_S} s ({why})"
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    binary = _binary()
+    logdir = tmp_path_factory.mktemp("zonoplan_server")
+    proc = None
+    failures = []
+    # The free ports could be taken between probing and binding: try a few times.
+    for attempt in range(3):
+        http_port, grpc_port = _free_ports(2)
+        log = logdir / f"server-{attempt}.log"
+        with open(log, "wb") as out:
+            proc = subprocess.Popen(
+                [
+                    str(binary),
+                    "serve",
+                    "--http",
+                    f"127.0.0.1:{http_port}",
+                    "--grpc",
+                    f"127.0.0.1:{grpc_port}",
+                ],
+                stdin=subprocess.DEVNULL,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                cwd=REPO,
+                env={**os.environ, "NO_COLOR": "1"},
+            )
+        why = _wait_serving(
+            proc, f"127.0.0.1:{grpc_port}", time.monotonic() + STARTUP_TIMEOUT_S
+        )
+        if why is None:
+            break
+        failures.append(f"attempt {attempt}: {why}\n{_log_tail(log)}")
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc = None
+    if proc is None:
+        pytest.fail("zonoplan serve did not start:\n" + "\n\n".join(failures))
+
+    srv = Server(proc, http_port, grpc_port, log)
+    try:
+        yield srv
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(timeout=SHUTDOWN_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+                pytest.fail(
+                    f"server did not exit within {SHUTDOWN_TIMEOUT_S} s of SIGTERM:\n"
+                    + _log_tail(log)
+                )
+        assert proc.returncode == 0, (
+            f"server exited {proc.returncode} after SIGTERM (want 0):\n" + _log_tail(log)
+        )
+
+
+@pytest.fixture(scope="session")
+def channel(server):
+    ch = grpc.insecure_channel(server.grpc_target)
+    grpc.channel_ready_future(ch).result(timeout=STARTUP_TIMEOUT_S)
+    yield ch
+    ch.close()
+
+
+@pytest.fixture(scope="session")
+def planner(channel, stubs):
+    return stubs.grpc.PlannerStub(channel)
+
+
+# --------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------
+
+
+def zonotope(pb, center, generators):
+    return pb.Zonotope(
+        center=list(center), generators=[pb.Vector(values=list(g)) for g in generators]
+    )
+
+
+def default_plan_request(pb, center=None, config=None):
+    return pb.PlanRequest(
+        state=zonotope(pb, DEFAULT_CENTER if center is None else center, DEFAULT_GENERATORS),
+        reference=DEFAULT_REFERENCE,
+        walls=pb.Walls(x_max=DEFAULT_X_MAX),
+        config=config,
+    )
+
+
+def bad_request_of(err: grpc.RpcError):
+    """The google.rpc.Status of a failed call and its decoded BadRequest details."""
+    status = rpc_status.from_call(err)
+    assert status is not None, (
+        f"no grpc-status-details-bin trailer on {err.code()} {err.details()!r}"
+    )
+    assert status.code == grpc.StatusCode.INVALID_ARGUMENT.value[0], status
+    found = []
+    for detail in status.details:
+        if detail.Is(error_details_pb2.BadRequest.DESCRIPTOR):
+            br = error_details_pb2.BadRequest()
+            assert detail.Unpack(br)
+            found.append(br)
+    assert found, f"no google.rpc.BadRequest among the details: {status.details}"
+    return status, found
+
+
+def assert_finite_zonotope(z, dim=3):
+    assert len(z.center) == dim, z
+    assert all(math.isfinite(c) for c in z.center), z
+    for g in z.generators:
+        assert len(g.values) == dim, z
+        assert all(math.isfinite(x) for x in g.values), z
+
+
+def assert_optimal_plan(reply, error_bound):
+    assert reply.status == "optimal", reply.status
+    assert reply.error_bound == error_bound
+    assert len(reply.controls) == HORIZON
+    for u in reply.controls:
+        assert len(u.values) == 2, u
+        assert all(math.isfinite(x) for x in u.values), u
+    assert len(reply.predicted) == HORIZON + 1
+    for z in reply.predicted:
+        assert_finite_zonotope(z)
+    # X_k itself is the first predicted set.
+    assert list(reply.predicted[0].center) == pytest.approx(DEFAULT_CENTER, abs=1e-12)
+    assert len(reply.model_error) == HORIZON + 1
+    assert reply.HasField("cost") and math.isfinite(reply.cost)
+
+
+# --------------------------------------------------------------------------------------
+# Tests
+# --------------------------------------------------------------------------------------
+
+
+def test_health_check_serving(channel):
+    health = health_pb2_grpc.HealthStub(channel)
+    overall = health.Check(health_pb2.HealthCheckRequest(service=""), timeout=RPC_TIMEOUT_S)
+    assert overall.status == health_pb2.HealthCheckResponse.SERVING
+    planner = health.Check(
+        health_pb2.HealthCheckRequest(service="zonoplan.v1.Planner"), timeout=RPC_TIMEOUT_S
+    )
+    assert planner.status == health_pb2.HealthCheckResponse.SERVING
+
+
+def test_plan_default_state(planner, stubs):
+    reply = planner.Plan(default_plan_request(stubs.pb), timeout=RPC_TIMEOUT_S)
+    assert_optimal_plan(reply, "sound")
+    # The wall x <= 0.22 holds for every predicted set (the plan is passively safe).
+    for z in reply.predicted:
+        x_extent = sum(abs(g.values[0]) for g in z.generators)
+        assert z.center[0] + x_extent <= DEFAULT_X_MAX + 1e-9
+
+
+def test_plan_thesis_error_bound(planner, stubs):
+    pb = stubs.pb
+    sound = planner.Plan(default_plan_request(pb), timeout=RPC_TIMEOUT_S)
+    thesis = planner.Plan(
+        default_plan_request(pb, config=pb.Config(error_bound="thesis")), timeout=RPC_TIMEOUT_S
+    )
+    assert_optimal_plan(thesis, "thesis")
+    # The thesis's reading of Algorithm 1 gives a different (smaller) L_{k+1} than sound.
+    assert thesis.model_error[1] != sound.model_error[1]
+
+
+def test_run_session_wall_015(planner, stubs):
+    pb = stubs.pb
+    events = list(
+        planner.RunSession(pb.SessionRequest(scenario="wall-0.15"), timeout=RPC_TIMEOUT_S)
+    )
+    kinds = [e.WhichOneof("event") for e in events]
+    assert kinds == ["step"] * 30 + ["summary"], kinds
+    steps = [e.step for e in events[:-1]]
+    assert [s.k for s in steps] == list(range(30))
+    for s in steps:
+        assert_finite_zonotope(s.state)
+        assert len(s.control.values) == 2
+        assert s.status == "optimal", (s.k, s.status)
+    summary = events[-1].summary
+    assert summary.HasField("metrics") and summary.HasField("final_state")
+    assert_finite_zonotope(summary.final_state)
+    assert summary.metrics.steps == 30
+    assert summary.metrics.violations == 0
+    assert summary.metrics.infeasible_steps == 0
+
+
+def test_list_scenarios(planner, stubs):
+    reply = planner.ListScenarios(stubs.pb.ListScenariosRequest(), timeout=RPC_TIMEOUT_S)
+    names = [s.name for s in reply.scenarios]
+    assert len(names) == SCENARIO_COUNT, names
+    assert len(set(names)) == SCENARIO_COUNT, names
+    assert {"default", "wall-0.15", "step-0.05"} <= set(names)
+    default = next(s for s in reply.scenarios if s.name == "default")
+    assert list(default.initial_state.center) == pytest.approx(DEFAULT_CENTER)
+    assert list(default.reference) == pytest.approx(DEFAULT_REFERENCE)
+
+
+def test_plan_nan_center_is_invalid_argument(planner, stubs):
+    request = default_plan_request(stubs.pb, center=[0.0, 0.0, float("nan")])
+    with pytest.raises(grpc.RpcError) as info:
+        planner.Plan(request, timeout=RPC_TIMEOUT_S)
+    err = info.value
+    assert err.code() == grpc.StatusCode.INVALID_ARGUMENT, (err.code(), err.details())
+    _, bad_requests = bad_request_of(err)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert "state.center[2]" in fields, fields
+    for br in bad_requests:
+        for v in br.field_violations:
+            assert v.description, v
+
+
+def test_run_session_unknown_scenario_is_invalid_argument(planner, stubs):
+    request = stubs.pb.SessionRequest(scenario="no-such-scenario")
+    with pytest.raises(grpc.RpcError) as info:
+        for _ in planner.RunSession(request, timeout=RPC_TIMEOUT_S):
+            pass
+    err = info.value
+    assert err.code() == grpc.StatusCode.INVALID_ARGUMENT, (err.code(), err.details())
+    _, bad_requests = bad_request_of(err)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert "scenario" in fields, fields
+
+
+def test_run_session_tiny_timeout_is_deadline_exceeded(planner, stubs, channel):
+    pb = stubs.pb
+    # 500 s at h = 0.05 s is 10 000 steps: far longer than 1 ms.
+    request = pb.SessionRequest(scenario="step-0.05", duration=500.0)
+    kinds = []
+    started = time.monotonic()
+    with pytest.raises(grpc.RpcError) as info:
+        for event in planner.RunSession(request, timeout=0.001):
+            kinds.append(event.WhichOneof("event"))
+    elapsed = time.monotonic() - started
+    err = info.value
+    assert err.code() == grpc.StatusCode.DEADLINE_EXCEEDED, (err.code(), err.details())
+    assert "summary" not in kinds
+    assert elapsed < 10.0, elapsed
+    # The server is unharmed and still answers.
+    health = health_pb2_grpc.HealthStub(channel)
+    reply = health.Check(health_pb2.HealthCheckRequest(service=""), timeout=RPC_TIMEOUT_S)
+    assert reply.status == health_pb2.HealthCheckResponse.SERVING
+    plan = planner.Plan(default_plan_request(pb), timeout=RPC_TIMEOUT_S)
+    assert plan.status == "optimal"
