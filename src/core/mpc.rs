@@ -13,7 +13,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
 use super::config::{InputLimits, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
@@ -68,6 +68,54 @@ impl QpSettings {
     }
 }
 
+/// The delta model of horizon step j: dx_{j+1} = a dx_j + b du_j + offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepModel {
+    pub a: Matrix3<f64>,
+    pub b: Matrix3x2<f64>,
+    pub offset: State,
+}
+
+impl StepModel {
+    /// The one LTI model of §5.3 at every j (5.47); the offset is the drift h f(x*, u*)
+    /// in sound mode and zero in thesis mode.
+    pub fn constant(model: &LinearModel, with_drift: bool) -> Self {
+        Self {
+            a: model.a,
+            b: model.b,
+            offset: if with_drift {
+                model.drift
+            } else {
+                State::zeros()
+            },
+        }
+    }
+}
+
+/// Bounds on du_j = u_j − u* (m/s, rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputBox {
+    pub lo: Input,
+    pub hi: Input,
+}
+
+impl InputBox {
+    /// U of (5.64): dv ∈ [0, dv_max], dω ∈ [−dω_max, dω_max].
+    pub fn full(limits: &InputLimits) -> Self {
+        Self {
+            lo: Input::new(0.0, -limits.dw_max),
+            hi: Input::new(limits.dv_max, limits.dw_max),
+        }
+    }
+
+    pub fn clamp(&self, du: &Input) -> Input {
+        Input::new(
+            du[0].clamp(self.lo[0], self.hi[0]),
+            du[1].clamp(self.lo[1], self.hi[1]),
+        )
+    }
+}
+
 /// One step's data: the current set X_k and its linearisation.
 #[derive(Debug, Clone, Copy)]
 pub struct StepData<'a> {
@@ -75,11 +123,12 @@ pub struct StepData<'a> {
     pub state: &'a Zonotope,
     pub x_op: &'a State,
     pub u_op: &'a Input,
-    pub model: &'a LinearModel,
-    /// Half-widths of L_{k+j}, j = 0..N (Algorithm 1).
+    /// The delta model of each horizon step j = 0..N−1.
+    pub models: &'a [StepModel],
+    /// Half-widths of L_{k+j}, j = 0..N.
     pub model_error: &'a [State],
-    /// Whether the model carries the drift h f(x*, u*) (sound mode).
-    pub with_drift: bool,
+    /// Bounds on du_j per j; `None` is U at every j.
+    pub input_bounds: Option<&'a [InputBox]>,
 }
 
 /// The result of one MPC solve.
@@ -228,7 +277,7 @@ impl Mpc {
     }
 
     /// The constraint matrix as triplets, always in the same order and pattern.
-    fn constraint_triplets(&self, model: &LinearModel) -> Triplets {
+    fn constraint_triplets(&self, models: &[StepModel]) -> Triplets {
         let n = self.horizon;
         let mut t = Triplets::with_capacity(3 + 13 * n + self.rows.len() * (n + 1) + 4 * n);
         for i in 0..3 {
@@ -240,10 +289,10 @@ impl Mpc {
                 t.push(r0 + i, Self::ix(j + 1) + i, 1.0);
             }
             for &(i, l) in &A_PATTERN {
-                t.push(r0 + i, Self::ix(j) + l, -model.a[(i, l)]);
+                t.push(r0 + i, Self::ix(j) + l, -models[j].a[(i, l)]);
             }
             for &(i, l) in &B_PATTERN {
-                t.push(r0 + i, self.iu(j) + l, -model.b[(i, l)]);
+                t.push(r0 + i, self.iu(j) + l, -models[j].b[(i, l)]);
             }
         }
         let mut r = 3 * (n + 1);
@@ -270,15 +319,10 @@ impl Mpc {
         let x_k = DVector::from_column_slice(step.state.center().as_slice());
         let x_op = step.x_op;
         let dx0 = State::new(x_k[0], x_k[1], x_k[2]) - x_op;
-        let drift = if step.with_drift {
-            step.model.drift
-        } else {
-            State::zeros()
-        };
 
         // G_{X_{k+j}} (5.70) and the tightening r_j (5.71, absolute row sums).
         let generators =
-            predicted_generators(step.state.generators(), &step.model.a, step.model_error);
+            predicted_generators_varying(step.state.generators(), step.models, step.model_error);
         let tightening: Vec<[f64; 2]> = generators
             .iter()
             .map(|g| {
@@ -304,7 +348,7 @@ impl Mpc {
         let mut b = vec![0.0; self.n_rows()];
         b[..3].copy_from_slice(dx0.as_slice());
         for j in 0..n {
-            b[3 + 3 * j..6 + 3 * j].copy_from_slice(drift.as_slice());
+            b[3 + 3 * j..6 + 3 * j].copy_from_slice(step.models[j].offset.as_slice());
         }
         let mut r = 3 * (n + 1);
         let margin = self.settings.wall_margin;
@@ -325,16 +369,19 @@ impl Mpc {
                 r += 1;
             }
         }
-        for _ in 0..n {
-            b[r] = self.limits.dv_max;
-            b[r + 1] = 0.0;
-            b[r + 2] = self.limits.dw_max;
-            b[r + 3] = self.limits.dw_max;
+        let full = InputBox::full(&self.limits);
+        let bounds = |j: usize| step.input_bounds.map_or(full, |b| b[j]);
+        for j in 0..n {
+            let bj = bounds(j);
+            b[r] = bj.hi[0];
+            b[r + 1] = -bj.lo[0];
+            b[r + 2] = bj.hi[1];
+            b[r + 3] = -bj.lo[1];
             r += 4;
         }
 
-        let (limits, weights, u_offset) = (self.limits, self.weights, self.iu(0));
-        let triplets = self.constraint_triplets(step.model);
+        let (weights, u_offset) = (self.weights, self.iu(0));
+        let triplets = self.constraint_triplets(step.models);
         let built = self.load(triplets, q, b);
         let assembly_us = started.elapsed().as_secs_f64() * 1e6;
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
@@ -373,17 +420,14 @@ impl Mpc {
         let du: Vec<Input> = (0..n)
             .map(|j| {
                 let i = u_offset + 2 * j;
-                Input::new(
-                    sol.x[i].clamp(0.0, limits.dv_max),
-                    sol.x[i + 1].clamp(-limits.dw_max, limits.dw_max),
-                )
+                bounds(j).clamp(&Input::new(sol.x[i], sol.x[i + 1]))
             })
             .collect();
         let mut centres = Vec::with_capacity(n + 1);
         let mut dx = dx0;
         centres.push(dx + x_op);
-        for d in &du {
-            dx = step.model.a * dx + step.model.b * d + drift;
+        for (d, m) in du.iter().zip(step.models) {
+            dx = m.a * dx + m.b * d + m.offset;
             centres.push(dx + x_op);
         }
         let cost = plan_cost(&centres, &du, reference, &weights);
@@ -446,14 +490,35 @@ impl Mpc {
 /// G_{X_{k+j}} = [A^j G_X, A^{j−1} G_{L_k}, …, G_{L_{k+j−1}}], j = 0..N (5.70).
 pub fn predicted_generators(
     g_x: &DMatrix<f64>,
-    a: &nalgebra::Matrix3<f64>,
+    a: &Matrix3<f64>,
     half_widths: &[State],
 ) -> Vec<DMatrix<f64>> {
-    let a = DMatrix::from_column_slice(3, 3, a.as_slice());
+    let models = vec![
+        StepModel {
+            a: *a,
+            b: Matrix3x2::zeros(),
+            offset: State::zeros(),
+        };
+        half_widths.len().saturating_sub(1)
+    ];
+    predicted_generators_varying(g_x, &models, half_widths)
+}
+
+/// (5.70) with a model per step: G_{j+1} = [A_j G_j, G_{L_j}].
+pub fn predicted_generators_varying(
+    g_x: &DMatrix<f64>,
+    models: &[StepModel],
+    half_widths: &[State],
+) -> Vec<DMatrix<f64>> {
     let mut out = Vec::with_capacity(half_widths.len());
     let mut g = g_x.clone();
     out.push(g.clone());
-    for l in half_widths.iter().take(half_widths.len().saturating_sub(1)) {
+    for (l, m) in half_widths
+        .iter()
+        .zip(models)
+        .take(half_widths.len().saturating_sub(1))
+    {
+        let a = DMatrix::from_column_slice(3, 3, m.a.as_slice());
         let ag = &a * &g;
         let m = ag.ncols();
         g = DMatrix::zeros(3, m + 2);

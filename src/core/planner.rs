@@ -7,7 +7,7 @@ use nalgebra::DVector;
 use super::config::{Linearization, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
-use super::mpc::{Mpc, QpResult, QpSettings};
+use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::unicycle::{discretize, State};
 use super::zonotope::Zonotope;
 
@@ -100,13 +100,14 @@ impl Planner {
         };
         let model_error = estimate(&input);
         let error_estimation_us = started.elapsed().as_secs_f64() * 1e6;
-        let step = super::mpc::StepData {
+        let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); cfg.horizon];
+        let step = StepData {
             state,
             x_op,
             u_op: &u_op,
-            model: &model,
+            models: &models,
             model_error: &model_error,
-            with_drift: cfg.error_bound.keeps_drift(),
+            input_bounds: None,
         };
         let solve_started = Instant::now();
         let qp = self.mpc.solve(&step, self.reference);
