@@ -35,6 +35,7 @@ fn default_plan() -> pb::PlanRequest {
             horizon: Some(4),
             ..Default::default()
         }),
+        warm_start: vec![],
     }
 }
 
@@ -63,7 +64,9 @@ async fn plan_session_and_scenarios() {
     assert_eq!(plan.controls.len(), 4);
     assert_eq!(plan.predicted.len(), 5);
     assert_eq!(plan.model_error.len(), 5);
-    assert_eq!(plan.error_bound, "sound");
+    assert_eq!(plan.error_bound, "tight");
+    assert_eq!(plan.rule, "tight");
+    assert_eq!(plan.qp_solves, 6);
 
     let (steps, summary) = collect_session(
         &mut client,

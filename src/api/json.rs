@@ -125,6 +125,9 @@ pub struct PlanRequestJson {
     pub walls: Option<WallsJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<ConfigJson>,
+    /// The previous plan's inputs [v, ω] (`tight` mode): the nominal plan to start from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -199,6 +202,12 @@ pub struct PlanResponseJson {
     /// x* used (an addition to the contract: callers stepping their own loop need it).
     pub operating_point: [f64; 3],
     pub error_bound: String,
+    /// Which rule produced the plan: direct (sound/thesis), tight, sound_fallback, none.
+    pub rule: String,
+    /// QPs solved for this plan (trust-region iterations and fallback included).
+    pub qp_solves: u32,
+    /// The trust-region fraction of the accepted `tight` plan.
+    pub trust_region: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

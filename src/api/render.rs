@@ -45,7 +45,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
         tightening: qp.tightening.clone(),
         cost: qp.cost,
         solver: SolverJson {
-            iterations: qp.iterations,
+            iterations: step.total_iterations,
             solve_time_us: qp.solve_time_us,
         },
         timing_us: TimingJson {
@@ -55,6 +55,9 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
         },
         operating_point: [step.x_op[0], step.x_op[1], step.x_op[2]],
         error_bound: mode.as_str().into(),
+        rule: step.rule.as_str().into(),
+        qp_solves: step.qp_solves,
+        trust_region: step.trust_region,
     }
 }
 

@@ -11,6 +11,9 @@ pub enum ErrorBoundMode {
     Sound,
     /// The thesis's reading, which reproduces its tables but is not a valid bound.
     Thesis,
+    /// TIGHT.md: bounds for a box of inputs around a nominal plan, trust-region
+    /// iterations, and acceptance only inside the boxes. Sound; the default.
+    Tight,
 }
 
 impl ErrorBoundMode {
@@ -18,12 +21,13 @@ impl ErrorBoundMode {
         match self {
             Self::Sound => "sound",
             Self::Thesis => "thesis",
+            Self::Tight => "tight",
         }
     }
 
-    /// The sound mode keeps the constant term h f(x*, u*) that (5.37) drops.
+    /// The sound modes keep the constant term h f(x*, u*) that (5.37) drops.
     pub fn keeps_drift(self) -> bool {
-        matches!(self, Self::Sound)
+        matches!(self, Self::Sound | Self::Tight)
     }
 }
 
@@ -148,7 +152,7 @@ impl Default for PlannerConfig {
                 terminal: [1e6, 1e6],
                 input: [1e3, 1e3],
             },
-            error_bound: ErrorBoundMode::Sound,
+            error_bound: ErrorBoundMode::Tight,
             linearization: Linearization::Current,
         }
     }

@@ -60,7 +60,8 @@ fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
             let theta = Interval::centered(theta_op + c, d);
             (theta, Interval::new(0.0, dv_max), d)
         }
-        ErrorBoundMode::Sound => {
+        // `tight` falls back to the sound plan, whose bounds these are.
+        ErrorBoundMode::Sound | ErrorBoundMode::Tight => {
             // ζ lies on the segment from z* to z, so hull with θ*; and the remainder must
             // hold along the whole step, during which θ turns by t·ω, ω ∈ ω* + [−dω, dω].
             let start = Interval::centered(theta_op + c, d).hull(&Interval::point(theta_op));
@@ -80,7 +81,7 @@ fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
             + 2.0 * max_abs_cos(&theta_range) * gamma_theta * gamma_v);
     // (5.61): the discrete-time generator is h·l.
     let mut half = State::new(h * l_x, h * l_y, 0.0);
-    if input.mode == ErrorBoundMode::Sound {
+    if input.mode != ErrorBoundMode::Thesis {
         // θ has no remainder (5.61): only the x and y half-widths are inflated.
         for r in half.iter_mut().take(2) {
             *r = *r * (1.0 + SOUND_INFLATION_REL) + SOUND_INFLATION_ABS;

@@ -7,6 +7,7 @@
 //! | Algorithm 1, (5.48)–(5.67) | [`error_bound`] |
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
 //! | Algorithm 2, (5.72) closed loop | [`session`] |
+//! | the `tight` mode (TIGHT.md) | [`tight`] |
 
 pub mod config;
 pub mod conic;
@@ -15,5 +16,6 @@ pub mod interval;
 pub mod mpc;
 pub mod planner;
 pub mod session;
+pub mod tight;
 pub mod unicycle;
 pub mod zonotope;

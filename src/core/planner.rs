@@ -4,11 +4,12 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::config::{Linearization, PlannerConfig, Walls};
+use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
-use super::unicycle::{discretize, State};
+use super::tight::{boxes, fit_warm_start, linearise, FIRST_SCHEDULE, WARM_SCHEDULE};
+use super::unicycle::{discretize, Input, State};
 use super::zonotope::Zonotope;
 
 /// Wall-clock split of one step (µs).
@@ -19,13 +20,45 @@ pub struct StepTiming {
     pub total_us: f64,
 }
 
+/// Which rule produced a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanRule {
+    /// One QP with Algorithm 1's bounds (`sound` or `thesis` mode).
+    Direct,
+    /// An accepted trust-region iterate of the `tight` mode.
+    Tight,
+    /// `tight` found no feasible iterate; the `sound` plan was used.
+    SoundFallback,
+    /// No feasible plan.
+    None,
+}
+
+impl PlanRule {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Direct => "direct",
+            Self::Tight => "tight",
+            Self::SoundFallback => "sound_fallback",
+            Self::None => "none",
+        }
+    }
+}
+
 /// One planned step: the QP result plus the operating point used and timings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanStep {
+    /// The accepted QP (or the last one tried when none was feasible).
     pub qp: QpResult,
     /// x* used for this step.
     pub x_op: State,
     pub timing: StepTiming,
+    pub rule: PlanRule,
+    /// QPs solved for this step (trust-region iterations and fallback included).
+    pub qp_solves: u32,
+    /// Interior-point iterations over all of them.
+    pub total_iterations: u32,
+    /// The trust-region fraction f of the accepted `tight` plan.
+    pub trust_region: Option<f64>,
 }
 
 impl PlanStep {
@@ -39,6 +72,8 @@ pub struct Planner {
     config: PlannerConfig,
     reference: [f64; 2],
     mpc: Mpc,
+    /// The `tight` mode's nominal plan for the next step (absolute inputs).
+    warm_start: Option<Vec<Input>>,
 }
 
 impl Planner {
@@ -59,7 +94,15 @@ impl Planner {
             config,
             reference,
             mpc,
+            warm_start: None,
         }
+    }
+
+    /// Sets the nominal plan the next `tight` step starts from (a caller stepping its own
+    /// loop passes the previous plan; `None` starts from u* with the first-step schedule).
+    pub fn set_warm_start(&mut self, warm: Option<Vec<Input>>) {
+        self.warm_start =
+            warm.map(|w| fit_warm_start(&w, self.config.horizon, &self.config.operating_input));
     }
 
     pub fn config(&self) -> &PlannerConfig {
@@ -80,8 +123,19 @@ impl Planner {
         }
     }
 
-    /// Algorithm 1 and the MPC for the set X_k = `state` linearised about `x_op`.
+    /// One control step for the set X_k = `state` linearised about `x_op`, in the
+    /// configured error-bound mode.
     pub fn plan(&mut self, state: &Zonotope, x_op: &State) -> PlanStep {
+        match self.config.error_bound {
+            ErrorBoundMode::Tight => self.plan_tight(state, x_op),
+            mode @ (ErrorBoundMode::Sound | ErrorBoundMode::Thesis) => {
+                self.plan_direct(state, x_op, mode)
+            }
+        }
+    }
+
+    /// Algorithm 1 and the MPC (one QP).
+    fn plan_direct(&mut self, state: &Zonotope, x_op: &State, mode: ErrorBoundMode) -> PlanStep {
         let started = Instant::now();
         let cfg = &self.config;
         let u_op = cfg.operating_input;
@@ -96,11 +150,11 @@ impl Planner {
             model: &model,
             step: cfg.step,
             horizon: cfg.horizon,
-            mode: cfg.error_bound,
+            mode,
         };
         let model_error = estimate(&input);
         let error_estimation_us = started.elapsed().as_secs_f64() * 1e6;
-        let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); cfg.horizon];
+        let models = vec![StepModel::constant(&model, mode.keeps_drift()); cfg.horizon];
         let step = StepData {
             state,
             x_op,
@@ -112,7 +166,13 @@ impl Planner {
         let solve_started = Instant::now();
         let qp = self.mpc.solve(&step, self.reference);
         let solve_us = solve_started.elapsed().as_secs_f64() * 1e6;
+        let rule = if qp.outcome == SolveOutcome::Optimal {
+            PlanRule::Direct
+        } else {
+            PlanRule::None
+        };
         PlanStep {
+            total_iterations: qp.iterations,
             qp,
             x_op: *x_op,
             timing: StepTiming {
@@ -120,6 +180,96 @@ impl Planner {
                 solve_us,
                 total_us: started.elapsed().as_secs_f64() * 1e6,
             },
+            rule,
+            qp_solves: 1,
+            trust_region: None,
+        }
+    }
+
+    /// TIGHT.md "One control step": trust-region iterations along the nominal plan, each
+    /// accepted when feasible; else the `sound` plan; else no plan.
+    fn plan_tight(&mut self, state: &Zonotope, x_op: &State) -> PlanStep {
+        let started = Instant::now();
+        let cfg = self.config.clone();
+        let u_op = cfg.operating_input;
+        let c = state.center();
+        let x_k = State::new(c[0], c[1], c[2]);
+        let theta_radius: f64 = state.generators().row(2).iter().map(|g| g.abs()).sum();
+        let (mut nominal, schedule): (Vec<Input>, &[f64]) = match self.warm_start.take() {
+            Some(w) => (w, &WARM_SCHEDULE),
+            None => (vec![u_op; cfg.horizon], &FIRST_SCHEDULE),
+        };
+        let (mut estimation_us, mut solve_us) = (0.0, 0.0);
+        let (mut qp_solves, mut iterations) = (0, 0);
+        let mut accepted: Option<(QpResult, f64)> = None;
+        let mut last = None;
+        for &fraction in schedule {
+            let t0 = Instant::now();
+            let abs_boxes = boxes(&nominal, &u_op, &cfg.input_limits, fraction);
+            let lin = linearise(
+                &x_k,
+                theta_radius,
+                x_op,
+                &u_op,
+                &nominal,
+                &abs_boxes,
+                cfg.step,
+            );
+            estimation_us += t0.elapsed().as_secs_f64() * 1e6;
+            let step = StepData {
+                state,
+                x_op,
+                u_op: &u_op,
+                models: &lin.models,
+                model_error: &lin.model_error,
+                input_bounds: Some(&lin.boxes),
+            };
+            let t1 = Instant::now();
+            let qp = self.mpc.solve(&step, self.reference);
+            solve_us += t1.elapsed().as_secs_f64() * 1e6;
+            qp_solves += 1;
+            iterations += qp.iterations;
+            match (&qp.controls, qp.outcome) {
+                (Some(controls), SolveOutcome::Optimal) => {
+                    nominal.clone_from(controls);
+                    accepted = Some((qp, fraction));
+                }
+                _ => last = Some(qp),
+            }
+        }
+        let timing = |estimation_us: f64, solve_us: f64| StepTiming {
+            error_estimation_us: estimation_us,
+            solve_us,
+            total_us: started.elapsed().as_secs_f64() * 1e6,
+        };
+        if let Some((qp, fraction)) = accepted {
+            return PlanStep {
+                qp,
+                x_op: *x_op,
+                timing: timing(estimation_us, solve_us),
+                rule: PlanRule::Tight,
+                qp_solves,
+                total_iterations: iterations,
+                trust_region: Some(fraction),
+            };
+        }
+        let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound);
+        let rule = if fallback.rule == PlanRule::Direct {
+            PlanRule::SoundFallback
+        } else {
+            PlanRule::None
+        };
+        let _ = last;
+        PlanStep {
+            timing: timing(
+                estimation_us + fallback.timing.error_estimation_us,
+                solve_us + fallback.timing.solve_us,
+            ),
+            rule,
+            qp_solves: qp_solves + 1,
+            total_iterations: iterations + fallback.total_iterations,
+            trust_region: None,
+            ..fallback
         }
     }
 }

@@ -9,10 +9,11 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::config::{PlannerConfig, Walls};
+use super::config::{ErrorBoundMode, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::mpc::QpSettings;
 use super::planner::{PlanStep, Planner};
+use super::tight::shift_plan;
 use super::unicycle::{flow, Input, State};
 use super::zonotope::Zonotope;
 
@@ -95,7 +96,7 @@ pub struct SessionMetrics {
     pub min_clearance: Option<f64>,
     pub infeasible_steps: usize,
     pub elapsed_ms: f64,
-    /// Total QPs solved (one per step here).
+    /// Total QPs solved over the run.
     pub qp_solves: usize,
 }
 
@@ -127,6 +128,7 @@ pub fn run_session(
     tracker.observe(0, &set);
     let mut fallback: Option<(Vec<Input>, usize)> = None;
     let mut infeasible = 0;
+    let mut qp_solves = 0;
     let mut completed = true;
     for k in 0..k_total {
         let c = set.center();
@@ -134,6 +136,8 @@ pub fn run_session(
         let x_op = planner.operating_state(&set, Some(&fixed_op));
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
+        qp_solves += plan.qp_solves as usize;
+        let tight = cfg.error_bound == ErrorBoundMode::Tight;
         let (control, applied) = match (&plan.qp.controls, status) {
             (Some(controls), SolveOutcome::Optimal) => {
                 fallback = Some((controls.clone(), 1));
@@ -142,7 +146,9 @@ pub fn run_session(
             _ => {
                 infeasible += 1;
                 match fallback.as_mut() {
-                    Some((controls, next)) if *next < controls.len() => {
+                    // TIGHT.md: with no certified plan, apply u* (the previous plan's
+                    // boxes were certified for another state set).
+                    Some((controls, next)) if !tight && *next < controls.len() => {
                         *next += 1;
                         (controls[*next - 1], AppliedRule::PreviousPlan)
                     }
@@ -150,6 +156,11 @@ pub fn run_session(
                 }
             }
         };
+        // The next `tight` step starts from this plan, shifted by one.
+        planner.set_warm_start(match (applied, &plan.qp.controls) {
+            (AppliedRule::Plan, Some(controls)) => Some(shift_plan(controls)),
+            _ => None,
+        });
         let x_next = flow(&x_k, &control, cfg.step);
         let next_set = measurement_set(&x_next, &spec.measurement_generators);
         let step = SessionStep {
@@ -168,7 +179,12 @@ pub fn run_session(
             break;
         }
     }
-    let metrics = tracker.finish(k_total, infeasible, started.elapsed().as_secs_f64() * 1e3);
+    let metrics = tracker.finish(
+        k_total,
+        infeasible,
+        qp_solves,
+        started.elapsed().as_secs_f64() * 1e3,
+    );
     SessionOutcome {
         final_state: set,
         metrics,
@@ -189,7 +205,6 @@ struct MetricsTracker {
     best: (f64, usize),
     violations: usize,
     min_clearance: Option<f64>,
-    steps_seen: usize,
 }
 
 impl MetricsTracker {
@@ -200,7 +215,6 @@ impl MetricsTracker {
             best: (f64::INFINITY, 0),
             violations: 0,
             min_clearance: None,
-            steps_seen: 0,
         }
     }
 
@@ -217,10 +231,15 @@ impl MetricsTracker {
             }
             self.min_clearance = Some(self.min_clearance.map_or(d, |m| m.min(d)));
         }
-        self.steps_seen += 1;
     }
 
-    fn finish(self, steps: usize, infeasible_steps: usize, elapsed_ms: f64) -> SessionMetrics {
+    fn finish(
+        self,
+        steps: usize,
+        infeasible_steps: usize,
+        qp_solves: usize,
+        elapsed_ms: f64,
+    ) -> SessionMetrics {
         SessionMetrics {
             min_position_error: self.best.0,
             min_error_step: self.best.1,
@@ -229,7 +248,7 @@ impl MetricsTracker {
             min_clearance: self.min_clearance,
             infeasible_steps,
             elapsed_ms,
-            qp_solves: self.steps_seen.saturating_sub(1),
+            qp_solves,
         }
     }
 }

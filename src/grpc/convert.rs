@@ -68,6 +68,7 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequestJson, FieldViolati
         reference: r.reference.clone(),
         walls: r.walls.as_ref().map(walls_in),
         config: r.config.as_ref().map(config_in),
+        warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
     })
 }
 
@@ -119,6 +120,9 @@ pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
         }),
         operating_point: p.operating_point.to_vec(),
         error_bound: p.error_bound.clone(),
+        rule: p.rule.clone(),
+        qp_solves: p.qp_solves,
+        trust_region: p.trust_region,
     }
 }
 

@@ -40,6 +40,7 @@ impl PlannerService {
     /// `Internal` if the numbers produced are not finite (never sent to a client).
     pub fn plan(&self, req: &PlanRequest) -> Result<PlanStep, ServiceError> {
         let mut planner = Planner::new(req.config.clone(), req.reference, req.walls, self.settings);
+        planner.set_warm_start(req.warm_start.clone());
         let x_op = planner.operating_state(&req.state, None);
         let step = planner.plan(&req.state, &x_op);
         ensure_finite_plan(&step)?;

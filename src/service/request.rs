@@ -23,6 +23,8 @@ pub struct PlanRequest {
     pub reference: [f64; 2],
     pub walls: Walls,
     pub config: PlannerConfig,
+    /// The previous plan's inputs, for `tight` (fitted to the horizon).
+    pub warm_start: Option<Vec<Input>>,
 }
 
 /// A validated POST /v1/sessions request.
@@ -248,10 +250,11 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         match m.as_str() {
             "sound" => cfg.error_bound = ErrorBoundMode::Sound,
             "thesis" => cfg.error_bound = ErrorBoundMode::Thesis,
+            "tight" => cfg.error_bound = ErrorBoundMode::Tight,
             other => {
                 v.push(
                     format!("{field}/error_bound"),
-                    format!("must be one of sound, thesis; got {other:?}"),
+                    format!("must be one of tight, sound, thesis; got {other:?}"),
                 );
                 ok = false;
             }
@@ -282,17 +285,43 @@ impl TryFrom<PlanRequestJson> for PlanRequest {
         let reference = v.vector::<2>("/reference", &r.reference, limits::MAX_COORDINATE);
         let walls = walls(&mut v, "/walls", &r.walls.unwrap_or_default());
         let config = config(&mut v, "/config", &r.config.unwrap_or_default());
+        let warm_start = r.warm_start.as_ref().map(|w| warm_start(&mut v, w));
         let value = match (state, reference, config) {
             (Some(state), Some(reference), Some(config)) => Some(PlanRequest {
                 state,
                 reference,
                 walls,
                 config,
+                warm_start: warm_start.flatten(),
             }),
             _ => None,
         };
         finish(v, value)
     }
+}
+
+/// 1..=64 inputs [v, ω]; fitted to the horizon later (truncated or padded with the last).
+fn warm_start(v: &mut Violations, w: &[Vec<f64>]) -> Option<Vec<Input>> {
+    if w.is_empty() || w.len() as u64 > limits::MAX_HORIZON {
+        v.push(
+            "/warm_start",
+            format!(
+                "must have between 1 and {} inputs, got {}",
+                limits::MAX_HORIZON,
+                w.len()
+            ),
+        );
+        return None;
+    }
+    let mut out = Vec::with_capacity(w.len());
+    for (j, u) in w.iter().enumerate() {
+        out.push(Input::from(v.vector::<2>(
+            &format!("/warm_start/{j}"),
+            u,
+            limits::MAX_INPUT,
+        )?));
+    }
+    Some(out)
 }
 
 fn measurement(

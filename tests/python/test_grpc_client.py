@@ -300,7 +300,7 @@ def test_health_check_serving(channel):
 
 def test_plan_default_state(planner, stubs):
     reply = planner.Plan(default_plan_request(stubs.pb), timeout=RPC_TIMEOUT_S)
-    assert_optimal_plan(reply, "sound")
+    assert_optimal_plan(reply, "tight")
     # The wall x <= 0.22 holds for every predicted set (the plan is passively safe).
     for z in reply.predicted:
         x_extent = sum(abs(g.values[0]) for g in z.generators)

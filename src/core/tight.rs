@@ -1,0 +1,189 @@
+//! The `tight` error-bound mode (TIGHT.md): linearise the exact one-step map along a nominal
+//! plan, bound the remainder only for a box of inputs around it, and accept a plan only when
+//! its inputs lie in the boxes its bounds were computed for. Trust-region iterations shrink
+//! the boxes; the one MPC solver is re-used for all of them (data updates only).
+//!
+//! Soundness, by induction over j: if x_j ∈ X_{k+j} (so θ_j ∈ Θ_j) and u_j ∈ U_j, then
+//! φ(x_j, u_j) ∈ A_j X_{k+j} + B_j u_j + e_j ⊕ L_j = X_{k+j+1}.
+
+use super::config::InputLimits;
+use super::interval::{max_abs_cos, max_abs_sin, Interval};
+use super::mpc::{InputBox, StepModel};
+use super::unicycle::{flow, flow_jacobians, Input, State};
+
+/// Relative and absolute inflation of every bound, to absorb floating-point rounding.
+const INFLATION_REL: f64 = 1e-9;
+const INFLATION_ABS: f64 = 1e-12;
+
+/// Trust-region fractions at the first step (no warm start) and afterwards.
+pub const FIRST_SCHEDULE: [f64; 6] = [1.0, 0.5, 0.5, 0.2, 0.05, 0.01];
+pub const WARM_SCHEDULE: [f64; 2] = [0.5, 0.01];
+
+/// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)
+/// over θ ∈ Θ, v ∈ V, ω ∈ Ω (TIGHT.md, Lagrange form with interval bounds on the second
+/// derivatives; the box is hulled with z̄). φ is affine in x and y, so they do not enter.
+///
+/// With g = v h S(ωh/2) cos ψ, ψ = θ + ωh/2, S = sinc: |S| ≤ 1, |∂S/∂ω| ≤ (h/2)² |ω|/3,
+/// |∂²S/∂ω²| ≤ (h/2)²/3, and
+/// ℓ_x = ½ v h mc Δθ² + h ms ΔθΔv + v h (S1 ms + mc h/2) ΔθΔω + h (S1 mc + ms h/2) ΔvΔω
+///       + ½ v h (S2 mc + S1 ms h + mc h²/4) Δω²; ℓ_y exchanges mc and ms.
+pub fn remainder_bound(
+    theta: Interval,
+    v: Interval,
+    w: Interval,
+    at: (f64, f64, f64),
+    h: f64,
+) -> [f64; 2] {
+    let (th0, v0, w0) = at;
+    let th = theta.hull(&Interval::point(th0));
+    let vv = v.hull(&Interval::point(v0));
+    let ww = w.hull(&Interval::point(w0));
+    let (d_th, d_v, d_w) = (
+        th.max_distance_from(th0),
+        vv.max_distance_from(v0),
+        ww.max_distance_from(w0),
+    );
+    let psi = th.add(&Interval::new(0.5 * h * ww.lo, 0.5 * h * ww.hi));
+    let (mc, ms) = (max_abs_cos(&psi), max_abs_sin(&psi));
+    let (vm, wm) = (vv.mag(), ww.mag());
+    let q = 0.25 * h * h;
+    let (s1, s2) = (q * wm / 3.0, q / 3.0);
+    let bound = |c: f64, s: f64| {
+        0.5 * vm * h * c * d_th * d_th
+            + h * s * d_th * d_v
+            + vm * h * (s1 * s + c * h / 2.0) * d_th * d_w
+            + h * (s1 * c + s * h / 2.0) * d_v * d_w
+            + 0.5 * vm * h * (s2 * c + s1 * s * h + c * h * h / 4.0) * d_w * d_w
+    };
+    let inflate = |x: f64| x * (1.0 + INFLATION_REL) + INFLATION_ABS;
+    [inflate(bound(mc, ms)), inflate(bound(ms, mc))]
+}
+
+/// Everything the QP of one trust-region iteration needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearisation {
+    /// Delta models dx_{j+1} = A_j dx_j + B_j du_j + c_j about (x*, u*), j = 0..N−1.
+    pub models: Vec<StepModel>,
+    /// Bounds on du_j = u_j − u*.
+    pub boxes: Vec<InputBox>,
+    /// Half-widths of L_{k+j}, j = 0..N (the last one under the last box, for reporting).
+    pub model_error: Vec<State>,
+    /// The θ ranges Θ_j of the tube, j = 0..N.
+    pub theta: Vec<Interval>,
+}
+
+/// The trust-region boxes U_j = [ū_j − f·du_max, ū_j + f·du_max] ∩ (u* + U), absolute.
+pub fn boxes(
+    nominal: &[Input],
+    u_op: &Input,
+    limits: &InputLimits,
+    fraction: f64,
+) -> Vec<(Input, Input)> {
+    let lo_u = Input::new(u_op[0], u_op[1] - limits.dw_max);
+    let hi_u = Input::new(u_op[0] + limits.dv_max, u_op[1] + limits.dw_max);
+    let step = Input::new(fraction * limits.dv_max, fraction * limits.dw_max);
+    nominal
+        .iter()
+        .map(|u| {
+            let u = Input::new(u[0].clamp(lo_u[0], hi_u[0]), u[1].clamp(lo_u[1], hi_u[1]));
+            let lo = Input::new((u[0] - step[0]).max(lo_u[0]), (u[1] - step[1]).max(lo_u[1]));
+            let hi = Input::new((u[0] + step[0]).min(hi_u[0]), (u[1] + step[1]).min(hi_u[1]));
+            (lo, hi)
+        })
+        .collect()
+}
+
+/// Linearises φ along the nominal plan from the centre x_k, and bounds the remainder over
+/// the tube's θ ranges and the boxes (TIGHT.md "Ingredients").
+pub fn linearise(
+    x_k: &State,
+    theta_radius: f64,
+    x_op: &State,
+    u_op: &Input,
+    nominal: &[Input],
+    abs_boxes: &[(Input, Input)],
+    h: f64,
+) -> Linearisation {
+    let n = nominal.len();
+    let mut models = Vec::with_capacity(n);
+    let mut model_error = Vec::with_capacity(n + 1);
+    let mut theta = Vec::with_capacity(n + 1);
+    let mut xbar = *x_k;
+    let mut th = Interval::centered(x_k[2], theta_radius);
+    for j in 0..n {
+        // The nominal input is kept inside its box, so the expansion point is in the box.
+        let (lo, hi) = abs_boxes[j];
+        let ubar = Input::new(
+            nominal[j][0].clamp(lo[0], hi[0]),
+            nominal[j][1].clamp(lo[1], hi[1]),
+        );
+        let (a, b) = flow_jacobians(&xbar, &ubar, h);
+        let next = flow(&xbar, &ubar, h);
+        let e = next - a * xbar - b * ubar;
+        // In delta coordinates about (x*, u*): c_j = A_j x* + B_j u* + e_j − x*.
+        models.push(StepModel {
+            a,
+            b,
+            offset: a * x_op + b * u_op + e - x_op,
+        });
+        let l = remainder_bound(
+            th,
+            Interval::new(lo[0], hi[0]),
+            Interval::new(lo[1], hi[1]),
+            (xbar[2], ubar[0], ubar[1]),
+            h,
+        );
+        model_error.push(State::new(l[0], l[1], 0.0));
+        theta.push(th);
+        th = th.add(&Interval::new(h * lo[1], h * hi[1]));
+        xbar = next;
+    }
+    // L_{k+N} is not used by the MPC; report the bound a further step under the last box.
+    let last = abs_boxes.last().copied().unwrap_or((*u_op, *u_op));
+    let ulast = nominal.last().copied().unwrap_or(*u_op);
+    let l = remainder_bound(
+        th,
+        Interval::new(last.0[0], last.1[0]),
+        Interval::new(last.0[1], last.1[1]),
+        (
+            xbar[2],
+            ulast[0].clamp(last.0[0], last.1[0]),
+            ulast[1].clamp(last.0[1], last.1[1]),
+        ),
+        h,
+    );
+    model_error.push(State::new(l[0], l[1], 0.0));
+    theta.push(th);
+    let boxes = abs_boxes
+        .iter()
+        .map(|(lo, hi)| InputBox {
+            lo: lo - u_op,
+            hi: hi - u_op,
+        })
+        .collect();
+    Linearisation {
+        models,
+        boxes,
+        model_error,
+        theta,
+    }
+}
+
+/// The warm start for the next step: the applied plan shifted by one, its last input
+/// repeated (TIGHT.md step 1).
+pub fn shift_plan(controls: &[Input]) -> Vec<Input> {
+    let mut next: Vec<Input> = controls.iter().skip(1).copied().collect();
+    if let Some(last) = controls.last() {
+        next.push(*last);
+    }
+    next
+}
+
+/// A warm start of any length fitted to the horizon: truncated, or padded with its last
+/// input (u* when empty).
+pub fn fit_warm_start(warm: &[Input], horizon: usize, u_op: &Input) -> Vec<Input> {
+    let pad = warm.last().copied().unwrap_or(*u_op);
+    (0..horizon)
+        .map(|j| warm.get(j).copied().unwrap_or(pad))
+        .collect()
+}
