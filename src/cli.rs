@@ -28,6 +28,7 @@ pub struct Cli {
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum ErrorBoundArg {
+    Tight,
     Sound,
     Thesis,
 }
@@ -42,6 +43,8 @@ enum LinearizationArg {
 enum Command {
     /// Serve the REST and gRPC APIs until SIGTERM/SIGINT (then drain and exit 0).
     Serve(ServeArgs),
+    /// Send bounded load (open or closed loop) to a running server's plan endpoint; loopback only.
+    Loadtest(crate::loadtest::LoadtestArgs),
     /// Run a closed-loop simulation (Algorithm 2) of a Chapter 6 scenario and print its metrics.
     Simulate {
         /// Scenario name (see `zonoplan scenarios`).
@@ -51,7 +54,7 @@ enum Command {
         #[arg(long)]
         all: bool,
         /// Error-bound mode of Algorithm 1.
-        #[arg(long, value_enum, default_value = "sound")]
+        #[arg(long, value_enum, default_value = "tight")]
         error_bound: ErrorBoundArg,
         /// Operating point: the current state centre each step, or fixed for the run.
         #[arg(long, value_enum, default_value = "current")]
@@ -169,6 +172,7 @@ fn run(cli: Cli) -> Result<(), String> {
     let service = PlannerService::default();
     match cli.command {
         Command::Serve(args) => serve(args),
+        Command::Loadtest(args) => crate::loadtest::run(args),
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
             for s in scenarios::all() {
@@ -203,6 +207,7 @@ fn run(cli: Cli) -> Result<(), String> {
         } => {
             let config = ConfigJson {
                 error_bound: Some(match error_bound {
+                    ErrorBoundArg::Tight => "tight".into(),
                     ErrorBoundArg::Sound => "sound".into(),
                     ErrorBoundArg::Thesis => "thesis".into(),
                 }),

@@ -20,6 +20,7 @@ pub mod cli;
 pub mod core;
 pub mod grpc;
 pub mod http;
+pub mod loadtest;
 pub mod server;
 pub mod service;
 pub mod telemetry;
