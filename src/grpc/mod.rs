@@ -94,7 +94,7 @@ impl GrpcPlanner {
         self.state
             .metrics
             .grpc_requests
-            .with_label_values(&[method, &code])
+            .with_label_values(&[method, code])
             .inc();
         self.state
             .metrics
