@@ -548,3 +548,43 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
         .unwrap()
         .unwrap();
 }
+
+#[tokio::test]
+async fn a_panicking_handler_answers_problem_json_500() {
+    use axum::routing::get;
+    use tower::ServiceExt;
+    let state = zonoplan::server::AppState::new(
+        zonoplan::service::PlannerService::default(),
+        RunnerLimits::default(),
+    );
+    let routes = axum::Router::new().route(
+        "/boom",
+        get(|| async {
+            if true {
+                panic!("boom");
+            }
+            "unreachable"
+        }),
+    );
+    let app = zonoplan::http::with_middleware(routes, state);
+    let res = app
+        .oneshot(
+            axum::http::Request::get("/boom")
+                .body(axum::body::Body::empty())
+                .unwrap(),
+        )
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 500);
+    assert_eq!(res.headers()["content-type"], PROBLEM);
+    let body = http_body_util::BodyExt::collect(res.into_body())
+        .await
+        .unwrap()
+        .to_bytes();
+    let v: Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(v["status"], 500);
+    assert!(
+        !v["detail"].as_str().unwrap().contains("boom"),
+        "no internals leak: {v}"
+    );
+}

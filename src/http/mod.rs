@@ -35,7 +35,7 @@ pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
 
 /// The REST router (tested in-process and served by [`serve`]).
 pub fn router(state: AppState) -> Router {
-    Router::new()
+    let routes = Router::new()
         .route("/v1/plan", post(plan))
         .route("/v1/sessions", post(sessions::run))
         .route("/v1/scenarios", get(list_scenarios))
@@ -43,7 +43,14 @@ pub fn router(state: AppState) -> Router {
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
         .route("/metrics", get(metrics))
-        .route("/openapi.yaml", get(openapi))
+        .route("/openapi.yaml", get(openapi));
+    with_middleware(routes, state)
+}
+
+/// The middleware every route gets: problem+json fallbacks (404, 405), the body limit,
+/// request spans and metrics, and panics turned into a problem+json 500.
+pub fn with_middleware(routes: Router<AppState>, state: AppState) -> Router {
+    routes
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(limits::MAX_BODY_BYTES))
