@@ -1,5 +1,1181 @@
-openapi: 3.0.3
+openapi: 3.1.0
 info:
   title: zonoplan
   version: "1.0.0"
-paths: {}
+  summary: Passively safe trajectory planning for a unicycle with zonotopic state uncertainty.
+  description: |
+    The REST side of the zonoplan contract (shared/spec/API.md, v1). It plans one MPC step
+    (thesis Algorithm 1 + eq. 4.5) for a state set given as a zonotope, or runs a whole
+    closed-loop simulation (Algorithm 2) against the exact unicycle (eq. 4.1).
+
+    Units everywhere: metres (m), radians (rad), seconds (s), m/s and rad/s. A state is
+    [x (m), y (m), θ (rad)]; an input is [v (m/s), ω (rad/s)]. All numbers are finite JSON
+    numbers; `null` means "absent" wherever a field is optional.
+
+    Request bodies are JSON objects that reject unknown fields. A body that is not valid JSON
+    for the endpoint (syntax, a wrong type, an unknown or missing required field) gets
+    **400**; well-formed JSON whose values break a limit below gets **422**, listing every
+    offending field. Every error body is `application/problem+json` (RFC 9457) with an
+    `errors` list of `{pointer, detail}` naming each offending field by JSON pointer
+    (RFC 6901).
+
+    Limits: horizon N in 1..64; step h in [1e-4, 1] s; at most 64 generators per state or
+    measurement zonotope; |x|, |y| of positions, references, walls and operating points at
+    most 1e6 m; |θ| at most 1e3 rad; |generator entry| at most 1e3; input limits in (0, 100]
+    and |operating input| at most 100; weights in [0, 1e12]; a session has at most 10 000
+    steps; request bodies are limited to 1 MiB (1 048 576 bytes).
+
+    Two rules cannot be written in JSON Schema and are enforced by the server (422):
+    `walls.x_min < walls.x_max` and `walls.y_min < walls.y_max` when both are walls, and a
+    session's `round(duration / step)` must lie in 1..10 000.
+
+    This document describes what the server serves. Parts of API.md that it does not serve
+    yet are left out: `measurement.update: intersect` (422), a session's `failure` and
+    `measurement.seed` (unknown fields: 400), and POST /v1/propagate and POST /v1/verify
+    (404). It adds to API.md: a plan's `operating_point`, `error_bound`, `rule`,
+    `qp_solves` and `trust_region`, and a session step's `applied`.
+  license:
+    name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
+servers:
+  - url: /
+tags:
+  - name: planning
+    description: One MPC step and closed-loop sessions.
+  - name: scenarios
+    description: The thesis's Chapter 6 presets (scenarios.json).
+  - name: operations
+    description: Health, readiness, metrics and this document.
+paths:
+  /v1/plan:
+    post:
+      tags: [planning]
+      operationId: plan
+      summary: One MPC step (Algorithm 1 + eq. 4.5).
+      description: |
+        Bounds the linearisation error over the horizon by a Lagrange remainder
+        (Algorithm 1), propagates the state set through the linear model (eq. 5.70),
+        tightens the walls by its extent (eq. 5.71) and solves the MPC quadratic program
+        (eq. 4.5). An infeasible problem is a valid answer: 200 with
+        `status: "infeasible"` and `controls`, `predicted` and `cost` null.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/PlanRequest"
+            examples:
+              readme:
+                summary: The README's request (thesis Table 6.1, wall x <= 0.22 m)
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    horizon: 4
+                    error_bound: sound
+              full:
+                summary: Every config field set (the Table 6.1 values)
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_min: null
+                    x_max: 0.22
+                    y_min: null
+                    y_max: null
+                  config:
+                    step: 0.1
+                    horizon: 4
+                    operating_point:
+                      state: [0, 0, 1.2566370614359172]
+                      input: [0.05, 0]
+                    input_limits:
+                      dv_max: 1.0
+                      dw_max: 0.7853981633974483
+                    weights:
+                      position: [10000, 10000]
+                      terminal: [1000000, 1000000]
+                      input: [1000, 1000]
+                    error_bound: thesis
+                    linearization: fixed
+              infeasible:
+                summary: A point state already past the wall (200, status infeasible; the default error bound, tight)
+                value:
+                  state:
+                    center: [0.3, 0, 1.2566370614359172]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    horizon: 1
+              warm_start:
+                summary: The tight mode started from a previous plan's inputs
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    horizon: 2
+                    error_bound: tight
+                  warm_start: [[1.05, 0.785], [1.05, 0.785]]
+      responses:
+        "200":
+          description: The plan (also when the problem is infeasible).
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/PlanResponse"
+              examples:
+                optimal:
+                  summary: The README's request with horizon 1
+                  value:
+                    status: optimal
+                    controls: [[1.0499999999941279, 0.11883644718547456]]
+                    predicted:
+                      - center: [0.0, 0.0, 1.2566370614359172]
+                        generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+                      - center: [0.03241852936482075, 0.09987011483086553, 1.2685207061544648]
+                        generators:
+                          - [0.01, 0.0, 0.0]
+                          - [0.0, 0.01, 0.0]
+                          - [-0.00004755282581475769, 0.000015450849718747377, 0.01]
+                          - [0.008790876656459763, 0.0, 0.0]
+                          - [0.0, 0.0038710338625957603, 0.0]
+                    model_error:
+                      - center: [0.0, 0.0, 0.0]
+                        generators: [[0.008790876656459763, 0.0, 0.0], [0.0, 0.0038710338625957603, 0.0], [0.0, 0.0, 0.0]]
+                      - center: [0.0, 0.0, 0.0]
+                        generators: [[0.01720595132613501, 0.0, 0.0], [0.0, 0.009183489750466869, 0.0], [0.0, 0.0, 0.0]]
+                    tightening: [[0.01, 0.01], [0.018838429482274523, 0.013886484712314507]]
+                    cost: 3665558.104850768
+                    solver:
+                      iterations: 6
+                      solve_time_us: 79.243
+                    timing_us:
+                      error_estimation: 6.288
+                      solve: 109.523
+                      total: 115.904
+                    operating_point: [0.0, 0.0, 1.2566370614359172]
+                    error_bound: sound
+                    rule: direct
+                    qp_solves: 1
+                    trust_region: null
+                infeasible:
+                  summary: The infeasible request example
+                  value:
+                    status: infeasible
+                    controls: null
+                    predicted: null
+                    model_error:
+                      - center: [0.0, 0.0, 0.0]
+                        generators: [[0.007760906154765651, 0.0, 0.0], [0.0, 0.0033204871464964695, 0.0], [0.0, 0.0, 0.0]]
+                      - center: [0.0, 0.0, 0.0]
+                        generators: [[0.016102664937102096, 0.0, 0.0], [0.0, 0.008410703334930368, 0.0], [0.0, 0.0, 0.0]]
+                    tightening: [[0.0, 0.0], [0.007760906154765651, 0.0033204871464964695]]
+                    cost: null
+                    solver:
+                      iterations: 43
+                      solve_time_us: 370.983
+                    timing_us:
+                      error_estimation: 93.126
+                      solve: 1903.834
+                      total: 2010.208
+                    operating_point: [0.3, 0.0, 1.2566370614359172]
+                    error_bound: tight
+                    rule: none
+                    qp_solves: 7
+                    trust_region: null
+        "400":
+          $ref: "#/components/responses/Malformed"
+        "413":
+          $ref: "#/components/responses/TooLarge"
+        "422":
+          $ref: "#/components/responses/Invalid"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "504":
+          $ref: "#/components/responses/DeadlineExceeded"
+  /v1/sessions:
+    post:
+      tags: [planning]
+      operationId: runSession
+      summary: A closed-loop simulation (Algorithm 2).
+      description: |
+        Runs K = round(duration / step) control steps of Algorithm 2: at each step k the
+        planner plans from the state set X_k, the first input u_k is applied to the exact
+        unicycle (eq. 4.1) under zero-order hold, and the next state set is the measurement
+        set centred on the true state (`measurement.update: replace`, the thesis's
+        Chapter 6 convention). Every request field is optional: the named `scenario`
+        (default `"default"`) supplies the rest; `config` is overlaid field by field on the
+        scenario's. An empty body is the same as `{}`.
+
+        The whole reply is one JSON document (`application/json`, at most 8 MiB: a longer
+        run gets 422 and must stream). With `Accept: application/x-ndjson` the reply
+        streams instead: one `SessionStep` JSON object per line, as each step is made, then
+        one `SessionSummary` line (`final_state` and `metrics`). An error after the stream
+        started (the compute budget running out) ends it with a line `{"error": Problem}`;
+        errors found before it starts (validation, overload) are ordinary problem
+        responses. A client that goes away stops the run within one step.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/SessionRequest"
+            examples:
+              scenario:
+                summary: A preset, shortened to one second
+                value:
+                  scenario: wall-0.15
+                  duration: 1.0
+              overrides:
+                summary: The default scenario with a new reference, horizon and plans included
+                value:
+                  scenario: default
+                  initial_state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    horizon: 6
+                    error_bound: sound
+                  duration: 0.5
+                  measurement:
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                    update: replace
+                  include_plans: true
+      responses:
+        "200":
+          description: |
+            The run: the whole result as one JSON document, or (with
+            `Accept: application/x-ndjson`) one JSON object per line: a `SessionStep` per
+            step, then a `SessionSummary`, or a `SessionStreamError` if the run failed
+            after the stream started.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SessionResponse"
+              examples:
+                short:
+                  summary: "`{\"duration\": 0.2}` (two steps of the default scenario)"
+                  value:
+                    steps:
+                      - k: 0
+                        time: 0.0
+                        state:
+                          center: [0.0, 0.0, 1.2566370614359172]
+                          generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+                        control: [1.05, 0.7853981633805621]
+                        status: optimal
+                        applied: plan
+                      - k: 1
+                        time: 0.1
+                        state:
+                          center: [0.028493922383151238, 0.101031827858784, 1.3351768777739734]
+                          generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+                        control: [1.05, 0.7853981620921893]
+                        status: optimal
+                        applied: plan
+                    final_state:
+                      center: [0.048973141666252995, 0.20398781569260177, 1.4137166939831924]
+                      generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+                    metrics:
+                      min_position_error: 1.7988513535824517
+                      min_error_step: 2
+                      steps: 2
+                      violations: 0
+                      min_clearance: 0.161026858333747
+                      infeasible_steps: 0
+                      elapsed_ms: 7.66
+            application/x-ndjson:
+              schema:
+                $ref: "#/components/schemas/SessionStreamLine"
+              example: |
+                {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan"}
+                {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan"}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497}}
+        "400":
+          $ref: "#/components/responses/Malformed"
+        "413":
+          $ref: "#/components/responses/TooLarge"
+        "422":
+          description: |
+            A value breaks a limit, the scenario is unknown, round(duration / step) is not in
+            1..10 000, or the whole-JSON reply would exceed 8 MiB (pointer `/duration`, or
+            `/include_plans` when plans are included: stream it with
+            `Accept: application/x-ndjson`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "504":
+          $ref: "#/components/responses/DeadlineExceeded"
+  /v1/scenarios:
+    get:
+      tags: [scenarios]
+      operationId: listScenarios
+      summary: The 16 thesis presets, in file order, with their full parameters.
+      responses:
+        "200":
+          description: All presets.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [scenarios]
+                properties:
+                  scenarios:
+                    type: array
+                    minItems: 1
+                    items:
+                      $ref: "#/components/schemas/Scenario"
+  /v1/scenarios/{name}:
+    get:
+      tags: [scenarios]
+      operationId: getScenario
+      summary: One preset by name.
+      parameters:
+        - name: name
+          in: path
+          required: true
+          description: The preset's name (any other name gets 404).
+          schema:
+            $ref: "#/components/schemas/ScenarioName"
+          example: wall-0.15
+      responses:
+        "200":
+          description: The preset.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Scenario"
+        "404":
+          $ref: "#/components/responses/NotFound"
+  /healthz:
+    get:
+      tags: [operations]
+      operationId: healthz
+      summary: Liveness (the process serves HTTP).
+      responses:
+        "200":
+          description: Alive.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                properties:
+                  status:
+                    const: ok
+  /readyz:
+    get:
+      tags: [operations]
+      operationId: readyz
+      summary: Readiness (503 once shutdown has begun, while in-flight work drains).
+      responses:
+        "200":
+          description: Ready for traffic.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                properties:
+                  status:
+                    const: ready
+        "503":
+          description: Shutting down (problem type `urn:zonoplan:problem:shutting-down`).
+          headers:
+            Retry-After:
+              $ref: "#/components/headers/RetryAfter"
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+  /metrics:
+    get:
+      tags: [operations]
+      operationId: metrics
+      summary: Prometheus metrics (text exposition format 0.0.4).
+      responses:
+        "200":
+          description: Request counts and latencies by route, in-flight and shed requests, QP iterations and statuses, session steps, process metrics.
+          content:
+            text/plain:
+              schema:
+                type: string
+  /openapi.yaml:
+    get:
+      tags: [operations]
+      operationId: openapi
+      summary: This document, as served by the binary.
+      responses:
+        "200":
+          description: The OpenAPI document.
+          content:
+            application/yaml:
+              schema:
+                type: object
+                required: [openapi, info, paths]
+components:
+  headers:
+    RetryAfter:
+      description: Seconds to wait before retrying.
+      required: true
+      schema:
+        type: integer
+        minimum: 0
+  responses:
+    Malformed:
+      description: |
+        The body is not valid JSON for the endpoint: a syntax error, a wrong type, a missing
+        required field or an unknown field (problem type
+        `urn:zonoplan:problem:malformed-request`; `errors` names the field, `""` for the
+        whole body).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+          example:
+            type: "urn:zonoplan:problem:malformed-request"
+            title: Malformed request body
+            status: 400
+            detail: "unknown field `bogus`, expected one of `state`, `reference`, `walls`, `config` at line 1 column 71"
+            errors:
+              - pointer: /bogus
+                detail: "unknown field `bogus`, expected one of `state`, `reference`, `walls`, `config` at line 1 column 71"
+    TooLarge:
+      description: The body is over 1 MiB (1 048 576 bytes) (problem type `urn:zonoplan:problem:too-large`).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Invalid:
+      description: |
+        Well-formed JSON whose values break the limits (problem type
+        `urn:zonoplan:problem:invalid-request`); `errors` lists every offending field.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+          example:
+            type: "urn:zonoplan:problem:invalid-request"
+            title: Invalid request
+            status: 422
+            detail: "/state/center/2: must be between -1000 and 1000, got 10000; /walls/x_min: must be below x_max; /config/horizon: must be between 1 and 64, got 0"
+            errors:
+              - pointer: /state/center/2
+                detail: "must be between -1000 and 1000, got 10000"
+              - pointer: /walls/x_min
+                detail: must be below x_max
+              - pointer: /config/horizon
+                detail: "must be between 1 and 64, got 0"
+    NotFound:
+      description: No such resource (problem type `urn:zonoplan:problem:not-found`). Unrouted paths get the same 404.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Unavailable:
+      description: |
+        The server is at its concurrency limit and shed the request at once (problem type
+        `urn:zonoplan:problem:overloaded`), or it is shutting down
+        (`urn:zonoplan:problem:shutting-down`). Retry after `Retry-After` seconds.
+      headers:
+        Retry-After:
+          $ref: "#/components/headers/RetryAfter"
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    DeadlineExceeded:
+      description: |
+        The compute budget (default 30 s, `--budget-ms`) ran out before the work finished
+        (problem type `urn:zonoplan:problem:deadline-exceeded`).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Internal:
+      description: |
+        Something that must not happen (a non-finite result, a panic); no internals are
+        sent (problem type `urn:zonoplan:problem:internal`).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+  schemas:
+    Problem:
+      description: RFC 9457 problem details. Every error of the REST API has this body.
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+          description: "`urn:zonoplan:problem:` followed by one of malformed-request, invalid-request, not-found, method-not-allowed, too-large, overloaded, shutting-down, deadline-exceeded, internal."
+          pattern: "^urn:zonoplan:problem:[a-z-]+$"
+        title:
+          type: string
+        status:
+          type: integer
+          minimum: 400
+          maximum: 599
+          description: The HTTP status code.
+        detail:
+          type: string
+        errors:
+          type: array
+          description: Each offending field (absent when no field is to blame).
+          items:
+            $ref: "#/components/schemas/ProblemField"
+    ProblemField:
+      type: object
+      required: [pointer, detail]
+      properties:
+        pointer:
+          type: string
+          description: JSON pointer (RFC 6901) into the request body; `""` is the whole body.
+        detail:
+          type: string
+    Coordinate:
+      description: A position coordinate (m).
+      type: number
+      minimum: -1000000
+      maximum: 1000000
+    Heading:
+      description: A heading θ (rad).
+      type: number
+      minimum: -1000
+      maximum: 1000
+    State3:
+      description: A state [x (m), y (m), θ (rad)].
+      type: array
+      prefixItems:
+        - $ref: "#/components/schemas/Coordinate"
+        - $ref: "#/components/schemas/Coordinate"
+        - $ref: "#/components/schemas/Heading"
+      items: false
+      minItems: 3
+      maxItems: 3
+    Position2:
+      description: A position [x (m), y (m)].
+      type: array
+      items:
+        $ref: "#/components/schemas/Coordinate"
+      minItems: 2
+      maxItems: 2
+    Generator3:
+      description: One generator (a column of G) [x (m), y (m), θ (rad)].
+      type: array
+      items:
+        type: number
+        minimum: -1000
+        maximum: 1000
+      minItems: 3
+      maxItems: 3
+    Generators3:
+      description: The generator vectors (columns of G); an empty list is a point.
+      type: array
+      maxItems: 64
+      items:
+        $ref: "#/components/schemas/Generator3"
+    Zonotope3:
+      description: |
+        A state set, the zonotope Z = {G ξ + c : ||ξ||_∞ ≤ 1} of thesis eq. 5.1 in state
+        space [x (m), y (m), θ (rad)]: `center` is c, `generators` the columns of G.
+      type: object
+      additionalProperties: false
+      required: [center]
+      properties:
+        center:
+          $ref: "#/components/schemas/State3"
+        generators:
+          $ref: "#/components/schemas/Generators3"
+          default: []
+    Wall:
+      description: |
+        One wall coordinate (m). `null` (or absent) is no wall; so is any value of
+        magnitude ≥ 1e20 (the thesis writes 1e99). Otherwise at most 1e6 in magnitude.
+      anyOf:
+        - type: "null"
+        - type: number
+          minimum: -1000000
+          maximum: 1000000
+        - type: number
+          minimum: 1.0e+20
+        - type: number
+          maximum: -1.0e+20
+    Walls:
+      description: |
+        Walls o ≤ p ≤ q on the position p = C x (thesis eq. 4.4). x_min < x_max and
+        y_min < y_max when both are walls (checked by the server: 422).
+      type: object
+      additionalProperties: false
+      properties:
+        x_min:
+          $ref: "#/components/schemas/Wall"
+        x_max:
+          $ref: "#/components/schemas/Wall"
+        y_min:
+          $ref: "#/components/schemas/Wall"
+        y_max:
+          $ref: "#/components/schemas/Wall"
+    OperatingPoint:
+      description: (x*, u*), the linearisation point of thesis eq. 5.35.
+      type: object
+      additionalProperties: false
+      properties:
+        state:
+          description: |
+            x* [x (m), y (m), θ (rad)], used only with `linearization: fixed` (default: the
+            request's state centre for a plan, the initial state centre for a session).
+          oneOf:
+            - $ref: "#/components/schemas/State3"
+            - type: "null"
+        input:
+          description: u* [v (m/s), ω (rad/s)], each at most 100 in magnitude (default [0.05, 0]).
+          oneOf:
+            - type: array
+              items:
+                type: number
+                minimum: -100
+                maximum: 100
+              minItems: 2
+              maxItems: 2
+            - type: "null"
+    InputLimits:
+      description: |
+        The input set U of thesis eq. 5.64 on du = u - u*: dv in [0, dv_max] (m/s),
+        dω in [-dw_max, dw_max] (rad/s).
+      type: object
+      additionalProperties: false
+      properties:
+        dv_max:
+          description: m/s (default 1.0).
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 100
+        dw_max:
+          description: rad/s (default π/4).
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 100
+    Weight2:
+      description: The diagonal of a cost weight matrix, each entry in [0, 1e12].
+      oneOf:
+        - type: array
+          items:
+            type: number
+            minimum: 0
+            maximum: 1000000000000
+          minItems: 2
+          maxItems: 2
+        - type: "null"
+    Weights:
+      description: The diagonals of Q, Q_f and R of thesis eq. 4.5 (R weighs du = u - u*).
+      type: object
+      additionalProperties: false
+      properties:
+        position:
+          $ref: "#/components/schemas/Weight2"
+          description: diag Q on the position error (default [1e4, 1e4]).
+        terminal:
+          $ref: "#/components/schemas/Weight2"
+          description: diag Q_f on the terminal position error (default [1e6, 1e6]).
+        input:
+          $ref: "#/components/schemas/Weight2"
+          description: diag R on du (default [1e3, 1e3]).
+    Config:
+      description: |
+        Planner parameters; every field optional (and `null` is absent). Defaults are
+        thesis Table 6.1 for a plan; for a session, the scenario's values.
+      type: object
+      additionalProperties: false
+      properties:
+        step:
+          description: The step h (s), in [1e-4, 1] (default 0.1).
+          type: [number, "null"]
+          minimum: 0.0001
+          maximum: 1
+        horizon:
+          description: The MPC horizon N, in 1..64 (default 4).
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 64
+        operating_point:
+          oneOf:
+            - $ref: "#/components/schemas/OperatingPoint"
+            - type: "null"
+        input_limits:
+          oneOf:
+            - $ref: "#/components/schemas/InputLimits"
+            - type: "null"
+        weights:
+          oneOf:
+            - $ref: "#/components/schemas/Weights"
+            - type: "null"
+        error_bound:
+          description: |
+            Which over-approximation of the linearisation error Algorithm 1 computes:
+            `tight` (default; TIGHT.md) bounds the remainder for a box of inputs around a
+            nominal plan, with trust-region iterations, and accepts a plan only inside the
+            boxes; `sound` is the valid bound of Algorithm 1 around (x*, u*);
+            `thesis` is the thesis's reading, which reproduces its Tables 6.4-6.13 but is
+            not a valid bound (INTERPRETATION.md).
+          type: [string, "null"]
+          enum: [tight, sound, thesis, null]
+        linearization:
+          description: |
+            For `sound` and `thesis`, where x* comes from: `current` (default) is the current state centre at every
+            step; `fixed` is `operating_point.state` (or the initial state centre) for a
+            whole session.
+          type: [string, "null"]
+          enum: [current, fixed, null]
+    PlanRequest:
+      type: object
+      additionalProperties: false
+      required: [state, reference]
+      properties:
+        state:
+          $ref: "#/components/schemas/Zonotope3"
+          description: The state set X_k (thesis eq. 5.1).
+        reference:
+          $ref: "#/components/schemas/Position2"
+          description: The target position p_ref [x, y] (m).
+        walls:
+          oneOf:
+            - $ref: "#/components/schemas/Walls"
+            - type: "null"
+        config:
+          oneOf:
+            - $ref: "#/components/schemas/Config"
+            - type: "null"
+        warm_start:
+          description: |
+            The previous plan's inputs [v (m/s), ω (rad/s)], each at most 100 in magnitude,
+            used by `tight` as the nominal plan to start from, as a session uses its own
+            previous plan (1 to 64 inputs; fitted to the horizon: truncated, or padded with
+            the last one). Ignored by `sound` and `thesis`.
+          oneOf:
+            - type: array
+              minItems: 1
+              maxItems: 64
+              items:
+                type: array
+                items:
+                  type: number
+                  minimum: -100
+                  maximum: 100
+                minItems: 2
+                maxItems: 2
+            - type: "null"
+    ScenarioName:
+      description: The thesis's Chapter 6 presets (scenarios.json).
+      type: string
+      enum:
+        - default
+        - wall-0.15
+        - wall-0.19
+        - no-wall
+        - horizon6-wall-0.15
+        - horizon6-wall-0.19
+        - horizon6-wall-0.22
+        - horizon6-no-wall
+        - uncertainty-0.05
+        - uncertainty-0.005
+        - step-0.05
+        - step-0.2
+        - actuation-wall-0.15
+        - actuation-wall-0.19
+        - actuation-wall-0.22
+        - actuation-no-wall
+    Measurement:
+      description: The measurement set M_{k+1} and how it updates the state set.
+      type: object
+      additionalProperties: false
+      properties:
+        generators:
+          description: The measurement zonotope's generators (columns), centred on the true state (default the scenario's).
+          oneOf:
+            - $ref: "#/components/schemas/Generators3"
+            - type: "null"
+        update:
+          description: |
+            `replace` (the thesis's Chapter 6 convention: X_{k+1} = M_{k+1}, centred on the
+            true state). API.md's `intersect` (eq. 5.72 with eq. 5.16) is not served yet (422).
+          type: [string, "null"]
+          enum: [replace, null]
+    SessionRequest:
+      description: Every field optional (and `null` is absent); the scenario supplies the rest.
+      type: object
+      additionalProperties: false
+      properties:
+        scenario:
+          description: The preset to start from (default `"default"`).
+          oneOf:
+            - $ref: "#/components/schemas/ScenarioName"
+            - type: "null"
+        initial_state:
+          description: X_0 (thesis eq. 5.1).
+          oneOf:
+            - $ref: "#/components/schemas/Zonotope3"
+            - type: "null"
+        reference:
+          description: The target position p_ref [x, y] (m).
+          oneOf:
+            - $ref: "#/components/schemas/Position2"
+            - type: "null"
+        walls:
+          oneOf:
+            - $ref: "#/components/schemas/Walls"
+            - type: "null"
+        config:
+          description: Overlaid field by field on the scenario's config.
+          oneOf:
+            - $ref: "#/components/schemas/Config"
+            - type: "null"
+        duration:
+          description: Simulated time (s); K = round(duration / step) steps, which must be in 1..10 000.
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 1000000
+        measurement:
+          oneOf:
+            - $ref: "#/components/schemas/Measurement"
+            - type: "null"
+        include_plans:
+          description: Attach each step's full plan (default false).
+          type: [boolean, "null"]
+    Zonotope:
+      description: |
+        A zonotope of a response (thesis eq. 5.1) in state space [x (m), y (m), θ (rad)].
+        Predicted sets may have more than 64 generators.
+      type: object
+      required: [center, generators]
+      properties:
+        center:
+          type: array
+          items:
+            type: number
+          minItems: 3
+          maxItems: 3
+        generators:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+            minItems: 3
+            maxItems: 3
+    Input2:
+      description: An absolute input [v (m/s), ω (rad/s)].
+      type: array
+      items:
+        type: number
+      minItems: 2
+      maxItems: 2
+    SolveStatus:
+      type: string
+      enum: [optimal, infeasible, solver_failure]
+    PlanResponse:
+      description: One MPC step.
+      type: object
+      required: [status, controls, predicted, model_error, tightening, cost, solver, timing_us, operating_point, error_bound, rule, qp_solves, trust_region]
+      properties:
+        status:
+          $ref: "#/components/schemas/SolveStatus"
+        controls:
+          description: The N absolute inputs u_{k+j} = du_j + u* (j = 0..N-1); null unless optimal.
+          oneOf:
+            - type: array
+              minItems: 1
+              maxItems: 64
+              items:
+                $ref: "#/components/schemas/Input2"
+            - type: "null"
+        predicted:
+          description: The predicted state sets X_{k+j}, j = 0..N (thesis eq. 5.70); null unless optimal.
+          oneOf:
+            - type: array
+              minItems: 2
+              maxItems: 65
+              items:
+                $ref: "#/components/schemas/Zonotope"
+            - type: "null"
+        model_error:
+          description: The linearisation error sets L_{k+j}, j = 0..N (Algorithm 1), centred boxes.
+          type: array
+          minItems: 2
+          maxItems: 65
+          items:
+            $ref: "#/components/schemas/Zonotope"
+        tightening:
+          description: The wall margin [r_x, r_y] (m) per j = 0..N (thesis eq. 5.71).
+          type: array
+          minItems: 2
+          maxItems: 65
+          items:
+            type: array
+            items:
+              type: number
+            minItems: 2
+            maxItems: 2
+        cost:
+          description: The value of the MPC cost (thesis eq. 4.5); null unless optimal.
+          type: [number, "null"]
+        solver:
+          type: object
+          required: [iterations, solve_time_us]
+          properties:
+            iterations:
+              description: Clarabel interior-point iterations, over all the QPs of this plan.
+              type: integer
+              minimum: 0
+            solve_time_us:
+              description: Solver time of the accepted (or last) QP (µs).
+              type: number
+        timing_us:
+          description: Wall-clock time of the step's parts (µs).
+          type: object
+          required: [error_estimation, solve, total]
+          properties:
+            error_estimation:
+              type: number
+            solve:
+              type: number
+            total:
+              type: number
+        operating_point:
+          description: The x* used [x (m), y (m), θ (rad)] (an addition to API.md, for callers stepping their own loop).
+          type: array
+          items:
+            type: number
+          minItems: 3
+          maxItems: 3
+        error_bound:
+          description: The error-bound mode used.
+          type: string
+          enum: [tight, sound, thesis]
+        rule:
+          description: |
+            Which rule produced the plan: `direct` (one QP with Algorithm 1's bounds, modes
+            `sound` and `thesis`), `tight` (an accepted trust-region iterate of the tight
+            mode), `sound_fallback` (tight found no feasible iterate; the sound plan is
+            used), `none` (no feasible plan).
+          type: string
+          enum: [direct, tight, sound_fallback, none]
+        qp_solves:
+          description: QPs solved for this plan (trust-region iterations and the fallback included).
+          type: integer
+          minimum: 1
+        trust_region:
+          description: The trust-region fraction of the accepted `tight` plan, in (0, 1]; null for any other rule.
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 1
+    SessionStep:
+      description: Control step k of a session.
+      type: object
+      required: [k, time, state, control, status, applied]
+      properties:
+        k:
+          type: integer
+          minimum: 0
+        time:
+          description: k h (s).
+          type: number
+        state:
+          $ref: "#/components/schemas/Zonotope"
+          description: The state set X_k.
+        control:
+          $ref: "#/components/schemas/Input2"
+          description: The input u_k applied.
+        status:
+          $ref: "#/components/schemas/SolveStatus"
+          description: The QP's outcome at step k.
+        applied:
+          description: |
+            Which rule produced `control`: `plan` (the first input of this step's optimal
+            plan), `previous_plan` (the next input of the last feasible plan),
+            `operating_input` (u*, when no plan is left).
+          type: string
+          enum: [plan, previous_plan, operating_input]
+        plan:
+          $ref: "#/components/schemas/PlanResponse"
+          description: "This step's plan (only with `include_plans: true`)."
+    Metrics:
+      type: object
+      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms]
+      properties:
+        min_position_error:
+          description: e_p = min over k = 0..K of ||C x_k - p_ref|| (m).
+          type: number
+          minimum: 0
+        min_error_step:
+          description: The k of e_p (Chapter 6's t(e_p)).
+          type: integer
+          minimum: 0
+        steps:
+          description: K.
+          type: integer
+          minimum: 0
+        violations:
+          description: The number of states k whose set X_k crosses a wall.
+          type: integer
+          minimum: 0
+        min_clearance:
+          description: The least distance (m), over k and walls, from the set X_k to a wall (negative = crossing); null without walls.
+          type: [number, "null"]
+        infeasible_steps:
+          description: Steps whose QP had no optimal solution.
+          type: integer
+          minimum: 0
+        elapsed_ms:
+          description: Wall-clock time of the run (ms).
+          type: number
+    SessionResponse:
+      type: object
+      required: [steps, final_state, metrics]
+      properties:
+        steps:
+          description: The K control steps, k = 0..K-1.
+          type: array
+          items:
+            $ref: "#/components/schemas/SessionStep"
+        final_state:
+          $ref: "#/components/schemas/Zonotope"
+          description: X_K.
+        metrics:
+          $ref: "#/components/schemas/Metrics"
+    SessionSummary:
+      description: The last line of a streamed session.
+      type: object
+      required: [final_state, metrics]
+      properties:
+        final_state:
+          $ref: "#/components/schemas/Zonotope"
+        metrics:
+          $ref: "#/components/schemas/Metrics"
+    SessionStreamError:
+      description: The last line of a streamed session that failed after it started.
+      type: object
+      required: [error]
+      properties:
+        error:
+          $ref: "#/components/schemas/Problem"
+    SessionStreamLine:
+      description: One line of the `application/x-ndjson` stream (each line is one JSON object).
+      oneOf:
+        - $ref: "#/components/schemas/SessionStep"
+        - $ref: "#/components/schemas/SessionSummary"
+        - $ref: "#/components/schemas/SessionStreamError"
+    ScenarioConfig:
+      description: A preset's config (fields it does not set are omitted).
+      type: object
+      properties:
+        step:
+          type: number
+        horizon:
+          type: integer
+        operating_point:
+          type: object
+          properties:
+            state:
+              type: array
+              items:
+                type: number
+            input:
+              type: array
+              items:
+                type: number
+        input_limits:
+          type: object
+          properties:
+            dv_max:
+              type: number
+            dw_max:
+              type: number
+        weights:
+          type: object
+          properties:
+            position:
+              type: array
+              items:
+                type: number
+            terminal:
+              type: array
+              items:
+                type: number
+            input:
+              type: array
+              items:
+                type: number
+        error_bound:
+          type: string
+        linearization:
+          type: string
+    Scenario:
+      description: A thesis preset with its full parameters; a session request with `scenario` set to its name starts from these.
+      type: object
+      required: [name, description, source, initial_state, reference, walls, config, duration, measurement]
+      properties:
+        name:
+          $ref: "#/components/schemas/ScenarioName"
+        description:
+          type: string
+        source:
+          description: Where in the thesis it comes from (e.g. "Table 6.3").
+          type: string
+        initial_state:
+          $ref: "#/components/schemas/Zonotope"
+        reference:
+          type: array
+          items:
+            type: number
+          minItems: 2
+          maxItems: 2
+        walls:
+          type: object
+          required: [x_min, x_max, y_min, y_max]
+          properties:
+            x_min:
+              type: [number, "null"]
+            x_max:
+              type: [number, "null"]
+            y_min:
+              type: [number, "null"]
+            y_max:
+              type: [number, "null"]
+        config:
+          $ref: "#/components/schemas/ScenarioConfig"
+        duration:
+          description: s.
+          type: number
+        measurement:
+          type: object
+          properties:
+            generators:
+              type: array
+              items:
+                type: array
+                items:
+                  type: number
+            update:
+              type: string

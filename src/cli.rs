@@ -238,7 +238,10 @@ fn read_input(path: &Path) -> Result<String, String> {
 }
 
 /// Deserialises, naming the offending field by its JSON pointer.
-fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, String> {
+fn parse_json<T: serde::de::DeserializeOwned + serde::Serialize>(
+    text: &str,
+    path: &Path,
+) -> Result<T, String> {
     crate::api::parse::from_json_str(text).map_err(|v| {
         let field = if v.field.is_empty() {
             "/"

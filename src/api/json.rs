@@ -55,13 +55,35 @@ pub struct WeightsJson {
     pub input: Option<Vec<f64>>,
 }
 
+/// A non-negative whole number, also written as a float (`4.0`), which JSON Schema counts as
+/// an integer too.
+fn whole_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+    use serde::de::Error;
+    let Some(n) = Option::<serde_json::Number>::deserialize(d)? else {
+        return Ok(None);
+    };
+    if let Some(u) = n.as_u64() {
+        return Ok(Some(u));
+    }
+    match n.as_f64() {
+        Some(f) if f.fract() == 0.0 && (0.0..=1e15).contains(&f) => Ok(Some(f as u64)),
+        _ => Err(D::Error::custom(format!(
+            "invalid value: {n}, expected a whole number >= 0"
+        ))),
+    }
+}
+
 /// Config: every field optional; defaults are thesis Table 6.1.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConfigJson {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub horizon: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub operating_point: Option<OperatingPointJson>,

@@ -2,6 +2,8 @@
 //! pointer (RFC 6901), for problem+json errors and CLI messages alike.
 
 use serde::de::DeserializeOwned;
+use serde::Serialize;
+use serde_json::Value;
 
 use crate::service::validate::{pointer_escape, FieldViolation};
 
@@ -10,7 +12,7 @@ use crate::service::validate::{pointer_escape, FieldViolation};
 /// # Errors
 /// A [`FieldViolation`] whose `field` is the JSON pointer of the bad value (for an unknown
 /// field, the pointer of that field, as serde_path_to_error records it) and whose message is serde's.
-pub fn from_json_str<T: DeserializeOwned>(text: &str) -> Result<T, FieldViolation> {
+pub fn from_json_str<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, FieldViolation> {
     from_json_slice(text.as_bytes())
 }
 
@@ -18,12 +20,60 @@ pub fn from_json_str<T: DeserializeOwned>(text: &str) -> Result<T, FieldViolatio
 ///
 /// # Errors
 /// As [`from_json_str`].
-pub fn from_json_slice<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, FieldViolation> {
+pub fn from_json_slice<T: DeserializeOwned + Serialize>(bytes: &[u8]) -> Result<T, FieldViolation> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| FieldViolation {
+    let value: T = serde_path_to_error::deserialize(de).map_err(|e| FieldViolation {
         field: to_pointer(e.path()),
         message: e.inner().to_string(),
-    })
+    })?;
+    // serde's derived structs also accept a JSON array of their fields by position; the
+    // contract says objects. The typed value re-serialised shows where objects belong.
+    let original: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|e| FieldViolation {
+            field: String::new(),
+            message: e.to_string(),
+        })?;
+    let shape = serde_json::to_value(&value).map_err(|e| FieldViolation {
+        field: String::new(),
+        message: e.to_string(),
+    })?;
+    objects_where_expected(&shape, &original, &mut String::new())?;
+    Ok(value)
+}
+
+fn objects_where_expected(
+    shape: &Value,
+    original: &Value,
+    pointer: &mut String,
+) -> Result<(), FieldViolation> {
+    match (shape, original) {
+        (Value::Object(_), Value::Array(_)) => Err(FieldViolation {
+            field: pointer.clone(),
+            message: "invalid type: array, expected an object".into(),
+        }),
+        (Value::Object(s), Value::Object(o)) => {
+            for (key, sv) in s {
+                if let Some(ov) = o.get(key) {
+                    let len = pointer.len();
+                    pointer.push('/');
+                    pointer.push_str(&pointer_escape(key));
+                    objects_where_expected(sv, ov, pointer)?;
+                    pointer.truncate(len);
+                }
+            }
+            Ok(())
+        }
+        (Value::Array(s), Value::Array(o)) => {
+            for (i, (sv, ov)) in s.iter().zip(o).enumerate() {
+                let len = pointer.len();
+                pointer.push_str(&format!("/{i}"));
+                objects_where_expected(sv, ov, pointer)?;
+                pointer.truncate(len);
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
 }
 
 fn to_pointer(path: &serde_path_to_error::Path) -> String {
@@ -58,5 +108,29 @@ mod tests {
         let e = from_json_str::<PlanRequestJson>(r#"{"state": {"center": [0,0,0]}}"#).unwrap_err();
         assert_eq!(e.field, "");
         assert!(e.message.contains("reference"), "{}", e.message);
+    }
+
+    #[test]
+    fn arrays_are_not_objects() {
+        let e =
+            from_json_str::<PlanRequestJson>(r#"{"state": [[0, 0, 1]], "reference": [0.15, 2]}"#)
+                .unwrap_err();
+        assert_eq!(e.field, "/state");
+        let e = from_json_str::<PlanRequestJson>(
+            r#"{"state": {"center": [0, 0, 1]}, "reference": [0, 2], "config": {"weights": [null, null]}}"#,
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "/config/weights");
+        let e = from_json_str::<crate::api::json::SessionRequestJson>("[null, null]").unwrap_err();
+        assert_eq!(e.field, "");
+        let ok = from_json_str::<PlanRequestJson>(
+            r#"{"state": {"center": [0, 0, 1]}, "reference": [0, 2], "config": {"horizon": 4.0}}"#,
+        )
+        .unwrap();
+        assert_eq!(ok.config.unwrap().horizon, Some(4));
+        assert!(from_json_str::<PlanRequestJson>(
+            r#"{"state": {"center": [0, 0, 1]}, "reference": [0, 2], "config": {"horizon": 4.5}}"#
+        )
+        .is_err());
     }
 }

@@ -135,7 +135,9 @@ pub(crate) fn body_or_problem(body: Result<Bytes, BytesRejection>) -> Result<Byt
     })
 }
 
-pub(crate) fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Problem> {
+pub(crate) fn parse<T: serde::de::DeserializeOwned + serde::Serialize>(
+    bytes: &[u8],
+) -> Result<T, Problem> {
     from_json_slice(bytes).map_err(|v: FieldViolation| Problem::malformed(&v))
 }
 

@@ -41,7 +41,8 @@ pub async fn run(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
     let bytes = body_or_problem(body)?;
-    let wire: SessionRequestJson = if bytes.iter().all(u8::is_ascii_whitespace) {
+    // No body at all is the default scenario; anything else must be a JSON object.
+    let wire: SessionRequestJson = if bytes.is_empty() {
         SessionRequestJson::default()
     } else {
         parse(&bytes)?

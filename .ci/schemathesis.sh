@@ -1,0 +1,258 @@
+#!/usr/bin/env bash
+# Contract fuzzing: schemathesis against the served openapi.yaml.
+#
+# Builds and starts `zonoplan serve` on free loopback ports, waits for /healthz, runs
+# `st run http://127.0.0.1:PORT/openapi.yaml` with every check, a fixed seed and a bounded
+# number of examples, stops the server and exits non-zero on any failure (with the curl
+# reproduction that schemathesis prints).
+#
+# Environment (all optional):
+#   ZONOPLAN_BIN       the binary to serve (default: build target/debug/zonoplan)
+#   ST_SEED            hypothesis seed (default 42)
+#   ST_MAX_EXAMPLES    examples per operation and phase (default 50)
+#   ST_EXTRA_ARGS      more `st run` flags, e.g. "--continue-on-failure" to list every
+#                      failure rather than the first of each kind
+set -euo pipefail
+
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+SEED=${ST_SEED:-42}
+MAX_EXAMPLES=${ST_MAX_EXAMPLES:-50}
+
+log() { printf 'schemathesis.sh: %s\n' "$*" >&2; }
+
+if ! command -v st >/dev/null 2>&1 || ! python3 -c 'import schemathesis' >/dev/null 2>&1; then
+    log "installing schemathesis"
+    python3 -m pip install -q schemathesis
+fi
+ST=$(command -v st || true)
+if [ -z "$ST" ]; then
+    ST="python3 -m schemathesis.cli"
+fi
+
+if [ -z "${ZONOPLAN_BIN:-}" ]; then
+    # openapi.yaml is compiled in (include_str!), so a stale binary would serve a stale spec.
+    cargo build --quiet --bin zonoplan
+    ZONOPLAN_BIN="$ROOT/target/debug/zonoplan"
+fi
+
+WORK=$(mktemp -d)
+SERVER_PID=""
+# shellcheck disable=SC2317  # invoked by the EXIT trap
+cleanup() {
+    if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
+        kill "$SERVER_PID" 2>/dev/null || true
+        wait "$SERVER_PID" 2>/dev/null || true
+    fi
+    rm -rf "$WORK"
+}
+trap cleanup EXIT
+
+free_port() {
+    python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1]); s.close()'
+}
+HTTP_PORT=$(free_port)
+GRPC_PORT=$(free_port)
+while [ "$GRPC_PORT" = "$HTTP_PORT" ]; do GRPC_PORT=$(free_port); done
+BASE="http://127.0.0.1:$HTTP_PORT"
+
+# A 10 s compute budget (default 30 s) bounds the cost of any request that slips past the
+# work cap in the hooks below. `--checks all` turns on max_response_time (10 s by default);
+# it is set to 25 s instead: the server must answer within its budget (a 504 when the work
+# does not fit), and 10 s would flag a documented 504 that took 10.02 s on a loaded
+# 2-core machine. Requests time out after 30 s.
+RUST_LOG=${RUST_LOG:-warn} "$ZONOPLAN_BIN" serve --http "127.0.0.1:$HTTP_PORT" --grpc "127.0.0.1:$GRPC_PORT" \
+    --budget-ms 10000 >"$WORK/server.log" 2>&1 &
+SERVER_PID=$!
+
+for _ in $(seq 1 100); do
+    if curl -fsS "$BASE/healthz" >/dev/null 2>&1; then
+        break
+    fi
+    if ! kill -0 "$SERVER_PID" 2>/dev/null; then
+        log "the server exited before it was healthy:"
+        cat "$WORK/server.log" >&2
+        exit 1
+    fi
+    sleep 0.2
+done
+curl -fsS "$BASE/healthz" >/dev/null || { log "no /healthz from $BASE"; exit 1; }
+log "server $SERVER_PID on $BASE"
+
+# Hooks: two rules of the API cannot be written in JSON Schema, so a schema-valid body can
+# still (rightly) get 422: walls.x_min < walls.x_max (and y), and 1 <= round(duration / step)
+# <= 10000 for a session, where step and duration may come from the named scenario. The
+# hook repairs just those in *positive* cases, so positive_data_acceptance stays meaningful
+# (every other schema-valid body must be accepted). It also caps a positive session at 100
+# steps (5 with include_plans, whose whole-JSON reply is limited to 8 MiB) so that the run
+# stays bounded. Negative cases are sent as generated.
+#
+# The NDJSON alternative of POST /v1/sessions: schemathesis never asks for it, so the hook
+# sends about half of the positive session cases with `Accept: application/x-ndjson`
+# (chosen by a CRC of the body, so a seed still reproduces the run), and a check validates
+# every line against SessionStreamLine (steps k = 0, 1, ... in order, then the summary whose
+# metrics.steps counts them, or a last `{"error": problem}` line). The NDJSON deserializer
+# hands the built-in schema check the last line, since the spec's schema is one line's.
+mkdir -p "$WORK/hooks"
+cat >"$WORK/hooks/zonoplan_hooks.py" <<'EOF'
+import json
+import math
+import zlib
+
+import jsonschema
+import schemathesis
+
+NDJSON = "application/x-ndjson"
+
+# step (s) and duration (s) of the presets in scenarios/scenarios.json
+SCENARIOS = {
+    "default": (0.1, 3.0),
+    "wall-0.15": (0.1, 3.0),
+    "wall-0.19": (0.1, 3.0),
+    "no-wall": (0.1, 3.0),
+    "horizon6-wall-0.15": (0.1, 3.0),
+    "horizon6-wall-0.19": (0.1, 3.0),
+    "horizon6-wall-0.22": (0.1, 3.0),
+    "horizon6-no-wall": (0.1, 3.0),
+    "uncertainty-0.05": (0.1, 3.0),
+    "uncertainty-0.005": (0.1, 3.0),
+    "step-0.05": (0.05, 3.0),
+    "step-0.2": (0.2, 3.0),
+    "actuation-wall-0.15": (0.1, 5.0),
+    "actuation-wall-0.19": (0.1, 5.0),
+    "actuation-wall-0.22": (0.1, 5.0),
+    "actuation-no-wall": (0.1, 5.0),
+}
+NO_WALL = 1e20
+
+
+def _is_number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _order_walls(walls):
+    if not isinstance(walls, dict):
+        return
+    for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
+        a, b = walls.get(lo), walls.get(hi)
+        if not (_is_number(a) and _is_number(b)) or abs(a) >= NO_WALL or abs(b) >= NO_WALL:
+            continue
+        if a > b:
+            walls[lo], walls[hi] = b, a
+        elif a == b:
+            walls[lo] = None
+
+
+def _bound_steps(body):
+    scenario = body.get("scenario") or "default"
+    if scenario not in SCENARIOS:
+        return
+    step, duration = SCENARIOS[scenario]
+    config = body.get("config")
+    if isinstance(config, dict) and config.get("step") is not None:
+        step = config["step"]
+    if body.get("duration") is not None:
+        duration = body["duration"]
+    if not (_is_number(step) and 1e-4 <= step <= 1 and _is_number(duration) and duration > 0):
+        return
+    cap = 5 if body.get("include_plans") is True else 100
+    k = math.floor(duration / step + 0.5)
+    if 1 <= k <= cap:
+        return
+    k = min(max(k, 1), cap)
+    body["duration"] = step * k
+
+
+@schemathesis.hook
+def map_case(ctx, case):
+    meta = case.meta
+    if meta is None or not meta.generation.mode.is_positive or not isinstance(case.body, dict):
+        return case
+    path = case.operation.path
+    if path in ("/v1/plan", "/v1/sessions"):
+        _order_walls(case.body.get("walls"))
+    if path == "/v1/sessions":
+        _bound_steps(case.body)
+        if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:
+            case.headers = {**(case.headers or {}), "Accept": NDJSON}
+    return case
+
+
+def _lines(content):
+    return [json.loads(line) for line in content.decode("utf-8").splitlines() if line.strip()]
+
+
+@schemathesis.deserializer(NDJSON)
+def ndjson_last_line(ctx, response):
+    lines = _lines(response.content)
+    if not lines:
+        raise ValueError("an empty NDJSON stream")
+    return lines[-1]
+
+
+_VALIDATORS = {}
+
+
+def _validator(raw, name):
+    key = (id(raw), name)
+    if key not in _VALIDATORS:
+        schema = {"$ref": f"#/components/schemas/{name}", "components": raw["components"]}
+        _VALIDATORS[key] = jsonschema.Draft202012Validator(schema)
+    return _VALIDATORS[key]
+
+
+@schemathesis.check
+def ndjson_stream_conformance(ctx, response, case):
+    content_type = ",".join(response.headers.get("content-type", []))
+    if response.status_code != 200 or not content_type.startswith(NDJSON):
+        return None
+    raw = case.operation.schema.raw_schema
+    lines = _lines(response.content)
+    if not lines:
+        raise AssertionError("the NDJSON stream is empty")
+    for i, line in enumerate(lines):
+        errors = sorted(_validator(raw, "SessionStreamLine").iter_errors(line), key=str)
+        if errors:
+            raise AssertionError(f"NDJSON line {i} does not match SessionStreamLine: {errors[0].message}")
+    *steps, last = lines
+    step = _validator(raw, "SessionStep")
+    for i, line in enumerate(steps):
+        if not step.is_valid(line) or line["k"] != i:
+            raise AssertionError(f"NDJSON line {i} is not step k = {i}: {json.dumps(line)[:200]}")
+    if "error" in last:
+        return None
+    if not _validator(raw, "SessionSummary").is_valid(last):
+        raise AssertionError(f"the last NDJSON line is not the summary: {json.dumps(last)[:200]}")
+    if last["metrics"]["steps"] != len(steps):
+        raise AssertionError(f"metrics.steps = {last['metrics']['steps']} but {len(steps)} step lines")
+    return None
+EOF
+
+cd "$WORK"
+set +e
+# $ST and $ST_EXTRA_ARGS are word-split on purpose.
+# shellcheck disable=SC2086
+PYTHONPATH="$WORK/hooks" SCHEMATHESIS_HOOKS=zonoplan_hooks \
+    timeout 1800 $ST run "$BASE/openapi.yaml" \
+    --checks all \
+    --max-examples "$MAX_EXAMPLES" \
+    --seed "$SEED" \
+    --workers 1 \
+    --request-timeout 30 \
+    --max-response-time 25 \
+    --generation-database none \
+    --no-color \
+    ${ST_EXTRA_ARGS:-}
+STATUS=$?
+set -e
+
+if ! kill -0 "$SERVER_PID" 2>/dev/null; then
+    log "the server died during the run:"
+    tail -50 "$WORK/server.log" >&2
+    STATUS=1
+fi
+if [ "$STATUS" -ne 0 ]; then
+    log "schemathesis failed (exit $STATUS); server log tail:"
+    tail -20 "$WORK/server.log" >&2
+fi
+exit "$STATUS"

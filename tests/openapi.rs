@@ -1,0 +1,1268 @@
+//! openapi.yaml and the REST router agree: every documented path and method is routed and
+//! every routed path is documented; the examples in the spec are accepted and their replies
+//! match the documented schemas; the request schemas name exactly the wire types' fields and
+//! state the validator's limits; every error the router gives is a documented problem+json.
+//!
+//! The schemas are checked with a small JSON Schema (2020-12) validator below that covers the
+//! keywords openapi.yaml uses; an unknown keyword fails the test rather than pass silently.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use axum::body::Body;
+use axum::Router;
+use http::{header, HeaderMap, Method, Request, StatusCode};
+use http_body_util::BodyExt;
+use serde_json::{json, Value};
+use tower::ServiceExt;
+
+use zonoplan::api::json::{
+    ConfigJson, InputLimitsJson, MeasurementJson, OperatingPointJson, PlanRequestJson,
+    SessionRequestJson, WallsJson, WeightsJson, ZonotopeJson,
+};
+use zonoplan::server::AppState;
+use zonoplan::service::runner::RunnerLimits;
+use zonoplan::service::validate::limits;
+use zonoplan::service::PlannerService;
+
+const SPEC_TEXT: &str = include_str!("../openapi.yaml");
+/// The router's source: the list of `.route(...)` calls is read from it, so a route added
+/// there without a spec entry fails `every_routed_path_is_documented`.
+const ROUTER_SRC: &str = include_str!("../src/http/mod.rs");
+
+const METHODS: [&str; 5] = ["get", "post", "put", "patch", "delete"];
+
+fn spec() -> Value {
+    serde_yaml_ng::from_str(SPEC_TEXT).expect("openapi.yaml is valid YAML")
+}
+
+fn app() -> Router {
+    zonoplan::http::router(AppState::new(
+        PlannerService::default(),
+        RunnerLimits::default(),
+    ))
+}
+
+struct Reply {
+    status: StatusCode,
+    headers: HeaderMap,
+    body: Vec<u8>,
+}
+
+impl Reply {
+    fn content_type(&self) -> &str {
+        self.headers
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+    }
+
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!(
+                "reply is not JSON ({e}): {}",
+                String::from_utf8_lossy(&self.body)
+            )
+        })
+    }
+}
+
+async fn send(method: &str, uri: &str, body: Vec<u8>, accept: Option<&str>) -> Reply {
+    let mut req = Request::builder()
+        .method(Method::from_bytes(method.to_ascii_uppercase().as_bytes()).unwrap())
+        .uri(uri);
+    if !body.is_empty() {
+        req = req.header(header::CONTENT_TYPE, "application/json");
+    }
+    if let Some(a) = accept {
+        req = req.header(header::ACCEPT, a);
+    }
+    let res = app()
+        .oneshot(req.body(Body::from(body)).unwrap())
+        .await
+        .expect("the router is infallible");
+    let (parts, body) = res.into_parts();
+    let body = body.collect().await.expect("body").to_bytes().to_vec();
+    Reply {
+        status: parts.status,
+        headers: parts.headers,
+        body,
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The spec, navigated.
+
+/// Follows `$ref`s (local, `#/...`) until a non-reference node.
+fn deref<'a>(spec: &'a Value, mut node: &'a Value) -> &'a Value {
+    for _ in 0..32 {
+        match node.get("$ref").and_then(Value::as_str) {
+            Some(r) => {
+                let ptr = r
+                    .strip_prefix('#')
+                    .unwrap_or_else(|| panic!("only local $refs are used: {r}"));
+                node = spec
+                    .pointer(ptr)
+                    .unwrap_or_else(|| panic!("dangling $ref {r}"));
+            }
+            None => return node,
+        }
+    }
+    panic!("$ref loop")
+}
+
+fn schema<'a>(spec: &'a Value, name: &str) -> &'a Value {
+    spec.pointer(&format!("/components/schemas/{name}"))
+        .unwrap_or_else(|| panic!("no schema {name}"))
+}
+
+/// (path, method) of every documented operation.
+fn operations(spec: &Value) -> Vec<(String, String)> {
+    let mut ops = Vec::new();
+    for (path, item) in spec["paths"].as_object().expect("paths") {
+        for method in item.as_object().expect("path item").keys() {
+            if METHODS.contains(&method.as_str()) || method == "head" || method == "options" {
+                ops.push((path.clone(), method.clone()));
+            }
+        }
+    }
+    ops
+}
+
+fn operation<'a>(spec: &'a Value, path: &str, method: &str) -> &'a Value {
+    spec["paths"][path]
+        .get(method)
+        .unwrap_or_else(|| panic!("{method} {path} is not in the spec"))
+}
+
+/// A concrete URI for a templated path: each `{param}` becomes its example (or first enum
+/// value).
+fn concrete(spec: &Value, path: &str, op: &Value) -> String {
+    let mut uri = path.to_string();
+    for p in op["parameters"].as_array().into_iter().flatten() {
+        let p = deref(spec, p);
+        if p["in"] != "path" {
+            continue;
+        }
+        let name = p["name"].as_str().unwrap();
+        let s = deref(spec, &p["schema"]);
+        let value = p
+            .get("example")
+            .or_else(|| s.get("example"))
+            .or_else(|| s["enum"].get(0))
+            .and_then(Value::as_str)
+            .unwrap_or_else(|| panic!("path parameter {name} of {path} needs an example"));
+        uri = uri.replace(&format!("{{{name}}}"), value);
+    }
+    assert!(!uri.contains('{'), "unfilled template in {uri}");
+    uri
+}
+
+/// The named examples of a request body's JSON media type.
+fn request_examples(spec: &Value, path: &str, method: &str) -> Vec<(String, Value)> {
+    let media = &operation(spec, path, method)["requestBody"]["content"]["application/json"];
+    let mut out: Vec<(String, Value)> = media["examples"]
+        .as_object()
+        .into_iter()
+        .flatten()
+        .map(|(k, v)| (k.clone(), deref(spec, v)["value"].clone()))
+        .collect();
+    if let Some(v) = media.get("example") {
+        out.push(("example".into(), v.clone()));
+    }
+    out
+}
+
+fn response<'a>(spec: &'a Value, path: &str, method: &str, status: u16) -> Option<&'a Value> {
+    operation(spec, path, method)["responses"]
+        .get(status.to_string())
+        .map(|r| deref(spec, r))
+}
+
+fn response_schema<'a>(
+    spec: &'a Value,
+    path: &str,
+    method: &str,
+    status: u16,
+    media: &str,
+) -> &'a Value {
+    let r = response(spec, path, method, status)
+        .unwrap_or_else(|| panic!("{method} {path}: {status} is not documented"));
+    &r["content"][media]["schema"]
+}
+
+// ---------------------------------------------------------------------------------------
+// A JSON Schema validator for the subset of 2020-12 that openapi.yaml uses.
+
+const KNOWN_KEYWORDS: &[&str] = &[
+    "$ref",
+    "type",
+    "enum",
+    "const",
+    "properties",
+    "required",
+    "additionalProperties",
+    "items",
+    "prefixItems",
+    "minItems",
+    "maxItems",
+    "minimum",
+    "maximum",
+    "exclusiveMinimum",
+    "exclusiveMaximum",
+    "oneOf",
+    "anyOf",
+    "pattern",
+    // annotations
+    "description",
+    "title",
+    "default",
+    "example",
+    "examples",
+];
+
+fn type_matches(t: &str, v: &Value) -> bool {
+    match t {
+        "null" => v.is_null(),
+        "boolean" => v.is_boolean(),
+        "string" => v.is_string(),
+        "object" => v.is_object(),
+        "array" => v.is_array(),
+        "number" => v.is_number(),
+        "integer" => v.is_i64() || v.is_u64() || v.as_f64().is_some_and(|x| x.fract() == 0.0),
+        other => panic!("unknown type {other}"),
+    }
+}
+
+fn validate(spec: &Value, schema: &Value, v: &Value, at: &str, errors: &mut Vec<String>) {
+    if let Some(b) = schema.as_bool() {
+        if !b {
+            errors.push(format!("{at}: no value is allowed here"));
+        }
+        return;
+    }
+    let s = schema
+        .as_object()
+        .expect("a schema is an object or a boolean");
+    for k in s.keys() {
+        assert!(
+            KNOWN_KEYWORDS.contains(&k.as_str()) || k.starts_with("x-"),
+            "openapi.yaml uses the keyword {k:?}, which this test's validator does not know"
+        );
+    }
+    if s.contains_key("$ref") {
+        validate(spec, deref(spec, schema), v, at, errors);
+    }
+    if let Some(t) = s.get("type") {
+        let ok = match t {
+            Value::String(t) => type_matches(t, v),
+            Value::Array(ts) => ts.iter().any(|t| type_matches(t.as_str().unwrap(), v)),
+            _ => panic!("bad type {t}"),
+        };
+        if !ok {
+            errors.push(format!("{at}: {v} is not of type {t}"));
+            return;
+        }
+    }
+    if let Some(e) = s.get("enum") {
+        if !e.as_array().unwrap().contains(v) {
+            errors.push(format!("{at}: {v} is not one of {e}"));
+        }
+    }
+    if let Some(c) = s.get("const") {
+        if c != v {
+            errors.push(format!("{at}: {v} is not {c}"));
+        }
+    }
+    if let Some(x) = v.as_f64() {
+        let bound = |k: &str| s.get(k).and_then(Value::as_f64);
+        if bound("minimum").is_some_and(|m| x < m) {
+            errors.push(format!("{at}: {x} < minimum {}", s["minimum"]));
+        }
+        if bound("maximum").is_some_and(|m| x > m) {
+            errors.push(format!("{at}: {x} > maximum {}", s["maximum"]));
+        }
+        if bound("exclusiveMinimum").is_some_and(|m| x <= m) {
+            errors.push(format!("{at}: {x} <= exclusiveMinimum"));
+        }
+        if bound("exclusiveMaximum").is_some_and(|m| x >= m) {
+            errors.push(format!("{at}: {x} >= exclusiveMaximum"));
+        }
+    }
+    if let Some(p) = s.get("pattern") {
+        // Only the prefix form `^literal[class]+$` is used (Problem.type).
+        let p = p.as_str().unwrap();
+        if let (Some(text), Some(prefix)) = (v.as_str(), p.strip_prefix('^')) {
+            let literal: String = prefix.chars().take_while(|c| *c != '[').collect();
+            if !text.starts_with(&literal) || text.len() == literal.len() {
+                errors.push(format!("{at}: {text:?} does not match {p}"));
+            }
+        }
+    }
+    if let Some(a) = v.as_array() {
+        let count = |k: &str| s.get(k).and_then(Value::as_u64);
+        if count("minItems").is_some_and(|m| (a.len() as u64) < m) {
+            errors.push(format!(
+                "{at}: {} items < minItems {}",
+                a.len(),
+                s["minItems"]
+            ));
+        }
+        if count("maxItems").is_some_and(|m| (a.len() as u64) > m) {
+            errors.push(format!(
+                "{at}: {} items > maxItems {}",
+                a.len(),
+                s["maxItems"]
+            ));
+        }
+        let prefix = s
+            .get("prefixItems")
+            .and_then(Value::as_array)
+            .map_or(&[][..], Vec::as_slice);
+        for (i, item) in a.iter().enumerate() {
+            let sub = match prefix.get(i) {
+                Some(p) => Some(p),
+                None => s.get("items"),
+            };
+            if let Some(sub) = sub {
+                validate(spec, sub, item, &format!("{at}/{i}"), errors);
+            }
+        }
+    }
+    if let Some(o) = v.as_object() {
+        let props = s.get("properties").and_then(Value::as_object);
+        for r in s
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let r = r.as_str().unwrap();
+            if !o.contains_key(r) {
+                errors.push(format!("{at}: the required field {r:?} is missing"));
+            }
+        }
+        for (k, item) in o {
+            match props.and_then(|p| p.get(k)) {
+                Some(sub) => validate(spec, sub, item, &format!("{at}/{k}"), errors),
+                None => match s.get("additionalProperties") {
+                    Some(Value::Bool(false)) => {
+                        errors.push(format!("{at}: the field {k:?} is not allowed"))
+                    }
+                    Some(sub @ Value::Object(_)) => {
+                        validate(spec, sub, item, &format!("{at}/{k}"), errors)
+                    }
+                    _ => {}
+                },
+            }
+        }
+    }
+    if let Some(alts) = s.get("oneOf").and_then(Value::as_array) {
+        let passing = alts
+            .iter()
+            .filter(|alt| {
+                let mut e = Vec::new();
+                validate(spec, alt, v, at, &mut e);
+                e.is_empty()
+            })
+            .count();
+        if passing != 1 {
+            errors.push(format!(
+                "{at}: {passing} of the oneOf alternatives match (need exactly 1)"
+            ));
+        }
+    }
+    if let Some(alts) = s.get("anyOf").and_then(Value::as_array) {
+        let any = alts.iter().any(|alt| {
+            let mut e = Vec::new();
+            validate(spec, alt, v, at, &mut e);
+            e.is_empty()
+        });
+        if !any {
+            errors.push(format!("{at}: none of the anyOf alternatives match"));
+        }
+    }
+}
+
+#[track_caller]
+fn assert_valid(spec: &Value, schema: &Value, v: &Value, what: &str) {
+    let mut errors = Vec::new();
+    validate(spec, schema, v, "", &mut errors);
+    assert!(
+        errors.is_empty(),
+        "{what} does not match its schema:\n  {}\nvalue: {v}",
+        errors.join("\n  ")
+    );
+}
+
+fn is_valid(spec: &Value, schema: &Value, v: &Value) -> bool {
+    let mut errors = Vec::new();
+    validate(spec, schema, v, "", &mut errors);
+    errors.is_empty()
+}
+
+/// Every field of a reply is documented: response schemas stay open (clients must ignore
+/// fields they do not know), so this, not `additionalProperties: false`, is what keeps a
+/// field the server adds from going undocumented.
+#[track_caller]
+fn assert_documented(spec: &Value, schema: &Value, v: &Value, at: &str) {
+    let s = deref(spec, schema);
+    let mut alternatives = false;
+    for key in ["oneOf", "anyOf"] {
+        for alt in s.get(key).and_then(Value::as_array).into_iter().flatten() {
+            alternatives = true;
+            if is_valid(spec, alt, v) {
+                assert_documented(spec, alt, v, at);
+            }
+        }
+    }
+    match v {
+        Value::Object(o) => {
+            let props = s.get("properties").and_then(Value::as_object);
+            if props.is_none() && alternatives {
+                return;
+            }
+            for (k, item) in o {
+                let sub = props
+                    .and_then(|p| p.get(k))
+                    .unwrap_or_else(|| panic!("{at}/{k} is in the reply but not in the spec"));
+                assert_documented(spec, sub, item, &format!("{at}/{k}"));
+            }
+        }
+        Value::Array(a) => {
+            let prefix = s
+                .get("prefixItems")
+                .and_then(Value::as_array)
+                .map_or(&[][..], Vec::as_slice);
+            for (i, item) in a.iter().enumerate() {
+                if let Some(sub) = prefix.get(i).or_else(|| s.get("items")) {
+                    assert_documented(spec, sub, item, &format!("{at}/{i}"));
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Paths and methods.
+
+/// (path, method) of every `.route("path", get(..).post(..))` call in src/http/mod.rs.
+fn routed() -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    let mut rest = ROUTER_SRC;
+    while let Some(i) = rest.find(".route(\"") {
+        rest = &rest[i + ".route(\"".len()..];
+        let end = rest.find('"').expect("closing quote");
+        let path = rest[..end].to_string();
+        // The method chain runs to the parenthesis that closes `.route(`.
+        let mut depth = 1usize;
+        let mut chain_end = rest.len();
+        for (j, c) in rest[end..].char_indices() {
+            match c {
+                '(' => depth += 1,
+                ')' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        chain_end = end + j;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let chain = &rest[end + 1..chain_end];
+        let mut found = false;
+        for m in METHODS {
+            let needle = format!("{m}(");
+            let mut from = 0;
+            while let Some(k) = chain[from..].find(&needle) {
+                let at = from + k;
+                let before = chain[..at].chars().next_back();
+                if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                    out.insert((path.clone(), m.to_string()));
+                    found = true;
+                }
+                from = at + needle.len();
+            }
+        }
+        assert!(found, "no method found for the route {path}: {chain}");
+        rest = &rest[chain_end..];
+    }
+    assert!(
+        !out.is_empty(),
+        "no `.route(` calls found in src/http/mod.rs"
+    );
+    out
+}
+
+/// The spec's path template in axum's syntax is the same (`{name}`), so they compare as text.
+#[test]
+fn every_routed_path_is_documented() {
+    let spec = spec();
+    let documented: BTreeSet<(String, String)> = operations(&spec).into_iter().collect();
+    let routed = routed();
+    let undocumented: Vec<_> = routed.difference(&documented).collect();
+    assert!(
+        undocumented.is_empty(),
+        "routed but not in openapi.yaml: {undocumented:?}"
+    );
+    let unrouted: Vec<_> = documented.difference(&routed).collect();
+    assert!(
+        unrouted.is_empty(),
+        "in openapi.yaml but not routed: {unrouted:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_documented_operation_is_routed_and_others_get_405() {
+    let spec = spec();
+    let mut by_path: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (path, method) in operations(&spec) {
+        by_path.entry(path).or_default().insert(method);
+    }
+    for (path, methods) in &by_path {
+        for method in methods {
+            let op = operation(&spec, path, method);
+            let uri = concrete(&spec, path, op);
+            let body = request_examples(&spec, path, method)
+                .first()
+                .map(|(_, v)| serde_json::to_vec(v).unwrap())
+                .unwrap_or_default();
+            let reply = send(method, &uri, body, None).await;
+            let code = reply.status.as_u16();
+            assert!(
+                code != 404 && code != 405,
+                "{method} {uri} (documented) is not routed: {code} {}",
+                String::from_utf8_lossy(&reply.body)
+            );
+            assert!(
+                response(&spec, path, method, code).is_some(),
+                "{method} {uri} answered {code}, which its spec entry does not document"
+            );
+        }
+        // Methods the spec does not list are not routed: 405 with an Allow header naming
+        // exactly the documented ones (HEAD comes with GET).
+        let uri = concrete(
+            &spec,
+            path,
+            operation(&spec, path, methods.first().unwrap()),
+        );
+        for method in METHODS.iter().filter(|m| !methods.contains(**m)) {
+            let reply = send(method, &uri, Vec::new(), None).await;
+            assert_eq!(
+                reply.status,
+                StatusCode::METHOD_NOT_ALLOWED,
+                "{method} {uri} is routed but not in the spec"
+            );
+            assert_problem(&spec, &reply, 405);
+            let allow: BTreeSet<String> = reply
+                .headers
+                .get(header::ALLOW)
+                .and_then(|v| v.to_str().ok())
+                .unwrap_or("")
+                .split(',')
+                .map(|m| m.trim().to_ascii_lowercase())
+                .filter(|m| !m.is_empty() && m != "head" && m != "options")
+                .collect();
+            assert_eq!(&allow, methods, "Allow header of {uri}");
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unrouted_paths_get_a_problem_404() {
+    let spec = spec();
+    for uri in [
+        "/",
+        "/v1",
+        "/v1/plans",
+        "/v1/scenarios/default/extra",
+        "/v2/plan",
+    ] {
+        let reply = send("get", uri, Vec::new(), None).await;
+        assert_eq!(reply.status, StatusCode::NOT_FOUND, "{uri}");
+        assert_problem(&spec, &reply, 404);
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_spec_is_served_as_written() {
+    let spec = spec();
+    let version = spec["openapi"].as_str().expect("openapi version");
+    assert!(version.starts_with("3."), "{version}");
+    assert_eq!(zonoplan::http::OPENAPI_YAML, SPEC_TEXT);
+    let reply = send("get", "/openapi.yaml", Vec::new(), None).await;
+    assert_eq!(reply.status, StatusCode::OK);
+    assert!(
+        reply.content_type().starts_with("application/yaml"),
+        "{}",
+        reply.content_type()
+    );
+    assert!(
+        response(&spec, "/openapi.yaml", "get", 200).unwrap()["content"]
+            .get("application/yaml")
+            .is_some(),
+        "the spec documents its own media type"
+    );
+    assert_eq!(reply.body, SPEC_TEXT.as_bytes());
+}
+
+// ---------------------------------------------------------------------------------------
+// Examples and replies.
+
+#[track_caller]
+fn assert_problem(spec: &Value, reply: &Reply, status: u16) {
+    assert_eq!(reply.status.as_u16(), status);
+    assert!(
+        reply.content_type().starts_with("application/problem+json"),
+        "{} for a {status}",
+        reply.content_type()
+    );
+    let body = reply.json();
+    assert_valid(spec, schema(spec, "Problem"), &body, "the problem body");
+    assert_eq!(body["status"], status);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_examples_are_accepted_and_replies_match_the_schema() {
+    let spec = spec();
+    let request = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let ok = response_schema(&spec, "/v1/plan", "post", 200, "application/json");
+    let required: Vec<&str> = deref(&spec, ok)["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    for field in [
+        "status",
+        "controls",
+        "predicted",
+        "model_error",
+        "tightening",
+        "cost",
+        "solver",
+        "timing_us",
+    ] {
+        assert!(
+            required.contains(&field),
+            "API.md's {field} is not required"
+        );
+    }
+    let examples = request_examples(&spec, "/v1/plan", "post");
+    assert!(!examples.is_empty(), "POST /v1/plan has request examples");
+    for (name, example) in examples {
+        assert_valid(&spec, request, &example, &format!("plan example {name}"));
+        let reply = send(
+            "post",
+            "/v1/plan",
+            serde_json::to_vec(&example).unwrap(),
+            None,
+        )
+        .await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "plan example {name}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+        assert!(reply.content_type().starts_with("application/json"));
+        let body = reply.json();
+        assert_valid(
+            &spec,
+            ok,
+            &body,
+            &format!("the reply to plan example {name}"),
+        );
+        assert_documented(&spec, ok, &body, "");
+        for field in &required {
+            assert!(body.get(*field).is_some(), "{field} missing: {body}");
+        }
+        let n = example["config"]["horizon"].as_u64().unwrap_or(4) as usize;
+        if body["status"] == "optimal" {
+            assert_eq!(body["controls"].as_array().unwrap().len(), n, "N controls");
+            assert_eq!(
+                body["predicted"].as_array().unwrap().len(),
+                n + 1,
+                "N+1 sets"
+            );
+        } else {
+            assert!(body["controls"].is_null() && body["predicted"].is_null());
+        }
+        assert_eq!(body["model_error"].as_array().unwrap().len(), n + 1);
+        assert_eq!(body["tightening"].as_array().unwrap().len(), n + 1);
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn session_examples_are_accepted_as_json_and_as_ndjson() {
+    let spec = spec();
+    let request = &operation(&spec, "/v1/sessions", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let ok = response_schema(&spec, "/v1/sessions", "post", 200, "application/json");
+    let line = response_schema(&spec, "/v1/sessions", "post", 200, "application/x-ndjson");
+    let examples = request_examples(&spec, "/v1/sessions", "post");
+    assert!(
+        !examples.is_empty(),
+        "POST /v1/sessions has request examples"
+    );
+    for (name, example) in examples {
+        assert_valid(&spec, request, &example, &format!("session example {name}"));
+        let bytes = serde_json::to_vec(&example).unwrap();
+        let reply = send("post", "/v1/sessions", bytes.clone(), None).await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "session example {name}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+        let body = reply.json();
+        assert_valid(
+            &spec,
+            ok,
+            &body,
+            &format!("the reply to session example {name}"),
+        );
+        assert_documented(&spec, ok, &body, "");
+        let steps = body["steps"].as_array().unwrap().len();
+        assert_eq!(body["metrics"]["steps"], steps);
+
+        let reply = send("post", "/v1/sessions", bytes, Some("application/x-ndjson")).await;
+        assert_eq!(reply.status, StatusCode::OK);
+        assert!(
+            reply.content_type().starts_with("application/x-ndjson"),
+            "{}",
+            reply.content_type()
+        );
+        let text = String::from_utf8(reply.body).unwrap();
+        let lines: Vec<Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("each line is JSON"))
+            .collect();
+        assert_eq!(lines.len(), steps + 1, "a line per step, then the summary");
+        for (i, l) in lines.iter().enumerate() {
+            assert_valid(
+                &spec,
+                line,
+                l,
+                &format!("NDJSON line {i} of example {name}"),
+            );
+            assert_documented(&spec, line, l, "");
+        }
+        for l in &lines[..steps] {
+            assert!(is_valid(&spec, schema(&spec, "SessionStep"), l), "{l}");
+        }
+        assert!(is_valid(
+            &spec,
+            schema(&spec, "SessionSummary"),
+            &lines[steps]
+        ));
+    }
+    // No body at all is the default scenario.
+    let reply = send("post", "/v1/sessions", Vec::new(), None).await;
+    assert_eq!(reply.status, StatusCode::OK);
+    assert_valid(&spec, ok, &reply.json(), "the reply to an empty body");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn scenarios_match_the_schema_and_the_name_enum() {
+    let spec = spec();
+    let list = response_schema(&spec, "/v1/scenarios", "get", 200, "application/json");
+    let reply = send("get", "/v1/scenarios", Vec::new(), None).await;
+    assert_eq!(reply.status, StatusCode::OK);
+    let body = reply.json();
+    assert_valid(&spec, list, &body, "GET /v1/scenarios");
+    assert_documented(&spec, list, &body, "");
+    let served: Vec<Value> = body["scenarios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].clone())
+        .collect();
+    let documented = schema(&spec, "ScenarioName")["enum"].as_array().unwrap();
+    assert_eq!(
+        &served, documented,
+        "ScenarioName's enum lists the presets in file order"
+    );
+    let one = response_schema(
+        &spec,
+        "/v1/scenarios/{name}",
+        "get",
+        200,
+        "application/json",
+    );
+    let request = schema(&spec, "SessionRequest");
+    for name in documented {
+        let name = name.as_str().unwrap();
+        let reply = send("get", &format!("/v1/scenarios/{name}"), Vec::new(), None).await;
+        assert_eq!(reply.status, StatusCode::OK, "{name}");
+        let s = reply.json();
+        assert_valid(&spec, one, &s, &format!("scenario {name}"));
+        assert_documented(&spec, one, &s, "");
+        // A preset's parameters are themselves a valid session request.
+        let mut as_request = s.clone();
+        let obj = as_request.as_object_mut().unwrap();
+        for k in ["name", "description", "source"] {
+            obj.remove(k);
+        }
+        obj.insert("scenario".into(), json!(name));
+        assert_valid(
+            &spec,
+            request,
+            &as_request,
+            &format!("scenario {name} as a request"),
+        );
+    }
+    let reply = send("get", "/v1/scenarios/no-such-preset", Vec::new(), None).await;
+    assert!(response(&spec, "/v1/scenarios/{name}", "get", 404).is_some());
+    assert_problem(&spec, &reply, 404);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn operations_endpoints_match_the_schema() {
+    let spec = spec();
+    for path in ["/healthz", "/readyz"] {
+        let reply = send("get", path, Vec::new(), None).await;
+        assert_eq!(reply.status, StatusCode::OK, "{path}");
+        let s = response_schema(&spec, path, "get", 200, "application/json");
+        assert_valid(&spec, s, &reply.json(), path);
+    }
+    let reply = send("get", "/metrics", Vec::new(), None).await;
+    assert_eq!(reply.status, StatusCode::OK);
+    assert!(reply.content_type().starts_with("text/plain"));
+    assert!(response(&spec, "/metrics", "get", 200).unwrap()["content"]
+        .get("text/plain")
+        .is_some());
+}
+
+// ---------------------------------------------------------------------------------------
+// Errors.
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn errors_are_documented_problems() {
+    let spec = spec();
+    for path in ["/v1/plan", "/v1/sessions"] {
+        for status in [400, 413, 422, 503, 504] {
+            let r = response(&spec, path, "post", status)
+                .unwrap_or_else(|| panic!("POST {path} documents {status}"));
+            assert!(
+                r["content"].get("application/problem+json").is_some(),
+                "POST {path} {status} is problem+json"
+            );
+        }
+        let retry = response(&spec, path, "post", 503).unwrap();
+        assert!(
+            retry["headers"].get("Retry-After").is_some(),
+            "503 carries Retry-After"
+        );
+
+        // 400: not JSON, a wrong type, an unknown field.
+        for body in [
+            &b"{"[..],
+            b"[1, 2",
+            br#"{"reference": "x"}"#,
+            br#"{"bogus": 1}"#,
+        ] {
+            let reply = send("post", path, body.to_vec(), None).await;
+            assert_problem(&spec, &reply, 400);
+            assert!(
+                !reply.json()["errors"].as_array().unwrap().is_empty(),
+                "a 400 names the field"
+            );
+        }
+        // 413: over 1 MiB.
+        let big = vec![b' '; limits::MAX_BODY_BYTES + 1];
+        let reply = send("post", path, big, None).await;
+        assert_problem(&spec, &reply, 413);
+    }
+    // 422: well-formed but out of the documented limits; each field is named.
+    let body = json!({
+        "state": {"center": [0, 0, 1e4]},
+        "reference": [0, 0],
+        "walls": {"x_min": 1, "x_max": 0},
+        "config": {"horizon": 0}
+    });
+    let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+    assert_problem(&spec, &reply, 422);
+    let pointers: Vec<Value> = reply.json()["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["pointer"].clone())
+        .collect();
+    for p in ["/state/center/2", "/walls/x_min", "/config/horizon"] {
+        assert!(pointers.contains(&json!(p)), "{p} in {pointers:?}");
+    }
+    let reply = send(
+        "post",
+        "/v1/sessions",
+        serde_json::to_vec(&json!({"scenario": "nope"})).unwrap(),
+        None,
+    )
+    .await;
+    assert_problem(&spec, &reply, 422);
+}
+
+// ---------------------------------------------------------------------------------------
+// Request schemas against the wire types and the validator's limits.
+
+/// Every object schema reachable from `schema` (through $ref, properties, items, oneOf,
+/// anyOf) sets `additionalProperties: false`.
+fn assert_closed(spec: &Value, schema: &Value, at: &str) {
+    let s = deref(spec, schema);
+    let Some(obj) = s.as_object() else { return };
+    let is_object = match obj.get("type") {
+        Some(Value::String(t)) => t == "object",
+        Some(Value::Array(ts)) => ts.contains(&json!("object")),
+        _ => obj.contains_key("properties"),
+    };
+    if is_object {
+        assert_eq!(
+            obj.get("additionalProperties"),
+            Some(&Value::Bool(false)),
+            "the request object at {at} must set additionalProperties: false"
+        );
+    }
+    for (k, sub) in obj
+        .get("properties")
+        .and_then(Value::as_object)
+        .into_iter()
+        .flatten()
+    {
+        assert_closed(spec, sub, &format!("{at}/{k}"));
+    }
+    for key in ["oneOf", "anyOf", "prefixItems"] {
+        for sub in obj.get(key).and_then(Value::as_array).into_iter().flatten() {
+            assert_closed(spec, sub, at);
+        }
+    }
+    if let Some(items) = obj.get("items") {
+        assert_closed(spec, items, &format!("{at}/*"));
+    }
+}
+
+/// Every property the schema names is present in `v` (recursively through objects the
+/// schema describes): with a fully populated wire value, a spec field the server does not
+/// know fails here, and one the spec lacks fails validation (additionalProperties: false).
+fn assert_all_properties_present(spec: &Value, schema: &Value, v: &Value, at: &str) {
+    let s = deref(spec, schema);
+    if let Some(alts) = s.get("oneOf").and_then(Value::as_array) {
+        for alt in alts {
+            if is_valid(spec, alt, v) {
+                assert_all_properties_present(spec, alt, v, at);
+            }
+        }
+    }
+    let (Some(props), Some(o)) = (
+        s.get("properties").and_then(Value::as_object),
+        v.as_object(),
+    ) else {
+        return;
+    };
+    for (k, sub) in props {
+        let item = o
+            .get(k)
+            .unwrap_or_else(|| panic!("{at}/{k} is in the spec but not in the wire type"));
+        assert_all_properties_present(spec, sub, item, &format!("{at}/{k}"));
+    }
+}
+
+fn zonotope() -> ZonotopeJson {
+    ZonotopeJson {
+        center: vec![0.0, 0.0, 1.2566370614359172],
+        generators: vec![vec![0.01, 0.0, 0.0], vec![0.0, 0.01, 0.0]],
+    }
+}
+
+fn full_config() -> ConfigJson {
+    ConfigJson {
+        step: Some(0.1),
+        horizon: Some(4),
+        operating_point: Some(OperatingPointJson {
+            state: Some(vec![0.0, 0.0, 1.0]),
+            input: Some(vec![0.05, 0.0]),
+        }),
+        input_limits: Some(InputLimitsJson {
+            dv_max: Some(1.0),
+            dw_max: Some(0.5),
+        }),
+        weights: Some(WeightsJson {
+            position: Some(vec![1e4, 1e4]),
+            terminal: Some(vec![1e6, 1e6]),
+            input: Some(vec![1e3, 1e3]),
+        }),
+        error_bound: Some("sound".into()),
+        linearization: Some("current".into()),
+    }
+}
+
+fn full_walls() -> WallsJson {
+    WallsJson {
+        x_min: Some(-1.0),
+        x_max: Some(0.22),
+        y_min: Some(-1.0),
+        y_max: Some(5.0),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn request_schemas_name_the_wire_fields() {
+    let spec = spec();
+    let plan_schema = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let session_schema = &operation(&spec, "/v1/sessions", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    assert_closed(&spec, plan_schema, "PlanRequest");
+    assert_closed(&spec, session_schema, "SessionRequest");
+
+    let plan = serde_json::to_value(PlanRequestJson {
+        state: zonotope(),
+        reference: vec![0.15, 2.0],
+        walls: Some(full_walls()),
+        config: Some(full_config()),
+        warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
+    })
+    .unwrap();
+    let session = serde_json::to_value(SessionRequestJson {
+        scenario: Some("default".into()),
+        initial_state: Some(zonotope()),
+        reference: Some(vec![0.15, 2.0]),
+        walls: Some(full_walls()),
+        config: Some(full_config()),
+        duration: Some(0.3),
+        measurement: Some(MeasurementJson {
+            generators: Some(vec![vec![0.01, 0.0, 0.0]]),
+            update: Some("replace".into()),
+        }),
+        include_plans: Some(true),
+    })
+    .unwrap();
+    for (path, schema, value) in [
+        ("/v1/plan", plan_schema, plan),
+        ("/v1/sessions", session_schema, session),
+    ] {
+        assert_valid(&spec, schema, &value, &format!("a full {path} wire value"));
+        assert_all_properties_present(&spec, schema, &value, path);
+        let reply = send("post", path, serde_json::to_vec(&value).unwrap(), None).await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "{path}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn nulls_are_absent_where_the_spec_says_so() {
+    let spec = spec();
+    let plan_schema = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let body = json!({
+        "state": {"center": [0, 0, 1.2566370614359172]},
+        "reference": [0.15, 2],
+        "walls": {"x_min": null, "x_max": 0.22, "y_min": null, "y_max": 1e99},
+        "config": {
+            "step": null, "horizon": null, "operating_point": {"state": null, "input": null},
+            "input_limits": {"dv_max": null, "dw_max": null},
+            "weights": {"position": null, "terminal": null, "input": null},
+            "error_bound": null, "linearization": null
+        }
+    });
+    assert_valid(&spec, plan_schema, &body, "a plan request of nulls");
+    let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+    assert_eq!(
+        reply.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    let session_schema = &operation(&spec, "/v1/sessions", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let body = json!({
+        "scenario": null, "initial_state": null, "reference": null, "walls": null,
+        "config": null, "duration": 0.2, "measurement": {"generators": null, "update": null},
+        "include_plans": null
+    });
+    assert_valid(&spec, session_schema, &body, "a session request of nulls");
+    let reply = send(
+        "post",
+        "/v1/sessions",
+        serde_json::to_vec(&body).unwrap(),
+        None,
+    )
+    .await;
+    assert_eq!(reply.status, StatusCode::OK);
+    // Required fields are not nullable.
+    for bad in [
+        json!({"state": null, "reference": [0, 0]}),
+        json!({"state": {"center": [0, 0, 0]}, "reference": null}),
+        json!({"state": {"center": [0, 0, 0], "generators": null}, "reference": [0, 0]}),
+    ] {
+        assert!(!is_valid(&spec, plan_schema, &bad), "{bad}");
+        let reply = send("post", "/v1/plan", serde_json::to_vec(&bad).unwrap(), None).await;
+        assert_problem(&spec, &reply, 400);
+    }
+}
+
+fn num(spec: &Value, pointer: &str) -> f64 {
+    spec.pointer(pointer)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("no number at {pointer}"))
+}
+
+#[test]
+fn schema_limits_are_the_validators() {
+    let spec = spec();
+    let s = "/components/schemas";
+    let c = limits::MAX_COORDINATE;
+    assert_eq!(num(&spec, &format!("{s}/Coordinate/minimum")), -c);
+    assert_eq!(num(&spec, &format!("{s}/Coordinate/maximum")), c);
+    let a = limits::MAX_ANGLE;
+    assert_eq!(num(&spec, &format!("{s}/Heading/minimum")), -a);
+    assert_eq!(num(&spec, &format!("{s}/Heading/maximum")), a);
+    let g = limits::MAX_GENERATOR_ENTRY;
+    assert_eq!(num(&spec, &format!("{s}/Generator3/items/minimum")), -g);
+    assert_eq!(num(&spec, &format!("{s}/Generator3/items/maximum")), g);
+    assert_eq!(
+        num(&spec, &format!("{s}/Generators3/maxItems")),
+        limits::MAX_GENERATORS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Config/properties/step/minimum")),
+        limits::MIN_STEP
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Config/properties/step/maximum")),
+        limits::MAX_STEP
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Config/properties/horizon/minimum")),
+        1.0
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Config/properties/horizon/maximum")),
+        limits::MAX_HORIZON as f64
+    );
+    for k in ["dv_max", "dw_max"] {
+        assert_eq!(
+            num(&spec, &format!("{s}/InputLimits/properties/{k}/maximum")),
+            limits::MAX_INPUT
+        );
+        assert_eq!(
+            num(
+                &spec,
+                &format!("{s}/InputLimits/properties/{k}/exclusiveMinimum")
+            ),
+            0.0
+        );
+    }
+    assert_eq!(
+        num(
+            &spec,
+            &format!("{s}/OperatingPoint/properties/input/oneOf/0/items/maximum")
+        ),
+        limits::MAX_INPUT
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Weight2/oneOf/0/items/maximum")),
+        limits::MAX_WEIGHT
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Wall/anyOf/1/maximum")),
+        limits::MAX_COORDINATE
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Wall/anyOf/2/minimum")),
+        zonoplan::core::config::NO_WALL_MAGNITUDE
+    );
+    // The documented bounds are where the validator draws the line: inside passes, the
+    // next representable value outside is rejected (spot checks through the router are in
+    // `boundary_values_agree_with_the_server`).
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn boundary_values_agree_with_the_server() {
+    let spec = spec();
+    let plan_schema = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
+        ["application/json"]["schema"];
+    let base = || {
+        json!({
+            "state": {"center": [0, 0, 1.2566370614359172]},
+            "reference": [0.15, 2],
+            "config": {"horizon": 1}
+        })
+    };
+    let cases: Vec<(&str, Value)> = vec![
+        ("/state/center/0", json!(1e6)),
+        ("/state/center/0", json!(1.000001e6)),
+        ("/state/center/2", json!(1e3)),
+        ("/state/center/2", json!(1000.001)),
+        ("/state/generators", json!([[1e3, -1e3, 0]])),
+        ("/state/generators", json!([[1000.5, 0, 0]])),
+        ("/state/generators", json!(vec![json!([0.001, 0, 0]); 64])),
+        ("/state/generators", json!(vec![json!([0.001, 0, 0]); 65])),
+        ("/state/center", json!([0, 0])),
+        ("/reference", json!([0, 0, 0])),
+        ("/walls", json!({"x_max": 1e6})),
+        ("/walls", json!({"x_max": 2e6})),
+        ("/walls", json!({"x_max": 1e20})),
+        ("/config/step", json!(1e-4)),
+        ("/config/step", json!(9e-5)),
+        ("/config/step", json!(1.0)),
+        ("/config/step", json!(1.5)),
+        ("/config/horizon", json!(64)),
+        ("/config/horizon", json!(65)),
+        (
+            "/config/input_limits",
+            json!({"dv_max": 100, "dw_max": 1e-9}),
+        ),
+        ("/config/input_limits", json!({"dv_max": 0})),
+        ("/config/input_limits", json!({"dw_max": 100.5})),
+        ("/config/operating_point", json!({"input": [100, -100]})),
+        ("/config/operating_point", json!({"input": [101, 0]})),
+        ("/config/operating_point", json!({"state": [0, 0, 1001]})),
+        ("/config/weights", json!({"position": [0, 1e12]})),
+        ("/config/weights", json!({"position": [-1, 0]})),
+        ("/config/weights", json!({"input": [2e12, 0]})),
+        ("/config/error_bound", json!("thesis")),
+        ("/config/error_bound", json!("tight")),
+        ("/config/linearization", json!("fixed")),
+        ("/config/linearization", json!("sometimes")),
+        ("/warm_start", json!(vec![json!([1.05, 0.5]); 64])),
+        ("/warm_start", json!(vec![json!([1.05, 0.5]); 65])),
+        ("/warm_start", json!([])),
+        ("/warm_start", json!([[100, -100]])),
+        ("/warm_start", json!([[100.5, 0]])),
+        ("/warm_start", json!([[1, 0, 0]])),
+    ];
+    for (pointer, value) in cases {
+        let mut body = base();
+        if let Some(slot) = body.pointer_mut(pointer) {
+            *slot = value.clone();
+        } else {
+            let (parent, key) = pointer.rsplit_once('/').unwrap();
+            body.pointer_mut(parent)
+                .and_then(Value::as_object_mut)
+                .unwrap_or_else(|| panic!("{parent} is an object of the base request"))
+                .insert(key.to_string(), value.clone());
+        }
+        let valid = is_valid(&spec, plan_schema, &body);
+        let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+        if valid {
+            assert_eq!(
+                reply.status,
+                StatusCode::OK,
+                "{pointer} = {value} fits the spec but the server says {}",
+                String::from_utf8_lossy(&reply.body)
+            );
+        } else {
+            assert!(
+                reply.status.is_client_error(),
+                "{pointer} = {value} breaks the spec but the server answers {}",
+                reply.status
+            );
+        }
+    }
+}
