@@ -68,6 +68,19 @@ enum Command {
     },
     /// List the scenario presets.
     Scenarios,
+    /// Exit 0 if the service answers 200 at the URL (for container HEALTHCHECKs, which
+    /// have no curl in a distroless image).
+    Healthcheck {
+        #[arg(
+            long,
+            env = "ZONOPLAN_HEALTHCHECK_URL",
+            default_value = "http://127.0.0.1:8080/healthz"
+        )]
+        url: String,
+        /// Give up after this many milliseconds.
+        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=60_000))]
+        timeout_ms: u64,
+    },
     /// Solve one MPC step for a plan request (API.md JSON) and print the plan response.
     Plan {
         /// The request file (`-` for standard input).
@@ -172,6 +185,7 @@ fn run(cli: Cli) -> Result<(), String> {
     let service = PlannerService::default();
     match cli.command {
         Command::Serve(args) => serve(args),
+        Command::Healthcheck { url, timeout_ms } => healthcheck(&url, timeout_ms),
         Command::Loadtest(args) => crate::loadtest::run(args),
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
@@ -224,6 +238,29 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         }
     }
+}
+
+fn healthcheck(url: &str, timeout_ms: u64) -> Result<(), String> {
+    let uri: http::Uri = url.parse().map_err(|e| format!("--url {url}: {e}"))?;
+    if uri.scheme_str() != Some("http") {
+        return Err(format!("--url {url}: only http:// is supported"));
+    }
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| format!("starting the runtime: {e}"))?;
+    runtime.block_on(async move {
+        let client =
+            hyper_util::client::legacy::Client::builder(hyper_util::rt::TokioExecutor::new())
+                .build_http::<http_body_util::Empty<bytes::Bytes>>();
+        let call = client.get(uri);
+        match tokio::time::timeout(std::time::Duration::from_millis(timeout_ms), call).await {
+            Err(_) => Err(format!("{url}: no answer within {timeout_ms} ms")),
+            Ok(Err(e)) => Err(format!("{url}: {e}")),
+            Ok(Ok(res)) if res.status() == http::StatusCode::OK => Ok(()),
+            Ok(Ok(res)) => Err(format!("{url}: status {}", res.status())),
+        }
+    })
 }
 
 fn read_input(path: &Path) -> Result<String, String> {

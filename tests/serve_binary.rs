@@ -103,8 +103,27 @@ async fn serve_logs_json_answers_and_exits_cleanly_on_sigterm() {
         }
     }
     assert!(seen, "no JSON request log line for /v1/plan");
+    let probe = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
+        .args(["healthcheck", "--url", &format!("http://{http}/healthz")])
+        .status()
+        .unwrap();
+    assert!(probe.success());
     sigterm(&child);
     let status = wait_exit(&mut child, Duration::from_secs(10));
+    let probe = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
+        .args([
+            "healthcheck",
+            "--url",
+            &format!("http://{http}/healthz"),
+            "--timeout-ms",
+            "500",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        !probe.status.success(),
+        "the probe fails once the server is gone"
+    );
     assert!(status.success(), "{status:?}");
 }
 
