@@ -185,7 +185,9 @@ fn run(cli: Cli) -> Result<(), String> {
     let service = PlannerService::default();
     match cli.command {
         Command::Serve(args) => serve(args),
-        Command::Healthcheck { url, timeout_ms } => healthcheck(&url, timeout_ms),
+        Command::Healthcheck { url, timeout_ms } => {
+            healthcheck(&url.unwrap_or_else(default_health_url), timeout_ms)
+        }
         Command::Loadtest(args) => crate::loadtest::run(args),
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
@@ -238,6 +240,24 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         }
     }
+}
+
+/// /healthz on the address `serve` listens on (ZONOPLAN_HTTP_ADDR), probed on loopback when
+/// it is the unspecified address.
+fn default_health_url() -> String {
+    let addr: std::net::SocketAddr = std::env::var("ZONOPLAN_HTTP_ADDR")
+        .ok()
+        .and_then(|a| a.parse().ok())
+        .unwrap_or_else(|| std::net::SocketAddr::from(([127, 0, 0, 1], 8080)));
+    let ip = match addr.ip() {
+        ip if ip.is_unspecified() && ip.is_ipv4() => std::net::IpAddr::from([127, 0, 0, 1]),
+        ip if ip.is_unspecified() => std::net::IpAddr::from(std::net::Ipv6Addr::LOCALHOST),
+        ip => ip,
+    };
+    format!(
+        "http://{}/healthz",
+        std::net::SocketAddr::new(ip, addr.port())
+    )
 }
 
 fn healthcheck(url: &str, timeout_ms: u64) -> Result<(), String> {
