@@ -71,12 +71,10 @@ enum Command {
     /// Exit 0 if the service answers 200 at the URL (for container HEALTHCHECKs, which
     /// have no curl in a distroless image).
     Healthcheck {
-        #[arg(
-            long,
-            env = "ZONOPLAN_HEALTHCHECK_URL",
-            default_value = "http://127.0.0.1:8080/healthz"
-        )]
-        url: String,
+        /// Default: /healthz on ZONOPLAN_HTTP_ADDR (an unspecified IP probed on loopback),
+        /// else on 127.0.0.1:8080.
+        #[arg(long, env = "ZONOPLAN_HEALTHCHECK_URL")]
+        url: Option<String>,
         /// Give up after this many milliseconds.
         #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=60_000))]
         timeout_ms: u64,
