@@ -398,6 +398,9 @@ impl Mpc {
                 assembly_us,
             };
         };
+        // Clarabel adds up its timers over the life of a reused solver, which would inflate
+        // `solve_time` and make `time_limit` fire after many steps: start each solve afresh.
+        solver.timers = Some(clarabel::timers::Timers::default());
         solver.solve();
         let sol = &solver.solution;
         let outcome = classify(sol.status);
@@ -510,23 +513,22 @@ pub fn predicted_generators_varying(
     models: &[StepModel],
     half_widths: &[State],
 ) -> Vec<DMatrix<f64>> {
-    let mut out = Vec::with_capacity(half_widths.len());
-    let mut g = g_x.clone();
-    out.push(g.clone());
-    for (l, m) in half_widths
-        .iter()
-        .zip(models)
-        .take(half_widths.len().saturating_sub(1))
-    {
-        let a = DMatrix::from_column_slice(3, 3, m.a.as_slice());
-        let ag = &a * &g;
-        let m = ag.ncols();
-        g = DMatrix::zeros(3, m + 2);
-        g.columns_mut(0, m).copy_from(&ag);
-        // L is diag(l_x, l_y, 0); its zero θ column adds nothing and is left out.
-        g[(0, m)] = l[0];
-        g[(1, m + 1)] = l[1];
-        out.push(g.clone());
+    // Every A_j (the LTI (5.47) and the flow Jacobians alike) is the identity plus a θ
+    // column, and L's columns have no θ entry, so A_j leaves the L columns exactly as they
+    // are: only the block of the initial set is multiplied.
+    let (m0, n) = (g_x.ncols(), half_widths.len());
+    let mut out = Vec::with_capacity(n);
+    let mut head = g_x.clone();
+    out.push(head.clone());
+    for (j, m) in models.iter().enumerate().take(n.saturating_sub(1)) {
+        head = DMatrix::from_column_slice(3, 3, m.a.as_slice()) * &head;
+        let mut g = DMatrix::zeros(3, m0 + 2 * (j + 1));
+        g.columns_mut(0, m0).copy_from(&head);
+        for (i, l) in half_widths.iter().take(j + 1).enumerate() {
+            g[(0, m0 + 2 * i)] = l[0];
+            g[(1, m0 + 2 * i + 1)] = l[1];
+        }
+        out.push(g);
     }
     out
 }
