@@ -1,8 +1,8 @@
 //! Performance of one MPC control step and of a whole session (see BENCHMARKS.md).
 //!
 //! Scenario (thesis Table 6.1): X_0 = (0.01·I3, [0, 0, 2π/5]), x* = its centre,
-//! p_ref = [0.15, 2], wall x ≤ 0.22, `PlannerConfig::default()` (error bound `sound`)
-//! with the horizon N varied. With the wall, the sound step is infeasible from N = 7 on (the
+//! p_ref = [0.15, 2], wall x ≤ 0.22, `PlannerConfig::default()` with error bound `sound`
+//! and the horizon N varied. With the wall, the sound step is infeasible from N = 7 on (the
 //! tightening r_N outgrows the room), so the `_nowall` groups repeat the measurement on the
 //! same QP without the wall row, which is feasible at every N.
 //!
@@ -18,7 +18,7 @@
 //! - `cold/plan/N`: the first step of a fresh planner, which builds the Clarabel solver.
 //! - `parts/estimate/N`: Algorithm 1 (`error_bound::estimate`) alone.
 //! - `parts/generators/N`: `mpc::predicted_generators` (5.70) alone.
-//! - `session/{sound,thesis}`: the 30-step default session (`run_session`, N = 4).
+//! - `session/{sound,thesis,tight}`: the 30-step default session (`run_session`, N = 4).
 //!
 //! `cargo bench --bench plan_step` runs everything in about three minutes; a filter
 //! (`cargo bench --bench plan_step -- 'warm/'`) runs a subset.
@@ -459,14 +459,20 @@ fn bench_parts(c: &mut Criterion) {
 
 fn bench_session(c: &mut Criterion) {
     let mut group = c.benchmark_group("session");
-    for mode in [ErrorBoundMode::Sound, ErrorBoundMode::Thesis] {
+    // `tight` (now `PlannerConfig::default()`'s mode, about 2 QPs per step) for comparison.
+    for mode in [
+        ErrorBoundMode::Sound,
+        ErrorBoundMode::Thesis,
+        ErrorBoundMode::Tight,
+    ] {
         let spec = session_spec(mode);
         let check = run_session(&spec, QpSettings::default(), |_| ControlFlow::Continue(()));
         assert_eq!(check.metrics.steps, 30);
         eprintln!(
-            "session {}: {} steps, {} infeasible, e_p = {:.5} at t = {}",
+            "session {}: {} steps, {} QPs, {} infeasible, e_p = {:.5} at t = {}",
             mode.as_str(),
             check.metrics.steps,
+            check.metrics.qp_solves,
             check.metrics.infeasible_steps,
             check.metrics.min_position_error,
             check.metrics.min_error_step

@@ -289,7 +289,7 @@ fn main() {
 
     println!("## Part 1: du against the reference (thesis mode, every step)\n");
     println!(
-        "| session | setting | statuses | iterations min/median/max | max |dv − dv_ref| (all j) | max |dω − dω_ref| (all j) | max |du_0 − du_0,ref| (v, ω) |"
+        "| session | setting | statuses | iterations min/median/max | max abs(dv − dv_ref), all j | max abs(dω − dω_ref), all j | max abs(du_0 − du_0,ref) (v, ω) |"
     );
     println!("|---|---|---|---|---|---|---|");
     for (label, x_max) in [
@@ -387,7 +387,7 @@ fn main() {
     }
 
     println!("\n## Part 3: closed loop against the reference closed loop\n");
-    println!("max over k of |u_k − u_k,ref| (v, ω) and of |x_k − x_k,ref| (position), and the first k where |Δu| > 1e-4\n");
+    println!("Per cell: max over k of abs(u_k − u_k,ref) for v and ω; max over k of abs(x_k − x_k,ref) for the position; the first k where abs(Δu) > 1e-4.\n");
     println!("| setting | default (0.22) | wall 0.15 | wall 0.19 | no wall |");
     println!("|---|---|---|---|---|");
     let trajectory = |x_max: Option<f64>, settings: QpSettings| {
