@@ -9,6 +9,8 @@ use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
+use crate::core::planner::PlanStep;
+use crate::service::request::PlanRequest;
 use crate::service::runner::{Admission, Runner, RunnerLimits};
 use crate::service::{PlannerService, ServiceError};
 use crate::telemetry::Metrics;
@@ -48,6 +50,39 @@ impl AppState {
         }
         self.metrics.in_flight.set(self.runner.in_flight() as i64);
         admitted
+    }
+
+    /// One plan, for either transport: admission (or shedding), the compute pool within the
+    /// deadline, and the plan metrics.
+    ///
+    /// # Errors
+    /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, `Internal`.
+    pub async fn plan(
+        &self,
+        transport: &str,
+        req: PlanRequest,
+        client_deadline: Option<Duration>,
+    ) -> Result<PlanStep, ServiceError> {
+        let admission = self.admit(transport, client_deadline)?;
+        let (service, deadline) = (self.service, admission.deadline);
+        let budget_ms = admission.budget.as_millis() as u64;
+        let step = self
+            .runner
+            .compute(&admission, move || {
+                service.plan_until(&req, deadline, budget_ms)
+            })
+            .await;
+        drop(admission);
+        self.metrics.in_flight.set(self.runner.in_flight() as i64);
+        let step = step?;
+        self.metrics
+            .plan_compute
+            .observe(step.timing.total_us * 1e-6);
+        self.metrics.observe_qp(
+            step.total_iterations,
+            crate::api::render::status(step.qp.outcome),
+        );
+        Ok(step)
     }
 
     pub fn is_ready(&self) -> bool {

@@ -150,7 +150,7 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
     }
 }
 
-fn walls_out(w: &WallsJson) -> pb::Walls {
+pub fn walls_out(w: &WallsJson) -> pb::Walls {
     pb::Walls {
         x_min: w.x_min,
         x_max: w.x_max,
@@ -159,7 +159,7 @@ fn walls_out(w: &WallsJson) -> pb::Walls {
     }
 }
 
-fn config_out(c: &ConfigJson) -> pb::Config {
+pub fn config_out(c: &ConfigJson) -> pb::Config {
     pb::Config {
         step: c.step,
         horizon: c.horizon,
@@ -178,6 +178,17 @@ fn config_out(c: &ConfigJson) -> pb::Config {
         }),
         error_bound: c.error_bound.clone(),
         linearization: c.linearization.clone(),
+    }
+}
+
+/// The wire model as the protobuf message (the inverse of [`plan_request`]), for clients.
+pub fn plan_request_out(r: &PlanRequestJson) -> pb::PlanRequest {
+    pb::PlanRequest {
+        state: Some(zonotope_out(&r.state)),
+        reference: r.reference.clone(),
+        walls: r.walls.as_ref().map(walls_out),
+        config: r.config.as_ref().map(config_out),
+        warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),
     }
 }
 

@@ -65,7 +65,7 @@ fn client_deadline(metadata: &tonic::metadata::MetadataMap) -> Option<Duration> 
 }
 
 /// The canonical name of a status code (`RESOURCE_EXHAUSTED`), as gRPC tools print it.
-fn code_name(code: tonic::Code) -> &'static str {
+pub fn code_name(code: tonic::Code) -> &'static str {
     use tonic::Code;
     match code {
         Code::Ok => "OK",
@@ -130,30 +130,12 @@ impl GrpcPlanner {
         let wire = convert::plan_request(request.get_ref())
             .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
         let req = PlanRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
-        let state = &self.state;
-        let admission = state.admit("grpc", deadline).map_err(|e| to_status(&e))?;
-        let (service, deadline, budget_ms) = (
-            state.service,
-            admission.deadline,
-            admission.budget.as_millis() as u64,
-        );
         let mode = req.config.error_bound;
-        let step = state
-            .runner
-            .compute(&admission, move || {
-                service.plan_until(&req, deadline, budget_ms)
-            })
-            .await;
-        drop(admission);
-        state.metrics.in_flight.set(state.runner.in_flight() as i64);
-        let step = step.map_err(|e| to_status(&e))?;
-        state
-            .metrics
-            .plan_compute
-            .observe(step.timing.total_us * 1e-6);
-        state
-            .metrics
-            .observe_qp(step.qp.iterations, render::status(step.qp.outcome));
+        let step = self
+            .state
+            .plan("grpc", req, deadline)
+            .await
+            .map_err(|e| to_status(&e))?;
         Ok(convert::plan_response(&render::plan(&step, mode)))
     }
 

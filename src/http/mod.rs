@@ -148,29 +148,11 @@ async fn plan(
     let bytes = body_or_problem(body)?;
     let wire: PlanRequestJson = parse(&bytes)?;
     let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
-    let admission = state.admit("http", None).map_err(|e| Problem::from(&e))?;
-    let (service, deadline, budget_ms) = (
-        state.service,
-        admission.deadline,
-        admission.budget.as_millis() as u64,
-    );
     let mode = req.config.error_bound;
     let step = state
-        .runner
-        .compute(&admission, move || {
-            service.plan_until(&req, deadline, budget_ms)
-        })
-        .await;
-    drop(admission);
-    state.metrics.in_flight.set(state.runner.in_flight() as i64);
-    let step = step.map_err(|e| Problem::from(&e))?;
-    state
-        .metrics
-        .plan_compute
-        .observe(step.timing.total_us * 1e-6);
-    state
-        .metrics
-        .observe_qp(step.qp.iterations, render::status(step.qp.outcome));
+        .plan("http", req, None)
+        .await
+        .map_err(|e| Problem::from(&e))?;
     Ok(Json(render::plan(&step, mode)).into_response())
 }
 

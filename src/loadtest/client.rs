@@ -217,80 +217,10 @@ pub fn default_plan_request() -> PlanRequestJson {
     }
 }
 
-fn vector(values: &[f64]) -> pb::Vector {
-    pb::Vector {
-        values: values.to_vec(),
-    }
-}
-
-fn zonotope_pb(z: &ZonotopeJson) -> pb::Zonotope {
-    pb::Zonotope {
-        center: z.center.clone(),
-        generators: z.generators.iter().map(|g| vector(g)).collect(),
-    }
-}
-
-fn config_pb(c: &ConfigJson) -> pb::Config {
-    pb::Config {
-        step: c.step,
-        horizon: c.horizon,
-        operating_point: c.operating_point.as_ref().map(|op| pb::OperatingPoint {
-            state: op.state.clone().unwrap_or_default(),
-            input: op.input.clone().unwrap_or_default(),
-        }),
-        input_limits: c.input_limits.as_ref().map(|l| pb::InputLimits {
-            dv_max: l.dv_max,
-            dw_max: l.dw_max,
-        }),
-        weights: c.weights.as_ref().map(|w| pb::Weights {
-            position: w.position.clone().unwrap_or_default(),
-            terminal: w.terminal.clone().unwrap_or_default(),
-            input: w.input.clone().unwrap_or_default(),
-        }),
-        error_bound: c.error_bound.clone(),
-        linearization: c.linearization.clone(),
-    }
-}
-
-/// The wire model as the protobuf message (the inverse of `grpc::convert::plan_request`).
-pub fn plan_request_pb(r: &PlanRequestJson) -> pb::PlanRequest {
-    pb::PlanRequest {
-        state: Some(zonotope_pb(&r.state)),
-        reference: r.reference.clone(),
-        walls: r.walls.as_ref().map(|w| pb::Walls {
-            x_min: w.x_min,
-            x_max: w.x_max,
-            y_min: w.y_min,
-            y_max: w.y_max,
-        }),
-        config: r.config.as_ref().map(config_pb),
-        warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),
-    }
-}
-
 /// The canonical gRPC name of a code (`RESOURCE_EXHAUSTED`).
-pub fn code_name(code: tonic::Code) -> &'static str {
-    use tonic::Code;
-    match code {
-        Code::Ok => "OK",
-        Code::Cancelled => "CANCELLED",
-        Code::Unknown => "UNKNOWN",
-        Code::InvalidArgument => "INVALID_ARGUMENT",
-        Code::DeadlineExceeded => "DEADLINE_EXCEEDED",
-        Code::NotFound => "NOT_FOUND",
-        Code::AlreadyExists => "ALREADY_EXISTS",
-        Code::PermissionDenied => "PERMISSION_DENIED",
-        Code::ResourceExhausted => "RESOURCE_EXHAUSTED",
-        Code::FailedPrecondition => "FAILED_PRECONDITION",
-        Code::Aborted => "ABORTED",
-        Code::OutOfRange => "OUT_OF_RANGE",
-        Code::Unimplemented => "UNIMPLEMENTED",
-        Code::Internal => "INTERNAL",
-        Code::Unavailable => "UNAVAILABLE",
-        Code::DataLoss => "DATA_LOSS",
-        Code::Unauthenticated => "UNAUTHENTICATED",
-    }
-}
+pub use crate::grpc::code_name;
+/// The wire model as the protobuf message (the inverse of `grpc::convert::plan_request`).
+pub use crate::grpc::convert::plan_request_out as plan_request_pb;
 
 /// A status the server sent, or one tonic made up for a failure on this side: its own
 /// deadline (`CANCELLED: Timeout expired`) or a failed (re)connect (`UNAVAILABLE: tcp connect
