@@ -124,8 +124,13 @@ fn serve(args: ServeArgs) -> Result<(), String> {
             .map_or(defaults.compute_threads, |n| n as usize),
         budget: std::time::Duration::from_millis(args.budget_ms),
     };
+    // Solver work runs on the blocking pool, at most `compute_threads` at a time. Keep those
+    // threads alive instead of letting them exit after 10 s idle and be replaced: each new
+    // thread can take a fresh malloc arena, which showed as slow RSS growth under load.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
+        .max_blocking_threads(limits.compute_threads + 4)
+        .thread_keep_alive(std::time::Duration::from_secs(3600))
         .build()
         .map_err(|e| format!("starting the runtime: {e}"))?;
     runtime.block_on(async move {
