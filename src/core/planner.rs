@@ -47,7 +47,7 @@ impl PlanRule {
 /// One planned step: the QP result plus the operating point used and timings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanStep {
-    /// The accepted QP (or the last one tried when none was feasible).
+    /// The accepted QP (or the `sound` fallback's when no `tight` iterate was feasible).
     pub qp: QpResult,
     /// x* used for this step.
     pub x_op: State,
@@ -202,7 +202,6 @@ impl Planner {
         let (mut estimation_us, mut solve_us) = (0.0, 0.0);
         let (mut qp_solves, mut iterations) = (0, 0);
         let mut accepted: Option<(QpResult, f64)> = None;
-        let mut last = None;
         for &fraction in schedule {
             let t0 = Instant::now();
             let abs_boxes = boxes(&nominal, &u_op, &cfg.input_limits, fraction);
@@ -229,12 +228,10 @@ impl Planner {
             solve_us += t1.elapsed().as_secs_f64() * 1e6;
             qp_solves += 1;
             iterations += qp.iterations;
-            match (&qp.controls, qp.outcome) {
-                (Some(controls), SolveOutcome::Optimal) => {
-                    nominal.clone_from(controls);
-                    accepted = Some((qp, fraction));
-                }
-                _ => last = Some(qp),
+            // An infeasible iterate keeps the last certified plan and nominal.
+            if let (Some(controls), SolveOutcome::Optimal) = (&qp.controls, qp.outcome) {
+                nominal.clone_from(controls);
+                accepted = Some((qp, fraction));
             }
         }
         let timing = |estimation_us: f64, solve_us: f64| StepTiming {
@@ -259,7 +256,6 @@ impl Planner {
         } else {
             PlanRule::None
         };
-        let _ = last;
         PlanStep {
             timing: timing(
                 estimation_us + fallback.timing.error_estimation_us,
