@@ -4,11 +4,13 @@
 //! |---|---|
 //! | (4.1), (5.33)–(5.47) unicycle, exact flow, linearisation, A, B | [`unicycle`] |
 //! | (5.1)–(5.6) zonotopes | [`zonotope`] |
+//! | (5.7)–(5.14) constrained zonotopes and CCGs | [`ccg`] |
 //! | Algorithm 1, (5.48)–(5.67) | [`error_bound`] |
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
 //! | Algorithm 2, (5.72) closed loop | [`session`] |
 //! | the `tight` mode (TIGHT.md) | [`tight`] |
 
+pub mod ccg;
 pub mod config;
 pub mod conic;
 pub mod error_bound;

@@ -1,0 +1,821 @@
+//! Constrained convex generators (CCGs), thesis §5.1.1:
+//! Z = {G ξ + c : A ξ = b, ξ ∈ C_1 × … × C_{n_p}} (5.11), written Z = (G, c, A, b, 𝔆),
+//! with each block C_k a unit ℓ_∞ ball or a unit ℓ_2 ball. With only ℓ_∞ blocks this is the
+//! constrained zonotope (5.7); without constraints and with only ℓ_∞ blocks, a zonotope (5.1).
+//!
+//! The set operations (5.12)–(5.14) are exact and cheap (block matrices). Everything that asks a
+//! question about the set — emptiness, support function, bounding box, membership — is one conic
+//! program over ξ solved with Clarabel: A ξ = b as a zero cone, the ℓ_∞ blocks as −1 ≤ ξ_i ≤ 1
+//! (nonnegative cone), the ℓ_2 blocks as second-order cones on (1, ξ_block).
+//!
+//! Support values are *certified upper bounds*: from Clarabel's multipliers y of A ξ = b the
+//! bound h(d) ≤ d·c + y·b + σ_C(Gᵀd − Aᵀy) holds for every y (weak duality; σ_C is the support
+//! function of the block product, a sum of ℓ_1 and ℓ_2 norms), so the solver's accuracy only
+//! affects how tight the value is, never whether it is an upper bound. A documented inflation
+//! ([`SUPPORT_REL_INFLATION`], [`SUPPORT_ABS_INFLATION`]) covers floating-point rounding.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::{DMatrix, DVector};
+
+use super::conic::{classify, verification_settings, SolveOutcome, Triplets};
+use super::zonotope::Zonotope;
+
+/// Relative inflation of every support value: 1e-9 of the magnitudes summed in the bound.
+/// The bound itself is exact in real arithmetic; this covers its floating-point evaluation
+/// (about 1e-16 per term) with a wide margin, so downstream soundness checks can rely on it.
+pub const SUPPORT_REL_INFLATION: f64 = 1e-9;
+/// Absolute inflation of every support value, per unit length of the direction (metres
+/// for positions): 1e-9 ‖d‖.
+pub const SUPPORT_ABS_INFLATION: f64 = 1e-9;
+/// A set is reported empty when the smallest scale t with A ξ = b, ξ ∈ t·C exceeds 1 by more
+/// than this (Clarabel's solutions are accurate to about 1e-10 here).
+pub const EMPTINESS_TOLERANCE: f64 = 1e-9;
+
+/// The unit ball of one generator block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Norm {
+    /// Unit ℓ_∞ ball: every coordinate in [−1, 1] (zonotope generators).
+    Inf,
+    /// Unit ℓ_2 ball: ‖ξ_block‖_2 ≤ 1 (ellipsoidal generators).
+    Two,
+}
+
+/// A block of `size` consecutive generator coefficients ξ constrained to one unit ball.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub norm: Norm,
+    pub size: usize,
+}
+
+impl Block {
+    pub fn inf(size: usize) -> Self {
+        Self {
+            norm: Norm::Inf,
+            size,
+        }
+    }
+
+    pub fn two(size: usize) -> Self {
+        Self {
+            norm: Norm::Two,
+            size,
+        }
+    }
+}
+
+/// A constrained convex generator Z = (G, c, A, b, 𝔆) ⊂ R^n (5.11) with n_g generators and
+/// n_c equality constraints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ccg {
+    center: DVector<f64>,
+    generators: DMatrix<f64>,
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    blocks: Vec<Block>,
+}
+
+/// Errors from building a CCG or asking a question about it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CcgError {
+    #[error("{what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    #[error("{0} contains a non-finite value")]
+    NonFinite(&'static str),
+    #[error("the set is empty")]
+    Empty,
+    #[error("the conic program did not solve (Clarabel status {0:?})")]
+    SolverFailure(SolverStatus),
+    #[error("Clarabel rejected the conic program: {0}")]
+    SolverSetup(String),
+    #[error("the set is {0}-dimensional, this operation needs 2 dimensions")]
+    NotTwoDimensional(usize),
+    #[error("a direction of zero length has no support value")]
+    ZeroDirection,
+    #[error("{0} directions cannot bound a polygon, at least 3 are needed")]
+    TooFewDirections(usize),
+}
+
+impl Ccg {
+    /// Builds Z = (G, c, A, b, 𝔆) (5.11). Blocks of size zero are dropped. A constraint-free set
+    /// may pass A with zero rows and any number of columns (it is stored as 0 × n_g).
+    ///
+    /// # Errors
+    /// `DimensionMismatch` if G does not have n rows, A does not have n_g columns, b does not
+    /// have n_c entries or the block sizes do not sum to n_g; `NonFinite` for NaN or ±∞ data.
+    pub fn new(
+        center: DVector<f64>,
+        generators: DMatrix<f64>,
+        a: DMatrix<f64>,
+        b: DVector<f64>,
+        blocks: Vec<Block>,
+    ) -> Result<Self, CcgError> {
+        let (n, n_g) = (center.len(), generators.ncols());
+        check_len(
+            "generator rows (the centre's length)",
+            n,
+            generators.nrows(),
+        )?;
+        let a = if a.nrows() == 0 {
+            DMatrix::zeros(0, n_g)
+        } else {
+            a
+        };
+        check_len("constraint matrix columns (n_g)", n_g, a.ncols())?;
+        check_len("constraint vector entries (n_c)", a.nrows(), b.len())?;
+        let blocks: Vec<Block> = blocks.into_iter().filter(|k| k.size > 0).collect();
+        check_len(
+            "sum of block sizes (n_g)",
+            n_g,
+            blocks.iter().map(|k| k.size).sum(),
+        )?;
+        let set = Self {
+            center,
+            generators,
+            a,
+            b,
+            blocks,
+        };
+        set.check_finite()?;
+        Ok(set)
+    }
+
+    /// A zonotope (5.1) as a CCG: one ℓ_∞ block, no constraints.
+    pub fn from_zonotope(z: &Zonotope) -> Self {
+        let n_g = z.num_generators();
+        Self {
+            center: z.center().clone(),
+            generators: z.generators().clone(),
+            a: DMatrix::zeros(0, n_g),
+            b: DVector::zeros(0),
+            blocks: vec![Block::inf(n_g)],
+        }
+        .without_empty_blocks()
+    }
+
+    /// The ℓ_2 ball (disc in 2-D) of the given radius: G = r I, one ℓ_2 block. A non-finite
+    /// radius gives a set on which every query returns `NonFinite`.
+    pub fn ball(center: DVector<f64>, radius: f64) -> Self {
+        let n = center.len();
+        Self {
+            center,
+            generators: DMatrix::identity(n, n) * radius,
+            a: DMatrix::zeros(0, n),
+            b: DVector::zeros(0),
+            blocks: vec![Block::two(n)],
+        }
+        .without_empty_blocks()
+    }
+
+    /// A single point: no generators.
+    pub fn point(center: DVector<f64>) -> Self {
+        let n = center.len();
+        Self {
+            center,
+            generators: DMatrix::zeros(n, 0),
+            a: DMatrix::zeros(0, 0),
+            b: DVector::zeros(0),
+            blocks: Vec::new(),
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.center.len()
+    }
+
+    pub fn num_generators(&self) -> usize {
+        self.generators.ncols()
+    }
+
+    pub fn num_constraints(&self) -> usize {
+        self.a.nrows()
+    }
+
+    pub fn center(&self) -> &DVector<f64> {
+        &self.center
+    }
+
+    pub fn generators(&self) -> &DMatrix<f64> {
+        &self.generators
+    }
+
+    pub fn constraint_matrix(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+
+    pub fn constraint_vector(&self) -> &DVector<f64> {
+        &self.b
+    }
+
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    /// Eq. (5.12): R Z + t = (R G, R c + t, A, b, 𝔆) ⊂ R^k.
+    ///
+    /// # Errors
+    /// `DimensionMismatch` unless R is k × n and t has k entries; `NonFinite` for NaN or ±∞ in
+    /// R or t.
+    pub fn affine_map(&self, r: &DMatrix<f64>, t: &DVector<f64>) -> Result<Self, CcgError> {
+        check_len("map columns (the set's dimension)", self.dim(), r.ncols())?;
+        check_len("translation entries (the map's rows)", r.nrows(), t.len())?;
+        check_finite_slice("map", r.as_slice())?;
+        check_finite_slice("translation", t.as_slice())?;
+        let set = Self {
+            center: r * &self.center + t,
+            generators: r * &self.generators,
+            a: self.a.clone(),
+            b: self.b.clone(),
+            blocks: self.blocks.clone(),
+        };
+        set.check_finite()?;
+        Ok(set)
+    }
+
+    /// Eq. (5.13): Z ⊕ W = ([G_Z G_W], c_Z + c_W, [[A_Z, 0], [0, A_W]], [b_Z; b_W], {𝔆_Z, 𝔆_W}).
+    ///
+    /// # Errors
+    /// `DimensionMismatch` if the dimensions differ.
+    pub fn minkowski_sum(&self, other: &Self) -> Result<Self, CcgError> {
+        check_len("dimension of the second summand", self.dim(), other.dim())?;
+        let generators = hstack(&self.generators, &other.generators);
+        let (a, b) = self.stack_constraints(other);
+        let mut blocks = self.blocks.clone();
+        blocks.extend_from_slice(&other.blocks);
+        let set = Self {
+            center: &self.center + &other.center,
+            generators,
+            a,
+            b,
+            blocks,
+        };
+        set.check_finite()?;
+        Ok(set)
+    }
+
+    /// Eq. (5.14), the intersection after a linear map: Z ∩_R Y = {z ∈ Z : R z ∈ Y} with
+    /// Z = self ⊂ R^n, Y = other ⊂ R^k, R ∈ R^{k×n}:
+    /// ([G_Z 0], c_Z, [[A_Z, 0], [0, A_Y], [R G_Z, −G_Y]], [b_Z; b_Y; c_Y − R c_Z], {𝔆_Z, 𝔆_Y}).
+    /// The thesis prints A_W and b_W in the second block row of (5.10) and (5.14); that is a
+    /// typo for A_Y and b_Y (there is no W in the operation), which is what is built here.
+    ///
+    /// # Errors
+    /// `DimensionMismatch` unless R is k × n with k = dim Y; `NonFinite` for NaN or ±∞ in R.
+    pub fn intersect(&self, other: &Self, r: &DMatrix<f64>) -> Result<Self, CcgError> {
+        check_len("map columns (the set's dimension)", self.dim(), r.ncols())?;
+        check_len(
+            "map rows (the other set's dimension)",
+            other.dim(),
+            r.nrows(),
+        )?;
+        check_finite_slice("map", r.as_slice())?;
+        let (n, gz, gy) = (self.dim(), self.num_generators(), other.num_generators());
+        let (cz, cy) = (self.num_constraints(), other.num_constraints());
+        let k = other.dim();
+        let mut generators = DMatrix::zeros(n, gz + gy);
+        generators.columns_mut(0, gz).copy_from(&self.generators);
+        let mut a = DMatrix::zeros(cz + cy + k, gz + gy);
+        a.view_mut((0, 0), (cz, gz)).copy_from(&self.a);
+        a.view_mut((cz, gz), (cy, gy)).copy_from(&other.a);
+        a.view_mut((cz + cy, 0), (k, gz))
+            .copy_from(&(r * &self.generators));
+        a.view_mut((cz + cy, gz), (k, gy))
+            .copy_from(&(-&other.generators));
+        let mut b = DVector::zeros(cz + cy + k);
+        b.rows_mut(0, cz).copy_from(&self.b);
+        b.rows_mut(cz, cy).copy_from(&other.b);
+        b.rows_mut(cz + cy, k)
+            .copy_from(&(&other.center - r * &self.center));
+        let mut blocks = self.blocks.clone();
+        blocks.extend_from_slice(&other.blocks);
+        let set = Self {
+            center: self.center.clone(),
+            generators,
+            a,
+            b,
+            blocks,
+        };
+        set.check_finite()?;
+        Ok(set)
+    }
+
+    /// Whether the set is empty: the smallest t with A ξ = b, ξ ∈ t·C exceeds
+    /// 1 + [`EMPTINESS_TOLERANCE`] (or A ξ = b has no solution at all). The scaled program is
+    /// strictly feasible whenever A ξ = b is consistent, so it stays well conditioned for sets
+    /// that are barely non-empty. A set within the tolerance of touching may be reported
+    /// non-empty here while [`Ccg::support`] reports `Empty`.
+    ///
+    /// # Errors
+    /// `SolverFailure`/`SolverSetup` if Clarabel gives no usable answer; `NonFinite` for NaN data.
+    pub fn is_empty(&self) -> Result<bool, CcgError> {
+        Ok(self.emptiness_scale()? > 1.0 + EMPTINESS_TOLERANCE)
+    }
+
+    /// min { t ≥ 0 : A ξ = b, ξ ∈ t·C } (+∞ if A ξ = b has no solution): the set is non-empty
+    /// iff this is at most 1.
+    ///
+    /// # Errors
+    /// As [`Ccg::is_empty`].
+    pub fn emptiness_scale(&self) -> Result<f64, CcgError> {
+        self.check_finite()?;
+        self.scale_program(None)
+    }
+
+    /// Support function h_Z(d) = max_{z ∈ Z} d·z, a certified upper bound (see the module
+    /// documentation), inflated by 1e-9 relative and 1e-9 ‖d‖ absolute. Closed form when there
+    /// are no constraints (h = d·c + σ_C(Gᵀd)); otherwise one conic program.
+    ///
+    /// # Errors
+    /// `Empty` if the set is empty; `ZeroDirection`, `NonFinite`, `DimensionMismatch` for a
+    /// bad direction; `SolverFailure`/`SolverSetup` if Clarabel gives no usable answer.
+    pub fn support(&self, direction: &DVector<f64>) -> Result<f64, CcgError> {
+        SupportProgram::new(self)?.support(direction)
+    }
+
+    /// Support values along several directions, with one Clarabel solver built once and only
+    /// its cost vector updated between directions.
+    ///
+    /// # Errors
+    /// As [`Ccg::support`], for the first direction that fails.
+    pub fn supports(&self, directions: &[DVector<f64>]) -> Result<Vec<f64>, CcgError> {
+        let mut program = SupportProgram::new(self)?;
+        directions.iter().map(|d| program.support(d)).collect()
+    }
+
+    /// The interval hull as (min, max): 2n support values (safe bounds, see [`Ccg::support`]).
+    ///
+    /// # Errors
+    /// As [`Ccg::support`].
+    pub fn bounding_box(&self) -> Result<(DVector<f64>, DVector<f64>), CcgError> {
+        let n = self.dim();
+        let mut program = SupportProgram::new(self)?;
+        let mut lower = DVector::zeros(n);
+        let mut upper = DVector::zeros(n);
+        for i in 0..n {
+            let mut e = DVector::zeros(n);
+            e[i] = 1.0;
+            upper[i] = program.support(&e)?;
+            e[i] = -1.0;
+            lower[i] = -program.support(&e)?;
+        }
+        Ok((lower, upper))
+    }
+
+    /// The smallest scale t ≥ 0 with p = G ξ + c, A ξ = b, ξ ∈ t·C (+∞ if there is no such ξ).
+    /// p ∈ Z iff t ≤ 1; for a zonotope this is [`Zonotope::containment_norm`]. For a point
+    /// (no generators) it is 0 if p = c exactly and the set is non-empty, else +∞.
+    ///
+    /// # Errors
+    /// `DimensionMismatch`/`NonFinite` for a bad point; `SolverFailure`/`SolverSetup` if
+    /// Clarabel gives no usable answer.
+    pub fn containment_scale(&self, p: &DVector<f64>) -> Result<f64, CcgError> {
+        check_len("point entries (the set's dimension)", self.dim(), p.len())?;
+        check_finite_slice("point", p.as_slice())?;
+        self.check_finite()?;
+        self.scale_program(Some(p))
+    }
+
+    /// Point membership: [`Ccg::containment_scale`] ≤ 1 + tol. Points of a set that is not
+    /// full-dimensional must lie on its affine hull to Clarabel's feasibility tolerance.
+    ///
+    /// # Errors
+    /// As [`Ccg::containment_scale`]; `NonFinite` for a non-finite tolerance.
+    pub fn contains(&self, p: &DVector<f64>, tol: f64) -> Result<bool, CcgError> {
+        if !tol.is_finite() {
+            return Err(CcgError::NonFinite("tolerance"));
+        }
+        Ok(self.containment_scale(p)? <= 1.0 + tol)
+    }
+
+    /// The outer polygon of a 2-D set from K support values: with d_i = (cos 2πi/K,
+    /// sin 2πi/K) and h_i = h_Z(d_i), the polygon ∩_i {z : d_i·z ≤ h_i}, counter-clockwise.
+    /// It contains the set (the h_i are safe upper bounds), so its area bounds the set's area
+    /// from above. The half-planes are intersected by clipping a square that contains them all
+    /// (|z| ≤ max_i h_i / cos(π/K)), which stays exact when consecutive lines are nearly
+    /// parallel and when some half-plane is redundant after the inflation of the h_i.
+    /// One Clarabel solver is built and only its cost vector updated across the K directions.
+    ///
+    /// # Errors
+    /// `NotTwoDimensional`, `TooFewDirections` (K < 3), `Empty`, and as [`Ccg::support`].
+    pub fn outer_polygon(&self, directions: usize) -> Result<Vec<[f64; 2]>, CcgError> {
+        if self.dim() != 2 {
+            return Err(CcgError::NotTwoDimensional(self.dim()));
+        }
+        if directions < 3 {
+            return Err(CcgError::TooFewDirections(directions));
+        }
+        let mut program = SupportProgram::new(self)?;
+        let mut half_planes = Vec::with_capacity(directions);
+        for i in 0..directions {
+            let angle = 2.0 * std::f64::consts::PI * i as f64 / directions as f64;
+            let d = [angle.cos(), angle.sin()];
+            let h = program.support(&DVector::from_column_slice(&d))?;
+            half_planes.push((d, h));
+        }
+        Ok(intersect_half_planes(&half_planes, directions))
+    }
+
+    /// σ_C(v) = max_{ξ ∈ C} v·ξ: the sum over blocks of ‖v_k‖_1 (ℓ_∞ blocks) or ‖v_k‖_2.
+    fn block_dual_norm(&self, v: &[f64]) -> f64 {
+        let mut start = 0;
+        let mut total = 0.0;
+        for block in &self.blocks {
+            let part = &v[start..start + block.size];
+            total += match block.norm {
+                Norm::Inf => part.iter().map(|x| x.abs()).sum::<f64>(),
+                Norm::Two => part.iter().map(|x| x * x).sum::<f64>().sqrt(),
+            };
+            start += block.size;
+        }
+        total
+    }
+
+    fn without_empty_blocks(mut self) -> Self {
+        self.blocks.retain(|k| k.size > 0);
+        self
+    }
+
+    fn check_finite(&self) -> Result<(), CcgError> {
+        check_finite_slice("centre", self.center.as_slice())?;
+        check_finite_slice("generators", self.generators.as_slice())?;
+        check_finite_slice("constraint matrix", self.a.as_slice())?;
+        check_finite_slice("constraint vector", self.b.as_slice())
+    }
+
+    /// [[A_Z, 0], [0, A_W]] and [b_Z; b_W], as in (5.13).
+    fn stack_constraints(&self, other: &Self) -> (DMatrix<f64>, DVector<f64>) {
+        let (cz, cw) = (self.num_constraints(), other.num_constraints());
+        let (gz, gw) = (self.num_generators(), other.num_generators());
+        let mut a = DMatrix::zeros(cz + cw, gz + gw);
+        a.view_mut((0, 0), (cz, gz)).copy_from(&self.a);
+        a.view_mut((cz, gz), (cw, gw)).copy_from(&other.a);
+        let mut b = DVector::zeros(cz + cw);
+        b.rows_mut(0, cz).copy_from(&self.b);
+        b.rows_mut(cz, cw).copy_from(&other.b);
+        (a, b)
+    }
+
+    /// min t over (ξ, t) subject to [G ξ = p − c,] A ξ = b, ξ ∈ t·C: every ℓ_∞ coordinate
+    /// −t ≤ ξ_i ≤ t, every ℓ_2 block (t, ξ_k) in a second-order cone.
+    fn scale_program(&self, point: Option<&DVector<f64>>) -> Result<f64, CcgError> {
+        let (n, n_g, n_c) = (self.dim(), self.num_generators(), self.num_constraints());
+        let offset = point.map(|p| p - &self.center);
+        if n_g == 0 {
+            let consistent = self.b.iter().all(|&x| x == 0.0)
+                && offset.as_ref().is_none_or(|o| o.iter().all(|&x| x == 0.0));
+            return Ok(if consistent { 0.0 } else { f64::INFINITY });
+        }
+        if offset.is_none() && n_c == 0 {
+            return Ok(0.0);
+        }
+        let n_eq = n_c + if offset.is_some() { n } else { 0 };
+        let t_col = n_g;
+        let mut rows = Triplets::with_capacity((n + n_c) * n_g + 3 * n_g);
+        let mut rhs = Vec::with_capacity(n_eq + 2 * n_g + self.blocks.len());
+        let mut row = 0;
+        if let Some(o) = &offset {
+            push_dense(&mut rows, row, &self.generators);
+            rhs.extend_from_slice(o.as_slice());
+            row += n;
+        }
+        push_dense(&mut rows, row, &self.a);
+        rhs.extend_from_slice(self.b.as_slice());
+        row += n_c;
+        let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
+        let mut inf_rows = 0;
+        let mut col = 0;
+        for block in &self.blocks {
+            if block.norm == Norm::Inf {
+                for j in col..col + block.size {
+                    // ξ_j − t ≤ 0 and −ξ_j − t ≤ 0.
+                    rows.push(row, j, 1.0);
+                    rows.push(row, t_col, -1.0);
+                    rows.push(row + 1, j, -1.0);
+                    rows.push(row + 1, t_col, -1.0);
+                    rhs.extend_from_slice(&[0.0, 0.0]);
+                    row += 2;
+                    inf_rows += 2;
+                }
+            }
+            col += block.size;
+        }
+        if inf_rows > 0 {
+            cones.push(SupportedConeT::NonnegativeConeT(inf_rows));
+        }
+        col = 0;
+        for block in &self.blocks {
+            if block.norm == Norm::Two {
+                // s = (t, ξ_k) ∈ SOC: rows −t and −ξ_j with zero right-hand side.
+                rows.push(row, t_col, -1.0);
+                rhs.push(0.0);
+                for (i, j) in (col..col + block.size).enumerate() {
+                    rows.push(row + 1 + i, j, -1.0);
+                    rhs.push(0.0);
+                }
+                row += block.size + 1;
+                cones.push(SupportedConeT::SecondOrderConeT(block.size + 1));
+            }
+            col += block.size;
+        }
+        let a = rows.into_csc(row, n_g + 1);
+        let mut q = vec![0.0; n_g + 1];
+        q[t_col] = 1.0;
+        let p = CscMatrix::zeros((n_g + 1, n_g + 1));
+        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, verification_settings())
+            .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
+        solver.solve();
+        match classify(solver.solution.status) {
+            SolveOutcome::Optimal => Ok(solver.solution.x[t_col].max(0.0)),
+            SolveOutcome::Infeasible => Ok(f64::INFINITY),
+            SolveOutcome::SolverFailure => Err(CcgError::SolverFailure(solver.solution.status)),
+        }
+    }
+}
+
+/// The support program max (Gᵀd)·ξ s.t. A ξ = b, ξ ∈ C, built once per set: between
+/// directions only the cost vector changes (`update_q`), so Clarabel's setup and symbolic
+/// factorisation are reused.
+struct SupportProgram<'a> {
+    set: &'a Ccg,
+    solver: Option<DefaultSolver<f64>>,
+    rows: Option<(CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>)>,
+}
+
+impl<'a> SupportProgram<'a> {
+    fn new(set: &'a Ccg) -> Result<Self, CcgError> {
+        set.check_finite()?;
+        if set.num_constraints() > 0 && set.num_generators() == 0 {
+            // A ξ = b with no ξ: non-empty iff b = 0, and then the set is the point c.
+            if set.b.iter().any(|&x| x != 0.0) {
+                return Err(CcgError::Empty);
+            }
+        }
+        let rows =
+            (set.num_constraints() > 0 && set.num_generators() > 0).then(|| support_rows(set));
+        Ok(Self {
+            set,
+            solver: None,
+            rows,
+        })
+    }
+
+    fn support(&mut self, d: &DVector<f64>) -> Result<f64, CcgError> {
+        let set = self.set;
+        check_len(
+            "direction entries (the set's dimension)",
+            set.dim(),
+            d.len(),
+        )?;
+        check_finite_slice("direction", d.as_slice())?;
+        let d_norm = d.norm();
+        if d_norm == 0.0 {
+            return Err(CcgError::ZeroDirection);
+        }
+        let w = set.generators.tr_mul(d);
+        let y = match &self.rows {
+            None => DVector::zeros(set.num_constraints()),
+            Some(_) => self.solve_multipliers(&w)?,
+        };
+        // Weak duality, exact for every y: for A ξ = b, ξ ∈ C,
+        // w·ξ = (w − Aᵀy)·ξ + y·b ≤ σ_C(w − Aᵀy) + y·b.
+        let reduced = &w - set.a.tr_mul(&y);
+        let centre_term = d.dot(&set.center);
+        let bound = centre_term + y.dot(&set.b) + set.block_dual_norm(reduced.as_slice());
+        let magnitude_w = w.abs() + set.a.abs().tr_mul(&y.abs());
+        let magnitude = centre_term.abs()
+            + y.abs().dot(&set.b.abs())
+            + set.block_dual_norm(magnitude_w.as_slice());
+        Ok(bound + SUPPORT_REL_INFLATION * magnitude + SUPPORT_ABS_INFLATION * d_norm)
+    }
+
+    /// Solves min −w·ξ s.t. A ξ = b, ξ ∈ C and returns the multipliers of A ξ = b.
+    fn solve_multipliers(&mut self, w: &DVector<f64>) -> Result<DVector<f64>, CcgError> {
+        let n_c = self.set.num_constraints();
+        let q: Vec<f64> = w.iter().map(|x| -x).collect();
+        let solver = match &mut self.solver {
+            Some(solver) => {
+                solver
+                    .update_q(&q)
+                    .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
+                solver
+            }
+            None => {
+                let (a, rhs, cones) = self.rows.as_ref().expect("constrained program has rows");
+                let n_g = self.set.num_generators();
+                let p = CscMatrix::zeros((n_g, n_g));
+                let solver = DefaultSolver::new(&p, &q, a, rhs, cones, updatable_settings())
+                    .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
+                self.solver.insert(solver)
+            }
+        };
+        // Clarabel adds up its timers over a reused solver's life, which would make
+        // `time_limit` fire after many directions: start each solve afresh.
+        solver.timers = Some(clarabel::timers::Timers::default());
+        solver.solve();
+        match classify(solver.solution.status) {
+            SolveOutcome::Optimal => Ok(DVector::from_column_slice(&solver.solution.z[..n_c])),
+            SolveOutcome::Infeasible => Err(CcgError::Empty),
+            SolveOutcome::SolverFailure => Err(CcgError::SolverFailure(solver.solution.status)),
+        }
+    }
+}
+
+/// Rows of the support program over ξ: A ξ = b (zero cone), ±ξ_i ≤ 1 for the ℓ_∞
+/// coordinates (nonnegative cone), (1, ξ_k) ∈ SOC for every ℓ_2 block.
+fn support_rows(set: &Ccg) -> (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
+    let (n_g, n_c) = (set.num_generators(), set.num_constraints());
+    let mut rows = Triplets::with_capacity(n_c * n_g + 2 * n_g);
+    let mut rhs = Vec::with_capacity(n_c + 2 * n_g + set.blocks.len());
+    push_dense(&mut rows, 0, &set.a);
+    rhs.extend_from_slice(set.b.as_slice());
+    let mut row = n_c;
+    let mut cones = vec![SupportedConeT::ZeroConeT(n_c)];
+    let mut inf_rows = 0;
+    let mut col = 0;
+    for block in &set.blocks {
+        if block.norm == Norm::Inf {
+            for j in col..col + block.size {
+                rows.push(row, j, 1.0);
+                rows.push(row + 1, j, -1.0);
+                rhs.extend_from_slice(&[1.0, 1.0]);
+                row += 2;
+                inf_rows += 2;
+            }
+        }
+        col += block.size;
+    }
+    if inf_rows > 0 {
+        cones.push(SupportedConeT::NonnegativeConeT(inf_rows));
+    }
+    col = 0;
+    for block in &set.blocks {
+        if block.norm == Norm::Two {
+            // s = (1, ξ_k): an empty first row with right-hand side 1, then rows −ξ_j.
+            rhs.push(1.0);
+            for (i, j) in (col..col + block.size).enumerate() {
+                rows.push(row + 1 + i, j, -1.0);
+                rhs.push(0.0);
+            }
+            row += block.size + 1;
+            cones.push(SupportedConeT::SecondOrderConeT(block.size + 1));
+        }
+        col += block.size;
+    }
+    (rows.into_csc(row, n_g), rhs, cones)
+}
+
+/// Verification accuracy, with the problem structure kept so that `update_q` is allowed.
+fn updatable_settings() -> DefaultSettings<f64> {
+    let mut settings = verification_settings();
+    settings.presolve_enable = false;
+    settings.input_sparse_dropzeros = false;
+    settings
+}
+
+/// Appends the non-zero entries of `m` as triplets starting at row `row0`.
+fn push_dense(triplets: &mut Triplets, row0: usize, m: &DMatrix<f64>) {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            let v = m[(i, j)];
+            if v != 0.0 {
+                triplets.push(row0 + i, j, v);
+            }
+        }
+    }
+}
+
+fn hstack(left: &DMatrix<f64>, right: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, l, r) = (left.nrows(), left.ncols(), right.ncols());
+    let mut m = DMatrix::zeros(n, l + r);
+    m.columns_mut(0, l).copy_from(left);
+    m.columns_mut(l, r).copy_from(right);
+    m
+}
+
+fn check_len(what: &'static str, expected: usize, found: usize) -> Result<(), CcgError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(CcgError::DimensionMismatch {
+            what,
+            expected,
+            found,
+        })
+    }
+}
+
+fn check_finite_slice(what: &'static str, values: &[f64]) -> Result<(), CcgError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(CcgError::NonFinite(what))
+    }
+}
+
+/// ∩_i {z : d_i·z ≤ h_i} for unit normals d_i at K uniform angles, by Sutherland–Hodgman
+/// clipping of a square that contains the intersection; counter-clockwise, with vertices
+/// closer than 1e-12 of the polygon's size merged (far below the support inflation).
+fn intersect_half_planes(half_planes: &[([f64; 2], f64)], k: usize) -> Vec<[f64; 2]> {
+    let h_max = half_planes.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    // Every point of the intersection satisfies |z| cos(π/K) ≤ max_i h_i (take the d_i nearest
+    // to z's direction); the square of half-side 2 |h|_max / cos(π/K) + 1 contains that disc.
+    let r = 2.0 * h_max / (std::f64::consts::PI / k as f64).cos() + 1.0;
+    let mut polygon = vec![[-r, -r], [r, -r], [r, r], [-r, r]];
+    let mut next = Vec::with_capacity(k + 4);
+    for &(d, h) in half_planes {
+        next.clear();
+        for i in 0..polygon.len() {
+            let p = polygon[i];
+            let q = polygon[(i + 1) % polygon.len()];
+            let vp = d[0] * p[0] + d[1] * p[1] - h;
+            let vq = d[0] * q[0] + d[1] * q[1] - h;
+            if vp <= 0.0 {
+                next.push(p);
+            }
+            if (vp < 0.0 && vq > 0.0) || (vp > 0.0 && vq < 0.0) {
+                let s = vp / (vp - vq);
+                next.push([p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])]);
+            }
+        }
+        std::mem::swap(&mut polygon, &mut next);
+    }
+    let size = polygon
+        .iter()
+        .map(|p| p[0].abs().max(p[1].abs()))
+        .fold(0.0, f64::max);
+    let merge = 1e-12 * (1.0 + size);
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(polygon.len());
+    for p in polygon {
+        if out
+            .last()
+            .is_none_or(|l| (l[0] - p[0]).abs().max((l[1] - p[1]).abs()) > merge)
+        {
+            out.push(p);
+        }
+    }
+    while out.len() > 1 {
+        let (f, l) = (out[0], out[out.len() - 1]);
+        if (f[0] - l[0]).abs().max((f[1] - l[1]).abs()) > merge {
+            break;
+        }
+        out.pop();
+    }
+    out
+}
+
+/// Area of a simple polygon by the shoelace formula; the vertices may be given in either
+/// orientation (the absolute value of the signed area is returned; counter-clockwise order
+/// has a positive signed area). Fewer than 3 vertices give 0.
+pub fn polygon_area(vertices: &[[f64; 2]]) -> f64 {
+    let n = vertices.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let twice: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (vertices[i], vertices[(i + 1) % n]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum();
+    0.5 * twice.abs()
+}
+
+/// Convex hull by Andrew's monotone chain: counter-clockwise, starting at the lowest-x
+/// (then lowest-y) point, without collinear points. Non-finite points are ignored; fewer
+/// than 3 distinct points are returned as they are (deduplicated).
+pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut pts: Vec<[f64; 2]> = points
+        .iter()
+        .copied()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect();
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
+    for &p in &pts {
+        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    let lower_len = hull.len() + 1;
+    for &p in pts.iter().rev().skip(1) {
+        while hull.len() >= lower_len && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+        {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    hull.pop();
+    hull
+}
