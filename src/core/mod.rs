@@ -9,15 +9,19 @@
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
 //! | Algorithm 2, (5.72) closed loop | [`session`] |
 //! | the `tight` mode (TIGHT.md) | [`tight`] |
+//! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
+//! | Monte-Carlo check of a plan (API.md `/v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
 
 pub mod ccg;
 pub mod config;
 pub mod conic;
 pub mod error_bound;
+pub mod halfspace;
 pub mod interval;
 pub mod mpc;
 pub mod planner;
 pub mod session;
 pub mod tight;
 pub mod unicycle;
+pub mod verify;
 pub mod zonotope;
