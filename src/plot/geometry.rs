@@ -1,0 +1,381 @@
+//! Plane geometry for the figures: the exact projection of a zonotope onto two coordinates,
+//! convex hulls, point-in-polygon and bounding boxes.
+
+use crate::core::zonotope::Zonotope;
+
+use super::PlotError;
+
+/// A point of the plane (data coordinates).
+pub type Point = [f64; 2];
+
+/// The exact projection of `z` onto coordinates `axes` as a convex polygon, counter-clockwise.
+///
+/// The projection is the planar zonotope (P G, P c) (eq. (5.5) with R = P, the rows `axes`).
+/// Its boundary is a sum of edges: with every generator turned into the upper half-plane and
+/// sorted by angle, the lower chain from c − Σg adds 2g in that order and the upper chain
+/// subtracts them again, giving the 2m vertices of a zonogon. Parallel generators are merged
+/// and zero ones dropped, so a point gives one vertex and a segment two.
+///
+/// # Errors
+/// `Dimension` if an axis is not a coordinate of `z`; `NonFinite` if its data are not finite.
+pub fn zonotope_polygon(z: &Zonotope, axes: [usize; 2]) -> Result<Vec<Point>, PlotError> {
+    let dim = z.dim();
+    if axes.iter().any(|&a| a >= dim) {
+        return Err(PlotError::Dimension { axes, dim });
+    }
+    let c = [z.center()[axes[0]], z.center()[axes[1]]];
+    let g = z.generators();
+    let mut gens: Vec<Point> = (0..g.ncols())
+        .map(|m| [g[(axes[0], m)], g[(axes[1], m)]])
+        .collect();
+    if !finite(&c) || !gens.iter().all(finite) {
+        return Err(PlotError::NonFinite("a zonotope"));
+    }
+    let scale = gens.iter().map(|v| norm(*v)).fold(0.0, f64::max);
+    // Relative to the largest generator: rounding-level ones would add sliver edges.
+    gens.retain(|v| norm(*v) > scale * 1e-12 && norm(*v) > 0.0);
+    for v in &mut gens {
+        if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+            *v = [-v[0], -v[1]];
+        }
+    }
+    gens.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
+    let mut merged: Vec<Point> = Vec::with_capacity(gens.len());
+    for v in gens {
+        match merged.last_mut() {
+            Some(last) if cross(*last, v).abs() <= 1e-12 * norm(*last) * norm(v) => {
+                *last = [last[0] + v[0], last[1] + v[1]];
+            }
+            _ => merged.push(v),
+        }
+    }
+    if merged.is_empty() {
+        return Ok(vec![c]);
+    }
+    let sum = merged
+        .iter()
+        .fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]);
+    let mut vertex = [c[0] - sum[0], c[1] - sum[1]];
+    // One generator left (a segment): the two chains give its two end points.
+    let mut out = Vec::with_capacity(2 * merged.len());
+    for sign in [2.0, -2.0] {
+        for v in &merged {
+            vertex = [vertex[0] + sign * v[0], vertex[1] + sign * v[1]];
+            out.push(vertex);
+        }
+    }
+    Ok(out)
+}
+
+/// The convex hull of `points`, counter-clockwise without collinear vertices (Andrew's
+/// monotone chain). Fewer than three distinct points come back as they are (deduplicated).
+///
+/// # Errors
+/// `NonFinite` if a point is not finite.
+pub fn convex_hull(points: &[Point]) -> Result<Vec<Point>, PlotError> {
+    if !points.iter().all(finite) {
+        return Err(PlotError::NonFinite("a point"));
+    }
+    let mut pts = points.to_vec();
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    if pts.len() < 3 {
+        return Ok(pts);
+    }
+    // A left turn, beyond rounding: (near-)collinear points are dropped.
+    let turn = |o: Point, a: Point, b: Point| {
+        let (u, v) = ([a[0] - o[0], a[1] - o[1]], [b[0] - o[0], b[1] - o[1]]);
+        cross(u, v) - 1e-12 * norm(u) * norm(v)
+    };
+    let mut hull: Vec<Point> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        // The last point of each chain starts the other.
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        // All points collinear: the two extremes.
+        return Ok(vec![pts[0], pts[pts.len() - 1]]);
+    }
+    Ok(hull)
+}
+
+/// Whether `p` lies in the convex counter-clockwise polygon `poly` (boundary included, with a
+/// tolerance relative to the polygon's size). Points and segments contain only their points.
+pub fn polygon_contains(poly: &[Point], p: Point) -> bool {
+    let scale = poly
+        .iter()
+        .flat_map(|v| [v[0].abs(), v[1].abs()])
+        .fold(p[0].abs().max(p[1].abs()), f64::max)
+        .max(1.0);
+    let tol = 1e-12 * scale;
+    match poly.len() {
+        0 => false,
+        1 => (poly[0][0] - p[0]).abs() <= tol && (poly[0][1] - p[1]).abs() <= tol,
+        2 => {
+            let (a, b) = (poly[0], poly[1]);
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let ap = [p[0] - a[0], p[1] - a[1]];
+            let t = (ab[0] * ap[0] + ab[1] * ap[1]) / (ab[0] * ab[0] + ab[1] * ab[1]);
+            cross(ab, ap).abs() <= tol * norm(ab).max(1.0) && (-1e-12..=1.0 + 1e-12).contains(&t)
+        }
+        n => (0..n).all(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            cross([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]])
+                >= -tol * norm([b[0] - a[0], b[1] - a[1]])
+        }),
+    }
+}
+
+/// The area of a simple polygon (shoelace; positive when counter-clockwise).
+pub fn polygon_area(poly: &[Point]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| cross(poly[i], poly[(i + 1) % n]))
+        .sum::<f64>()
+        / 2.0
+}
+
+/// An axis-aligned box, grown point by point; empty until the first point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    pub min: Point,
+    pub max: Point,
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl Bounds {
+    pub const EMPTY: Self = Self {
+        min: [f64::INFINITY, f64::INFINITY],
+        max: [f64::NEG_INFINITY, f64::NEG_INFINITY],
+    };
+
+    pub fn is_empty(&self) -> bool {
+        !(self.min[0] <= self.max[0] && self.min[1] <= self.max[1])
+    }
+
+    /// Grows the box to hold `p` (non-finite points are ignored; callers check them).
+    pub fn include(&mut self, p: Point) {
+        if finite(&p) {
+            for i in 0..2 {
+                self.min[i] = self.min[i].min(p[i]);
+                self.max[i] = self.max[i].max(p[i]);
+            }
+        }
+    }
+
+    pub fn include_all<'a>(&mut self, points: impl IntoIterator<Item = &'a Point>) {
+        for p in points {
+            self.include(*p);
+        }
+    }
+
+    /// The box of `points`.
+    pub fn of<'a>(points: impl IntoIterator<Item = &'a Point>) -> Self {
+        let mut b = Self::EMPTY;
+        b.include_all(points);
+        b
+    }
+
+    /// Whether the two boxes share a point.
+    pub fn intersects(&self, other: &Self) -> bool {
+        !self.is_empty()
+            && !other.is_empty()
+            && (0..2).all(|i| self.min[i] <= other.max[i] && other.min[i] <= self.max[i])
+    }
+}
+
+pub(crate) fn finite(p: &Point) -> bool {
+    p[0].is_finite() && p[1].is_finite()
+}
+
+fn cross(a: Point, b: Point) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+fn norm(a: Point) -> f64 {
+    a[0].hypot(a[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::*;
+
+    fn zono(c: [f64; 3], cols: &[[f64; 3]]) -> Zonotope {
+        let g = DMatrix::from_fn(3, cols.len(), |i, j| cols[j][i]);
+        Zonotope::new(DVector::from_column_slice(&c), g).expect("3 rows")
+    }
+
+    /// Every point c + G ξ with ξ ∈ {−1, 1}^m (the candidates for vertices).
+    fn sign_points(z: &Zonotope) -> Vec<Point> {
+        let m = z.num_generators();
+        (0..1u32 << m)
+            .map(|mask| {
+                let xi = DVector::from_fn(m, |i, _| if mask >> i & 1 == 1 { 1.0 } else { -1.0 });
+                let p = z.point_at(&xi);
+                [p[0], p[1]]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_box_projects_to_its_four_corners() {
+        let z = zono(
+            [1.0, 2.0, 0.3],
+            &[[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.5]],
+        );
+        let poly = zonotope_polygon(&z, [0, 1]).unwrap();
+        assert_eq!(poly.len(), 4);
+        for corner in [[0.9, 1.8], [1.1, 1.8], [1.1, 2.2], [0.9, 2.2]] {
+            assert!(
+                poly.iter()
+                    .any(|v| (v[0] - corner[0]).abs() < 1e-15 && (v[1] - corner[1]).abs() < 1e-15),
+                "{corner:?} not in {poly:?}"
+            );
+        }
+        assert!((polygon_area(&poly) - 0.2 * 0.4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn projection_matches_the_hull_of_all_sign_points() {
+        // Generators chosen with mixed signs, a θ part, and one parallel pair.
+        let z = zono(
+            [0.5, -1.0, 1.2],
+            &[
+                [0.3, 0.1, 0.2],
+                [-0.1, 0.25, 0.0],
+                [0.05, -0.2, 0.7],
+                [0.6, 0.2, 0.1],
+                [-0.2, -0.4, 0.0],
+            ],
+        );
+        let poly = zonotope_polygon(&z, [0, 1]).unwrap();
+        let hull = convex_hull(&sign_points(&z)).unwrap();
+        assert_eq!(poly.len(), hull.len(), "{poly:?} vs {hull:?}");
+        for v in &poly {
+            assert!(
+                hull.iter()
+                    .any(|h| (h[0] - v[0]).abs() < 1e-12 && (h[1] - v[1]).abs() < 1e-12),
+                "vertex {v:?} is not a hull vertex"
+            );
+        }
+        // Area of a zonogon: 4 Σ_{i<j} |det(g_i, g_j)|.
+        let g = z.generators();
+        let mut area = 0.0;
+        for i in 0..g.ncols() {
+            for j in i + 1..g.ncols() {
+                area += (g[(0, i)] * g[(1, j)] - g[(1, i)] * g[(0, j)]).abs();
+            }
+        }
+        assert!(polygon_area(&poly) > 0.0, "counter-clockwise");
+        assert!((polygon_area(&poly) - 4.0 * area).abs() < 1e-12);
+        for p in sign_points(&z) {
+            assert!(polygon_contains(&poly, p), "{p:?} outside");
+        }
+        assert!(!polygon_contains(&poly, [10.0, 10.0]));
+    }
+
+    #[test]
+    fn projection_onto_other_axes() {
+        let z = zono([1.0, 2.0, 3.0], &[[0.1, 0.0, 0.3], [0.0, 0.2, 0.0]]);
+        let poly = zonotope_polygon(&z, [0, 2]).unwrap();
+        // Only the first generator reaches (x, θ): a segment from c − g to c + g.
+        assert_eq!(poly.len(), 2);
+        assert!(polygon_contains(&poly, [1.1, 3.3]));
+        assert!(polygon_contains(&poly, [0.9, 2.7]));
+        assert!(polygon_contains(&poly, [1.0, 3.0]));
+        assert!(!polygon_contains(&poly, [1.0, 3.1]));
+    }
+
+    #[test]
+    fn degenerate_sets_give_points_and_segments() {
+        let point = Zonotope::point(DVector::from_column_slice(&[0.5, 0.25, 0.0]));
+        assert_eq!(zonotope_polygon(&point, [0, 1]).unwrap(), vec![[0.5, 0.25]]);
+        let theta_only = zono([0.5, 0.25, 0.0], &[[0.0, 0.0, 1.0]]);
+        assert_eq!(
+            zonotope_polygon(&theta_only, [0, 1]).unwrap(),
+            vec![[0.5, 0.25]]
+        );
+        let parallel = zono([0.0, 0.0, 0.0], &[[1.0, 1.0, 0.0], [-2.0, -2.0, 0.0]]);
+        let seg = zonotope_polygon(&parallel, [0, 1]).unwrap();
+        assert_eq!(seg.len(), 2);
+        let b = Bounds::of(&seg);
+        assert_eq!((b.min, b.max), ([-3.0, -3.0], [3.0, 3.0]));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let z = zono([0.0, f64::NAN, 0.0], &[[1.0, 0.0, 0.0]]);
+        assert!(matches!(
+            zonotope_polygon(&z, [0, 1]),
+            Err(PlotError::NonFinite(_))
+        ));
+        let z = zono([0.0, 0.0, 0.0], &[[1.0, f64::INFINITY, 0.0]]);
+        assert!(matches!(
+            zonotope_polygon(&z, [0, 1]),
+            Err(PlotError::NonFinite(_))
+        ));
+        let z = zono([0.0, 0.0, 0.0], &[[1.0, 0.0, 0.0]]);
+        assert!(matches!(
+            zonotope_polygon(&z, [0, 3]),
+            Err(PlotError::Dimension { .. })
+        ));
+        assert!(convex_hull(&[[0.0, f64::NAN]]).is_err());
+    }
+
+    #[test]
+    fn hull_of_a_square_with_inner_and_collinear_points() {
+        let pts = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.5, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+            [1.0, 1.0],
+        ];
+        let hull = convex_hull(&pts).unwrap();
+        assert_eq!(hull, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        assert_eq!(polygon_area(&hull), 1.0);
+        assert_eq!(
+            convex_hull(&[[1.0, 1.0], [0.0, 0.0], [2.0, 2.0]]).unwrap(),
+            vec![[0.0, 0.0], [2.0, 2.0]]
+        );
+        assert_eq!(
+            convex_hull(&[[1.0, 1.0], [1.0, 1.0]]).unwrap(),
+            vec![[1.0, 1.0]]
+        );
+        assert!(convex_hull(&[]).unwrap().is_empty());
+    }
+
+    #[test]
+    fn bounds_grow_and_intersect() {
+        let a = Bounds::of(&[[0.0, 0.0], [1.0, 2.0]]);
+        let b = Bounds::of(&[[1.0, 2.0], [3.0, 3.0]]);
+        let c = Bounds::of(&[[1.5, -1.0]]);
+        assert!(a.intersects(&b));
+        assert!(!a.intersects(&c));
+        assert!(Bounds::EMPTY.is_empty());
+        assert!(!Bounds::EMPTY.intersects(&a));
+    }
+}

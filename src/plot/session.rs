@@ -1,0 +1,592 @@
+//! The session figure: (a) every X_k in the (x, y) plane with the walls, the reference and
+//! the centre path (thesis Fig. 6.1); (b) x, y, θ of the centre against time with their
+//! interval-hull bands (Fig. 6.2); (c) the applied v and ω against time with the limits of
+//! U (Fig. 6.3), as two charts.
+
+use plotters::prelude::*;
+
+use crate::core::config::{PlannerConfig, Walls};
+use crate::core::session::{AppliedRule, SessionSpec, SessionStep};
+use crate::core::unicycle::State;
+use crate::core::zonotope::Zonotope;
+
+use super::frame::{self, number, walls_of, Frame, Wall};
+use super::geometry::{finite, zonotope_polygon, Bounds, Point};
+use super::panel::{self, Axes, LegendEntry, Swatch};
+use super::style::{self, PolygonStyle, Rgb};
+use super::{check_size, Figure, PanelMap, PlotError};
+
+/// Panel (a): the sets in the plane.
+pub const SETS_PANEL: &str = "sets";
+/// Panel (b): x, y, θ against time.
+pub const STATES_PANEL: &str = "states";
+/// Panel (c), upper chart: v against time.
+pub const SPEED_PANEL: &str = "v";
+/// Panel (c), lower chart: ω against time.
+pub const OMEGA_PANEL: &str = "omega";
+
+/// What the session figure draws.
+#[derive(Debug, Clone, Copy)]
+pub struct SessionFigureData<'a> {
+    /// The steps k = 0..K−1, each with X_k and the applied u_k.
+    pub steps: &'a [SessionStep],
+    /// X_K, the set after the last step (`SessionOutcome::final_state`), if known.
+    pub final_state: Option<&'a Zonotope>,
+    pub reference: [f64; 2],
+    pub walls: Walls,
+    /// h, u* and the limits of U.
+    pub config: &'a PlannerConfig,
+    /// The simulated vehicle x_0..x_K (drawn as dots), when the caller has it.
+    pub true_states: Option<&'a [State]>,
+}
+
+impl<'a> SessionFigureData<'a> {
+    /// The figure data of a run of `spec` (no true states).
+    pub fn new(
+        spec: &'a SessionSpec,
+        steps: &'a [SessionStep],
+        final_state: Option<&'a Zonotope>,
+    ) -> Self {
+        Self {
+            steps,
+            final_state,
+            reference: spec.reference,
+            walls: spec.walls,
+            config: &spec.config,
+            true_states: None,
+        }
+    }
+}
+
+/// How the session figure is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionFigureOptions {
+    pub width: u32,
+    pub height: u32,
+    /// Same scale on x and y in panel (a). The thesis's figures stretch x to show the
+    /// manoeuvre; `false` does the same.
+    pub equal_axes: bool,
+    /// Marks step k_f: a vertical line in the time plots and the outline of X_{k_f}.
+    pub failure_step: Option<usize>,
+    /// Replaces the default title.
+    pub title: Option<String>,
+}
+
+impl Default for SessionFigureOptions {
+    fn default() -> Self {
+        Self {
+            width: 1000,
+            height: 800,
+            equal_axes: true,
+            failure_step: None,
+            title: None,
+        }
+    }
+}
+
+/// One state of the run: X_k at t_k.
+struct Sample<'a> {
+    k: usize,
+    time: f64,
+    set: &'a Zonotope,
+}
+
+/// Draws the session figure.
+///
+/// # Errors
+/// `NonFinite` if a set, the reference, a true state, an input or h is not finite;
+/// `Dimension` for sets of fewer than 3 coordinates; `Size` for a size outside 200..=8000.
+pub fn session_svg(
+    data: &SessionFigureData<'_>,
+    options: &SessionFigureOptions,
+) -> Result<Figure, PlotError> {
+    check_size(options.width, options.height)?;
+    let h = data.config.step;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(PlotError::NonFinite("the step h"));
+    }
+    if !finite(&data.reference) {
+        return Err(PlotError::NonFinite("the reference"));
+    }
+    let samples = samples(data);
+    if let Some(s) = samples.iter().find(|s| s.set.dim() < 3) {
+        return Err(PlotError::Dimension {
+            axes: [0, 2],
+            dim: s.set.dim(),
+        });
+    }
+    let polygons = samples
+        .iter()
+        .map(|s| zonotope_polygon(s.set, [0, 1]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let truth: Vec<State> = data.true_states.map(<[State]>::to_vec).unwrap_or_default();
+    if !truth.iter().all(|x| x.iter().all(|v| v.is_finite())) {
+        return Err(PlotError::NonFinite("a true state"));
+    }
+    if !data
+        .steps
+        .iter()
+        .all(|s| s.control.iter().all(|v| v.is_finite()) && s.time.is_finite())
+    {
+        return Err(PlotError::NonFinite("an input"));
+    }
+    let walls = walls_of(&data.walls);
+    let title = options.title.clone().unwrap_or_else(|| default_title(data));
+
+    let mut svg = String::new();
+    let panels = {
+        let root =
+            SVGBackend::with_string(&mut svg, (options.width, options.height)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let body = panel::caption(&root, &title, style::TITLE_SIZE)?;
+        let (w, _) = body.dim_in_pixel();
+        let (left, right) = body.split_horizontally((f64::from(w) * 0.46) as i32);
+        let (_, rh) = right.dim_in_pixel();
+        let (b_area, rest) = right.split_vertically((f64::from(rh) * 0.36) as i32);
+        let (v_area, w_area) = rest.split_vertically((f64::from(rh) * 0.32) as i32);
+        let ctx = Ctx {
+            data,
+            options,
+            samples: &samples,
+            polygons: &polygons,
+            truth: &truth,
+            walls: &walls,
+        };
+        let panels = vec![
+            ctx.sets_panel(&left)?,
+            ctx.states_panel(&b_area)?,
+            ctx.input_panel(&v_area, 0)?,
+            ctx.input_panel(&w_area, 1)?,
+        ];
+        root.present()?;
+        panels
+    };
+    Ok(Figure {
+        svg,
+        width: options.width,
+        height: options.height,
+        panels,
+    })
+}
+
+fn samples<'a>(data: &SessionFigureData<'a>) -> Vec<Sample<'a>> {
+    let h = data.config.step;
+    let mut out: Vec<Sample<'a>> = data
+        .steps
+        .iter()
+        .map(|s| Sample {
+            k: s.k,
+            time: s.time,
+            set: &s.state,
+        })
+        .collect();
+    if let Some(set) = data.final_state {
+        let (k, time) = data
+            .steps
+            .last()
+            .map_or((0, 0.0), |s| (s.k + 1, s.time + h));
+        out.push(Sample { k, time, set });
+    }
+    out
+}
+
+fn default_title(data: &SessionFigureData<'_>) -> String {
+    let cfg = data.config;
+    let no_plan = data
+        .steps
+        .iter()
+        .filter(|s| s.applied != AppliedRule::Plan)
+        .count();
+    let mut t = format!(
+        "Closed-loop session: K = {} steps, h = {} s, N = {}, {} bound",
+        data.steps.len(),
+        number(cfg.step),
+        cfg.horizon,
+        cfg.error_bound.as_str()
+    );
+    if no_plan > 0 {
+        t.push_str(&format!(", {no_plan} steps without a plan"));
+    }
+    t
+}
+
+struct Ctx<'a, 'd> {
+    data: &'a SessionFigureData<'d>,
+    options: &'a SessionFigureOptions,
+    samples: &'a [Sample<'d>],
+    polygons: &'a [Vec<Point>],
+    truth: &'a [State],
+    walls: &'a [Wall],
+}
+
+impl Ctx<'_, '_> {
+    fn failure_time(&self) -> Option<f64> {
+        self.options
+            .failure_step
+            .map(|k| k as f64 * self.data.config.step)
+    }
+
+    fn time_range(&self) -> [f64; 2] {
+        let end = self
+            .samples
+            .iter()
+            .map(|s| s.time)
+            .chain(self.failure_time())
+            .fold(self.data.config.step, f64::max);
+        [0.0, end]
+    }
+
+    /// Panel (a), Fig. 6.1.
+    fn sets_panel(&self, area: &panel::Area<'_>) -> Result<PanelMap, PlotError> {
+        let data = self.data;
+        let area = panel::caption(
+            area,
+            "(a) state sets X_k, projected on (x, y)",
+            style::CAPTION_SIZE,
+        )?;
+        let mut bounds = Bounds::default();
+        for p in self.polygons {
+            bounds.include_all(p);
+        }
+        bounds.include(data.reference);
+        for x in self.truth {
+            bounds.include([x[0], x[1]]);
+        }
+        let fr = Frame::new(bounds, self.walls)?;
+        let failure = self
+            .options
+            .failure_step
+            .and_then(|f| self.samples.iter().position(|s| s.k == f));
+        let mut legend = vec![
+            LegendEntry::new(
+                "X_k, k even",
+                Swatch::Fill(PolygonStyle::filled(style::session_set_colour(0))),
+            ),
+            LegendEntry::new(
+                "X_k, k odd",
+                Swatch::Fill(PolygonStyle::filled(style::session_set_colour(1))),
+            ),
+            LegendEntry::new("centre path", Swatch::Line(Rgb::BLACK, 1)),
+            LegendEntry::new(
+                format!(
+                    "reference ({}, {}) m",
+                    number(data.reference[0]),
+                    number(data.reference[1])
+                ),
+                Swatch::Cross(style::REFERENCE_COLOUR),
+            ),
+        ];
+        if !self.truth.is_empty() {
+            legend.push(LegendEntry::new(
+                "true state",
+                Swatch::Dot(style::TRUE_STATE_COLOUR),
+            ));
+        }
+        if let Some(f) = self.options.failure_step {
+            legend.push(LegendEntry::new(
+                format!("failure at k = {f}"),
+                Swatch::Fill(PolygonStyle::outline(style::FAILURE_COLOUR, 3)),
+            ));
+        }
+        push_wall_entries(&mut legend, &fr);
+        let area = panel::with_legend(&area, &legend)?;
+        let (chart, map) = panel::chart(
+            &area,
+            &Axes {
+                name: SETS_PANEL,
+                x_label: "x (m)",
+                y_label: "y (m)",
+                x: fr.x,
+                y: fr.y,
+                equal: self.options.equal_axes,
+            },
+        )?;
+        panel::wall_bands(&chart, &map, &fr.shown)?;
+        for (s, poly) in self.samples.iter().zip(self.polygons) {
+            panel::polygon(
+                &chart,
+                poly,
+                &PolygonStyle::filled(style::session_set_colour(s.k)),
+            )?;
+        }
+        if let Some(i) = failure {
+            panel::polygon(
+                &chart,
+                &self.polygons[i],
+                &PolygonStyle::outline(style::FAILURE_COLOUR, 3),
+            )?;
+        }
+        let path: Vec<Point> = self
+            .samples
+            .iter()
+            .map(|s| [s.set.center()[0], s.set.center()[1]])
+            .collect();
+        panel::line(&chart, &path, Rgb::BLACK, 1)?;
+        let truth: Vec<Point> = self.truth.iter().map(|x| [x[0], x[1]]).collect();
+        panel::dots(&chart, &truth, style::TRUE_STATE_COLOUR, 2)?;
+        panel::cross(&chart, data.reference, style::REFERENCE_COLOUR)?;
+        panel::frame_box(&chart, &map)?;
+        Ok(map)
+    }
+
+    /// Panel (b), Fig. 6.2: the centre's x, y, θ with the interval hull of each set.
+    fn states_panel(&self, area: &panel::Area<'_>) -> Result<PanelMap, PlotError> {
+        let data = self.data;
+        let area = panel::caption(area, "(b) state against time", style::CAPTION_SIZE)?;
+        let hulls: Vec<_> = self.samples.iter().map(|s| s.set.interval_hull()).collect();
+        let mut values: Vec<f64> = hulls
+            .iter()
+            .flat_map(|(lo, hi)| (0..3).flat_map(move |i| [lo[i], hi[i]]))
+            .collect();
+        values.extend(data.reference);
+        values.extend(self.truth.iter().flat_map(|x| x.iter().copied()));
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
+        let reach = 0.5 * (hi - lo).max(1e-9);
+        let near: Vec<&Wall> = self
+            .walls
+            .iter()
+            .filter(|w| w.value >= lo - reach && w.value <= hi + reach)
+            .collect();
+        let (lo, hi) = near
+            .iter()
+            .fold((lo, hi), |(a, b), w| (a.min(w.value), b.max(w.value)));
+        let y = frame::pad([lo, hi], 0.06)?;
+        let names = ["x (m)", "y (m)", "θ (rad)"];
+        let mut legend: Vec<LegendEntry> = names
+            .iter()
+            .zip(style::STATE_COLOURS)
+            .map(|(n, c)| LegendEntry::new(*n, Swatch::Line(c, 2)))
+            .collect();
+        legend.push(LegendEntry::new(
+            "interval hull",
+            Swatch::Fill(PolygonStyle {
+                fill: Some(Rgb::GREY),
+                fill_opacity: style::BAND_OPACITY,
+                stroke: None,
+                stroke_width: 0,
+            }),
+        ));
+        legend.push(LegendEntry::new("x_ref, y_ref", Swatch::Dashed(Rgb::GREY)));
+        for w in &near {
+            legend.push(LegendEntry::new(w.label(), Swatch::Line(Rgb::WALL, 2)));
+        }
+        if !self.truth.is_empty() {
+            legend.push(LegendEntry::new(
+                "true state",
+                Swatch::Dot(style::TRUE_STATE_COLOUR),
+            ));
+        }
+        if let Some(f) = self.options.failure_step {
+            legend.push(LegendEntry::new(
+                format!("failure at k = {f}"),
+                Swatch::Dashed(style::FAILURE_COLOUR),
+            ));
+        }
+        let area = panel::with_legend(&area, &legend)?;
+        let (chart, map) = panel::chart(
+            &area,
+            &Axes {
+                name: STATES_PANEL,
+                x_label: "t (s)",
+                y_label: "x, y (m); θ (rad)",
+                x: self.time_range(),
+                y,
+                equal: false,
+            },
+        )?;
+        for i in 0..3 {
+            let c = style::STATE_COLOURS[i];
+            let mut band: Vec<Point> = self
+                .samples
+                .iter()
+                .zip(&hulls)
+                .map(|(s, (_, hi))| [s.time, hi[i]])
+                .collect();
+            band.extend(
+                self.samples
+                    .iter()
+                    .zip(&hulls)
+                    .rev()
+                    .map(|(s, (lo, _))| [s.time, lo[i]]),
+            );
+            if band.len() >= 4 {
+                panel::polygon(
+                    &chart,
+                    &band,
+                    &PolygonStyle {
+                        fill: Some(c),
+                        fill_opacity: style::BAND_OPACITY,
+                        stroke: None,
+                        stroke_width: 0,
+                    },
+                )?;
+            }
+        }
+        for (i, r) in data.reference.iter().enumerate() {
+            panel::rule(&chart, &map, *r, false, style::STATE_COLOURS[i])?;
+        }
+        for w in &near {
+            panel::line(
+                &chart,
+                &[[map.x_range[0], w.value], [map.x_range[1], w.value]],
+                Rgb::WALL,
+                2,
+            )?;
+        }
+        for i in 0..3 {
+            let c = style::STATE_COLOURS[i];
+            let pts: Vec<Point> = self
+                .samples
+                .iter()
+                .map(|s| [s.time, s.set.center()[i]])
+                .collect();
+            panel::line(&chart, &pts, c, 2)?;
+            if pts.len() == 1 {
+                panel::dots(&chart, &pts, c, 3)?;
+            }
+            let truth: Vec<Point> = self
+                .truth
+                .iter()
+                .enumerate()
+                .map(|(k, x)| [k as f64 * data.config.step, x[i]])
+                .collect();
+            panel::dots(&chart, &truth, style::TRUE_STATE_COLOUR, 2)?;
+        }
+        if let Some(t) = self.failure_time() {
+            panel::rule(&chart, &map, t, true, style::FAILURE_COLOUR)?;
+        }
+        panel::frame_box(&chart, &map)?;
+        Ok(map)
+    }
+
+    /// Panel (c), Fig. 6.3: input `i` (0 = v, 1 = ω) as applied, zero-order hold, with the
+    /// limits v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max] of U (5.64).
+    fn input_panel(&self, area: &panel::Area<'_>, i: usize) -> Result<PanelMap, PlotError> {
+        let cfg = self.data.config;
+        let h = cfg.step;
+        let op = cfg.operating_input[i];
+        let limits = if i == 0 {
+            [op, op + cfg.input_limits.dv_max]
+        } else {
+            [op - cfg.input_limits.dw_max, op + cfg.input_limits.dw_max]
+        };
+        if !limits.iter().all(|v| v.is_finite()) {
+            return Err(PlotError::NonFinite("the input limits"));
+        }
+        let (name, caption, label, unit, limit_label) = if i == 0 {
+            (
+                SPEED_PANEL,
+                "(c) inputs applied: speed v",
+                "v (m/s)",
+                "v",
+                "v*, v* + dv_max",
+            )
+        } else {
+            (
+                OMEGA_PANEL,
+                "(c) inputs applied: turn rate ω",
+                "ω (rad/s)",
+                "ω",
+                "ω* ± dω_max",
+            )
+        };
+        let area = panel::caption(area, caption, style::CAPTION_SIZE)?;
+        let mut path: Vec<Point> = Vec::with_capacity(2 * self.data.steps.len());
+        for s in self.data.steps {
+            path.push([s.time, s.control[i]]);
+            path.push([s.time + h, s.control[i]]);
+        }
+        let fallback: Vec<Point> = self
+            .data
+            .steps
+            .iter()
+            .filter(|s| s.applied != AppliedRule::Plan)
+            .map(|s| [s.time + 0.5 * h, s.control[i]])
+            .collect();
+        let (lo, hi) = path
+            .iter()
+            .map(|p| p[1])
+            .chain(limits)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        let y = frame::pad([lo, hi], 0.08)?;
+        let mut legend = vec![
+            LegendEntry::new(
+                format!("{unit} applied"),
+                Swatch::Line(style::INPUT_COLOUR, 2),
+            ),
+            LegendEntry::new(
+                format!("limits {limit_label}"),
+                Swatch::Dashed(style::LIMIT_COLOUR),
+            ),
+        ];
+        if !fallback.is_empty() {
+            legend.push(LegendEntry::new(
+                "no plan: fallback input",
+                Swatch::Cross(Rgb::ORANGE),
+            ));
+        }
+        if let Some(f) = self.options.failure_step {
+            legend.push(LegendEntry::new(
+                format!("failure at k = {f}"),
+                Swatch::Dashed(style::FAILURE_COLOUR),
+            ));
+        }
+        let area = panel::with_legend(&area, &legend)?;
+        let (chart, map) = panel::chart(
+            &area,
+            &Axes {
+                name,
+                x_label: "t (s)",
+                y_label: label,
+                x: self.time_range(),
+                y,
+                equal: false,
+            },
+        )?;
+        for l in limits {
+            panel::rule(&chart, &map, l, false, style::LIMIT_COLOUR)?;
+        }
+        panel::line(&chart, &path, style::INPUT_COLOUR, 2)?;
+        let area = chart.plotting_area();
+        for p in &fallback {
+            area.draw(&Cross::new(
+                (p[0], p[1]),
+                5,
+                Rgb::ORANGE.rgb().stroke_width(2),
+            ))?;
+        }
+        if let Some(t) = self.failure_time() {
+            panel::rule(&chart, &map, t, true, style::FAILURE_COLOUR)?;
+        }
+        panel::frame_box(&chart, &map)?;
+        Ok(map)
+    }
+}
+
+/// Legend entries for the walls: shaded ones, and those too far from the data to draw.
+pub(crate) fn push_wall_entries(legend: &mut Vec<LegendEntry>, fr: &Frame) {
+    for w in &fr.shown {
+        legend.push(LegendEntry::new(
+            format!("{} (beyond: shaded)", w.label()),
+            Swatch::Fill(PolygonStyle {
+                fill: Some(Rgb::WALL),
+                fill_opacity: style::WALL_OPACITY,
+                stroke: Some(Rgb::BLACK),
+                stroke_width: 1,
+            }),
+        ));
+    }
+    for w in &fr.hidden {
+        legend.push(LegendEntry::new(
+            format!("{} (off view)", w.label()),
+            Swatch::Line(Rgb::WALL, 2),
+        ));
+    }
+}
