@@ -107,6 +107,8 @@ fn session_spec(mode: ErrorBoundMode) -> SessionSpec {
         duration: 3.0,
         measurement_generators: DMatrix::from_diagonal_element(3, 3, 0.01),
         update: MeasurementUpdate::Replace,
+        measurement_seed: 0,
+        failure: None,
     }
 }
 

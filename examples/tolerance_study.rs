@@ -99,6 +99,8 @@ fn spec(x_max: Option<f64>) -> SessionSpec {
         duration: 3.0,
         measurement_generators: g,
         update: MeasurementUpdate::Replace,
+        measurement_seed: 0,
+        failure: None,
     }
 }
 

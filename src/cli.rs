@@ -9,11 +9,17 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::api::json::{ConfigJson, PlanRequestJson, SessionRequestJson};
+use crate::api::json::{
+    ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, PropagateRequestJson,
+    SessionRequestJson, VerifyRequestJson,
+};
 use crate::api::render;
-use crate::core::session::SessionMetrics;
+use crate::core::passive::{passive_safety, PassiveReport};
+use crate::core::session::{FailureMode, SessionMetrics};
 use crate::service::request::{PlanRequest, SessionRequest};
-use crate::service::{scenarios, PlannerService, ServiceError};
+use crate::service::{
+    figures, scenarios, PlannerService, PropagateRequest, ServiceError, VerifyRequest,
+};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -33,10 +39,99 @@ enum ErrorBoundArg {
     Thesis,
 }
 
+impl ErrorBoundArg {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Tight => "tight",
+            Self::Sound => "sound",
+            Self::Thesis => "thesis",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum LinearizationArg {
     Current,
     Fixed,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum MeasurementArg {
+    /// X_{k+1} = M_{k+1} (thesis Chapter 6).
+    Replace,
+    /// X_{k+1} encloses X̂_{k+1} ∩ M_{k+1} (Algorithm 2 line 8).
+    Intersect,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum FailureModeArg {
+    Nominal,
+    Zero,
+    Stuck,
+}
+
+impl FailureModeArg {
+    fn as_str(self) -> &'static str {
+        self.mode().as_str()
+    }
+
+    fn mode(self) -> FailureMode {
+        match self {
+            Self::Nominal => FailureMode::Nominal,
+            Self::Zero => FailureMode::Zero,
+            Self::Stuck => FailureMode::Stuck,
+        }
+    }
+}
+
+/// How a simulated session measures.
+#[derive(Debug, Clone, clap::Args)]
+struct MeasureArgs {
+    /// Measurement update of Algorithm 2.
+    #[arg(long, value_enum, default_value = "replace")]
+    measurement: MeasurementArg,
+    /// Seed of the `intersect` measurement noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+impl MeasureArgs {
+    fn apply(&self, req: &mut SessionRequestJson) {
+        req.measurement = Some(MeasurementJson {
+            update: Some(
+                match self.measurement {
+                    MeasurementArg::Replace => "replace",
+                    MeasurementArg::Intersect => "intersect",
+                }
+                .into(),
+            ),
+            seed: Some(self.seed),
+            ..MeasurementJson::default()
+        });
+    }
+}
+
+/// How a simulated session measures and whether its actuator fails.
+#[derive(Debug, Clone, clap::Args)]
+struct SessionArgs {
+    #[command(flatten)]
+    measure: MeasureArgs,
+    /// Stop obeying the planner from this step on.
+    #[arg(long)]
+    failure_step: Option<u64>,
+    /// What the failed actuator does.
+    #[arg(long, value_enum, default_value = "nominal", requires = "failure_step")]
+    failure_mode: FailureModeArg,
+}
+
+impl SessionArgs {
+    fn apply(&self, req: &mut SessionRequestJson) {
+        self.measure.apply(req);
+        req.failure = self.failure_step.map(|k| FailureJson {
+            at_step: k,
+            mode: self.failure_mode.as_str().into(),
+        });
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -65,9 +160,29 @@ enum Command {
         /// With --json: include every step's plan (predicted sets, L, tightening).
         #[arg(long, requires = "json")]
         include_plans: bool,
+        /// Write the session figure (thesis Figs. 6.1–6.3) as SVG to this file.
+        #[arg(long, conflicts_with = "all")]
+        svg: Option<PathBuf>,
+        #[command(flatten)]
+        session: SessionArgs,
     },
     /// List the scenario presets.
     Scenarios,
+    /// One step of the §5.2 CCG set propagation algorithm for a request (API.md JSON); prints
+    /// the response.
+    Propagate {
+        /// The request file (`-` for standard input).
+        #[arg(long)]
+        request: PathBuf,
+        /// Also write the figure (thesis Fig. 5.4) as SVG to this file.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+    /// Measure the passive-safety claim, or check a plan by Monte-Carlo sampling.
+    Verify {
+        #[command(subcommand)]
+        what: VerifyCommand,
+    },
     /// Exit 0 if the service answers 200 at the URL (for container HEALTHCHECKs, which
     /// have no curl in a distroless image).
     Healthcheck {
@@ -80,6 +195,35 @@ enum Command {
         timeout_ms: u64,
     },
     /// Solve one MPC step for a plan request (API.md JSON) and print the plan response.
+    Plan {
+        /// The request file (`-` for standard input).
+        #[arg(long)]
+        request: PathBuf,
+        /// Also write the plan figure (thesis Figs. 6.7–6.8) as SVG to this file.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum VerifyCommand {
+    /// Run the scenario once per failure step k = 0..K-1 and failure mode, and print whether
+    /// the vehicle stayed clear of the walls for the N steps after the failure and for the
+    /// rest of the run (a markdown table).
+    Passive {
+        #[arg(long, default_value = scenarios::DEFAULT)]
+        scenario: String,
+        /// Error-bound mode; repeat it to put several side by side.
+        #[arg(long, value_enum, default_values = ["tight"])]
+        error_bound: Vec<ErrorBoundArg>,
+        /// Failure modes to run (default: all three).
+        #[arg(long = "mode", value_enum)]
+        modes: Vec<FailureModeArg>,
+        #[command(flatten)]
+        measure: MeasureArgs,
+    },
+    /// Plan a request (API.md verify JSON: a plan request plus `samples` and `seed`) and check
+    /// the plan by Monte-Carlo sampling of the exact unicycle; prints the verify response.
     Plan {
         /// The request file (`-` for standard input).
         #[arg(long)]
@@ -204,11 +348,49 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Plan { request } => {
+        Command::Verify { what } => match what {
+            VerifyCommand::Passive {
+                scenario,
+                error_bound,
+                modes,
+                measure,
+            } => verify_passive(&scenario, &error_bound, &modes, &measure),
+            VerifyCommand::Plan { request } => {
+                let text = read_input(&request)?;
+                let wire: VerifyRequestJson = parse_json(&text, &request)?;
+                let req = VerifyRequest::try_from(wire).map_err(|e| e.to_string())?;
+                let (step, report) = service.verify(&req).map_err(describe)?;
+                let json = crate::service::verify::response(&step, &report);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
+                );
+                Ok(())
+            }
+        },
+        Command::Propagate { request, svg } => {
+            let text = read_input(&request)?;
+            let wire: PropagateRequestJson = parse_json(&text, &request)?;
+            let req = PropagateRequest::try_from(wire).map_err(|e| e.to_string())?;
+            let out = service.propagate(&req).map_err(describe)?;
+            if let Some(path) = &svg {
+                write_svg(path, figures::propagation_figure(&req, &out))?;
+            }
+            let json = crate::service::propagate::response(&out, req.core.model);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
+            );
+            Ok(())
+        }
+        Command::Plan { request, svg } => {
             let text = read_input(&request)?;
             let wire: PlanRequestJson = parse_json(&text, &request)?;
             let req = PlanRequest::try_from(wire).map_err(|e| e.to_string())?;
             let step = service.plan(&req).map_err(describe)?;
+            if let Some(path) = &svg {
+                write_svg(path, figures::plan_figure(&req, &step))?;
+            }
             let json = render::plan(&step, req.config.error_bound);
             println!(
                 "{}",
@@ -223,13 +405,11 @@ fn run(cli: Cli) -> Result<(), String> {
             linearization,
             json,
             include_plans,
+            svg,
+            session,
         } => {
             let config = ConfigJson {
-                error_bound: Some(match error_bound {
-                    ErrorBoundArg::Tight => "tight".into(),
-                    ErrorBoundArg::Sound => "sound".into(),
-                    ErrorBoundArg::Thesis => "thesis".into(),
-                }),
+                error_bound: Some(error_bound.as_str().into()),
                 linearization: Some(match linearization {
                     LinearizationArg::Current => "current".into(),
                     LinearizationArg::Fixed => "fixed".into(),
@@ -237,9 +417,17 @@ fn run(cli: Cli) -> Result<(), String> {
                 ..ConfigJson::default()
             };
             if all {
-                simulate_all(&service, &config)
+                simulate_all(&service, &config, &session)
             } else {
-                simulate_one(&service, &scenario, config, json.as_deref(), include_plans)
+                simulate_one(
+                    &service,
+                    &scenario,
+                    config,
+                    &session,
+                    json.as_deref(),
+                    svg.as_deref(),
+                    include_plans,
+                )
             }
         }
     }
@@ -326,35 +514,47 @@ fn describe(e: ServiceError) -> String {
 fn session_request(
     name: &str,
     config: ConfigJson,
+    session: &SessionArgs,
     include_plans: bool,
 ) -> Result<SessionRequest, String> {
-    SessionRequest::from_json(SessionRequestJson {
+    let mut req = SessionRequestJson {
         scenario: Some(name.to_string()),
         config: Some(config),
         include_plans: Some(include_plans),
         ..SessionRequestJson::default()
-    })
-    .map_err(|e| e.to_string())
+    };
+    // The scenario's own G_M stays (request.rs overlays only the given fields).
+    session.apply(&mut req);
+    SessionRequest::from_json(req).map_err(|e| e.to_string())
 }
 
 fn simulate_one(
     service: &PlannerService,
     name: &str,
     config: ConfigJson,
+    session: &SessionArgs,
     json: Option<&Path>,
+    svg: Option<&Path>,
     include_plans: bool,
 ) -> Result<(), String> {
-    let req = session_request(name, config, include_plans)?;
+    let req = session_request(name, config, session, include_plans)?;
     let mode = req.spec.config.error_bound;
     let mut steps = Vec::new();
+    let mut raw = Vec::new();
     let outcome = service
         .run_session(&req, |step| {
             if json.is_some() {
                 steps.push(render::session_step(&step, mode, include_plans));
             }
+            if svg.is_some() {
+                raw.push(step);
+            }
             ControlFlow::Continue(())
         })
         .map_err(describe)?;
+    if let Some(path) = svg {
+        write_svg(path, figures::session_figure(&req, &raw, &outcome))?;
+    }
     let m = &outcome.metrics;
     let preset = scenarios::get(name).map(|s| &s.spec);
     println!(
@@ -380,6 +580,29 @@ fn simulate_one(
         m.violations,
         clearance(m)
     );
+    let w = m.mean_width;
+    println!(
+        "measurement {}: mean widths of X_k {:.5} m, {:.5} m, {:.5} rad; true state outside X_k at {} steps, {} resets",
+        req.spec.update.as_str(),
+        w[0],
+        w[1],
+        w[2],
+        m.estimate_misses,
+        m.estimate_resets
+    );
+    if let Some(f) = &m.failure {
+        println!(
+            "failure {} at step {}: true state first crosses a wall at {}, the set at {}; least clearance over the next N = {} steps: set {}, true state {}; rest of the run: true state {}",
+            f.mode.as_str(),
+            f.at_step,
+            f.first_crossing_step.map_or("never".into(), |k| k.to_string()),
+            f.set_first_crossing_step.map_or("never".into(), |k| k.to_string()),
+            req.spec.config.horizon,
+            metres(f.min_clearance_horizon),
+            metres(f.min_true_clearance_horizon),
+            metres(f.min_true_clearance_rest),
+        );
+    }
     println!(
         "elapsed {:.2} ms ({:.1} µs per step)",
         m.elapsed_ms,
@@ -395,12 +618,27 @@ fn simulate_one(
     Ok(())
 }
 
+fn write_svg(path: &Path, svg: Result<String, ServiceError>) -> Result<(), String> {
+    let svg = svg.map_err(describe)?;
+    std::fs::write(path, svg).map_err(|e| format!("writing {}: {e}", path.display()))?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
+fn metres(d: Option<f64>) -> String {
+    d.map_or("- (no wall)".into(), |c| format!("{c:.4} m"))
+}
+
 fn clearance(m: &SessionMetrics) -> String {
     m.min_clearance
         .map_or("- (no wall)".into(), |c| format!("{c:.4} m"))
 }
 
-fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), String> {
+fn simulate_all(
+    service: &PlannerService,
+    config: &ConfigJson,
+    session: &SessionArgs,
+) -> Result<(), String> {
     let all = scenarios::all();
     let bar = ProgressBar::new(all.len() as u64);
     bar.set_style(
@@ -410,7 +648,7 @@ fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), Str
     let mut rows = Vec::new();
     for s in all {
         bar.set_message(s.name.clone());
-        let req = session_request(&s.name, config.clone(), false)?;
+        let req = session_request(&s.name, config.clone(), session, false)?;
         let outcome = service
             .run_session(&req, |_| ControlFlow::Continue(()))
             .map_err(describe)?;
@@ -419,7 +657,7 @@ fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), Str
     }
     bar.finish_and_clear();
     println!(
-        "{:<22} {:>9} {:>7} {:>6} {:>10} {:>10} {:>13} {:>10}",
+        "{:<22} {:>9} {:>7} {:>6} {:>10} {:>10} {:>13} {:>11} {:>11} {:>7} {:>10}",
         "scenario",
         "e_p (m)",
         "t(e_p)",
@@ -427,11 +665,14 @@ fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), Str
         "infeasible",
         "violations",
         "clearance (m)",
+        "width x (m)",
+        "width y (m)",
+        "misses",
         "time (ms)"
     );
     for (name, m) in rows {
         println!(
-            "{:<22} {:>9.5} {:>7} {:>6} {:>10} {:>10} {:>13} {:>10.2}",
+            "{:<22} {:>9.5} {:>7} {:>6} {:>10} {:>10} {:>13} {:>11.5} {:>11.5} {:>7} {:>10.2}",
             name,
             m.min_position_error,
             m.min_error_step,
@@ -439,8 +680,107 @@ fn simulate_all(service: &PlannerService, config: &ConfigJson) -> Result<(), Str
             m.infeasible_steps,
             m.violations,
             m.min_clearance.map_or("-".into(), |c| format!("{c:.4}")),
+            m.mean_width[0],
+            m.mean_width[1],
+            m.estimate_misses,
             m.elapsed_ms
         );
     }
     Ok(())
+}
+
+/// `verify passive`: one markdown table, the error-bound modes side by side.
+fn verify_passive(
+    name: &str,
+    bounds: &[ErrorBoundArg],
+    modes: &[FailureModeArg],
+    measure: &MeasureArgs,
+) -> Result<(), String> {
+    let modes: Vec<FailureMode> = if modes.is_empty() {
+        FailureMode::ALL.to_vec()
+    } else {
+        modes.iter().map(|m| m.mode()).collect()
+    };
+    let mut reports: Vec<(ErrorBoundArg, PassiveReport)> = Vec::new();
+    let mut spec_line = String::new();
+    for &bound in bounds {
+        let mut req = SessionRequestJson {
+            scenario: Some(name.to_string()),
+            config: Some(ConfigJson {
+                error_bound: Some(bound.as_str().into()),
+                ..ConfigJson::default()
+            }),
+            ..SessionRequestJson::default()
+        };
+        measure.apply(&mut req);
+        let req = SessionRequest::from_json(req).map_err(|e| e.to_string())?;
+        spec_line = format!(
+            "scenario {name}: N = {}, h = {} s, K = {}, measurement {}",
+            req.spec.config.horizon,
+            req.spec.config.step,
+            req.spec.steps(),
+            req.spec.update.as_str()
+        );
+        let report = passive_safety(&req.spec, Default::default(), &modes);
+        reports.push((bound, report));
+    }
+    println!("passive safety, {spec_line}");
+    println!();
+    let mut header = String::from("| failure | k_f |");
+    let mut rule = String::from("|---|---:|");
+    for (bound, r) in &reports {
+        header.push_str(&format!(
+            " {b}: safe {n} steps | {b}: least clearance {n} steps (m) | {b}: safe to the end | {b}: first crossing |",
+            b = bound.as_str(),
+            n = r.horizon
+        ));
+        rule.push_str("---|---:|---|---:|");
+    }
+    println!("{header}");
+    println!("{rule}");
+    let Some((_, first)) = reports.first() else {
+        return Ok(());
+    };
+    for (i, row) in first.rows.iter().enumerate() {
+        let mut line = format!("| {} | {} |", row.mode.as_str(), row.at_step);
+        for (_, r) in &reports {
+            let x = &r.rows[i];
+            line.push_str(&format!(
+                " {} | {} | {} | {} |",
+                yes_no(x.safe_horizon),
+                x.min_true_clearance_horizon
+                    .map_or("-".into(), |c| format!("{c:.4}")),
+                yes_no(x.safe_rest),
+                x.first_crossing_step
+                    .map_or("never".into(), |k| k.to_string())
+            ));
+        }
+        println!("{line}");
+    }
+    println!();
+    for (bound, r) in &reports {
+        for s in r.summary() {
+            println!(
+                "{} / {}: safe for the N = {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}",
+                bound.as_str(),
+                s.mode.as_str(),
+                r.horizon,
+                s.safe_horizon,
+                s.runs,
+                s.min_true_clearance_horizon
+                    .map_or("- (no wall)".into(), |c| format!("{c:.4} m")),
+                s.safe_rest,
+                s.runs
+            );
+        }
+    }
+    Ok(())
+}
+
+fn yes_no(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
 }

@@ -85,6 +85,25 @@ impl AppState {
         Ok(step)
     }
 
+    /// Any other bounded computation (propagate, verify), for either transport: admission
+    /// (or shedding) and the compute pool within the deadline.
+    ///
+    /// # Errors
+    /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, or the work's own error.
+    pub async fn compute<T: Send + 'static>(
+        &self,
+        transport: &str,
+        client_deadline: Option<Duration>,
+        work: impl FnOnce(PlannerService) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
+        let admission = self.admit(transport, client_deadline)?;
+        let service = self.service;
+        let out = self.runner.compute(&admission, move || work(service)).await;
+        drop(admission);
+        self.metrics.in_flight.set(self.runner.in_flight() as i64);
+        out
+    }
+
     pub fn is_ready(&self) -> bool {
         !self.runner.is_shutting_down()
     }

@@ -321,6 +321,8 @@ fn wall_015_first_two_steps() -> (SessionStep, SessionStep) {
         duration: 3.0,
         measurement_generators: g,
         update: MeasurementUpdate::Replace,
+        measurement_seed: 0,
+        failure: None,
     };
     let mut steps = Vec::new();
     let outcome = run_session(&spec, QpSettings::default(), |s| {

@@ -101,6 +101,8 @@ fn session_spec(s: &Scenario, mode: ErrorBoundMode) -> SessionSpec {
         duration: s.duration,
         measurement_generators: g,
         update: MeasurementUpdate::Replace,
+        measurement_seed: 0,
+        failure: None,
     }
 }
 

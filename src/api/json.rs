@@ -159,6 +159,17 @@ pub struct MeasurementJson {
     pub generators: Option<Vec<Vec<f64>>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub update: Option<String>,
+    /// Seeds the `intersect` measurement noise (default 0), so runs repeat.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// An actuation failure injected into a session.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FailureJson {
+    pub at_step: u64,
+    pub mode: String,
 }
 
 /// POST /v1/sessions request: every field optional; the scenario supplies the rest.
@@ -181,6 +192,8 @@ pub struct SessionRequestJson {
     pub measurement: Option<MeasurementJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub include_plans: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<FailureJson>,
 }
 
 /// A preset of scenarios.json.
@@ -243,6 +256,11 @@ pub struct SessionStepJson {
     pub applied: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<PlanResponseJson>,
+    /// With `intersect`: the simulated vehicle [x, y, θ] and the measured point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_state: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measurement: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -254,6 +272,37 @@ pub struct MetricsJson {
     pub min_clearance: Option<f64>,
     pub infeasible_steps: usize,
     pub elapsed_ms: f64,
+    /// Mean full widths of the interval hulls of X_0..X_K: [x, y, θ].
+    pub mean_width: [f64; 3],
+    /// `intersect`: states whose X_k misses the true state, and updates that fell back to M.
+    pub estimate_misses: usize,
+    pub estimate_resets: usize,
+    /// With a `failure`: the first step after it whose true position crosses a wall (or
+    /// null), the same for the set X_k, and the least clearances over the N steps after it.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub failure_first_crossing_step: Option<Option<usize>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub failure_set_first_crossing_step: Option<Option<usize>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub failure_min_clearance_horizon: Option<Option<f64>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub failure_min_true_clearance_horizon: Option<Option<f64>>,
 }
 
 /// POST /v1/sessions response 200.
@@ -262,4 +311,180 @@ pub struct SessionResponseJson {
     pub steps: Vec<SessionStepJson>,
     pub final_state: ZonotopeJson,
     pub metrics: MetricsJson,
+}
+
+/// A key that is present (possibly `null`) deserialises to `Some(value)`; an absent key
+/// stays `None` through `#[serde(default)]`.
+fn present<'de, D, T>(d: D) -> Result<Option<Option<T>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    Option::<T>::deserialize(d).map(Some)
+}
+
+/// A constrained convex generator (thesis eq. 5.11): {G ξ + c : A ξ = b, ξ ∈ C_1 × … × C_p}.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CcgJson {
+    pub center: Vec<f64>,
+    /// The columns of G.
+    #[serde(default)]
+    pub generators: Vec<Vec<f64>>,
+    /// A ξ = b (rows of A); absent: no constraints.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<ConstraintsJson>,
+    /// The generator columns split into consecutive blocks; absent: one `inf` block (a
+    /// zonotope, or a constrained zonotope with constraints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<Vec<BlockJson>>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintsJson {
+    pub matrix: Vec<Vec<f64>>,
+    pub vector: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockJson {
+    /// `inf` (unit l_inf ball) or `2` (unit l_2 ball).
+    pub norm: String,
+    pub size: u64,
+}
+
+/// The heading interval [θ_n − d, θ_n + d].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadingJson {
+    pub nominal: f64,
+    pub deviation: f64,
+}
+
+/// `input` as an object: a speed and an interval of angular velocities.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertainInputJson {
+    pub speed: f64,
+    pub angular_velocity: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+}
+
+/// `input`: `[v, ω]` or `{"speed", "angular_velocity": [min, max], "samples"}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PropagationInputJson {
+    Known(Vec<f64>),
+    Uncertain(UncertainInputJson),
+}
+
+/// POST /v1/propagate request (§5.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropagateRequestJson {
+    pub position_set: CcgJson,
+    pub heading: HeadingJson,
+    pub input: PropagationInputJson,
+    pub step: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub directions: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoxJson {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+/// One propagated set T = S ⊕ Z ⊕ L (5.29) for one ω value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PropagatedSetJson {
+    pub angular_velocity: f64,
+    pub set: CcgJson,
+    pub bounding_box: BoxJson,
+    pub polygon: Vec<[f64; 2]>,
+    /// The heading interval after the step.
+    pub heading: HeadingJson,
+}
+
+/// The sound set for every ω in the requested interval (an addition to API.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvelopeJson {
+    /// [ω_min, ω_max].
+    pub angular_velocity: [f64; 2],
+    pub set: CcgJson,
+    pub bounding_box: BoxJson,
+    pub polygon: Vec<[f64; 2]>,
+    pub heading: HeadingJson,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PropagateTimingJson {
+    pub build: f64,
+    pub polygon: f64,
+    pub total: f64,
+}
+
+/// POST /v1/propagate response 200.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PropagateResponseJson {
+    pub sets: Vec<PropagatedSetJson>,
+    pub envelope: Option<EnvelopeJson>,
+    pub model: String,
+    pub timing_us: PropagateTimingJson,
+}
+
+/// POST /v1/verify request: a plan request plus the sampling of the Monte-Carlo check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerifyRequestJson {
+    pub state: ZonotopeJson,
+    pub reference: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub walls: Option<WallsJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<ConfigJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<Vec<Vec<f64>>>,
+    /// Trajectories of each kind (default 10 000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+    /// Seeds the sampling (default 0), so results repeat.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// The check at one horizon index j.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HorizonCheckJson {
+    pub j: usize,
+    /// Fraction of samples driven by the planned inputs that lie in X_{k+j} (null without
+    /// a plan).
+    pub inside_planned: Option<f64>,
+    /// Fraction of samples driven by random inputs in U that lie in the all-input tube.
+    pub inside_tube: f64,
+    /// The largest distance (m) of a sample's position from the set's (x, y) projection.
+    pub worst_excursion: f64,
+    pub excursion_planned: Option<f64>,
+    pub excursion_tube: f64,
+}
+
+/// POST /v1/verify response 200.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerifyResponseJson {
+    pub plan: PlanResponseJson,
+    pub samples: usize,
+    pub seed: u64,
+    /// The error-bound mode whose L builds the all-input tube (`sound` for `tight` plans).
+    pub tube_error_bound: String,
+    pub per_step: Vec<HorizonCheckJson>,
+    /// Samples (of both kinds) whose position crossed a wall at some j.
+    pub wall_crossings: usize,
+    pub wall_crossings_planned: Option<usize>,
+    pub wall_crossings_tube: usize,
 }

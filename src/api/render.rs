@@ -74,6 +74,8 @@ pub fn session_step(
         status: status(step.status).into(),
         applied: step.applied.as_str().into(),
         plan: include_plan.then(|| plan(&step.plan, mode)),
+        true_state: step.true_state.map(|x| [x[0], x[1], x[2]]),
+        measurement: step.measurement.map(|y| [y[0], y[1], y[2]]),
     }
 }
 
@@ -86,6 +88,16 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
         min_clearance: m.min_clearance,
         infeasible_steps: m.infeasible_steps,
         elapsed_ms: m.elapsed_ms,
+        mean_width: m.mean_width,
+        estimate_misses: m.estimate_misses,
+        estimate_resets: m.estimate_resets,
+        failure_first_crossing_step: m.failure.as_ref().map(|f| f.first_crossing_step),
+        failure_set_first_crossing_step: m.failure.as_ref().map(|f| f.set_first_crossing_step),
+        failure_min_clearance_horizon: m.failure.as_ref().map(|f| f.min_clearance_horizon),
+        failure_min_true_clearance_horizon: m
+            .failure
+            .as_ref()
+            .map(|f| f.min_true_clearance_horizon),
     }
 }
 

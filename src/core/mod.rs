@@ -5,9 +5,12 @@
 //! | (4.1), (5.33)–(5.47) unicycle, exact flow, linearisation, A, B | [`unicycle`] |
 //! | (5.1)–(5.6) zonotopes | [`zonotope`] |
 //! | (5.7)–(5.14) constrained zonotopes and CCGs | [`ccg`] |
+//! | §5.2 set propagation (5.19)–(5.32), sound model error, ω envelope, funnel | [`propagation`] |
 //! | Algorithm 1, (5.48)–(5.67) | [`error_bound`] |
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
-//! | Algorithm 2, (5.72) closed loop | [`session`] |
+//! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
+//! | Algorithm 2 closed loop, actuation failures | [`session`] |
+//! | the passive-safety report (failure at every step) | [`passive`] |
 //! | the `tight` mode (TIGHT.md) | [`tight`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (API.md `/v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
@@ -16,10 +19,13 @@ pub mod ccg;
 pub mod config;
 pub mod conic;
 pub mod error_bound;
+pub mod estimator;
 pub mod halfspace;
 pub mod interval;
 pub mod mpc;
+pub mod passive;
 pub mod planner;
+pub mod propagation;
 pub mod session;
 pub mod tight;
 pub mod unicycle;

@@ -2,15 +2,23 @@
 //! step the exact plant (4.1) under zero-order hold, then the measurement update.
 //!
 //! `replace` is the thesis's Chapter 6 convention: X_{k+1} = M_{k+1} = (G_M, x_{k+1}) with
-//! x_{k+1} the exact plant state from the centre x_k.
+//! x_{k+1} the exact plant state from the centre x_k. `intersect` is line 8 as written: the
+//! true state evolves on its own, is measured with noise inside G_M, and X_{k+1} encloses
+//! X̂_{k+1} (5.72) ∩ M_{k+1} (5.16) ([`super::estimator`]).
+//!
+//! An actuation failure (API.md `failure`) stops obeying the planner from a step on; the
+//! run goes on, and the metrics say whether and when the vehicle and its set cross a wall.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 use super::config::{ErrorBoundMode, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
+use super::estimator;
 use super::mpc::QpSettings;
 use super::planner::{PlanStep, Planner};
 use super::tight::shift_plan;
@@ -22,6 +30,47 @@ use super::zonotope::Zonotope;
 pub enum MeasurementUpdate {
     /// X_{k+1} = M_{k+1} (thesis Chapter 6).
     Replace,
+    /// X_{k+1} ⊇ X̂_{k+1} ∩ M_{k+1} (Algorithm 2 line 8, (5.16)).
+    Intersect,
+}
+
+impl MeasurementUpdate {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Replace => "replace",
+            Self::Intersect => "intersect",
+        }
+    }
+}
+
+/// What a failed actuator does from the failure step on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureMode {
+    /// u = u*, the operating input.
+    Nominal,
+    /// v = 0, ω = 0.
+    Zero,
+    /// The last applied input is held (u* if the failure is at step 0).
+    Stuck,
+}
+
+impl FailureMode {
+    pub const ALL: [Self; 3] = [Self::Nominal, Self::Zero, Self::Stuck];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Nominal => "nominal",
+            Self::Zero => "zero",
+            Self::Stuck => "stuck",
+        }
+    }
+}
+
+/// From step `at_step` on, the planner is no longer obeyed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Failure {
+    pub at_step: usize,
+    pub mode: FailureMode,
 }
 
 /// A closed-loop simulation to run.
@@ -36,6 +85,9 @@ pub struct SessionSpec {
     /// G_M (3 × m).
     pub measurement_generators: DMatrix<f64>,
     pub update: MeasurementUpdate,
+    /// Seeds the measurement noise of `intersect`, so runs repeat.
+    pub measurement_seed: u64,
+    pub failure: Option<Failure>,
 }
 
 impl SessionSpec {
@@ -54,6 +106,8 @@ pub enum AppliedRule {
     PreviousPlan,
     /// No plan input left: u = u* (du = 0, "no actuation").
     OperatingInput,
+    /// The actuator has failed; its input, not the planner's, was applied.
+    Failure,
 }
 
 impl AppliedRule {
@@ -62,6 +116,7 @@ impl AppliedRule {
             Self::Plan => "plan",
             Self::PreviousPlan => "previous_plan",
             Self::OperatingInput => "operating_input",
+            Self::Failure => "failure",
         }
     }
 }
@@ -79,6 +134,9 @@ pub struct SessionStep {
     pub status: SolveOutcome,
     pub applied: AppliedRule,
     pub plan: PlanStep,
+    /// With `intersect`: the simulated vehicle x_k and the measurement y_k behind X_k.
+    pub true_state: Option<State>,
+    pub measurement: Option<State>,
 }
 
 /// The metrics of API.md.
@@ -98,12 +156,40 @@ pub struct SessionMetrics {
     pub elapsed_ms: f64,
     /// Total QPs solved over the run.
     pub qp_solves: usize,
+    /// Mean full widths of the interval hulls of X_0..X_K (x, y, θ).
+    pub mean_width: [f64; 3],
+    /// States k whose set X_k does not contain the true state (0 when the estimate is sound).
+    pub estimate_misses: usize,
+    /// `intersect` steps whose intersection was empty or failed, so X_{k+1} = M_{k+1}.
+    pub estimate_resets: usize,
+    /// Present when the spec has a failure.
+    pub failure: Option<FailureMetrics>,
+}
+
+/// What happened after an actuation failure at step k_f (API.md `failure`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailureMetrics {
+    pub at_step: usize,
+    pub mode: FailureMode,
+    /// First k > k_f whose true position crosses a wall (None: never, in the run).
+    pub first_crossing_step: Option<usize>,
+    /// First k > k_f whose set X_k crosses a wall.
+    pub set_first_crossing_step: Option<usize>,
+    /// Least clearance of the sets X_k, k = k_f+1..k_f+N (the plan's horizon), None without
+    /// walls or steps.
+    pub min_clearance_horizon: Option<f64>,
+    /// Least clearance of the true position over the same steps.
+    pub min_true_clearance_horizon: Option<f64>,
+    /// Least clearance of the true position over k_f+1..K (the rest of the run).
+    pub min_true_clearance_rest: Option<f64>,
 }
 
 /// The whole result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionOutcome {
     pub final_state: Zonotope,
+    /// With `intersect`: the simulated vehicle x_K.
+    pub final_true_state: Option<State>,
     pub metrics: SessionMetrics,
     /// false if the step callback stopped the run early.
     pub completed: bool,
@@ -119,14 +205,31 @@ pub fn run_session(
     let started = Instant::now();
     let cfg = &spec.config;
     let k_total = spec.steps();
+    let intersect = spec.update == MeasurementUpdate::Intersect;
     let mut planner = Planner::new(cfg.clone(), spec.reference, spec.walls, settings);
     let c0 = spec.initial_state.center();
     let x0 = State::new(c0[0], c0[1], c0[2]);
     let fixed_op = cfg.operating_state.unwrap_or(x0);
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.measurement_seed);
+    let mut resets = 0;
+    // The vehicle starts at the centre of X_0; with `intersect` it is measured at once and
+    // X̂_0 = X_0 ∩ M_0 (5.16).
+    let mut truth = x0;
     let mut set = spec.initial_state.clone();
-    let mut tracker = MetricsTracker::new(spec.reference, spec.walls);
-    tracker.observe(0, &set);
+    let mut measured = None;
+    if intersect {
+        let y = estimator::measure(&truth, &spec.measurement_generators, &mut rng);
+        let m = estimator::measurement_set(&y, &spec.measurement_generators);
+        set = estimator::intersect(&set, &m).unwrap_or_else(|_| {
+            resets += 1;
+            m
+        });
+        measured = Some(y);
+    }
+    let mut tracker = MetricsTracker::new(spec);
+    tracker.observe(0, &set, &truth);
     let mut fallback: Option<(Vec<Input>, usize)> = None;
+    let mut last_applied = cfg.operating_input;
     let mut infeasible = 0;
     let mut qp_solves = 0;
     let mut completed = true;
@@ -156,13 +259,39 @@ pub fn run_session(
                 }
             }
         };
+        let (control, applied) = match spec.failure {
+            Some(f) if k >= f.at_step => (
+                match f.mode {
+                    FailureMode::Nominal => cfg.operating_input,
+                    FailureMode::Zero => Input::zeros(),
+                    FailureMode::Stuck => last_applied,
+                },
+                AppliedRule::Failure,
+            ),
+            _ => (control, applied),
+        };
+        last_applied = control;
         // The next `tight` step starts from this plan, shifted by one.
         planner.set_warm_start(match (applied, &plan.qp.controls) {
             (AppliedRule::Plan, Some(controls)) => Some(shift_plan(controls)),
             _ => None,
         });
-        let x_next = flow(&x_k, &control, cfg.step);
-        let next_set = measurement_set(&x_next, &spec.measurement_generators);
+        let step_truth = truth;
+        let step_measured = measured;
+        let next_set = if intersect {
+            truth = flow(&truth, &control, cfg.step);
+            let y = estimator::measure(&truth, &spec.measurement_generators, &mut rng);
+            let m = estimator::measurement_set(&y, &spec.measurement_generators);
+            measured = Some(y);
+            let prediction = estimator::predict(&set, &control, cfg.step);
+            estimator::intersect(&prediction, &m).unwrap_or_else(|_| {
+                resets += 1;
+                m
+            })
+        } else {
+            truth = flow(&x_k, &control, cfg.step);
+            measurement_set(&truth, &spec.measurement_generators)
+        };
         let step = SessionStep {
             k,
             time: k as f64 * cfg.step,
@@ -171,22 +300,26 @@ pub fn run_session(
             status,
             applied,
             plan,
+            true_state: intersect.then_some(step_truth),
+            measurement: step_measured,
         };
         set = next_set;
-        tracker.observe(k + 1, &set);
+        tracker.observe(k + 1, &set, &truth);
         if on_step(step).is_break() {
             completed = false;
             break;
         }
     }
-    let metrics = tracker.finish(
-        k_total,
-        infeasible,
+    let metrics = tracker.finish(RunCounts {
+        steps: k_total,
+        infeasible_steps: infeasible,
         qp_solves,
-        started.elapsed().as_secs_f64() * 1e3,
-    );
+        estimate_resets: resets,
+        elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+    });
     SessionOutcome {
         final_state: set,
+        final_true_state: intersect.then_some(truth),
         metrics,
         completed,
     }
@@ -198,57 +331,136 @@ fn measurement_set(x: &State, generators: &DMatrix<f64>) -> Zonotope {
         .unwrap_or_else(|_| Zonotope::point(DVector::from_column_slice(x.as_slice())))
 }
 
-/// Accumulates e_p, t(e_p), violations and clearance over the states X_0..X_K.
+/// Counts the loop keeps itself.
+struct RunCounts {
+    steps: usize,
+    infeasible_steps: usize,
+    qp_solves: usize,
+    estimate_resets: usize,
+    elapsed_ms: f64,
+}
+
+/// Tolerance of the "true state in X_k" check (the enclosure LPs are accurate to ~1e-9).
+const CONTAINMENT_TOL: f64 = 1e-7;
+
+/// Accumulates e_p, t(e_p), violations, clearances, widths and the failure metrics over
+/// the states X_0..X_K and the true states x_0..x_K.
 struct MetricsTracker {
     reference: [f64; 2],
     walls: Walls,
+    check_truth: bool,
+    failure: Option<(Failure, usize)>,
     best: (f64, usize),
     violations: usize,
     min_clearance: Option<f64>,
+    width_sum: [f64; 3],
+    observed: usize,
+    misses: usize,
+    after: Option<FailureMetrics>,
+}
+
+fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
+    }
 }
 
 impl MetricsTracker {
-    fn new(reference: [f64; 2], walls: Walls) -> Self {
+    fn new(spec: &SessionSpec) -> Self {
         Self {
-            reference,
-            walls,
+            reference: spec.reference,
+            walls: spec.walls,
+            check_truth: spec.update == MeasurementUpdate::Intersect,
+            failure: spec.failure.map(|f| (f, spec.config.horizon)),
             best: (f64::INFINITY, 0),
             violations: 0,
             min_clearance: None,
+            width_sum: [0.0; 3],
+            observed: 0,
+            misses: 0,
+            after: spec.failure.map(|f| FailureMetrics {
+                at_step: f.at_step,
+                mode: f.mode,
+                first_crossing_step: None,
+                set_first_crossing_step: None,
+                min_clearance_horizon: None,
+                min_true_clearance_horizon: None,
+                min_true_clearance_rest: None,
+            }),
         }
     }
 
-    fn observe(&mut self, k: usize, set: &Zonotope) {
-        let c = set.center();
-        let err = ((c[0] - self.reference[0]).powi(2) + (c[1] - self.reference[1]).powi(2)).sqrt();
+    /// Observes X_k and the true state x_k (e_p is the vehicle's: for `replace` the true
+    /// state is the centre).
+    fn observe(&mut self, k: usize, set: &Zonotope, truth: &State) {
+        let err = ((truth[0] - self.reference[0]).powi(2) + (truth[1] - self.reference[1]).powi(2))
+            .sqrt();
         if err < self.best.0 {
             self.best = (err, k);
         }
+        let c = set.center();
         let r = set.radius();
-        if let Some(d) = self.walls.clearance([c[0], c[1]], [r[0], r[1]]) {
+        for i in 0..3 {
+            self.width_sum[i] += 2.0 * r[i];
+        }
+        self.observed += 1;
+        if self.check_truth {
+            let inside = set
+                .contains(
+                    &DVector::from_column_slice(truth.as_slice()),
+                    CONTAINMENT_TOL,
+                )
+                .unwrap_or(false);
+            if !inside {
+                self.misses += 1;
+            }
+        }
+        let set_clearance = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
+        if let Some(d) = set_clearance {
             if d < 0.0 {
                 self.violations += 1;
             }
-            self.min_clearance = Some(self.min_clearance.map_or(d, |m| m.min(d)));
+            self.min_clearance = min_opt(self.min_clearance, Some(d));
+        }
+        if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
+            if k > f.at_step {
+                let true_clearance = self.walls.clearance([truth[0], truth[1]], [0.0, 0.0]);
+                if true_clearance.is_some_and(|d| d < 0.0) && after.first_crossing_step.is_none() {
+                    after.first_crossing_step = Some(k);
+                }
+                if set_clearance.is_some_and(|d| d < 0.0) && after.set_first_crossing_step.is_none()
+                {
+                    after.set_first_crossing_step = Some(k);
+                }
+                if k <= f.at_step + horizon {
+                    after.min_clearance_horizon =
+                        min_opt(after.min_clearance_horizon, set_clearance);
+                    after.min_true_clearance_horizon =
+                        min_opt(after.min_true_clearance_horizon, true_clearance);
+                }
+                after.min_true_clearance_rest =
+                    min_opt(after.min_true_clearance_rest, true_clearance);
+            }
         }
     }
 
-    fn finish(
-        self,
-        steps: usize,
-        infeasible_steps: usize,
-        qp_solves: usize,
-        elapsed_ms: f64,
-    ) -> SessionMetrics {
+    fn finish(self, counts: RunCounts) -> SessionMetrics {
+        let n = self.observed.max(1) as f64;
         SessionMetrics {
             min_position_error: self.best.0,
             min_error_step: self.best.1,
-            steps,
+            steps: counts.steps,
             violations: self.violations,
             min_clearance: self.min_clearance,
-            infeasible_steps,
-            elapsed_ms,
-            qp_solves,
+            infeasible_steps: counts.infeasible_steps,
+            elapsed_ms: counts.elapsed_ms,
+            qp_solves: counts.qp_solves,
+            mean_width: self.width_sum.map(|w| w / n),
+            estimate_misses: self.misses,
+            estimate_resets: counts.estimate_resets,
+            failure: self.after,
         }
     }
 }

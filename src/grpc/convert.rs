@@ -4,9 +4,11 @@
 
 use super::pb;
 use crate::api::json::{
-    ConfigJson, InputLimitsJson, MeasurementJson, MetricsJson, OperatingPointJson, PlanRequestJson,
-    PlanResponseJson, ScenarioJson, SessionRequestJson, SessionStepJson, WallsJson, WeightsJson,
-    ZonotopeJson,
+    BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson,
+    InputLimitsJson, MeasurementJson, MetricsJson, OperatingPointJson, PlanRequestJson,
+    PlanResponseJson, PropagateRequestJson, PropagateResponseJson, PropagationInputJson,
+    ScenarioJson, SessionRequestJson, SessionStepJson, UncertainInputJson, VerifyRequestJson,
+    VerifyResponseJson, WallsJson, WeightsJson, ZonotopeJson,
 };
 use crate::service::validate::FieldViolation;
 
@@ -83,8 +85,13 @@ pub fn session_request(r: &pb::SessionRequest) -> SessionRequestJson {
         measurement: r.measurement.as_ref().map(|m| MeasurementJson {
             generators: m.generators.as_ref().map(|g| columns(&g.generators)),
             update: m.update.clone(),
+            seed: m.seed,
         }),
         include_plans: r.include_plans,
+        failure: r.failure.as_ref().map(|f| FailureJson {
+            at_step: f.at_step,
+            mode: f.mode.clone(),
+        }),
     }
 }
 
@@ -135,6 +142,8 @@ pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
         status: s.status.clone(),
         applied: s.applied.clone(),
         plan: s.plan.as_ref().map(plan_response),
+        true_state: s.true_state.map(|x| vector(&x)),
+        measurement: s.measurement.map(|y| vector(&y)),
     }
 }
 
@@ -147,6 +156,20 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
         min_clearance: m.min_clearance,
         infeasible_steps: m.infeasible_steps as u64,
         elapsed_ms: m.elapsed_ms,
+        mean_width: m.mean_width.to_vec(),
+        estimate_misses: m.estimate_misses as u64,
+        estimate_resets: m.estimate_resets as u64,
+        failure: m
+            .failure_first_crossing_step
+            .map(|first| pb::FailureOutcome {
+                first_crossing_step: first.map(|k| k as u64),
+                set_first_crossing_step: m
+                    .failure_set_first_crossing_step
+                    .flatten()
+                    .map(|k| k as u64),
+                min_clearance_horizon: m.failure_min_clearance_horizon.flatten(),
+                min_true_clearance_horizon: m.failure_min_true_clearance_horizon.flatten(),
+            }),
     }
 }
 
@@ -211,6 +234,7 @@ pub fn scenario(name: &str, s: &ScenarioJson) -> pb::Scenario {
                     generators: g.iter().map(|c| vector(c)).collect(),
                 }),
             update: s.measurement.update.clone(),
+            seed: s.measurement.seed,
         }),
     }
 }
@@ -262,5 +286,199 @@ mod tests {
             "measurement.generators.generators[3].values[0]"
         );
         assert_eq!(field_path("/reference"), "reference");
+    }
+}
+
+fn ccg_in(c: &pb::Ccg) -> CcgJson {
+    CcgJson {
+        center: c.center.clone(),
+        generators: columns(&c.generators),
+        constraints: c.constraints.as_ref().map(|k| ConstraintsJson {
+            matrix: columns(&k.matrix),
+            vector: k.vector.clone(),
+        }),
+        blocks: (!c.blocks.is_empty()).then(|| {
+            c.blocks
+                .iter()
+                .map(|b| BlockJson {
+                    norm: b.norm.clone(),
+                    size: b.size,
+                })
+                .collect()
+        }),
+    }
+}
+
+fn ccg_out(c: &CcgJson) -> pb::Ccg {
+    pb::Ccg {
+        center: c.center.clone(),
+        generators: c.generators.iter().map(|g| vector(g)).collect(),
+        constraints: c.constraints.as_ref().map(|k| pb::Constraints {
+            matrix: k.matrix.iter().map(|r| vector(r)).collect(),
+            vector: k.vector.clone(),
+        }),
+        blocks: c
+            .blocks
+            .iter()
+            .flatten()
+            .map(|b| pb::Block {
+                norm: b.norm.clone(),
+                size: b.size,
+            })
+            .collect(),
+    }
+}
+
+fn required<T>(field: &str, x: Option<T>) -> Result<T, FieldViolation> {
+    x.ok_or_else(|| FieldViolation {
+        field: field.into(),
+        message: "is required".into(),
+    })
+}
+
+/// # Errors
+/// A missing `position_set`, `heading` or `input`.
+pub fn propagate_request(r: &pb::PropagateRequest) -> Result<PropagateRequestJson, FieldViolation> {
+    let set = required("/position_set", r.position_set.as_ref())?;
+    let heading = required("/heading", r.heading.as_ref())?;
+    let input = match required("/input", r.input.as_ref())? {
+        pb::propagate_request::Input::Known(u) => PropagationInputJson::Known(u.values.clone()),
+        pb::propagate_request::Input::Uncertain(u) => {
+            PropagationInputJson::Uncertain(UncertainInputJson {
+                speed: u.speed,
+                angular_velocity: u.angular_velocity.clone(),
+                samples: u.samples,
+            })
+        }
+    };
+    Ok(PropagateRequestJson {
+        position_set: ccg_in(set),
+        heading: HeadingJson {
+            nominal: heading.nominal,
+            deviation: heading.deviation,
+        },
+        input,
+        step: r.step,
+        model: r.model.clone(),
+        directions: r.directions,
+    })
+}
+
+/// The wire request as the protobuf message (the inverse of [`propagate_request`]).
+pub fn propagate_request_out(r: &PropagateRequestJson) -> pb::PropagateRequest {
+    pb::PropagateRequest {
+        position_set: Some(ccg_out(&r.position_set)),
+        heading: Some(pb::Heading {
+            nominal: r.heading.nominal,
+            deviation: r.heading.deviation,
+        }),
+        input: Some(match &r.input {
+            PropagationInputJson::Known(u) => pb::propagate_request::Input::Known(vector(u)),
+            PropagationInputJson::Uncertain(u) => {
+                pb::propagate_request::Input::Uncertain(pb::UncertainInput {
+                    speed: u.speed,
+                    angular_velocity: u.angular_velocity.clone(),
+                    samples: u.samples,
+                })
+            }
+        }),
+        step: r.step,
+        model: r.model.clone(),
+        directions: r.directions,
+    }
+}
+
+fn box_out(b: &BoxJson) -> pb::Box2 {
+    pb::Box2 {
+        min: b.min.to_vec(),
+        max: b.max.to_vec(),
+    }
+}
+
+fn heading_out(h: &HeadingJson) -> pb::Heading {
+    pb::Heading {
+        nominal: h.nominal,
+        deviation: h.deviation,
+    }
+}
+
+pub fn propagate_response(p: &PropagateResponseJson) -> pb::PropagateResponse {
+    pb::PropagateResponse {
+        sets: p
+            .sets
+            .iter()
+            .map(|s| pb::PropagatedSet {
+                angular_velocity: s.angular_velocity,
+                set: Some(ccg_out(&s.set)),
+                bounding_box: Some(box_out(&s.bounding_box)),
+                polygon: s.polygon.iter().map(|v| vector(v)).collect(),
+                heading: Some(heading_out(&s.heading)),
+            })
+            .collect(),
+        envelope: p.envelope.as_ref().map(|e| pb::Envelope {
+            angular_velocity: e.angular_velocity.to_vec(),
+            set: Some(ccg_out(&e.set)),
+            bounding_box: Some(box_out(&e.bounding_box)),
+            polygon: e.polygon.iter().map(|v| vector(v)).collect(),
+            heading: Some(heading_out(&e.heading)),
+        }),
+        model: p.model.clone(),
+        timing_us: Some(pb::PropagateTiming {
+            build: p.timing_us.build,
+            polygon: p.timing_us.polygon,
+            total: p.timing_us.total,
+        }),
+    }
+}
+
+/// # Errors
+/// A missing `state`.
+pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldViolation> {
+    let state = required("/state", r.state.as_ref())?;
+    Ok(VerifyRequestJson {
+        state: zonotope_in(state),
+        reference: r.reference.clone(),
+        walls: r.walls.as_ref().map(walls_in),
+        config: r.config.as_ref().map(config_in),
+        warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
+        samples: r.samples,
+        seed: r.seed,
+    })
+}
+
+/// The wire request as the protobuf message (the inverse of [`verify_request`]).
+pub fn verify_request_out(r: &VerifyRequestJson) -> pb::VerifyRequest {
+    pb::VerifyRequest {
+        state: Some(zonotope_out(&r.state)),
+        reference: r.reference.clone(),
+        walls: r.walls.as_ref().map(walls_out),
+        config: r.config.as_ref().map(config_out),
+        warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),
+        samples: r.samples,
+        seed: r.seed,
+    }
+}
+
+pub fn verify_response(v: &VerifyResponseJson) -> pb::VerifyResponse {
+    pb::VerifyResponse {
+        plan: Some(plan_response(&v.plan)),
+        samples: v.samples as u64,
+        seed: v.seed,
+        tube_error_bound: v.tube_error_bound.clone(),
+        per_step: v
+            .per_step
+            .iter()
+            .map(|c| pb::HorizonCheck {
+                j: c.j as u64,
+                inside_planned: c.inside_planned,
+                inside_tube: c.inside_tube,
+                worst_excursion: c.worst_excursion,
+                excursion_planned: c.excursion_planned,
+                excursion_tube: c.excursion_tube,
+            })
+            .collect(),
+        wall_crossings: v.wall_crossings as u64,
+        wall_crossings_planned: v.wall_crossings_planned.map(|n| n as u64),
+        wall_crossings_tube: v.wall_crossings_tube as u64,
     }
 }

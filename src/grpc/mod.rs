@@ -19,9 +19,11 @@ use tonic::{Request, Response, Status};
 
 use crate::api::render;
 use crate::server::AppState;
+use crate::service::propagate::response;
 use crate::service::request::{PlanRequest, SessionRequest};
 use crate::service::validate::limits;
 use crate::service::ServiceError;
+use crate::service::{PropagateRequest, VerifyRequest};
 
 pub use self::status::to_status;
 
@@ -137,6 +139,41 @@ impl GrpcPlanner {
             .await
             .map_err(|e| to_status(&e))?;
         Ok(convert::plan_response(&render::plan(&step, mode)))
+    }
+
+    async fn propagate_inner(
+        &self,
+        request: Request<pb::PropagateRequest>,
+    ) -> Result<pb::PropagateResponse, Status> {
+        let deadline = client_deadline(request.metadata());
+        let wire = convert::propagate_request(request.get_ref())
+            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
+        let req = PropagateRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
+        let model = req.core.model;
+        let out = self
+            .state
+            .compute("grpc", deadline, move |service| service.propagate(&req))
+            .await
+            .map_err(|e| to_status(&e))?;
+        Ok(convert::propagate_response(&response(&out, model)))
+    }
+
+    async fn verify_inner(
+        &self,
+        request: Request<pb::VerifyRequest>,
+    ) -> Result<pb::VerifyResponse, Status> {
+        let deadline = client_deadline(request.metadata());
+        let wire = convert::verify_request(request.get_ref())
+            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
+        let req = VerifyRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
+        let (step, report) = self
+            .state
+            .compute("grpc", deadline, move |service| service.verify(&req))
+            .await
+            .map_err(|e| to_status(&e))?;
+        Ok(convert::verify_response(&crate::service::verify::response(
+            &step, &report,
+        )))
     }
 
     /// Starts the session; its final code is recorded when the stream ends.
@@ -258,6 +295,24 @@ impl Planner for GrpcPlanner {
             started,
             Ok(Response::new(pb::ListScenariosResponse { scenarios })),
         )
+    }
+
+    async fn propagate(
+        &self,
+        request: Request<pb::PropagateRequest>,
+    ) -> Result<Response<pb::PropagateResponse>, Status> {
+        let started = Instant::now();
+        let result = self.propagate_inner(request).await.map(Response::new);
+        self.finish("Propagate", started, result)
+    }
+
+    async fn verify(
+        &self,
+        request: Request<pb::VerifyRequest>,
+    ) -> Result<Response<pb::VerifyResponse>, Status> {
+        let started = Instant::now();
+        let result = self.verify_inner(request).await.map(Response::new);
+        self.finish("Verify", started, result)
     }
 }
 

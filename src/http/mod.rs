@@ -2,7 +2,9 @@
 //! problem+json; every request gets a span and metrics keyed by its matched route.
 
 pub mod problem;
+mod propagate;
 mod sessions;
+mod verify;
 
 use std::future::Future;
 use std::time::Instant;
@@ -10,7 +12,7 @@ use std::time::Instant;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Path, Request, State};
-use axum::http::{header, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -26,9 +28,9 @@ use crate::api::parse::from_json_slice;
 use crate::api::render;
 use crate::server::AppState;
 use crate::service::request::PlanRequest;
-use crate::service::scenarios;
 use crate::service::validate::{limits, FieldViolation};
 use crate::service::ServiceError;
+use crate::service::{figures, scenarios};
 
 /// The contract, served as written.
 pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
@@ -38,6 +40,8 @@ pub fn router(state: AppState) -> Router {
     let routes = Router::new()
         .route("/v1/plan", post(plan))
         .route("/v1/sessions", post(sessions::run))
+        .route("/v1/propagate", post(propagate::run))
+        .route("/v1/verify", post(verify::run))
         .route("/v1/scenarios", get(list_scenarios))
         .route("/v1/scenarios/{name}", get(get_scenario))
         .route("/healthz", get(healthz))
@@ -141,18 +145,42 @@ pub(crate) fn parse<T: serde::de::DeserializeOwned + serde::Serialize>(
     from_json_slice(bytes).map_err(|v: FieldViolation| Problem::malformed(&v))
 }
 
+pub const SVG: &str = "image/svg+xml";
+
+/// Whether the client asked for the figure (`Accept: image/svg+xml`).
+pub(crate) fn wants_svg(headers: &HeaderMap) -> bool {
+    headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .any(|v| v.split(',').any(|t| t.trim().starts_with(SVG)))
+}
+
+pub(crate) fn svg_response(svg: String) -> Response {
+    let mut res = (StatusCode::OK, svg).into_response();
+    res.headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(SVG));
+    res
+}
+
 async fn plan(
     State(state): State<AppState>,
+    headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
     let bytes = body_or_problem(body)?;
     let wire: PlanRequestJson = parse(&bytes)?;
     let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
     let mode = req.config.error_bound;
+    let figure = wants_svg(&headers).then(|| req.clone());
     let step = state
         .plan("http", req, None)
         .await
         .map_err(|e| Problem::from(&e))?;
+    if let Some(req) = figure {
+        let svg = figures::plan_figure(&req, &step).map_err(|e| Problem::from(&e))?;
+        return Ok(svg_response(svg));
+    }
     Ok(Json(render::plan(&step, mode)).into_response())
 }
 

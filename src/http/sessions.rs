@@ -52,6 +52,9 @@ pub async fn run(
     if wants_ndjson(&headers) {
         return Ok(stream(state, req, admission));
     }
+    if super::wants_svg(&headers) {
+        return figure(state, req, admission).await;
+    }
     let cancel = Cancel::default();
     let guard = cancel.guard();
     let service = state.service;
@@ -106,6 +109,48 @@ pub async fn run(
         HeaderValue::from_static("application/json"),
     );
     Ok(res)
+}
+
+/// Figs. 6.1–6.3 of the whole run as one SVG document (bounded like the JSON reply).
+async fn figure(
+    state: AppState,
+    req: SessionRequest,
+    admission: crate::service::runner::Admission,
+) -> Result<Response, Problem> {
+    let cancel = Cancel::default();
+    let guard = cancel.guard();
+    let service = state.service;
+    let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
+    let result = state
+        .runner
+        .compute(&admission, move || {
+            let mut steps = Vec::new();
+            let outcome = service.run_session_until(
+                &req,
+                deadline,
+                budget_ms,
+                || cancel.is_cancelled(),
+                |step| {
+                    steps.push(step);
+                    ControlFlow::Continue(())
+                },
+            )?;
+            let svg = crate::service::figures::session_figure(&req, &steps, &outcome)?;
+            if svg.len() > MAX_SESSION_REPLY_BYTES {
+                return Err(ServiceError::InvalidArgument(vec![FieldViolation {
+                    field: "/duration".into(),
+                    message: format!(
+                        "the figure would exceed {MAX_SESSION_REPLY_BYTES} bytes; draw a shorter run"
+                    ),
+                }]));
+            }
+            Ok(svg)
+        })
+        .await;
+    guard.disarm();
+    drop(admission);
+    state.metrics.in_flight.set(state.runner.in_flight() as i64);
+    Ok(super::svg_response(result.map_err(|e| Problem::from(&e))?))
 }
 
 /// One JSON line per step, then `{"final_state": …, "metrics": …}`; an error after the

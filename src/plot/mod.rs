@@ -6,6 +6,7 @@
 //! | a session: X_k in the plane, x/y/θ against time, v and ω against time | [`session_svg`] | Figs. 6.1, 6.2, 6.3 |
 //! | one plan: the predicted tube X_{k+j} with the L_{k+j} boxes | [`plan_svg`] | Figs. 6.7, 6.8 |
 //! | any labelled convex polygons and points | [`sets_svg`] | e.g. Fig. 5.4 |
+//! | a §5.2 propagation: Z, the sets T, the envelope, exact samples | [`propagation_svg`] | Fig. 5.4 |
 //!
 //! Every figure comes back with the data-to-pixel map of each of its panels
 //! ([`PanelMap`]), read from the chart plotters laid out, so a caller (or a test) can tell
@@ -15,12 +16,14 @@ mod frame;
 pub mod geometry;
 mod panel;
 mod plan;
+mod propagation;
 mod session;
 mod sets;
 pub mod style;
 
 pub use geometry::{convex_hull, polygon_area, polygon_contains, zonotope_polygon, Point};
 pub use plan::{plan_svg, PlanFigureData, PlanFigureOptions, PLAN_PANEL};
+pub use propagation::{exact_end_positions, propagation_svg};
 pub use session::{
     session_svg, SessionFigureData, SessionFigureOptions, OMEGA_PANEL, SETS_PANEL, SPEED_PANEL,
     STATES_PANEL,

@@ -2,22 +2,30 @@
 //! [`validate`]), scenarios, and the planner itself.
 
 pub mod error;
+pub mod figures;
+pub mod propagate;
 pub mod request;
 pub mod runner;
 pub mod scenarios;
 pub mod validate;
+pub mod verify;
 
 use std::ops::ControlFlow;
 use std::time::Instant;
 
 use crate::core::conic::SolveOutcome;
 
+use crate::core::ccg::CcgError;
 use crate::core::mpc::QpSettings;
 use crate::core::planner::{PlanStep, Planner};
+use crate::core::propagation::{propagate, Propagation, PropagationError};
 use crate::core::session::{run_session, SessionOutcome, SessionStep};
+use crate::core::verify::{verify_plan, VerifyError, VerifyReport};
 
 pub use error::ServiceError;
+pub use propagate::PropagateRequest;
 pub use request::{PlanRequest, SessionRequest};
+pub use verify::VerifyRequest;
 
 /// Stateless planning service: every call builds what it needs from the request.
 #[derive(Debug, Clone, Copy, Default)]
@@ -45,6 +53,59 @@ impl PlannerService {
         let step = planner.plan(&req.state, &x_op);
         ensure_finite_plan(&step)?;
         Ok(step)
+    }
+
+    /// One §5.2 set propagation step (5.20)–(5.32).
+    ///
+    /// # Errors
+    /// `InvalidArgument` for a request the core rejects (e.g. an empty position set);
+    /// `Internal` if a conic solve fails or a number is not finite.
+    pub fn propagate(&self, req: &PropagateRequest) -> Result<Propagation, ServiceError> {
+        let out = propagate(&req.core).map_err(|e| match e {
+            PropagationError::Invalid { .. } | PropagationError::Ccg(CcgError::Empty) => {
+                ServiceError::InvalidArgument(vec![propagate::core_violation(&e)])
+            }
+            PropagationError::Ccg(other) => ServiceError::Internal(other.to_string()),
+        })?;
+        let finite = out.sets.iter().chain(out.envelope.iter()).all(|s| {
+            s.polygon.iter().flatten().all(|x| x.is_finite())
+                && all_finite(s.set.generators().iter())
+                && all_finite(s.set.center().iter())
+        });
+        if !finite {
+            return Err(ServiceError::Internal(
+                "the propagation produced a non-finite number".into(),
+            ));
+        }
+        Ok(out)
+    }
+
+    /// Plans as [`Self::plan`] does, then checks the plan by Monte-Carlo sampling of the
+    /// exact unicycle (the plan's tube, and the all-input tube).
+    ///
+    /// # Errors
+    /// `InvalidArgument` when the check would exceed its work limit; `Internal` otherwise.
+    pub fn verify(&self, req: &VerifyRequest) -> Result<(PlanStep, VerifyReport), ServiceError> {
+        let step = self.plan(&req.plan)?;
+        let p = &req.plan;
+        let report = verify_plan(&p.state, &p.walls, &p.config, &step, req.sampling).map_err(
+            |e| match e {
+                VerifyError::Samples { .. } => {
+                    ServiceError::InvalidArgument(vec![validate::FieldViolation {
+                        field: "/samples".into(),
+                        message: e.to_string(),
+                    }])
+                }
+                VerifyError::TooMuchWork { .. } => {
+                    ServiceError::InvalidArgument(vec![validate::FieldViolation {
+                        field: "/samples".into(),
+                        message: e.to_string(),
+                    }])
+                }
+                other => ServiceError::Internal(other.to_string()),
+            },
+        )?;
+        Ok((step, report))
     }
 
     /// [`Self::plan`] within a deadline: Clarabel's `time_limit` is cut to the time left.

@@ -7,12 +7,13 @@ use nalgebra::{DMatrix, DVector};
 use super::scenarios::{self, Scenario};
 use super::validate::{limits, FieldViolation, Violations};
 use crate::api::json::{
-    ConfigJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson, ZonotopeJson,
+    ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson,
+    ZonotopeJson,
 };
 use crate::core::config::{
     ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
 };
-use crate::core::session::{MeasurementUpdate, SessionSpec};
+use crate::core::session::{Failure, FailureMode, MeasurementUpdate, SessionSpec};
 use crate::core::unicycle::{Input, State};
 use crate::core::zonotope::Zonotope;
 
@@ -39,7 +40,7 @@ pub struct SessionRequest {
 #[error("invalid request: {}", .0.iter().map(|v| v.to_string()).collect::<Vec<_>>().join("; "))]
 pub struct InvalidRequest(pub Vec<FieldViolation>);
 
-fn finish<T>(v: Violations, value: Option<T>) -> Result<T, InvalidRequest> {
+pub(crate) fn finish<T>(v: Violations, value: Option<T>) -> Result<T, InvalidRequest> {
     match value {
         Some(value) if v.is_empty() => Ok(value),
         _ => {
@@ -328,6 +329,7 @@ fn measurement(
     v: &mut Violations,
     m: &MeasurementJson,
 ) -> (Option<DMatrix<f64>>, Option<MeasurementUpdate>) {
+    // (The seed is any u64; serde has checked it.)
     let g = m
         .generators
         .as_ref()
@@ -336,15 +338,49 @@ fn measurement(
         });
     let update = match m.update.as_deref() {
         None | Some("replace") => Some(MeasurementUpdate::Replace),
+        Some("intersect") => Some(MeasurementUpdate::Intersect),
         Some(other) => {
             v.push(
                 "/measurement/update",
-                format!("must be replace; got {other:?}"),
+                format!("must be replace or intersect; got {other:?}"),
             );
             None
         }
     };
     (g, update)
+}
+
+/// `failure`: a step in 0..K and a known mode.
+fn failure(v: &mut Violations, f: &FailureJson, steps: Option<f64>) -> Option<Failure> {
+    let mode = match f.mode.as_str() {
+        "nominal" => Some(FailureMode::Nominal),
+        "zero" => Some(FailureMode::Zero),
+        "stuck" => Some(FailureMode::Stuck),
+        other => {
+            v.push(
+                "/failure/mode",
+                format!("must be nominal, zero or stuck; got {other:?}"),
+            );
+            None
+        }
+    };
+    let at_step = match steps {
+        Some(k) if f.at_step as f64 >= k => {
+            v.push(
+                "/failure/at_step",
+                format!(
+                    "must be below the number of steps K = {k}, got {}",
+                    f.at_step
+                ),
+            );
+            None
+        }
+        _ => Some(f.at_step as usize),
+    };
+    Some(Failure {
+        at_step: at_step?,
+        mode: mode?,
+    })
 }
 
 impl SessionRequest {
@@ -383,12 +419,15 @@ impl SessionRequest {
                     .clone()
                     .or_else(|| base.measurement.generators.clone()),
                 update: m.update.clone().or_else(|| base.measurement.update.clone()),
+                seed: m.seed.or(base.measurement.seed),
             },
             None => base.measurement.clone(),
         };
         let (generators, update) = measurement(&mut v, &m);
+        let mut steps = None;
         if let (Some(cfg), Some(d)) = (&config, duration) {
             let k = (d / cfg.step).round();
+            steps = Some(k);
             if k < 1.0 || k > limits::MAX_STEPS as f64 {
                 v.push(
                     "/duration",
@@ -399,6 +438,7 @@ impl SessionRequest {
                 );
             }
         }
+        let failure = r.failure.as_ref().and_then(|f| failure(&mut v, f, steps));
         let value = match (
             initial_state,
             reference,
@@ -423,6 +463,8 @@ impl SessionRequest {
                     duration,
                     measurement_generators: g,
                     update: u,
+                    measurement_seed: m.seed.unwrap_or(0),
+                    failure,
                 },
                 include_plans: r.include_plans.unwrap_or(false),
             }),

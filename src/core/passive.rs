@@ -1,0 +1,114 @@
+//! The passive-safety report: the thesis's claim (§5.4.3, Chapter 6) that a plan's
+//! over-approximated tube keeps the vehicle safe "for a number of time steps, with null or
+//! unwanted actuation", measured. The session is run once per failure step k_f = 0..K−1 and
+//! failure mode; each run says whether the vehicle stayed clear of the walls over the N steps
+//! after the failure (the horizon the last plan claimed safety for) and for the rest of the run.
+
+use std::ops::ControlFlow;
+
+use super::mpc::QpSettings;
+use super::session::{run_session, Failure, FailureMode, SessionSpec};
+
+/// One failure run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassiveRow {
+    pub at_step: usize,
+    pub mode: FailureMode,
+    /// The true position stayed clear of every wall over k_f+1..k_f+N.
+    pub safe_horizon: bool,
+    /// Least clearance of the true position over k_f+1..k_f+N (m; None without walls).
+    pub min_true_clearance_horizon: Option<f64>,
+    /// Least clearance of the sets X_k over the same steps.
+    pub min_set_clearance_horizon: Option<f64>,
+    /// The true position stayed clear over k_f+1..K.
+    pub safe_rest: bool,
+    pub min_true_clearance_rest: Option<f64>,
+    pub first_crossing_step: Option<usize>,
+}
+
+/// Per failure mode: how many failure steps were safe.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassiveSummary {
+    pub mode: FailureMode,
+    pub runs: usize,
+    pub safe_horizon: usize,
+    pub safe_rest: usize,
+    /// Least true clearance over every run's horizon.
+    pub min_true_clearance_horizon: Option<f64>,
+}
+
+/// The whole report for one session spec (its own `failure` is ignored).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassiveReport {
+    pub horizon: usize,
+    pub steps: usize,
+    pub rows: Vec<PassiveRow>,
+}
+
+/// Runs the spec once per failure step and mode.
+pub fn passive_safety(
+    spec: &SessionSpec,
+    settings: QpSettings,
+    modes: &[FailureMode],
+) -> PassiveReport {
+    let steps = spec.steps();
+    let mut rows = Vec::with_capacity(steps * modes.len());
+    for &mode in modes {
+        for at_step in 0..steps {
+            let mut run = spec.clone();
+            run.failure = Some(Failure { at_step, mode });
+            let outcome = run_session(&run, settings, |_| ControlFlow::Continue(()));
+            let Some(f) = outcome.metrics.failure else {
+                continue;
+            };
+            let clear = |d: Option<f64>| d.is_none_or(|d| d >= 0.0);
+            rows.push(PassiveRow {
+                at_step,
+                mode,
+                safe_horizon: clear(f.min_true_clearance_horizon),
+                min_true_clearance_horizon: f.min_true_clearance_horizon,
+                min_set_clearance_horizon: f.min_clearance_horizon,
+                safe_rest: clear(f.min_true_clearance_rest),
+                min_true_clearance_rest: f.min_true_clearance_rest,
+                first_crossing_step: f.first_crossing_step,
+            });
+        }
+    }
+    PassiveReport {
+        horizon: spec.config.horizon,
+        steps,
+        rows,
+    }
+}
+
+impl PassiveReport {
+    pub fn summary(&self) -> Vec<PassiveSummary> {
+        let mut out: Vec<PassiveSummary> = Vec::new();
+        for row in &self.rows {
+            let entry = match out.iter_mut().find(|s| s.mode == row.mode) {
+                Some(e) => e,
+                None => {
+                    out.push(PassiveSummary {
+                        mode: row.mode,
+                        runs: 0,
+                        safe_horizon: 0,
+                        safe_rest: 0,
+                        min_true_clearance_horizon: None,
+                    });
+                    out.last_mut().expect("just pushed")
+                }
+            };
+            entry.runs += 1;
+            entry.safe_horizon += usize::from(row.safe_horizon);
+            entry.safe_rest += usize::from(row.safe_rest);
+            entry.min_true_clearance_horizon = match (
+                entry.min_true_clearance_horizon,
+                row.min_true_clearance_horizon,
+            ) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+        out
+    }
+}

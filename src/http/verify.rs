@@ -1,0 +1,28 @@
+//! POST /v1/verify: one plan, checked by Monte-Carlo sampling of the exact unicycle.
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::State;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+
+use super::problem::Problem;
+use super::{body_or_problem, parse};
+use crate::api::json::VerifyRequestJson;
+use crate::server::AppState;
+use crate::service::verify::response;
+use crate::service::{ServiceError, VerifyRequest};
+
+pub(super) async fn run(
+    State(state): State<AppState>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, Problem> {
+    let bytes = body_or_problem(body)?;
+    let wire: VerifyRequestJson = parse(&bytes)?;
+    let req = VerifyRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let (step, report) = state
+        .compute("http", None, move |service| service.verify(&req))
+        .await
+        .map_err(|e| Problem::from(&e))?;
+    Ok(Json(response(&step, &report)).into_response())
+}

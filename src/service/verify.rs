@@ -1,0 +1,85 @@
+//! `POST /v1/verify`: a plan request plus a sample count, checked like a plan request, and
+//! the Monte-Carlo report rendered back to wire types.
+
+use super::request::{finish, InvalidRequest, PlanRequest};
+use super::validate::Violations;
+use crate::api::json::{HorizonCheckJson, PlanRequestJson, VerifyRequestJson, VerifyResponseJson};
+use crate::api::render;
+use crate::core::planner::PlanStep;
+use crate::core::verify::{Sampling, VerifyReport, MAX_SAMPLES};
+
+pub const DEFAULT_SAMPLES: u64 = 10_000;
+
+/// A checked verify request.
+#[derive(Debug, Clone)]
+pub struct VerifyRequest {
+    pub plan: PlanRequest,
+    pub sampling: Sampling,
+}
+
+impl TryFrom<VerifyRequestJson> for VerifyRequest {
+    type Error = InvalidRequest;
+
+    fn try_from(r: VerifyRequestJson) -> Result<Self, Self::Error> {
+        let mut v = Violations::default();
+        let samples = r.samples.unwrap_or(DEFAULT_SAMPLES);
+        if samples == 0 || samples > MAX_SAMPLES as u64 {
+            v.push(
+                "/samples",
+                format!("must be between 1 and {MAX_SAMPLES}, got {samples}"),
+            );
+        }
+        let plan = PlanRequest::try_from(PlanRequestJson {
+            state: r.state,
+            reference: r.reference,
+            walls: r.walls,
+            config: r.config,
+            warm_start: r.warm_start,
+        });
+        let plan = match plan {
+            Ok(p) => Some(p),
+            Err(e) => {
+                for f in e.0 {
+                    v.push(f.field, f.message);
+                }
+                None
+            }
+        };
+        let value = plan.map(|plan| VerifyRequest {
+            plan,
+            sampling: Sampling {
+                samples: samples as usize,
+                seed: r.seed.unwrap_or(0),
+            },
+        });
+        finish(v, value)
+    }
+}
+
+fn finite(x: Option<f64>) -> Option<f64> {
+    x.filter(|x| x.is_finite())
+}
+
+pub fn response(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
+    VerifyResponseJson {
+        plan: render::plan(step, report.mode),
+        samples: report.samples,
+        seed: report.seed,
+        tube_error_bound: report.tube_mode.as_str().into(),
+        per_step: report
+            .by_j
+            .iter()
+            .map(|c| HorizonCheckJson {
+                j: c.j,
+                inside_planned: c.inside_planned,
+                inside_tube: c.inside_tube,
+                worst_excursion: c.worst_excursion,
+                excursion_planned: finite(c.excursion_planned),
+                excursion_tube: c.excursion_tube,
+            })
+            .collect(),
+        wall_crossings: report.wall_crossings,
+        wall_crossings_planned: report.wall_crossings_planned,
+        wall_crossings_tube: report.wall_crossings_tube,
+    }
+}
