@@ -219,3 +219,55 @@ fn intersect_keeps_the_true_state_in_every_set_of_every_scenario() {
     }
     assert!(checked > 1000);
 }
+
+/// (5.72) at the applied input: every exact successor of a state in X_k lies in X̂_{k+1},
+/// for planned-looking inputs, the failure inputs (v = 0 is outside U) and wide headings.
+#[test]
+fn the_prediction_contains_every_exact_successor() {
+    use rand::{Rng, SeedableRng};
+    use zonoplan::core::estimator::predict;
+    use zonoplan::core::zonotope::Zonotope;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut worst: f64 = 0.0;
+    for case in 0..60 {
+        let spread = [0.01, 0.05, 0.3][case % 3];
+        let g = nalgebra::DMatrix::from_fn(3, 4, |_, _| spread * (rng.random::<f64>() - 0.5));
+        let c = DVector::from_vec(vec![
+            rng.random::<f64>(),
+            rng.random::<f64>(),
+            6.0 * rng.random::<f64>(),
+        ]);
+        let set = Zonotope::new(c, g.clone()).unwrap();
+        let u = match case % 4 {
+            0 => Input::zeros(),
+            1 => Input::new(0.05, 0.0),
+            _ => Input::new(2.0 * rng.random::<f64>(), 1.6 * (rng.random::<f64>() - 0.5)),
+        };
+        let next = predict(&set, &u, 0.1);
+        for s in 0..400 {
+            // Vertices first (the extreme headings), then interior points.
+            let xi: Vec<f64> = (0..4)
+                .map(|i| {
+                    if s < 16 {
+                        if (s >> i) & 1 == 1 {
+                            1.0
+                        } else {
+                            -1.0
+                        }
+                    } else {
+                        2.0 * rng.random::<f64>() - 1.0
+                    }
+                })
+                .collect();
+            let x = set.point_at(&DVector::from_vec(xi));
+            let y = flow(&State::new(x[0], x[1], x[2]), &u, 0.1);
+            let norm = next
+                .containment_norm(&DVector::from_column_slice(y.as_slice()))
+                .unwrap();
+            worst = worst.max(norm);
+            assert!(norm <= 1.0 + 1e-9, "case {case}: ‖ξ‖ = {norm}");
+        }
+    }
+    // The bound is not loose: some successor uses most of the set.
+    assert!(worst > 0.9, "{worst}");
+}

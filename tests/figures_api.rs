@@ -1,0 +1,181 @@
+//! The figures as a user gets them: `Accept: image/svg+xml` on the real server, `--svg` on
+//! the real binary, and the §5.2 figure's sets drawn where the data says.
+
+mod support;
+
+use resvg::tiny_skia::{Pixmap, Transform};
+use resvg::usvg;
+use serde_json::{json, Value};
+
+use support::{plan_request, TestServer};
+use zonoplan::api::json::PropagateRequestJson;
+use zonoplan::core::propagation::propagate;
+use zonoplan::plot::{exact_end_positions, propagation_svg, SETS_FIGURE_PANEL};
+use zonoplan::service::PropagateRequest;
+
+fn render(svg: &str) -> Pixmap {
+    let tree = usvg::Tree::from_str(svg, &usvg::Options::default()).expect("valid SVG");
+    let size = tree.size().to_int_size();
+    let mut pixmap = Pixmap::new(size.width(), size.height()).expect("pixmap");
+    resvg::render(&tree, Transform::default(), &mut pixmap.as_mut());
+    pixmap
+}
+
+/// Pixels that are drawn (not transparent and not white).
+fn drawn(pm: &Pixmap) -> usize {
+    pm.pixels()
+        .iter()
+        .filter(|p| {
+            let c = p.demultiply();
+            c.alpha() > 0 && (c.red(), c.green(), c.blue()) != (255, 255, 255)
+        })
+        .count()
+}
+
+fn fig_5_4() -> Value {
+    let text = include_str!("../examples/requests/propagate_fig5_4.json");
+    serde_json::from_str(text).unwrap()
+}
+
+async fn svg_post(server: &TestServer, path: &str, body: &Value) -> (u16, String, String) {
+    let res = reqwest::Client::new()
+        .post(server.url(path))
+        .header("accept", "image/svg+xml")
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    let status = res.status().as_u16();
+    let ct = res
+        .headers()
+        .get("content-type")
+        .map(|v| v.to_str().unwrap().to_string())
+        .unwrap_or_default();
+    (status, ct, res.text().await.unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_session_and_propagate_answer_with_svg_figures() {
+    let server = TestServer::default().await;
+    let session = json!({"scenario": "wall-0.15", "measurement": {"update": "intersect", "seed": 2},
+        "failure": {"at_step": 20, "mode": "stuck"}});
+    for (path, body, legend) in [
+        ("/v1/plan", plan_request(), "x (m)"),
+        ("/v1/sessions", session, "x (m)"),
+        ("/v1/propagate", fig_5_4(), "envelope"),
+    ] {
+        let (status, ct, svg) = svg_post(&server, path, &body).await;
+        assert_eq!(
+            (status, ct.as_str()),
+            (200, "image/svg+xml"),
+            "{path}: {svg}"
+        );
+        assert!(svg.starts_with("<svg"), "{path}");
+        let pm = render(&svg);
+        assert!(drawn(&pm) > 5_000, "{path}: {} pixels drawn", drawn(&pm));
+        if path != "/v1/propagate" {
+            assert!(svg.contains(legend), "{path} lacks {legend:?}");
+        } else {
+            assert!(svg.contains("T for ω"), "{path}");
+        }
+    }
+    // Bad input stays problem+json, whatever the Accept header says.
+    let mut bad = plan_request();
+    bad["reference"] = json!([1.0]);
+    let (status, ct, _) = svg_post(&server, "/v1/plan", &bad).await;
+    assert_eq!((status, ct.as_str()), (422, "application/problem+json"));
+    server.stop().await;
+}
+
+#[test]
+fn the_propagation_figure_draws_the_envelope_where_it_is() {
+    let mut body = fig_5_4();
+    body["input"] = json!({"speed": 1.0, "angular_velocity": [0.6, 0.9], "samples": 3});
+    let wire: PropagateRequestJson = serde_json::from_value(body).unwrap();
+    let req = PropagateRequest::try_from(wire).unwrap();
+    let out = propagate(&req.core).unwrap();
+    let initial = req.core.position_set.outer_polygon(64).unwrap();
+    let samples = exact_end_positions(&req.core, &initial, 500, 1);
+    assert_eq!(samples.len(), 500);
+    let fig = propagation_svg(&req.core, &out, &initial, &samples).unwrap();
+    let map = fig.panel(SETS_FIGURE_PANEL).expect("the sets panel");
+    let pm = render(&fig.svg);
+    let env = out
+        .envelope
+        .as_ref()
+        .expect("an ω interval has an envelope");
+    // The mean of the envelope polygon's vertices lies in the convex set: drawn red-tinted
+    // (or covered by a grey sample dot; look at a few pixels around it).
+    let n = env.polygon.len() as f64;
+    let mid = env
+        .polygon
+        .iter()
+        .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+    let (x, y) = map.to_pixel(mid);
+    let tinted = (-3..=3).any(|dx: i32| {
+        (-3..=3).any(|dy: i32| {
+            let c = pm
+                .pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32)
+                .unwrap()
+                .demultiply();
+            c.red() > c.green() + 30 && c.red() > c.blue() + 30
+        })
+    });
+    assert!(tinted, "the envelope's centre {mid:?} at pixel ({x}, {y}) is not drawn red");
+    // The initial disc's centre (the origin) is outside every T: background.
+    let (x, y) = map.to_pixel([0.0, 0.0]);
+    let c = pm.pixel(x as u32, y as u32).unwrap().demultiply();
+    assert_eq!((c.red(), c.green(), c.blue()), (255, 255, 255));
+}
+
+#[test]
+fn the_cli_writes_each_figure() {
+    let dir = std::env::temp_dir().join(format!("zonoplan-svg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = env!("CARGO_BIN_EXE_zonoplan");
+    let plan = dir.join("plan.json");
+    std::fs::write(&plan, plan_request().to_string()).unwrap();
+    let runs: [(Vec<String>, &str); 3] = [
+        (
+            vec!["simulate".into(), "--scenario".into(), "default".into()],
+            "session.svg",
+        ),
+        (
+            vec![
+                "plan".into(),
+                "--request".into(),
+                plan.display().to_string(),
+            ],
+            "plan.svg",
+        ),
+        (
+            vec![
+                "propagate".into(),
+                "--request".into(),
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/examples/requests/propagate_fig5_5.json"
+                )
+                .into(),
+            ],
+            "propagate.svg",
+        ),
+    ];
+    for (args, name) in runs {
+        let path = dir.join(name);
+        let out = std::process::Command::new(bin)
+            .args(&args)
+            .arg("--svg")
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(drawn(&render(&svg)) > 5_000, "{name}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
