@@ -419,6 +419,153 @@ impl Ccg {
         Ok(intersect_half_planes(&half_planes, directions))
     }
 
+    /// A zonotope that contains the set, for the measurement update X_{k+1} ⊇ X̂ ∩ M (5.17).
+    ///
+    /// Which: the smallest-volume candidate among
+    /// - parallelotopes {z : lo_i ≤ n_i·z ≤ hi_i, i = 1..n} whose n face normals are chosen
+    ///   from a pool — the axes (so the interval hull is always a candidate and the result is
+    ///   never larger than it), the eigenvectors of G Gᵀ (principal axes of the generator
+    ///   part), the face normals of the parallelotope spanned by the n most independent
+    ///   generator columns (pivoted Gram–Schmidt), and in 2-D/3-D the facet normals of the
+    ///   zonotope G·[−1, 1]^{n_g} + c with the smallest widths (the thin directions of a
+    ///   correlated prediction X̂, which stay thin after the intersection). Each normal costs
+    ///   two support values (certified upper bounds, one reused Clarabel solver); the best
+    ///   n-subset minimises Π (hi_i − lo_i) / |det N| (exhaustively when there are at most
+    ///   20,000 subsets, else by single swaps starting from the axes);
+    /// - the zonotope (G, c) with the constraints dropped (ℓ_2 blocks replaced by their
+    ///   enclosing ℓ_∞ boxes), which is exact for a constraint-free zonotope and wins when the
+    ///   constraints cut little (a measurement box larger than the prediction).
+    ///
+    /// Why: the intersection of a thin, slanted X̂ with an axis box M is a slanted slab
+    /// inside M, which the interval hull encloses loosely and a parallelotope with the slab's
+    /// normal and the box's normals encloses tightly; parallelotopes also keep the next
+    /// prediction small (n generators). Volumes of flat sets are compared after adding a
+    /// 1e-6-relative box, so a flat candidate does not win on volume alone.
+    ///
+    /// # Errors
+    /// `Empty` if the set is empty; as [`Ccg::support`].
+    pub fn enclosing_zonotope(&self) -> Result<Zonotope, CcgError> {
+        let n = self.dim();
+        if n == 0 {
+            return if self.is_empty()? {
+                Err(CcgError::Empty)
+            } else {
+                Ok(Zonotope::point(DVector::zeros(0)))
+            };
+        }
+        let mut program = SupportProgram::new(self)?;
+        let pool = self.normal_pool();
+        let mut slabs = Vec::with_capacity(pool.len());
+        for normal in &pool {
+            let hi = program.support(normal)?;
+            let lo = -program.support(&-normal)?;
+            slabs.push((lo, hi));
+        }
+        let chosen = best_normals(&pool, &slabs, n);
+        let (parallelotope, volume) = parallelotope(&pool, &slabs, &chosen)
+            .or_else(|| parallelotope(&pool, &slabs, &(0..n).collect::<Vec<_>>()))
+            .expect("the axes always give a parallelotope");
+        // A small box for comparing flat candidates by extent: 1e-6 of the widest slab.
+        let delta = 1e-6
+            * slabs[..n]
+                .iter()
+                .map(|(lo, hi)| hi - lo)
+                .fold(0.0, f64::max)
+            + 1e-300;
+        if let Some(dropped) = self.zonotope_without_constraints() {
+            if let Some(v) = zonotope_volume(dropped.generators(), 0.0) {
+                let vp = zonotope_volume(parallelotope.generators(), delta);
+                let vz = zonotope_volume(dropped.generators(), delta);
+                if let (Some(vp), Some(vz)) = (vp, vz) {
+                    if v <= volume && vz <= vp {
+                        return Ok(dropped);
+                    }
+                }
+            }
+        }
+        Ok(parallelotope)
+    }
+
+    /// (G, c) with the constraints dropped and every ℓ_2 block replaced by its enclosing box
+    /// (the unit ℓ_2 ball lies in the unit ℓ_∞ ball), so it contains the set.
+    fn zonotope_without_constraints(&self) -> Option<Zonotope> {
+        Zonotope::new(self.center.clone(), self.generators.clone()).ok()
+    }
+
+    /// Unit face normals for the enclosure (see [`Ccg::enclosing_zonotope`]), axes first,
+    /// without (anti)parallel duplicates.
+    fn normal_pool(&self) -> Vec<DVector<f64>> {
+        let n = self.dim();
+        let mut pool: Vec<DVector<f64>> = Vec::with_capacity(5 * n);
+        let push = |pool: &mut Vec<DVector<f64>>, v: DVector<f64>| {
+            let norm = v.norm();
+            if !(norm.is_finite() && norm > 0.0) {
+                return;
+            }
+            let u = v / norm;
+            if pool.iter().all(|p| p.dot(&u).abs() < 1.0 - 1e-10) {
+                pool.push(u);
+            }
+        };
+        for i in 0..n {
+            let mut e = DVector::zeros(n);
+            e[i] = 1.0;
+            push(&mut pool, e);
+        }
+        let columns: Vec<DVector<f64>> = self
+            .generators
+            .column_iter()
+            .filter(|g| g.amax() > 0.0)
+            .map(|g| g.into_owned())
+            .collect();
+        if columns.is_empty() {
+            return pool;
+        }
+        let gram = &self.generators * self.generators.transpose();
+        let eigen = gram.symmetric_eigen();
+        for v in eigen.eigenvectors.column_iter() {
+            push(&mut pool, v.into_owned());
+        }
+        if let Some(basis) = independent_columns(&columns, n) {
+            if let Some(inv) = basis.try_inverse() {
+                for row in inv.row_iter() {
+                    push(&mut pool, row.transpose());
+                }
+            }
+        }
+        let mut facets: Vec<(f64, DVector<f64>)> = Vec::new();
+        let mut consider = |v: DVector<f64>| {
+            let norm = v.norm();
+            if norm > 0.0 {
+                let u = v / norm;
+                let width = self.block_dual_norm(self.generators.tr_mul(&u).as_slice());
+                facets.push((width, u));
+            }
+        };
+        // Columns by decreasing length; at most 12 of them (66 pairs in 3-D).
+        let mut by_length = columns.clone();
+        by_length.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+        by_length.truncate(12);
+        match n {
+            2 => by_length
+                .iter()
+                .for_each(|g| consider(DVector::from_vec(vec![-g[1], g[0]]))),
+            3 => {
+                for i in 0..by_length.len() {
+                    for j in i + 1..by_length.len() {
+                        consider(by_length[i].cross(&by_length[j]));
+                    }
+                }
+            }
+            _ => {}
+        }
+        facets.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, u) in facets.into_iter().take(2 * n) {
+            push(&mut pool, u);
+        }
+        pool
+    }
+
     /// σ_C(v) = max_{ξ ∈ C} v·ξ: the sum over blocks of ‖v_k‖_1 (ℓ_∞ blocks) or ‖v_k‖_2.
     fn block_dual_norm(&self, v: &[f64]) -> f64 {
         let mut start = 0;
@@ -818,4 +965,179 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     }
     hull.pop();
     hull
+}
+
+/// Up to 20,000 subsets are searched exhaustively for the best normals.
+const MAX_EXHAUSTIVE_SUBSETS: usize = 20_000;
+/// Normal subsets with |det N| below this (unit normals) are not used: P = N⁻¹ would amplify
+/// rounding beyond the support inflation.
+const MIN_NORMAL_DETERMINANT: f64 = 1e-4;
+
+/// log of the parallelotope volume Π (hi_i − lo_i) / |det N| for the normals `subset`, or
+/// None when they are too close to dependent.
+fn log_volume(pool: &[DVector<f64>], slabs: &[(f64, f64)], subset: &[usize]) -> Option<f64> {
+    let n = subset.len();
+    let normals = DMatrix::from_fn(n, n, |r, c| pool[subset[r]][c]);
+    let det = normals.determinant().abs();
+    if !(det >= MIN_NORMAL_DETERMINANT) {
+        return None;
+    }
+    let widths: f64 = subset
+        .iter()
+        .map(|&i| (slabs[i].1 - slabs[i].0).max(f64::MIN_POSITIVE).ln())
+        .sum();
+    Some(widths - det.ln())
+}
+
+/// The n normals of the pool with the smallest parallelotope volume; the axes (the first n
+/// of the pool) are a candidate, so the result is never worse than the interval hull.
+fn best_normals(pool: &[DVector<f64>], slabs: &[(f64, f64)], n: usize) -> Vec<usize> {
+    let axes: Vec<usize> = (0..n).collect();
+    let mut best = (
+        log_volume(pool, slabs, &axes).unwrap_or(f64::INFINITY),
+        axes,
+    );
+    if binomial(pool.len(), n) <= MAX_EXHAUSTIVE_SUBSETS {
+        let mut subset: Vec<usize> = (0..n).collect();
+        loop {
+            if let Some(v) = log_volume(pool, slabs, &subset) {
+                if v < best.0 {
+                    best = (v, subset.clone());
+                }
+            }
+            // Next combination in lexicographic order.
+            let Some(i) = (0..n).rev().find(|&i| subset[i] < pool.len() - n + i) else {
+                break;
+            };
+            subset[i] += 1;
+            for j in i + 1..n {
+                subset[j] = subset[j - 1] + 1;
+            }
+        }
+        return best.1;
+    }
+    // Too many subsets: improve the axes by single swaps while the volume decreases.
+    let mut improved = true;
+    while improved {
+        improved = false;
+        for slot in 0..n {
+            for candidate in 0..pool.len() {
+                if best.1.contains(&candidate) {
+                    continue;
+                }
+                let mut trial = best.1.clone();
+                trial[slot] = candidate;
+                if let Some(v) = log_volume(pool, slabs, &trial) {
+                    if v < best.0 - 1e-12 {
+                        best = (v, trial);
+                        improved = true;
+                    }
+                }
+            }
+        }
+    }
+    best.1
+}
+
+/// The parallelotope {z : lo_i ≤ n_i·z ≤ hi_i} as a zonotope (N⁻¹ diag(half-widths),
+/// N⁻¹ midpoints) with its volume. The centre gets one step of iterative refinement so that
+/// its rounding does not grow with the distance from the origin.
+fn parallelotope(
+    pool: &[DVector<f64>],
+    slabs: &[(f64, f64)],
+    subset: &[usize],
+) -> Option<(Zonotope, f64)> {
+    let n = subset.len();
+    let volume = log_volume(pool, slabs, subset)?.exp();
+    let normals = DMatrix::from_fn(n, n, |r, c| pool[subset[r]][c]);
+    let inverse = normals.clone().try_inverse()?;
+    let mid = DVector::from_fn(n, |i, _| 0.5 * (slabs[subset[i]].0 + slabs[subset[i]].1));
+    let half = DVector::from_fn(n, |i, _| 0.5 * (slabs[subset[i]].1 - slabs[subset[i]].0));
+    let mut center = &inverse * &mid;
+    let residual = &mid - &normals * &center;
+    center += &inverse * residual;
+    let generators = &inverse * DMatrix::from_diagonal(&half);
+    Some((Zonotope::new(center, generators).ok()?, volume))
+}
+
+/// Volume of the zonotope with generators G ⊕ δ·I: 2^n Σ_{|S| = n} |det G_S| over the
+/// n-subsets S of the columns; None when there are too many subsets to enumerate.
+fn zonotope_volume(generators: &DMatrix<f64>, delta: f64) -> Option<f64> {
+    let n = generators.nrows();
+    let mut columns: Vec<DVector<f64>> = generators
+        .column_iter()
+        .filter(|g| g.amax() > 0.0)
+        .map(|g| g.into_owned())
+        .collect();
+    if delta > 0.0 {
+        for i in 0..n {
+            let mut e = DVector::zeros(n);
+            e[i] = delta;
+            columns.push(e);
+        }
+    }
+    if columns.len() < n {
+        return Some(0.0);
+    }
+    if binomial(columns.len(), n) > MAX_EXHAUSTIVE_SUBSETS {
+        return None;
+    }
+    let mut subset: Vec<usize> = (0..n).collect();
+    let mut total = 0.0;
+    loop {
+        total += DMatrix::from_fn(n, n, |r, c| columns[subset[c]][r])
+            .determinant()
+            .abs();
+        let Some(i) = (0..n).rev().find(|&i| subset[i] < columns.len() - n + i) else {
+            break;
+        };
+        subset[i] += 1;
+        for j in i + 1..n {
+            subset[j] = subset[j - 1] + 1;
+        }
+    }
+    Some(total * 2f64.powi(n as i32))
+}
+
+/// n linearly independent columns chosen greedily by largest residual after projecting out
+/// the ones already chosen (pivoted Gram–Schmidt), as the columns of an n × n matrix.
+fn independent_columns(columns: &[DVector<f64>], n: usize) -> Option<DMatrix<f64>> {
+    let scale = columns.iter().map(|g| g.norm()).fold(0.0, f64::max);
+    let mut chosen: Vec<usize> = Vec::with_capacity(n);
+    let mut basis: Vec<DVector<f64>> = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut best: Option<(f64, usize, DVector<f64>)> = None;
+        for (j, g) in columns.iter().enumerate() {
+            if chosen.contains(&j) {
+                continue;
+            }
+            let mut r = g.clone();
+            for q in &basis {
+                r -= q * q.dot(&r);
+            }
+            let norm = r.norm();
+            if best.as_ref().is_none_or(|b| norm > b.0) {
+                best = Some((norm, j, r));
+            }
+        }
+        let (norm, j, r) = best?;
+        if norm <= 1e-9 * scale {
+            return None;
+        }
+        chosen.push(j);
+        basis.push(r / norm);
+    }
+    Some(DMatrix::from_fn(n, n, |r, c| columns[chosen[c]][r]))
+}
+
+fn binomial(n: usize, k: usize) -> usize {
+    if k > n {
+        return 0;
+    }
+    let k = k.min(n - k);
+    let mut value: usize = 1;
+    for i in 0..k {
+        value = value.saturating_mul(n - i) / (i + 1);
+    }
+    value
 }
