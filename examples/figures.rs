@@ -134,7 +134,95 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "plan_wall_0_15_k2_thesis",
         png,
     )?;
+    intersect_and_failure(&out, png)?;
+    propagation_figures(&out, png)?;
     Ok(())
+}
+
+/// wall-0.15 with the measurement intersection and an actuator stuck from k = 20: the
+/// narrow X_k, the vehicle's true states, the failure marked.
+fn intersect_and_failure(out: &Path, png: Option<&Path>) -> Result<(), Box<dyn std::error::Error>> {
+    let req = SessionRequest::from_json(serde_json::from_value(serde_json::json!({
+        "scenario": "wall-0.15",
+        "measurement": {"update": "intersect", "seed": 1},
+        "failure": {"at_step": 20, "mode": "stuck"}
+    }))?)?;
+    let (steps, outcome) = session(&req.spec);
+    let truths: Vec<_> = steps
+        .iter()
+        .filter_map(|s| s.true_state)
+        .chain(outcome.final_true_state)
+        .collect();
+    let mut data = SessionFigureData::new(&req.spec, &steps, Some(&outcome.final_state));
+    data.true_states = Some(&truths);
+    let f = outcome.metrics.failure.as_ref().ok_or("a failure run")?;
+    let options = SessionFigureOptions {
+        equal_axes: false,
+        failure_step: Some(20),
+        title: Some(format!(
+            "wall-0.15, intersect (seed 1), stuck from k = 20: mean width of X_k {:.1} mm, first crossing {}",
+            1e3 * outcome.metrics.mean_width[0],
+            f.first_crossing_step
+                .map_or("never".to_string(), |k| format!("at k = {k}"))
+        )),
+        ..SessionFigureOptions::default()
+    };
+    write(
+        &session_svg(&data, &options)?,
+        out,
+        "session_wall_0_15_intersect_stuck20",
+        png,
+    )
+}
+
+/// Fig. 5.4 (one step, exact model) and Fig. 5.5 (20 steps of the sound envelope for
+/// ω ∈ [−π/8, π/8], h = 0.05 s).
+fn propagation_figures(out: &Path, png: Option<&Path>) -> Result<(), Box<dyn std::error::Error>> {
+    use zonoplan::core::propagation::{funnel, propagate};
+    use zonoplan::plot::{
+        exact_end_positions, propagation_svg, sets_svg, LabelledPolygon, PolygonStyle, Rgb,
+        SetsFigureOptions,
+    };
+    let wire: zonoplan::api::json::PropagateRequestJson =
+        serde_json::from_str(include_str!("requests/propagate_fig5_4.json"))?;
+    let req = zonoplan::service::PropagateRequest::try_from(wire)?;
+    let result = propagate(&req.core)?;
+    let initial = req.core.position_set.outer_polygon(128)?;
+    let samples = exact_end_positions(&req.core, &initial, 4000, 0);
+    write(
+        &propagation_svg(&req.core, &result, &initial, &samples)?,
+        out,
+        "propagation_fig5_4",
+        png,
+    )?;
+    let wire: zonoplan::api::json::PropagateRequestJson =
+        serde_json::from_str(include_str!("requests/propagate_fig5_5.json"))?;
+    let req = zonoplan::service::PropagateRequest::try_from(wire)?;
+    let sets = funnel(&req.core, 20)?;
+    let mut polygons = vec![LabelledPolygon {
+        label: "initial position set".into(),
+        vertices: initial,
+        style: PolygonStyle::outline(Rgb::BLACK, 2),
+    }];
+    for (k, s) in sets.iter().enumerate() {
+        polygons.push(LabelledPolygon {
+            label: if k % 2 == 0 {
+                "T_k, k even"
+            } else {
+                "T_k, k odd"
+            }
+            .into(),
+            vertices: s.polygon.clone(),
+            style: PolygonStyle::filled(if k % 2 == 0 { Rgb::RED } else { Rgb::BLUE }),
+        });
+    }
+    let fig = sets_svg(
+        "§5.2 funnel: 20 steps, h = 0.05 s, ω ∈ [−π/8, π/8] (sound envelope)",
+        &polygons,
+        &[],
+        &SetsFigureOptions::default(),
+    )?;
+    write(&fig, out, "propagation_fig5_5_funnel", png)
 }
 
 fn session(spec: &SessionSpec) -> (Vec<SessionStep>, SessionOutcome) {

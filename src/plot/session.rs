@@ -195,7 +195,7 @@ fn default_title(data: &SessionFigureData<'_>) -> String {
     let no_plan = data
         .steps
         .iter()
-        .filter(|s| s.applied != AppliedRule::Plan)
+        .filter(|s| !matches!(s.applied, AppliedRule::Plan | AppliedRule::Failure))
         .count();
     let mut t = format!(
         "Closed-loop session: K = {} steps, h = {} s, N = {}, {} bound",
@@ -505,7 +505,8 @@ impl Ctx<'_, '_> {
             .data
             .steps
             .iter()
-            .filter(|s| s.applied != AppliedRule::Plan)
+            // A failed actuator's steps are marked by the failure line instead.
+            .filter(|s| !matches!(s.applied, AppliedRule::Plan | AppliedRule::Failure))
             .map(|s| [s.time + 0.5 * h, s.control[i]])
             .collect();
         let (lo, hi) = path
