@@ -269,26 +269,6 @@ pub fn field_path(pointer: &str) -> String {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::field_path;
-
-    #[test]
-    fn pointers_become_protobuf_paths() {
-        assert_eq!(field_path("/state/center/2"), "state.center[2]");
-        assert_eq!(
-            field_path("/state/generators/0/1"),
-            "state.generators[0].values[1]"
-        );
-        assert_eq!(field_path("/config/horizon"), "config.horizon");
-        assert_eq!(
-            field_path("/measurement/generators/3/0"),
-            "measurement.generators.generators[3].values[0]"
-        );
-        assert_eq!(field_path("/reference"), "reference");
-    }
-}
-
 fn ccg_in(c: &pb::Ccg) -> CcgJson {
     CcgJson {
         center: c.center.clone(),
@@ -480,5 +460,25 @@ pub fn verify_response(v: &VerifyResponseJson) -> pb::VerifyResponse {
         wall_crossings: v.wall_crossings as u64,
         wall_crossings_planned: v.wall_crossings_planned.map(|n| n as u64),
         wall_crossings_tube: v.wall_crossings_tube as u64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::field_path;
+
+    #[test]
+    fn pointers_become_protobuf_paths() {
+        assert_eq!(field_path("/state/center/2"), "state.center[2]");
+        assert_eq!(
+            field_path("/state/generators/0/1"),
+            "state.generators[0].values[1]"
+        );
+        assert_eq!(field_path("/config/horizon"), "config.horizon");
+        assert_eq!(
+            field_path("/measurement/generators/3/0"),
+            "measurement.generators.generators[3].values[0]"
+        );
+        assert_eq!(field_path("/reference"), "reference");
     }
 }
