@@ -53,16 +53,20 @@ fn support_of_a_zonotope_matches_the_closed_form() {
 
 #[test]
 fn support_of_a_zonotope_with_a_redundant_constraint_is_certified() {
-    // 0·ξ = 0 forces the conic program (n_c = 1) on a zonotope: same answer as the closed form.
+    // A fifth coefficient with a zero generator, constrained to ξ_5 = 0.3, in the same ℓ_∞
+    // block as the zonotope's four: the conic program runs over all five, and must give the
+    // closed form of the zonotope. 0·ξ = 0 (a zero constraint row) is also accepted.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     for _ in 0..30 {
         let z = random_zonotope(&mut rng, 2, 4);
+        let mut g = DMatrix::zeros(2, 5);
+        g.columns_mut(0, 4).copy_from(z.generators());
         let ccg = Ccg::new(
             z.center().clone(),
-            z.generators().clone(),
-            DMatrix::zeros(1, 4),
-            dv(&[0.0]),
-            vec![Block::inf(4)],
+            g,
+            DMatrix::from_row_slice(2, 5, &[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            dv(&[0.3, 0.0]),
+            vec![Block::inf(5)],
         )
         .unwrap();
         let d = random_direction(&mut rng, 2);

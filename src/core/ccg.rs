@@ -445,6 +445,7 @@ impl Ccg {
     /// # Errors
     /// `Empty` if the set is empty; as [`Ccg::support`].
     pub fn enclosing_zonotope(&self) -> Result<Zonotope, CcgError> {
+        self.check_finite()?;
         let n = self.dim();
         if n == 0 {
             return if self.is_empty()? {
@@ -452,6 +453,11 @@ impl Ccg {
             } else {
                 Ok(Zonotope::point(DVector::zeros(0)))
             };
+        }
+        if self.num_constraints() == 0 && self.blocks.iter().all(|k| k.norm == Norm::Inf) {
+            // A zonotope (5.1): itself.
+            return Zonotope::new(self.center.clone(), self.generators.clone())
+                .map_err(|_| CcgError::NonFinite("enclosure"));
         }
         let mut program = SupportProgram::new(self)?;
         let pool = self.normal_pool();
@@ -464,7 +470,7 @@ impl Ccg {
         let chosen = best_normals(&pool, &slabs, n);
         let (parallelotope, volume) = parallelotope(&pool, &slabs, &chosen)
             .or_else(|| parallelotope(&pool, &slabs, &(0..n).collect::<Vec<_>>()))
-            .expect("the axes always give a parallelotope");
+            .ok_or(CcgError::NonFinite("enclosure"))?;
         // A small box for comparing flat candidates by extent: 1e-6 of the widest slab.
         let delta = 1e-6
             * slabs[..n]
@@ -672,7 +678,7 @@ impl Ccg {
         let mut q = vec![0.0; n_g + 1];
         q[t_col] = 1.0;
         let p = CscMatrix::zeros((n_g + 1, n_g + 1));
-        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, verification_settings())
+        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, ccg_settings())
             .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
         solver.solve();
         match classify(solver.solution.status) {
@@ -685,27 +691,46 @@ impl Ccg {
 
 /// The support program max (Gᵀd)·ξ s.t. A ξ = b, ξ ∈ C, built once per set: between
 /// directions only the cost vector changes (`update_q`), so Clarabel's setup and symbolic
-/// factorisation are reused.
+/// factorisation are reused. Blocks that no constraint touches (their columns of A are zero)
+/// are left out of the conic program: they separate, and their part of the support is the
+/// closed form σ_C in the bound (a disc or zonotope summand of a Minkowski sum costs nothing).
 struct SupportProgram<'a> {
     set: &'a Ccg,
     solver: Option<DefaultSolver<f64>>,
-    rows: Option<(CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>)>,
+    /// Columns of ξ in the conic program (the blocks touched by a constraint), and its rows.
+    columns: Vec<usize>,
+    rows: Option<ConicRows>,
 }
+
+/// A conic program's constraint matrix, right-hand side and cones (A x + s = b, s ∈ K).
+type ConicRows = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
 
 impl<'a> SupportProgram<'a> {
     fn new(set: &'a Ccg) -> Result<Self, CcgError> {
         set.check_finite()?;
-        if set.num_constraints() > 0 && set.num_generators() == 0 {
-            // A ξ = b with no ξ: non-empty iff b = 0, and then the set is the point c.
+        let mut columns = Vec::new();
+        let mut blocks = Vec::new();
+        let mut start = 0;
+        for block in &set.blocks {
+            let range = start..start + block.size;
+            if range.clone().any(|j| set.a.column(j).amax() > 0.0) {
+                columns.extend(range);
+                blocks.push(*block);
+            }
+            start += block.size;
+        }
+        if set.num_constraints() > 0 && columns.is_empty() {
+            // 0·ξ = b: non-empty iff b = 0, and then the constraints say nothing.
             if set.b.iter().any(|&x| x != 0.0) {
                 return Err(CcgError::Empty);
             }
         }
-        let rows =
-            (set.num_constraints() > 0 && set.num_generators() > 0).then(|| support_rows(set));
+        let rows = (!columns.is_empty())
+            .then(|| support_rows(&set.a.select_columns(&columns), &set.b, &blocks));
         Ok(Self {
             set,
             solver: None,
+            columns,
             rows,
         })
     }
@@ -742,7 +767,7 @@ impl<'a> SupportProgram<'a> {
     /// Solves min −w·ξ s.t. A ξ = b, ξ ∈ C and returns the multipliers of A ξ = b.
     fn solve_multipliers(&mut self, w: &DVector<f64>) -> Result<DVector<f64>, CcgError> {
         let n_c = self.set.num_constraints();
-        let q: Vec<f64> = w.iter().map(|x| -x).collect();
+        let q: Vec<f64> = self.columns.iter().map(|&j| -w[j]).collect();
         let solver = match &mut self.solver {
             Some(solver) => {
                 solver
@@ -752,9 +777,9 @@ impl<'a> SupportProgram<'a> {
             }
             None => {
                 let (a, rhs, cones) = self.rows.as_ref().expect("constrained program has rows");
-                let n_g = self.set.num_generators();
-                let p = CscMatrix::zeros((n_g, n_g));
-                let solver = DefaultSolver::new(&p, &q, a, rhs, cones, updatable_settings())
+                let n_v = self.columns.len();
+                let p = CscMatrix::zeros((n_v, n_v));
+                let solver = DefaultSolver::new(&p, &q, a, rhs, cones, ccg_settings())
                     .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
                 self.solver.insert(solver)
             }
@@ -773,17 +798,17 @@ impl<'a> SupportProgram<'a> {
 
 /// Rows of the support program over ξ: A ξ = b (zero cone), ±ξ_i ≤ 1 for the ℓ_∞
 /// coordinates (nonnegative cone), (1, ξ_k) ∈ SOC for every ℓ_2 block.
-fn support_rows(set: &Ccg) -> (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
-    let (n_g, n_c) = (set.num_generators(), set.num_constraints());
+fn support_rows(a: &DMatrix<f64>, b: &DVector<f64>, blocks: &[Block]) -> ConicRows {
+    let (n_c, n_g) = a.shape();
     let mut rows = Triplets::with_capacity(n_c * n_g + 2 * n_g);
-    let mut rhs = Vec::with_capacity(n_c + 2 * n_g + set.blocks.len());
-    push_dense(&mut rows, 0, &set.a);
-    rhs.extend_from_slice(set.b.as_slice());
+    let mut rhs = Vec::with_capacity(n_c + 2 * n_g + blocks.len());
+    push_dense(&mut rows, 0, a);
+    rhs.extend_from_slice(b.as_slice());
     let mut row = n_c;
     let mut cones = vec![SupportedConeT::ZeroConeT(n_c)];
     let mut inf_rows = 0;
     let mut col = 0;
-    for block in &set.blocks {
+    for block in blocks {
         if block.norm == Norm::Inf {
             for j in col..col + block.size {
                 rows.push(row, j, 1.0);
@@ -799,7 +824,7 @@ fn support_rows(set: &Ccg) -> (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>
         cones.push(SupportedConeT::NonnegativeConeT(inf_rows));
     }
     col = 0;
-    for block in &set.blocks {
+    for block in blocks {
         if block.norm == Norm::Two {
             // s = (1, ξ_k): an empty first row with right-hand side 1, then rows −ξ_j.
             rhs.push(1.0);
@@ -815,11 +840,16 @@ fn support_rows(set: &Ccg) -> (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>
     (rows.into_csc(row, n_g), rhs, cones)
 }
 
-/// Verification accuracy, with the problem structure kept so that `update_q` is allowed.
-fn updatable_settings() -> DefaultSettings<f64> {
+/// Verification accuracy (1e-10) with the problem structure kept, so that `update_q` is
+/// allowed, and without iterative refinement: measured 44 → 29 µs per support value of a
+/// 12-generator, 3-constraint set with identical values to 1e-15 (the support bound is
+/// certified by weak duality for any multipliers, and Clarabel's stopping test on the
+/// residuals still decides `Solved`).
+fn ccg_settings() -> DefaultSettings<f64> {
     let mut settings = verification_settings();
     settings.presolve_enable = false;
     settings.input_sparse_dropzeros = false;
+    settings.iterative_refinement_enable = false;
     settings
 }
 
@@ -979,7 +1009,7 @@ fn log_volume(pool: &[DVector<f64>], slabs: &[(f64, f64)], subset: &[usize]) -> 
     let n = subset.len();
     let normals = DMatrix::from_fn(n, n, |r, c| pool[subset[r]][c]);
     let det = normals.determinant().abs();
-    if !(det >= MIN_NORMAL_DETERMINANT) {
+    if det.is_nan() || det < MIN_NORMAL_DETERMINANT {
         return None;
     }
     let widths: f64 = subset
