@@ -5,8 +5,10 @@ info:
   summary: Passively safe trajectory planning for a unicycle with zonotopic state uncertainty.
   description: |
     The REST side of the zonoplan contract (shared/spec/API.md, v1). It plans one MPC step
-    (thesis Algorithm 1 + eq. 4.5) for a state set given as a zonotope, or runs a whole
-    closed-loop simulation (Algorithm 2) against the exact unicycle (eq. 4.1).
+    (thesis Algorithm 1 + eq. 4.5) for a state set given as a zonotope, runs a whole
+    closed-loop simulation (Algorithm 2) against the exact unicycle (eq. 4.1), propagates a
+    position set one step with the §5.2 CCG algorithm, and checks a plan by Monte-Carlo
+    sampling of the exact unicycle.
 
     Units everywhere: metres (m), radians (rad), seconds (s), m/s and rad/s. A state is
     [x (m), y (m), θ (rad)]; an input is [v (m/s), ω (rad/s)]. All numbers are finite JSON
@@ -23,17 +25,33 @@ info:
     measurement zonotope; |x|, |y| of positions, references, walls and operating points at
     most 1e6 m; |θ| at most 1e3 rad; |generator entry| at most 1e3; input limits in (0, 100]
     and |operating input| at most 100; weights in [0, 1e12]; a session has at most 10 000
-    steps; request bodies are limited to 1 MiB (1 048 576 bytes).
+    steps; a propagated position set has at most 64 generators, 64 constraints and 64
+    blocks, and |constraint matrix entry| at most 1e3, |constraint vector entry| at most
+    1e6; a propagation's speed is in [0, 100] m/s, |ω| at most 100 rad/s, the heading
+    deviation in [0, π], 2..16 ω samples and 3..1024 directions; a verification draws
+    1..100 000 samples of each kind; request bodies are limited to 1 MiB (1 048 576 bytes).
 
-    Two rules cannot be written in JSON Schema and are enforced by the server (422):
-    `walls.x_min < walls.x_max` and `walls.y_min < walls.y_max` when both are walls, and a
-    session's `round(duration / step)` must lie in 1..10 000.
+    Some rules cannot be written in JSON Schema and are enforced by the server (422):
+    `walls.x_min < walls.x_max` and `walls.y_min < walls.y_max` when both are walls (plan
+    and verify requests and sessions); a session's K = `round(duration / step)` must lie
+    in 1..10 000, and its `failure.at_step` below K; a propagated set's block sizes add up
+    to its number of generators, each constraint row has one entry per generator and the
+    constraint vector one entry per row, the set is not empty, ω_min ≤ ω_max, and
+    directions × sets is at most 8192; a verification does at most 1e9 half-space
+    evaluations (see POST /v1/verify).
 
-    This document describes what the server serves. Parts of API.md that it does not serve
-    yet are left out: `measurement.update: intersect` (422), a session's `failure` and
-    `measurement.seed` (unknown fields: 400), and POST /v1/propagate and POST /v1/verify
-    (404). It adds to API.md: a plan's `operating_point`, `error_bound`, `rule`,
-    `qp_solves` and `trust_region`, and a session step's `applied`.
+    With `Accept: image/svg+xml`, POST /v1/plan, /v1/sessions and /v1/propagate answer 200
+    with an SVG figure of the result (`Content-Type: image/svg+xml`) for the same request
+    body; errors stay `application/problem+json`.
+
+    This document describes what the server serves. It adds to API.md: a plan's
+    `operating_point`, `error_bound`, `rule`, `qp_solves` and `trust_region`, a session
+    step's `applied`, the metrics `mean_width`, `estimate_misses`, `estimate_resets`,
+    `failure_set_first_crossing_step` and `failure_min_true_clearance_horizon`, a
+    propagation's `envelope`, `model` and per-set `heading`, and a verification's
+    `samples`, `seed`, `tube_error_bound`, `excursion_planned`, `excursion_tube`,
+    `wall_crossings_planned` and `wall_crossings_tube` (its per-j figures are the list
+    `per_step`, and the plan is the field `plan`).
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -41,7 +59,9 @@ servers:
   - url: /
 tags:
   - name: planning
-    description: One MPC step and closed-loop sessions.
+    description: One MPC step, closed-loop sessions and the Monte-Carlo check of a plan.
+  - name: sets
+    description: The thesis's §5.2 set propagation with constrained convex generators.
   - name: scenarios
     description: The thesis's Chapter 6 presets (scenarios.json).
   - name: operations
@@ -129,7 +149,10 @@ paths:
                   warm_start: [[1.05, 0.785], [1.05, 0.785]]
       responses:
         "200":
-          description: The plan (also when the problem is infeasible).
+          description: |
+            The plan (also when the problem is infeasible); with `Accept: image/svg+xml`,
+            its figure (the predicted tube X_{k+j} with the L_{k+j} boxes and the walls,
+            as the thesis's Figs. 6.7 and 6.8).
           content:
             application/json:
               schema:
@@ -194,6 +217,10 @@ paths:
                     rule: none
                     qp_solves: 7
                     trust_region: null
+            image/svg+xml:
+              schema:
+                type: string
+                description: An SVG 1.1 document.
         "400":
           $ref: "#/components/responses/Malformed"
         "413":
@@ -263,7 +290,10 @@ paths:
             The run: the whole result as one JSON document, or (with
             `Accept: application/x-ndjson`) one JSON object per line: a `SessionStep` per
             step, then a `SessionSummary`, or a `SessionStreamError` if the run failed
-            after the stream started.
+            after the stream started; or (with `Accept: image/svg+xml`) the run's figure
+            (X_k in the plane, x, y and θ against time, v and ω against time, as the
+            thesis's Figs. 6.1-6.3; with `intersect` also the vehicle's true states, with a
+            `failure` its step marked).
           content:
             application/json:
               schema:
@@ -307,6 +337,10 @@ paths:
                 {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan"}
                 {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan"}
                 {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497}}
+            image/svg+xml:
+              schema:
+                type: string
+                description: An SVG 1.1 document.
         "400":
           $ref: "#/components/responses/Malformed"
         "413":
@@ -321,6 +355,306 @@ paths:
             application/problem+json:
               schema:
                 $ref: "#/components/schemas/Problem"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "504":
+          $ref: "#/components/responses/DeadlineExceeded"
+  /v1/propagate:
+    post:
+      tags: [sets]
+      operationId: propagate
+      summary: One step of the §5.2 CCG set propagation algorithm.
+      description: |
+        Propagates a position set Z (a constrained convex generator, thesis eq. 5.11) one
+        step h of the unicycle with the heading anywhere in [θ_n − d, θ_n + d] and the speed
+        v: the circle segment S of eqs. 5.20-5.28 holds the displacements (from the exact
+        unicycle under constant input, or from the second-order model of eq. 5.19 with
+        `model: thesis`), L of eq. 5.30 bounds the model's error (rounding only for
+        `exact`), and the propagated set is T = S ⊕ Z ⊕ L (eq. 5.29), again a CCG.
+
+        With a known input `[v, ω]` the reply has one set. With
+        `{"speed": v, "angular_velocity": [ω_min, ω_max], "samples": n}` it has one set per
+        sampled ω (n evenly spaced values, both ends included, as the thesis's Figure 5.5
+        propagates them) and an `envelope`, one set that contains the positions reached
+        with every ω in the interval. Each set comes with its bounding box and the outer
+        polygon from its support function in `directions` evenly spaced directions (one
+        conic solve each).
+
+        Rules the server enforces beyond the schema (422): the block sizes add up to the
+        number of generators; each constraint row has one entry per generator and
+        `constraints.vector` one entry per row; ω_min ≤ ω_max; directions × sets is at most
+        8192 support evaluations, where sets is 1 for `[v, ω]` and samples + 1 (the samples
+        and the envelope) for an interval; and the position set is not empty (its
+        constraints have a solution).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/PropagateRequest"
+            examples:
+              fig5_4:
+                summary: Thesis Figure 5.4 (a disc of radius 0.05 m, known input; examples/requests/propagate_fig5_4.json)
+                value:
+                  position_set:
+                    center: [0, 0]
+                    generators: [[0.05, 0], [0, 0.05]]
+                    blocks: [{norm: "2", size: 2}]
+                  heading:
+                    nominal: 0.6283185307179586
+                    deviation: 0.3141592653589793
+                  input: [1.0, 0.7853981633974483]
+                  step: 0.5
+                  model: exact
+                  directions: 256
+              fig5_5:
+                summary: One step of thesis Figure 5.5 (ω uncertain in [-π/8, π/8], three samples and the envelope; examples/requests/propagate_fig5_5.json)
+                value:
+                  position_set:
+                    center: [0, 0]
+                    generators: [[0.05, 0], [0, 0.05]]
+                    blocks: [{norm: "2", size: 2}]
+                  heading:
+                    nominal: 0.6283185307179586
+                    deviation: 0.3141592653589793
+                  input:
+                    speed: 1.0
+                    angular_velocity: [-0.39269908169872414, 0.39269908169872414]
+                    samples: 3
+                  step: 0.05
+                  directions: 64
+              constrained_thesis:
+                summary: A constrained zonotope (one ℓ_∞ block, A ξ = b) through the second-order model (5.19)
+                value:
+                  position_set:
+                    center: [0, 0]
+                    generators: [[0.05, 0], [0, 0.05], [0.05, 0.05]]
+                    constraints:
+                      matrix: [[1, 1, -1]]
+                      vector: [0]
+                  heading:
+                    nominal: 0
+                    deviation: 0.1
+                  input: [0.5, 0]
+                  step: 0.2
+                  model: thesis
+                  directions: 16
+      responses:
+        "200":
+          description: |
+            The propagated sets; with `Accept: image/svg+xml`, their figure (Z, the sets T
+            and the envelope in the plane, with exact end positions sampled from the
+            unicycle, as the thesis's Fig. 5.4).
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/PropagateResponse"
+              examples:
+                fig5_4:
+                  summary: The fig5_4 request with `directions` 8
+                  value:
+                    sets:
+                      - angular_velocity: 0.7853981633974483
+                        set:
+                          center: [0.0, 0.0]
+                          generators: [[0.4967934255721029, 0.0], [0.0, 0.4967934255721029], [0.0, 0.0], [0.05, 0.0], [0.0, 0.05], [1.496793425572103e-12, 0.0], [0.0, 1.496793425572103e-12]]
+                          constraints:
+                            matrix: [[0.6788007455329418, 0.7343225094356856, -0.024471741852423214, 0.0, 0.0, 0.0, 0.0]]
+                            vector: [0.9755282581475767]
+                          blocks: [{norm: "2", size: 2}, {norm: "inf", size: 1}, {norm: "2", size: 2}, {norm: "2", size: 2}]
+                        bounding_box:
+                          min: [0.15798740080745638, 0.192743816116964]
+                          max: [0.48345028317092115, 0.501159561056733]
+                        polygon: [[0.15883904642386273, 0.42850185705182015], [0.41471856090465664, 0.19196926685565574], [0.45610798423356985, 0.1935954617272345], [0.48422483242914466, 0.22401209674166186], [0.48124863682862634, 0.29976133305545893], [0.2610789360225761, 0.5032841110318041], [0.18532969974253444, 0.5003079154326121], [0.15721285155065548, 0.4698912804221828]]
+                        heading:
+                          nominal: 1.0210176124166828
+                          deviation: 0.3141592653589793
+                    envelope: null
+                    model: exact
+                    timing_us:
+                      build: 72.39
+                      polygon: 33363.947
+                      total: 33437.416
+            image/svg+xml:
+              schema:
+                type: string
+                description: An SVG 1.1 document.
+        "400":
+          $ref: "#/components/responses/Malformed"
+        "413":
+          $ref: "#/components/responses/TooLarge"
+        "422":
+          description: |
+            A value breaks a limit or one of the rules above (problem type
+            `urn:zonoplan:problem:invalid-request`); `errors` lists every offending field,
+            e.g. `/position_set/blocks` when the block sizes do not add up, `/directions`
+            when directions × sets is over 8192, `/position_set` when the set is empty.
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+              example:
+                type: "urn:zonoplan:problem:invalid-request"
+                title: Invalid request
+                status: 422
+                detail: "/position_set/blocks: block sizes must add up to the 2 generators, got 3; /input/samples: must be between 2 and 16 (both ends are sampled), got 40"
+                errors:
+                  - pointer: /position_set/blocks
+                    detail: "block sizes must add up to the 2 generators, got 3"
+                  - pointer: /input/samples
+                    detail: "must be between 2 and 16 (both ends are sampled), got 40"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "504":
+          $ref: "#/components/responses/DeadlineExceeded"
+  /v1/verify:
+    post:
+      tags: [planning]
+      operationId: verify
+      summary: One plan, checked by Monte-Carlo sampling of the exact unicycle.
+      description: |
+        Plans exactly as POST /v1/plan does for the same plan fields, then drives sampled
+        states through the exact unicycle (eq. 4.1) under zero-order hold and counts how
+        many stay in the sets that claim to contain them. Two kinds of trajectories,
+        `samples` of each, all from one random stream seeded with `seed` (the same request
+        gives the same report):
+
+        - *planned*: x_0 ∈ X_k driven by the plan's inputs u_{k+j}, checked against the
+          predicted sets X_{k+j} of eq. 5.70, j = 0..N (absent when the plan is not optimal);
+        - *tube*: x_0 ∈ X_k driven by inputs u* + du_j with du_j ∈ U (eq. 5.64) drawn afresh
+          at every step, checked against the all-input tube of eqs. 5.65-5.66, whose model
+          error is Algorithm 1's bound over all of U in the plan's mode (`sound` for a
+          `tight` plan, whose L covers only its own input boxes).
+
+        Starts are vertices of X_k first, then uniform; membership is the exact half-space
+        test of each set, and an excursion is the exact distance (m) of a sample's position
+        from the set's (x, y) projection. With `error_bound: sound` every sample stays
+        inside; the `thesis` reading of Algorithm 1 (INTERPRETATION.md) is not a valid
+        bound, and this check shows it.
+
+        The work is bounded (422 at `/samples` otherwise): samples × the half-spaces of the
+        sets checked, summed over both kinds, is at most 1e9; ask for fewer samples, a
+        shorter horizon or fewer generators. The walls rule of POST /v1/plan applies.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/VerifyRequest"
+            examples:
+              thesis:
+                summary: The default state under the thesis's error bound (examples/requests/verify_default.json)
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    error_bound: thesis
+                  samples: 10000
+                  seed: 1
+              sound:
+                summary: The same plan with the sound error bound (every sample stays inside)
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  config:
+                    horizon: 4
+                    error_bound: sound
+                  samples: 2000
+                  seed: 7
+      responses:
+        "200":
+          description: The plan and its check (also when the plan is infeasible; then only the tube is checked).
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/VerifyResponse"
+              examples:
+                thesis:
+                  summary: The thesis example with horizon 1 and 1000 samples
+                  value:
+                    plan:
+                      status: optimal
+                      controls: [[1.0499999999940706, 0.11883644723194338]]
+                      predicted:
+                        - center: [0.0, 0.0, 1.2566370614359172]
+                          generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
+                        - center: [0.03087344439293319, 0.09511483224938788, 1.2685207061591115]
+                          generators:
+                            - [0.01, 0.0, 0.0]
+                            - [0.0, 0.01, 0.0]
+                            - [-0.00004755282581475769, 0.000015450849718747377, 0.01]
+                            - [0.0009556916420583272, 0.0, 0.0]
+                            - [0.0, 0.00032328244571984405, 0.0]
+                      model_error:
+                        - center: [0.0, 0.0, 0.0]
+                          generators: [[0.0009556916420583272, 0.0, 0.0], [0.0, 0.00032328244571984405, 0.0], [0.0, 0.0, 0.0]]
+                        - center: [0.0, 0.0, 0.0]
+                          generators: [[0.008783196035784778, 0.0, 0.0], [0.0, 0.003851932313566144, 0.0], [0.0, 0.0, 0.0]]
+                      tightening: [[0.01, 0.01], [0.011003244467873085, 0.010338733295438591]]
+                      cost: 3684017.7606682605
+                      solver:
+                        iterations: 6
+                        solve_time_us: 241.218
+                      timing_us:
+                        error_estimation: 39.009
+                        solve: 537.068
+                        total: 580.635
+                      operating_point: [0.0, 0.0, 1.2566370614359172]
+                      error_bound: thesis
+                      rule: direct
+                      qp_solves: 1
+                      trust_region: null
+                    samples: 1000
+                    seed: 1
+                    tube_error_bound: thesis
+                    per_step:
+                      - j: 0
+                        inside_planned: 1.0
+                        inside_tube: 1.0
+                        worst_excursion: 0.0
+                        excursion_planned: 0.0
+                        excursion_tube: 0.0
+                      - j: 1
+                        inside_planned: 0.771
+                        inside_tube: 0.794
+                        worst_excursion: 0.006219963509756368
+                        excursion_planned: 0.004911327914055505
+                        excursion_tube: 0.006219963509756368
+                    wall_crossings: 0
+                    wall_crossings_planned: 0
+                    wall_crossings_tube: 0
+        "400":
+          $ref: "#/components/responses/Malformed"
+        "413":
+          $ref: "#/components/responses/TooLarge"
+        "422":
+          description: |
+            A value breaks a limit (as for POST /v1/plan, and `samples` in 1..100 000), or
+            the check would do more than 1e9 half-space evaluations (pointer `/samples`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+              example:
+                type: "urn:zonoplan:problem:invalid-request"
+                title: Invalid request
+                status: 422
+                detail: "/samples: the check would evaluate 5271200000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
+                errors:
+                  - pointer: /samples
+                    detail: "the check would evaluate 5271200000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
         "500":
           $ref: "#/components/responses/Internal"
         "503":
@@ -768,24 +1102,424 @@ components:
             - $ref: "#/components/schemas/Config"
             - type: "null"
         warm_start:
-          description: |
-            The previous plan's inputs [v (m/s), ω (rad/s)], each at most 100 in magnitude,
-            used by `tight` as the nominal plan to start from, as a session uses its own
-            previous plan (1 to 64 inputs; fitted to the horizon: truncated, or padded with
-            the last one). Ignored by `sound` and `thesis`.
+          $ref: "#/components/schemas/WarmStart"
+    WarmStart:
+      description: |
+        The previous plan's inputs [v (m/s), ω (rad/s)], each at most 100 in magnitude,
+        used by `tight` as the nominal plan to start from, as a session uses its own
+        previous plan (1 to 64 inputs; fitted to the horizon: truncated, or padded with
+        the last one). Ignored by `sound` and `thesis`.
+      oneOf:
+        - type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            type: array
+            items:
+              type: number
+              minimum: -100
+              maximum: 100
+            minItems: 2
+            maxItems: 2
+        - type: "null"
+    VerifyRequest:
+      description: A plan request (the same fields, limits and defaults as PlanRequest) plus the sampling of the check.
+      type: object
+      additionalProperties: false
+      required: [state, reference]
+      properties:
+        state:
+          $ref: "#/components/schemas/Zonotope3"
+          description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from.
+        reference:
+          $ref: "#/components/schemas/Position2"
+          description: The target position p_ref [x, y] (m).
+        walls:
+          oneOf:
+            - $ref: "#/components/schemas/Walls"
+            - type: "null"
+        config:
+          oneOf:
+            - $ref: "#/components/schemas/Config"
+            - type: "null"
+        warm_start:
+          $ref: "#/components/schemas/WarmStart"
+        samples:
+          description: Trajectories of each kind (planned and tube), in 1..100 000 (default 10 000).
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 100000
+          default: 10000
+        seed:
+          description: Seeds the one random stream of starts and inputs (default 0), so reports repeat.
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 18446744073709551615
+    HorizonCheck:
+      description: The check at horizon index j.
+      type: object
+      required: [j, inside_planned, inside_tube, worst_excursion, excursion_planned, excursion_tube]
+      properties:
+        j:
+          type: integer
+          minimum: 0
+          maximum: 64
+        inside_planned:
+          description: The fraction of planned samples inside X_{k+j}; null without an optimal plan.
+          type: [number, "null"]
+          minimum: 0
+          maximum: 1
+        inside_tube:
+          description: The fraction of tube samples inside the all-input tube's set at j.
+          type: number
+          minimum: 0
+          maximum: 1
+        worst_excursion:
+          description: max(excursion_planned, excursion_tube) (m); 0 when every sample is inside.
+          type: number
+          minimum: 0
+        excursion_planned:
+          description: The largest distance (m) of a planned sample's position from the (x, y) projection of X_{k+j}; null without an optimal plan.
+          type: [number, "null"]
+          minimum: 0
+        excursion_tube:
+          description: The largest distance (m) of a tube sample's position from the (x, y) projection of the tube's set.
+          type: number
+          minimum: 0
+    VerifyResponse:
+      type: object
+      required: [plan, samples, seed, tube_error_bound, per_step, wall_crossings, wall_crossings_planned, wall_crossings_tube]
+      properties:
+        plan:
+          $ref: "#/components/schemas/PlanResponse"
+          description: The plan, as POST /v1/plan answers it.
+        samples:
+          description: Trajectories of each kind.
+          type: integer
+          minimum: 1
+          maximum: 100000
+        seed:
+          type: integer
+          minimum: 0
+        tube_error_bound:
+          description: The error-bound mode whose Algorithm 1 bound builds the all-input tube (`sound` for a `tight` plan).
+          type: string
+          enum: [sound, thesis]
+        per_step:
+          description: The checks at j = 0..N.
+          type: array
+          minItems: 2
+          maxItems: 65
+          items:
+            $ref: "#/components/schemas/HorizonCheck"
+        wall_crossings:
+          description: Samples (of both kinds, each counted once) whose position crosses a wall at some j.
+          type: integer
+          minimum: 0
+        wall_crossings_planned:
+          description: Planned samples that cross a wall; null without an optimal plan.
+          type: [integer, "null"]
+          minimum: 0
+        wall_crossings_tube:
+          description: Tube samples that cross a wall.
+          type: integer
+          minimum: 0
+    Generator2:
+      description: One generator (a column of G) [x (m), y (m)].
+      type: array
+      items:
+        type: number
+        minimum: -1000
+        maximum: 1000
+      minItems: 2
+      maxItems: 2
+    Block:
+      description: One block of consecutive generator columns whose ξ-block lies in the unit ball of `norm`.
+      type: object
+      additionalProperties: false
+      required: [norm, size]
+      properties:
+        norm:
+          description: "`inf` (the unit ℓ_∞ ball, a box) or `2` (the unit ℓ_2 ball)."
+          type: string
+          enum: ["inf", "2"]
+        size:
+          description: The number of columns in the block; the sizes add up to the number of generators (422 otherwise).
+          type: integer
+          minimum: 1
+          maximum: 64
+    Constraints:
+      description: "The linear constraints A ξ = b: `matrix` holds the rows of A (one entry per generator), `vector` b (one entry per row); 422 otherwise."
+      type: object
+      additionalProperties: false
+      required: [matrix, vector]
+      properties:
+        matrix:
+          type: array
+          maxItems: 64
+          items:
+            type: array
+            maxItems: 64
+            items:
+              type: number
+              minimum: -1000
+              maximum: 1000
+        vector:
+          type: array
+          maxItems: 64
+          items:
+            $ref: "#/components/schemas/Coordinate"
+    Ccg2:
+      description: |
+        A position set, the constrained convex generator
+        Z = {G ξ + c : A ξ = b, ξ ∈ C_1 × … × C_p} of thesis eq. 5.11 in the plane
+        [x (m), y (m)]: `center` is c, `generators` the columns of G, split into consecutive
+        `blocks` whose ξ-blocks C_i are unit balls of their norms. Without `blocks` the
+        columns form one `inf` block: a zonotope (eq. 5.1) without `constraints`, a
+        constrained zonotope with them.
+      type: object
+      additionalProperties: false
+      required: [center]
+      properties:
+        center:
+          $ref: "#/components/schemas/Position2"
+        generators:
+          description: The generator vectors (columns of G); an empty list is a point.
+          type: array
+          maxItems: 64
+          default: []
+          items:
+            $ref: "#/components/schemas/Generator2"
+        constraints:
+          description: "A ξ = b (absent or null: no constraints)."
+          oneOf:
+            - $ref: "#/components/schemas/Constraints"
+            - type: "null"
+        blocks:
+          description: "The blocks, in column order (absent or null: one `inf` block of every column)."
           oneOf:
             - type: array
-              minItems: 1
               maxItems: 64
+              items:
+                $ref: "#/components/schemas/Block"
+            - type: "null"
+    HeadingRange:
+      description: The heading interval [θ_n − d, θ_n + d] (rad).
+      type: object
+      additionalProperties: false
+      required: [nominal, deviation]
+      properties:
+        nominal:
+          $ref: "#/components/schemas/Heading"
+          description: θ_n (rad).
+        deviation:
+          description: d (rad), in [0, π].
+          type: number
+          minimum: 0
+          maximum: 3.141592653589793
+    KnownInput:
+      description: A known input [v (m/s), ω (rad/s)], v in [0, 100], |ω| at most 100.
+      type: array
+      prefixItems:
+        - type: number
+          minimum: 0
+          maximum: 100
+        - type: number
+          minimum: -100
+          maximum: 100
+      items: false
+      minItems: 2
+      maxItems: 2
+    UncertainInput:
+      description: A known speed and an angular velocity anywhere in [ω_min, ω_max] (ω_min ≤ ω_max, 422 otherwise).
+      type: object
+      additionalProperties: false
+      required: [speed, angular_velocity]
+      properties:
+        speed:
+          description: v (m/s), in [0, 100].
+          type: number
+          minimum: 0
+          maximum: 100
+        angular_velocity:
+          description: "[ω_min, ω_max] (rad/s), each at most 100 in magnitude."
+          type: array
+          items:
+            type: number
+            minimum: -100
+            maximum: 100
+          minItems: 2
+          maxItems: 2
+        samples:
+          description: How many evenly spaced ω values to propagate, both ends included, in 2..16 (default 3).
+          type: [integer, "null"]
+          minimum: 2
+          maximum: 16
+          default: 3
+    PropagateRequest:
+      type: object
+      additionalProperties: false
+      required: [position_set, heading, input, step]
+      properties:
+        position_set:
+          $ref: "#/components/schemas/Ccg2"
+          description: Z, the position set before the step.
+        heading:
+          $ref: "#/components/schemas/HeadingRange"
+        input:
+          description: The input of the step, `[v, ω]` or a speed with an ω interval.
+          oneOf:
+            - $ref: "#/components/schemas/KnownInput"
+            - $ref: "#/components/schemas/UncertainInput"
+        step:
+          description: The step h (s), in [1e-4, 1].
+          type: number
+          minimum: 0.0001
+          maximum: 1
+        model:
+          description: "`exact` (default: the exact unicycle under constant input; L covers rounding only) or `thesis` (the second-order model of eq. 5.19, with L bounding its error)."
+          type: [string, "null"]
+          enum: [exact, thesis, null]
+        directions:
+          description: Support directions of each outer polygon, in 3..1024 (default 256); directions × sets at most 8192.
+          type: [integer, "null"]
+          minimum: 3
+          maximum: 1024
+          default: 256
+    Point2:
+      description: A point [x (m), y (m)].
+      type: array
+      items:
+        type: number
+      minItems: 2
+      maxItems: 2
+    Ccg:
+      description: A propagated position set (thesis eq. 5.11), in the request's form; `constraints` is absent when the set has none.
+      type: object
+      required: [center, generators, blocks]
+      properties:
+        center:
+          $ref: "#/components/schemas/Point2"
+        generators:
+          type: array
+          items:
+            $ref: "#/components/schemas/Point2"
+        constraints:
+          type: object
+          required: [matrix, vector]
+          properties:
+            matrix:
+              type: array
               items:
                 type: array
                 items:
                   type: number
-                  minimum: -100
-                  maximum: 100
-                minItems: 2
-                maxItems: 2
+            vector:
+              type: array
+              items:
+                type: number
+        blocks:
+          type: array
+          items:
+            type: object
+            required: [norm, size]
+            properties:
+              norm:
+                type: string
+                enum: ["inf", "2"]
+              size:
+                type: integer
+                minimum: 1
+    BoundingBox:
+      description: The smallest axis-aligned box around a set (m).
+      type: object
+      required: [min, max]
+      properties:
+        min:
+          $ref: "#/components/schemas/Point2"
+        max:
+          $ref: "#/components/schemas/Point2"
+    HeadingInterval:
+      description: The heading interval after the step, [nominal − deviation, nominal + deviation] (rad).
+      type: object
+      required: [nominal, deviation]
+      properties:
+        nominal:
+          type: number
+        deviation:
+          type: number
+          minimum: 0
+    PropagatedSet:
+      description: T = S ⊕ Z ⊕ L (thesis eq. 5.29) for one ω value.
+      type: object
+      required: [angular_velocity, set, bounding_box, polygon, heading]
+      properties:
+        angular_velocity:
+          description: ω (rad/s).
+          type: number
+        set:
+          $ref: "#/components/schemas/Ccg"
+        bounding_box:
+          $ref: "#/components/schemas/BoundingBox"
+        polygon:
+          description: The outer polygon from T's support function in `directions` directions, counter-clockwise (m).
+          type: array
+          items:
+            $ref: "#/components/schemas/Point2"
+        heading:
+          $ref: "#/components/schemas/HeadingInterval"
+    Envelope:
+      description: One set containing the positions reached with every ω in the interval.
+      type: object
+      required: [angular_velocity, set, bounding_box, polygon, heading]
+      properties:
+        angular_velocity:
+          description: "[ω_min, ω_max] (rad/s)."
+          $ref: "#/components/schemas/Point2"
+        set:
+          $ref: "#/components/schemas/Ccg"
+        bounding_box:
+          $ref: "#/components/schemas/BoundingBox"
+        polygon:
+          description: The outer polygon from the envelope's support function, counter-clockwise (m).
+          type: array
+          items:
+            $ref: "#/components/schemas/Point2"
+        heading:
+          $ref: "#/components/schemas/HeadingInterval"
+    PropagateResponse:
+      type: object
+      required: [sets, envelope, model, timing_us]
+      properties:
+        sets:
+          description: One set per ω value (one for a known input; the samples, in increasing ω, for an interval; one when ω_min = ω_max).
+          type: array
+          minItems: 1
+          maxItems: 16
+          items:
+            $ref: "#/components/schemas/PropagatedSet"
+        envelope:
+          description: For an ω interval with ω_min < ω_max, the set for all of it; null otherwise.
+          oneOf:
+            - $ref: "#/components/schemas/Envelope"
             - type: "null"
+        model:
+          description: The displacement model used.
+          type: string
+          enum: [exact, thesis]
+        timing_us:
+          description: Wall-clock time of the step's parts (µs).
+          type: object
+          required: [build, polygon, total]
+          properties:
+            build:
+              description: Building the sets T.
+              type: number
+            polygon:
+              description: The outer polygons and bounding boxes (the conic solves).
+              type: number
+            total:
+              type: number
     ScenarioName:
       description: The thesis's Chapter 6 presets (scenarios.json).
       type: string
@@ -819,9 +1553,33 @@ components:
         update:
           description: |
             `replace` (the thesis's Chapter 6 convention: X_{k+1} = M_{k+1}, centred on the
-            true state). API.md's `intersect` (eq. 5.72 with eq. 5.16) is not served yet (422).
+            true state; the default) or `intersect` (Algorithm 2 line 8: the true state
+            evolves on its own, is measured with noise inside G_M, and X_{k+1} is a zonotope
+            enclosing the prediction (eq. 5.72) intersected with M_{k+1} (eqs. 5.16, 5.10)).
           type: [string, "null"]
-          enum: [replace, null]
+          enum: [replace, intersect, null]
+        seed:
+          description: Seeds the `intersect` measurement noise (default 0), so runs repeat.
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 18446744073709551615
+    Failure:
+      description: |
+        An actuation failure: from step `at_step` on the planner is no longer obeyed
+        (`nominal`: u = u*; `zero`: v = 0, ω = 0; `stuck`: the last applied input is held,
+        u* at step 0). The run goes on for the rest of the duration.
+      type: object
+      additionalProperties: false
+      required: [at_step, mode]
+      properties:
+        at_step:
+          description: The failure step; must be below K = round(duration / step) (422 otherwise).
+          type: integer
+          minimum: 0
+          maximum: 18446744073709551615
+        mode:
+          type: string
+          enum: [nominal, zero, stuck]
     SessionRequest:
       description: Every field optional (and `null` is absent); the scenario supplies the rest.
       type: object
@@ -863,6 +1621,10 @@ components:
         include_plans:
           description: Attach each step's full plan (default false).
           type: [boolean, "null"]
+        failure:
+          oneOf:
+            - $ref: "#/components/schemas/Failure"
+            - type: "null"
     Zonotope:
       description: |
         A zonotope of a response (thesis eq. 5.1) in state space [x (m), y (m), θ (rad)].
@@ -1014,12 +1776,19 @@ components:
           description: |
             Which rule produced `control`: `plan` (the first input of this step's optimal
             plan), `previous_plan` (the next input of the last feasible plan),
-            `operating_input` (u*, when no plan is left).
+            `operating_input` (u*, when no plan is left), `failure` (the failed actuator's
+            input; the plan was computed but not obeyed).
           type: string
-          enum: [plan, previous_plan, operating_input]
+          enum: [plan, previous_plan, operating_input, failure]
         plan:
           $ref: "#/components/schemas/PlanResponse"
           description: "This step's plan (only with `include_plans: true`)."
+        true_state:
+          $ref: "#/components/schemas/State3"
+          description: With `intersect`, the simulated vehicle x_k [x, y, θ].
+        measurement:
+          $ref: "#/components/schemas/State3"
+          description: With `intersect`, the measurement y_k behind X_k.
     Metrics:
       type: object
       required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms]
@@ -1050,6 +1819,36 @@ components:
         elapsed_ms:
           description: Wall-clock time of the run (ms).
           type: number
+        mean_width:
+          description: The mean full widths [x (m), y (m), θ (rad)] of the interval hulls of X_0..X_K.
+          type: array
+          items:
+            type: number
+            minimum: 0
+          minItems: 3
+          maxItems: 3
+        estimate_misses:
+          description: States k whose set X_k misses the true state (always 0 with `replace`).
+          type: integer
+          minimum: 0
+        estimate_resets:
+          description: "`intersect` updates whose intersection was empty, so X_{k+1} = M_{k+1}."
+          type: integer
+          minimum: 0
+        failure_first_crossing_step:
+          description: With a `failure`, the first step after it whose true position crosses a wall (null if none).
+          type: [integer, "null"]
+          minimum: 0
+        failure_set_first_crossing_step:
+          description: With a `failure`, the first step after it whose set X_k crosses a wall (null if none).
+          type: [integer, "null"]
+          minimum: 0
+        failure_min_clearance_horizon:
+          description: With a `failure`, the least clearance (m) of the sets X_k over the N steps after it (null without walls).
+          type: [number, "null"]
+        failure_min_true_clearance_horizon:
+          description: With a `failure`, the least clearance (m) of the true position over the N steps after it.
+          type: [number, "null"]
     SessionResponse:
       type: object
       required: [steps, final_state, metrics]

@@ -16,10 +16,13 @@ use serde_json::{json, Value};
 use tower::ServiceExt;
 
 use zonoplan::api::json::{
-    ConfigJson, InputLimitsJson, MeasurementJson, OperatingPointJson, PlanRequestJson,
-    SessionRequestJson, WallsJson, WeightsJson, ZonotopeJson,
+    BlockJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson, InputLimitsJson,
+    MeasurementJson, OperatingPointJson, PlanRequestJson, PropagateRequestJson,
+    PropagationInputJson, SessionRequestJson, UncertainInputJson, VerifyRequestJson, WallsJson,
+    WeightsJson, ZonotopeJson,
 };
 use zonoplan::server::AppState;
+use zonoplan::service::propagate::propagate_limits as pl;
 use zonoplan::service::runner::RunnerLimits;
 use zonoplan::service::validate::limits;
 use zonoplan::service::PlannerService;
@@ -159,7 +162,19 @@ fn concrete(spec: &Value, path: &str, op: &Value) -> String {
 
 /// The named examples of a request body's JSON media type.
 fn request_examples(spec: &Value, path: &str, method: &str) -> Vec<(String, Value)> {
-    let media = &operation(spec, path, method)["requestBody"]["content"]["application/json"];
+    media_examples(
+        spec,
+        &operation(spec, path, method)["requestBody"]["content"]["application/json"],
+    )
+}
+
+/// The JSON request body schema of `POST path`.
+fn request_schema<'a>(spec: &'a Value, path: &str) -> &'a Value {
+    &operation(spec, path, "post")["requestBody"]["content"]["application/json"]["schema"]
+}
+
+/// The named examples (and the single `example`) of one media type object.
+fn media_examples(spec: &Value, media: &Value) -> Vec<(String, Value)> {
     let mut out: Vec<(String, Value)> = media["examples"]
         .as_object()
         .into_iter()
@@ -765,6 +780,272 @@ async fn session_examples_are_accepted_as_json_and_as_ndjson() {
     assert_valid(&spec, ok, &reply.json(), "the reply to an empty body");
 }
 
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("{v} is not an array"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn propagate_examples_are_accepted_and_replies_match_the_schema() {
+    let spec = spec();
+    let request = request_schema(&spec, "/v1/propagate");
+    let ok = response_schema(&spec, "/v1/propagate", "post", 200, "application/json");
+    let examples = request_examples(&spec, "/v1/propagate", "post");
+    let mut inputs = BTreeSet::new();
+    for (name, example) in examples {
+        assert_valid(
+            &spec,
+            request,
+            &example,
+            &format!("propagate example {name}"),
+        );
+        let reply = send(
+            "post",
+            "/v1/propagate",
+            serde_json::to_vec(&example).unwrap(),
+            None,
+        )
+        .await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "propagate example {name}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+        assert!(reply.content_type().starts_with("application/json"));
+        let body = reply.json();
+        assert_valid(
+            &spec,
+            ok,
+            &body,
+            &format!("the reply to propagate example {name}"),
+        );
+        assert_documented(&spec, ok, &body, "");
+        assert_eq!(
+            body["model"],
+            example.get("model").unwrap_or(&json!("exact")).clone()
+        );
+        let sets = body["sets"].as_array().unwrap();
+        match &example["input"] {
+            Value::Array(u) => {
+                inputs.insert("[v, ω]");
+                assert_eq!(sets.len(), 1, "{name}: one set for a known input");
+                assert_eq!(sets[0]["angular_velocity"].as_f64(), u[1].as_f64());
+                assert!(body["envelope"].is_null(), "{name}");
+            }
+            Value::Object(u) => {
+                inputs.insert("interval");
+                let n = u
+                    .get("samples")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(pl::DEFAULT_SAMPLES);
+                assert_eq!(sets.len() as u64, n, "{name}: one set per ω sample");
+                let range = f64s(&u["angular_velocity"]);
+                let omegas: Vec<f64> = sets
+                    .iter()
+                    .map(|s| s["angular_velocity"].as_f64().unwrap())
+                    .collect();
+                assert_eq!(omegas[0], range[0], "{name}: the first sample is ω_min");
+                assert_eq!(
+                    omegas[omegas.len() - 1],
+                    range[1],
+                    "{name}: the last is ω_max"
+                );
+                assert!(omegas.windows(2).all(|w| w[0] < w[1]), "{omegas:?}");
+                assert_eq!(f64s(&body["envelope"]["angular_velocity"]), range);
+            }
+            other => panic!("{name}: input {other}"),
+        }
+        let directions = example["directions"]
+            .as_u64()
+            .unwrap_or(pl::DEFAULT_DIRECTIONS) as usize;
+        for set in sets
+            .iter()
+            .chain(body["envelope"].as_object().map(|_| &body["envelope"]))
+        {
+            let polygon = set["polygon"].as_array().unwrap();
+            assert!(
+                (3..=directions).contains(&polygon.len()),
+                "{name}: {} vertices from {directions} directions",
+                polygon.len()
+            );
+            let generators = set["set"]["generators"].as_array().unwrap().len() as u64;
+            let blocks: u64 = set["set"]["blocks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|b| b["size"].as_u64().unwrap())
+                .sum();
+            assert_eq!(
+                blocks, generators,
+                "{name}: the blocks cover the generators"
+            );
+            let (lo, hi) = (
+                f64s(&set["bounding_box"]["min"]),
+                f64s(&set["bounding_box"]["max"]),
+            );
+            assert!(lo[0] <= hi[0] && lo[1] <= hi[1], "{name}: {lo:?} {hi:?}");
+        }
+    }
+    assert_eq!(
+        inputs,
+        BTreeSet::from(["[v, ω]", "interval"]),
+        "POST /v1/propagate has an example of each input form"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn verify_examples_are_accepted_and_replies_match_the_schema() {
+    let spec = spec();
+    let request = request_schema(&spec, "/v1/verify");
+    let ok = response_schema(&spec, "/v1/verify", "post", 200, "application/json");
+    let examples = request_examples(&spec, "/v1/verify", "post");
+    assert!(!examples.is_empty(), "POST /v1/verify has request examples");
+    for (name, example) in examples {
+        assert_valid(&spec, request, &example, &format!("verify example {name}"));
+        let reply = send(
+            "post",
+            "/v1/verify",
+            serde_json::to_vec(&example).unwrap(),
+            None,
+        )
+        .await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "verify example {name}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+        assert!(reply.content_type().starts_with("application/json"));
+        let body = reply.json();
+        assert_valid(
+            &spec,
+            ok,
+            &body,
+            &format!("the reply to verify example {name}"),
+        );
+        assert_documented(&spec, ok, &body, "");
+        let n = example["config"]["horizon"].as_u64().unwrap_or(4) as usize;
+        let per_step = body["per_step"].as_array().unwrap();
+        assert_eq!(per_step.len(), n + 1, "{name}: j = 0..N");
+        for (j, c) in per_step.iter().enumerate() {
+            assert_eq!(c["j"], j);
+        }
+        assert_eq!(
+            body["samples"],
+            example.get("samples").cloned().unwrap_or(json!(10_000))
+        );
+        assert_eq!(
+            body["seed"],
+            example.get("seed").cloned().unwrap_or(json!(0))
+        );
+        let mode = example["config"]["error_bound"].as_str().unwrap_or("tight");
+        assert_eq!(body["plan"]["error_bound"], mode);
+        let tube = if mode == "thesis" { "thesis" } else { "sound" };
+        assert_eq!(body["tube_error_bound"], tube, "{name}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn svg_figures_are_documented_and_served() {
+    const SVG: &str = "image/svg+xml";
+    let spec = spec();
+    for path in ["/v1/plan", "/v1/sessions", "/v1/propagate"] {
+        let s = response_schema(&spec, path, "post", 200, SVG);
+        assert_eq!(
+            s["type"], "string",
+            "POST {path} documents {SVG} as a string"
+        );
+        let (name, example) = request_examples(&spec, path, "post")
+            .into_iter()
+            .next()
+            .unwrap();
+        let reply = send(
+            "post",
+            path,
+            serde_json::to_vec(&example).unwrap(),
+            Some(SVG),
+        )
+        .await;
+        assert_eq!(
+            reply.status,
+            StatusCode::OK,
+            "POST {path} example {name} with Accept: {SVG}: {}",
+            String::from_utf8_lossy(&reply.body)
+        );
+        assert!(
+            reply.content_type().starts_with(SVG),
+            "POST {path}: {}",
+            reply.content_type()
+        );
+        let text = String::from_utf8(reply.body.clone()).expect("an SVG document is text");
+        assert!(
+            text.contains("<svg") && text.trim_end().ends_with("</svg>"),
+            "{path}: {text:.200}"
+        );
+        // Errors stay problem+json whatever the client accepts.
+        let reply = send("post", path, br#"{"bogus": 1}"#.to_vec(), Some(SVG)).await;
+        assert_problem(&spec, &reply, 400);
+    }
+    assert!(
+        response(&spec, "/v1/verify", "post", 200).unwrap()["content"]
+            .get(SVG)
+            .is_none(),
+        "POST /v1/verify draws no figure"
+    );
+}
+
+/// Every example of a response (named or single, also the NDJSON lines) matches its schema
+/// and names only documented fields.
+#[test]
+fn response_examples_match_their_schemas() {
+    let spec = spec();
+    let mut checked = BTreeSet::new();
+    for (path, method) in operations(&spec) {
+        let responses = operation(&spec, &path, &method)["responses"]
+            .as_object()
+            .unwrap();
+        for (status, r) in responses {
+            let r = deref(&spec, r);
+            for (media, m) in r["content"].as_object().into_iter().flatten() {
+                for (name, example) in media_examples(&spec, m) {
+                    let what = format!("{method} {path} {status} {media} example {name}");
+                    let values: Vec<Value> = if media == "application/x-ndjson" {
+                        example
+                            .as_str()
+                            .expect("an NDJSON example is text")
+                            .lines()
+                            .map(|l| serde_json::from_str(l).expect("each line is JSON"))
+                            .collect()
+                    } else {
+                        vec![example]
+                    };
+                    for v in &values {
+                        assert_valid(&spec, &m["schema"], v, &what);
+                        assert_documented(&spec, &m["schema"], v, "");
+                    }
+                    checked.insert(format!("{path} {status}"));
+                }
+            }
+        }
+    }
+    for must in [
+        "/v1/plan 200",
+        "/v1/propagate 200",
+        "/v1/propagate 422",
+        "/v1/verify 200",
+        "/v1/verify 422",
+    ] {
+        assert!(
+            checked.contains(must),
+            "{must} has a response example: {checked:?}"
+        );
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn scenarios_match_the_schema_and_the_name_enum() {
     let spec = spec();
@@ -842,8 +1123,8 @@ async fn operations_endpoints_match_the_schema() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn errors_are_documented_problems() {
     let spec = spec();
-    for path in ["/v1/plan", "/v1/sessions"] {
-        for status in [400, 413, 422, 503, 504] {
+    for path in ["/v1/plan", "/v1/sessions", "/v1/propagate", "/v1/verify"] {
+        for status in [400, 413, 422, 500, 503, 504] {
             let r = response(&spec, path, "post", status)
                 .unwrap_or_else(|| panic!("POST {path} documents {status}"));
             assert!(
@@ -902,6 +1183,33 @@ async fn errors_are_documented_problems() {
     )
     .await;
     assert_problem(&spec, &reply, 422);
+
+    // The documented 422 examples are what the server says for such requests.
+    let propagate = json!({
+        "position_set": {"center": [0, 0], "generators": [[0.05, 0], [0, 0.05]],
+                         "blocks": [{"norm": "2", "size": 2}, {"norm": "inf", "size": 1}]},
+        "heading": {"nominal": 0, "deviation": 0.1},
+        "input": {"speed": 1, "angular_velocity": [0, 0.5], "samples": 40},
+        "step": 0.1,
+        "directions": 64
+    });
+    let verify = json!({
+        "state": {"center": [0, 0, 1.2566370614359172],
+                  "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+        "reference": [0.15, 2],
+        "walls": {"x_max": 0.22},
+        "config": {"horizon": 64},
+        "samples": 100000,
+        "seed": 1
+    });
+    for (path, body) in [("/v1/propagate", propagate), ("/v1/verify", verify)] {
+        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
+        assert_problem(&spec, &reply, 422);
+        let documented = &response(&spec, path, "post", 422).unwrap()["content"]
+            ["application/problem+json"]["example"];
+        assert_eq!(reply.json()["errors"], documented["errors"], "POST {path}");
+        assert_eq!(reply.json()["detail"], documented["detail"], "POST {path}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1006,15 +1314,53 @@ fn full_walls() -> WallsJson {
     }
 }
 
+/// A CCG with every field set: an ℓ_2 disc and an ℓ_∞ segment, one constraint.
+fn full_ccg() -> CcgJson {
+    CcgJson {
+        center: vec![0.1, -0.2],
+        generators: vec![vec![0.05, 0.0], vec![0.0, 0.05], vec![0.02, 0.02]],
+        constraints: Some(ConstraintsJson {
+            matrix: vec![vec![0.0, 0.0, 1.0]],
+            vector: vec![0.5],
+        }),
+        blocks: Some(vec![
+            BlockJson {
+                norm: "2".into(),
+                size: 2,
+            },
+            BlockJson {
+                norm: "inf".into(),
+                size: 1,
+            },
+        ]),
+    }
+}
+
+fn full_propagate(input: PropagationInputJson) -> PropagateRequestJson {
+    PropagateRequestJson {
+        position_set: full_ccg(),
+        heading: HeadingJson {
+            nominal: 0.6,
+            deviation: 0.3,
+        },
+        input,
+        step: 0.1,
+        model: Some("thesis".into()),
+        directions: Some(16),
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn request_schemas_name_the_wire_fields() {
     let spec = spec();
-    let plan_schema = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
-        ["application/json"]["schema"];
-    let session_schema = &operation(&spec, "/v1/sessions", "post")["requestBody"]["content"]
-        ["application/json"]["schema"];
+    let plan_schema = request_schema(&spec, "/v1/plan");
+    let session_schema = request_schema(&spec, "/v1/sessions");
+    let propagate_schema = request_schema(&spec, "/v1/propagate");
+    let verify_schema = request_schema(&spec, "/v1/verify");
     assert_closed(&spec, plan_schema, "PlanRequest");
     assert_closed(&spec, session_schema, "SessionRequest");
+    assert_closed(&spec, propagate_schema, "PropagateRequest");
+    assert_closed(&spec, verify_schema, "VerifyRequest");
 
     let plan = serde_json::to_value(PlanRequestJson {
         state: zonotope(),
@@ -1033,14 +1379,42 @@ async fn request_schemas_name_the_wire_fields() {
         duration: Some(0.3),
         measurement: Some(MeasurementJson {
             generators: Some(vec![vec![0.01, 0.0, 0.0]]),
-            update: Some("replace".into()),
+            update: Some("intersect".into()),
+            seed: Some(7),
         }),
         include_plans: Some(true),
+        failure: Some(FailureJson {
+            at_step: 1,
+            mode: "stuck".into(),
+        }),
+    })
+    .unwrap();
+    let known =
+        serde_json::to_value(full_propagate(PropagationInputJson::Known(vec![1.0, 0.5]))).unwrap();
+    let interval = serde_json::to_value(full_propagate(PropagationInputJson::Uncertain(
+        UncertainInputJson {
+            speed: 1.0,
+            angular_velocity: vec![-0.2, 0.4],
+            samples: Some(4),
+        },
+    )))
+    .unwrap();
+    let verify = serde_json::to_value(VerifyRequestJson {
+        state: zonotope(),
+        reference: vec![0.15, 2.0],
+        walls: Some(full_walls()),
+        config: Some(full_config()),
+        warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
+        samples: Some(200),
+        seed: Some(3),
     })
     .unwrap();
     for (path, schema, value) in [
         ("/v1/plan", plan_schema, plan),
         ("/v1/sessions", session_schema, session),
+        ("/v1/propagate", propagate_schema, known),
+        ("/v1/propagate", propagate_schema, interval),
+        ("/v1/verify", verify_schema, verify),
     ] {
         assert_valid(&spec, schema, &value, &format!("a full {path} wire value"));
         assert_all_properties_present(&spec, schema, &value, path);
@@ -1102,6 +1476,116 @@ async fn nulls_are_absent_where_the_spec_says_so() {
     ] {
         assert!(!is_valid(&spec, plan_schema, &bad), "{bad}");
         let reply = send("post", "/v1/plan", serde_json::to_vec(&bad).unwrap(), None).await;
+        assert_problem(&spec, &reply, 400);
+    }
+
+    let propagate_schema = request_schema(&spec, "/v1/propagate");
+    let propagate = || {
+        json!({
+            "position_set": {"center": [0, 0], "generators": [[0.05, 0], [0, 0.05]],
+                             "constraints": null, "blocks": null},
+            "heading": {"nominal": 0.6, "deviation": 0.3},
+            "input": {"speed": 1, "angular_velocity": [0, 0.2], "samples": null},
+            "step": 0.1,
+            "model": null,
+            "directions": null
+        })
+    };
+    let body = propagate();
+    assert_valid(
+        &spec,
+        propagate_schema,
+        &body,
+        "a propagate request of nulls",
+    );
+    let reply = send(
+        "post",
+        "/v1/propagate",
+        serde_json::to_vec(&body).unwrap(),
+        None,
+    )
+    .await;
+    assert_eq!(
+        reply.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    // The defaults: the exact model, DEFAULT_SAMPLES ω values, DEFAULT_DIRECTIONS directions.
+    let reply = reply.json();
+    assert_eq!(reply["model"], "exact");
+    assert_eq!(
+        reply["sets"].as_array().unwrap().len() as u64,
+        pl::DEFAULT_SAMPLES
+    );
+    assert!(
+        reply["envelope"]["polygon"].as_array().unwrap().len() as u64 <= pl::DEFAULT_DIRECTIONS
+    );
+    for pointer in [
+        "/position_set",
+        "/position_set/center",
+        "/position_set/generators",
+        "/heading",
+        "/heading/nominal",
+        "/heading/deviation",
+        "/input",
+        "/input/speed",
+        "/input/angular_velocity",
+        "/step",
+    ] {
+        let mut bad = propagate();
+        *bad.pointer_mut(pointer).unwrap() = Value::Null;
+        assert!(!is_valid(&spec, propagate_schema, &bad), "{pointer}: null");
+        let reply = send(
+            "post",
+            "/v1/propagate",
+            serde_json::to_vec(&bad).unwrap(),
+            None,
+        )
+        .await;
+        assert_problem(&spec, &reply, 400);
+    }
+
+    let verify_schema = request_schema(&spec, "/v1/verify");
+    let body = json!({
+        "state": {"center": [0, 0, 1.2566370614359172]},
+        "reference": [0.15, 2],
+        "walls": null, "config": {"horizon": 1}, "warm_start": null,
+        "samples": null, "seed": null
+    });
+    assert_valid(&spec, verify_schema, &body, "a verify request of nulls");
+    let reply = send(
+        "post",
+        "/v1/verify",
+        serde_json::to_vec(&body).unwrap(),
+        None,
+    )
+    .await;
+    assert_eq!(
+        reply.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    let reply = reply.json();
+    assert_eq!(
+        reply["samples"],
+        zonoplan::service::verify::DEFAULT_SAMPLES,
+        "the documented default"
+    );
+    assert_eq!(reply["seed"], 0);
+    for bad in [
+        json!({"state": null, "reference": [0, 0]}),
+        json!({"state": {"center": [0, 0, 0]}, "reference": null}),
+    ] {
+        assert!(!is_valid(&spec, verify_schema, &bad), "{bad}");
+        let reply = send(
+            "post",
+            "/v1/verify",
+            serde_json::to_vec(&bad).unwrap(),
+            None,
+        )
+        .await;
         assert_problem(&spec, &reply, 400);
     }
 }
@@ -1177,6 +1661,175 @@ fn schema_limits_are_the_validators() {
         num(&spec, &format!("{s}/Wall/anyOf/2/minimum")),
         zonoplan::core::config::NO_WALL_MAGNITUDE
     );
+
+    // POST /v1/propagate (service::propagate::propagate_limits).
+    let gen2 = format!("{s}/Generator2/items");
+    assert_eq!(num(&spec, &format!("{gen2}/minimum")), -g);
+    assert_eq!(num(&spec, &format!("{gen2}/maximum")), g);
+    let ccg = format!("{s}/Ccg2/properties");
+    assert_eq!(
+        num(&spec, &format!("{ccg}/generators/maxItems")),
+        pl::MAX_GENERATORS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{ccg}/blocks/oneOf/0/maxItems")),
+        pl::MAX_BLOCKS as f64
+    );
+    assert_eq!(
+        spec.pointer(&format!("{ccg}/center/$ref")),
+        Some(&json!("#/components/schemas/Position2")),
+        "the centre is bounded as a position"
+    );
+    let k = format!("{s}/Constraints/properties");
+    assert_eq!(
+        num(&spec, &format!("{k}/matrix/maxItems")),
+        pl::MAX_CONSTRAINTS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{k}/matrix/items/maxItems")),
+        pl::MAX_GENERATORS as f64
+    );
+    assert_eq!(num(&spec, &format!("{k}/matrix/items/items/minimum")), -g);
+    assert_eq!(num(&spec, &format!("{k}/matrix/items/items/maximum")), g);
+    assert_eq!(
+        num(&spec, &format!("{k}/vector/maxItems")),
+        pl::MAX_CONSTRAINTS as f64
+    );
+    assert_eq!(
+        spec.pointer(&format!("{k}/vector/items/$ref")),
+        Some(&json!("#/components/schemas/Coordinate"))
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Block/properties/size/minimum")),
+        1.0
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Block/properties/size/maximum")),
+        pl::MAX_GENERATORS as f64,
+        "the sizes add up to at most MAX_GENERATORS"
+    );
+    let h = format!("{s}/HeadingRange/properties");
+    assert_eq!(
+        spec.pointer(&format!("{h}/nominal/$ref")),
+        Some(&json!("#/components/schemas/Heading"))
+    );
+    assert_eq!(num(&spec, &format!("{h}/deviation/minimum")), 0.0);
+    assert_eq!(
+        num(&spec, &format!("{h}/deviation/maximum")),
+        std::f64::consts::PI
+    );
+    let known = format!("{s}/KnownInput/prefixItems");
+    assert_eq!(num(&spec, &format!("{known}/0/minimum")), 0.0);
+    assert_eq!(num(&spec, &format!("{known}/0/maximum")), pl::MAX_SPEED);
+    assert_eq!(
+        num(&spec, &format!("{known}/1/minimum")),
+        -pl::MAX_ANGULAR_VELOCITY
+    );
+    assert_eq!(
+        num(&spec, &format!("{known}/1/maximum")),
+        pl::MAX_ANGULAR_VELOCITY
+    );
+    let u = format!("{s}/UncertainInput/properties");
+    assert_eq!(num(&spec, &format!("{u}/speed/minimum")), 0.0);
+    assert_eq!(num(&spec, &format!("{u}/speed/maximum")), pl::MAX_SPEED);
+    assert_eq!(
+        num(&spec, &format!("{u}/angular_velocity/items/minimum")),
+        -pl::MAX_ANGULAR_VELOCITY
+    );
+    assert_eq!(
+        num(&spec, &format!("{u}/angular_velocity/items/maximum")),
+        pl::MAX_ANGULAR_VELOCITY
+    );
+    assert_eq!(num(&spec, &format!("{u}/samples/minimum")), 2.0);
+    assert_eq!(
+        num(&spec, &format!("{u}/samples/maximum")),
+        pl::MAX_SAMPLES as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{u}/samples/default")),
+        pl::DEFAULT_SAMPLES as f64
+    );
+    let p = format!("{s}/PropagateRequest/properties");
+    assert_eq!(num(&spec, &format!("{p}/step/minimum")), limits::MIN_STEP);
+    assert_eq!(num(&spec, &format!("{p}/step/maximum")), limits::MAX_STEP);
+    assert_eq!(
+        num(&spec, &format!("{p}/directions/minimum")),
+        zonoplan::core::propagation::MIN_DIRECTIONS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{p}/directions/maximum")),
+        pl::MAX_DIRECTIONS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{p}/directions/default")),
+        pl::DEFAULT_DIRECTIONS as f64
+    );
+    assert_eq!(
+        num(
+            &spec,
+            &format!("{s}/PropagateResponse/properties/sets/maxItems")
+        ),
+        pl::MAX_SAMPLES as f64
+    );
+    // The rule JSON Schema cannot state is stated in words, with the validator's number.
+    let solves = pl::MAX_SOLVES.to_string();
+    let description = operation(&spec, "/v1/propagate", "post")["description"]
+        .as_str()
+        .unwrap();
+    assert!(
+        description.contains(&format!(
+            "directions × sets is at most
+{solves}"
+        )) || description.contains(&format!("directions × sets is at most {solves}")),
+        "POST /v1/propagate states directions × sets <= {solves}"
+    );
+    assert!(
+        spec["info"]["description"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("directions × sets is at most {solves}")),
+        "info.description states directions × sets <= {solves}"
+    );
+
+    // POST /v1/verify.
+    let v = format!("{s}/VerifyRequest/properties");
+    assert_eq!(num(&spec, &format!("{v}/samples/minimum")), 1.0);
+    assert_eq!(
+        num(&spec, &format!("{v}/samples/maximum")),
+        zonoplan::core::verify::MAX_SAMPLES as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{v}/samples/default")),
+        zonoplan::service::verify::DEFAULT_SAMPLES as f64
+    );
+    assert_eq!(num(&spec, &format!("{v}/seed/minimum")), 0.0);
+    assert_eq!(num(&spec, &format!("{v}/seed/maximum")), u64::MAX as f64);
+    assert_eq!(
+        zonoplan::core::verify::MAX_WORK,
+        1_000_000_000,
+        "the spec says the work limit is 1e9 half-space evaluations"
+    );
+    assert!(operation(&spec, "/v1/verify", "post")["description"]
+        .as_str()
+        .unwrap()
+        .contains("is at most 1e9"));
+    // The plan fields of a verify request are the plan request's schemas.
+    let plan = &schema(&spec, "PlanRequest")["properties"];
+    for field in ["state", "reference", "walls", "config", "warm_start"] {
+        let strip = |v: &Value| {
+            let mut v = v.clone();
+            if let Some(o) = v.as_object_mut() {
+                o.remove("description");
+            }
+            v
+        };
+        assert_eq!(
+            strip(&plan[field]),
+            strip(&schema(&spec, "VerifyRequest")["properties"][field]),
+            "VerifyRequest/{field} is PlanRequest/{field}"
+        );
+    }
+
     // The documented bounds are where the validator draws the line: inside passes, the
     // next representable value outside is rejected (spot checks through the router are in
     // `boundary_values_agree_with_the_server`).
@@ -1185,8 +1838,6 @@ fn schema_limits_are_the_validators() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn boundary_values_agree_with_the_server() {
     let spec = spec();
-    let plan_schema = &operation(&spec, "/v1/plan", "post")["requestBody"]["content"]
-        ["application/json"]["schema"];
     let base = || {
         json!({
             "state": {"center": [0, 0, 1.2566370614359172]},
@@ -1237,8 +1888,17 @@ async fn boundary_values_agree_with_the_server() {
         ("/warm_start", json!([[100.5, 0]])),
         ("/warm_start", json!([[1, 0, 0]])),
     ];
-    for (pointer, value) in cases {
-        let mut body = base();
+    let rules = vec![(
+        "/walls/x_min",
+        with(&base(), &[("/walls", json!({"x_min": 0.3, "x_max": 0.2}))]),
+    )];
+    check_boundaries(&spec, "/v1/plan", base(), cases, rules).await;
+}
+
+/// `base` with each `pointer` set to its value (a missing last key is added).
+fn with(base: &Value, edits: &[(&str, Value)]) -> Value {
+    let mut body = base.clone();
+    for (pointer, value) in edits {
         if let Some(slot) = body.pointer_mut(pointer) {
             *slot = value.clone();
         } else {
@@ -1248,21 +1908,295 @@ async fn boundary_values_agree_with_the_server() {
                 .unwrap_or_else(|| panic!("{parent} is an object of the base request"))
                 .insert(key.to_string(), value.clone());
         }
-        let valid = is_valid(&spec, plan_schema, &body);
-        let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+    }
+    body
+}
+
+/// The pointers a problem reply names.
+fn problem_pointers(reply: &Reply) -> Vec<String> {
+    reply.json()["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["pointer"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// Each case sets `pointer` of `base` to a value: a value the request schema accepts gets
+/// 200, one it rejects gets 400 or 422 naming that field (or the field containing it).
+/// Each rule is a body the schema accepts but a rule stated in words rejects: 422 naming
+/// the pointer.
+async fn check_boundaries(
+    spec: &Value,
+    path: &str,
+    base: Value,
+    cases: Vec<(&str, Value)>,
+    rules: Vec<(&str, Value)>,
+) {
+    let schema = request_schema(spec, path);
+    assert_valid(spec, schema, &base, &format!("the base {path} request"));
+    for (pointer, body) in rules {
+        assert_valid(spec, schema, &body, &format!("{path} rule case {pointer}"));
+        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
+        assert_problem(spec, &reply, 422);
+        let pointers = problem_pointers(&reply);
+        assert!(
+            pointers.iter().any(|p| p == pointer),
+            "{path} {body}: 422 names {pointers:?}, not {pointer}"
+        );
+    }
+    let (mut inside, mut outside) = (0, 0);
+    for (pointer, value) in cases {
+        let body = with(&base, &[(pointer, value.clone())]);
+        let valid = is_valid(spec, schema, &body);
+        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
         if valid {
+            inside += 1;
             assert_eq!(
                 reply.status,
                 StatusCode::OK,
-                "{pointer} = {value} fits the spec but the server says {}",
+                "{path} {pointer} = {value} fits the spec but the server says {}",
                 String::from_utf8_lossy(&reply.body)
             );
         } else {
+            outside += 1;
+            let code = reply.status.as_u16();
             assert!(
-                reply.status.is_client_error(),
-                "{pointer} = {value} breaks the spec but the server answers {}",
-                reply.status
+                code == 400 || code == 422,
+                "{path} {pointer} = {value} breaks the spec but the server answers {code}"
+            );
+            assert_problem(spec, &reply, code);
+            let pointers = problem_pointers(&reply);
+            let related = |p: &String| {
+                let within = |outer: &str, inner: &str| {
+                    inner == outer || inner.starts_with(&format!("{outer}/"))
+                };
+                within(pointer, p) || within(p, pointer)
+            };
+            assert!(
+                pointers.iter().any(related),
+                "{path} {pointer} = {value}: the problem names {pointers:?}"
             );
         }
     }
+    assert!(
+        inside > 0 && outside > 0,
+        "{path}: cases on both sides of the limits"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn propagate_boundary_values_agree_with_the_server() {
+    let spec = spec();
+    let base = json!({
+        "position_set": {"center": [0, 0], "generators": [[0.05, 0], [0, 0.05]]},
+        "heading": {"nominal": 0.6, "deviation": 0.3},
+        "input": [1.0, 0.5],
+        "step": 0.1,
+        "directions": 8
+    });
+    let gens = |n: usize| json!(vec![json!([0.001, 0.002]); n]);
+    let cases: Vec<(&str, Value)> = vec![
+        ("/position_set/center/0", json!(1e6)),
+        ("/position_set/center/0", json!(1.000001e6)),
+        ("/position_set/center", json!([0, 0, 0])),
+        ("/position_set/generators", json!([[1e3, -1e3]])),
+        ("/position_set/generators", json!([[1000.5, 0]])),
+        ("/position_set/generators", json!([[0.1, 0, 0]])),
+        ("/position_set/generators", json!([])),
+        ("/position_set/generators", gens(64)),
+        ("/position_set/generators", gens(65)),
+        ("/position_set/blocks", json!([{"norm": "2", "size": 2}])),
+        (
+            "/position_set/blocks",
+            json!([{"norm": "inf", "size": 1}, {"norm": "2", "size": 1}]),
+        ),
+        ("/position_set/blocks", json!([{"norm": "1", "size": 2}])),
+        ("/position_set/blocks", json!([{"norm": "2", "size": 65}])),
+        (
+            "/position_set/blocks",
+            json!([{"norm": "2", "size": 0}, {"norm": "2", "size": 2}]),
+        ),
+        ("/position_set/blocks", json!([{"norm": "2"}])),
+        (
+            "/position_set/constraints",
+            json!({"matrix": [[1, 0]], "vector": [0]}),
+        ),
+        (
+            "/position_set/constraints",
+            json!({"matrix": [[1e3, -1e3]], "vector": [0]}),
+        ),
+        (
+            "/position_set/constraints",
+            json!({"matrix": [[1000.5, 0]], "vector": [0]}),
+        ),
+        (
+            "/position_set/constraints",
+            json!({"matrix": [[1, 0]], "vector": [1.000001e6]}),
+        ),
+        (
+            "/position_set/constraints",
+            json!({"matrix": vec![json!([1, 0]); 65], "vector": vec![0; 65]}),
+        ),
+        ("/position_set/constraints", json!({"matrix": [[1, 0]]})),
+        ("/position_set/extra", json!(1)),
+        ("/heading/nominal", json!(1e3)),
+        ("/heading/nominal", json!(1000.001)),
+        ("/heading/deviation", json!(std::f64::consts::PI)),
+        (
+            "/heading/deviation",
+            json!(std::f64::consts::PI + 4.0 * f64::EPSILON),
+        ),
+        ("/heading/deviation", json!(-0.1)),
+        ("/input", json!([100, -100])),
+        ("/input", json!([0, 100])),
+        ("/input", json!([100.5, 0])),
+        ("/input", json!([-0.1, 0])),
+        ("/input", json!([1, 100.5])),
+        ("/input", json!([1, 0, 0])),
+        ("/input", json!([1])),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [-100, 100], "samples": 16}),
+        ),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [0.5, 0.5], "samples": 2}),
+        ),
+        ("/input", json!({"speed": 100, "angular_velocity": [0, 1]})),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [0, 1], "samples": 17}),
+        ),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [0, 1], "samples": 1}),
+        ),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [0, 1], "samples": 2.5}),
+        ),
+        (
+            "/input",
+            json!({"speed": 100.5, "angular_velocity": [0, 1]}),
+        ),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [-100.5, 0]}),
+        ),
+        ("/input", json!({"speed": 1, "angular_velocity": [0, 1, 2]})),
+        ("/input", json!({"speed": 1})),
+        (
+            "/input",
+            json!({"speed": 1, "angular_velocity": [0, 1], "extra": 1}),
+        ),
+        ("/step", json!(1e-4)),
+        ("/step", json!(9e-5)),
+        ("/step", json!(1.0)),
+        ("/step", json!(1.5)),
+        ("/model", json!("thesis")),
+        ("/model", json!("second-order")),
+        ("/directions", json!(3)),
+        ("/directions", json!(2)),
+        ("/directions", json!(1024)),
+        ("/directions", json!(1025)),
+        ("/directions", json!(-1)),
+    ];
+    let rules = vec![
+        (
+            "/position_set/blocks",
+            with(
+                &base,
+                &[("/position_set/blocks", json!([{"norm": "2", "size": 3}]))],
+            ),
+        ),
+        (
+            "/position_set/constraints/matrix/0",
+            with(
+                &base,
+                &[(
+                    "/position_set/constraints",
+                    json!({"matrix": [[1, 0, 0]], "vector": [0]}),
+                )],
+            ),
+        ),
+        (
+            "/position_set/constraints/vector",
+            with(
+                &base,
+                &[(
+                    "/position_set/constraints",
+                    json!({"matrix": [[1, 0]], "vector": [0, 1]}),
+                )],
+            ),
+        ),
+        (
+            // ξ_1 = 2 is outside the unit box: the set is empty.
+            "/position_set",
+            with(
+                &base,
+                &[(
+                    "/position_set/constraints",
+                    json!({"matrix": [[1, 0]], "vector": [2]}),
+                )],
+            ),
+        ),
+        (
+            "/input/angular_velocity",
+            with(
+                &base,
+                &[(
+                    "/input",
+                    json!({"speed": 1, "angular_velocity": [0.5, -0.5]}),
+                )],
+            ),
+        ),
+        (
+            // 1024 directions × (16 samples + the envelope) > 8192.
+            "/directions",
+            with(
+                &base,
+                &[
+                    (
+                        "/input",
+                        json!({"speed": 1, "angular_velocity": [0, 1], "samples": 16}),
+                    ),
+                    ("/directions", json!(1024)),
+                ],
+            ),
+        ),
+    ];
+    check_boundaries(&spec, "/v1/propagate", base, cases, rules).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn verify_boundary_values_agree_with_the_server() {
+    let spec = spec();
+    let base = json!({
+        "state": {"center": [0, 0, 1.2566370614359172]},
+        "reference": [0.15, 2],
+        "config": {"horizon": 1, "error_bound": "sound"},
+        "samples": 10
+    });
+    let cases: Vec<(&str, Value)> = vec![
+        ("/samples", json!(1)),
+        ("/samples", json!(0)),
+        ("/samples", json!(100_000)),
+        ("/samples", json!(100_001)),
+        ("/samples", json!(2.5)),
+        ("/seed", json!(u64::MAX)),
+        ("/seed", json!(-1)),
+        ("/state/center/2", json!(1000.001)),
+        ("/config/horizon", json!(65)),
+        ("/walls", json!({"x_max": 1e6})),
+        ("/walls", json!({"x_max": 2e6})),
+        ("/warm_start", json!([[1.05, 0.5]])),
+        ("/warm_start", json!([[100.5, 0]])),
+        ("/bogus", json!(1)),
+    ];
+    let rules = vec![(
+        "/walls/x_min",
+        with(&base, &[("/walls", json!({"x_min": 0.3, "x_max": 0.2}))]),
+    )];
+    check_boundaries(&spec, "/v1/verify", base, cases, rules).await;
 }

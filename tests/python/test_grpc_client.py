@@ -13,6 +13,7 @@ Run with ``bash .ci/python_grpc.sh`` (or ``python3 -m pytest -q tests/python`` a
 from __future__ import annotations
 
 import importlib
+import json
 import math
 import os
 import signal
@@ -30,6 +31,7 @@ from grpc_status import rpc_status
 
 REPO = Path(__file__).resolve().parents[2]
 PROTO_DIR = REPO / "proto"
+REQUESTS_DIR = REPO / "examples" / "requests"
 PROTO_FILE = PROTO_DIR / "zonoplan" / "v1" / "planner.proto"
 
 STARTUP_TIMEOUT_S = 60.0
@@ -396,3 +398,169 @@ def test_run_session_tiny_timeout_is_deadline_exceeded(planner, stubs, channel):
     assert reply.status == health_pb2.HealthCheckResponse.SERVING
     plan = planner.Plan(default_plan_request(pb), timeout=RPC_TIMEOUT_S)
     assert plan.status == "optimal"
+
+
+# --------------------------------------------------------------------------------------
+# Propagate (thesis section 5.2) and Verify
+# --------------------------------------------------------------------------------------
+
+
+def example_request(name):
+    return json.loads((REQUESTS_DIR / f"{name}.json").read_text())
+
+
+def ccg_message(pb, c):
+    fields = dict(
+        center=c["center"],
+        generators=[pb.Vector(values=g) for g in c.get("generators", [])],
+        blocks=[pb.Block(norm=b["norm"], size=b["size"]) for b in c.get("blocks", [])],
+    )
+    if c.get("constraints") is not None:
+        fields["constraints"] = pb.Constraints(
+            matrix=[pb.Vector(values=row) for row in c["constraints"]["matrix"]],
+            vector=c["constraints"]["vector"],
+        )
+    return pb.Ccg(**fields)
+
+
+def propagate_message(pb, r):
+    """The JSON request of examples/requests as a PropagateRequest."""
+    fields = dict(
+        position_set=ccg_message(pb, r["position_set"]),
+        heading=pb.Heading(**r["heading"]),
+        step=r["step"],
+    )
+    if isinstance(r["input"], list):
+        fields["known"] = pb.Vector(values=r["input"])
+    else:
+        fields["uncertain"] = pb.UncertainInput(**r["input"])
+    for key in ("model", "directions"):
+        if key in r:
+            fields[key] = r[key]
+    return pb.PropagateRequest(**fields)
+
+
+def assert_finite_points(points):
+    for p in points:
+        assert len(p.values) == 2, p
+        assert all(math.isfinite(x) for x in p.values), p
+
+
+def test_propagate_fig5_4_bounding_box(planner, stubs):
+    """Thesis Fig. 5.4: a disc of radius 0.05 m, heading pi/5 +- pi/10, v = 1 m/s,
+    w = pi/4 rad/s, h = 0.5 s. The exact end positions are the disc plus the arc of
+    radius r = 2 (v/w) sin(w h / 2) over the directions theta + w h / 2 in
+    [0.1625 pi, 0.3625 pi] (first quadrant), so their bounding box is known in closed form."""
+    pb = stubs.pb
+    request = example_request("propagate_fig5_4")
+    reply = planner.Propagate(propagate_message(pb, request), timeout=RPC_TIMEOUT_S)
+    assert reply.model == "exact"
+    assert not reply.HasField("envelope")
+    assert len(reply.sets) == 1
+    (s,) = reply.sets
+    assert s.angular_velocity == pytest.approx(math.pi / 4, abs=1e-15)
+    v, w, h, radius = 1.0, math.pi / 4, 0.5, 0.05
+    r = 2 * (v / w) * math.sin(w * h / 2)
+    lo_phi = math.pi / 5 - math.pi / 10 + w * h / 2
+    hi_phi = math.pi / 5 + math.pi / 10 + w * h / 2
+    exact_min = [r * math.cos(hi_phi) - radius, r * math.sin(lo_phi) - radius]
+    exact_max = [r * math.cos(lo_phi) + radius, r * math.sin(hi_phi) + radius]
+    box = s.bounding_box
+    for i in range(2):
+        # An outer bound, tight to the conic solver's accuracy.
+        assert box.min[i] <= exact_min[i] + 1e-12, (i, list(box.min), exact_min)
+        assert box.max[i] >= exact_max[i] - 1e-12, (i, list(box.max), exact_max)
+        assert exact_min[i] - box.min[i] < 1e-7, (i, list(box.min), exact_min)
+        assert box.max[i] - exact_max[i] < 1e-7, (i, list(box.max), exact_max)
+    assert len(s.polygon) == request["directions"]
+    assert_finite_points(s.polygon)
+    # The outer polygon hugs the set: its vertices stay within 1 mm of the bounding box.
+    for p in s.polygon:
+        assert box.min[0] - 1e-3 <= p.values[0] <= box.max[0] + 1e-3, p
+        assert box.min[1] - 1e-3 <= p.values[1] <= box.max[1] + 1e-3, p
+    assert s.heading.nominal == pytest.approx(math.pi / 5 + w * h, abs=1e-15)
+    assert s.heading.deviation == pytest.approx(math.pi / 10, abs=1e-15)
+    # The set T = S + Z + L: the blocks cover its generators.
+    assert sum(b.size for b in s.set.blocks) == len(s.set.generators)
+    assert {b.norm for b in s.set.blocks} <= {"inf", "2"}
+    assert reply.timing_us.total >= reply.timing_us.build >= 0.0
+
+
+def test_propagate_fig5_5_samples_and_envelope(planner, stubs):
+    pb = stubs.pb
+    request = example_request("propagate_fig5_5")
+    reply = planner.Propagate(propagate_message(pb, request), timeout=RPC_TIMEOUT_S)
+    lo, hi = request["input"]["angular_velocity"]
+    assert [s.angular_velocity for s in reply.sets] == pytest.approx([lo, 0.0, hi], abs=1e-15)
+    assert reply.HasField("envelope")
+    env = reply.envelope
+    assert list(env.angular_velocity) == [lo, hi]
+    # The envelope holds every omega of the interval, so each sample's set is inside it.
+    for s in reply.sets:
+        for i in range(2):
+            assert env.bounding_box.min[i] <= s.bounding_box.min[i] + 1e-9
+            assert env.bounding_box.max[i] >= s.bounding_box.max[i] - 1e-9
+    assert env.heading.deviation >= request["heading"]["deviation"]
+    assert_finite_points(env.polygon)
+
+
+def test_propagate_bad_blocks_is_invalid_argument(planner, stubs):
+    pb = stubs.pb
+    request = example_request("propagate_fig5_4")
+    request["position_set"]["blocks"] = [{"norm": "2", "size": 3}]
+    request["directions"] = 2000
+    with pytest.raises(grpc.RpcError) as info:
+        planner.Propagate(propagate_message(pb, request), timeout=RPC_TIMEOUT_S)
+    err = info.value
+    assert err.code() == grpc.StatusCode.INVALID_ARGUMENT, (err.code(), err.details())
+    _, bad_requests = bad_request_of(err)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert "position_set.blocks" in fields, fields
+    assert "directions" in fields, fields
+
+
+def verify_message(pb, error_bound, samples, seed):
+    return pb.VerifyRequest(
+        state=zonotope(pb, DEFAULT_CENTER, DEFAULT_GENERATORS),
+        reference=DEFAULT_REFERENCE,
+        walls=pb.Walls(x_max=DEFAULT_X_MAX),
+        config=pb.Config(horizon=HORIZON, error_bound=error_bound),
+        samples=samples,
+        seed=seed,
+    )
+
+
+def test_verify_sound_and_thesis(planner, stubs):
+    pb = stubs.pb
+    fractions = {}
+    for mode in ("sound", "thesis"):
+        reply = planner.Verify(verify_message(pb, mode, 4000, 1), timeout=RPC_TIMEOUT_S)
+        assert_optimal_plan(reply.plan, mode)
+        assert reply.samples == 4000 and reply.seed == 1
+        assert reply.tube_error_bound == mode
+        assert [c.j for c in reply.per_step] == list(range(HORIZON + 1))
+        for c in reply.per_step:
+            assert c.HasField("inside_planned")
+            assert 0.0 <= c.inside_planned <= 1.0, c
+            assert 0.0 <= c.inside_tube <= 1.0, c
+            assert c.worst_excursion >= 0.0 and math.isfinite(c.worst_excursion), c
+        assert reply.HasField("wall_crossings_planned")
+        fractions[mode] = [
+            (c.inside_planned, c.inside_tube, c.worst_excursion) for c in reply.per_step
+        ]
+    # Sound: every sample stays in its set; thesis: some leave (INTERPRETATION.md).
+    assert all(f == (1.0, 1.0, 0.0) for f in fractions["sound"]), fractions["sound"]
+    assert fractions["thesis"][0][0] == 1.0
+    assert any(p < 1.0 and e > 0.0 for p, _, e in fractions["thesis"]), fractions["thesis"]
+
+
+def test_verify_samples_out_of_range_is_invalid_argument(planner, stubs):
+    pb = stubs.pb
+    for samples in (0, 100001):
+        with pytest.raises(grpc.RpcError) as info:
+            planner.Verify(verify_message(pb, "sound", samples, 0), timeout=RPC_TIMEOUT_S)
+        err = info.value
+        assert err.code() == grpc.StatusCode.INVALID_ARGUMENT, (err.code(), err.details())
+        _, bad_requests = bad_request_of(err)
+        fields = [v.field for br in bad_requests for v in br.field_violations]
+        assert fields == ["samples"], fields
