@@ -37,7 +37,8 @@ info:
     in 1..10 000, and its `failure.at_step` below K; a propagated set's block sizes add up
     to its number of generators, each constraint row has one entry per generator and the
     constraint vector one entry per row, the set is not empty, ω_min ≤ ω_max, and
-    directions × sets is at most 8192; a verification does at most 1e9 half-space
+    directions × sets is at most 8192 (512 when the position set has constraints, each
+    direction then being one conic solve); a verification does at most 1e9 half-space
     evaluations (see POST /v1/verify).
 
     With `Accept: image/svg+xml`, POST /v1/plan, /v1/sessions and /v1/propagate answer 200
@@ -330,13 +331,16 @@ paths:
                       min_clearance: 0.161026858333747
                       infeasible_steps: 0
                       elapsed_ms: 7.66
+                      mean_width: [0.02, 0.02, 0.02]
+                      estimate_misses: 0
+                      estimate_resets: 0
             application/x-ndjson:
               schema:
                 $ref: "#/components/schemas/SessionStreamLine"
               example: |
                 {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan"}
                 {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan"}
-                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497}}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0}}
             image/svg+xml:
               schema:
                 type: string
@@ -385,7 +389,8 @@ paths:
         Rules the server enforces beyond the schema (422): the block sizes add up to the
         number of generators; each constraint row has one entry per generator and
         `constraints.vector` one entry per row; ω_min ≤ ω_max; directions × sets is at most
-        8192 support evaluations, where sets is 1 for `[v, ω]` and samples + 1 (the samples
+        8192 support evaluations (512 when the position set has constraints: each is then
+        a conic solve), where sets is 1 for `[v, ω]` and samples + 1 (the samples
         and the envelope) for an interval; and the position set is not empty (its
         constraints have a solution).
       requestBody:
@@ -1791,7 +1796,7 @@ components:
           description: With `intersect`, the measurement y_k behind X_k.
     Metrics:
       type: object
-      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms]
+      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets]
       properties:
         min_position_error:
           description: e_p = min over k = 0..K of ||C x_k - p_ref|| (m).

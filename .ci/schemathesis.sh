@@ -95,6 +95,7 @@ log "server $SERVER_PID on $BASE"
 # hands the built-in schema check the last line, since the spec's schema is one line's.
 mkdir -p "$WORK/hooks"
 cat >"$WORK/hooks/zonoplan_hooks.py" <<'EOF'
+import copy
 import json
 import math
 import zlib
@@ -157,10 +158,66 @@ def _bound_steps(body):
         return
     cap = 5 if body.get("include_plans") is True else 100
     k = math.floor(duration / step + 0.5)
-    if 1 <= k <= cap:
+    if not 1 <= k <= cap:
+        k = min(max(k, 1), cap)
+        body["duration"] = step * k
+        k = math.floor(body["duration"] / step + 0.5)
+    # failure.at_step must lie below K.
+    failure = body.get("failure")
+    if isinstance(failure, dict) and isinstance(failure.get("at_step"), int) and k >= 1:
+        failure["at_step"] = min(failure["at_step"], k - 1)
+
+
+# Positive propagate and verify cases: the rules the spec states in words. A CCG's block
+# sizes add up to its generators (the columns are split among the given blocks), each
+# constraint row has one entry per generator and the vector one per row, and b = 0 (xi = 0
+# is feasible, so the set is never empty); omega_min <= omega_max; and directions are capped
+# at 32 (directions x sets <= 8192 holds then), which also bounds the run.
+PROPAGATE_DIRECTIONS = 32
+# Samples of a positive verify case: samples x (half-spaces of the sets) stays below the
+# 1e9 limit for any horizon and state (about 4e6 half-spaces at N = 64 with 64 generators).
+VERIFY_SAMPLES = 100
+
+
+def _repair_ccg(s):
+    if not isinstance(s, dict):
         return
-    k = min(max(k, 1), cap)
-    body["duration"] = step * k
+    gens = s.get("generators")
+    n = len(gens) if isinstance(gens, list) else 0
+    blocks = s.get("blocks")
+    if isinstance(blocks, list) and all(isinstance(b, dict) for b in blocks):
+        if n == 0:
+            s["blocks"] = []
+        elif not blocks:
+            s["blocks"] = None
+        else:
+            blocks = blocks[:n]
+            for b in blocks[:-1]:
+                b["size"] = 1
+            blocks[-1]["size"] = n - (len(blocks) - 1)
+            s["blocks"] = blocks
+    k = s.get("constraints")
+    if isinstance(k, dict) and isinstance(k.get("matrix"), list):
+        rows = [r for r in k["matrix"] if isinstance(r, list)]
+        k["matrix"] = [(r + [0] * n)[:n] for r in rows]
+        k["vector"] = [0] * len(rows)
+
+
+def _repair_propagate(body):
+    _repair_ccg(body.get("position_set"))
+    u = body.get("input")
+    if isinstance(u, dict):
+        w = u.get("angular_velocity")
+        if isinstance(w, list) and len(w) == 2 and all(_is_number(x) for x in w):
+            u["angular_velocity"] = sorted(w)
+    d = body.get("directions")
+    body["directions"] = min(d, PROPAGATE_DIRECTIONS) if isinstance(d, int) else PROPAGATE_DIRECTIONS
+
+
+def _repair_verify(body):
+    _order_walls(body.get("walls"))
+    s = body.get("samples")
+    body["samples"] = min(s, VERIFY_SAMPLES) if isinstance(s, int) else VERIFY_SAMPLES
 
 
 @schemathesis.hook
@@ -168,9 +225,16 @@ def map_case(ctx, case):
     meta = case.meta
     if meta is None or not meta.generation.mode.is_positive or not isinstance(case.body, dict):
         return case
+    # Generated cases can share nested objects (the coverage phase derives many from one
+    # template): repair a copy, so one case's repair does not reach into another's body.
+    case.body = copy.deepcopy(case.body)
     path = case.operation.path
     if path in ("/v1/plan", "/v1/sessions"):
         _order_walls(case.body.get("walls"))
+    if path == "/v1/propagate":
+        _repair_propagate(case.body)
+    if path == "/v1/verify":
+        _repair_verify(case.body)
     if path == "/v1/sessions":
         _bound_steps(case.body)
         if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:

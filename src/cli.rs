@@ -21,6 +21,14 @@ use crate::service::{
     figures, scenarios, PlannerService, PropagateRequest, ServiceError, VerifyRequest,
 };
 
+/// `println!` that does not panic when stdout is closed (`zonoplan … | head`): the rest of
+/// the output is dropped instead.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 #[derive(Debug, Parser)]
 #[command(
     name = "zonoplan",
@@ -361,7 +369,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 let req = VerifyRequest::try_from(wire).map_err(|e| e.to_string())?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
                 let json = crate::service::verify::response(&step, &report);
-                println!(
+                outln!(
                     "{}",
                     serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
                 );
@@ -377,7 +385,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_svg(path, figures::propagation_figure(&req, &out))?;
             }
             let json = crate::service::propagate::response(&out, req.core.model);
-            println!(
+            outln!(
                 "{}",
                 serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
             );
@@ -392,7 +400,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_svg(path, figures::plan_figure(&req, &step))?;
             }
             let json = render::plan(&step, req.config.error_bound);
-            println!(
+            outln!(
                 "{}",
                 serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
             );
@@ -557,12 +565,12 @@ fn simulate_one(
     }
     let m = &outcome.metrics;
     let preset = scenarios::get(name).map(|s| &s.spec);
-    println!(
+    outln!(
         "scenario {name}: {} ({})",
         preset.map_or("", |p| p.description.as_str()),
         preset.map_or("", |p| p.source.as_str())
     );
-    println!(
+    outln!(
         "error bound {}, linearization {}, N = {}, h = {} s, K = {}",
         mode.as_str(),
         req.spec.config.linearization.as_str(),
@@ -570,18 +578,19 @@ fn simulate_one(
         req.spec.config.step,
         m.steps
     );
-    println!(
+    outln!(
         "e_p = {:.5} m at t(e_p) = {}",
-        m.min_position_error, m.min_error_step
+        m.min_position_error,
+        m.min_error_step
     );
-    println!(
+    outln!(
         "infeasible steps {}, violations {}, min clearance {}",
         m.infeasible_steps,
         m.violations,
         clearance(m)
     );
     let w = m.mean_width;
-    println!(
+    outln!(
         "measurement {}: mean widths of X_k {:.5} m, {:.5} m, {:.5} rad; true state outside X_k at {} steps, {} resets",
         req.spec.update.as_str(),
         w[0],
@@ -591,7 +600,7 @@ fn simulate_one(
         m.estimate_resets
     );
     if let Some(f) = &m.failure {
-        println!(
+        outln!(
             "failure {} at step {}: true state first crosses a wall at {}, the set at {}; least clearance over the next N = {} steps: set {}, true state {}; rest of the run: true state {}",
             f.mode.as_str(),
             f.at_step,
@@ -603,7 +612,7 @@ fn simulate_one(
             metres(f.min_true_clearance_rest),
         );
     }
-    println!(
+    outln!(
         "elapsed {:.2} ms ({:.1} µs per step)",
         m.elapsed_ms,
         1e3 * m.elapsed_ms / m.steps.max(1) as f64
@@ -613,7 +622,7 @@ fn simulate_one(
         let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
         std::fs::write(path, text + "\n")
             .map_err(|e| format!("writing {}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -656,7 +665,7 @@ fn simulate_all(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!(
+    outln!(
         "{:<22} {:>9} {:>7} {:>6} {:>10} {:>10} {:>13} {:>11} {:>11} {:>7} {:>10}",
         "scenario",
         "e_p (m)",
@@ -671,7 +680,7 @@ fn simulate_all(
         "time (ms)"
     );
     for (name, m) in rows {
-        println!(
+        outln!(
             "{:<22} {:>9.5} {:>7} {:>6} {:>10} {:>10} {:>13} {:>11.5} {:>11.5} {:>7} {:>10.2}",
             name,
             m.min_position_error,
@@ -724,8 +733,8 @@ fn verify_passive(
         let report = passive_safety(&req.spec, Default::default(), &modes);
         reports.push((bound, report));
     }
-    println!("passive safety, {spec_line}");
-    println!();
+    outln!("passive safety, {spec_line}");
+    outln!();
     let mut header = String::from("| failure | k_f |");
     let mut rule = String::from("|---|---:|");
     for (bound, r) in &reports {
@@ -736,8 +745,8 @@ fn verify_passive(
         ));
         rule.push_str("---|---:|---|---:|");
     }
-    println!("{header}");
-    println!("{rule}");
+    outln!("{header}");
+    outln!("{rule}");
     let Some((_, first)) = reports.first() else {
         return Ok(());
     };
@@ -755,12 +764,12 @@ fn verify_passive(
                     .map_or("never".into(), |k| k.to_string())
             ));
         }
-        println!("{line}");
+        outln!("{line}");
     }
-    println!();
+    outln!();
     for (bound, r) in &reports {
         for s in r.summary() {
-            println!(
+            outln!(
                 "{} / {}: safe for the N = {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}",
                 bound.as_str(),
                 s.mode.as_str(),

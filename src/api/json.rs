@@ -73,6 +73,12 @@ fn whole_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u64>, D
     }
 }
 
+/// A required [`whole_number`].
+fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    use serde::de::Error;
+    whole_number(d)?.ok_or_else(|| D::Error::custom("expected a whole number >= 0, got null"))
+}
+
 /// Config: every field optional; defaults are thesis Table 6.1.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -160,7 +166,11 @@ pub struct MeasurementJson {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub update: Option<String>,
     /// Seeds the `intersect` measurement noise (default 0), so runs repeat.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub seed: Option<u64>,
 }
 
@@ -168,6 +178,7 @@ pub struct MeasurementJson {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FailureJson {
+    #[serde(deserialize_with = "whole")]
     pub at_step: u64,
     pub mode: String,
 }
@@ -352,6 +363,7 @@ pub struct ConstraintsJson {
 pub struct BlockJson {
     /// `inf` (unit l_inf ball) or `2` (unit l_2 ball).
     pub norm: String,
+    #[serde(deserialize_with = "whole")]
     pub size: u64,
 }
 
@@ -369,16 +381,41 @@ pub struct HeadingJson {
 pub struct UncertainInputJson {
     pub speed: f64,
     pub angular_velocity: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub samples: Option<u64>,
 }
 
 /// `input`: `[v, ω]` or `{"speed", "angular_velocity": [min, max], "samples"}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PropagationInputJson {
     Known(Vec<f64>),
     Uncertain(UncertainInputJson),
+}
+
+/// By the JSON type (array or object), so an error names what is wrong inside the chosen
+/// form (an unknown key, a missing speed) instead of "did not match any variant".
+impl<'de> Deserialize<'de> for PropagationInputJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        match serde_json::Value::deserialize(d)? {
+            v @ serde_json::Value::Array(_) => serde_json::from_value(v)
+                .map(Self::Known)
+                .map_err(|e| D::Error::custom(format!("[v, ω]: {e}"))),
+            v @ serde_json::Value::Object(_) => {
+                serde_json::from_value(v).map(Self::Uncertain).map_err(|e| {
+                    D::Error::custom(format!("{{speed, angular_velocity, samples}}: {e}"))
+                })
+            }
+            other => Err(D::Error::custom(format!(
+                "must be [v, ω] or {{\"speed\", \"angular_velocity\", \"samples\"}}, got {other}"
+            ))),
+        }
+    }
 }
 
 /// POST /v1/propagate request (§5.2).
@@ -391,7 +428,11 @@ pub struct PropagateRequestJson {
     pub step: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub directions: Option<u64>,
 }
 
@@ -452,10 +493,18 @@ pub struct VerifyRequestJson {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<Vec<Vec<f64>>>,
     /// Trajectories of each kind (default 10 000).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub samples: Option<u64>,
     /// Seeds the sampling (default 0), so results repeat.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
     pub seed: Option<u64>,
 }
 

@@ -242,7 +242,17 @@ pub fn scenario(name: &str, s: &ScenarioJson) -> pb::Scenario {
 /// A JSON pointer of the wire model as the protobuf field path of BadRequest
 /// (`/state/generators/0/1` → `state.generators[0].values[1]`).
 pub fn field_path(pointer: &str) -> String {
-    let segments: Vec<&str> = pointer.split('/').filter(|s| !s.is_empty()).collect();
+    let mut segments: Vec<&str> = pointer.split('/').filter(|s| !s.is_empty()).collect();
+    // A propagate request's `input` is the oneof `known` (a Vector) or `uncertain`.
+    if segments.first() == Some(&"input") {
+        match segments.get(1) {
+            Some(s) if s.parse::<usize>().is_ok() => {
+                segments.splice(0..1, ["known", "values"]);
+            }
+            Some(_) => segments[0] = "uncertain",
+            None => {}
+        }
+    }
     let mut out = String::new();
     let mut prev_was_generator_index = false;
     for (i, seg) in segments.iter().enumerate() {
@@ -251,7 +261,9 @@ pub fn field_path(pointer: &str) -> String {
                 out.push_str(".values");
                 prev_was_generator_index = false;
             } else {
-                prev_was_generator_index = i > 0 && segments[i - 1] == "generators";
+                // Lists of Vector messages: generators, constraint rows, warm starts.
+                prev_was_generator_index =
+                    i > 0 && matches!(segments[i - 1], "generators" | "matrix" | "warm_start");
             }
             out.push_str(&format!("[{seg}]"));
         } else {
@@ -480,5 +492,20 @@ mod tests {
             "measurement.generators.generators[3].values[0]"
         );
         assert_eq!(field_path("/reference"), "reference");
+        assert_eq!(field_path("/input/1"), "known.values[1]");
+        assert_eq!(field_path("/input/samples"), "uncertain.samples");
+        assert_eq!(
+            field_path("/input/angular_velocity/0"),
+            "uncertain.angular_velocity[0]"
+        );
+        assert_eq!(
+            field_path("/position_set/constraints/matrix/0/1"),
+            "position_set.constraints.matrix[0].values[1]"
+        );
+        assert_eq!(field_path("/warm_start/2/0"), "warm_start[2].values[0]");
+        assert_eq!(
+            field_path("/config/operating_point/input/1"),
+            "config.operating_point.input[1]"
+        );
     }
 }

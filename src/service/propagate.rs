@@ -26,6 +26,9 @@ pub mod propagate_limits {
     pub const DEFAULT_SAMPLES: u64 = 3;
     /// directions × (number of sets) at most this.
     pub const MAX_SOLVES: u64 = 8192;
+    /// With constraints on the position set each direction of each set is one conic solve
+    /// (milliseconds for a large set): directions × sets at most this then.
+    pub const MAX_CONIC_SOLVES: u64 = 512;
     pub const MAX_SPEED: f64 = 100.0;
     pub const MAX_ANGULAR_VELOCITY: f64 = 100.0;
 }
@@ -61,7 +64,7 @@ impl TryFrom<PropagateRequestJson> for PropagateRequest {
             PropagationInputJson::Known(u) => {
                 let u = v.vector::<2>("/input", u, pl::MAX_SPEED.max(pl::MAX_ANGULAR_VELOCITY));
                 let speed = u.and_then(|u| v.number("/input/0", u[0], 0.0, pl::MAX_SPEED));
-                (speed, u.map(|u| AngularVelocity::Value(u[1])), 1)
+                (speed, u.map(|u| AngularVelocity::Value(u[1])), Some(1))
             }
             PropagationInputJson::Uncertain(u) => {
                 let speed = v.number("/input/speed", u.speed, 0.0, pl::MAX_SPEED);
@@ -79,7 +82,8 @@ impl TryFrom<PropagateRequestJson> for PropagateRequest {
                     }
                 }
                 let samples = u.samples.unwrap_or(pl::DEFAULT_SAMPLES);
-                if !(2..=pl::MAX_SAMPLES).contains(&samples) {
+                let samples_ok = (2..=pl::MAX_SAMPLES).contains(&samples);
+                if !samples_ok {
                     v.push(
                         "/input/samples",
                         format!(
@@ -93,7 +97,11 @@ impl TryFrom<PropagateRequestJson> for PropagateRequest {
                     max,
                     samples: samples as usize,
                 });
-                (speed, av, samples + 1)
+                (
+                    speed,
+                    av.filter(|_| samples_ok),
+                    samples_ok.then_some(samples + 1),
+                )
             }
         };
         let model = match r.model.as_deref() {
@@ -113,14 +121,26 @@ impl TryFrom<PropagateRequestJson> for PropagateRequest {
                     pl::MAX_DIRECTIONS
                 ),
             );
-        } else if directions * sets > pl::MAX_SOLVES {
-            v.push(
-                "/directions",
-                format!(
-                    "directions × sets ({directions} × {sets}) must be at most {} support evaluations",
-                    pl::MAX_SOLVES
-                ),
-            );
+        } else if let Some(sets) = sets {
+            let constrained = r
+                .position_set
+                .constraints
+                .as_ref()
+                .is_some_and(|k| !k.matrix.is_empty());
+            let max = if constrained {
+                pl::MAX_CONIC_SOLVES
+            } else {
+                pl::MAX_SOLVES
+            };
+            if directions * sets > max {
+                v.push(
+                    "/directions",
+                    format!(
+                        "directions × sets ({directions} × {sets}) must be at most {max} support evaluations{}",
+                        if constrained { " for a position set with constraints" } else { "" }
+                    ),
+                );
+            }
         }
         let value = match (
             set,
