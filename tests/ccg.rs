@@ -755,3 +755,65 @@ fn enclosure_of_the_measurement_intersection() {
         }
     }
 }
+
+/// Closed loop of the measurement update against the exact unicycle: X_{k+1} ⊇ X̂_{k+1} ∩
+/// M_{k+1}, with X̂ = φ(c_k) + Φ_x (X_k − c_k) ⊕ L_k and the Lagrange remainder
+/// L_k = ½ v h r_θ² in x and y (|∂²φ_{x,y}/∂θ²| ≤ v h, φ exact in θ). The true state must stay
+/// inside X_k at every step whichever enclosure is used; the mean x + y radius of the two
+/// policies (smallest-volume enclosure, interval hull) is reported.
+#[test]
+fn measurement_update_keeps_the_true_state_over_a_closed_loop() {
+    use zonoplan::core::unicycle::flow;
+    for (v, w, m, theta_hw) in [(1.0, 0.3, 0.01, 0.05), (2.0, 0.0, 0.05, 0.1)] {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (h, u) = (0.1, Input::new(v, w));
+        let mut truth = State::new(0.0, 0.0, 0.7);
+        let start = Zonotope::axis_box(
+            DVector::from_column_slice(truth.as_slice()),
+            &dv(&[m, m, theta_hw]),
+        );
+        let (mut by_volume, mut by_hull) = (start.clone(), start);
+        let (mut radius_volume, mut radius_hull) = (0.0, 0.0);
+        let predict = |x: &Zonotope| {
+            let c = State::new(x.center()[0], x.center()[1], x.center()[2]);
+            let (a, _) = flow_jacobians(&c, &u, h);
+            let a = DMatrix::from_column_slice(3, 3, a.as_slice());
+            let l = 0.5 * v * h * x.radius()[2].powi(2) + 1e-12;
+            Zonotope::new(
+                DVector::from_column_slice(flow(&c, &u, h).as_slice()),
+                a * x.generators(),
+            )
+            .unwrap()
+            .minkowski_sum(&Zonotope::axis_box(DVector::zeros(3), &dv(&[l, l, 0.0])))
+        };
+        let steps = 20;
+        for _ in 0..steps {
+            truth = flow(&truth, &u, h);
+            let t = DVector::from_column_slice(truth.as_slice());
+            let y = &t + DVector::from_fn(3, |_, _| rng.random_range(-m..m));
+            let meas = Ccg::from_zonotope(&Zonotope::axis_box(y, &DVector::from_element(3, m)));
+            let update = |x: &Zonotope| {
+                Ccg::from_zonotope(&predict(x))
+                    .intersect(&meas, &DMatrix::identity(3, 3))
+                    .unwrap()
+            };
+            by_volume = update(&by_volume).enclosing_zonotope().unwrap();
+            let (lo, hi) = update(&by_hull).bounding_box().unwrap();
+            by_hull = Zonotope::axis_box((&lo + &hi) * 0.5, &((&hi - &lo) * 0.5));
+            assert!(
+                by_volume.contains(&t, 1e-9).unwrap(),
+                "true state left the enclosure"
+            );
+            assert!(
+                (0..3).all(|i| lo[i] <= t[i] && t[i] <= hi[i]),
+                "true state left the hull"
+            );
+            radius_volume += (by_volume.radius()[0] + by_volume.radius()[1]) / steps as f64;
+            radius_hull += (by_hull.radius()[0] + by_hull.radius()[1]) / steps as f64;
+        }
+        eprintln!(
+            "v = {v}, ω = {w}, M half-width {m}: mean x + y radius, smallest-volume enclosure \
+             {radius_volume:.4}, interval hull {radius_hull:.4}"
+        );
+    }
+}
