@@ -18,7 +18,8 @@
 //! - `cold/plan/N`: the first step of a fresh planner, which builds the Clarabel solver.
 //! - `parts/estimate/N`: Algorithm 1 (`error_bound::estimate`) alone.
 //! - `parts/generators/N`: `mpc::predicted_generators` (5.70) alone.
-//! - `session/{sound,thesis,tight}`: the 30-step default session (`run_session`, N = 4).
+//! - `session/{sound,thesis,tight}`: the 30-step default session (`run_session`, N = 4);
+//!   `session/tight_intersect` the same with `measurement.update = intersect`.
 //!
 //! `cargo bench --bench plan_step` runs everything in about three minutes; a filter
 //! (`cargo bench --bench plan_step -- 'warm/'`) runs a subset.
@@ -487,6 +488,20 @@ fn bench_session(c: &mut Criterion) {
             })
         });
     }
+    // The same `tight` session with the measurement intersection (Algorithm 2 line 8):
+    // the difference is the prediction (5.72), the CCG intersection and its enclosure.
+    let mut spec = session_spec(ErrorBoundMode::Tight);
+    spec.update = MeasurementUpdate::Intersect;
+    spec.measurement_seed = 1;
+    let check = run_session(&spec, QpSettings::default(), |_| ControlFlow::Continue(()));
+    assert_eq!(check.metrics.estimate_misses, 0);
+    group.bench_function("tight_intersect", |b| {
+        b.iter(|| {
+            run_session(black_box(&spec), QpSettings::default(), |_| {
+                ControlFlow::Continue(())
+            })
+        })
+    });
     group.finish();
 }
 
