@@ -121,7 +121,10 @@ fn the_propagation_figure_draws_the_envelope_where_it_is() {
             c.red() > c.green() + 30 && c.red() > c.blue() + 30
         })
     });
-    assert!(tinted, "the envelope's centre {mid:?} at pixel ({x}, {y}) is not drawn red");
+    assert!(
+        tinted,
+        "the envelope's centre {mid:?} at pixel ({x}, {y}) is not drawn red"
+    );
     // The initial disc's centre (the origin) is outside every T: background.
     let (x, y) = map.to_pixel([0.0, 0.0]);
     let c = pm.pixel(x as u32, y as u32).unwrap().demultiply();

@@ -903,7 +903,7 @@ fn check_finite_slice(what: &'static str, values: &[f64]) -> Result<(), CcgError
 /// ∩_i {z : d_i·z ≤ h_i} for unit normals d_i at K uniform angles, by Sutherland–Hodgman
 /// clipping of a square that contains the intersection; counter-clockwise, with vertices
 /// closer than 1e-12 of the polygon's size merged (far below the support inflation).
-fn intersect_half_planes(half_planes: &[([f64; 2], f64)], k: usize) -> Vec<[f64; 2]> {
+pub fn intersect_half_planes(half_planes: &[([f64; 2], f64)], k: usize) -> Vec<[f64; 2]> {
     let h_max = half_planes.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
     // Every point of the intersection satisfies |z| cos(π/K) ≤ max_i h_i (take the d_i nearest
     // to z's direction); the square of half-side 2 |h|_max / cos(π/K) + 1 contains that disc.

@@ -72,7 +72,9 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::ccg::{Block, Ccg, CcgError, Norm, SUPPORT_ABS_INFLATION, SUPPORT_REL_INFLATION};
+use super::ccg::{
+    intersect_half_planes, Block, Ccg, CcgError, Norm, SUPPORT_ABS_INFLATION, SUPPORT_REL_INFLATION,
+};
 use super::interval::{max_abs_cos, max_abs_sin, Interval};
 use super::unicycle::sinc;
 use super::zonotope::Zonotope;
@@ -811,61 +813,19 @@ fn outer_polygon_by_parts(
             hz + value + SUPPORT_REL_INFLATION * magnitude + SUPPORT_ABS_INFLATION
         })
         .collect();
-    let polygon = intersect_half_planes(&dirs[..directions], &h[..directions]);
+    // The directions are evenly spaced (rotated), as `intersect_half_planes` needs.
+    let planes: Vec<([f64; 2], f64)> = dirs[..directions]
+        .iter()
+        .copied()
+        .zip(h[..directions].iter().copied())
+        .collect();
+    let polygon = intersect_half_planes(&planes, directions);
     let b = &h[directions..];
     Ok((polygon, ([-b[2], -b[3]], [b[0], b[1]])))
 }
 
 /// An outer polygon and a bounding box (min, max).
 type PolygonAndBox = (Vec<[f64; 2]>, ([f64; 2], [f64; 2]));
-
-/// ∩_i {z : u_i·z ≤ h_i} for unit directions u_i evenly spaced around the circle,
-/// counter-clockwise, by clipping a square that holds it: a point p of the intersection
-/// has a direction within π/K of p/|p|, so |p| cos(π/K) ≤ max_i |h_i|. Clipping stays
-/// exact when a half-plane is redundant or consecutive lines are nearly parallel.
-fn intersect_half_planes(dirs: &[[f64; 2]], h: &[f64]) -> Vec<[f64; 2]> {
-    let k = dirs.len() as f64;
-    let reach = h.iter().fold(0.0f64, |m, x| m.max(x.abs())) / (PI / k).cos();
-    let b = 1.01 * reach + f64::MIN_POSITIVE;
-    let mut poly = vec![[-b, -b], [b, -b], [b, b], [-b, b]];
-    for (&u, &hi) in dirs.iter().zip(h) {
-        let mut next = Vec::with_capacity(poly.len() + 1);
-        for i in 0..poly.len() {
-            let (a, c) = (poly[i], poly[(i + 1) % poly.len()]);
-            let (da, dc) = (dot(u, a) - hi, dot(u, c) - hi);
-            if da <= 0.0 {
-                next.push(a);
-            }
-            if (da < 0.0 && dc > 0.0) || (da > 0.0 && dc < 0.0) {
-                let t = da / (da - dc);
-                next.push([a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])]);
-            }
-        }
-        poly = next;
-        if poly.is_empty() {
-            break;
-        }
-    }
-    // Clipping through a vertex repeats it; keep one of each.
-    let merge = 1e-15 * b;
-    let mut out: Vec<[f64; 2]> = Vec::with_capacity(poly.len());
-    for p in poly {
-        if out
-            .last()
-            .is_none_or(|l| (l[0] - p[0]).abs().max((l[1] - p[1]).abs()) > merge)
-        {
-            out.push(p);
-        }
-    }
-    while out.len() > 1 {
-        let (f, l) = (out[0], out[out.len() - 1]);
-        if (f[0] - l[0]).abs().max((f[1] - l[1]).abs()) > merge {
-            break;
-        }
-        out.pop();
-    }
-    out
-}
 
 fn micros(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e6
