@@ -369,10 +369,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 let req = VerifyRequest::try_from(wire).map_err(|e| e.to_string())?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
                 let json = crate::service::verify::response(&step, &report);
-                outln!(
-                    "{}",
-                    serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
-                );
+                print_json(&json)?;
                 Ok(())
             }
         },
@@ -385,10 +382,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_svg(path, figures::propagation_figure(&req, &out))?;
             }
             let json = crate::service::propagate::response(&out, req.core.model);
-            outln!(
-                "{}",
-                serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
-            );
+            print_json(&json)?;
             Ok(())
         }
         Command::Plan { request, svg } => {
@@ -400,10 +394,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_svg(path, figures::plan_figure(&req, &step))?;
             }
             let json = render::plan(&step, req.config.error_bound);
-            outln!(
-                "{}",
-                serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?
-            );
+            print_json(&json)?;
             Ok(())
         }
         Command::Simulate {
@@ -624,6 +615,13 @@ fn simulate_one(
             .map_err(|e| format!("writing {}: {e}", path.display()))?;
         outln!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+/// A reply as pretty JSON on stdout.
+fn print_json(value: &impl serde::Serialize) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
+    outln!("{text}");
     Ok(())
 }
 

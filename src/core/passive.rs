@@ -7,7 +7,7 @@
 use std::ops::ControlFlow;
 
 use super::mpc::QpSettings;
-use super::session::{run_session, Failure, FailureMode, SessionSpec};
+use super::session::{min_opt, run_session, Failure, FailureMode, SessionSpec};
 
 /// One failure run.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,13 +101,10 @@ impl PassiveReport {
             entry.runs += 1;
             entry.safe_horizon += usize::from(row.safe_horizon);
             entry.safe_rest += usize::from(row.safe_rest);
-            entry.min_true_clearance_horizon = match (
+            entry.min_true_clearance_horizon = min_opt(
                 entry.min_true_clearance_horizon,
                 row.min_true_clearance_horizon,
-            ) {
-                (Some(a), Some(b)) => Some(a.min(b)),
-                (a, b) => a.or(b),
-            };
+            );
         }
         out
     }

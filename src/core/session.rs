@@ -290,7 +290,7 @@ pub fn run_session(
             })
         } else {
             truth = flow(&x_k, &control, cfg.step);
-            measurement_set(&truth, &spec.measurement_generators)
+            estimator::measurement_set(&truth, &spec.measurement_generators)
         };
         let step = SessionStep {
             k,
@@ -325,12 +325,6 @@ pub fn run_session(
     }
 }
 
-/// M_{k+1} = (G_M, x_{k+1}).
-fn measurement_set(x: &State, generators: &DMatrix<f64>) -> Zonotope {
-    Zonotope::new(DVector::from_column_slice(x.as_slice()), generators.clone())
-        .unwrap_or_else(|_| Zonotope::point(DVector::from_column_slice(x.as_slice())))
-}
-
 /// Counts the loop keeps itself.
 struct RunCounts {
     steps: usize,
@@ -359,7 +353,8 @@ struct MetricsTracker {
     after: Option<FailureMetrics>,
 }
 
-fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+/// The smaller of two optional values (None: no wall, no value).
+pub(crate) fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     match (a, b) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, None) => a,

@@ -90,13 +90,7 @@ impl PlannerService {
         let p = &req.plan;
         let report = verify_plan(&p.state, &p.walls, &p.config, &step, req.sampling).map_err(
             |e| match e {
-                VerifyError::Samples { .. } => {
-                    ServiceError::InvalidArgument(vec![validate::FieldViolation {
-                        field: "/samples".into(),
-                        message: e.to_string(),
-                    }])
-                }
-                VerifyError::TooMuchWork { .. } => {
+                VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => {
                     ServiceError::InvalidArgument(vec![validate::FieldViolation {
                         field: "/samples".into(),
                         message: e.to_string(),
