@@ -368,7 +368,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 let wire: VerifyRequestJson = parse_json(&text, &request)?;
                 let req = VerifyRequest::try_from(wire).map_err(|e| e.to_string())?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
-                let json = crate::service::verify::response(&step, &report);
+                let json = render::verify(&step, &report);
                 print_json(&json)?;
                 Ok(())
             }
@@ -381,7 +381,7 @@ fn run(cli: Cli) -> Result<(), String> {
             if let Some(path) = &svg {
                 write_svg(path, figures::propagation_figure(&req, &out))?;
             }
-            let json = crate::service::propagate::response(&out, req.core.model);
+            let json = render::propagation(&out, req.core.model);
             print_json(&json)?;
             Ok(())
         }

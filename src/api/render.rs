@@ -1,13 +1,17 @@
 //! Domain results to the JSON wire model.
 
 use super::json::{
-    MetricsJson, PlanResponseJson, SessionResponseJson, SessionStepJson, SolverJson, TimingJson,
-    ZonotopeJson,
+    BlockJson, BoxJson, CcgJson, ConstraintsJson, EnvelopeJson, HeadingJson, HorizonCheckJson,
+    MetricsJson, PlanResponseJson, PropagateResponseJson, PropagateTimingJson, PropagatedSetJson,
+    SessionResponseJson, SessionStepJson, SolverJson, TimingJson, VerifyResponseJson, ZonotopeJson,
 };
+use crate::core::ccg::{Ccg, Norm};
 use crate::core::config::ErrorBoundMode;
 use crate::core::conic::SolveOutcome;
 use crate::core::planner::PlanStep;
+use crate::core::propagation::{Model, PropagatedSet, Propagation};
 use crate::core::session::{SessionMetrics, SessionStep};
+use crate::core::verify::VerifyReport;
 use crate::core::zonotope::Zonotope;
 
 pub fn zonotope(z: &Zonotope) -> ZonotopeJson {
@@ -110,5 +114,115 @@ pub fn session(
         steps,
         final_state: zonotope(final_state),
         metrics: metrics(m),
+    }
+}
+
+pub fn ccg_json(c: &Ccg) -> CcgJson {
+    let g = c.generators();
+    let a = c.constraint_matrix();
+    CcgJson {
+        center: c.center().iter().copied().collect(),
+        generators: (0..g.ncols())
+            .map(|j| g.column(j).iter().copied().collect())
+            .collect(),
+        constraints: (a.nrows() > 0).then(|| ConstraintsJson {
+            matrix: (0..a.nrows())
+                .map(|i| a.row(i).iter().copied().collect())
+                .collect(),
+            vector: c.constraint_vector().iter().copied().collect(),
+        }),
+        blocks: Some(
+            c.blocks()
+                .iter()
+                .map(|b| BlockJson {
+                    norm: match b.norm {
+                        Norm::Inf => "inf".into(),
+                        Norm::Two => "2".into(),
+                    },
+                    size: b.size as u64,
+                })
+                .collect(),
+        ),
+    }
+}
+
+fn parts(p: &PropagatedSet) -> (CcgJson, BoxJson, Vec<[f64; 2]>, HeadingJson) {
+    (
+        ccg_json(&p.set),
+        BoxJson {
+            min: p.bounding_box.0,
+            max: p.bounding_box.1,
+        },
+        p.polygon.clone(),
+        HeadingJson {
+            nominal: p.heading.0,
+            deviation: p.heading.1,
+        },
+    )
+}
+
+pub fn propagation(p: &Propagation, model: Model) -> PropagateResponseJson {
+    PropagateResponseJson {
+        sets: p
+            .sets
+            .iter()
+            .map(|s| {
+                let (set, bounding_box, polygon, heading) = parts(s);
+                PropagatedSetJson {
+                    angular_velocity: s.angular_velocity[0],
+                    set,
+                    bounding_box,
+                    polygon,
+                    heading,
+                }
+            })
+            .collect(),
+        envelope: p.envelope.as_ref().map(|s| {
+            let (set, bounding_box, polygon, heading) = parts(s);
+            EnvelopeJson {
+                angular_velocity: s.angular_velocity,
+                set,
+                bounding_box,
+                polygon,
+                heading,
+            }
+        }),
+        model: match model {
+            Model::Exact => "exact".into(),
+            Model::Thesis => "thesis".into(),
+        },
+        timing_us: PropagateTimingJson {
+            build: p.timing.build_us,
+            polygon: p.timing.polygon_us,
+            total: p.timing.total_us,
+        },
+    }
+}
+
+fn finite(x: Option<f64>) -> Option<f64> {
+    x.filter(|x| x.is_finite())
+}
+
+pub fn verify(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
+    VerifyResponseJson {
+        plan: plan(step, report.mode),
+        samples: report.samples,
+        seed: report.seed,
+        tube_error_bound: report.tube_mode.as_str().into(),
+        per_step: report
+            .by_j
+            .iter()
+            .map(|c| HorizonCheckJson {
+                j: c.j,
+                inside_planned: c.inside_planned,
+                inside_tube: c.inside_tube,
+                worst_excursion: c.worst_excursion,
+                excursion_planned: finite(c.excursion_planned),
+                excursion_tube: c.excursion_tube,
+            })
+            .collect(),
+        wall_crossings: report.wall_crossings,
+        wall_crossings_planned: report.wall_crossings_planned,
+        wall_crossings_tube: report.wall_crossings_tube,
     }
 }

@@ -19,7 +19,6 @@ use tonic::{Request, Response, Status};
 
 use crate::api::render;
 use crate::server::AppState;
-use crate::service::propagate::response;
 use crate::service::request::{PlanRequest, SessionRequest};
 use crate::service::validate::limits;
 use crate::service::ServiceError;
@@ -155,7 +154,9 @@ impl GrpcPlanner {
             .compute("grpc", deadline, move |service| service.propagate(&req))
             .await
             .map_err(|e| to_status(&e))?;
-        Ok(convert::propagate_response(&response(&out, model)))
+        Ok(convert::propagate_response(&render::propagation(
+            &out, model,
+        )))
     }
 
     async fn verify_inner(
@@ -171,9 +172,7 @@ impl GrpcPlanner {
             .compute("grpc", deadline, move |service| service.verify(&req))
             .await
             .map_err(|e| to_status(&e))?;
-        Ok(convert::verify_response(&crate::service::verify::response(
-            &step, &report,
-        )))
+        Ok(convert::verify_response(&render::verify(&step, &report)))
     }
 
     /// Starts the session; its final code is recorded when the stream ends.

@@ -10,8 +10,8 @@ use axum::Json;
 use super::problem::Problem;
 use super::{body_or_problem, parse, svg_response, wants_svg};
 use crate::api::json::PropagateRequestJson;
+use crate::api::render;
 use crate::server::AppState;
-use crate::service::propagate::response;
 use crate::service::{figures, PropagateRequest, ServiceError};
 
 pub(super) async fn run(
@@ -36,5 +36,5 @@ pub(super) async fn run(
         let figure = figures::propagation_figure(&req, &out).map_err(|e| Problem::from(&e))?;
         return Ok(svg_response(figure));
     }
-    Ok(Json(response(&out, model)).into_response())
+    Ok(Json(render::propagation(&out, model)).into_response())
 }

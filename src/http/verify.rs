@@ -9,8 +9,8 @@ use axum::Json;
 use super::problem::Problem;
 use super::{body_or_problem, parse};
 use crate::api::json::VerifyRequestJson;
+use crate::api::render;
 use crate::server::AppState;
-use crate::service::verify::response;
 use crate::service::{ServiceError, VerifyRequest};
 
 pub(super) async fn run(
@@ -24,5 +24,5 @@ pub(super) async fn run(
         .compute("http", None, move |service| service.verify(&req))
         .await
         .map_err(|e| Problem::from(&e))?;
-    Ok(Json(response(&step, &report)).into_response())
+    Ok(Json(render::verify(&step, &report)).into_response())
 }

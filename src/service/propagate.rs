@@ -1,17 +1,15 @@
 //! `POST /v1/propagate`: the wire request of the §5.2 algorithm checked field by field and
-//! turned into a [`PropagationRequest`], and the answer turned back into wire types.
+//! turned into a [`PropagationRequest`] (the answer is rendered by `api::render::propagation`).
 
 use nalgebra::{DMatrix, DVector};
 
 use super::validate::{limits, FieldViolation, Violations};
 use crate::api::json::{
-    BlockJson, BoxJson, CcgJson, ConstraintsJson, EnvelopeJson, HeadingJson, PropagateRequestJson,
-    PropagateResponseJson, PropagateTimingJson, PropagatedSetJson, PropagationInputJson,
+    BlockJson, CcgJson, ConstraintsJson, PropagateRequestJson, PropagationInputJson,
 };
 use crate::core::ccg::{Block, Ccg, Norm};
 use crate::core::propagation::{
-    AngularVelocity, Model, PropagatedSet, Propagation, PropagationError, PropagationRequest,
-    MIN_DIRECTIONS,
+    AngularVelocity, Model, PropagationError, PropagationRequest, MIN_DIRECTIONS,
 };
 
 /// Sizes a propagate request may have. Each outer polygon costs one conic solve per
@@ -349,88 +347,6 @@ pub fn core_violation(e: &PropagationError) -> FieldViolation {
         PropagationError::Ccg(e) => FieldViolation {
             field: "/position_set".into(),
             message: e.to_string(),
-        },
-    }
-}
-
-pub fn ccg_json(c: &Ccg) -> CcgJson {
-    let g = c.generators();
-    let a = c.constraint_matrix();
-    CcgJson {
-        center: c.center().iter().copied().collect(),
-        generators: (0..g.ncols())
-            .map(|j| g.column(j).iter().copied().collect())
-            .collect(),
-        constraints: (a.nrows() > 0).then(|| ConstraintsJson {
-            matrix: (0..a.nrows())
-                .map(|i| a.row(i).iter().copied().collect())
-                .collect(),
-            vector: c.constraint_vector().iter().copied().collect(),
-        }),
-        blocks: Some(
-            c.blocks()
-                .iter()
-                .map(|b| BlockJson {
-                    norm: match b.norm {
-                        Norm::Inf => "inf".into(),
-                        Norm::Two => "2".into(),
-                    },
-                    size: b.size as u64,
-                })
-                .collect(),
-        ),
-    }
-}
-
-fn parts(p: &PropagatedSet) -> (CcgJson, BoxJson, Vec<[f64; 2]>, HeadingJson) {
-    (
-        ccg_json(&p.set),
-        BoxJson {
-            min: p.bounding_box.0,
-            max: p.bounding_box.1,
-        },
-        p.polygon.clone(),
-        HeadingJson {
-            nominal: p.heading.0,
-            deviation: p.heading.1,
-        },
-    )
-}
-
-pub fn response(p: &Propagation, model: Model) -> PropagateResponseJson {
-    PropagateResponseJson {
-        sets: p
-            .sets
-            .iter()
-            .map(|s| {
-                let (set, bounding_box, polygon, heading) = parts(s);
-                PropagatedSetJson {
-                    angular_velocity: s.angular_velocity[0],
-                    set,
-                    bounding_box,
-                    polygon,
-                    heading,
-                }
-            })
-            .collect(),
-        envelope: p.envelope.as_ref().map(|s| {
-            let (set, bounding_box, polygon, heading) = parts(s);
-            EnvelopeJson {
-                angular_velocity: s.angular_velocity,
-                set,
-                bounding_box,
-                polygon,
-                heading,
-            }
-        }),
-        model: match model {
-            Model::Exact => "exact".into(),
-            Model::Thesis => "thesis".into(),
-        },
-        timing_us: PropagateTimingJson {
-            build: p.timing.build_us,
-            polygon: p.timing.polygon_us,
-            total: p.timing.total_us,
         },
     }
 }

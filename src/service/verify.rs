@@ -1,12 +1,10 @@
-//! `POST /v1/verify`: a plan request plus a sample count, checked like a plan request, and
-//! the Monte-Carlo report rendered back to wire types.
+//! `POST /v1/verify`: a plan request plus a sample count, checked like a plan request (the
+//! report is rendered by `api::render::verify`).
 
 use super::request::{finish, InvalidRequest, PlanRequest};
 use super::validate::Violations;
-use crate::api::json::{HorizonCheckJson, PlanRequestJson, VerifyRequestJson, VerifyResponseJson};
-use crate::api::render;
-use crate::core::planner::PlanStep;
-use crate::core::verify::{Sampling, VerifyReport, MAX_SAMPLES};
+use crate::api::json::{PlanRequestJson, VerifyRequestJson};
+use crate::core::verify::{Sampling, MAX_SAMPLES};
 
 pub const DEFAULT_SAMPLES: u64 = 10_000;
 
@@ -53,33 +51,5 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             },
         });
         finish(v, value)
-    }
-}
-
-fn finite(x: Option<f64>) -> Option<f64> {
-    x.filter(|x| x.is_finite())
-}
-
-pub fn response(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
-    VerifyResponseJson {
-        plan: render::plan(step, report.mode),
-        samples: report.samples,
-        seed: report.seed,
-        tube_error_bound: report.tube_mode.as_str().into(),
-        per_step: report
-            .by_j
-            .iter()
-            .map(|c| HorizonCheckJson {
-                j: c.j,
-                inside_planned: c.inside_planned,
-                inside_tube: c.inside_tube,
-                worst_excursion: c.worst_excursion,
-                excursion_planned: finite(c.excursion_planned),
-                excursion_tube: c.excursion_tube,
-            })
-            .collect(),
-        wall_crossings: report.wall_crossings,
-        wall_crossings_planned: report.wall_crossings_planned,
-        wall_crossings_tube: report.wall_crossings_tube,
     }
 }
