@@ -162,7 +162,7 @@ enum Command {
         /// Operating point: the current state centre each step, or fixed for the run.
         #[arg(long, value_enum, default_value = "current")]
         linearization: LinearizationArg,
-        /// Write the session response (API.md JSON) to this file.
+        /// Write the session response (the JSON of POST /v1/sessions) to this file.
         #[arg(long, conflicts_with = "all")]
         json: Option<PathBuf>,
         /// With --json: include every step's plan (predicted sets, L, tightening).
@@ -176,7 +176,7 @@ enum Command {
     },
     /// List the scenario presets.
     Scenarios,
-    /// One step of the §5.2 CCG set propagation algorithm for a request (API.md JSON); prints
+    /// One step of the §5.2 CCG set propagation for a request (POST /v1/propagate JSON); prints
     /// the response.
     Propagate {
         /// The request file (`-` for standard input).
@@ -202,7 +202,7 @@ enum Command {
         #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=60_000))]
         timeout_ms: u64,
     },
-    /// Solve one MPC step for a plan request (API.md JSON) and print the plan response.
+    /// Solve one MPC step for a plan request (POST /v1/plan JSON) and print the plan response.
     Plan {
         /// The request file (`-` for standard input).
         #[arg(long)]
@@ -230,7 +230,7 @@ enum VerifyCommand {
         #[command(flatten)]
         measure: MeasureArgs,
     },
-    /// Plan a request (API.md verify JSON: a plan request plus `samples` and `seed`) and check
+    /// Plan a request (POST /v1/verify JSON: a plan request plus `samples` and `seed`) and check
     /// the plan by Monte-Carlo sampling of the exact unicycle; prints the verify response.
     Plan {
         /// The request file (`-` for standard input).

@@ -12,8 +12,8 @@
 //! - [`service`]: validation, limits, scenarios, the one API the transports call;
 //! - transports: [`api`] (the JSON wire model) and the CLI (`cli`).
 //!
-//! Error-bound modes: `sound` (default, a valid bound) and `thesis` (reproduces the thesis's
-//! tables; not a valid bound). See `INTERPRETATION.md` in the specification.
+//! Error-bound modes: `tight` (the default) and `sound`, both valid bounds, and `thesis`
+//! (reproduces the thesis's tables; not a valid bound). See `docs/error-bounds.md`.
 
 pub mod api;
 pub mod cli;

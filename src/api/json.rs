@@ -1,4 +1,4 @@
-//! The JSON wire model of API.md (v1), shared by the REST transport and the CLI.
+//! The JSON wire model (v1, see `openapi.yaml`), shared by the REST transport and the CLI.
 //! Requests reject unknown fields; every field the contract calls optional is `Option`.
 
 use serde::{Deserialize, Serialize};
@@ -453,7 +453,7 @@ pub struct PropagatedSetJson {
     pub heading: HeadingJson,
 }
 
-/// The sound set for every ω in the requested interval (an addition to API.md).
+/// The sound set for every ω in the requested interval (the thesis only samples ω).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EnvelopeJson {
     /// [ω_min, ω_max].

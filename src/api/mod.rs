@@ -1,4 +1,4 @@
-//! The JSON wire model (API.md v1) and its rendering from domain results.
+//! The JSON wire model (v1, see `openapi.yaml`) and its rendering from domain results.
 
 pub mod json;
 pub mod parse;

@@ -3,7 +3,7 @@
 use super::unicycle::{Input, State};
 
 /// Which over-approximation of the linearisation error Algorithm 1 computes
-/// (see INTERPRETATION.md).
+/// (see docs/error-bounds.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ErrorBoundMode {
     /// A valid bound: drift term kept, θ range hulled with θ* and widened by the
@@ -11,7 +11,7 @@ pub enum ErrorBoundMode {
     Sound,
     /// The thesis's reading, which reproduces its tables but is not a valid bound.
     Thesis,
-    /// TIGHT.md: bounds for a box of inputs around a nominal plan, trust-region
+    /// Bounds for a box of inputs around a nominal plan, trust-region
     /// iterations, and acceptance only inside the boxes. Sound; the default.
     Tight,
 }

@@ -56,7 +56,7 @@ fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
     let gamma_v = dv_max;
     let (theta_range, v_range, gamma_theta) = match input.mode {
         ErrorBoundMode::Thesis => {
-            // INTERPRETATION.md: γ_θ = d, θ_ζ ∈ θ* + [c − d, c + d], v_ζ ∈ [0, dv_max].
+            // docs/thesis-reading.md R13: γ_θ = d, θ_ζ ∈ θ* + [c − d, c + d], v_ζ ∈ [0, dv_max].
             let theta = Interval::centered(theta_op + c, d);
             (theta, Interval::new(0.0, dv_max), d)
         }

@@ -11,9 +11,9 @@
 //! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
-//! | the `tight` mode (TIGHT.md) | [`tight`] |
+//! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
-//! | Monte-Carlo check of a plan (API.md `/v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
+//! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
 
 pub mod ccg;
 pub mod config;

@@ -1,7 +1,7 @@
 //! The MPC quadratic program (4.5) with the set propagation (5.68)–(5.70) and the wall
 //! tightening (5.71), solved with Clarabel.
 //!
-//! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, INTERPRETATION.md).
+//! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, docs/thesis-reading.md R1).
 //! Clarabel's form: min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^{m}.
 //! One solver is built per [`Mpc`] (per session) and re-used step to step through
 //! `update_A`/`update_q`/`update_b`; the sparsity pattern never changes because every
@@ -533,7 +533,7 @@ pub fn predicted_generators_varying(
     out
 }
 
-/// The objective of (4.5) (INTERPRETATION.md) for given centres x_{k+j} and du_j.
+/// The objective of (4.5) (docs/thesis-reading.md R15) for given centres x_{k+j} and du_j.
 pub fn plan_cost(centres: &[State], du: &[Input], reference: [f64; 2], w: &Weights) -> f64 {
     let n = du.len();
     let mut cost = 0.0;

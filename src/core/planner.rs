@@ -186,8 +186,8 @@ impl Planner {
         }
     }
 
-    /// TIGHT.md "One control step": trust-region iterations along the nominal plan, each
-    /// accepted when feasible; else the `sound` plan; else no plan.
+    /// "One control step" of docs/error-bounds.md: trust-region iterations along the nominal
+    /// plan, each accepted when feasible; else the `sound` plan; else no plan.
     fn plan_tight(&mut self, state: &Zonotope, x_op: &State) -> PlanStep {
         let started = Instant::now();
         let cfg = self.config.clone();

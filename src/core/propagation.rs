@@ -14,7 +14,7 @@
 //!    hull of that arc.
 //! 4. T = S ⊕ Z ⊕ L (5.29)–(5.32), with L the model-error set (5.30).
 //!
-//! Readings (INTERPRETATION.md §5.2), and where this module departs from the letter:
+//! Readings (docs/thesis-reading.md, R27–R34), and where this module departs from the letter:
 //! - **The generator sets of S.** (5.28) says C_S is "two unit ℓ_2 norm balls and a unit ℓ_∞
 //!   norm ball"; two one-dimensional ℓ_2 balls would be a square, not the disc the text
 //!   describes. Read: one ℓ_2 block of size 2 over (ξ_x, ξ_y) (the disc of radius r) and one

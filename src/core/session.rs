@@ -6,7 +6,7 @@
 //! true state evolves on its own, is measured with noise inside G_M, and X_{k+1} encloses
 //! X̂_{k+1} (5.72) ∩ M_{k+1} (5.16) ([`super::estimator`]).
 //!
-//! An actuation failure (API.md `failure`) stops obeying the planner from a step on; the
+//! An actuation failure (the request's `failure`) stops obeying the planner from a step on; the
 //! run goes on, and the metrics say whether and when the vehicle and its set cross a wall.
 
 use std::ops::ControlFlow;
@@ -139,7 +139,7 @@ pub struct SessionStep {
     pub measurement: Option<State>,
 }
 
-/// The metrics of API.md.
+/// The metrics of a session reply (docs/api.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionMetrics {
     /// e_p = min_k ‖C x_k − p_ref‖ over k = 0..K.
@@ -166,7 +166,7 @@ pub struct SessionMetrics {
     pub failure: Option<FailureMetrics>,
 }
 
-/// What happened after an actuation failure at step k_f (API.md `failure`).
+/// What happened after an actuation failure at step k_f (the request's `failure`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FailureMetrics {
     pub at_step: usize,
@@ -249,7 +249,7 @@ pub fn run_session(
             _ => {
                 infeasible += 1;
                 match fallback.as_mut() {
-                    // TIGHT.md: with no certified plan, apply u* (the previous plan's
+                    // `tight`: with no certified plan, apply u* (the previous plan's
                     // boxes were certified for another state set).
                     Some((controls, next)) if !tight && *next < controls.len() => {
                         *next += 1;

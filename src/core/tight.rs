@@ -1,4 +1,4 @@
-//! The `tight` error-bound mode (TIGHT.md): linearise the exact one-step map along a nominal
+//! The `tight` mode (docs/error-bounds.md): linearise the exact one-step map along a nominal
 //! plan, bound the remainder only for a box of inputs around it, and accept a plan only when
 //! its inputs lie in the boxes its bounds were computed for. Trust-region iterations shrink
 //! the boxes; the one MPC solver is re-used for all of them (data updates only).
@@ -20,7 +20,7 @@ pub const FIRST_SCHEDULE: [f64; 6] = [1.0, 0.5, 0.5, 0.2, 0.05, 0.01];
 pub const WARM_SCHEDULE: [f64; 2] = [0.5, 0.01];
 
 /// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)
-/// over θ ∈ Θ, v ∈ V, ω ∈ Ω (TIGHT.md, Lagrange form with interval bounds on the second
+/// over θ ∈ Θ, v ∈ V, ω ∈ Ω (docs/error-bounds.md: Lagrange form, interval bounds on the second
 /// derivatives; the box is hulled with z̄). φ is affine in x and y, so they do not enter.
 ///
 /// With g = v h S(ωh/2) cos ψ, ψ = θ + ωh/2, S = sinc: |S| ≤ 1, |∂S/∂ω| ≤ (h/2)² |ω|/3,
@@ -94,7 +94,7 @@ pub fn boxes(
 }
 
 /// Linearises φ along the nominal plan from the centre x_k, and bounds the remainder over
-/// the tube's θ ranges and the boxes (TIGHT.md "Ingredients").
+/// the tube's θ ranges and the boxes (docs/error-bounds.md, `tight`, "What it computes").
 pub fn linearise(
     x_k: &State,
     theta_radius: f64,
@@ -170,7 +170,7 @@ pub fn linearise(
 }
 
 /// The warm start for the next step: the applied plan shifted by one, its last input
-/// repeated (TIGHT.md step 1).
+/// repeated (docs/error-bounds.md, "One control step", step 1).
 pub fn shift_plan(controls: &[Input]) -> Vec<Input> {
     let mut next: Vec<Input> = controls.iter().skip(1).copied().collect();
     if let Some(last) = controls.last() {

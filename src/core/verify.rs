@@ -1,4 +1,4 @@
-//! Monte-Carlo verification of one plan (API.md `POST /v1/verify`): sample the state set X_k,
+//! Monte-Carlo verification of one plan (`POST /v1/verify`): sample the state set X_k,
 //! drive the samples through the exact unicycle (4.1) under zero-order hold
 //! ([`flow`]), and measure how many stay in the sets that claim to contain them.
 //!
@@ -15,7 +15,7 @@
 //!   0 in `thesis`), and L^U_{k+j} Algorithm 1's bound over all of U: [`all_input_tube`],
 //!   i.e. `reachable_estimates` shifted by x*. For `sound` and `thesis` L^U is the plan's own
 //!   mode; for `tight`, whose L covers only the boxes around its plan, it is the `sound` L.
-//!   INTERPRETATION.md: the `thesis` L is not a valid bound, and this check finds it.
+//!   The `thesis` L is not a valid bound (docs/error-bounds.md), and this check finds it.
 //!
 //! Starts and inputs (all from one ChaCha8 stream seeded with `seed`, so a seed gives the
 //! same report every time). Vertex starts ξ ∈ {−1, 1}^m come first, then uniform

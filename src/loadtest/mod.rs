@@ -64,7 +64,7 @@ pub struct LoadtestArgs {
     /// Stop after this many requests are due (sent or dropped), if before --duration.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub requests: Option<u64>,
-    /// A plan request (API.md JSON) to send instead of the default scenario state; REST sends
+    /// A plan request (/v1/plan JSON) to send instead of the default scenario state; REST sends
     /// it as is, gRPC converts it.
     #[arg(long)]
     pub body: Option<PathBuf>,

@@ -1,5 +1,5 @@
 //! The thesis's Chapter 6 presets, compiled into the binary from `scenarios/scenarios.json`
-//! (a copy of the specification's file, so nothing is read from disk at run time).
+//! (so nothing is read from disk at run time).
 
 use std::sync::OnceLock;
 
