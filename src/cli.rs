@@ -265,8 +265,9 @@ struct ServeArgs {
 }
 
 fn serve(args: ServeArgs) -> Result<(), String> {
-    use crate::server::{self, AppState, ServeConfig};
+    use crate::server::{self, ServeConfig};
     use crate::service::runner::RunnerLimits;
+    use crate::service::AppState;
     crate::telemetry::init_tracing(args.log_format);
     let defaults = RunnerLimits::default();
     let limits = RunnerLimits {

@@ -6,8 +6,9 @@ use std::time::Duration;
 
 use tokio::net::TcpListener;
 use zonoplan::loadtest::{self, Config, Report};
-use zonoplan::server::{self, AppState};
+use zonoplan::server;
 use zonoplan::service::runner::RunnerLimits;
+use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
 struct Server {

@@ -21,10 +21,10 @@ use zonoplan::api::json::{
     PropagationInputJson, SessionRequestJson, UncertainInputJson, VerifyRequestJson, WallsJson,
     WeightsJson, ZonotopeJson,
 };
-use zonoplan::server::AppState;
 use zonoplan::service::propagate::propagate_limits as pl;
 use zonoplan::service::runner::RunnerLimits;
 use zonoplan::service::validate::limits;
+use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
 const SPEC_TEXT: &str = include_str!("../openapi.yaml");

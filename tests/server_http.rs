@@ -553,7 +553,7 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
 async fn a_panicking_handler_answers_problem_json_500() {
     use axum::routing::get;
     use tower::ServiceExt;
-    let state = zonoplan::server::AppState::new(
+    let state = zonoplan::service::AppState::new(
         zonoplan::service::PlannerService::default(),
         RunnerLimits::default(),
     );

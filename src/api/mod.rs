@@ -3,3 +3,6 @@
 pub mod json;
 pub mod parse;
 pub mod render;
+pub mod violation;
+
+pub use violation::FieldViolation;

@@ -5,7 +5,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::service::validate::{pointer_escape, FieldViolation};
+use crate::api::violation::{pointer_escape, FieldViolation};
 
 /// Deserialises `text`, or names the first offending field.
 ///

@@ -10,7 +10,7 @@ use crate::api::json::{
     ScenarioJson, SessionRequestJson, SessionStepJson, UncertainInputJson, VerifyRequestJson,
     VerifyResponseJson, WallsJson, WeightsJson, ZonotopeJson,
 };
-use crate::service::validate::FieldViolation;
+use crate::api::FieldViolation;
 
 fn non_empty(v: &[f64]) -> Option<Vec<f64>> {
     (!v.is_empty()).then(|| v.to_vec())

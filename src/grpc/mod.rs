@@ -18,9 +18,9 @@ use tonic::transport::server::TcpIncoming;
 use tonic::{Request, Response, Status};
 
 use crate::api::render;
-use crate::server::AppState;
 use crate::service::request::{PlanRequest, SessionRequest};
 use crate::service::validate::limits;
+use crate::service::AppState;
 use crate::service::ServiceError;
 use crate::service::{PropagateRequest, VerifyRequest};
 

@@ -12,10 +12,12 @@ use std::time::Instant;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Path, Request, State};
+use axum::handler::Handler;
+use axum::http::Method;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
+use axum::routing::{on, MethodFilter, MethodRouter};
 use axum::serve::ListenerExt;
 use axum::{Json, Router};
 use tokio::net::TcpListener;
@@ -26,28 +28,63 @@ use self::problem::Problem;
 use crate::api::json::PlanRequestJson;
 use crate::api::parse::from_json_slice;
 use crate::api::render;
-use crate::server::AppState;
+use crate::api::FieldViolation;
 use crate::service::request::PlanRequest;
-use crate::service::validate::{limits, FieldViolation};
+use crate::service::validate::limits;
+use crate::service::AppState;
 use crate::service::ServiceError;
 use crate::service::{figures, scenarios};
 
 /// The contract, served as written.
 pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
 
+/// One route: a method on a path and its handler.
+struct Route {
+    method: Method,
+    path: &'static str,
+    handler: MethodRouter<AppState>,
+}
+
+fn route<H, T>(method: Method, path: &'static str, handler: H) -> Route
+where
+    H: Handler<T, AppState>,
+    T: 'static,
+{
+    let filter = MethodFilter::try_from(method.clone()).expect("a standard method");
+    Route {
+        method,
+        path,
+        handler: on(filter, handler),
+    }
+}
+
+/// Every route. The router is built from this table and [`route_table`] reads it, so the
+/// contract test asks the router what it serves.
+fn routes() -> Vec<Route> {
+    vec![
+        route(Method::POST, "/v1/plan", plan),
+        route(Method::POST, "/v1/sessions", sessions::run),
+        route(Method::POST, "/v1/propagate", propagate::run),
+        route(Method::POST, "/v1/verify", verify::run),
+        route(Method::GET, "/v1/scenarios", list_scenarios),
+        route(Method::GET, "/v1/scenarios/{name}", get_scenario),
+        route(Method::GET, "/healthz", healthz),
+        route(Method::GET, "/readyz", readyz),
+        route(Method::GET, "/metrics", metrics),
+        route(Method::GET, "/openapi.yaml", openapi),
+    ]
+}
+
+/// (method, path) of every route the router serves (axum answers HEAD on GET routes too).
+pub fn route_table() -> Vec<(Method, &'static str)> {
+    routes().into_iter().map(|r| (r.method, r.path)).collect()
+}
+
 /// The REST router (tested in-process and served by [`serve`]).
 pub fn router(state: AppState) -> Router {
-    let routes = Router::new()
-        .route("/v1/plan", post(plan))
-        .route("/v1/sessions", post(sessions::run))
-        .route("/v1/propagate", post(propagate::run))
-        .route("/v1/verify", post(verify::run))
-        .route("/v1/scenarios", get(list_scenarios))
-        .route("/v1/scenarios/{name}", get(get_scenario))
-        .route("/healthz", get(healthz))
-        .route("/readyz", get(readyz))
-        .route("/metrics", get(metrics))
-        .route("/openapi.yaml", get(openapi));
+    let routes = routes()
+        .into_iter()
+        .fold(Router::new(), |r, route| r.route(route.path, route.handler));
     with_middleware(routes, state)
 }
 

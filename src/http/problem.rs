@@ -4,7 +4,7 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
-use crate::service::validate::FieldViolation;
+use crate::api::FieldViolation;
 use crate::service::ServiceError;
 
 pub const PROBLEM_JSON: &str = "application/problem+json";

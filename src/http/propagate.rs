@@ -11,7 +11,7 @@ use super::problem::Problem;
 use super::{body_or_problem, parse, svg_response, wants_svg};
 use crate::api::json::PropagateRequestJson;
 use crate::api::render;
-use crate::server::AppState;
+use crate::service::AppState;
 use crate::service::{figures, PropagateRequest, ServiceError};
 
 pub(super) async fn run(

@@ -16,10 +16,10 @@ use super::problem::Problem;
 use super::{body_or_problem, parse};
 use crate::api::json::SessionRequestJson;
 use crate::api::render;
-use crate::server::AppState;
+use crate::api::FieldViolation;
 use crate::service::request::SessionRequest;
 use crate::service::runner::Cancel;
-use crate::service::validate::FieldViolation;
+use crate::service::AppState;
 use crate::service::ServiceError;
 
 pub const NDJSON: &str = "application/x-ndjson";

@@ -10,7 +10,7 @@ use super::problem::Problem;
 use super::{body_or_problem, parse};
 use crate::api::json::VerifyRequestJson;
 use crate::api::render;
-use crate::server::AppState;
+use crate::service::AppState;
 use crate::service::{ServiceError, VerifyRequest};
 
 pub(super) async fn run(

@@ -2,7 +2,7 @@
 //! to its HTTP status and gRPC code (one table, no wildcard).
 
 use super::request::InvalidRequest;
-use super::validate::FieldViolation;
+use crate::api::FieldViolation;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ServiceError {

@@ -1,6 +1,7 @@
 //! The one domain API both transports call: validation (in [`request`]), limits (in
 //! [`validate`]), scenarios, and the planner itself.
 
+pub mod app;
 pub mod error;
 pub mod figures;
 pub mod propagate;
@@ -22,6 +23,7 @@ use crate::core::propagation::{propagate, Propagation, PropagationError};
 use crate::core::session::{run_session, SessionOutcome, SessionStep};
 use crate::core::verify::{verify_plan, VerifyError, VerifyReport};
 
+pub use app::AppState;
 pub use error::ServiceError;
 pub use propagate::PropagateRequest;
 pub use request::{PlanRequest, SessionRequest};
@@ -91,7 +93,7 @@ impl PlannerService {
         let report = verify_plan(&p.state, &p.walls, &p.config, &step, req.sampling).map_err(
             |e| match e {
                 VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => {
-                    ServiceError::InvalidArgument(vec![validate::FieldViolation {
+                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
                         field: "/samples".into(),
                         message: e.to_string(),
                     }])

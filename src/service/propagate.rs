@@ -3,10 +3,11 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::validate::{limits, FieldViolation, Violations};
+use super::validate::{limits, Violations};
 use crate::api::json::{
     BlockJson, CcgJson, ConstraintsJson, PropagateRequestJson, PropagationInputJson,
 };
+use crate::api::FieldViolation;
 use crate::core::ccg::{Block, Ccg, Norm};
 use crate::core::propagation::{
     AngularVelocity, Model, PropagationError, PropagationRequest, MIN_DIRECTIONS,

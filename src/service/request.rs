@@ -5,11 +5,12 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::scenarios::{self, Scenario};
-use super::validate::{limits, FieldViolation, Violations};
+use super::validate::{limits, Violations};
 use crate::api::json::{
     ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson,
     ZonotopeJson,
 };
+use crate::api::FieldViolation;
 use crate::core::config::{
     ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
 };

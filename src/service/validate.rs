@@ -1,7 +1,7 @@
 //! Field validation at the boundary: every number finite and within stated limits, every
 //! violation named by its JSON pointer (RFC 6901) so both transports can report it.
 
-use std::fmt;
+use crate::api::FieldViolation;
 
 /// Sizes and magnitudes the service accepts. Each error message states the limit.
 pub mod limits {
@@ -26,19 +26,6 @@ pub mod limits {
     pub const MAX_WEIGHT: f64 = 1e12;
     /// Largest request body (bytes) for REST and gRPC.
     pub const MAX_BODY_BYTES: usize = 1 << 20;
-}
-
-/// One bad field: a JSON pointer and what is wrong with it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FieldViolation {
-    pub field: String,
-    pub message: String,
-}
-
-impl fmt::Display for FieldViolation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.field, self.message)
-    }
 }
 
 /// Collects violations while a request is converted.
@@ -115,9 +102,4 @@ impl Violations {
         }
         ok.then_some(out)
     }
-}
-
-/// Escapes a key for use in a JSON pointer (RFC 6901).
-pub fn pointer_escape(key: &str) -> String {
-    key.replace('~', "~0").replace('/', "~1")
 }

@@ -7,8 +7,9 @@ use std::time::Duration;
 
 use tokio::net::TcpListener;
 use tokio::task::JoinHandle;
-use zonoplan::server::{self, AppState};
+use zonoplan::server;
 use zonoplan::service::runner::RunnerLimits;
+use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
 pub struct TestServer {
