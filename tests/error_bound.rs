@@ -1,7 +1,7 @@
 //! Integration tests for `zonoplan::core::error_bound`: Algorithm 1 (thesis §5.4.1), the
 //! sequential estimation of the Lagrange remainders L_{k+j} (5.48)–(5.61) over the
 //! reachable estimates T̃_{k+j} (5.64)–(5.66), in the `thesis` and `sound` readings of
-//! INTERPRETATION.md.
+//! docs/thesis-reading.md and docs/error-bounds.md.
 
 use std::f64::consts::{FRAC_PI_4, PI};
 use std::ops::ControlFlow;
@@ -427,7 +427,7 @@ fn table_6_6_plan_of_the_second_iteration() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
-    /// With u* = [v*, 0], v* ≥ 0 (how the planner linearises, INTERPRETATION.md) every
+    /// With u* = [v*, 0], v* ≥ 0 (how the planner linearises, docs/error-bounds.md) every
     /// ingredient of the sound reading dominates the thesis reading: its θ range contains
     /// θ* + c ± d, γ_θ ≥ |c| + d ≥ d, max|v| = v* + dv ≥ dv. So the bounds dominate.
     #[test]

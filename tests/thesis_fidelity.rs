@@ -1,4 +1,4 @@
-//! The `thesis` error-bound mode reproduces the thesis's Chapter 6 tables (INTERPRETATION.md),
+//! The `thesis` error-bound mode reproduces the thesis's Chapter 6 tables (docs/thesis-reading.md),
 //! and no scenario's set ever crosses a wall in either mode.
 
 use std::ops::ControlFlow;
@@ -25,7 +25,7 @@ fn run(scenario: &str, mode: &str) -> SessionMetrics {
 }
 
 /// (scenario, table, e_p (m), t(e_p)) as printed in the thesis. Left out, as
-/// INTERPRETATION.md explains: Table 6.2 (repeats Table 6.4's q_x = 0.15 row) and Table
+/// docs/thesis-reading.md (R25) explains: Table 6.2 (repeats Table 6.4's q_x = 0.15 row) and Table
 /// 6.13 row 1 (repeats 0.00184 by mistake; with that wall the centre cannot come closer
 /// than about 0.01 m).
 const TABLES: &[(&str, &str, f64, usize)] = &[

@@ -1,4 +1,4 @@
-//! Performance of the `tight` error-bound mode (TIGHT.md) in the 16 scenarios of Chapter 6,
+//! Performance of the `tight` mode (docs/error-bounds.md) in the 16 scenarios of Chapter 6,
 //! run through the service as a client would: e_p against the `thesis` mode (which it must
 //! match or beat), feasibility, wall safety, and the number of QPs per control step.
 //!
@@ -318,7 +318,7 @@ fn tight_beats_thesis_from_perturbed_initial_states() {
 
 /// The mean QPs per step (`metrics.qp_solves / steps`, counts) is at most 2.2.
 ///
-/// TIGHT.md's first step has no warm start and solves all 6 fractions of its schedule,
+/// The first step has no warm start and solves all 6 fractions of its schedule,
 /// every later step the 2 of the warm schedule (plus one per `sound` fallback). With no
 /// fallback the mean is (6 + 2(K − 1)) / K, which is at most 2.2 only for K ≥ 20: the
 /// `step-0.2` scenario (K = 15) is at 34/15 = 2.267 by construction, whatever the

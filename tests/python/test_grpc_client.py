@@ -548,7 +548,7 @@ def test_verify_sound_and_thesis(planner, stubs):
         fractions[mode] = [
             (c.inside_planned, c.inside_tube, c.worst_excursion) for c in reply.per_step
         ]
-    # Sound: every sample stays in its set; thesis: some leave (INTERPRETATION.md).
+    # Sound: every sample stays in its set; thesis: some leave (docs/error-bounds.md).
     assert all(f == (1.0, 1.0, 0.0) for f in fractions["sound"]), fractions["sound"]
     assert fractions["thesis"][0][0] == 1.0
     assert any(p < 1.0 and e > 0.0 for p, _, e in fractions["thesis"]), fractions["thesis"]
