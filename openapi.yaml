@@ -4,7 +4,9 @@ info:
   version: "1.0.0"
   summary: Passively safe trajectory planning for a unicycle with zonotopic state uncertainty.
   description: |
-    The REST side of the zonoplan contract (shared/spec/API.md, v1). It plans one MPC step
+    The REST side of the zonoplan API, v1 (the gRPC side is proto/zonoplan/v1/planner.proto;
+    docs/api.md is an overview of both, docs/error-bounds.md explains the error-bound
+    modes and docs/thesis-reading.md the reading of the thesis). It plans one MPC step
     (thesis Algorithm 1 + eq. 4.5) for a state set given as a zonotope, runs a whole
     closed-loop simulation (Algorithm 2) against the exact unicycle (eq. 4.1), propagates a
     position set one step with the §5.2 CCG algorithm, and checks a plan by Monte-Carlo
@@ -45,7 +47,8 @@ info:
     with an SVG figure of the result (`Content-Type: image/svg+xml`) for the same request
     body; errors stay `application/problem+json`.
 
-    This document describes what the server serves. It adds to API.md: a plan's
+    This document describes what the server serves, including these fields beyond the
+    basic v1 shapes: a plan's
     `operating_point`, `error_bound`, `rule`, `qp_solves` and `trust_region`, a session
     step's `applied`, the metrics `mean_width`, `estimate_misses`, `estimate_resets`,
     `failure_set_first_crossing_step` and `failure_min_true_clearance_horizon`, a
@@ -538,7 +541,7 @@ paths:
         Starts are vertices of X_k first, then uniform; membership is the exact half-space
         test of each set, and an excursion is the exact distance (m) of a sample's position
         from the set's (x, y) projection. With `error_bound: sound` every sample stays
-        inside; the `thesis` reading of Algorithm 1 (INTERPRETATION.md) is not a valid
+        inside; the `thesis` reading of Algorithm 1 (docs/error-bounds.md) is not a valid
         bound, and this check shows it.
 
         The work is bounded (422 at `/samples` otherwise): samples × the half-spaces of the
@@ -1073,11 +1076,11 @@ components:
         error_bound:
           description: |
             Which over-approximation of the linearisation error Algorithm 1 computes:
-            `tight` (default; TIGHT.md) bounds the remainder for a box of inputs around a
+            `tight` (default; docs/error-bounds.md) bounds the remainder for a box of inputs around a
             nominal plan, with trust-region iterations, and accepts a plan only inside the
             boxes; `sound` is the valid bound of Algorithm 1 around (x*, u*);
             `thesis` is the thesis's reading, which reproduces its Tables 6.4-6.13 but is
-            not a valid bound (INTERPRETATION.md).
+            not a valid bound (docs/error-bounds.md).
           type: [string, "null"]
           enum: [tight, sound, thesis, null]
         linearization:
@@ -1730,7 +1733,7 @@ components:
             total:
               type: number
         operating_point:
-          description: The x* used [x (m), y (m), θ (rad)] (an addition to API.md, for callers stepping their own loop).
+          description: The x* used [x (m), y (m), θ (rad)] (for callers stepping their own loop).
           type: array
           items:
             type: number
