@@ -5,7 +5,22 @@ use std::path::PathBuf;
 
 use prost::Message;
 
+/// The presets are compiled into the binary: a file that does not parse fails the build
+/// here, naming the error, instead of shipping a server with no scenarios.
+fn check_scenarios() -> Result<(), Box<dyn std::error::Error>> {
+    let path = "scenarios/scenarios.json";
+    println!("cargo:rerun-if-changed={path}");
+    let text = std::fs::read_to_string(path)?;
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{path} does not parse: {e}"))?;
+    match doc.get("scenarios").and_then(serde_json::Value::as_object) {
+        Some(all) if !all.is_empty() => Ok(()),
+        _ => Err(format!("{path}: `scenarios` must be a non-empty object").into()),
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    check_scenarios()?;
     let proto = "proto/zonoplan/v1/planner.proto";
     println!("cargo:rerun-if-changed={proto}");
     println!("cargo:rerun-if-changed=proto");

@@ -94,6 +94,18 @@ spec:
               value: "30000"
             - name: ZONOPLAN_MAX_IN_FLIGHT
               value: "64"
+            # Connection defences (the defaults, stated): slow heads and bodies, readers that
+            # stop reading, idle connections, and a cap per listener. Keep the idle timeout
+            # above the idle timeout of any load balancer in front (often 60 s) so the
+            # balancer, not the pod, closes idle connections first.
+            - name: ZONOPLAN_READ_TIMEOUT_MS
+              value: "10000"
+            - name: ZONOPLAN_WRITE_TIMEOUT_MS
+              value: "10000"
+            - name: ZONOPLAN_IDLE_TIMEOUT_MS
+              value: "65000"
+            - name: ZONOPLAN_MAX_CONNECTIONS
+              value: "2048"
             # One solver thread per whole core of the CPU limit (rounded up).
             - name: ZONOPLAN_COMPUTE_THREADS
               valueFrom:

@@ -262,13 +262,29 @@ struct ServeArgs {
     /// Pause between readiness turning off and the listeners closing (ms).
     #[arg(long, env = "ZONOPLAN_DRAIN_MS", default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=600_000))]
     drain_ms: u64,
+    /// Longest time to receive a request head, the HTTP/2 preface, or a request body (ms).
+    #[arg(long, env = "ZONOPLAN_READ_TIMEOUT_MS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    read_timeout_ms: u64,
+    /// A connection with no request in flight and no bytes moving is closed after this (ms).
+    #[arg(long, env = "ZONOPLAN_IDLE_TIMEOUT_MS", default_value_t = 60_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    idle_timeout_ms: u64,
+    /// A reader that takes no data for this long has its stream or connection ended (ms).
+    #[arg(long, env = "ZONOPLAN_WRITE_TIMEOUT_MS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    write_timeout_ms: u64,
+    /// Open connections per listener; more are closed at once.
+    #[arg(long, env = "ZONOPLAN_MAX_CONNECTIONS", default_value_t = 2048, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    max_connections: u32,
 }
 
 fn serve(args: ServeArgs) -> Result<(), String> {
     use crate::server::{self, ServeConfig};
     use crate::service::runner::RunnerLimits;
     use crate::service::AppState;
+    let ms = std::time::Duration::from_millis;
     crate::telemetry::init_tracing(args.log_format);
+    // Presets that do not parse refuse the start-up, loudly, rather than serve none.
+    let presets = scenarios::check()?;
+    tracing::debug!(presets, "embedded scenarios parsed");
     let defaults = RunnerLimits::default();
     let limits = RunnerLimits {
         max_in_flight: args.max_in_flight as usize,
@@ -282,7 +298,9 @@ fn serve(args: ServeArgs) -> Result<(), String> {
     // thread can take a fresh malloc arena, which showed as slow RSS growth under load.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
-        .max_blocking_threads(limits.compute_threads + 4)
+        // One blocking thread per admitted request at most: a session stream waiting for
+        // its reader keeps its thread (not its compute slot), and must not starve the others.
+        .max_blocking_threads(limits.max_in_flight + limits.compute_threads + 4)
         .thread_keep_alive(std::time::Duration::from_secs(3600))
         .build()
         .map_err(|e| format!("starting the runtime: {e}"))?;
@@ -292,10 +310,17 @@ fn serve(args: ServeArgs) -> Result<(), String> {
             grpc: args.grpc,
             drain_delay: std::time::Duration::from_millis(args.drain_ms),
         };
+        let conn = crate::net::ConnLimits {
+            read_timeout: ms(args.read_timeout_ms),
+            idle_timeout: ms(args.idle_timeout_ms),
+            write_timeout: ms(args.write_timeout_ms),
+            max_connections: args.max_connections as usize,
+            ..crate::net::ConnLimits::default()
+        };
         let (http, grpc) = server::bind(&cfg)
             .await
             .map_err(|e| format!("binding {} / {}: {e}", cfg.http, cfg.grpc))?;
-        let state = AppState::new(PlannerService::default(), limits);
+        let state = AppState::new(PlannerService::default(), limits).with_conn_limits(conn);
         tokio::spawn(server::shutdown_on_signal(state.clone()));
         server::run(state, http, grpc, cfg.drain_delay)
             .await

@@ -21,6 +21,7 @@ pub mod core;
 pub mod grpc;
 pub mod http;
 pub mod loadtest;
+pub mod net;
 pub mod plot;
 pub mod server;
 pub mod service;

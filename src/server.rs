@@ -31,6 +31,7 @@ pub async fn run(
     grpc: TcpListener,
     drain_delay: Duration,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let conn = state.conn_limits();
     let http_addr = http.local_addr()?;
     let grpc_addr = grpc.local_addr()?;
     tracing::info!(%http_addr, %grpc_addr, "zonoplan serving");
@@ -44,10 +45,10 @@ pub async fn run(
     let (tx, _) = tokio::sync::broadcast::channel::<()>(1);
     let mut rx_http = tx.subscribe();
     let mut rx_grpc = tx.subscribe();
-    let http_task = tokio::spawn(crate::http::serve(state.clone(), http, async move {
+    let http_task = tokio::spawn(crate::http::serve(state.clone(), http, conn, async move {
         let _ = rx_http.recv().await;
     }));
-    let grpc_task = tokio::spawn(crate::grpc::serve(state.clone(), grpc, async move {
+    let grpc_task = tokio::spawn(crate::grpc::serve(state.clone(), grpc, conn, async move {
         let _ = rx_grpc.recv().await;
     }));
     drained.await;

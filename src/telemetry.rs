@@ -2,8 +2,8 @@
 //! units; labels are low-cardinality (matched route, method, status).
 
 use prometheus::{
-    Encoder, Histogram, HistogramOpts, HistogramVec, IntCounterVec, IntGauge, Opts, Registry,
-    TextEncoder,
+    Encoder, Histogram, HistogramOpts, HistogramVec, IntCounterVec, IntGauge, IntGaugeVec, Opts,
+    Registry, TextEncoder,
 };
 use tracing_subscriber::EnvFilter;
 
@@ -58,6 +58,10 @@ pub struct Metrics {
     pub shed: IntCounterVec,
     pub in_flight: IntGauge,
     pub session_steps: IntCounterVec,
+    pub stream_write_timeouts: IntCounterVec,
+    pub connections_open: IntGaugeVec,
+    pub connections_refused: IntCounterVec,
+    pub connections_closed: IntCounterVec,
 }
 
 impl Metrics {
@@ -134,6 +138,37 @@ impl Metrics {
             "Closed-loop steps simulated.",
             &["transport"],
         );
+        let stream_write_timeouts = counter(
+            "zonoplan_stream_write_timeouts_total",
+            "Session streams ended because the reader took no data within the write timeout.",
+            &["transport"],
+        );
+        let connections_refused = counter(
+            "zonoplan_connections_refused_total",
+            "Connections closed at once because the listener was at its connection cap.",
+            &["listener"],
+        );
+        let connections_closed = counter(
+            "zonoplan_connections_closed_total",
+            "Connections closed by a timeout (read_timeout, idle_timeout, write_timeout).",
+            &["listener", "reason"],
+        );
+        let connections_open = IntGaugeVec::new(
+            Opts::new(
+                "zonoplan_connections_open",
+                "Open connections per listener.",
+            ),
+            &["listener"],
+        )
+        .expect("valid metric");
+        registry
+            .register(Box::new(connections_open.clone()))
+            .expect("unique metric");
+        for listener in ["http", "grpc"] {
+            // Present from the start, so a dashboard sees 0 rather than nothing.
+            connections_open.with_label_values(&[listener]).set(0);
+            connections_refused.with_label_values(&[listener]);
+        }
         let in_flight = IntGauge::new(
             "zonoplan_requests_in_flight",
             "Requests admitted and not yet finished.",
@@ -160,6 +195,10 @@ impl Metrics {
             shed,
             in_flight,
             session_steps,
+            stream_write_timeouts,
+            connections_open,
+            connections_refused,
+            connections_closed,
         }
     }
 

@@ -28,10 +28,6 @@ use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
 const SPEC_TEXT: &str = include_str!("../openapi.yaml");
-/// The router's source: the list of `.route(...)` calls is read from it, so a route added
-/// there without a spec entry fails `every_routed_path_is_documented`.
-const ROUTER_SRC: &str = include_str!("../src/http/mod.rs");
-
 const METHODS: [&str; 5] = ["get", "post", "put", "patch", "delete"];
 
 fn spec() -> Value {
@@ -461,52 +457,13 @@ fn assert_documented(spec: &Value, schema: &Value, v: &Value, at: &str) {
 // ---------------------------------------------------------------------------------------
 // Paths and methods.
 
-/// (path, method) of every `.route("path", get(..).post(..))` call in src/http/mod.rs.
+/// (path, method) of every route, as the router itself lists them.
 fn routed() -> BTreeSet<(String, String)> {
-    let mut out = BTreeSet::new();
-    let mut rest = ROUTER_SRC;
-    while let Some(i) = rest.find(".route(\"") {
-        rest = &rest[i + ".route(\"".len()..];
-        let end = rest.find('"').expect("closing quote");
-        let path = rest[..end].to_string();
-        // The method chain runs to the parenthesis that closes `.route(`.
-        let mut depth = 1usize;
-        let mut chain_end = rest.len();
-        for (j, c) in rest[end..].char_indices() {
-            match c {
-                '(' => depth += 1,
-                ')' => {
-                    depth -= 1;
-                    if depth == 0 {
-                        chain_end = end + j;
-                        break;
-                    }
-                }
-                _ => {}
-            }
-        }
-        let chain = &rest[end + 1..chain_end];
-        let mut found = false;
-        for m in METHODS {
-            let needle = format!("{m}(");
-            let mut from = 0;
-            while let Some(k) = chain[from..].find(&needle) {
-                let at = from + k;
-                let before = chain[..at].chars().next_back();
-                if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-                    out.insert((path.clone(), m.to_string()));
-                    found = true;
-                }
-                from = at + needle.len();
-            }
-        }
-        assert!(found, "no method found for the route {path}: {chain}");
-        rest = &rest[chain_end..];
-    }
-    assert!(
-        !out.is_empty(),
-        "no `.route(` calls found in src/http/mod.rs"
-    );
+    let out: BTreeSet<(String, String)> = zonoplan::http::route_table()
+        .into_iter()
+        .map(|(method, path)| (path.to_string(), method.as_str().to_lowercase()))
+        .collect();
+    assert!(!out.is_empty(), "the router lists no route");
     out
 }
 

@@ -711,13 +711,13 @@ async fn propagate_bad_input_names_the_field_over_rest() {
                 v.as_object_mut().unwrap().remove("heading");
             })
             .to_string(),
-            "",
+            "/heading",
             "missing field `heading`",
         ),
         (
             "a missing block size",
             edit(&|v| v["position_set"]["blocks"] = json!([{"norm": "2"}])).to_string(),
-            "/position_set/blocks/0",
+            "/position_set/blocks/0/size",
             "missing field `size`",
         ),
         (
@@ -1062,6 +1062,7 @@ async fn verify_bad_input_names_the_field() {
         errors[0].1.contains("missing field `reference`"),
         "{errors:?}"
     );
+    assert_eq!(errors[0].0, "/reference", "{errors:?}");
     let mut body = base.clone();
     body["seed"] = json!(-1);
     let errors = post(&server, "/v1/verify", &body).await.problem(400);
@@ -1295,7 +1296,7 @@ async fn bad_session_options_name_the_field() {
         assert!(fields.iter().any(|f| f == field), "{body}: {fields:?}");
     }
     for (body, pointer) in [
-        (json!({"failure": {"at_step": 1}}), "/failure"),
+        (json!({"failure": {"at_step": 1}}), "/failure/mode"),
         (
             json!({"failure": {"at_step": -1, "mode": "zero"}}),
             "/failure/at_step",

@@ -22,9 +22,15 @@ pub fn from_json_str<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, F
 /// As [`from_json_str`].
 pub fn from_json_slice<T: DeserializeOwned + Serialize>(bytes: &[u8]) -> Result<T, FieldViolation> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    let value: T = serde_path_to_error::deserialize(de).map_err(|e| FieldViolation {
-        field: to_pointer(e.path()),
-        message: e.inner().to_string(),
+    let value: T = serde_path_to_error::deserialize(de).map_err(|e| {
+        let message = e.inner().to_string();
+        let mut field = to_pointer(e.path());
+        // serde's path ends at the object that lacks the field: name the field itself.
+        if let Some(missing) = missing_field(&message) {
+            field.push('/');
+            field.push_str(&pointer_escape(missing));
+        }
+        FieldViolation { field, message }
     })?;
     // serde's derived structs also accept a JSON array of their fields by position; the
     // contract says objects. The typed value re-serialised shows where objects belong.
@@ -76,6 +82,12 @@ fn objects_where_expected(
     }
 }
 
+/// The key of serde's "missing field `key`" message (a derive's wording, stable across serde 1).
+fn missing_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("missing field `")?;
+    rest.split_once('`').map(|(key, _)| key)
+}
+
 fn to_pointer(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
     path.iter()
@@ -106,8 +118,11 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field, "/bogus");
         let e = from_json_str::<PlanRequestJson>(r#"{"state": {"center": [0,0,0]}}"#).unwrap_err();
-        assert_eq!(e.field, "");
+        assert_eq!(e.field, "/reference");
         assert!(e.message.contains("reference"), "{}", e.message);
+        let e =
+            from_json_str::<PlanRequestJson>(r#"{"state": {}, "reference": [0, 0]}"#).unwrap_err();
+        assert_eq!(e.field, "/state/center");
     }
 
     #[test]

@@ -786,8 +786,11 @@ impl<'a> SupportProgram<'a> {
                 let (a, rhs, cones) = self.rows.as_ref().expect("constrained program has rows");
                 let n_v = self.columns.len();
                 let p = CscMatrix::zeros((n_v, n_v));
-                let solver = DefaultSolver::new(&p, &q, a, rhs, cones, ccg_settings())
+                let mut solver = DefaultSolver::new(&p, &q, a, rhs, cones, ccg_settings())
                     .map_err(|e| CcgError::SolverSetup(e.to_string()))?;
+                // Its time limit was fixed at build time; a long series of directions must
+                // still stop at the request's deadline (`budget`), checked every iteration.
+                solver.set_termination_callback(|_| super::budget::expired());
                 self.solver.insert(solver)
             }
         };

@@ -86,7 +86,8 @@ pub fn verification_settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
-        .time_limit(5.0)
+        // Bounded by the deadline of the request this thread serves (`budget`), if any.
+        .time_limit(super::budget::time_limit(5.0).max(1e-6))
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)

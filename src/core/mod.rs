@@ -14,7 +14,9 @@
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
+//! | the deadline of the work a thread runs (a request's compute budget) | [`budget`] |
 
+pub mod budget;
 pub mod ccg;
 pub mod config;
 pub mod conic;

@@ -81,6 +81,19 @@ pub enum VerifyError {
     TooMuchWork { work: u64, max: u64 },
     #[error(transparent)]
     Halfspace(#[from] HalfspaceError),
+    /// The deadline of the thread's work ([`super::budget`]) passed mid-check.
+    #[error("the deadline passed after {done} of {total} sampled trajectories")]
+    DeadlineExceeded { done: usize, total: usize },
+}
+
+/// Trajectories between two looks at the deadline: a few ms of work at the largest sets.
+const DEADLINE_STRIDE: usize = 64;
+
+fn check_deadline(done: usize, total: usize) -> Result<(), VerifyError> {
+    if done.is_multiple_of(DEADLINE_STRIDE) && super::budget::expired() {
+        return Err(VerifyError::DeadlineExceeded { done, total });
+    }
+    Ok(())
 }
 
 /// The figures of one horizon index j.
@@ -493,6 +506,7 @@ pub fn verify_plan(
             let enumerated = vertex_count_within(m, s / 4);
             let vertices = enumerated.unwrap_or(s / 4);
             for i in 0..s {
+                check_deadline(i, 2 * s)?;
                 let xi = match (i < vertices, enumerated) {
                     (true, Some(_)) => vertex(m, i),
                     (true, None) => random_vertex(m, &mut rng),
@@ -516,6 +530,7 @@ pub fn verify_plan(
     let enumerated = vertex_count_within(m, half / 4);
     let corners = input_corners(limits);
     for i in 0..s {
+        check_deadline(s + i, 2 * s)?;
         // Which start, and which rule for the inputs: a constant corner, a random corner
         // per step, or a random du per step.
         let (xi, constant, corner_each_step) = if i < half {

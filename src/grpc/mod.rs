@@ -6,19 +6,20 @@ pub mod convert;
 mod status;
 
 use std::future::Future;
-use std::ops::ControlFlow;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 
 use tokio::net::TcpListener;
-use tokio::sync::mpsc;
-use tokio_stream::wrappers::ReceiverStream;
 use tokio_stream::Stream;
-use tonic::transport::server::TcpIncoming;
 use tonic::{Request, Response, Status};
 
-use crate::api::render;
-use crate::service::request::{PlanRequest, SessionRequest};
+use crate::api::{render, FieldViolation};
+use crate::core::config::ErrorBoundMode;
+use crate::core::session::SessionStep;
+use crate::net::ConnLimits;
+use crate::service::app::Transport;
+use crate::service::request::{InvalidRequest, PlanRequest, SessionRequest};
+use crate::service::stream::{SessionEnd, SessionSink};
 use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
@@ -128,16 +129,14 @@ impl GrpcPlanner {
         request: Request<pb::PlanRequest>,
     ) -> Result<pb::PlanResponse, Status> {
         let deadline = client_deadline(request.metadata());
-        let wire = convert::plan_request(request.get_ref())
-            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
-        let req = PlanRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
+        let req: PlanRequest = checked(convert::plan_request(request.get_ref()))?;
         let mode = req.config.error_bound;
-        let step = self
-            .state
-            .plan("grpc", req, deadline)
+        self.state
+            .plan(Transport::Grpc, req, deadline, move |_, step| {
+                Ok(convert::plan_response(&render::plan(step, mode)))
+            })
             .await
-            .map_err(|e| to_status(&e))?;
-        Ok(convert::plan_response(&render::plan(&step, mode)))
+            .map_err(|e| to_status(&e))
     }
 
     async fn propagate_inner(
@@ -145,18 +144,17 @@ impl GrpcPlanner {
         request: Request<pb::PropagateRequest>,
     ) -> Result<pb::PropagateResponse, Status> {
         let deadline = client_deadline(request.metadata());
-        let wire = convert::propagate_request(request.get_ref())
-            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
-        let req = PropagateRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
+        let req: PropagateRequest = checked(convert::propagate_request(request.get_ref()))?;
         let model = req.core.model;
-        let out = self
-            .state
-            .compute("grpc", deadline, move |service| service.propagate(&req))
+        self.state
+            .compute(Transport::Grpc, deadline, move |service, _| {
+                let out = service.propagate(&req)?;
+                Ok(convert::propagate_response(&render::propagation(
+                    &out, model,
+                )))
+            })
             .await
-            .map_err(|e| to_status(&e))?;
-        Ok(convert::propagate_response(&render::propagation(
-            &out, model,
-        )))
+            .map_err(|e| to_status(&e))
     }
 
     async fn verify_inner(
@@ -164,15 +162,14 @@ impl GrpcPlanner {
         request: Request<pb::VerifyRequest>,
     ) -> Result<pb::VerifyResponse, Status> {
         let deadline = client_deadline(request.metadata());
-        let wire = convert::verify_request(request.get_ref())
-            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
-        let req = VerifyRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
-        let (step, report) = self
-            .state
-            .compute("grpc", deadline, move |service| service.verify(&req))
+        let req: VerifyRequest = checked(convert::verify_request(request.get_ref()))?;
+        self.state
+            .compute(Transport::Grpc, deadline, move |service, _| {
+                let (step, report) = service.verify(&req)?;
+                Ok(convert::verify_response(&render::verify(&step, &report)))
+            })
             .await
-            .map_err(|e| to_status(&e))?;
-        Ok(convert::verify_response(&render::verify(&step, &report)))
+            .map_err(|e| to_status(&e))
     }
 
     /// Starts the session; its final code is recorded when the stream ends.
@@ -184,49 +181,48 @@ impl GrpcPlanner {
         let deadline = client_deadline(request.metadata());
         let wire = convert::session_request(request.get_ref());
         let req = SessionRequest::from_json(wire).map_err(|e| to_status(&e.into()))?;
-        let state = self.state.clone();
-        let admission = state.admit("grpc", deadline).map_err(|e| to_status(&e))?;
-        let (tx, rx) = mpsc::channel::<Result<pb::SessionEvent, Status>>(16);
-        let this = self.clone();
-        tokio::spawn(async move {
-            let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
-            let service = state.service;
-            let metrics = state.metrics.clone();
-            let step_tx = tx.clone();
-            let result = state
-                .runner
-                .compute(&admission, move || {
-                    let mode = req.spec.config.error_bound;
-                    service.run_session_until(
-                        &req,
-                        deadline,
-                        budget_ms,
-                        || step_tx.is_closed(),
-                        |step| {
-                            metrics.observe_qp(
-                                step.plan.qp.iterations,
-                                render::status(step.plan.qp.outcome),
-                            );
-                            metrics.session_steps.with_label_values(&["grpc"]).inc();
-                            let msg = convert::session_step(&render::session_step(
-                                &step,
-                                mode,
-                                req.include_plans,
-                            ));
-                            let event = pb::SessionEvent {
-                                event: Some(pb::session_event::Event::Step(msg)),
-                            };
-                            // A closed channel means the client went away: stop here.
-                            match step_tx.blocking_send(Ok(event)) {
-                                Ok(()) => ControlFlow::Continue(()),
-                                Err(_) => ControlFlow::Break(()),
-                            }
-                        },
-                    )
-                })
-                .await;
-            let last = match result {
-                Ok(outcome) if outcome.completed => Some(Ok(pb::SessionEvent {
+        let admission = self
+            .state
+            .admit(Transport::Grpc, deadline)
+            .map_err(|e| to_status(&e))?;
+        let sink = SessionEvents {
+            planner: self.clone(),
+            started,
+            mode: req.spec.config.error_bound,
+            include_plans: req.include_plans,
+        };
+        Ok(Box::pin(self.state.session_stream(
+            Transport::Grpc,
+            req,
+            admission,
+            sink,
+        )))
+    }
+}
+
+/// `RunSession`'s messages: a step each, then the summary or the status that ended it.
+struct SessionEvents {
+    planner: GrpcPlanner,
+    started: Instant,
+    mode: ErrorBoundMode,
+    include_plans: bool,
+}
+
+impl SessionSink for SessionEvents {
+    type Item = Result<pb::SessionEvent, Status>;
+
+    fn step(&self, step: &SessionStep) -> Result<Self::Item, ServiceError> {
+        let msg = convert::session_step(&render::session_step(step, self.mode, self.include_plans));
+        Ok(Ok(pb::SessionEvent {
+            event: Some(pb::session_event::Event::Step(msg)),
+        }))
+    }
+
+    fn end(&self, end: SessionEnd<'_>) -> Option<Self::Item> {
+        let (code, last) = match end {
+            SessionEnd::Completed(outcome) => (
+                tonic::Code::Ok,
+                Some(Ok(pb::SessionEvent {
                     event: Some(pb::session_event::Event::Summary(pb::SessionSummary {
                         final_state: Some(convert::zonotope_out(&render::zonotope(
                             &outcome.final_state,
@@ -234,24 +230,27 @@ impl GrpcPlanner {
                         metrics: Some(convert::metrics(&render::metrics(&outcome.metrics))),
                     })),
                 })),
-                Ok(_) => None,
-                Err(e) => Some(Err(to_status(&e))),
-            };
-            let code = match &last {
-                Some(Err(status)) => status.code(),
-                // Stopped early: the client went away.
-                None => tonic::Code::Cancelled,
-                Some(Ok(_)) => tonic::Code::Ok,
-            };
-            this.record("RunSession", started, code);
-            if let Some(last) = last {
-                let _ = tx.send(last).await;
+            ),
+            // Stopped early: the client went away.
+            SessionEnd::ReaderGone => (tonic::Code::Cancelled, None),
+            SessionEnd::Failed(e) => {
+                let status = to_status(e);
+                (status.code(), Some(Err(status)))
             }
-            drop(admission);
-            state.metrics.in_flight.set(state.runner.in_flight() as i64);
-        });
-        Ok(Box::pin(ReceiverStream::new(rx)))
+        };
+        self.planner.record("RunSession", self.started, code);
+        last
     }
+}
+
+/// The domain request from the converted wire message: a field the conversion or the
+/// validation rejects is INVALID_ARGUMENT naming it.
+fn checked<W, R>(wire: Result<W, FieldViolation>) -> Result<R, Status>
+where
+    R: TryFrom<W, Error = InvalidRequest>,
+{
+    let wire = wire.map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
+    R::try_from(wire).map_err(|e| to_status(&e.into()))
 }
 
 type SessionStream = Pin<Box<dyn Stream<Item = Result<pb::SessionEvent, Status>> + Send>>;
@@ -323,6 +322,7 @@ impl Planner for GrpcPlanner {
 pub async fn serve(
     state: AppState,
     listener: TcpListener,
+    conn: ConnLimits,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let (reporter, health) = tonic_health::server::health_reporter();
@@ -348,19 +348,16 @@ pub async fn serve(
         .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
         .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
         .build_v1alpha()?;
+    let metrics = state.metrics.clone();
     let planner = PlannerServer::new(GrpcPlanner { state })
         .max_decoding_message_size(limits::MAX_BODY_BYTES)
         .max_encoding_message_size(MAX_REPLY_BYTES);
-    tonic::transport::Server::builder()
-        .add_service(health)
+    let routes = tonic::service::Routes::new(health)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
         .add_service(planner)
-        // TCP_NODELAY: without it every unary reply waits ~40 ms for the peer's delayed ACK.
-        .serve_with_incoming_shutdown(
-            TcpIncoming::from(listener).with_nodelay(Some(true)),
-            shutdown,
-        )
-        .await?;
+        .prepare()
+        .into_axum_router();
+    crate::net::serve("grpc", listener, routes, conn, metrics, true, shutdown).await?;
     Ok(())
 }

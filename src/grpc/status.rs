@@ -28,7 +28,9 @@ pub fn to_status(e: &ServiceError) -> Status {
         ServiceError::NotFound(msg) => Status::not_found(msg.clone()),
         ServiceError::TooLarge(msg) => Status::resource_exhausted(msg.clone()),
         ServiceError::Overloaded { .. } => Status::resource_exhausted(e.to_string()),
-        ServiceError::DeadlineExceeded { .. } => Status::deadline_exceeded(e.to_string()),
+        ServiceError::DeadlineExceeded { .. } | ServiceError::StreamStalled { .. } => {
+            Status::deadline_exceeded(e.to_string())
+        }
         ServiceError::ShuttingDown => Status::unavailable(e.to_string()),
         ServiceError::Internal(_) => Status::internal("the server could not complete the request"),
     }

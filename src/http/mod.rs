@@ -18,7 +18,6 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{on, MethodFilter, MethodRouter};
-use axum::serve::ListenerExt;
 use axum::{Json, Router};
 use tokio::net::TcpListener;
 use tower_http::catch_panic::CatchPanicLayer;
@@ -29,6 +28,8 @@ use crate::api::json::PlanRequestJson;
 use crate::api::parse::from_json_slice;
 use crate::api::render;
 use crate::api::FieldViolation;
+use crate::net::ConnLimits;
+use crate::service::app::Transport;
 use crate::service::request::PlanRequest;
 use crate::service::validate::limits;
 use crate::service::AppState;
@@ -103,24 +104,47 @@ pub fn with_middleware(routes: Router<AppState>, state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Serves the router on a bound listener until `shutdown` resolves, then drains.
+/// Serves the router on a bound listener until `shutdown` resolves, then drains, behind
+/// the connection defences of [`crate::net`] (a request body slower than the read timeout
+/// is answered 408).
 ///
 /// # Errors
 /// If the listener fails.
 pub async fn serve(
     state: AppState,
     listener: TcpListener,
+    limits: ConnLimits,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-    // Small request/response exchanges: Nagle's algorithm against delayed ACKs would add
-    // ~40 ms per reply on a kept-alive connection.
-    let listener = listener.tap_io(|tcp| {
-        let _ = tcp.set_nodelay(true);
-    });
-    axum::serve(listener, router(state))
-        .with_graceful_shutdown(shutdown)
-        .await?;
+    let metrics = state.metrics.clone();
+    crate::net::serve(
+        "http",
+        listener,
+        router(state),
+        limits,
+        metrics,
+        false,
+        shutdown,
+    )
+    .await?;
     Ok(())
+}
+
+/// The method as a metric label: the standard methods, or `other`. Clients choose the
+/// method freely, so the raw string would let any client mint new series.
+fn method_label(method: &Method) -> &'static str {
+    match *method {
+        Method::GET => "GET",
+        Method::HEAD => "HEAD",
+        Method::POST => "POST",
+        Method::PUT => "PUT",
+        Method::PATCH => "PATCH",
+        Method::DELETE => "DELETE",
+        Method::OPTIONS => "OPTIONS",
+        Method::CONNECT => "CONNECT",
+        Method::TRACE => "TRACE",
+        _ => "other",
+    }
 }
 
 /// One span per request (route, method, status, latency) and the request metrics.
@@ -129,7 +153,7 @@ async fn track(State(state): State<AppState>, req: Request, next: Next) -> Respo
         .extensions()
         .get::<MatchedPath>()
         .map_or_else(|| "unmatched".to_string(), |m| m.as_str().to_string());
-    let method = req.method().to_string();
+    let method = method_label(req.method());
     let span = tracing::info_span!("http", %route, %method, status = tracing::field::Empty, latency_us = tracing::field::Empty);
     let started = Instant::now();
     let res = next.run(req).instrument(span.clone()).await;
@@ -141,7 +165,7 @@ async fn track(State(state): State<AppState>, req: Request, next: Next) -> Respo
     state
         .metrics
         .http_requests
-        .with_label_values(&[route.as_str(), method.as_str(), &status.to_string()])
+        .with_label_values(&[route.as_str(), method, &status.to_string()])
         .inc();
     state
         .metrics
@@ -155,7 +179,14 @@ async fn track(State(state): State<AppState>, req: Request, next: Next) -> Respo
 pub(crate) fn body_or_problem(body: Result<Bytes, BytesRejection>) -> Result<Bytes, Problem> {
     body.map_err(|r| {
         let status = r.status();
-        if status == StatusCode::PAYLOAD_TOO_LARGE {
+        if std::error::Error::source(&r).is_some_and(crate::net::is_body_timeout) {
+            Problem::new(
+                StatusCode::REQUEST_TIMEOUT,
+                "request-timeout",
+                "Request body too slow",
+                r.body_text(),
+            )
+        } else if status == StatusCode::PAYLOAD_TOO_LARGE {
             Problem::new(
                 status,
                 "too-large",
@@ -209,16 +240,52 @@ async fn plan(
     let wire: PlanRequestJson = parse(&bytes)?;
     let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
     let mode = req.config.error_bound;
-    let figure = wants_svg(&headers).then(|| req.clone());
-    let step = state
-        .plan("http", req, None)
+    let svg = wants_svg(&headers);
+    // The reply is rendered on the compute slot too: a figure is work like the plan.
+    let reply = state
+        .plan(Transport::Http, req, None, move |req, step| {
+            if svg {
+                figures::plan_figure(req, step).map(Reply::Svg)
+            } else {
+                Reply::json(&render::plan(step, mode))
+            }
+        })
         .await
         .map_err(|e| Problem::from(&e))?;
-    if let Some(req) = figure {
-        let svg = figures::plan_figure(&req, &step).map_err(|e| Problem::from(&e))?;
-        return Ok(svg_response(svg));
+    Ok(reply.into_response())
+}
+
+/// A reply rendered on the compute slot: JSON bytes or an SVG document.
+pub(crate) enum Reply {
+    Json(Vec<u8>),
+    Svg(String),
+}
+
+impl Reply {
+    /// # Errors
+    /// `Internal` if the value cannot be serialised (logged; never a truncated body).
+    pub(crate) fn json(value: &impl serde::Serialize) -> Result<Self, ServiceError> {
+        serde_json::to_vec(value).map(Self::Json).map_err(|e| {
+            tracing::error!(error = %e, "reply serialisation failed");
+            ServiceError::Internal(format!("reply serialisation failed: {e}"))
+        })
     }
-    Ok(Json(render::plan(&step, mode)).into_response())
+}
+
+impl IntoResponse for Reply {
+    fn into_response(self) -> Response {
+        match self {
+            Self::Json(body) => {
+                let mut res = (StatusCode::OK, body).into_response();
+                res.headers_mut().insert(
+                    header::CONTENT_TYPE,
+                    HeaderValue::from_static("application/json"),
+                );
+                res
+            }
+            Self::Svg(svg) => svg_response(svg),
+        }
+    }
 }
 
 fn scenario_json(s: &scenarios::Scenario) -> serde_json::Value {
@@ -259,7 +326,7 @@ async fn readyz(State(state): State<AppState>) -> Response {
 }
 
 async fn metrics(State(state): State<AppState>) -> Response {
-    let mut res = state.metrics.encode().into_response();
+    let mut res = state.metrics_text().into_response();
     res.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),

@@ -113,6 +113,12 @@ impl From<&ServiceError> for Problem {
                 "Compute budget exceeded",
                 e.to_string(),
             ),
+            ServiceError::StreamStalled { .. } => Problem::new(
+                StatusCode::GATEWAY_TIMEOUT,
+                "stream-stalled",
+                "Stream reader stalled",
+                e.to_string(),
+            ),
             ServiceError::ShuttingDown => Problem::new(
                 StatusCode::SERVICE_UNAVAILABLE,
                 "shutting-down",

@@ -5,12 +5,12 @@ use axum::extract::rejection::BytesRejection;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
-use axum::Json;
 
 use super::problem::Problem;
-use super::{body_or_problem, parse, svg_response, wants_svg};
+use super::{body_or_problem, parse, wants_svg, Reply};
 use crate::api::json::PropagateRequestJson;
 use crate::api::render;
+use crate::service::app::Transport;
 use crate::service::AppState;
 use crate::service::{figures, PropagateRequest, ServiceError};
 
@@ -25,16 +25,16 @@ pub(super) async fn run(
         PropagateRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
     let model = req.core.model;
     let svg = wants_svg(&headers);
-    let (req, out) = state
-        .compute("http", None, move |service| {
+    let reply = state
+        .compute(Transport::Http, None, move |service, _| {
             let out = service.propagate(&req)?;
-            Ok((req, out))
+            if svg {
+                figures::propagation_figure(&req, &out).map(Reply::Svg)
+            } else {
+                Reply::json(&render::propagation(&out, model))
+            }
         })
         .await
         .map_err(|e| Problem::from(&e))?;
-    if svg {
-        let figure = figures::propagation_figure(&req, &out).map_err(|e| Problem::from(&e))?;
-        return Ok(svg_response(figure));
-    }
-    Ok(Json(render::propagation(&out, model)).into_response())
+    Ok(reply.into_response())
 }

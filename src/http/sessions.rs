@@ -7,20 +7,22 @@ use std::ops::ControlFlow;
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::BytesRejection;
 use axum::extract::State;
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue};
 use axum::response::{IntoResponse, Response};
-use tokio::sync::mpsc;
-use tokio_stream::wrappers::ReceiverStream;
+use futures_util::StreamExt;
 
 use super::problem::Problem;
-use super::{body_or_problem, parse};
+use super::{body_or_problem, parse, Reply};
 use crate::api::json::SessionRequestJson;
 use crate::api::render;
 use crate::api::FieldViolation;
+use crate::core::config::ErrorBoundMode;
+use crate::core::session::{SessionOutcome, SessionStep};
+use crate::service::app::{SessionConsumer, Transport};
 use crate::service::request::SessionRequest;
-use crate::service::runner::Cancel;
-use crate::service::AppState;
-use crate::service::ServiceError;
+use crate::service::runner::{Cancel, Slot};
+use crate::service::stream::{SessionEnd, SessionSink};
+use crate::service::{figures, AppState, ServiceError};
 
 pub const NDJSON: &str = "application/x-ndjson";
 
@@ -48,175 +50,231 @@ pub async fn run(
         parse(&bytes)?
     };
     let req = SessionRequest::from_json(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
-    let admission = state.admit("http", None).map_err(|e| Problem::from(&e))?;
+    let admission = state
+        .admit(Transport::Http, None)
+        .map_err(|e| Problem::from(&e))?;
     if wants_ndjson(&headers) {
-        return Ok(stream(state, req, admission));
+        let sink = NdjsonLines {
+            mode: req.spec.config.error_bound,
+            include_plans: req.include_plans,
+        };
+        let lines = state.session_stream(Transport::Http, req, admission, sink);
+        let mut res = Body::from_stream(lines.map(Ok::<_, std::io::Error>)).into_response();
+        res.headers_mut()
+            .insert(header::CONTENT_TYPE, HeaderValue::from_static(NDJSON));
+        return Ok(res);
     }
-    if super::wants_svg(&headers) {
-        return figure(state, req, admission).await;
-    }
+    // A client that goes away (the handler future dropped) stops the run within one step.
     let cancel = Cancel::default();
     let guard = cancel.guard();
-    let service = state.service;
-    let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
-    let metrics = state.metrics.clone();
-    let result = state
-        .runner
-        .compute(&admission, move || {
-            let mode = req.spec.config.error_bound;
-            let mut body = Vec::with_capacity(4096);
-            body.extend_from_slice(b"{\"steps\":[");
-            let mut too_large = false;
-            let mut first = true;
-            let outcome = service.run_session_until(&req, deadline, budget_ms, || cancel.is_cancelled(), |step| {
-                metrics.observe_qp(step.plan.qp.iterations, render::status(step.plan.qp.outcome));
-                metrics.session_steps.with_label_values(&["http"]).inc();
-                if !first {
-                    body.push(b',');
-                }
-                first = false;
-                let _ = serde_json::to_writer(&mut body, &render::session_step(&step, mode, req.include_plans));
-                if body.len() > MAX_SESSION_REPLY_BYTES {
-                    too_large = true;
-                    return ControlFlow::Break(());
-                }
-                ControlFlow::Continue(())
-            })?;
-            if too_large {
-                return Err(ServiceError::InvalidArgument(vec![FieldViolation {
-                    field: if req.include_plans { "/include_plans".into() } else { "/duration".into() },
-                    message: format!(
-                        "the reply would exceed {} bytes; stream it with Accept: {NDJSON} (or gRPC RunSession)",
-                        MAX_SESSION_REPLY_BYTES
-                    ),
-                }]));
-            }
-            body.extend_from_slice(b"],\"final_state\":");
-            let _ = serde_json::to_writer(&mut body, &render::zonotope(&outcome.final_state));
-            body.extend_from_slice(b",\"metrics\":");
-            let _ = serde_json::to_writer(&mut body, &render::metrics(&outcome.metrics));
-            body.push(b'}');
-            Ok(body)
-        })
-        .await;
+    let stop = move || cancel.is_cancelled();
+    let reply = if super::wants_svg(&headers) {
+        let figure = Figure { steps: Vec::new() };
+        state
+            .session(Transport::Http, req, &admission, stop, figure)
+            .await
+    } else {
+        let body = WholeJson::new(req.spec.config.error_bound, req.include_plans);
+        state
+            .session(Transport::Http, req, &admission, stop, body)
+            .await
+    };
     guard.disarm();
     drop(admission);
-    state.metrics.in_flight.set(state.runner.in_flight() as i64);
-    let body = result.map_err(|e| Problem::from(&e))?;
-    let mut res = (StatusCode::OK, body).into_response();
-    res.headers_mut().insert(
-        header::CONTENT_TYPE,
-        HeaderValue::from_static("application/json"),
-    );
-    Ok(res)
+    Ok(reply.map_err(|e| Problem::from(&e))?.into_response())
+}
+
+fn too_large(field: &str, message: String) -> ServiceError {
+    ServiceError::InvalidArgument(vec![FieldViolation {
+        field: field.into(),
+        message,
+    }])
+}
+
+/// The whole run as one JSON document `{"steps": […], "final_state": …, "metrics": …}`,
+/// written step by step and bounded in size.
+struct WholeJson {
+    body: Vec<u8>,
+    mode: ErrorBoundMode,
+    include_plans: bool,
+}
+
+impl WholeJson {
+    fn new(mode: ErrorBoundMode, include_plans: bool) -> Self {
+        let mut body = Vec::with_capacity(4096);
+        body.extend_from_slice(b"{\"steps\":[");
+        Self {
+            body,
+            mode,
+            include_plans,
+        }
+    }
+}
+
+impl SessionConsumer for WholeJson {
+    type Output = Reply;
+
+    fn step(&mut self, step: SessionStep, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
+        if self.body.last() != Some(&b'[') {
+            self.body.push(b',');
+        }
+        write_json(
+            &mut self.body,
+            &render::session_step(&step, self.mode, self.include_plans),
+        )?;
+        if self.body.len() > MAX_SESSION_REPLY_BYTES {
+            let field = if self.include_plans {
+                "/include_plans"
+            } else {
+                "/duration"
+            };
+            return Err(too_large(
+                field,
+                format!(
+                    "the reply would exceed {MAX_SESSION_REPLY_BYTES} bytes; stream it with Accept: {NDJSON} (or gRPC RunSession)"
+                ),
+            ));
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+
+    fn finish(
+        mut self,
+        _: &SessionRequest,
+        outcome: SessionOutcome,
+        _: &mut Slot,
+    ) -> Result<Reply, ServiceError> {
+        self.body.extend_from_slice(b"],\"final_state\":");
+        write_json(&mut self.body, &render::zonotope(&outcome.final_state))?;
+        self.body.extend_from_slice(b",\"metrics\":");
+        write_json(&mut self.body, &render::metrics(&outcome.metrics))?;
+        self.body.push(b'}');
+        Ok(Reply::Json(self.body))
+    }
 }
 
 /// Figs. 6.1–6.3 of the whole run as one SVG document (bounded like the JSON reply).
-async fn figure(
-    state: AppState,
-    req: SessionRequest,
-    admission: crate::service::runner::Admission,
-) -> Result<Response, Problem> {
-    let cancel = Cancel::default();
-    let guard = cancel.guard();
-    let service = state.service;
-    let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
-    let result = state
-        .runner
-        .compute(&admission, move || {
-            let mut steps = Vec::new();
-            let outcome = service.run_session_until(
-                &req,
-                deadline,
-                budget_ms,
-                || cancel.is_cancelled(),
-                |step| {
-                    steps.push(step);
-                    ControlFlow::Continue(())
-                },
-            )?;
-            let svg = crate::service::figures::session_figure(&req, &steps, &outcome)?;
-            if svg.len() > MAX_SESSION_REPLY_BYTES {
-                return Err(ServiceError::InvalidArgument(vec![FieldViolation {
-                    field: "/duration".into(),
-                    message: format!(
-                        "the figure would exceed {MAX_SESSION_REPLY_BYTES} bytes; draw a shorter run"
-                    ),
-                }]));
-            }
-            Ok(svg)
-        })
-        .await;
-    guard.disarm();
-    drop(admission);
-    state.metrics.in_flight.set(state.runner.in_flight() as i64);
-    Ok(super::svg_response(result.map_err(|e| Problem::from(&e))?))
+struct Figure {
+    steps: Vec<SessionStep>,
 }
 
-/// One JSON line per step, then `{"final_state": …, "metrics": …}`; an error after the
-/// stream started becomes a last line `{"error": problem}`.
-fn stream(
-    state: AppState,
-    req: SessionRequest,
-    admission: crate::service::runner::Admission,
-) -> Response {
-    let (tx, rx) = mpsc::channel::<Result<Bytes, std::io::Error>>(16);
-    let service = state.service;
-    tokio::spawn(async move {
-        let (deadline, budget_ms) = (admission.deadline, admission.budget.as_millis() as u64);
-        let metrics = state.metrics.clone();
-        let step_tx = tx.clone();
-        let result = state
-            .runner
-            .compute(&admission, move || {
-                let mode = req.spec.config.error_bound;
-                let outcome = service.run_session_until(
-                    &req,
-                    deadline,
-                    budget_ms,
-                    || step_tx.is_closed(),
-                    |step| {
-                        metrics.observe_qp(
-                            step.plan.qp.iterations,
-                            render::status(step.plan.qp.outcome),
-                        );
-                        metrics.session_steps.with_label_values(&["http"]).inc();
-                        let mut line = serde_json::to_vec(&render::session_step(
-                            &step,
-                            mode,
-                            req.include_plans,
-                        ))
-                        .unwrap_or_default();
-                        line.push(b'\n');
-                        // A closed channel means the client went away: stop here.
-                        match step_tx.blocking_send(Ok(Bytes::from(line))) {
-                            Ok(()) => ControlFlow::Continue(()),
-                            Err(_) => ControlFlow::Break(()),
-                        }
-                    },
-                )?;
-                let summary = serde_json::json!({
-                    "final_state": render::zonotope(&outcome.final_state),
-                    "metrics": render::metrics(&outcome.metrics),
-                });
-                Ok((outcome.completed, summary))
-            })
-            .await;
-        let last = match result {
-            Ok((true, summary)) => Some(summary),
-            Ok((false, _)) => None,
-            Err(e) => Some(serde_json::json!({ "error": Problem::from(&e) })),
-        };
-        if let Some(v) = last {
-            let mut line = serde_json::to_vec(&v).unwrap_or_default();
-            line.push(b'\n');
-            let _ = tx.send(Ok(Bytes::from(line))).await;
+impl SessionConsumer for Figure {
+    type Output = Reply;
+
+    fn step(&mut self, step: SessionStep, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
+        self.steps.push(step);
+        Ok(ControlFlow::Continue(()))
+    }
+
+    fn finish(
+        self,
+        req: &SessionRequest,
+        outcome: SessionOutcome,
+        _: &mut Slot,
+    ) -> Result<Reply, ServiceError> {
+        let svg = figures::session_figure(req, &self.steps, &outcome)?;
+        if svg.len() > MAX_SESSION_REPLY_BYTES {
+            return Err(too_large(
+                "/duration",
+                format!(
+                    "the figure would exceed {MAX_SESSION_REPLY_BYTES} bytes; draw a shorter run"
+                ),
+            ));
         }
-        drop(admission);
-        state.metrics.in_flight.set(state.runner.in_flight() as i64);
-    });
-    let mut res = Body::from_stream(ReceiverStream::new(rx)).into_response();
-    res.headers_mut()
-        .insert(header::CONTENT_TYPE, HeaderValue::from_static(NDJSON));
-    res
+        Ok(Reply::Svg(svg))
+    }
+}
+
+/// Serialises one value into `out`.
+///
+/// # Errors
+/// `Internal` (logged) if serde cannot: the reply fails visibly, never with a hole in it.
+fn write_json(out: &mut Vec<u8>, value: &impl serde::Serialize) -> Result<(), ServiceError> {
+    serde_json::to_writer(out, value).map_err(|e| {
+        tracing::error!(error = %e, "session serialisation failed");
+        ServiceError::Internal(format!("session serialisation failed: {e}"))
+    })
+}
+
+/// One JSON line of `value`.
+///
+/// # Errors
+/// As [`write_json`].
+pub fn ndjson_line(value: &impl serde::Serialize) -> Result<Bytes, ServiceError> {
+    let mut line = Vec::with_capacity(1024);
+    write_json(&mut line, value)?;
+    line.push(b'\n');
+    Ok(Bytes::from(line))
+}
+
+/// The last line when even the error cannot be serialised: fixed text, still valid JSON.
+const FALLBACK_ERROR_LINE: &str = "{\"error\":{\"type\":\"urn:zonoplan:problem:internal\",\"title\":\"Internal error\",\"status\":500}}\n";
+
+/// NDJSON: one line per step, then `{"final_state": …, "metrics": …}`; an error after the
+/// stream started (an unserialisable step included) becomes a last line `{"error": problem}`.
+pub struct NdjsonLines {
+    pub mode: ErrorBoundMode,
+    pub include_plans: bool,
+}
+
+impl SessionSink for NdjsonLines {
+    type Item = Bytes;
+
+    fn step(&self, step: &SessionStep) -> Result<Bytes, ServiceError> {
+        ndjson_line(&render::session_step(step, self.mode, self.include_plans))
+    }
+
+    fn end(&self, end: SessionEnd<'_>) -> Option<Bytes> {
+        let line = match end {
+            SessionEnd::ReaderGone => return None,
+            SessionEnd::Completed(outcome) => ndjson_line(&serde_json::json!({
+                "final_state": render::zonotope(&outcome.final_state),
+                "metrics": render::metrics(&outcome.metrics),
+            })),
+            SessionEnd::Failed(e) => ndjson_line(&serde_json::json!({ "error": Problem::from(e) })),
+        };
+        // `ndjson_line` has logged the failure.
+        Some(line.unwrap_or_else(|_| Bytes::from_static(FALLBACK_ERROR_LINE.as_bytes())))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A value serde refuses (a map with non-string keys).
+    fn unserialisable() -> std::collections::BTreeMap<(u8, u8), u8> {
+        [((1, 2), 3)].into_iter().collect()
+    }
+
+    #[test]
+    fn a_value_that_cannot_be_serialised_is_an_error_not_an_empty_line() {
+        let e = ndjson_line(&unserialisable()).unwrap_err();
+        assert!(matches!(e, ServiceError::Internal(_)), "{e:?}");
+        let mut body = b"[".to_vec();
+        assert!(write_json(&mut body, &unserialisable()).is_err());
+    }
+
+    #[test]
+    fn a_failed_stream_ends_with_an_error_line() {
+        let sink = NdjsonLines {
+            mode: ErrorBoundMode::Tight,
+            include_plans: false,
+        };
+        let e = ServiceError::Internal("session serialisation failed".into());
+        let line = sink.end(SessionEnd::Failed(&e)).unwrap();
+        assert!(line.ends_with(b"\n"));
+        let v: serde_json::Value = serde_json::from_slice(&line).unwrap();
+        assert_eq!(v["error"]["status"], 500, "{v}");
+        let stalled = ServiceError::StreamStalled { timeout_ms: 10 };
+        let v: serde_json::Value =
+            serde_json::from_slice(&sink.end(SessionEnd::Failed(&stalled)).unwrap()).unwrap();
+        assert_eq!(
+            v["error"]["type"], "urn:zonoplan:problem:stream-stalled",
+            "{v}"
+        );
+        assert!(sink.end(SessionEnd::ReaderGone).is_none());
+        let fallback: serde_json::Value = serde_json::from_str(FALLBACK_ERROR_LINE).unwrap();
+        assert_eq!(fallback["error"]["status"], 500);
+    }
 }

@@ -4,12 +4,12 @@ use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::State;
 use axum::response::{IntoResponse, Response};
-use axum::Json;
 
 use super::problem::Problem;
-use super::{body_or_problem, parse};
+use super::{body_or_problem, parse, Reply};
 use crate::api::json::VerifyRequestJson;
 use crate::api::render;
+use crate::service::app::Transport;
 use crate::service::AppState;
 use crate::service::{ServiceError, VerifyRequest};
 
@@ -20,9 +20,12 @@ pub(super) async fn run(
     let bytes = body_or_problem(body)?;
     let wire: VerifyRequestJson = parse(&bytes)?;
     let req = VerifyRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
-    let (step, report) = state
-        .compute("http", None, move |service| service.verify(&req))
+    let reply = state
+        .compute(Transport::Http, None, move |service, _| {
+            let (step, report) = service.verify(&req)?;
+            Reply::json(&render::verify(&step, &report))
+        })
         .await
         .map_err(|e| Problem::from(&e))?;
-    Ok(Json(render::verify(&step, &report)).into_response())
+    Ok(reply.into_response())
 }

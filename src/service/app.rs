@@ -1,16 +1,60 @@
 //! The application state both transports share, and the one admit-compute-observe path
-//! every request takes: admission (or shedding), a compute slot within the budget, the
-//! metrics. REST and gRPC handlers only convert wire to domain and back around it.
+//! every request takes: admission (or shedding), a compute slot within the budget and its
+//! deadline, the metrics. REST and gRPC handlers only convert wire to domain and back
+//! around it; whatever they render (JSON, protobuf, SVG) is rendered on the slot too.
 
 use std::future::Future;
+use std::ops::ControlFlow;
 use std::time::Duration;
 
 use tokio::sync::watch;
 
-use super::runner::{Admission, Runner, RunnerLimits};
-use super::{PlanRequest, PlannerService, ServiceError};
+use super::runner::{Admission, Runner, RunnerLimits, Slot};
+use super::stream::{self, SessionSink, StreamLimits};
+use super::{PlanRequest, PlannerService, ServiceError, SessionRequest};
+use crate::api::render;
+use crate::core::budget;
 use crate::core::planner::PlanStep;
+use crate::core::session::{SessionOutcome, SessionStep};
+use crate::net::ConnLimits;
 use crate::telemetry::Metrics;
+
+/// What a transport does with a session's steps, on the compute slot.
+pub trait SessionConsumer: Send + 'static {
+    type Output: Send + 'static;
+    /// One step as it is made; `Break` stops the run (a reader gone, a size limit).
+    ///
+    /// # Errors
+    /// Ends the run with this error.
+    fn step(&mut self, step: SessionStep, slot: &mut Slot)
+        -> Result<ControlFlow<()>, ServiceError>;
+    /// The run is over (completed or stopped early: see `outcome.completed`).
+    ///
+    /// # Errors
+    /// The request fails with this error.
+    fn finish(
+        self,
+        req: &SessionRequest,
+        outcome: SessionOutcome,
+        slot: &mut Slot,
+    ) -> Result<Self::Output, ServiceError>;
+}
+
+/// Which transport a request came by: a metric label from a fixed set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transport {
+    Http,
+    Grpc,
+}
+
+impl Transport {
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Http => "http",
+            Self::Grpc => "grpc",
+        }
+    }
+}
 
 /// What every handler of either transport needs.
 #[derive(Clone)]
@@ -18,6 +62,8 @@ pub struct AppState {
     pub service: PlannerService,
     pub runner: Runner,
     pub metrics: Metrics,
+    streams: StreamLimits,
+    conn: ConnLimits,
     shutdown: watch::Sender<bool>,
 }
 
@@ -28,8 +74,30 @@ impl AppState {
             service,
             runner: Runner::new(limits),
             metrics: Metrics::new(),
+            streams: StreamLimits {
+                write_timeout: ConnLimits::default().write_timeout,
+                ..StreamLimits::default()
+            },
+            conn: ConnLimits::default(),
             shutdown,
         }
+    }
+
+    /// The connection defences of both listeners; a session stream waits for a reader
+    /// that takes no data at most their write timeout before it ends the stream.
+    #[must_use]
+    pub fn with_conn_limits(mut self, conn: ConnLimits) -> Self {
+        self.conn = conn;
+        self.streams.write_timeout = conn.write_timeout;
+        self
+    }
+
+    pub fn conn_limits(&self) -> ConnLimits {
+        self.conn
+    }
+
+    pub fn stream_limits(&self) -> StreamLimits {
+        self.streams
     }
 
     /// Admission for one request of `transport`, counted when shed.
@@ -38,67 +106,149 @@ impl AppState {
     /// `Overloaded` or `ShuttingDown`.
     pub fn admit(
         &self,
-        transport: &str,
+        transport: Transport,
         client_deadline: Option<Duration>,
     ) -> Result<Admission, ServiceError> {
         let admitted = self.runner.admit(client_deadline);
         if let Err(ServiceError::Overloaded { .. }) = &admitted {
-            self.metrics.shed.with_label_values(&[transport]).inc();
+            self.metrics
+                .shed
+                .with_label_values(&[transport.label()])
+                .inc();
         }
-        self.metrics.in_flight.set(self.runner.in_flight() as i64);
         admitted
     }
 
-    /// One plan, for either transport: admission (or shedding), the compute pool within the
-    /// deadline, and the plan metrics.
+    /// Runs `work` for an admitted request on a compute slot, under the request's deadline
+    /// ([`budget`]): the numerics stop at it, and what remains is `DeadlineExceeded`.
     ///
     /// # Errors
-    /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, `Internal`.
-    pub async fn plan(
+    /// `DeadlineExceeded`, `ShuttingDown`, `Internal`, or the work's own error.
+    pub async fn run<T: Send + 'static>(
         &self,
-        transport: &str,
-        req: PlanRequest,
-        client_deadline: Option<Duration>,
-    ) -> Result<PlanStep, ServiceError> {
-        let admission = self.admit(transport, client_deadline)?;
-        let (service, deadline) = (self.service, admission.deadline);
-        let budget_ms = admission.budget.as_millis() as u64;
-        let step = self
-            .runner
-            .compute(&admission, move || {
-                service.plan_until(&req, deadline, budget_ms)
+        admission: &Admission,
+        work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
+        let service = self.service;
+        self.runner
+            .compute(admission, move |slot| {
+                let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
+                let out = budget::with_deadline(deadline, || work(service, slot));
+                match out {
+                    // Whatever failed once the deadline had passed failed because of it; the
+                    // error names this request's budget.
+                    Err(ServiceError::Internal(_) | ServiceError::DeadlineExceeded { .. })
+                        if budget::expired_at(deadline) =>
+                    {
+                        Err(ServiceError::DeadlineExceeded { budget_ms })
+                    }
+                    other => other,
+                }
             })
-            .await;
-        drop(admission);
-        self.metrics.in_flight.set(self.runner.in_flight() as i64);
-        let step = step?;
-        self.metrics
-            .plan_compute
-            .observe(step.timing.total_us * 1e-6);
-        self.metrics.observe_qp(
-            step.total_iterations,
-            crate::api::render::status(step.qp.outcome),
-        );
-        Ok(step)
+            .await
     }
 
-    /// Any other bounded computation (propagate, verify), for either transport: admission
-    /// (or shedding) and the compute pool within the deadline.
+    /// Admission, then [`Self::run`]: any bounded computation (propagate, verify, and what
+    /// the transport renders from it).
     ///
     /// # Errors
     /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, or the work's own error.
     pub async fn compute<T: Send + 'static>(
         &self,
-        transport: &str,
+        transport: Transport,
         client_deadline: Option<Duration>,
-        work: impl FnOnce(PlannerService) -> Result<T, ServiceError> + Send + 'static,
+        work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let admission = self.admit(transport, client_deadline)?;
-        let service = self.service;
-        let out = self.runner.compute(&admission, move || work(service)).await;
-        drop(admission);
+        self.run(&admission, work).await
+    }
+
+    /// One plan step, then `finish` (the transport's rendering of it), both on the slot,
+    /// with the plan metrics.
+    ///
+    /// # Errors
+    /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, `Internal`, or `finish`'s error.
+    pub async fn plan<T: Send + 'static>(
+        &self,
+        transport: Transport,
+        req: PlanRequest,
+        client_deadline: Option<Duration>,
+        finish: impl FnOnce(&PlanRequest, &PlanStep) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
+        let metrics = self.metrics.clone();
+        self.compute(transport, client_deadline, move |service, slot| {
+            let step = service.plan_until(&req, slot.deadline(), slot.budget_ms())?;
+            metrics.plan_compute.observe(step.timing.total_us * 1e-6);
+            metrics.observe_qp(step.total_iterations, render::status(step.qp.outcome));
+            finish(&req, &step)
+        })
+        .await
+    }
+
+    /// A whole session on the slot: every step to `consumer` as it is made (counted in the
+    /// metrics), then its `finish` with the outcome. Between steps the slot is shared with
+    /// queued requests ([`Slot::share`]). The run stops within one step when
+    /// `cancelled` says so, at the deadline, or when the consumer breaks or fails.
+    ///
+    /// # Errors
+    /// `DeadlineExceeded`, `Internal`, or the consumer's error.
+    pub async fn session<C: SessionConsumer>(
+        &self,
+        transport: Transport,
+        req: SessionRequest,
+        admission: &Admission,
+        cancelled: impl Fn() -> bool + Send + 'static,
+        mut consumer: C,
+    ) -> Result<C::Output, ServiceError> {
+        let metrics = self.metrics.clone();
+        self.run(admission, move |service, slot| {
+            let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
+            let mut failed = None;
+            let outcome =
+                service.run_session_until(&req, deadline, budget_ms, cancelled, |step| {
+                    metrics.observe_qp(
+                        step.plan.qp.iterations,
+                        render::status(step.plan.qp.outcome),
+                    );
+                    metrics
+                        .session_steps
+                        .with_label_values(&[transport.label()])
+                        .inc();
+                    let stepped = consumer.step(step, slot);
+                    match stepped.and_then(|flow| slot.share().map(|()| flow)) {
+                        Ok(flow) => flow,
+                        Err(e) => {
+                            failed = Some(e);
+                            ControlFlow::Break(())
+                        }
+                    }
+                })?;
+            match failed {
+                Some(e) => Err(e),
+                None => consumer.finish(&req, outcome, slot),
+            }
+        })
+        .await
+    }
+
+    /// A session streamed to a reader, one item per step from `sink`, then its last item
+    /// (the summary or the error that ended the run). Backpressure never holds a compute
+    /// slot: a full stream waits without it, at most the write timeout, after which the
+    /// stream ends with `StreamStalled` (counted). A reader that leaves stops the run.
+    pub fn session_stream<S: SessionSink>(
+        &self,
+        transport: Transport,
+        req: SessionRequest,
+        admission: Admission,
+        sink: S,
+    ) -> stream::SessionStream<S::Item> {
+        stream::spawn(self.clone(), transport, req, admission, sink)
+    }
+
+    /// The metrics in the Prometheus text format, the in-flight gauge read at this moment.
+    pub fn metrics_text(&self) -> String {
         self.metrics.in_flight.set(self.runner.in_flight() as i64);
-        out
+        self.metrics.encode()
     }
 
     pub fn is_ready(&self) -> bool {

@@ -23,6 +23,10 @@ pub enum ServiceError {
     /// The compute budget or the client's deadline ran out: 504 or DEADLINE_EXCEEDED.
     #[error("the compute budget of {budget_ms} ms ran out before the work finished")]
     DeadlineExceeded { budget_ms: u64 },
+    /// A stream's reader took no data within the write timeout; the stream was ended:
+    /// its last line (REST, status 504) or DEADLINE_EXCEEDED (gRPC).
+    #[error("the reader took no data for {timeout_ms} ms; the stream was ended")]
+    StreamStalled { timeout_ms: u64 },
     /// The server is shutting down: 503 or UNAVAILABLE.
     #[error("the server is shutting down")]
     ShuttingDown,

@@ -8,6 +8,7 @@ pub mod propagate;
 pub mod request;
 pub mod runner;
 pub mod scenarios;
+pub mod stream;
 pub mod validate;
 pub mod verify;
 
@@ -92,6 +93,10 @@ impl PlannerService {
         let p = &req.plan;
         let report = verify_plan(&p.state, &p.walls, &p.config, &step, req.sampling).map_err(
             |e| match e {
+                // The caller (`AppState::run`) names its budget in the error.
+                VerifyError::DeadlineExceeded { .. } => {
+                    ServiceError::DeadlineExceeded { budget_ms: 0 }
+                }
                 VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => {
                     ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
                         field: "/samples".into(),

@@ -137,28 +137,24 @@ impl Runner {
     }
 
     /// Runs `work` on the blocking pool once a compute slot is free, before the deadline.
+    /// The work holds the slot through [`Slot`], and can hand it back while it waits on
+    /// something other than the CPU (a stream reader), so a stalled client never holds a core.
     ///
     /// # Errors
     /// `DeadlineExceeded` if no slot frees up in time; `Internal` if the work panicked.
     pub async fn compute<T: Send + 'static>(
         &self,
         admission: &Admission,
-        work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+        work: impl FnOnce(&mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
-        let expired = ServiceError::DeadlineExceeded {
-            budget_ms: admission.budget.as_millis() as u64,
+        let mut slot = Slot {
+            permit: None,
+            compute: self.compute.clone(),
+            deadline: admission.deadline,
+            budget: admission.budget,
         };
-        let slot = tokio::time::timeout_at(
-            admission.deadline.into(),
-            self.compute.clone().acquire_owned(),
-        )
-        .await
-        .map_err(|_| expired.clone())?
-        .map_err(|_| ServiceError::ShuttingDown)?;
-        let handle = tokio::task::spawn_blocking(move || {
-            let _slot = slot;
-            work()
-        });
+        slot.permit = Some(acquire(&slot.compute, slot.deadline, slot.budget).await?);
+        let handle = tokio::task::spawn_blocking(move || work(&mut slot));
         match handle.await {
             Ok(result) => result,
             Err(e) if e.is_panic() => {
@@ -167,5 +163,144 @@ impl Runner {
             }
             Err(_) => Err(ServiceError::ShuttingDown),
         }
+    }
+}
+
+async fn acquire(
+    compute: &Arc<Semaphore>,
+    deadline: Instant,
+    budget: Duration,
+) -> Result<OwnedSemaphorePermit, ServiceError> {
+    tokio::time::timeout_at(deadline.into(), compute.clone().acquire_owned())
+        .await
+        .map_err(|_| ServiceError::DeadlineExceeded {
+            budget_ms: budget.as_millis() as u64,
+        })?
+        .map_err(|_| ServiceError::ShuttingDown)
+}
+
+/// A compute slot held by work running on the blocking pool.
+#[derive(Debug)]
+pub struct Slot {
+    permit: Option<OwnedSemaphorePermit>,
+    compute: Arc<Semaphore>,
+    deadline: Instant,
+    budget: Duration,
+}
+
+impl Slot {
+    /// The request's deadline.
+    pub fn deadline(&self) -> Instant {
+        self.deadline
+    }
+
+    /// The request's budget in milliseconds, for its `DeadlineExceeded` error.
+    pub fn budget_ms(&self) -> u64 {
+        self.budget.as_millis() as u64
+    }
+
+    /// Lets queued work have the slot: when every slot is taken (someone may be waiting),
+    /// gives it back and queues for one again behind them (the semaphore is FIFO), so a
+    /// long session shares the cores with short requests step by step.
+    ///
+    /// # Errors
+    /// `DeadlineExceeded` if no slot frees up before the deadline.
+    pub fn share(&mut self) -> Result<(), ServiceError> {
+        if self.compute.available_permits() > 0 {
+            return Ok(());
+        }
+        self.without_slot(std::future::ready(()))
+    }
+
+    /// Runs `wait` (async, e.g. a send into a full stream) without the compute slot, then
+    /// takes a slot again before the deadline. The wall time spent waiting counts against
+    /// the budget like any other.
+    ///
+    /// # Errors
+    /// `DeadlineExceeded` if no slot frees up before the deadline.
+    pub fn without_slot<R>(
+        &mut self,
+        wait: impl std::future::Future<Output = R>,
+    ) -> Result<R, ServiceError> {
+        self.permit = None;
+        let handle = tokio::runtime::Handle::current();
+        let out = handle.block_on(wait);
+        self.permit = Some(handle.block_on(acquire(&self.compute, self.deadline, self.budget))?);
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_slot() -> Runner {
+        Runner::new(RunnerLimits {
+            max_in_flight: 4,
+            compute_threads: 1,
+            budget: Duration::from_secs(10),
+        })
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn work_that_waits_without_its_slot_lets_other_work_run() {
+        let runner = one_slot();
+        let (a, b) = (runner.admit(None).unwrap(), runner.admit(None).unwrap());
+        let (started_tx, started_rx) = tokio::sync::oneshot::channel();
+        let (release_tx, release_rx) = tokio::sync::oneshot::channel::<()>();
+        let waiting = {
+            let runner = runner.clone();
+            tokio::spawn(async move {
+                runner
+                    .compute(&a, move |slot| {
+                        let _ = started_tx.send(());
+                        // Blocks until the other work has run on the only slot.
+                        slot.without_slot(release_rx)?.ok();
+                        Ok(())
+                    })
+                    .await
+            })
+        };
+        started_rx.await.unwrap();
+        let other = runner.compute(&b, |_| Ok(7)).await.unwrap();
+        assert_eq!(other, 7);
+        release_tx.send(()).unwrap();
+        waiting.await.unwrap().unwrap();
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn taking_the_slot_back_is_bounded_by_the_deadline() {
+        let runner = Runner::new(RunnerLimits {
+            budget: Duration::from_millis(100),
+            ..one_slot().limits()
+        });
+        let (a, b) = (runner.admit(None).unwrap(), runner.admit(None).unwrap());
+        let (started_tx, started_rx) = tokio::sync::oneshot::channel();
+        let first = {
+            let runner = runner.clone();
+            tokio::spawn(async move {
+                runner
+                    .compute(&a, move |slot| {
+                        let _ = started_tx.send(());
+                        // Gives the slot away long enough for the other work to take it.
+                        slot.without_slot(tokio::time::sleep(Duration::from_millis(30)))
+                    })
+                    .await
+            })
+        };
+        started_rx.await.unwrap();
+        // Queued behind the first, it gets the slot when the first gives it back, and
+        // holds it past the first's deadline.
+        let holder = runner.compute(&b, |_| {
+            std::thread::sleep(Duration::from_millis(300));
+            Ok(())
+        });
+        let (out, held) = tokio::join!(first, holder);
+        held.unwrap();
+        let out = out.unwrap();
+        assert!(
+            matches!(out, Err(ServiceError::DeadlineExceeded { .. })),
+            "{out:?}"
+        );
     }
 }

@@ -37,11 +37,37 @@ fn parse(text: &str) -> Result<Vec<Scenario>, serde_json::Error> {
         .collect()
 }
 
-/// All presets in file order. The embedded file is checked by a unit test, so an empty
-/// list here means a broken build, never a user error.
+fn parsed() -> &'static Result<Vec<Scenario>, String> {
+    static ALL: OnceLock<Result<Vec<Scenario>, String>> = OnceLock::new();
+    ALL.get_or_init(|| match parse(EMBEDDED) {
+        Ok(all) if all.is_empty() => Err("it holds no scenario".into()),
+        Ok(all) => Ok(all),
+        Err(e) => Err(e.to_string()),
+    })
+}
+
+/// Checks the embedded presets, for start-up: a server or CLI whose presets do not parse
+/// refuses to start with this message rather than serve zero scenarios.
+///
+/// # Errors
+/// What is wrong with the embedded `scenarios/scenarios.json`.
+pub fn check() -> Result<usize, String> {
+    parsed()
+        .as_ref()
+        .map(Vec::len)
+        .map_err(|e| format!("the embedded scenarios/scenarios.json is broken: {e}"))
+}
+
+/// All presets in file order.
+///
+/// # Panics
+/// If the embedded file is broken, which the build script and [`check`] at start-up
+/// already refuse: a broken build, never a user error.
 pub fn all() -> &'static [Scenario] {
-    static ALL: OnceLock<Vec<Scenario>> = OnceLock::new();
-    ALL.get_or_init(|| parse(EMBEDDED).unwrap_or_default())
+    match parsed() {
+        Ok(all) => all,
+        Err(e) => panic!("the embedded scenarios/scenarios.json is broken: {e}"),
+    }
 }
 
 pub fn get(name: &str) -> Option<&'static Scenario> {
@@ -55,6 +81,13 @@ pub fn names() -> impl Iterator<Item = &'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_broken_file_is_an_error_not_an_empty_list() {
+        assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
+        assert!(parse("{").is_err());
+        assert_eq!(check(), Ok(16));
+    }
 
     #[test]
     fn embedded_file_has_the_sixteen_presets() {
