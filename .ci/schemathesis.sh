@@ -162,10 +162,11 @@ def _bound_steps(body):
         k = min(max(k, 1), cap)
         body["duration"] = step * k
         k = math.floor(body["duration"] / step + 0.5)
-    # failure.at_step must lie below K.
+    # failure.at_step must lie below K (a whole-number float such as 3.0 counts as an integer).
     failure = body.get("failure")
-    if isinstance(failure, dict) and isinstance(failure.get("at_step"), int) and k >= 1:
-        failure["at_step"] = min(failure["at_step"], k - 1)
+    at_step = failure.get("at_step") if isinstance(failure, dict) else None
+    if _is_number(at_step) and float(at_step).is_integer() and k >= 1:
+        failure["at_step"] = min(int(at_step), k - 1)
 
 
 # Positive propagate and verify cases: the rules the spec states in words. A CCG's block
