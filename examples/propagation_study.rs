@@ -25,9 +25,10 @@ use nalgebra::{DVector, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use zonoplan::core::ccg::{convex_hull, polygon_area, Ccg};
+use zonoplan::core::ccg::Ccg;
+use zonoplan::core::geometry::{convex_hull, polygon_area, polygon_contains};
 use zonoplan::core::propagation::{
-    funnel, polygon_contains, propagate, AngularVelocity, Model, PropagatedSet, PropagationRequest,
+    funnel, propagate, AngularVelocity, Model, PropagatedSet, PropagationRequest,
 };
 use zonoplan::core::unicycle::flow;
 

@@ -19,7 +19,11 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use nalgebra::{DMatrix, DVector};
 
 use super::conic::{classify, verification_settings, SolveOutcome, Triplets};
+use super::geometry::intersect_half_planes;
 use super::zonotope::Zonotope;
+
+// The polygon helpers moved to `geometry`; these two stay reachable here for existing callers.
+pub use super::geometry::{convex_hull, polygon_area};
 
 /// Relative inflation of every support value: 1e-9 of the magnitudes summed in the bound.
 /// The bound itself is exact in real arithmetic; this covers its floating-point evaluation
@@ -898,110 +902,6 @@ fn check_finite_slice(what: &'static str, values: &[f64]) -> Result<(), CcgError
     } else {
         Err(CcgError::NonFinite(what))
     }
-}
-
-/// ∩_i {z : d_i·z ≤ h_i} for unit normals d_i at K uniform angles, by Sutherland–Hodgman
-/// clipping of a square that contains the intersection; counter-clockwise, with vertices
-/// closer than 1e-12 of the polygon's size merged (far below the support inflation).
-pub fn intersect_half_planes(half_planes: &[([f64; 2], f64)], k: usize) -> Vec<[f64; 2]> {
-    let h_max = half_planes.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
-    // Every point of the intersection satisfies |z| cos(π/K) ≤ max_i h_i (take the d_i nearest
-    // to z's direction); the square of half-side 2 |h|_max / cos(π/K) + 1 contains that disc.
-    let r = 2.0 * h_max / (std::f64::consts::PI / k as f64).cos() + 1.0;
-    let mut polygon = vec![[-r, -r], [r, -r], [r, r], [-r, r]];
-    let mut next = Vec::with_capacity(k + 4);
-    for &(d, h) in half_planes {
-        next.clear();
-        for i in 0..polygon.len() {
-            let p = polygon[i];
-            let q = polygon[(i + 1) % polygon.len()];
-            let vp = d[0] * p[0] + d[1] * p[1] - h;
-            let vq = d[0] * q[0] + d[1] * q[1] - h;
-            if vp <= 0.0 {
-                next.push(p);
-            }
-            if (vp < 0.0 && vq > 0.0) || (vp > 0.0 && vq < 0.0) {
-                let s = vp / (vp - vq);
-                next.push([p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])]);
-            }
-        }
-        std::mem::swap(&mut polygon, &mut next);
-    }
-    let size = polygon
-        .iter()
-        .map(|p| p[0].abs().max(p[1].abs()))
-        .fold(0.0, f64::max);
-    let merge = 1e-12 * (1.0 + size);
-    let mut out: Vec<[f64; 2]> = Vec::with_capacity(polygon.len());
-    for p in polygon {
-        if out
-            .last()
-            .is_none_or(|l| (l[0] - p[0]).abs().max((l[1] - p[1]).abs()) > merge)
-        {
-            out.push(p);
-        }
-    }
-    while out.len() > 1 {
-        let (f, l) = (out[0], out[out.len() - 1]);
-        if (f[0] - l[0]).abs().max((f[1] - l[1]).abs()) > merge {
-            break;
-        }
-        out.pop();
-    }
-    out
-}
-
-/// Area of a simple polygon by the shoelace formula; the vertices may be given in either
-/// orientation (the absolute value of the signed area is returned; counter-clockwise order
-/// has a positive signed area). Fewer than 3 vertices give 0.
-pub fn polygon_area(vertices: &[[f64; 2]]) -> f64 {
-    let n = vertices.len();
-    if n < 3 {
-        return 0.0;
-    }
-    let twice: f64 = (0..n)
-        .map(|i| {
-            let (p, q) = (vertices[i], vertices[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum();
-    0.5 * twice.abs()
-}
-
-/// Convex hull by Andrew's monotone chain: counter-clockwise, starting at the lowest-x
-/// (then lowest-y) point, without collinear points. Non-finite points are ignored; fewer
-/// than 3 distinct points are returned as they are (deduplicated).
-pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut pts: Vec<[f64; 2]> = points
-        .iter()
-        .copied()
-        .filter(|p| p[0].is_finite() && p[1].is_finite())
-        .collect();
-    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
-    for &p in &pts {
-        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    let lower_len = hull.len() + 1;
-    for &p in pts.iter().rev().skip(1) {
-        while hull.len() >= lower_len && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-        {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    hull.pop();
-    hull
 }
 
 /// Up to 20,000 subsets are searched exhaustively for the best normals.

@@ -24,6 +24,10 @@
 
 use nalgebra::Vector3;
 
+use super::geometry::{
+    boundary_distance, is_finite, norm, polygon_contains, signed_area, sort_generators, sub,
+    zonogon_walk,
+};
 use super::zonotope::Zonotope;
 
 /// Generators whose angle has a sine at most this are merged as parallel.
@@ -370,21 +374,6 @@ pub struct Polygon {
     flat: bool,
 }
 
-fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
-    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if len2 > 0.0 {
-        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
-}
-
 impl Polygon {
     /// The polygon of the zonotope's projection onto the coordinates `axes` (e.g. [0, 1]
     /// for the position (x, y) of a state set).
@@ -407,42 +396,21 @@ impl Polygon {
             .column_iter()
             .map(|g| [g[axes[0]], g[axes[1]]])
             .filter(|g| g[0] != 0.0 || g[1] != 0.0)
-            .map(|g| {
-                if g[1] < 0.0 || (g[1] == 0.0 && g[0] < 0.0) {
-                    [-g[0], -g[1]]
-                } else {
-                    g
-                }
-            })
             .collect();
-        if !c.iter().chain(gens.iter().flatten()).all(|x| x.is_finite()) {
+        if !is_finite(&c) || !gens.iter().all(is_finite) {
             return Err(HalfspaceError::NonFinite);
         }
-        gens.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
-        let mut v = [
-            c[0] - gens.iter().map(|g| g[0]).sum::<f64>(),
-            c[1] - gens.iter().map(|g| g[1]).sum::<f64>(),
-        ];
-        let mut vertices = Vec::with_capacity(2 * gens.len().max(1));
-        vertices.push(v);
-        for s in [2.0, -2.0] {
-            for g in &gens {
-                v = [v[0] + s * g[0], v[1] + s * g[1]];
-                vertices.push(v);
-            }
-        }
+        sort_generators(&mut gens);
+        let mut vertices = zonogon_walk(c, &gens);
         // The walk returns to its start: drop the repeated vertex (keep one for a point).
         if vertices.len() > 1 {
             vertices.pop();
         }
         let n = vertices.len();
-        let (mut area2, mut perimeter) = (0.0, 0.0);
-        for i in 0..n {
-            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-            area2 += cross2(a, b);
-            perimeter += (b[0] - a[0]).hypot(b[1] - a[1]);
-        }
-        let flat = area2.abs() <= 1e-12 * perimeter * perimeter;
+        let perimeter: f64 = (0..n)
+            .map(|i| norm(sub(vertices[(i + 1) % n], vertices[i])))
+            .sum();
+        let flat = (2.0 * signed_area(&vertices)).abs() <= 1e-12 * perimeter * perimeter;
         Ok(Self { vertices, flat })
     }
 
@@ -464,25 +432,9 @@ impl Polygon {
     /// The Euclidean distance from p to the polygon (0 inside). For a polygon of (nearly)
     /// zero area (a segment or a point) it is the distance to its edges.
     pub fn distance(&self, p: [f64; 2]) -> f64 {
-        let n = self.vertices.len();
-        if n == 1 {
-            let v = self.vertices[0];
-            return (p[0] - v[0]).hypot(p[1] - v[1]);
-        }
-        let edge = |i: usize| (self.vertices[i], self.vertices[(i + 1) % n]);
-        if !self.flat
-            && (0..n).all(|i| {
-                let (a, b) = edge(i);
-                cross2([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]) >= 0.0
-            })
-        {
+        if !self.flat && polygon_contains(&self.vertices, p, 0.0) {
             return 0.0;
         }
-        (0..n)
-            .map(|i| {
-                let (a, b) = edge(i);
-                segment_distance(p, a, b)
-            })
-            .fold(f64::INFINITY, f64::min)
+        boundary_distance(&self.vertices, p)
     }
 }

@@ -12,6 +12,7 @@
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
+//! | plane geometry: convex hulls, polygon areas and membership, distances, half-plane intersection, zonogon vertices | [`geometry`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
 
@@ -20,6 +21,7 @@ pub mod config;
 pub mod conic;
 pub mod error_bound;
 pub mod estimator;
+pub mod geometry;
 pub mod halfspace;
 pub mod interval;
 pub mod mpc;

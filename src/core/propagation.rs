@@ -72,12 +72,14 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::ccg::{
-    intersect_half_planes, Block, Ccg, CcgError, Norm, SUPPORT_ABS_INFLATION, SUPPORT_REL_INFLATION,
-};
+use super::ccg::{Block, Ccg, CcgError, Norm, SUPPORT_ABS_INFLATION, SUPPORT_REL_INFLATION};
+use super::geometry::{dot, intersect_half_planes};
 use super::interval::{max_abs_cos, max_abs_sin, Interval};
 use super::unicycle::sinc;
 use super::zonotope::Zonotope;
+
+// Membership in an outer polygon, with an absolute tolerance (m); kept at this path for callers.
+pub use super::geometry::polygon_contains;
 
 /// Fewest support directions of an outer polygon.
 pub const MIN_DIRECTIONS: usize = 3;
@@ -236,10 +238,6 @@ fn invalid(field: &'static str, message: impl Into<String>) -> PropagationError 
 fn rotate(theta: f64, e: [f64; 2]) -> [f64; 2] {
     let (s, c) = theta.sin_cos();
     [c * e[0] - s * e[1], s * e[0] + c * e[1]]
-}
-
-fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
 }
 
 /// e with D(θ) = R(θ) e: the displacement over one step at heading 0 (m).
@@ -960,41 +958,4 @@ pub fn funnel(
         out.push(set);
     }
     Ok(out)
-}
-
-/// Whether p lies in the convex polygon (vertices counter-clockwise) or within `tol` (m) of
-/// it: p is on the inner side of every edge line, up to tol.
-pub fn polygon_contains(polygon: &[[f64; 2]], p: [f64; 2], tol: f64) -> bool {
-    let n = polygon.len();
-    if n < 3 {
-        // A point or a segment: the distance to it.
-        return match polygon {
-            [] => false,
-            [a] => (p[0] - a[0]).hypot(p[1] - a[1]) <= tol,
-            [a, b, ..] => segment_distance(*a, *b, p) <= tol,
-        };
-    }
-    (0..n).all(|i| {
-        let a = polygon[i];
-        let b = polygon[(i + 1) % n];
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = ex.hypot(ey);
-        if len == 0.0 {
-            return true;
-        }
-        // Signed distance of p to the left of a→b.
-        (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / len >= -tol
-    })
-}
-
-/// Distance from p to the segment ab (m).
-fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = ex * ex + ey * ey;
-    let t = if len2 == 0.0 {
-        0.0
-    } else {
-        (((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / len2).clamp(0.0, 1.0)
-    };
-    (p[0] - a[0] - t * ex).hypot(p[1] - a[1] - t * ey)
 }
