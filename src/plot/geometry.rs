@@ -1,20 +1,22 @@
 //! Plane geometry for the figures: the exact projection of a zonotope onto two coordinates,
-//! convex hulls, point-in-polygon and bounding boxes.
+//! convex hulls, point-in-polygon and bounding boxes. The geometry itself is
+//! [`crate::core::geometry`]'s; this module adds the figures' error type and tolerances.
 
+use crate::core::geometry::{self, cross, is_finite, norm, sort_generators, zonogon_walk};
 use crate::core::zonotope::Zonotope;
 
 use super::PlotError;
 
 /// A point of the plane (data coordinates).
-pub type Point = [f64; 2];
+pub type Point = geometry::Point;
 
 /// The exact projection of `z` onto coordinates `axes` as a convex polygon, counter-clockwise.
 ///
 /// The projection is the planar zonotope (P G, P c) (eq. (5.5) with R = P, the rows `axes`).
 /// Its boundary is a sum of edges: with every generator turned into the upper half-plane and
 /// sorted by angle, the lower chain from c − Σg adds 2g in that order and the upper chain
-/// subtracts them again, giving the 2m vertices of a zonogon. Parallel generators are merged
-/// and zero ones dropped, so a point gives one vertex and a segment two.
+/// subtracts them again, giving the 2m vertices of a zonogon ([`zonogon_walk`]). Parallel
+/// generators are merged and zero ones dropped, so a point gives one vertex and a segment two.
 ///
 /// # Errors
 /// `Dimension` if an axis is not a coordinate of `z`; `NonFinite` if its data are not finite.
@@ -28,18 +30,13 @@ pub fn zonotope_polygon(z: &Zonotope, axes: [usize; 2]) -> Result<Vec<Point>, Pl
     let mut gens: Vec<Point> = (0..g.ncols())
         .map(|m| [g[(axes[0], m)], g[(axes[1], m)]])
         .collect();
-    if !finite(&c) || !gens.iter().all(finite) {
+    if !is_finite(&c) || !gens.iter().all(is_finite) {
         return Err(PlotError::NonFinite("a zonotope"));
     }
     let scale = gens.iter().map(|v| norm(*v)).fold(0.0, f64::max);
     // Relative to the largest generator: rounding-level ones would add sliver edges.
     gens.retain(|v| norm(*v) > scale * 1e-12 && norm(*v) > 0.0);
-    for v in &mut gens {
-        if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
-            *v = [-v[0], -v[1]];
-        }
-    }
-    gens.sort_by(|a, b| a[1].atan2(a[0]).total_cmp(&b[1].atan2(b[0])));
+    sort_generators(&mut gens);
     let mut merged: Vec<Point> = Vec::with_capacity(gens.len());
     for v in gens {
         match merged.last_mut() {
@@ -52,101 +49,37 @@ pub fn zonotope_polygon(z: &Zonotope, axes: [usize; 2]) -> Result<Vec<Point>, Pl
     if merged.is_empty() {
         return Ok(vec![c]);
     }
-    let sum = merged
-        .iter()
-        .fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]);
-    let mut vertex = [c[0] - sum[0], c[1] - sum[1]];
-    // One generator left (a segment): the two chains give its two end points.
-    let mut out = Vec::with_capacity(2 * merged.len());
-    for sign in [2.0, -2.0] {
-        for v in &merged {
-            vertex = [vertex[0] + sign * v[0], vertex[1] + sign * v[1]];
-            out.push(vertex);
-        }
-    }
+    // The walk's computed end closes the polygon; its start c − Σg is the same vertex. One
+    // generator left (a segment) gives its two end points.
+    let mut out = zonogon_walk(c, &merged);
+    out.remove(0);
     Ok(out)
 }
 
-/// The convex hull of `points`, counter-clockwise without collinear vertices (Andrew's
-/// monotone chain). Fewer than three distinct points come back as they are (deduplicated).
+/// The convex hull of `points`, counter-clockwise without collinear vertices
+/// ([`geometry::convex_hull_with_tolerance`], points within 1e-12 relative of an edge
+/// dropped as rounding). Fewer than three distinct points come back as they are
+/// (deduplicated); no points give an empty hull.
 ///
 /// # Errors
 /// `NonFinite` if a point is not finite.
 pub fn convex_hull(points: &[Point]) -> Result<Vec<Point>, PlotError> {
-    if !points.iter().all(finite) {
+    if !points.iter().all(is_finite) {
         return Err(PlotError::NonFinite("a point"));
     }
-    let mut pts = points.to_vec();
-    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    pts.dedup();
-    if pts.len() < 3 {
-        return Ok(pts);
-    }
-    // A left turn, beyond rounding: (near-)collinear points are dropped.
-    let turn = |o: Point, a: Point, b: Point| {
-        let (u, v) = ([a[0] - o[0], a[1] - o[1]], [b[0] - o[0], b[1] - o[1]]);
-        cross(u, v) - 1e-12 * norm(u) * norm(v)
-    };
-    let mut hull: Vec<Point> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        // The last point of each chain starts the other.
-        hull.pop();
-    }
-    if hull.len() < 3 {
-        // All points collinear: the two extremes.
-        return Ok(vec![pts[0], pts[pts.len() - 1]]);
-    }
-    Ok(hull)
+    Ok(geometry::convex_hull_with_tolerance(points, 1e-12))
 }
 
 /// Whether `p` lies in the convex counter-clockwise polygon `poly` (boundary included, with a
-/// tolerance relative to the polygon's size). Points and segments contain only their points.
+/// tolerance of 1e-12 of the polygon's size, at least 1e-12). Points and segments contain
+/// only what lies within that tolerance of them.
 pub fn polygon_contains(poly: &[Point], p: Point) -> bool {
     let scale = poly
         .iter()
         .flat_map(|v| [v[0].abs(), v[1].abs()])
         .fold(p[0].abs().max(p[1].abs()), f64::max)
         .max(1.0);
-    let tol = 1e-12 * scale;
-    match poly.len() {
-        0 => false,
-        1 => (poly[0][0] - p[0]).abs() <= tol && (poly[0][1] - p[1]).abs() <= tol,
-        2 => {
-            let (a, b) = (poly[0], poly[1]);
-            let ab = [b[0] - a[0], b[1] - a[1]];
-            let ap = [p[0] - a[0], p[1] - a[1]];
-            let t = (ab[0] * ap[0] + ab[1] * ap[1]) / (ab[0] * ab[0] + ab[1] * ab[1]);
-            cross(ab, ap).abs() <= tol * norm(ab).max(1.0) && (-1e-12..=1.0 + 1e-12).contains(&t)
-        }
-        n => (0..n).all(|i| {
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            cross([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]])
-                >= -tol * norm([b[0] - a[0], b[1] - a[1]])
-        }),
-    }
-}
-
-/// The area of a simple polygon (shoelace; positive when counter-clockwise).
-pub fn polygon_area(poly: &[Point]) -> f64 {
-    let n = poly.len();
-    (0..n)
-        .map(|i| cross(poly[i], poly[(i + 1) % n]))
-        .sum::<f64>()
-        / 2.0
+    geometry::polygon_contains(poly, p, 1e-12 * scale)
 }
 
 /// An axis-aligned box, grown point by point; empty until the first point.
@@ -174,7 +107,7 @@ impl Bounds {
 
     /// Grows the box to hold `p` (non-finite points are ignored; callers check them).
     pub fn include(&mut self, p: Point) {
-        if finite(&p) {
+        if is_finite(&p) {
             for i in 0..2 {
                 self.min[i] = self.min[i].min(p[i]);
                 self.max[i] = self.max[i].max(p[i]);
@@ -203,23 +136,12 @@ impl Bounds {
     }
 }
 
-pub(crate) fn finite(p: &Point) -> bool {
-    p[0].is_finite() && p[1].is_finite()
-}
-
-fn cross(a: Point, b: Point) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-fn norm(a: Point) -> f64 {
-    a[0].hypot(a[1])
-}
-
 #[cfg(test)]
 mod tests {
     use nalgebra::{DMatrix, DVector};
 
     use super::*;
+    use crate::core::geometry::signed_area as polygon_area;
 
     fn zono(c: [f64; 3], cols: &[[f64; 3]]) -> Zonotope {
         let g = DMatrix::from_fn(3, cols.len(), |i, j| cols[j][i]);

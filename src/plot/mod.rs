@@ -21,7 +21,7 @@ mod session;
 mod sets;
 pub mod style;
 
-pub use geometry::{convex_hull, polygon_area, polygon_contains, zonotope_polygon, Point};
+pub use geometry::{convex_hull, polygon_contains, zonotope_polygon, Point};
 pub use plan::{plan_svg, PlanFigureData, PlanFigureOptions, PLAN_PANEL};
 pub use propagation::{exact_end_positions, propagation_svg};
 pub use session::{

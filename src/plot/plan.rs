@@ -6,11 +6,12 @@ use plotters::prelude::*;
 
 use crate::core::config::Walls;
 use crate::core::conic::SolveOutcome;
+use crate::core::geometry::is_finite;
 use crate::core::planner::PlanStep;
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{number, walls_of, Frame};
-use super::geometry::{finite, zonotope_polygon, Bounds, Point};
+use super::geometry::{zonotope_polygon, Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::session::push_wall_entries;
 use super::style::{self, PolygonStyle, Rgb};
@@ -64,7 +65,7 @@ pub fn plan_svg(
     options: &PlanFigureOptions,
 ) -> Result<Figure, PlotError> {
     check_size(options.width, options.height)?;
-    if !finite(&data.reference) {
+    if !is_finite(&data.reference) {
         return Err(PlotError::NonFinite("the reference"));
     }
     let qp = &data.plan.qp;

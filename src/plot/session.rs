@@ -6,12 +6,13 @@
 use plotters::prelude::*;
 
 use crate::core::config::{PlannerConfig, Walls};
+use crate::core::geometry::is_finite;
 use crate::core::session::{AppliedRule, SessionSpec, SessionStep};
 use crate::core::unicycle::State;
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{self, number, walls_of, Frame, Wall};
-use super::geometry::{finite, zonotope_polygon, Bounds, Point};
+use super::geometry::{zonotope_polygon, Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::style::{self, PolygonStyle, Rgb};
 use super::{check_size, Figure, PanelMap, PlotError};
@@ -105,7 +106,7 @@ pub fn session_svg(
     if !(h.is_finite() && h > 0.0) {
         return Err(PlotError::NonFinite("the step h"));
     }
-    if !finite(&data.reference) {
+    if !is_finite(&data.reference) {
         return Err(PlotError::NonFinite("the reference"));
     }
     let samples = samples(data);

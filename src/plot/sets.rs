@@ -4,8 +4,10 @@
 
 use plotters::prelude::*;
 
+use crate::core::geometry::is_finite;
+
 use super::frame::Frame;
-use super::geometry::{finite, Bounds, Point};
+use super::geometry::{Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::style::{self, PolygonStyle, Rgb};
 use super::{check_size, Figure, PlotError};
@@ -68,13 +70,13 @@ pub fn sets_svg(
     check_size(options.width, options.height)?;
     let mut bounds = Bounds::default();
     for p in polygons {
-        if !p.vertices.iter().all(finite) {
+        if !p.vertices.iter().all(is_finite) {
             return Err(PlotError::NonFinite("a polygon"));
         }
         bounds.include_all(&p.vertices);
     }
     for s in points {
-        if !s.points.iter().all(finite) {
+        if !s.points.iter().all(is_finite) {
             return Err(PlotError::NonFinite("a sample point"));
         }
         bounds.include_all(&s.points);
