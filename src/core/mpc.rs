@@ -3,9 +3,11 @@
 //!
 //! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, docs/thesis-reading.md R1).
 //! Clarabel's form: min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^{m}.
-//! One solver is built per [`Mpc`] (per session) and re-used step to step through
-//! `update_A`/`update_q`/`update_b`; the sparsity pattern never changes because every
-//! structural entry of A_k, B_k is stored even when its value is zero.
+//! [`QpLayout::assemble`] is the one place that builds this QP (the benches and studies call
+//! it too, so that they time and solve exactly the planner's problem). One solver is built
+//! per [`Mpc`] (per session) and re-used step to step through `update_A`/`update_q`/
+//! `update_b`; the sparsity pattern never changes because every structural entry of A_k,
+//! B_k is stored even when its value is zero.
 
 use std::time::Instant;
 
@@ -49,7 +51,8 @@ impl Default for QpSettings {
 }
 
 impl QpSettings {
-    fn clarabel(&self) -> Option<DefaultSettings<f64>> {
+    /// The Clarabel settings of the planning QP (`None` if Clarabel rejects a value).
+    pub fn clarabel(&self) -> Option<DefaultSettings<f64>> {
         DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(self.max_iter)
@@ -151,40 +154,25 @@ pub struct QpResult {
     pub assembly_us: f64,
 }
 
-/// Which walls exist fixes the constraint rows; their order is x_max, x_min, y_max, y_min.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// One wall constraint row per horizon step: p_axis ≤ bound (upper) or p_axis ≥ bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct WallRow {
     axis: usize,
     upper: bool,
+    bound: f64,
 }
 
+/// The walls that exist, in the order x_max, x_min, y_max, y_min (the order of the rows).
 fn wall_rows(walls: &Walls) -> Vec<WallRow> {
-    let mut rows = Vec::new();
-    if walls.x_max.is_some() {
-        rows.push(WallRow {
-            axis: 0,
-            upper: true,
-        });
-    }
-    if walls.x_min.is_some() {
-        rows.push(WallRow {
-            axis: 0,
-            upper: false,
-        });
-    }
-    if walls.y_max.is_some() {
-        rows.push(WallRow {
-            axis: 1,
-            upper: true,
-        });
-    }
-    if walls.y_min.is_some() {
-        rows.push(WallRow {
-            axis: 1,
-            upper: false,
-        });
-    }
-    rows
+    [
+        (walls.x_max, 0, true),
+        (walls.x_min, 0, false),
+        (walls.y_max, 1, true),
+        (walls.y_min, 1, false),
+    ]
+    .into_iter()
+    .filter_map(|(bound, axis, upper)| bound.map(|bound| WallRow { axis, upper, bound }))
+    .collect()
 }
 
 /// Entries of A_k treated as structural (the rest are identically zero for the unicycle).
@@ -192,48 +180,82 @@ const A_PATTERN: [(usize, usize); 5] = [(0, 0), (1, 1), (2, 2), (0, 2), (1, 2)];
 /// Entries of B_k treated as structural.
 const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 
-/// The MPC of one session: fixed horizon, walls, weights and input set; a reusable solver.
-pub struct Mpc {
+/// What a session fixes of the planning QP: horizon N, walls, weights, U and the wall
+/// margin, hence the variables, the rows, P and the cones. [`QpLayout::assemble`] fills in
+/// one step's q, A and b; A's sparsity pattern is the same at every step, so a solver built
+/// from one step's data can be updated with another's.
+///
+/// Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}]; rows: dx_0 = x_k − x* and the N model
+/// equations (zero cone, 3(N + 1) rows), then the wall rows per j = 0..N and the four input
+/// bounds per j = 0..N−1 (nonnegative cone).
+#[derive(Debug, Clone)]
+pub struct QpLayout {
     horizon: usize,
-    walls: Walls,
     weights: Weights,
     limits: InputLimits,
-    settings: QpSettings,
+    wall_margin: f64,
     rows: Vec<WallRow>,
-    solver: Option<DefaultSolver<f64>>,
-    /// For each triplet of A (in generation order), its index in the CSC value array.
-    a_permutation: Vec<usize>,
-    a_values: Vec<f64>,
     p: CscMatrix<f64>,
     cones: Vec<SupportedConeT<f64>>,
 }
 
-impl Mpc {
+/// One step's data of the QP (4.5) with (5.68)–(5.71) in Clarabel's form
+/// min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^m; P and the cones are the
+/// [`QpLayout`]'s.
+#[derive(Debug, Clone)]
+pub struct QpProblem {
+    /// q: 2 W_j (x* − p_ref) on the position of dx_j (the cost's constant aside).
+    pub q: Vec<f64>,
+    /// A as triplets in a fixed order (every structural entry of A_j, B_j, zeros included).
+    pub a: Triplets,
+    /// b: dx_0, the drift of each step (5.68), the walls tightened by r_j (5.71) and the
+    /// margin, the input bounds.
+    pub b: Vec<f64>,
+    /// G_{X_{k+j}}, j = 0..N (5.70).
+    pub generators: Vec<DMatrix<f64>>,
+    /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71).
+    pub tightening: Vec<[f64; 2]>,
+    /// dx_0 = c(X_k) − x*.
+    pub dx0: State,
+}
+
+impl QpProblem {
+    /// A as a Clarabel matrix (rows × variables: the lengths of b and q).
+    pub fn a_matrix(&self) -> CscMatrix<f64> {
+        self.a.clone().into_csc(self.b.len(), self.q.len())
+    }
+}
+
+impl StepData<'_> {
+    /// The bounds on du_j: the step's own, or U (5.64) under `limits`.
+    pub fn input_box(&self, j: usize, limits: &InputLimits) -> InputBox {
+        self.input_bounds
+            .map_or_else(|| InputBox::full(limits), |b| b[j])
+    }
+}
+
+impl QpLayout {
     pub fn new(
         horizon: usize,
-        walls: Walls,
+        walls: &Walls,
         weights: Weights,
         limits: InputLimits,
-        settings: QpSettings,
+        wall_margin: f64,
     ) -> Self {
-        let rows = wall_rows(&walls);
+        let rows = wall_rows(walls);
         let n_zero = 3 * (horizon + 1);
         let n_ineq = rows.len() * (horizon + 1) + 4 * horizon;
         let cones = vec![
             SupportedConeT::ZeroConeT(n_zero),
             SupportedConeT::NonnegativeConeT(n_ineq),
         ];
-        let p = Self::cost_matrix(horizon, &weights);
+        let p = cost_matrix(horizon, &weights);
         Self {
             horizon,
-            walls,
             weights,
             limits,
-            settings,
+            wall_margin,
             rows,
-            solver: None,
-            a_permutation: Vec::new(),
-            a_values: Vec::new(),
             p,
             cones,
         }
@@ -243,11 +265,13 @@ impl Mpc {
         self.horizon
     }
 
-    fn n_vars(&self) -> usize {
+    /// Length of z.
+    pub fn n_vars(&self) -> usize {
         3 * (self.horizon + 1) + 2 * self.horizon
     }
 
-    fn n_rows(&self) -> usize {
+    /// Rows of A (length of b).
+    pub fn n_rows(&self) -> usize {
         3 * (self.horizon + 1) + self.rows.len() * (self.horizon + 1) + 4 * self.horizon
     }
 
@@ -255,28 +279,31 @@ impl Mpc {
         3 * j
     }
 
-    fn iu(&self, j: usize) -> usize {
+    /// Index of du_j in z.
+    pub fn input_index(&self, j: usize) -> usize {
         3 * (self.horizon + 1) + 2 * j
     }
 
-    /// P of ½ z'Pz: 2Q on p_j (j < N), 2Q_f on p_N, 2R on du_j (diagonal, upper triangle).
-    fn cost_matrix(horizon: usize, w: &Weights) -> CscMatrix<f64> {
-        let mut t = Triplets::with_capacity(4 * horizon + 2);
-        for j in 0..=horizon {
-            let q = if j < horizon { w.position } else { w.terminal };
-            t.push(3 * j, 3 * j, 2.0 * q[0]);
-            t.push(3 * j + 1, 3 * j + 1, 2.0 * q[1]);
-        }
-        for j in 0..horizon {
-            let iu = 3 * (horizon + 1) + 2 * j;
-            t.push(iu, iu, 2.0 * w.input[0]);
-            t.push(iu + 1, iu + 1, 2.0 * w.input[1]);
-        }
-        let n = 3 * (horizon + 1) + 2 * horizon;
-        t.into_csc(n, n)
+    /// P of ½ z'Pz.
+    pub fn p(&self) -> &CscMatrix<f64> {
+        &self.p
     }
 
-    /// The constraint matrix as triplets, always in the same order and pattern.
+    pub fn cones(&self) -> &[SupportedConeT<f64>] {
+        &self.cones
+    }
+
+    pub fn weights(&self) -> &Weights {
+        &self.weights
+    }
+
+    pub fn limits(&self) -> &InputLimits {
+        &self.limits
+    }
+
+    /// The constraint matrix as triplets, always in the same order and pattern: the model
+    /// equations dx_{j+1} − A_j dx_j − B_j du_j = offset_j of (5.68), the wall rows, the
+    /// input bounds.
     fn constraint_triplets(&self, models: &[StepModel]) -> Triplets {
         let n = self.horizon;
         let mut t = Triplets::with_capacity(3 + 13 * n + self.rows.len() * (n + 1) + 4 * n);
@@ -292,7 +319,7 @@ impl Mpc {
                 t.push(r0 + i, Self::ix(j) + l, -models[j].a[(i, l)]);
             }
             for &(i, l) in &B_PATTERN {
-                t.push(r0 + i, self.iu(j) + l, -models[j].b[(i, l)]);
+                t.push(r0 + i, self.input_index(j) + l, -models[j].b[(i, l)]);
             }
         }
         let mut r = 3 * (n + 1);
@@ -304,19 +331,19 @@ impl Mpc {
         }
         for j in 0..n {
             for k in 0..2 {
-                t.push(r, self.iu(j) + k, 1.0);
-                t.push(r + 1, self.iu(j) + k, -1.0);
+                t.push(r, self.input_index(j) + k, 1.0);
+                t.push(r + 1, self.input_index(j) + k, -1.0);
                 r += 2;
             }
         }
         t
     }
 
-    /// Solves (4.5) for one step.
-    pub fn solve(&mut self, step: &StepData<'_>, reference: [f64; 2]) -> QpResult {
-        let started = Instant::now();
+    /// The QP (4.5) of one step: the sets X_{k+j} (5.70) from X_k and L_{k+j}, the
+    /// tightened walls (5.71), the delta model (5.68) as equality rows, the input bounds.
+    pub fn assemble(&self, step: &StepData<'_>, reference: [f64; 2]) -> QpProblem {
         let n = self.horizon;
-        let x_k = DVector::from_column_slice(step.state.center().as_slice());
+        let x_k = step.state.center();
         let x_op = step.x_op;
         let dx0 = State::new(x_k[0], x_k[1], x_k[2]) - x_op;
 
@@ -351,28 +378,20 @@ impl Mpc {
             b[3 + 3 * j..6 + 3 * j].copy_from_slice(step.models[j].offset.as_slice());
         }
         let mut r = 3 * (n + 1);
-        let margin = self.settings.wall_margin;
+        let margin = self.wall_margin;
         for tj in &tightening {
             for w in &self.rows {
-                let (bound, rad) = match (w.axis, w.upper) {
-                    (0, true) => (self.walls.x_max, tj[0]),
-                    (0, false) => (self.walls.x_min, tj[0]),
-                    (_, true) => (self.walls.y_max, tj[1]),
-                    (_, false) => (self.walls.y_min, tj[1]),
-                };
-                let bound = bound.unwrap_or(0.0);
+                let rad = tj[w.axis];
                 b[r] = if w.upper {
-                    bound - rad - margin - x_op[w.axis]
+                    w.bound - rad - margin - x_op[w.axis]
                 } else {
-                    -(bound + rad + margin - x_op[w.axis])
+                    -(w.bound + rad + margin - x_op[w.axis])
                 };
                 r += 1;
             }
         }
-        let full = InputBox::full(&self.limits);
-        let bounds = |j: usize| step.input_bounds.map_or(full, |b| b[j]);
         for j in 0..n {
-            let bj = bounds(j);
+            let bj = step.input_box(j, &self.limits);
             b[r] = bj.hi[0];
             b[r + 1] = -bj.lo[0];
             b[r + 2] = bj.hi[1];
@@ -380,9 +399,105 @@ impl Mpc {
             r += 4;
         }
 
-        let (weights, u_offset) = (self.weights, self.iu(0));
-        let triplets = self.constraint_triplets(step.models);
-        let built = self.load(triplets, q, b);
+        QpProblem {
+            q,
+            a: self.constraint_triplets(step.models),
+            b,
+            generators,
+            tightening,
+            dx0,
+        }
+    }
+
+    /// A fresh Clarabel solver for `problem`; `None` if Clarabel rejects the data.
+    pub fn solver(
+        &self,
+        problem: &QpProblem,
+        settings: DefaultSettings<f64>,
+    ) -> Option<DefaultSolver<f64>> {
+        DefaultSolver::new(
+            &self.p,
+            &problem.q,
+            &problem.a_matrix(),
+            &problem.b,
+            &self.cones,
+            settings,
+        )
+        .ok()
+    }
+}
+
+/// P of ½ z'Pz: 2Q on p_j (j < N), 2Q_f on p_N, 2R on du_j (diagonal, upper triangle).
+fn cost_matrix(horizon: usize, w: &Weights) -> CscMatrix<f64> {
+    let mut t = Triplets::with_capacity(4 * horizon + 2);
+    for j in 0..=horizon {
+        let q = if j < horizon { w.position } else { w.terminal };
+        t.push(3 * j, 3 * j, 2.0 * q[0]);
+        t.push(3 * j + 1, 3 * j + 1, 2.0 * q[1]);
+    }
+    for j in 0..horizon {
+        let iu = 3 * (horizon + 1) + 2 * j;
+        t.push(iu, iu, 2.0 * w.input[0]);
+        t.push(iu + 1, iu + 1, 2.0 * w.input[1]);
+    }
+    let n = 3 * (horizon + 1) + 2 * horizon;
+    t.into_csc(n, n)
+}
+
+/// The MPC of one session: a [`QpLayout`] and a reusable solver.
+pub struct Mpc {
+    layout: QpLayout,
+    settings: QpSettings,
+    solver: Option<DefaultSolver<f64>>,
+    /// For each triplet of A (in generation order), its index in the CSC value array.
+    a_permutation: Vec<usize>,
+    a_values: Vec<f64>,
+}
+
+impl Mpc {
+    pub fn new(
+        horizon: usize,
+        walls: Walls,
+        weights: Weights,
+        limits: InputLimits,
+        settings: QpSettings,
+    ) -> Self {
+        Self {
+            layout: QpLayout::new(horizon, &walls, weights, limits, settings.wall_margin),
+            settings,
+            solver: None,
+            a_permutation: Vec::new(),
+            a_values: Vec::new(),
+        }
+    }
+
+    pub fn horizon(&self) -> usize {
+        self.layout.horizon
+    }
+
+    pub fn layout(&self) -> &QpLayout {
+        &self.layout
+    }
+
+    /// Solves (4.5) for one step.
+    pub fn solve(&mut self, step: &StepData<'_>, reference: [f64; 2]) -> QpResult {
+        let started = Instant::now();
+        let n = self.layout.horizon;
+        let x_op = step.x_op;
+        let QpProblem {
+            q,
+            a,
+            b,
+            generators,
+            tightening,
+            dx0,
+        } = self.layout.assemble(step, reference);
+        let (weights, limits, u_offset) = (
+            self.layout.weights,
+            self.layout.limits,
+            self.layout.input_index(0),
+        );
+        let built = self.load(a, q, b);
         let assembly_us = started.elapsed().as_secs_f64() * 1e6;
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
         let Some(solver) = built else {
@@ -423,7 +538,8 @@ impl Mpc {
         let du: Vec<Input> = (0..n)
             .map(|j| {
                 let i = u_offset + 2 * j;
-                bounds(j).clamp(&Input::new(sol.x[i], sol.x[i + 1]))
+                step.input_box(j, &limits)
+                    .clamp(&Input::new(sol.x[i], sol.x[i + 1]))
             })
             .collect();
         let mut centres = Vec::with_capacity(n + 1);
@@ -461,7 +577,7 @@ impl Mpc {
         q: Vec<f64>,
         b: Vec<f64>,
     ) -> Option<&mut DefaultSolver<f64>> {
-        let (m, nv) = (self.n_rows(), self.n_vars());
+        let (m, nv) = (self.layout.n_rows(), self.layout.n_vars());
         if self.solver.is_none() {
             // Learn where each triplet lands in the CSC value array by building once with
             // the triplet indices as values.
@@ -475,7 +591,9 @@ impl Mpc {
             self.a_values = vec![0.0; id_csc.nzval.len()];
             let a = triplets.into_csc(m, nv);
             let settings = self.settings.clarabel()?;
-            let solver = DefaultSolver::new(&self.p, &q, &a, &b, &self.cones, settings).ok()?;
+            let solver =
+                DefaultSolver::new(&self.layout.p, &q, &a, &b, &self.layout.cones, settings)
+                    .ok()?;
             self.solver = Some(solver);
             return self.solver.as_mut();
         }
@@ -546,4 +664,203 @@ pub fn plan_cost(centres: &[State], du: &[Input], reference: [f64; 2], w: &Weigh
         cost += w.input[0] * d[0] * d[0] + w.input[1] * d[1] * d[1];
     }
     cost
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use super::*;
+    use crate::core::config::PlannerConfig;
+    use crate::core::unicycle::discretize;
+
+    fn state() -> Zonotope {
+        Zonotope::new(
+            DVector::from_vec(vec![0.01, -0.02, 2.0 * PI / 5.0]),
+            DMatrix::from_diagonal_element(3, 3, 0.01),
+        )
+        .expect("3 x 3 generators")
+    }
+
+    /// A step in the LTI form the planner's direct mode uses, with made-up L half-widths.
+    fn models_and_errors(cfg: &PlannerConfig, x_op: &State) -> (Vec<StepModel>, Vec<State>) {
+        let model = discretize(x_op, &cfg.operating_input, cfg.step);
+        let models = vec![StepModel::constant(&model, true); cfg.horizon];
+        let errors = (0..=cfg.horizon)
+            .map(|j| State::new(1e-4 * j as f64, 2e-4 * j as f64, 0.0))
+            .collect();
+        (models, errors)
+    }
+
+    fn layout(cfg: &PlannerConfig, walls: &Walls, margin: f64) -> QpLayout {
+        QpLayout::new(cfg.horizon, walls, cfg.weights, cfg.input_limits, margin)
+    }
+
+    #[test]
+    fn sizes_pattern_and_cost_matrix() {
+        let cfg = PlannerConfig {
+            horizon: 5,
+            ..PlannerConfig::default()
+        };
+        let walls = Walls::new(Some(-1.0), Some(0.22), None, Some(3.0));
+        let layout = layout(&cfg, &walls, 1e-6);
+        let n = cfg.horizon;
+        assert_eq!(layout.n_vars(), 5 * n + 3);
+        assert_eq!(layout.n_rows(), 3 * (n + 1) + 3 * (n + 1) + 4 * n);
+        assert_eq!(
+            layout.cones(),
+            &[
+                SupportedConeT::ZeroConeT(3 * (n + 1)),
+                SupportedConeT::NonnegativeConeT(3 * (n + 1) + 4 * n),
+            ]
+        );
+        assert_eq!(layout.input_index(0), 3 * (n + 1));
+        // P is diagonal: 2Q on the positions of dx_0..dx_{N−1}, 2Q_f on dx_N, 2R on du_j;
+        // nothing on the headings.
+        let p = layout.p();
+        assert_eq!(p.nnz(), 2 * (n + 1) + 2 * n);
+        let mut diagonal = vec![0.0; layout.n_vars()];
+        for col in 0..p.n {
+            for k in p.colptr[col]..p.colptr[col + 1] {
+                assert_eq!(p.rowval[k], col, "off the diagonal");
+                diagonal[col] = p.nzval[k];
+            }
+        }
+        assert_eq!(diagonal[..3], [2e4, 2e4, 0.0]);
+        assert_eq!(diagonal[3 * n..3 * n + 3], [2e6, 2e6, 0.0]);
+        assert!(diagonal[3 * (n + 1)..].iter().all(|&d| d == 2e3));
+
+        let x = state();
+        let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
+        let (models, errors) = models_and_errors(&cfg, &x_op);
+        let step = StepData {
+            state: &x,
+            x_op: &x_op,
+            u_op: &cfg.operating_input,
+            models: &models,
+            model_error: &errors,
+            input_bounds: None,
+        };
+        let qp = layout.assemble(&step, [0.15, 2.0]);
+        assert_eq!(qp.q.len(), layout.n_vars());
+        assert_eq!(qp.b.len(), layout.n_rows());
+        let a = qp.a_matrix();
+        assert_eq!((a.m, a.n), (layout.n_rows(), layout.n_vars()));
+        // Every structural entry is stored, zeros included: 3 for dx_0, 3 + 5 + 5 per model
+        // step, one per wall row, two per input bound pair.
+        assert_eq!(a.nnz(), 3 + 13 * n + 3 * (n + 1) + 4 * n);
+        assert_eq!(qp.a.values().len(), a.nnz());
+    }
+
+    #[test]
+    fn right_hand_side_and_linear_cost_by_hand() {
+        let cfg = PlannerConfig {
+            horizon: 2,
+            ..PlannerConfig::default()
+        };
+        // x_min = −1 and x_max = 0.5: rows in the order x_max, x_min.
+        let walls = Walls::new(Some(-1.0), Some(0.5), None, None);
+        let margin = 0.001;
+        let layout = layout(&cfg, &walls, margin);
+        let x = state();
+        let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
+        let (models, errors) = models_and_errors(&cfg, &x_op);
+        let bounds = [
+            InputBox {
+                lo: Input::new(0.1, -0.2),
+                hi: Input::new(0.3, 0.4),
+            },
+            InputBox::full(&cfg.input_limits),
+        ];
+        let step = StepData {
+            state: &x,
+            x_op: &x_op,
+            u_op: &cfg.operating_input,
+            models: &models,
+            model_error: &errors,
+            input_bounds: Some(&bounds),
+        };
+        let reference = [0.15, 2.0];
+        let qp = layout.assemble(&step, reference);
+        // q = 2 W_j (x* − p_ref) on the positions only.
+        assert_eq!(qp.q[..3], [2e4 * -0.15, 2e4 * -2.0, 0.0]);
+        assert_eq!(qp.q[6..9], [2e6 * -0.15, 2e6 * -2.0, 0.0]);
+        assert!(qp.q[9..].iter().all(|&v| v == 0.0));
+        // dx_0 and the drift of each step.
+        assert_eq!(qp.b[..3], [0.01, -0.02, 0.0]);
+        assert_eq!(qp.dx0, State::new(0.01, -0.02, 0.0));
+        for j in 0..2 {
+            assert_eq!(qp.b[3 + 3 * j..6 + 3 * j], *models[j].offset.as_slice());
+        }
+        // r_x per j: |0.01| from X_k (A_j leaves the x row's θ entry to the heading
+        // column) plus the L half-widths 1e-4 i of the earlier steps.
+        let r = &qp.tightening;
+        assert_eq!(r.len(), 3);
+        assert_eq!(r[0], [0.01, 0.01]);
+        for (j, g) in qp.generators.iter().enumerate() {
+            assert_eq!(g.ncols(), 3 + 2 * j);
+            let row_sum = |i: usize| g.row(i).iter().map(|v| v.abs()).sum::<f64>();
+            assert_eq!(r[j], [row_sum(0), row_sum(1)]);
+        }
+        for j in 0..3 {
+            let (upper, lower) = (qp.b[9 + 2 * j], qp.b[10 + 2 * j]);
+            assert_eq!(upper, 0.5 - r[j][0] - margin - 0.0);
+            assert_eq!(lower, -(-1.0 + r[j][0] + margin - 0.0));
+        }
+        // Input bounds: dv ≤ hi, −dv ≤ −lo, dω ≤ hi, −dω ≤ −lo; the second step's are U.
+        assert_eq!(qp.b[15..19], [0.3, -0.1, 0.4, 0.2]);
+        assert_eq!(qp.b[19..23], [1.0, -0.0, PI / 4.0, PI / 4.0]);
+    }
+
+    #[test]
+    fn a_fresh_solver_on_the_assembly_is_the_session_solver() {
+        let cfg = PlannerConfig {
+            horizon: 6,
+            ..PlannerConfig::default()
+        };
+        let walls = Walls::new(None, Some(0.22), None, None);
+        let settings = QpSettings::default();
+        let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
+        let (models, errors) = models_and_errors(&cfg, &x_op);
+        let mut mpc = Mpc::new(cfg.horizon, walls, cfg.weights, cfg.input_limits, settings);
+        let layout = mpc.layout().clone();
+        // Two steps: the first builds Mpc's solver, the second updates it in place.
+        for (k, centre) in [[0.01, -0.02], [0.015, 0.05]].into_iter().enumerate() {
+            let x = Zonotope::new(
+                DVector::from_vec(vec![centre[0], centre[1], 2.0 * PI / 5.0]),
+                DMatrix::from_diagonal_element(3, 3, 0.01),
+            )
+            .expect("3 x 3 generators");
+            let step = StepData {
+                state: &x,
+                x_op: &x_op,
+                u_op: &cfg.operating_input,
+                models: &models,
+                model_error: &errors,
+                input_bounds: None,
+            };
+            let planned = mpc.solve(&step, [0.15, 2.0]);
+            let problem = layout.assemble(&step, [0.15, 2.0]);
+            assert_eq!(planned.tightening, problem.tightening);
+            let mut solver = layout
+                .solver(&problem, settings.clarabel().expect("valid settings"))
+                .expect("valid QP data");
+            solver.solve();
+            assert_eq!(planned.outcome, classify(solver.solution.status));
+            assert_eq!(planned.outcome, SolveOutcome::Optimal);
+            let u0 = planned.controls.expect("optimal")[0];
+            let i = layout.input_index(0);
+            let du = InputBox::full(&cfg.input_limits)
+                .clamp(&Input::new(solver.solution.x[i], solver.solution.x[i + 1]));
+            // A fresh solver on the same data takes the same interior-point path: the first
+            // step agrees exactly. The updated solver keeps its first equilibration, so the
+            // second agrees to the solver's tolerance.
+            let d = (u0 - du - cfg.operating_input).amax();
+            if k == 0 {
+                assert_eq!(u0, du + cfg.operating_input);
+                assert_eq!(planned.iterations, solver.solution.iterations);
+            }
+            assert!(d < 1e-8, "{d}");
+        }
+    }
 }
