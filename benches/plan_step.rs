@@ -13,8 +13,8 @@
 //! - `warm{,_nowall}/update_solve/N`: `update_A` + `update_q` + `update_b` + `solve()` on the
 //!   identical QP built by [`QpReplica`], i.e. all the Clarabel work of a warm plan step.
 //! - `warm{,_nowall}/solve/N`: only `solver.solve()` on that QP.
-//!   [`QpReplica`] copies `Mpc::solve`'s assembly; start-up checks that it gives the
-//!   planner's status, iteration count and first input.
+//!   [`QpReplica`] assembles it with `Mpc::solve`'s own `QpLayout::assemble`; start-up
+//!   checks that it gives the planner's status, iteration count and first input.
 //! - `cold/plan/N`: the first step of a fresh planner, which builds the Clarabel solver.
 //! - `parts/estimate/N`: Algorithm 1 (`error_bound::estimate`) alone.
 //! - `parts/generators/N`: `mpc::predicted_generators` (5.70) alone.
@@ -29,20 +29,19 @@ use std::hint::black_box;
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus};
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
 
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::classify;
 use zonoplan::core::error_bound::{estimate, ErrorBoundInput};
-use zonoplan::core::mpc::{predicted_generators, QpSettings};
+use zonoplan::core::mpc::{
+    predicted_generators, InputBox, QpLayout, QpSettings, StepData, StepModel,
+};
 use zonoplan::core::planner::Planner;
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
-use zonoplan::core::unicycle::{discretize, LinearModel, State};
+use zonoplan::core::unicycle::{discretize, Input, LinearModel, State};
 use zonoplan::core::zonotope::Zonotope;
 
 const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
@@ -113,8 +112,29 @@ fn session_spec(mode: ErrorBoundMode) -> SessionSpec {
     }
 }
 
-/// The QP that `Mpc::solve` builds for one step, assembled the same way (same P, q, A, b,
-/// cones and Clarabel settings) so that `solve()` can be timed on its own.
+/// Algorithm 1's half-widths of L_{k+j} for the step from `state` about `x_op`.
+fn half_widths(
+    cfg: &PlannerConfig,
+    state: &Zonotope,
+    x_op: &State,
+    model: &LinearModel,
+) -> Vec<State> {
+    let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
+    estimate(&ErrorBoundInput {
+        delta_set: &delta_set,
+        x_op,
+        u_op: &cfg.operating_input,
+        limits: cfg.input_limits,
+        model,
+        step: cfg.step,
+        horizon: cfg.horizon,
+        mode: cfg.error_bound,
+    })
+}
+
+/// The QP that `Mpc::solve` builds for one step (`QpLayout::assemble`, the planner's P, q,
+/// A, b, cones and Clarabel settings) in a solver of its own, so that `solve()` can be timed
+/// alone.
 struct QpReplica {
     solver: DefaultSolver<f64>,
     a_nzval: Vec<f64>,
@@ -132,95 +152,34 @@ impl QpReplica {
         x_op: &State,
         settings: &QpSettings,
     ) -> Self {
-        let n = cfg.horizon;
         let model = discretize(x_op, &cfg.operating_input, cfg.step);
-        let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
-        let half_widths = estimate(&ErrorBoundInput {
-            delta_set: &delta_set,
+        let model_error = half_widths(cfg, state, x_op, &model);
+        let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); cfg.horizon];
+        let layout = QpLayout::new(
+            cfg.horizon,
+            &wall.walls(),
+            cfg.weights,
+            cfg.input_limits,
+            settings.wall_margin,
+        );
+        let step = StepData {
+            state,
             x_op,
             u_op: &cfg.operating_input,
-            limits: cfg.input_limits,
-            model: &model,
-            step: cfg.step,
-            horizon: n,
-            mode: cfg.error_bound,
-        });
-        let with_drift = cfg.error_bound.keeps_drift();
-        let n_walls = usize::from(wall.x_max().is_some());
-        let (n_zero, n_vars) = (3 * (n + 1), 3 * (n + 1) + 2 * n);
-        let n_ineq = n_walls * (n + 1) + 4 * n;
-        let iu = |j: usize| 3 * (n + 1) + 2 * j;
-        let w = cfg.weights;
-
-        // P: 2Q on p_j (j < N), 2Q_f on p_N, 2R on du_j.
-        let (mut pr, mut pc, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-        for j in 0..=n {
-            let q = if j < n { w.position } else { w.terminal };
-            for i in 0..2 {
-                pr.push(3 * j + i);
-                pc.push(3 * j + i);
-                pv.push(2.0 * q[i]);
-            }
-        }
-        for j in 0..n {
-            for i in 0..2 {
-                pr.push(iu(j) + i);
-                pc.push(iu(j) + i);
-                pv.push(2.0 * w.input[i]);
-            }
-        }
-        let p = CscMatrix::new_from_triplets(n_vars, n_vars, pr, pc, pv);
-
-        // q: 2 W_j (x* − p_ref) on the position of dx_j.
-        let mut q = vec![0.0; n_vars];
-        for j in 0..=n {
-            let wj = if j < n { w.position } else { w.terminal };
-            for i in 0..2 {
-                q[3 * j + i] = 2.0 * wj[i] * (x_op[i] - REFERENCE[i]);
-            }
-        }
-
-        // b: dx_0, the drift per step, the tightened wall per j, the input bounds.
-        let a = constraint_matrix(&model, n, n_walls);
-        let generators = predicted_generators(state.generators(), &model.a, &half_widths);
-        let c = state.center();
-        let dx0 = State::new(c[0], c[1], c[2]) - x_op;
-        let drift = if with_drift {
-            model.drift
-        } else {
-            State::zeros()
+            models: &models,
+            model_error: &model_error,
+            input_bounds: None,
         };
-        let mut b = vec![0.0; n_zero + n_ineq];
-        b[..3].copy_from_slice(dx0.as_slice());
-        for j in 0..n {
-            b[3 + 3 * j..6 + 3 * j].copy_from_slice(drift.as_slice());
-        }
-        if let Some(x_max) = wall.x_max() {
-            for (j, g) in generators.iter().enumerate() {
-                let r_x: f64 = g.row(0).iter().map(|x| x.abs()).sum();
-                b[n_zero + j] = x_max - r_x - settings.wall_margin - x_op[0];
-            }
-        }
-        for j in 0..n {
-            let r = n_zero + n_walls * (n + 1) + 4 * j;
-            b[r] = cfg.input_limits.dv_max;
-            b[r + 1] = 0.0;
-            b[r + 2] = cfg.input_limits.dw_max;
-            b[r + 3] = cfg.input_limits.dw_max;
-        }
-        let cones = [
-            SupportedConeT::ZeroConeT(n_zero),
-            SupportedConeT::NonnegativeConeT(n_ineq),
-        ];
-        let a_nzval = a.nzval.clone();
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings(settings))
+        let problem = layout.assemble(&step, REFERENCE);
+        let solver = layout
+            .solver(&problem, settings.clarabel().expect("valid settings"))
             .expect("valid QP data");
         Self {
             solver,
-            a_nzval,
-            q,
-            b,
-            u_offset: iu(0),
+            a_nzval: problem.a_matrix().nzval,
+            q: problem.q,
+            b: problem.b,
+            u_offset: layout.input_index(0),
         }
     }
 
@@ -228,77 +187,16 @@ impl QpReplica {
     fn first_control(&self, cfg: &PlannerConfig) -> [f64; 2] {
         let x = &self.solver.solution.x;
         let i = self.u_offset;
+        let du = InputBox::full(&cfg.input_limits).clamp(&Input::new(x[i], x[i + 1]));
         [
-            x[i].clamp(0.0, cfg.input_limits.dv_max) + cfg.operating_input[0],
-            x[i + 1].clamp(-cfg.input_limits.dw_max, cfg.input_limits.dw_max)
-                + cfg.operating_input[1],
+            du[0] + cfg.operating_input[0],
+            du[1] + cfg.operating_input[1],
         ]
     }
 
     fn status(&self) -> SolverStatus {
         self.solver.solution.status
     }
-}
-
-/// `QpSettings::clarabel` (private in src/core/mpc.rs), copied.
-fn clarabel_settings(s: &QpSettings) -> clarabel::solver::DefaultSettings<f64> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(s.max_iter)
-        .time_limit(s.time_limit)
-        .tol_gap_abs(s.tol_gap_abs)
-        .tol_gap_rel(s.tol_gap_rel)
-        .tol_feas(s.tol_feas)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .iterative_refinement_enable(false)
-        .equilibrate_enable(true)
-        .build()
-        .expect("valid settings")
-}
-
-/// The constraint matrix of `Mpc::constraint_triplets` with `n_walls` (0 or 1) rows
-/// x_j ≤ x_max per j.
-fn constraint_matrix(model: &LinearModel, n: usize, n_walls: usize) -> CscMatrix<f64> {
-    const A_PATTERN: [(usize, usize); 5] = [(0, 0), (1, 1), (2, 2), (0, 2), (1, 2)];
-    const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
-    let iu = |j: usize| 3 * (n + 1) + 2 * j;
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-    let mut push = |r: usize, c: usize, v: f64| {
-        rows.push(r);
-        cols.push(c);
-        vals.push(v);
-    };
-    for i in 0..3 {
-        push(i, i, 1.0);
-    }
-    for j in 0..n {
-        let r0 = 3 + 3 * j;
-        for i in 0..3 {
-            push(r0 + i, 3 * (j + 1) + i, 1.0);
-        }
-        for &(i, l) in &A_PATTERN {
-            push(r0 + i, 3 * j + l, -model.a[(i, l)]);
-        }
-        for &(i, l) in &B_PATTERN {
-            push(r0 + i, iu(j) + l, -model.b[(i, l)]);
-        }
-    }
-    let mut r = 3 * (n + 1);
-    for j in 0..=n {
-        for _ in 0..n_walls {
-            push(r, 3 * j, 1.0);
-            r += 1;
-        }
-    }
-    for j in 0..n {
-        for k in 0..2 {
-            push(r, iu(j) + k, 1.0);
-            push(r + 1, iu(j) + k, -1.0);
-            r += 2;
-        }
-    }
-    CscMatrix::new_from_triplets(r, 3 * (n + 1) + 2 * n, rows, cols, vals)
 }
 
 /// Checks once that the replica is the planner's QP: same outcome, iteration count and
@@ -436,17 +334,7 @@ fn bench_parts(c: &mut Criterion) {
     for &n in &HORIZONS {
         let cfg = config(n, ErrorBoundMode::Sound);
         let model = discretize(&x_op, &cfg.operating_input, cfg.step);
-        let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
-        let half_widths = estimate(&ErrorBoundInput {
-            delta_set: &delta_set,
-            x_op: &x_op,
-            u_op: &cfg.operating_input,
-            limits: cfg.input_limits,
-            model: &model,
-            step: cfg.step,
-            horizon: n,
-            mode: cfg.error_bound,
-        });
+        let half_widths = half_widths(&cfg, &state, &x_op, &model);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
                 predicted_generators(

@@ -16,15 +16,12 @@ use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettingsBuilder, IPSolver, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::error_bound::{estimate, ErrorBoundInput};
-use zonoplan::core::mpc::{predicted_generators, QpSettings};
+use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
 use zonoplan::core::unicycle::{discretize, State};
 use zonoplan::core::zonotope::Zonotope;
@@ -111,7 +108,8 @@ struct Solved {
     iterations: u32,
 }
 
-/// Builds and solves the planner's QP (as `Mpc::solve` assembles it) for one step.
+/// Builds (with `Mpc::solve`'s own `QpLayout::assemble`) and solves the planner's QP for
+/// one step.
 fn solve_step(
     cfg: &PlannerConfig,
     x_max: Option<f64>,
@@ -132,131 +130,37 @@ fn solve_step(
         horizon: n,
         mode: cfg.error_bound,
     });
-    let n_walls = usize::from(x_max.is_some());
-    let (n_zero, n_vars) = (3 * (n + 1), 3 * (n + 1) + 2 * n);
-    let n_ineq = n_walls * (n + 1) + 4 * n;
-    let iu = |j: usize| 3 * (n + 1) + 2 * j;
-    let w = cfg.weights;
-
-    let mut p = (Vec::new(), Vec::new(), Vec::new());
-    let mut push_p = |i: usize, val: f64| {
-        p.0.push(i);
-        p.1.push(i);
-        p.2.push(val);
+    let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); n];
+    let layout = QpLayout::new(
+        n,
+        &Walls::new(None, x_max, None, None),
+        cfg.weights,
+        cfg.input_limits,
+        v.settings.wall_margin,
+    );
+    let step = StepData {
+        state,
+        x_op,
+        u_op: &cfg.operating_input,
+        models: &models,
+        model_error: &half_widths,
+        input_bounds: None,
     };
-    for j in 0..=n {
-        let q = if j < n { w.position } else { w.terminal };
-        push_p(3 * j, 2.0 * q[0]);
-        push_p(3 * j + 1, 2.0 * q[1]);
-    }
-    for j in 0..n {
-        push_p(iu(j), 2.0 * w.input[0]);
-        push_p(iu(j) + 1, 2.0 * w.input[1]);
-    }
-    let p = CscMatrix::new_from_triplets(n_vars, n_vars, p.0, p.1, p.2);
-
-    let mut q = vec![0.0; n_vars];
-    for j in 0..=n {
-        let wj = if j < n { w.position } else { w.terminal };
-        for i in 0..2 {
-            q[3 * j + i] = 2.0 * wj[i] * (x_op[i] - REFERENCE[i]);
-        }
-    }
-
-    const A_PATTERN: [(usize, usize); 5] = [(0, 0), (1, 1), (2, 2), (0, 2), (1, 2)];
-    const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
-    let mut a = (Vec::new(), Vec::new(), Vec::new());
-    let mut push = |r: usize, c: usize, val: f64| {
-        a.0.push(r);
-        a.1.push(c);
-        a.2.push(val);
-    };
-    for i in 0..3 {
-        push(i, i, 1.0);
-    }
-    for j in 0..n {
-        let r0 = 3 + 3 * j;
-        for i in 0..3 {
-            push(r0 + i, 3 * (j + 1) + i, 1.0);
-        }
-        for &(i, l) in &A_PATTERN {
-            push(r0 + i, 3 * j + l, -model.a[(i, l)]);
-        }
-        for &(i, l) in &B_PATTERN {
-            push(r0 + i, iu(j) + l, -model.b[(i, l)]);
-        }
-    }
-    let mut r = n_zero;
-    for j in 0..=n {
-        for _ in 0..n_walls {
-            push(r, 3 * j, 1.0);
-            r += 1;
-        }
-    }
-    for j in 0..n {
-        for k in 0..2 {
-            push(r, iu(j) + k, 1.0);
-            push(r + 1, iu(j) + k, -1.0);
-            r += 2;
-        }
-    }
-    let a = CscMatrix::new_from_triplets(r, n_vars, a.0, a.1, a.2);
-
-    let c = state.center();
-    let dx0 = State::new(c[0], c[1], c[2]) - x_op;
-    let drift = if cfg.error_bound.keeps_drift() {
-        model.drift
-    } else {
-        State::zeros()
-    };
-    let mut b = vec![0.0; n_zero + n_ineq];
-    b[..3].copy_from_slice(dx0.as_slice());
-    for j in 0..n {
-        b[3 + 3 * j..6 + 3 * j].copy_from_slice(drift.as_slice());
-    }
-    if let Some(x_max) = x_max {
-        let generators = predicted_generators(state.generators(), &model.a, &half_widths);
-        for (j, g) in generators.iter().enumerate() {
-            let r_x: f64 = g.row(0).iter().map(|x| x.abs()).sum();
-            b[n_zero + j] = x_max - r_x - v.settings.wall_margin - x_op[0];
-        }
-    }
-    for j in 0..n {
-        let r = n_zero + n_walls * (n + 1) + 4 * j;
-        b[r] = cfg.input_limits.dv_max;
-        b[r + 1] = 0.0;
-        b[r + 2] = cfg.input_limits.dw_max;
-        b[r + 3] = cfg.input_limits.dw_max;
-    }
-    let cones = [
-        SupportedConeT::ZeroConeT(n_zero),
-        SupportedConeT::NonnegativeConeT(n_ineq),
-    ];
-    let s = &v.settings;
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(s.max_iter)
-        .time_limit(s.time_limit)
-        .tol_gap_abs(s.tol_gap_abs)
-        .tol_gap_rel(s.tol_gap_rel)
-        .tol_feas(s.tol_feas)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .iterative_refinement_enable(v.refine)
-        .equilibrate_enable(true)
-        .build()
-        .expect("valid settings");
+    let problem = layout.assemble(&step, REFERENCE);
     let settings = if v.clarabel_defaults {
         DefaultSettingsBuilder::default()
             .verbose(false)
             .build()
             .expect("valid settings")
     } else {
+        let mut settings = v.settings.clarabel().expect("valid settings");
+        settings.iterative_refinement_enable = v.refine;
         settings
     };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).expect("valid QP data");
+    let mut solver = layout.solver(&problem, settings).expect("valid QP data");
     solver.solve();
     let x = &solver.solution.x;
+    let iu = |j: usize| layout.input_index(j);
     Solved {
         du: (0..n).map(|j| [x[iu(j)], x[iu(j) + 1]]).collect(),
         status: solver.solution.status,
