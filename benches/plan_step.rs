@@ -35,13 +35,13 @@ use nalgebra::{DMatrix, DVector};
 
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::classify;
-use zonoplan::core::error_bound::{estimate, ErrorBoundInput};
+use zonoplan::core::error_bound::{estimate, estimate_step, ErrorBoundInput};
 use zonoplan::core::mpc::{
     predicted_generators, InputBox, QpLayout, QpSettings, StepData, StepModel,
 };
 use zonoplan::core::planner::Planner;
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
-use zonoplan::core::unicycle::{discretize, Input, LinearModel, State};
+use zonoplan::core::unicycle::{discretize, Input, State};
 use zonoplan::core::zonotope::Zonotope;
 
 const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
@@ -112,26 +112,6 @@ fn session_spec(mode: ErrorBoundMode) -> SessionSpec {
     }
 }
 
-/// Algorithm 1's half-widths of L_{k+j} for the step from `state` about `x_op`.
-fn half_widths(
-    cfg: &PlannerConfig,
-    state: &Zonotope,
-    x_op: &State,
-    model: &LinearModel,
-) -> Vec<State> {
-    let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
-    estimate(&ErrorBoundInput {
-        delta_set: &delta_set,
-        x_op,
-        u_op: &cfg.operating_input,
-        limits: cfg.input_limits,
-        model,
-        step: cfg.step,
-        horizon: cfg.horizon,
-        mode: cfg.error_bound,
-    })
-}
-
 /// The QP that `Mpc::solve` builds for one step (`QpLayout::assemble`, the planner's P, q,
 /// A, b, cones and Clarabel settings) in a solver of its own, so that `solve()` can be timed
 /// alone.
@@ -153,7 +133,7 @@ impl QpReplica {
         settings: &QpSettings,
     ) -> Self {
         let model = discretize(x_op, &cfg.operating_input, cfg.step);
-        let model_error = half_widths(cfg, state, x_op, &model);
+        let model_error = estimate_step(cfg, state, x_op, &model, cfg.error_bound);
         let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); cfg.horizon];
         let layout = QpLayout::new(
             cfg.horizon,
@@ -334,7 +314,7 @@ fn bench_parts(c: &mut Criterion) {
     for &n in &HORIZONS {
         let cfg = config(n, ErrorBoundMode::Sound);
         let model = discretize(&x_op, &cfg.operating_input, cfg.step);
-        let half_widths = half_widths(&cfg, &state, &x_op, &model);
+        let half_widths = estimate_step(&cfg, &state, &x_op, &model, cfg.error_bound);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
                 predicted_generators(

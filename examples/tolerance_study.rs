@@ -20,7 +20,7 @@ use clarabel::solver::{DefaultSettingsBuilder, IPSolver, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
-use zonoplan::core::error_bound::{estimate, ErrorBoundInput};
+use zonoplan::core::error_bound::estimate_step;
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
 use zonoplan::core::unicycle::{discretize, State};
@@ -119,17 +119,7 @@ fn solve_step(
 ) -> Solved {
     let n = cfg.horizon;
     let model = discretize(x_op, &cfg.operating_input, cfg.step);
-    let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
-    let half_widths = estimate(&ErrorBoundInput {
-        delta_set: &delta_set,
-        x_op,
-        u_op: &cfg.operating_input,
-        limits: cfg.input_limits,
-        model: &model,
-        step: cfg.step,
-        horizon: n,
-        mode: cfg.error_bound,
-    });
+    let half_widths = estimate_step(cfg, state, x_op, &model, cfg.error_bound);
     let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); n];
     let layout = QpLayout::new(
         n,

@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::config::{ErrorBoundMode, InputLimits};
+use super::config::{ErrorBoundMode, InputLimits, PlannerConfig};
 use super::interval::{max_abs_cos, max_abs_sin, max_abs_v_cos, max_abs_v_sin, Interval};
 use super::unicycle::{Input, LinearModel, State};
 use super::zonotope::Zonotope;
@@ -116,6 +116,28 @@ pub fn estimate(input: &ErrorBoundInput<'_>) -> Vec<State> {
     out
 }
 
+/// Algorithm 1 for the step from X_k = `state` linearised about x* = `x_op` (`model`), with
+/// u*, U, h and N from `config`: [`estimate`] on T_k = X_k − x* (5.63)/(5.68) in `mode`.
+pub fn estimate_step(
+    config: &PlannerConfig,
+    state: &Zonotope,
+    x_op: &State,
+    model: &LinearModel,
+    mode: ErrorBoundMode,
+) -> Vec<State> {
+    let delta_set = state.translate(&-DVector::from_column_slice(x_op.as_slice()));
+    estimate(&ErrorBoundInput {
+        delta_set: &delta_set,
+        x_op,
+        u_op: &config.operating_input,
+        limits: config.input_limits,
+        model,
+        step: config.step,
+        horizon: config.horizon,
+        mode,
+    })
+}
+
 /// L_{k+j} as a zonotope (5.61): centre 0, diagonal generators.
 pub fn model_error_set(half_widths: &State) -> Zonotope {
     Zonotope::axis_box(
@@ -147,4 +169,47 @@ pub fn reachable_estimates(input: &ErrorBoundInput<'_>, half_widths: &[State]) -
         }
     }
     sets
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::DMatrix;
+
+    use super::*;
+    use crate::core::unicycle::discretize;
+
+    #[test]
+    fn estimate_step_is_estimate_on_the_delta_set() {
+        let config = PlannerConfig {
+            horizon: 6,
+            ..PlannerConfig::default()
+        };
+        let state = Zonotope::new(
+            DVector::from_vec(vec![0.1, -0.2, 1.2]),
+            DMatrix::from_diagonal_element(3, 3, 0.01),
+        )
+        .expect("3 x 3 generators");
+        let x_op = State::new(0.05, -0.1, 1.0);
+        let model = discretize(&x_op, &config.operating_input, config.step);
+        let delta_set = Zonotope::new(
+            DVector::from_vec(vec![0.1 - 0.05, -0.2 + 0.1, 1.2 - 1.0]),
+            DMatrix::from_diagonal_element(3, 3, 0.01),
+        )
+        .expect("3 x 3 generators");
+        for mode in [ErrorBoundMode::Sound, ErrorBoundMode::Thesis] {
+            let by_hand = estimate(&ErrorBoundInput {
+                delta_set: &delta_set,
+                x_op: &x_op,
+                u_op: &config.operating_input,
+                limits: config.input_limits,
+                model: &model,
+                step: config.step,
+                horizon: config.horizon,
+                mode,
+            });
+            let half_widths = estimate_step(&config, &state, &x_op, &model, mode);
+            assert_eq!(half_widths.len(), config.horizon + 1);
+            assert_eq!(half_widths, by_hand, "{mode:?}");
+        }
+    }
 }
