@@ -692,6 +692,24 @@ mod tests {
         (models, errors)
     }
 
+    /// The step from `x` about `x_op` under U.
+    fn step_data<'a>(
+        x: &'a Zonotope,
+        x_op: &'a State,
+        cfg: &'a PlannerConfig,
+        models: &'a [StepModel],
+        errors: &'a [State],
+    ) -> StepData<'a> {
+        StepData {
+            state: x,
+            x_op,
+            u_op: &cfg.operating_input,
+            models,
+            model_error: errors,
+            input_bounds: None,
+        }
+    }
+
     fn layout(cfg: &PlannerConfig, walls: &Walls, margin: f64) -> QpLayout {
         QpLayout::new(cfg.horizon, walls, cfg.weights, cfg.input_limits, margin)
     }
@@ -733,14 +751,7 @@ mod tests {
         let x = state();
         let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
         let (models, errors) = models_and_errors(&cfg, &x_op);
-        let step = StepData {
-            state: &x,
-            x_op: &x_op,
-            u_op: &cfg.operating_input,
-            models: &models,
-            model_error: &errors,
-            input_bounds: None,
-        };
+        let step = step_data(&x, &x_op, &cfg, &models, &errors);
         let qp = layout.assemble(&step, [0.15, 2.0]);
         assert_eq!(qp.q.len(), layout.n_vars());
         assert_eq!(qp.b.len(), layout.n_rows());
@@ -773,12 +784,8 @@ mod tests {
             InputBox::full(&cfg.input_limits),
         ];
         let step = StepData {
-            state: &x,
-            x_op: &x_op,
-            u_op: &cfg.operating_input,
-            models: &models,
-            model_error: &errors,
             input_bounds: Some(&bounds),
+            ..step_data(&x, &x_op, &cfg, &models, &errors)
         };
         let reference = [0.15, 2.0];
         let qp = layout.assemble(&step, reference);
@@ -831,14 +838,7 @@ mod tests {
                 DMatrix::from_diagonal_element(3, 3, 0.01),
             )
             .expect("3 x 3 generators");
-            let step = StepData {
-                state: &x,
-                x_op: &x_op,
-                u_op: &cfg.operating_input,
-                models: &models,
-                model_error: &errors,
-                input_bounds: None,
-            };
+            let step = step_data(&x, &x_op, &cfg, &models, &errors);
             let planned = mpc.solve(&step, [0.15, 2.0]);
             let problem = layout.assemble(&step, [0.15, 2.0]);
             assert_eq!(planned.tightening, problem.tightening);

@@ -265,29 +265,22 @@ mod tests {
         assert!(convex_hull(&[[0.0, f64::NAN]]).is_err());
     }
 
+    /// What this wrapper adds to `core::geometry::convex_hull_with_tolerance` (tested there):
+    /// the error for a non-finite point, an empty hull for no points, and the 1e-12
+    /// tolerance that drops a rounding-level bulge.
     #[test]
-    fn hull_of_a_square_with_inner_and_collinear_points() {
-        let pts = [
-            [0.0, 0.0],
-            [1.0, 0.0],
-            [0.5, 0.0],
-            [1.0, 1.0],
-            [0.0, 1.0],
-            [0.5, 0.5],
-            [1.0, 1.0],
-        ];
-        let hull = convex_hull(&pts).unwrap();
-        assert_eq!(hull, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
-        assert_eq!(polygon_area(&hull), 1.0);
-        assert_eq!(
-            convex_hull(&[[1.0, 1.0], [0.0, 0.0], [2.0, 2.0]]).unwrap(),
-            vec![[0.0, 0.0], [2.0, 2.0]]
-        );
-        assert_eq!(
-            convex_hull(&[[1.0, 1.0], [1.0, 1.0]]).unwrap(),
-            vec![[1.0, 1.0]]
-        );
+    fn hull_errors_empty_input_and_tolerance() {
+        assert!(matches!(
+            convex_hull(&[[0.0, 0.0], [f64::INFINITY, 1.0]]),
+            Err(PlotError::NonFinite(_))
+        ));
         assert!(convex_hull(&[]).unwrap().is_empty());
+        let bulge = [[0.0, 0.0], [1.0, -1e-14], [2.0, 0.0], [1.0, 1.0]];
+        assert_eq!(
+            convex_hull(&bulge).unwrap(),
+            vec![[0.0, 0.0], [2.0, 0.0], [1.0, 1.0]]
+        );
+        assert_eq!(polygon_area(&convex_hull(&bulge).unwrap()), 1.0);
     }
 
     #[test]
