@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::frame::{equalise, tick, Frame, Wall};
 use super::geometry::Point;
 use super::style::{self, PolygonStyle, Rgb};
-use super::{PanelMap, PlotError};
+use super::{Figure, PanelMap, PlotError};
 
 pub(crate) type Area<'s> = DrawingArea<SVGBackend<'s>, Shift>;
 pub(crate) type Chart<'s> =
@@ -25,6 +25,31 @@ pub(crate) struct Axes<'l> {
     pub x: [f64; 2],
     pub y: [f64; 2],
     pub equal: bool,
+}
+
+/// A `width` × `height` SVG figure on white with `title` on top: `draw` fills the area below
+/// the title and returns the maps of the panels it drew.
+pub(crate) fn figure(
+    width: u32,
+    height: u32,
+    title: &str,
+    draw: impl FnOnce(&Area<'_>) -> Result<Vec<PanelMap>, PlotError>,
+) -> Result<Figure, PlotError> {
+    let mut svg = String::new();
+    let panels = {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let body = caption(&root, title, style::TITLE_SIZE)?;
+        let panels = draw(&body)?;
+        root.present()?;
+        panels
+    };
+    Ok(Figure {
+        svg,
+        width,
+        height,
+        panels,
+    })
 }
 
 /// Builds the chart on `area` (axes, ticks, unit labels) and reads back its pixel map.

@@ -2,8 +2,6 @@
 //! the model-error boxes L_{k+j} drawn at the predicted centres, the planned centre path,
 //! the walls and the reference (thesis Figs. 6.7–6.8).
 
-use plotters::prelude::*;
-
 use crate::core::config::Walls;
 use crate::core::conic::SolveOutcome;
 use crate::core::geometry::is_finite;
@@ -149,13 +147,8 @@ pub fn plan_svg(
     ));
     push_wall_entries(&mut legend, &fr);
 
-    let mut svg = String::new();
-    let map = {
-        let root =
-            SVGBackend::with_string(&mut svg, (options.width, options.height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let body = panel::caption(&root, &title, style::TITLE_SIZE)?;
-        let area = panel::with_legend(&body, &legend)?;
+    panel::figure(options.width, options.height, &title, |body| {
+        let area = panel::with_legend(body, &legend)?;
         let (chart, map) = panel::chart(
             &area,
             &Axes {
@@ -195,14 +188,7 @@ pub fn plan_svg(
             panel::cross(&chart, data.reference, style::REFERENCE_COLOUR)?;
         }
         panel::frame_box(&chart, &map)?;
-        root.present()?;
-        map
-    };
-    Ok(Figure {
-        svg,
-        width: options.width,
-        height: options.height,
-        panels: vec![map],
+        Ok(vec![map])
     })
 }
 

@@ -134,12 +134,7 @@ pub fn session_svg(
     let walls = walls_of(&data.walls);
     let title = options.title.clone().unwrap_or_else(|| default_title(data));
 
-    let mut svg = String::new();
-    let panels = {
-        let root =
-            SVGBackend::with_string(&mut svg, (options.width, options.height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let body = panel::caption(&root, &title, style::TITLE_SIZE)?;
+    panel::figure(options.width, options.height, &title, |body| {
         let (w, _) = body.dim_in_pixel();
         let (left, right) = body.split_horizontally((f64::from(w) * 0.46) as i32);
         let (_, rh) = right.dim_in_pixel();
@@ -153,20 +148,12 @@ pub fn session_svg(
             truth: &truth,
             walls: &walls,
         };
-        let panels = vec![
+        Ok(vec![
             ctx.sets_panel(&left)?,
             ctx.states_panel(&b_area)?,
             ctx.input_panel(&v_area, 0)?,
             ctx.input_panel(&w_area, 1)?,
-        ];
-        root.present()?;
-        panels
-    };
-    Ok(Figure {
-        svg,
-        width: options.width,
-        height: options.height,
-        panels,
+        ])
     })
 }
 
@@ -235,6 +222,49 @@ impl Ctx<'_, '_> {
             .chain(self.failure_time())
             .fold(self.data.config.step, f64::max);
         [0.0, end]
+    }
+
+    /// The chart of a panel against time ((b) and (c)) under `legend`, which gets the
+    /// failure entry when there is a failure.
+    fn time_chart<'s>(
+        &self,
+        area: &panel::Area<'s>,
+        mut legend: Vec<LegendEntry>,
+        name: &'static str,
+        y_label: &str,
+        y: [f64; 2],
+    ) -> Result<(panel::Chart<'s>, PanelMap), PlotError> {
+        if let Some(f) = self.options.failure_step {
+            legend.push(LegendEntry::new(
+                format!("failure at k = {f}"),
+                Swatch::Dashed(style::FAILURE_COLOUR),
+            ));
+        }
+        let area = panel::with_legend(area, &legend)?;
+        panel::chart(
+            &area,
+            &Axes {
+                name,
+                x_label: "t (s)",
+                y_label,
+                x: self.time_range(),
+                y,
+                equal: false,
+            },
+        )
+    }
+
+    /// Draws the failure line (drawn last, over the data) and the frame of a time panel.
+    fn end_time_chart(
+        &self,
+        chart: &panel::Chart<'_>,
+        map: PanelMap,
+    ) -> Result<PanelMap, PlotError> {
+        if let Some(t) = self.failure_time() {
+            panel::rule(chart, &map, t, true, style::FAILURE_COLOUR)?;
+        }
+        panel::frame_box(chart, &map)?;
+        Ok(map)
     }
 
     /// Panel (a), Fig. 6.1.
@@ -382,24 +412,7 @@ impl Ctx<'_, '_> {
                 Swatch::Dot(style::TRUE_STATE_COLOUR),
             ));
         }
-        if let Some(f) = self.options.failure_step {
-            legend.push(LegendEntry::new(
-                format!("failure at k = {f}"),
-                Swatch::Dashed(style::FAILURE_COLOUR),
-            ));
-        }
-        let area = panel::with_legend(&area, &legend)?;
-        let (chart, map) = panel::chart(
-            &area,
-            &Axes {
-                name: STATES_PANEL,
-                x_label: "t (s)",
-                y_label: "x, y (m); θ (rad)",
-                x: self.time_range(),
-                y,
-                equal: false,
-            },
-        )?;
+        let (chart, map) = self.time_chart(&area, legend, STATES_PANEL, "x, y (m); θ (rad)", y)?;
         for i in 0..3 {
             let c = style::STATE_COLOURS[i];
             let mut band: Vec<Point> = self
@@ -458,11 +471,7 @@ impl Ctx<'_, '_> {
                 .collect();
             panel::dots(&chart, &truth, style::TRUE_STATE_COLOUR, 2)?;
         }
-        if let Some(t) = self.failure_time() {
-            panel::rule(&chart, &map, t, true, style::FAILURE_COLOUR)?;
-        }
-        panel::frame_box(&chart, &map)?;
-        Ok(map)
+        self.end_time_chart(&chart, map)
     }
 
     /// Panel (c), Fig. 6.3: input `i` (0 = v, 1 = ω) as applied, zero-order hold, with the
@@ -534,24 +543,7 @@ impl Ctx<'_, '_> {
                 Swatch::Cross(Rgb::ORANGE),
             ));
         }
-        if let Some(f) = self.options.failure_step {
-            legend.push(LegendEntry::new(
-                format!("failure at k = {f}"),
-                Swatch::Dashed(style::FAILURE_COLOUR),
-            ));
-        }
-        let area = panel::with_legend(&area, &legend)?;
-        let (chart, map) = panel::chart(
-            &area,
-            &Axes {
-                name,
-                x_label: "t (s)",
-                y_label: label,
-                x: self.time_range(),
-                y,
-                equal: false,
-            },
-        )?;
+        let (chart, map) = self.time_chart(&area, legend, name, label, y)?;
         for l in limits {
             panel::rule(&chart, &map, l, false, style::LIMIT_COLOUR)?;
         }
@@ -564,11 +556,7 @@ impl Ctx<'_, '_> {
                 Rgb::ORANGE.rgb().stroke_width(2),
             ))?;
         }
-        if let Some(t) = self.failure_time() {
-            panel::rule(&chart, &map, t, true, style::FAILURE_COLOUR)?;
-        }
-        panel::frame_box(&chart, &map)?;
-        Ok(map)
+        self.end_time_chart(&chart, map)
     }
 }
 

@@ -2,14 +2,12 @@
 //! built from plain data (e.g. the §5.2 propagation of Fig. 5.4: the initial set, the per-θ
 //! or per-ω sets and their envelope).
 
-use plotters::prelude::*;
-
 use crate::core::geometry::is_finite;
 
 use super::frame::Frame;
 use super::geometry::{Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
-use super::style::{self, PolygonStyle, Rgb};
+use super::style::{PolygonStyle, Rgb};
 use super::{check_size, Figure, PlotError};
 
 /// The one panel of the sets figure.
@@ -95,13 +93,8 @@ pub fn sets_svg(
         push(&s.label, Swatch::Dot(s.colour));
     }
 
-    let mut svg = String::new();
-    let map = {
-        let root =
-            SVGBackend::with_string(&mut svg, (options.width, options.height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let body = panel::caption(&root, title, style::TITLE_SIZE)?;
-        let area = panel::with_legend(&body, &legend)?;
+    panel::figure(options.width, options.height, title, |body| {
+        let area = panel::with_legend(body, &legend)?;
         let (chart, map) = panel::chart(
             &area,
             &Axes {
@@ -120,13 +113,6 @@ pub fn sets_svg(
             panel::dots(&chart, &s.points, s.colour, s.radius.max(1))?;
         }
         panel::frame_box(&chart, &map)?;
-        root.present()?;
-        map
-    };
-    Ok(Figure {
-        svg,
-        width: options.width,
-        height: options.height,
-        panels: vec![map],
+        Ok(vec![map])
     })
 }
