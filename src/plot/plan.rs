@@ -2,15 +2,14 @@
 //! the model-error boxes L_{k+j} drawn at the predicted centres, the planned centre path,
 //! the walls and the reference (thesis Figs. 6.7–6.8).
 
-use plotters::prelude::*;
-
 use crate::core::config::Walls;
 use crate::core::conic::SolveOutcome;
+use crate::core::geometry::is_finite;
 use crate::core::planner::PlanStep;
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{number, walls_of, Frame};
-use super::geometry::{finite, zonotope_polygon, Bounds, Point};
+use super::geometry::{zonotope_polygon, Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::session::push_wall_entries;
 use super::style::{self, PolygonStyle, Rgb};
@@ -64,7 +63,7 @@ pub fn plan_svg(
     options: &PlanFigureOptions,
 ) -> Result<Figure, PlotError> {
     check_size(options.width, options.height)?;
-    if !finite(&data.reference) {
+    if !is_finite(&data.reference) {
         return Err(PlotError::NonFinite("the reference"));
     }
     let qp = &data.plan.qp;
@@ -148,13 +147,8 @@ pub fn plan_svg(
     ));
     push_wall_entries(&mut legend, &fr);
 
-    let mut svg = String::new();
-    let map = {
-        let root =
-            SVGBackend::with_string(&mut svg, (options.width, options.height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let body = panel::caption(&root, &title, style::TITLE_SIZE)?;
-        let area = panel::with_legend(&body, &legend)?;
+    panel::figure(options.width, options.height, &title, |body| {
+        let area = panel::with_legend(body, &legend)?;
         let (chart, map) = panel::chart(
             &area,
             &Axes {
@@ -194,14 +188,7 @@ pub fn plan_svg(
             panel::cross(&chart, data.reference, style::REFERENCE_COLOUR)?;
         }
         panel::frame_box(&chart, &map)?;
-        root.present()?;
-        map
-    };
-    Ok(Figure {
-        svg,
-        width: options.width,
-        height: options.height,
-        panels: vec![map],
+        Ok(vec![map])
     })
 }
 
