@@ -2,12 +2,10 @@
 //! ListScenarios, health (SERVING, then NOT_SERVING at shutdown), reflection v1 and v1alpha,
 //! BadRequest details for NaN, deadlines, shedding — and the same numbers as REST.
 
-mod support;
-
 use std::time::Duration;
 
 use serde_json::Value;
-use support::{eventually, plan_request, TestServer};
+use crate::support::{eventually, plan_request, TestServer};
 use tonic::Code;
 use tonic_types::StatusExt;
 use zonoplan::grpc::pb::{self, planner_client::PlannerClient};

@@ -2,12 +2,10 @@
 //! NDJSON stream, each class of bad input, shedding, the compute budget, client disconnects
 //! and graceful shutdown.
 
-mod support;
-
 use std::time::Duration;
 
 use serde_json::{json, Value};
-use support::{eventually, plan_request, TestServer};
+use crate::support::{eventually, plan_request, TestServer};
 use zonoplan::service::runner::RunnerLimits;
 
 const PROBLEM: &str = "application/problem+json";

@@ -7,12 +7,10 @@
 //! The protobuf requests and replies are mapped to and from the JSON shapes here, by hand, so
 //! that the comparison does not go through the server's own conversions.
 
-mod support;
-
 use std::time::Duration;
 
 use serde_json::{json, Value};
-use support::TestServer;
+use crate::support::TestServer;
 use tonic::Code;
 use tonic_types::StatusExt;
 use zonoplan::core::propagation::polygon_contains;
@@ -20,9 +18,9 @@ use zonoplan::core::unicycle::{flow, Input, State};
 use zonoplan::grpc::pb::{self, planner_client::PlannerClient};
 
 const PROBLEM: &str = "application/problem+json";
-const FIG5_4: &str = include_str!("../examples/requests/propagate_fig5_4.json");
-const FIG5_5: &str = include_str!("../examples/requests/propagate_fig5_5.json");
-const VERIFY_DEFAULT: &str = include_str!("../examples/requests/verify_default.json");
+const FIG5_4: &str = include_str!("../../examples/requests/propagate_fig5_4.json");
+const FIG5_5: &str = include_str!("../../examples/requests/propagate_fig5_5.json");
+const VERIFY_DEFAULT: &str = include_str!("../../examples/requests/verify_default.json");
 
 type Client = PlannerClient<tonic::transport::Channel>;
 

@@ -1,13 +1,11 @@
 //! The figures as a user gets them: `Accept: image/svg+xml` on the real server, `--svg` on
 //! the real binary, and the §5.2 figure's sets drawn where the data says.
 
-mod support;
-
 use resvg::tiny_skia::{Pixmap, Transform};
 use resvg::usvg;
 use serde_json::{json, Value};
 
-use support::{plan_request, TestServer};
+use crate::support::{plan_request, TestServer};
 use zonoplan::api::json::PropagateRequestJson;
 use zonoplan::core::propagation::propagate;
 use zonoplan::plot::{exact_end_positions, propagation_svg, SETS_FIGURE_PANEL};
@@ -33,7 +31,7 @@ fn drawn(pm: &Pixmap) -> usize {
 }
 
 fn fig_5_4() -> Value {
-    let text = include_str!("../examples/requests/propagate_fig5_4.json");
+    let text = include_str!("../../examples/requests/propagate_fig5_4.json");
     serde_json::from_str(text).unwrap()
 }
 

@@ -27,10 +27,10 @@ use zonoplan::service::validate::limits;
 use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
-const SPEC_TEXT: &str = include_str!("../openapi.yaml");
+const SPEC_TEXT: &str = include_str!("../../openapi.yaml");
 /// The router's source: the list of `.route(...)` calls is read from it, so a route added
 /// there without a spec entry fails `every_routed_path_is_documented`.
-const ROUTER_SRC: &str = include_str!("../src/http/mod.rs");
+const ROUTER_SRC: &str = include_str!("../../src/http/mod.rs");
 
 const METHODS: [&str; 5] = ["get", "post", "put", "patch", "delete"];
 

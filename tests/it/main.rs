@@ -1,0 +1,30 @@
+//! The integration tests, one crate (one binary to link, one process to run): a module per
+//! area, and `support` with the helpers they share (servers on port 0, HTTP and gRPC
+//! clients, request builders, samplers of zonotopes and boxes, containment certificates and
+//! the exact-unicycle Monte-Carlo pieces).
+//!
+//! Run one area with `cargo test --test it MODULE::`.
+
+mod support;
+
+mod ccg;
+mod cli;
+mod closed_loop_options;
+mod error_bound;
+mod figures_api;
+mod interval;
+mod loadtest;
+mod openapi;
+mod plot;
+mod propagation;
+mod serve_binary;
+mod server_grpc;
+mod server_http;
+mod server_sets;
+mod soundness;
+mod thesis_fidelity;
+mod tight_performance;
+mod tight_soundness;
+mod unicycle;
+mod verify;
+mod zonotope;
