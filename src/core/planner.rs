@@ -8,7 +8,9 @@ use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
-use super::tight::{boxes, fit_warm_start, linearise, FIRST_SCHEDULE, WARM_SCHEDULE};
+use super::tight::{
+    boxes, fit_warm_start, linearise, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE,
+};
 use super::unicycle::{discretize, Input, State};
 use super::zonotope::Zonotope;
 
@@ -59,6 +61,42 @@ pub struct PlanStep {
     pub total_iterations: u32,
     /// The trust-region fraction f of the accepted `tight` plan.
     pub trust_region: Option<f64>,
+    /// The `tight` mode's trust-region iterates, in the order they were solved (`None` in
+    /// the `sound` and `thesis` modes). Not part of any reply: it is what a caller needs to
+    /// check a `tight` plan against the bounds it was accepted under.
+    pub tight: Option<TightTrace>,
+}
+
+/// One trust-region iterate of a `tight` step, feasible or not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TightIterate {
+    /// The trust-region fraction f.
+    pub fraction: f64,
+    /// ū_j: the nominal plan the iterate was linearised about (absolute inputs).
+    pub nominal: Vec<Input>,
+    /// U_j = [ū_j − f·du_max, ū_j + f·du_max] ∩ (u* + U), absolute inputs (`tight::boxes`).
+    pub abs_boxes: Vec<(Input, Input)>,
+    /// The models A_j, B_j, c_j, the remainder bounds L_j and the θ ranges Θ_j the
+    /// iterate's QP was given (`tight::linearise`).
+    pub linearisation: Linearisation,
+    /// Whether its QP was solved to optimality (then its plan became the next nominal).
+    pub feasible: bool,
+}
+
+/// Every trust-region iterate of one `tight` step and which of them was accepted.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TightTrace {
+    pub iterates: Vec<TightIterate>,
+    /// Index into `iterates` of the accepted iterate, whose QP is `PlanStep::qp` (the last
+    /// feasible one); `None` when none was feasible and the `sound` fallback was used.
+    pub accepted: Option<usize>,
+}
+
+impl TightTrace {
+    /// The accepted iterate, if any.
+    pub fn accepted(&self) -> Option<&TightIterate> {
+        self.accepted.map(|i| &self.iterates[i])
+    }
 }
 
 impl PlanStep {
@@ -183,6 +221,7 @@ impl Planner {
             rule,
             qp_solves: 1,
             trust_region: None,
+            tight: None,
         }
     }
 
@@ -202,6 +241,7 @@ impl Planner {
         let (mut estimation_us, mut solve_us) = (0.0, 0.0);
         let (mut qp_solves, mut iterations) = (0, 0);
         let mut accepted: Option<(QpResult, f64)> = None;
+        let mut trace = TightTrace::default();
         for &fraction in schedule {
             let t0 = Instant::now();
             let abs_boxes = boxes(&nominal, &u_op, &cfg.input_limits, fraction);
@@ -228,10 +268,19 @@ impl Planner {
             solve_us += t1.elapsed().as_secs_f64() * 1e6;
             qp_solves += 1;
             iterations += qp.iterations;
+            let feasible = qp.outcome == SolveOutcome::Optimal && qp.controls.is_some();
+            trace.iterates.push(TightIterate {
+                fraction,
+                nominal: nominal.clone(),
+                abs_boxes,
+                linearisation: lin,
+                feasible,
+            });
             // An infeasible iterate keeps the last certified plan and nominal.
             if let (Some(controls), SolveOutcome::Optimal) = (&qp.controls, qp.outcome) {
                 nominal.clone_from(controls);
                 accepted = Some((qp, fraction));
+                trace.accepted = Some(trace.iterates.len() - 1);
             }
         }
         let timing = |estimation_us: f64, solve_us: f64| StepTiming {
@@ -248,6 +297,7 @@ impl Planner {
                 qp_solves,
                 total_iterations: iterations,
                 trust_region: Some(fraction),
+                tight: Some(trace),
             };
         }
         let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound);
@@ -265,6 +315,7 @@ impl Planner {
             qp_solves: qp_solves + 1,
             total_iterations: iterations + fallback.total_iterations,
             trust_region: None,
+            tight: Some(trace),
             ..fallback
         }
     }

@@ -453,6 +453,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
         qp_solves: 1,
         total_iterations: 0,
         trust_region: None,
+        tight: None,
     }
 }
 
