@@ -11,24 +11,7 @@ use zonoplan::core::ccg::{convex_hull, polygon_area, Block, Ccg, CcgError};
 use zonoplan::core::unicycle::{flow_jacobians, Input, State};
 use zonoplan::core::zonotope::Zonotope;
 
-fn dv(v: &[f64]) -> DVector<f64> {
-    DVector::from_column_slice(v)
-}
-
-fn random_zonotope(rng: &mut ChaCha8Rng, n: usize, m: usize) -> Zonotope {
-    let c = DVector::from_fn(n, |_, _| rng.random_range(-2.0..2.0));
-    let g = DMatrix::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0));
-    Zonotope::new(c, g).unwrap()
-}
-
-fn random_direction(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
-    loop {
-        let d = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
-        if d.norm() > 1e-3 {
-            return d;
-        }
-    }
-}
+use crate::support::sample::{dv, random_direction, random_zonotope, sample_ball, sample_zonotope};
 
 fn unit_box(n: usize) -> Ccg {
     Ccg::from_zonotope(&Zonotope::axis_box(
@@ -218,21 +201,6 @@ fn bad_inputs_are_errors() {
 
 // ---------------------------------------------------------------------------------------
 // Sampling: members known by construction.
-
-/// A uniform point of the unit ℓ_2 ball in R^n (rejection from the cube).
-fn sample_ball(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
-    loop {
-        let u = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
-        if u.norm() <= 1.0 {
-            return u;
-        }
-    }
-}
-
-fn sample_zonotope(rng: &mut ChaCha8Rng, z: &Zonotope) -> DVector<f64> {
-    let xi = DVector::from_fn(z.num_generators(), |_, _| rng.random_range(-1.0..=1.0));
-    z.point_at(&xi)
-}
 
 /// A random 2-D or 3-D set W = R (Z ⊕ B) + t with Z a zonotope and B an ℓ_2 ball, and a
 /// sampler of its members (samples of Z and B pushed through the same operations).

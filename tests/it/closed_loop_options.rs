@@ -1,37 +1,31 @@
 //! The session options beyond the thesis's Chapter 6: actuation-failure injection and the
 //! `intersect` measurement update (Algorithm 2 line 8), checked on the real closed loop.
 
-use std::ops::ControlFlow;
-
 use nalgebra::DVector;
 use serde_json::json;
 
 use zonoplan::api::json::SessionRequestJson;
 use zonoplan::core::passive::passive_safety;
 use zonoplan::core::session::{
-    run_session, AppliedRule, FailureMode, MeasurementUpdate, SessionOutcome, SessionStep,
+    AppliedRule, FailureMode, MeasurementUpdate, SessionOutcome, SessionStep,
 };
 use zonoplan::core::unicycle::{flow, Input, State};
 use zonoplan::service::request::SessionRequest;
 use zonoplan::service::scenarios;
 
+use crate::support::requests::{core_session, session_request};
+use crate::support::sample::state_of;
+
 fn request(body: serde_json::Value) -> SessionRequest {
-    let wire: SessionRequestJson = serde_json::from_value(body).expect("a wire request");
-    SessionRequest::from_json(wire).expect("a valid request")
+    session_request(body)
 }
 
 fn run(req: &SessionRequest) -> (Vec<SessionStep>, SessionOutcome) {
-    let mut steps = Vec::new();
-    let outcome = run_session(&req.spec, Default::default(), |s| {
-        steps.push(s);
-        ControlFlow::Continue(())
-    });
-    (steps, outcome)
+    core_session(&req.spec)
 }
 
 fn centre(s: &SessionStep) -> State {
-    let c = s.state.center();
-    State::new(c[0], c[1], c[2])
+    state_of(s.state.center())
 }
 
 #[test]

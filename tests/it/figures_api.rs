@@ -1,23 +1,17 @@
 //! The figures as a user gets them: `Accept: image/svg+xml` on the real server, `--svg` on
 //! the real binary, and the §5.2 figure's sets drawn where the data says.
 
-use resvg::tiny_skia::{Pixmap, Transform};
-use resvg::usvg;
+use resvg::tiny_skia::Pixmap;
 use serde_json::{json, Value};
 
+use crate::support::http::post_text;
+use crate::support::requests::{example, FIG5_4};
+use crate::support::svg::render_svg;
 use crate::support::{plan_request, TestServer};
 use zonoplan::api::json::PropagateRequestJson;
 use zonoplan::core::propagation::propagate;
 use zonoplan::plot::{exact_end_positions, propagation_svg, SETS_FIGURE_PANEL};
 use zonoplan::service::PropagateRequest;
-
-fn render(svg: &str) -> Pixmap {
-    let tree = usvg::Tree::from_str(svg, &usvg::Options::default()).expect("valid SVG");
-    let size = tree.size().to_int_size();
-    let mut pixmap = Pixmap::new(size.width(), size.height()).expect("pixmap");
-    resvg::render(&tree, Transform::default(), &mut pixmap.as_mut());
-    pixmap
-}
 
 /// Pixels that are drawn (not transparent and not white).
 fn drawn(pm: &Pixmap) -> usize {
@@ -31,25 +25,13 @@ fn drawn(pm: &Pixmap) -> usize {
 }
 
 fn fig_5_4() -> Value {
-    let text = include_str!("../../examples/requests/propagate_fig5_4.json");
-    serde_json::from_str(text).unwrap()
+    example(FIG5_4)
 }
 
+/// POST with `Accept: image/svg+xml`: (status, content type, body).
 async fn svg_post(server: &TestServer, path: &str, body: &Value) -> (u16, String, String) {
-    let res = reqwest::Client::new()
-        .post(server.url(path))
-        .header("accept", "image/svg+xml")
-        .json(body)
-        .send()
-        .await
-        .unwrap();
-    let status = res.status().as_u16();
-    let ct = res
-        .headers()
-        .get("content-type")
-        .map(|v| v.to_str().unwrap().to_string())
-        .unwrap_or_default();
-    (status, ct, res.text().await.unwrap())
+    let r = post_text(server, path, body.to_string(), Some("image/svg+xml")).await;
+    (r.status, r.content_type, r.text)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -69,7 +51,7 @@ async fn plan_session_and_propagate_answer_with_svg_figures() {
             "{path}: {svg}"
         );
         assert!(svg.starts_with("<svg"), "{path}");
-        let pm = render(&svg);
+        let pm = render_svg(&svg);
         assert!(drawn(&pm) > 5_000, "{path}: {} pixels drawn", drawn(&pm));
         if path != "/v1/propagate" {
             assert!(svg.contains(legend), "{path} lacks {legend:?}");
@@ -97,7 +79,7 @@ fn the_propagation_figure_draws_the_envelope_where_it_is() {
     assert_eq!(samples.len(), 500);
     let fig = propagation_svg(&req.core, &out, &initial, &samples).unwrap();
     let map = fig.panel(SETS_FIGURE_PANEL).expect("the sets panel");
-    let pm = render(&fig.svg);
+    let pm = render_svg(&fig.svg);
     let env = out
         .envelope
         .as_ref()
@@ -176,7 +158,7 @@ fn the_cli_writes_each_figure() {
             String::from_utf8_lossy(&out.stderr)
         );
         let svg = std::fs::read_to_string(&path).unwrap();
-        assert!(drawn(&render(&svg)) > 5_000, "{name}");
+        assert!(drawn(&render_svg(&svg)) > 5_000, "{name}");
     }
     std::fs::remove_dir_all(&dir).ok();
 }

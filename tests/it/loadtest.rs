@@ -4,42 +4,29 @@
 use std::process::Command;
 use std::time::Duration;
 
-use tokio::net::TcpListener;
 use zonoplan::loadtest::{self, Config, Report};
-use zonoplan::server;
-use zonoplan::service::runner::RunnerLimits;
-use zonoplan::service::AppState;
-use zonoplan::service::PlannerService;
 
+use crate::support::TestServer;
+
+/// The real server in-process, with its targets as the load generator names them.
 struct Server {
+    inner: TestServer,
     http: String,
     grpc: String,
-    state: AppState,
-    task: tokio::task::JoinHandle<Result<(), Box<dyn std::error::Error + Send + Sync>>>,
 }
 
 async fn start() -> Server {
-    let http = TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let grpc = TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let (h, g) = (http.local_addr().unwrap(), grpc.local_addr().unwrap());
-    let state = AppState::new(PlannerService::default(), RunnerLimits::default());
-    let task = tokio::spawn(server::run(state.clone(), http, grpc, Duration::ZERO));
+    let inner = TestServer::default().await;
     Server {
-        http: format!("http://{h}"),
-        grpc: format!("grpc://{g}"),
-        state,
-        task,
+        http: format!("http://{}", inner.http),
+        grpc: format!("grpc://{}", inner.grpc),
+        inner,
     }
 }
 
 impl Server {
     async fn stop(self) {
-        self.state.begin_shutdown();
-        tokio::time::timeout(Duration::from_secs(20), self.task)
-            .await
-            .expect("server stops in time")
-            .expect("server task joins")
-            .expect("server exits cleanly");
+        self.inner.stop().await;
     }
 }
 
@@ -164,7 +151,7 @@ async fn refuses_non_loopback_and_bad_targets() {
         assert!(e.contains(expect), "{target}: {e}");
     }
     // Loopback but nothing listening: an error, not a run full of connect failures.
-    let free = TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let free = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let port = free.local_addr().unwrap().port();
     drop(free);
     let cfg = Config::new(
@@ -190,53 +177,16 @@ async fn refuses_non_loopback_and_bad_targets() {
 
 #[test]
 fn the_cli_refuses_with_one_line() {
-    for args in [
-        &[
-            "loadtest",
-            "--target",
-            "http://192.0.2.1:8080",
-            "--rate",
-            "10",
-            "--duration",
-            "1",
-        ][..],
-        &[
-            "loadtest",
-            "--target",
-            "http://127.0.0.1:8080",
-            "--rate",
-            "10",
-            "--duration",
-            "7200",
-        ],
-        &[
-            "loadtest",
-            "--target",
-            "http://127.0.0.1:8080",
-            "--rate",
-            "-1",
-            "--duration",
-            "1",
-        ],
-        &[
-            "loadtest",
-            "--target",
-            "http://127.0.0.1:8080",
-            "--rate",
-            "10",
-        ],
-        &[
-            "loadtest",
-            "--target",
-            "ftp://127.0.0.1:8080",
-            "--rate",
-            "10",
-            "--duration",
-            "1",
-        ],
+    for line in [
+        "loadtest --target http://192.0.2.1:8080 --rate 10 --duration 1",
+        "loadtest --target http://127.0.0.1:8080 --rate 10 --duration 7200",
+        "loadtest --target http://127.0.0.1:8080 --rate -1 --duration 1",
+        "loadtest --target http://127.0.0.1:8080 --rate 10",
+        "loadtest --target ftp://127.0.0.1:8080 --rate 10 --duration 1",
     ] {
+        let args: Vec<&str> = line.split_whitespace().collect();
         let out = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
-            .args(args)
+            .args(&args)
             .output()
             .expect("binary runs");
         let err = String::from_utf8_lossy(&out.stderr);

@@ -3,17 +3,13 @@
 //! fills covering that point, inside a wall's band it is the wall colour, far from every
 //! drawn thing it is the background.
 
-use std::ops::ControlFlow;
-
 use nalgebra::DVector;
-use resvg::tiny_skia::{Pixmap, Transform};
-use resvg::usvg;
+use resvg::tiny_skia::Pixmap;
 
-use zonoplan::api::json::SessionRequestJson;
 use zonoplan::core::config::{ErrorBoundMode, Walls};
 use zonoplan::core::mpc::QpSettings;
 use zonoplan::core::planner::{PlanStep, Planner};
-use zonoplan::core::session::{run_session, SessionOutcome, SessionSpec, SessionStep};
+use zonoplan::core::session::{SessionOutcome, SessionSpec, SessionStep};
 use zonoplan::core::unicycle::State;
 use zonoplan::core::zonotope::Zonotope;
 use zonoplan::plot::style::{self, Rgb, SET_OPACITY};
@@ -23,26 +19,15 @@ use zonoplan::plot::{
     PolygonStyle, SessionFigureData, SessionFigureOptions, SetsFigureOptions, OMEGA_PANEL,
     PLAN_PANEL, SETS_FIGURE_PANEL, SETS_PANEL, SPEED_PANEL, STATES_PANEL,
 };
-use zonoplan::service::request::SessionRequest;
+
+use crate::support::requests::{core_session, scenario_request};
+use crate::support::sample::segment_distance;
+use crate::support::svg::render_svg;
 
 // ---------------------------------------------------------------- data from the real core
 
 fn spec(scenario: &str) -> SessionSpec {
-    SessionRequest::from_json(SessionRequestJson {
-        scenario: Some(scenario.into()),
-        ..SessionRequestJson::default()
-    })
-    .expect("scenario resolves")
-    .spec
-}
-
-fn session(spec: &SessionSpec) -> (Vec<SessionStep>, SessionOutcome) {
-    let mut steps = Vec::new();
-    let outcome = run_session(spec, QpSettings::default(), |s| {
-        steps.push(s);
-        ControlFlow::Continue(())
-    });
-    (steps, outcome)
+    scenario_request(scenario, None, None).spec
 }
 
 fn first_plan(spec: &SessionSpec) -> PlanStep {
@@ -63,14 +48,8 @@ fn xy(z: &Zonotope) -> Point {
 // ---------------------------------------------------------------- rendering and pixels
 
 fn render(fig: &Figure) -> Pixmap {
-    let tree = usvg::Tree::from_str(&fig.svg, &usvg::Options::default()).expect("valid SVG");
-    let size = tree.size();
-    assert_eq!(
-        (size.width() as u32, size.height() as u32),
-        (fig.width, fig.height)
-    );
-    let mut pixmap = Pixmap::new(fig.width, fig.height).expect("pixmap");
-    resvg::render(&tree, Transform::default(), &mut pixmap.as_mut());
+    let pixmap = render_svg(&fig.svg);
+    assert_eq!((pixmap.width(), pixmap.height()), (fig.width, fig.height));
     pixmap
 }
 
@@ -115,14 +94,7 @@ fn non_white(pm: &Pixmap) -> usize {
 
 /// Distance from `p` to the segment [a, b] (pixels).
 fn seg_dist(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 == 0.0 {
-        0.0
-    } else {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
-    };
-    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+    segment_distance([p.0, p.1], [a.0, a.1], [b.0, b.1])
 }
 
 /// Distance in pixels from pixel `p` to the closed path through `poly` (data coordinates).
@@ -264,7 +236,7 @@ fn session_scene<'a>(
 #[test]
 fn session_figure_puts_every_set_where_the_data_says() {
     let spec = spec("default");
-    let (steps, outcome) = session(&spec);
+    let (steps, outcome) = core_session(&spec);
     assert_eq!(steps.len(), 30);
     let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
     let fig = session_svg(
@@ -397,7 +369,7 @@ fn session_figure_puts_every_set_where_the_data_says() {
 #[test]
 fn session_figure_defaults_to_equal_axes() {
     let spec = spec("wall-0.15");
-    let (steps, outcome) = session(&spec);
+    let (steps, outcome) = core_session(&spec);
     let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
     let fig = session_svg(&data, &SessionFigureOptions::default()).unwrap();
     let map = fig.panel(SETS_PANEL).unwrap();
@@ -418,7 +390,7 @@ fn session_figure_defaults_to_equal_axes() {
 #[test]
 fn session_figure_marks_true_states_and_a_failure() {
     let spec = spec("default");
-    let (steps, outcome) = session(&spec);
+    let (steps, outcome) = core_session(&spec);
     // Under `replace` the vehicle is at the centre of each X_k.
     let truth: Vec<State> = steps
         .iter()
@@ -463,7 +435,7 @@ fn session_figure_marks_true_states_and_a_failure() {
 #[test]
 fn session_figure_survives_degenerate_input() {
     let spec = spec("default");
-    let (steps, outcome) = session(&spec);
+    let (steps, outcome) = core_session(&spec);
     // No steps at all, with and without a final set.
     for final_state in [None, Some(&outcome.final_state)] {
         let data = SessionFigureData::new(&spec, &[], final_state);

@@ -36,6 +36,8 @@ use zonoplan::core::propagation::{
 };
 use zonoplan::core::unicycle::{discretize, flow};
 
+use crate::support::sample::biased;
+
 /// Absolute tolerance of the polygon checks (m).
 const POLY_TOL: f64 = 1e-10;
 /// Tolerance handed to `Ccg::contains`.
@@ -92,15 +94,6 @@ fn sample_disc(rng: &mut ChaCha8Rng, r: f64) -> [f64; 2] {
     [rho * angle.cos(), rho * angle.sin()]
 }
 
-/// A value of [lo, hi]; each end with probability 1/4.
-fn sample_interval(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    match rng.random_range(0..4) {
-        0 => lo,
-        1 => hi,
-        _ => rng.random_range(lo..=hi),
-    }
-}
-
 /// The exact end position from position p and heading θ under (v, ω) for h.
 fn exact_end(p: [f64; 2], theta: f64, v: f64, omega: f64, h: f64) -> Vector3<f64> {
     flow(&Vector3::new(p[0], p[1], theta), &Vector2::new(v, omega), h)
@@ -142,11 +135,11 @@ fn check_one_step(
     let mut worst = f64::NEG_INFINITY;
     for i in 0..samples {
         let p = sample_disc(&mut rng, FIG_RADIUS);
-        let theta = sample_interval(&mut rng, tn - d, tn + d);
+        let theta = biased(tn - d, tn + d, &mut rng);
         let omega = if lo == hi {
             lo
         } else {
-            sample_interval(&mut rng, lo, hi)
+            biased(lo, hi, &mut rng)
         };
         let end = exact_end(p, theta, req.speed, omega, req.step);
         let q = [end[0], end[1]];
@@ -267,19 +260,19 @@ fn fig55_funnel_contains_exact_trajectories() {
     let mut worst = [f64::NEG_INFINITY; STEPS];
     for t in 0..TRAJECTORIES {
         let p = sample_disc(&mut rng, FIG_RADIUS);
-        let theta = sample_interval(
-            &mut rng,
+        let theta = biased(
             FIG_HEADING - FIG_DEVIATION,
             FIG_HEADING + FIG_DEVIATION,
+            &mut rng,
         );
         let mut x = Vector3::new(p[0], p[1], theta);
         let constant = t % 2 == 0;
-        let omega0 = sample_interval(&mut rng, lo, hi);
+        let omega0 = biased(lo, hi, &mut rng);
         for (k, set) in sets.iter().enumerate() {
             let omega = if constant {
                 omega0
             } else {
-                sample_interval(&mut rng, lo, hi)
+                biased(lo, hi, &mut rng)
             };
             x = flow(&x, &Vector2::new(1.0, omega), 0.05);
             let q = [x[0], x[1]];
@@ -744,67 +737,87 @@ fn known_heading_is_a_translation() {
 #[test]
 fn bad_inputs_are_errors() {
     let base = fig54(Model::Exact);
-    let field = |r: Result<_, PropagationError>| match r {
-        Err(PropagationError::Invalid { field, .. }) => field,
-        Err(e) => panic!("wrong error {e}"),
-        Ok(_) => panic!("accepted"),
+    fn field(r: Result<(), PropagationError>) -> String {
+        match r {
+            Err(PropagationError::Invalid { field, .. }) => field.to_string(),
+            Err(e) => panic!("wrong error {e}"),
+            Ok(_) => panic!("accepted"),
+        }
+    }
+    // The base request with one edit is refused, naming `want`.
+    let rejects = |edit: &dyn Fn(&mut PropagationRequest), want: &str| {
+        let mut r = base.clone();
+        edit(&mut r);
+        assert_eq!(field(propagate(&r).map(|_| ())), want);
     };
-    let mut r = base.clone();
-    r.heading_nominal = f64::NAN;
-    assert_eq!(field(propagate(&r).map(|_| ())), "heading_nominal");
-    let mut r = base.clone();
-    r.heading_deviation = -0.1;
-    assert_eq!(field(propagate(&r).map(|_| ())), "heading_deviation");
-    let mut r = base.clone();
-    r.heading_deviation = f64::INFINITY;
-    assert_eq!(field(propagate(&r).map(|_| ())), "heading_deviation");
-    let mut r = base.clone();
-    r.speed = -1.0;
-    assert_eq!(field(propagate(&r).map(|_| ())), "speed");
-    let mut r = base.clone();
-    r.step = 0.0;
-    assert_eq!(field(propagate(&r).map(|_| ())), "step");
-    let mut r = base.clone();
-    r.step = f64::NAN;
-    assert_eq!(field(propagate(&r).map(|_| ())), "step");
-    let mut r = base.clone();
-    r.speed = 1e300;
-    r.step = 1e300;
-    assert_eq!(field(propagate(&r).map(|_| ())), "speed");
-    let mut r = base.clone();
-    r.angular_velocity = AngularVelocity::Value(f64::NAN);
-    assert_eq!(field(propagate(&r).map(|_| ())), "angular_velocity");
+    rejects(
+        &|r: &mut PropagationRequest| r.heading_nominal = f64::NAN,
+        "heading_nominal",
+    );
+    rejects(
+        &|r: &mut PropagationRequest| r.heading_deviation = -0.1,
+        "heading_deviation",
+    );
+    rejects(
+        &|r: &mut PropagationRequest| r.heading_deviation = f64::INFINITY,
+        "heading_deviation",
+    );
+    rejects(&|r: &mut PropagationRequest| r.speed = -1.0, "speed");
+    rejects(&|r: &mut PropagationRequest| r.step = 0.0, "step");
+    rejects(&|r: &mut PropagationRequest| r.step = f64::NAN, "step");
+    rejects(
+        &|r: &mut PropagationRequest| {
+            r.speed = 1e300;
+            r.step = 1e300;
+        },
+        "speed",
+    );
+    rejects(
+        &|r: &mut PropagationRequest| r.angular_velocity = AngularVelocity::Value(f64::NAN),
+        "angular_velocity",
+    );
     for directions in [0, 2, 4097] {
-        let mut r = base.clone();
-        r.directions = directions;
-        assert_eq!(field(propagate(&r).map(|_| ())), "directions");
+        rejects(
+            &|r: &mut PropagationRequest| r.directions = directions,
+            "directions",
+        );
     }
-    let mut r = base.clone();
-    r.angular_velocity = AngularVelocity::Interval {
-        min: 1.0,
-        max: 0.0,
-        samples: 3,
-    };
-    assert_eq!(field(propagate(&r).map(|_| ())), "angular_velocity");
+    rejects(
+        &|r: &mut PropagationRequest| {
+            r.angular_velocity = AngularVelocity::Interval {
+                min: 1.0,
+                max: 0.0,
+                samples: 3,
+            };
+        },
+        "angular_velocity",
+    );
     for samples in [0, 1, 65] {
-        let mut r = base.clone();
-        r.angular_velocity = AngularVelocity::Interval {
-            min: 0.0,
-            max: 1.0,
-            samples,
-        };
-        assert_eq!(field(propagate(&r).map(|_| ())), "angular_velocity.samples");
+        rejects(
+            &|r: &mut PropagationRequest| {
+                r.angular_velocity = AngularVelocity::Interval {
+                    min: 0.0,
+                    max: 1.0,
+                    samples,
+                };
+            },
+            "angular_velocity.samples",
+        );
     }
-    let mut r = base.clone();
-    r.angular_velocity = AngularVelocity::Interval {
-        min: f64::NEG_INFINITY,
-        max: 1.0,
-        samples: 3,
-    };
-    assert_eq!(field(propagate(&r).map(|_| ())), "angular_velocity.min");
-    let mut r = base.clone();
-    r.position_set = Ccg::ball(DVector::zeros(3), 0.1);
-    assert_eq!(field(propagate(&r).map(|_| ())), "position_set");
+    rejects(
+        &|r: &mut PropagationRequest| {
+            r.angular_velocity = AngularVelocity::Interval {
+                min: f64::NEG_INFINITY,
+                max: 1.0,
+                samples: 3,
+            };
+        },
+        "angular_velocity.min",
+    );
+    rejects(
+        &|r: &mut PropagationRequest| r.position_set = Ccg::ball(DVector::zeros(3), 0.1),
+        "position_set",
+    );
     assert_eq!(field(funnel(&base, 0).map(|_| ())), "steps");
     // An interval of zero width is one value.
     let mut r = base.clone();

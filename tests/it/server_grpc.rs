@@ -4,54 +4,14 @@
 
 use std::time::Duration;
 
+use crate::support::grpc::{collect_session, default_plan, planner};
+use crate::support::http::ok;
+use crate::support::{plan_request, TestServer};
 use serde_json::Value;
-use crate::support::{eventually, plan_request, TestServer};
 use tonic::Code;
 use tonic_types::StatusExt;
-use zonoplan::grpc::pb::{self, planner_client::PlannerClient};
+use zonoplan::grpc::pb;
 use zonoplan::service::runner::RunnerLimits;
-
-async fn planner(server: &TestServer) -> PlannerClient<tonic::transport::Channel> {
-    PlannerClient::connect(server.grpc_url()).await.unwrap()
-}
-
-fn default_plan() -> pb::PlanRequest {
-    let g = |i: usize| pb::Vector {
-        values: (0..3).map(|r| if r == i { 0.01 } else { 0.0 }).collect(),
-    };
-    pb::PlanRequest {
-        state: Some(pb::Zonotope {
-            center: vec![0.0, 0.0, 1.2566370614359172],
-            generators: vec![g(0), g(1), g(2)],
-        }),
-        reference: vec![0.15, 2.0],
-        walls: Some(pb::Walls {
-            x_max: Some(0.22),
-            ..Default::default()
-        }),
-        config: Some(pb::Config {
-            horizon: Some(4),
-            ..Default::default()
-        }),
-        warm_start: vec![],
-    }
-}
-
-async fn collect_session(
-    client: &mut PlannerClient<tonic::transport::Channel>,
-    req: pb::SessionRequest,
-) -> Result<(Vec<pb::SessionStep>, Option<pb::SessionSummary>), tonic::Status> {
-    let mut stream = client.run_session(req).await?.into_inner();
-    let (mut steps, mut summary) = (Vec::new(), None);
-    while let Some(event) = stream.message().await? {
-        match event.event {
-            Some(pb::session_event::Event::Step(s)) => steps.push(s),
-            Some(pb::session_event::Event::Summary(s)) => summary = Some(s),
-            None => panic!("empty event"),
-        }
-    }
-    Ok((steps, summary))
-}
 
 #[tokio::test]
 async fn plan_session_and_scenarios() {
@@ -104,15 +64,7 @@ async fn the_same_request_gives_the_same_numbers_over_rest_and_grpc() {
     for mode in ["sound", "thesis"] {
         let mut rest_req = plan_request();
         rest_req["config"]["error_bound"] = mode.into();
-        let rest: Value = reqwest::Client::new()
-            .post(server.url("/v1/plan"))
-            .json(&rest_req)
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let rest: Value = ok(&server, "/v1/plan", &rest_req).await;
         let mut grpc_req = default_plan();
         grpc_req.config.as_mut().unwrap().error_bound = Some(mode.into());
         let grpc = client.plan(grpc_req).await.unwrap().into_inner();
@@ -149,15 +101,12 @@ async fn the_same_request_gives_the_same_numbers_over_rest_and_grpc() {
         }
     }
     // Sessions: the REST metrics equal the gRPC summary.
-    let rest: Value = reqwest::Client::new()
-        .post(server.url("/v1/sessions"))
-        .json(&serde_json::json!({"scenario": "wall-0.19"}))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let rest: Value = ok(
+        &server,
+        "/v1/sessions",
+        &serde_json::json!({"scenario": "wall-0.19"}),
+    )
+    .await;
     let (steps, summary) = collect_session(
         &mut client,
         pb::SessionRequest {
@@ -269,22 +218,13 @@ async fn an_expiring_deadline_is_deadline_exceeded() {
     assert_eq!(status.code(), Code::DeadlineExceeded, "{status:?}");
     assert!(started.elapsed() < Duration::from_secs(5));
     // The run stopped: its slot is free again.
-    assert!(
-        eventually(Duration::from_secs(5), || server.state.runner.in_flight()
-            == 0)
-        .await
-    );
+    assert!(server.in_flight_reaches(0).await);
     server.stop().await;
 }
 
 #[tokio::test]
 async fn excess_load_is_resource_exhausted() {
-    let limits = RunnerLimits {
-        max_in_flight: 1,
-        compute_threads: 1,
-        budget: Duration::from_secs(30),
-    };
-    let server = TestServer::start(limits, Duration::ZERO).await;
+    let server = TestServer::one_slot().await;
     let mut client = planner(&server).await;
     let mut stream = client
         .run_session(pb::SessionRequest {
@@ -304,11 +244,7 @@ async fn excess_load_is_resource_exhausted() {
     assert_eq!(status.code(), Code::ResourceExhausted);
     drop(stream);
     // A client that goes away stops its session within a step.
-    assert!(
-        eventually(Duration::from_secs(5), || server.state.runner.in_flight()
-            == 0)
-        .await
-    );
+    assert!(server.in_flight_reaches(0).await);
     assert!(planner(&server).await.plan(default_plan()).await.is_ok());
     server.stop().await;
 }
@@ -356,6 +292,34 @@ async fn health_turns_not_serving_at_shutdown() {
         .unwrap();
 }
 
+/// The service names a reflection client of protocol version `$v` (v1 or v1alpha) lists.
+macro_rules! list_services {
+    ($v:ident, $channel:expr) => {{
+        use tonic_reflection::pb::$v::server_reflection_client::ServerReflectionClient;
+        use tonic_reflection::pb::$v::server_reflection_request::MessageRequest;
+        use tonic_reflection::pb::$v::server_reflection_response::MessageResponse;
+        use tonic_reflection::pb::$v::ServerReflectionRequest;
+        let mut c = ServerReflectionClient::new($channel);
+        let req = ServerReflectionRequest {
+            host: String::new(),
+            message_request: Some(MessageRequest::ListServices(String::new())),
+        };
+        let mut stream = c
+            .server_reflection_info(tokio_stream::iter([req]))
+            .await
+            .unwrap()
+            .into_inner();
+        let msg = stream.message().await.unwrap().unwrap();
+        let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else {
+            panic!("unexpected reflection answer");
+        };
+        list.service
+            .into_iter()
+            .map(|s| s.name)
+            .collect::<Vec<String>>()
+    }};
+}
+
 #[tokio::test]
 async fn reflection_lists_the_services_in_v1_and_v1alpha() {
     let server = TestServer::default().await;
@@ -364,55 +328,14 @@ async fn reflection_lists_the_services_in_v1_and_v1alpha() {
         .connect()
         .await
         .unwrap();
-    {
-        use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
-        use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
-        use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
-        use tonic_reflection::pb::v1::ServerReflectionRequest;
-        let mut c = ServerReflectionClient::new(channel.clone());
-        let req = ServerReflectionRequest {
-            host: String::new(),
-            message_request: Some(MessageRequest::ListServices(String::new())),
-        };
-        let mut stream = c
-            .server_reflection_info(tokio_stream::iter([req]))
-            .await
-            .unwrap()
-            .into_inner();
-        let msg = stream.message().await.unwrap().unwrap();
-        let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else {
-            panic!("unexpected reflection answer");
-        };
-        let names: Vec<String> = list.service.into_iter().map(|s| s.name).collect();
-        assert!(
-            names.contains(&"zonoplan.v1.Planner".to_string()),
-            "{names:?}"
-        );
-        assert!(
-            names.contains(&"grpc.health.v1.Health".to_string()),
-            "{names:?}"
-        );
+    let v1 = list_services!(v1, channel.clone());
+    for name in ["zonoplan.v1.Planner", "grpc.health.v1.Health"] {
+        assert!(v1.iter().any(|s| s == name), "{name} not in {v1:?}");
     }
-    {
-        use tonic_reflection::pb::v1alpha::server_reflection_client::ServerReflectionClient;
-        use tonic_reflection::pb::v1alpha::server_reflection_request::MessageRequest;
-        use tonic_reflection::pb::v1alpha::server_reflection_response::MessageResponse;
-        use tonic_reflection::pb::v1alpha::ServerReflectionRequest;
-        let mut c = ServerReflectionClient::new(channel);
-        let req = ServerReflectionRequest {
-            host: String::new(),
-            message_request: Some(MessageRequest::ListServices(String::new())),
-        };
-        let mut stream = c
-            .server_reflection_info(tokio_stream::iter([req]))
-            .await
-            .unwrap()
-            .into_inner();
-        let msg = stream.message().await.unwrap().unwrap();
-        let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else {
-            panic!("unexpected reflection answer");
-        };
-        assert!(list.service.iter().any(|s| s.name == "zonoplan.v1.Planner"));
-    }
+    let v1alpha = list_services!(v1alpha, channel);
+    assert!(
+        v1alpha.iter().any(|s| s == "zonoplan.v1.Planner"),
+        "{v1alpha:?}"
+    );
     server.stop().await;
 }

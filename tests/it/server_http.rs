@@ -4,55 +4,15 @@
 
 use std::time::Duration;
 
+use crate::support::http::{client, pointers, post, PROBLEM};
+use crate::support::{plan_request, TestServer};
 use serde_json::{json, Value};
-use crate::support::{eventually, plan_request, TestServer};
 use zonoplan::service::runner::RunnerLimits;
-
-const PROBLEM: &str = "application/problem+json";
-
-fn client() -> reqwest::Client {
-    reqwest::Client::builder()
-        .timeout(Duration::from_secs(60))
-        .build()
-        .unwrap()
-}
-
-async fn post(server: &TestServer, path: &str, body: &Value) -> (u16, String, Value) {
-    let res = client()
-        .post(server.url(path))
-        .json(body)
-        .send()
-        .await
-        .unwrap();
-    let status = res.status().as_u16();
-    let ct = res
-        .headers()
-        .get("content-type")
-        .map(|v| v.to_str().unwrap().to_string())
-        .unwrap_or_default();
-    let text = res.text().await.unwrap();
-    (
-        status,
-        ct,
-        serde_json::from_str(&text).unwrap_or(Value::Null),
-    )
-}
-
-fn pointers(problem: &Value) -> Vec<String> {
-    problem["errors"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|e| e["pointer"].as_str().unwrap().to_string())
-                .collect()
-        })
-        .unwrap_or_default()
-}
 
 #[tokio::test]
 async fn plan_returns_the_contract_fields() {
     let server = TestServer::default().await;
-    let (status, ct, v) = post(&server, "/v1/plan", &plan_request()).await;
+    let (status, ct, v) = post(&server, "/v1/plan", &plan_request()).await.parts();
     assert_eq!(status, 200, "{v}");
     assert!(ct.starts_with("application/json"), "{ct}");
     assert_eq!(v["status"], "optimal");
@@ -62,9 +22,12 @@ async fn plan_returns_the_contract_fields() {
     assert_eq!(v["tightening"].as_array().unwrap().len(), 5);
     assert!(v["cost"].as_f64().unwrap() > 0.0);
     assert!(v["solver"]["iterations"].as_u64().unwrap() > 0);
-    for key in ["error_estimation", "solve", "total"] {
-        assert!(v["timing_us"][key].as_f64().unwrap() >= 0.0, "{key}");
-    }
+    // The timings are of disjoint parts of the step: each part took time, and the total
+    // covers both (1e-6 µs for the rounding of the sum).
+    let t = |key: &str| v["timing_us"][key].as_f64().unwrap();
+    let (estimation, solve, total) = (t("error_estimation"), t("solve"), t("total"));
+    assert!(estimation > 0.0 && solve > 0.0, "{}", v["timing_us"]);
+    assert!(total + 1e-6 >= estimation + solve, "{}", v["timing_us"]);
     // Controls lie in u* + U.
     for u in v["controls"].as_array().unwrap() {
         let (vel, w) = (u[0].as_f64().unwrap(), u[1].as_f64().unwrap());
@@ -79,7 +42,7 @@ async fn a_set_already_across_a_wall_is_infeasible_not_an_error() {
     let server = TestServer::default().await;
     let mut req = plan_request();
     req["walls"]["x_max"] = json!(0.005);
-    let (status, _, v) = post(&server, "/v1/plan", &req).await;
+    let (status, _, v) = post(&server, "/v1/plan", &req).await.parts();
     assert_eq!(status, 200, "{v}");
     assert_eq!(v["status"], "infeasible");
     assert!(v["controls"].is_null());
@@ -152,7 +115,8 @@ async fn sessions_whole_and_streamed() {
         "/v1/sessions",
         &json!({"scenario": "wall-0.15", "config": {"error_bound": "thesis"}}),
     )
-    .await;
+    .await
+    .parts();
     assert_eq!(status, 200, "{v}");
     assert_eq!(v["steps"].as_array().unwrap().len(), 30);
     assert_eq!(v["metrics"]["steps"], 30);
@@ -284,7 +248,7 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
         ),
     ];
     for (body, status, pointer) in cases {
-        let (s, ct, v) = post(&server, "/v1/plan", &body).await;
+        let (s, ct, v) = post(&server, "/v1/plan", &body).await.parts();
         assert_eq!(s, status, "{body} -> {v}");
         assert_eq!(ct, PROBLEM, "{body}");
         assert!(
@@ -299,7 +263,8 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
         "/v1/plan",
         &json!({"state": {"center": [0, 0]}, "reference": [0], "config": {"horizon": 99}}),
     )
-    .await;
+    .await
+    .parts();
     assert_eq!(pointers(&v).len(), 3, "{v}");
 
     let session_cases: Vec<(Value, &str)> = vec![
@@ -316,7 +281,7 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
         ),
     ];
     for (body, pointer) in session_cases {
-        let (s, ct, v) = post(&server, "/v1/sessions", &body).await;
+        let (s, ct, v) = post(&server, "/v1/sessions", &body).await.parts();
         assert_eq!(s, 422, "{body} -> {v}");
         assert_eq!(ct, PROBLEM);
         assert!(
@@ -352,13 +317,13 @@ async fn size_limits_hold_at_and_beyond_the_boundary() {
         })
         .collect();
     req["state"]["generators"] = json!(gens);
-    let (s, _, v) = post(&server, "/v1/plan", &req).await;
+    let (s, _, v) = post(&server, "/v1/plan", &req).await.parts();
     assert_eq!(s, 200, "{v}");
     assert_eq!(v["status"], "optimal", "{v}");
     assert_eq!(v["predicted"].as_array().unwrap().len(), 65);
     let mut more = req.clone();
     more["config"]["horizon"] = json!(65);
-    let (s, _, v) = post(&server, "/v1/plan", &more).await;
+    let (s, _, v) = post(&server, "/v1/plan", &more).await.parts();
     assert_eq!(s, 422);
     assert!(
         v["detail"].as_str().unwrap().contains("64"),
@@ -369,11 +334,13 @@ async fn size_limits_hold_at_and_beyond_the_boundary() {
         .as_array_mut()
         .unwrap()
         .push(json!([0, 0, 0]));
-    let (s, _, v) = post(&server, "/v1/plan", &more).await;
+    let (s, _, v) = post(&server, "/v1/plan", &more).await.parts();
     assert_eq!(s, 422);
     assert!(v["detail"].as_str().unwrap().contains("at most 64"), "{v}");
     // Steps: 10,000 accepted (h = 0.1, 1000 s), one more step refused.
-    let (s, _, v) = post(&server, "/v1/sessions", &json!({"duration": 1000.1})).await;
+    let (s, _, v) = post(&server, "/v1/sessions", &json!({"duration": 1000.1}))
+        .await
+        .parts();
     assert_eq!(s, 422, "{}", v["detail"]);
     assert!(v["detail"].as_str().unwrap().contains("10000"), "{v}");
     // The body limit.
@@ -396,12 +363,7 @@ async fn size_limits_hold_at_and_beyond_the_boundary() {
 
 #[tokio::test]
 async fn excess_load_is_shed_at_once_with_503() {
-    let limits = RunnerLimits {
-        max_in_flight: 1,
-        compute_threads: 1,
-        budget: Duration::from_secs(30),
-    };
-    let server = TestServer::start(limits, Duration::ZERO).await;
+    let server = TestServer::one_slot().await;
     // Hold the only slot with a long streamed session.
     let res = client()
         .post(server.url("/v1/sessions"))
@@ -427,11 +389,7 @@ async fn excess_load_is_shed_at_once_with_503() {
     assert_eq!(shed.headers()["content-type"], PROBLEM);
     drop(res);
     // The disconnected stream stops within a step and frees the slot.
-    assert!(
-        eventually(Duration::from_secs(5), || server.state.runner.in_flight()
-            == 0)
-        .await
-    );
+    assert!(server.in_flight_reaches(0).await);
     let ok = client()
         .post(server.url("/v1/plan"))
         .json(&plan_request())
@@ -467,7 +425,8 @@ async fn the_compute_budget_ends_long_work_with_504() {
         "/v1/sessions",
         &json!({"scenario": "step-0.05", "duration": 500}),
     )
-    .await;
+    .await
+    .parts();
     assert_eq!(s, 504, "{v}");
     assert_eq!(ct, PROBLEM);
     assert!(started.elapsed() < Duration::from_secs(5));
@@ -500,11 +459,7 @@ async fn a_disconnected_whole_json_session_stops() {
         .send()
         .await;
     assert!(r.is_err(), "the client gave up");
-    assert!(
-        eventually(Duration::from_secs(5), || server.state.runner.in_flight()
-            == 0)
-        .await
-    );
+    assert!(server.in_flight_reaches(0).await);
     server.stop().await;
 }
 
@@ -520,11 +475,7 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
             .await
             .unwrap()
     });
-    assert!(
-        eventually(Duration::from_secs(5), || server.state.runner.in_flight()
-            == 1)
-        .await
-    );
+    assert!(server.in_flight_reaches(1).await);
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_eq!(ready.status(), 503);

@@ -1,4 +1,4 @@
-//! Performance of the `tight` error-bound mode (TIGHT.md) in the 16 scenarios of Chapter 6,
+//! Performance of the `tight` error-bound mode (docs/error-bounds.md) in the 16 scenarios of Chapter 6,
 //! run through the service as a client would: e_p against the `thesis` mode (which it must
 //! match or beat), feasibility, wall safety, and the number of QPs per control step.
 //!
@@ -13,11 +13,12 @@ use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use zonoplan::api::json::{ConfigJson, SessionRequestJson, ZonotopeJson};
+use zonoplan::api::json::ZonotopeJson;
 use zonoplan::core::planner::PlanRule;
 use zonoplan::core::session::SessionMetrics;
-use zonoplan::service::request::SessionRequest;
 use zonoplan::service::{scenarios, PlannerService};
+
+use crate::support::requests::scenario_request;
 
 /// Mean QPs per control step allowed in `tight` mode.
 const MAX_QPS_PER_STEP: f64 = 2.2;
@@ -55,16 +56,7 @@ impl Outcome {
 }
 
 fn run(scenario: &str, mode: &str, initial_state: Option<ZonotopeJson>) -> Outcome {
-    let req = SessionRequest::from_json(SessionRequestJson {
-        scenario: Some(scenario.into()),
-        initial_state,
-        config: Some(ConfigJson {
-            error_bound: Some(mode.into()),
-            ..ConfigJson::default()
-        }),
-        ..SessionRequestJson::default()
-    })
-    .expect("valid scenario request");
+    let req = scenario_request(scenario, Some(mode), initial_state);
     let mut rules = [0; 3];
     let (mut qps_first, mut qps_rest, mut first_tight) = (0, 0, false);
     let outcome = PlannerService::default()
@@ -318,7 +310,7 @@ fn tight_beats_thesis_from_perturbed_initial_states() {
 
 /// The mean QPs per step (`metrics.qp_solves / steps`, counts) is at most 2.2.
 ///
-/// TIGHT.md's first step has no warm start and solves all 6 fractions of its schedule,
+/// docs/error-bounds.md's first step has no warm start and solves all 6 fractions of its schedule,
 /// every later step the 2 of the warm schedule (plus one per `sound` fallback). With no
 /// fallback the mean is (6 + 2(K − 1)) / K, which is at most 2.2 only for K ≥ 20: the
 /// `step-0.2` scenario (K = 15) is at 34/15 = 2.267 by construction, whatever the
@@ -374,7 +366,7 @@ fn tight_needs_few_qps_per_step() {
         }
     }
     println!(
-        "[qps] worst mean {:.3} ({}); above {MAX_QPS_PER_STEP} only where TIGHT.md's schedule \
+        "[qps] worst mean {:.3} ({}); above {MAX_QPS_PER_STEP} only where docs/error-bounds.md's schedule \
          forces it: {exempt:?}",
         worst.0, worst.1
     );

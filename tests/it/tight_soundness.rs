@@ -11,36 +11,33 @@
 //!    Θ_j × U_j (every `tight` step, every j), and the largest ratio is close to 1.
 //! 4. Negative control: with L halved the same check finds samples outside.
 //!
-//! The accepted iterate's nominal plan ū (the one its QP was linearised about) is not part
-//! of `PlanStep`, so it is reconstructed by replaying the trust-region loop of
-//! `Planner::plan_tight` with the public pieces (`tight::boxes`, `tight::linearise`,
-//! `Mpc::solve`) on one `Mpc` per run. Clarabel keeps the equilibration of its first
-//! problem across data updates, so the replay solves the same problems in the same order
-//! as the session (step 0 at f = 1 first) and is checked to reproduce the session's
-//! controls, trust-region fraction and L exactly.
+//! What each `tight` step was accepted under (the accepted iterate's nominal plan ū, boxes
+//! U_j, models and L_j, and every iterate of the schedule) is read from the planner's own
+//! record, `PlanStep::tight`; the sessions' plans are checked to be the accepted iterates'.
 //!
 //! Samples are vertices first, then uniform ξ ∈ [−1, 1]^m; inputs are box corners, then
 //! random points of the box with each coordinate at an endpoint with probability 1/4
 //! each. All randomness is a seeded ChaCha8.
 
-use std::ops::ControlFlow;
-use std::sync::OnceLock;
 use std::time::Instant;
 
-use nalgebra::DVector;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use zonoplan::api::json::{ConfigJson, SessionRequestJson};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::interval::Interval;
-use zonoplan::core::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
-use zonoplan::core::planner::{PlanRule, Planner};
+use zonoplan::core::mpc::QpSettings;
+use zonoplan::core::planner::{PlanRule, Planner, TightIterate, TightTrace};
 use zonoplan::core::session::{AppliedRule, SessionOutcome, SessionSpec, SessionStep};
 use zonoplan::core::tight::{self, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE};
 use zonoplan::core::unicycle::{flow, Input, State};
 use zonoplan::core::zonotope::Zonotope;
-use zonoplan::service::request::SessionRequest;
-use zonoplan::service::PlannerService;
+
+use crate::support::certify::{verdict, PlannedTube, PreparedSet, TubeReport, CERT_SLACK};
+use crate::support::requests::{scenario_request, serve_session};
+use crate::support::sample::{
+    all_vertices, biased, corner, model_step, random_in_box, state_of, uniform_coefficients,
+    Sampler,
+};
 
 const SCENARIOS: [&str; 3] = ["default", "wall-0.15", "horizon6-wall-0.15"];
 /// Starts per named step in test 1 (vertices included).
@@ -49,180 +46,102 @@ const TUBE_STARTS: usize = 2_000;
 const BOX_TRAJECTORIES: usize = 2_000;
 /// Random (θ, v, ω) per (step, j) in tests 3 and 4, besides the 8 corners.
 const REMAINDER_SAMPLES: usize = 2_000;
-/// Relative tolerance on ‖ξ‖_∞ of a containment certificate or LP.
-const CONTAINS_TOL: f64 = 1e-7;
-/// Residual allowed in an explicit certificate x = G ξ + c (m, rad).
-const CERT_SLACK: f64 = 1e-12;
 /// Random starts per step that are also checked with the exact LP (besides vertices).
 const LP_CROSS_CHECKS: usize = 100;
 
 // ---------------------------------------------------------------------------------------
-// Runs and the replay of the trust-region loop
+// Runs, and what the planner recorded of its trust-region iterations
 // ---------------------------------------------------------------------------------------
-
-/// The accepted trust-region iterate of one `tight` step, as the planner computed it.
-struct Accepted {
-    /// ū: the nominal plan the accepted QP was linearised about (absolute inputs).
-    nominal: Vec<Input>,
-    fraction: f64,
-    /// U_j (absolute inputs).
-    abs_boxes: Vec<(Input, Input)>,
-    lin: Linearisation,
-    qp: QpResult,
-    /// The accepted iterate's 1-based position in the schedule.
-    iterate: usize,
-}
-
-/// One trust-region iterate (feasible or not): its boxes and linearisation.
-struct Iterate {
-    fraction: f64,
-    abs_boxes: Vec<(Input, Input)>,
-    lin: Linearisation,
-    feasible: bool,
-}
 
 struct Run {
     name: &'static str,
     spec: SessionSpec,
     steps: Vec<SessionStep>,
     outcome: SessionOutcome,
-    /// Per step: the accepted iterate (None when the step was not a `tight` plan).
-    accepted: Vec<Option<Accepted>>,
-    /// Per step: every trust-region iterate of the schedule, in order.
-    iterates: Vec<Vec<Iterate>>,
     /// Largest |Δu| between the session's plans and a fresh `Planner` re-planning each step
     /// from the same warm start.
     fresh_planner_diff: f64,
 }
 
-fn request(name: &str) -> SessionRequest {
-    SessionRequest::from_json(SessionRequestJson {
-        scenario: Some(name.into()),
-        config: Some(ConfigJson {
-            error_bound: Some("tight".into()),
-            ..ConfigJson::default()
-        }),
-        ..SessionRequestJson::default()
-    })
-    .expect("valid scenario request")
+/// The planner's record of a step's trust-region iterations (every step of a `tight`
+/// session has one).
+fn trace(step: &SessionStep) -> &TightTrace {
+    step.plan
+        .tight
+        .as_ref()
+        .expect("a tight step records its iterates")
 }
 
-/// The same data a `tight` iteration hands to the MPC.
-fn step_data<'a>(
-    state: &'a Zonotope,
-    x_op: &'a State,
-    u_op: &'a Input,
-    lin: &'a Linearisation,
-) -> StepData<'a> {
-    StepData {
-        state,
-        x_op,
-        u_op,
-        models: &lin.models,
-        model_error: &lin.model_error,
-        input_bounds: Some(&lin.boxes),
+/// The accepted iterate of a step whose plan is a `tight` plan (`None` otherwise).
+fn accepted(step: &SessionStep) -> Option<&TightIterate> {
+    match step.plan.rule {
+        PlanRule::Tight => Some(trace(step).accepted().expect("a tight plan was accepted")),
+        _ => None,
     }
 }
 
-fn state_of(v: &DVector<f64>) -> State {
-    State::new(v[0], v[1], v[2])
+/// The schedule the planner must have run at a step: the first-step schedule without a warm
+/// start, the warm one after a step whose plan was applied.
+fn schedule(warm: bool) -> &'static [f64] {
+    if warm {
+        &WARM_SCHEDULE
+    } else {
+        &FIRST_SCHEDULE
+    }
 }
 
-fn theta_radius(z: &Zonotope) -> f64 {
-    z.generators().row(2).iter().map(|g| g.abs()).sum()
-}
-
-/// Replays `Planner::plan_tight` for every step of a session and returns the accepted
-/// iterates, checking that the replay reproduces the session's plans exactly.
-fn replay(
-    name: &str,
-    spec: &SessionSpec,
-    steps: &[SessionStep],
-    fresh_diff: &std::cell::Cell<f64>,
-) -> (Vec<Option<Accepted>>, Vec<Vec<Iterate>>) {
+/// Checks that each step's record is the plan it reports (the accepted iterate is the last
+/// feasible one, its fraction and L are the plan's, the schedule is the one the warm start
+/// calls for, and each iterate's boxes and linearisation are `tight::boxes` and
+/// `tight::linearise` of its nominal), and that a fresh `Planner` given the same warm start
+/// plans the same; returns the largest |Δu| of the latter.
+fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
     let cfg = &spec.config;
     let u_op = cfg.operating_input;
-    let mut mpc = Mpc::new(
-        cfg.horizon,
-        spec.walls,
-        cfg.weights,
-        cfg.input_limits,
-        QpSettings::default(),
-    );
     let mut warm: Option<Vec<Input>> = None;
-    let mut out = Vec::with_capacity(steps.len());
-    let mut all = Vec::with_capacity(steps.len());
+    let mut fresh_diff = 0.0f64;
     for step in steps {
-        let state = &step.state;
-        let x_k = state_of(state.center());
-        let x_op = step.plan.x_op;
-        let warm_used = warm.clone();
-        let (mut nominal, schedule): (Vec<Input>, &[f64]) = match warm.take() {
-            Some(w) => (
-                tight::fit_warm_start(&w, cfg.horizon, &u_op),
-                &WARM_SCHEDULE,
-            ),
-            None => (vec![u_op; cfg.horizon], &FIRST_SCHEDULE),
-        };
-        let mut accepted = None;
-        let mut iterates = Vec::with_capacity(schedule.len());
-        for (i, &fraction) in schedule.iter().enumerate() {
-            let abs_boxes = tight::boxes(&nominal, &u_op, &cfg.input_limits, fraction);
+        let plan = &step.plan;
+        let rec = trace(step);
+        let fractions: Vec<f64> = rec.iterates.iter().map(|i| i.fraction).collect();
+        assert_eq!(fractions, schedule(warm.is_some()), "{name} k={}", step.k);
+        let last_feasible = rec.iterates.iter().rposition(|i| i.feasible);
+        assert_eq!(rec.accepted, last_feasible, "{name} k={}", step.k);
+        let x_k = state_of(step.state.center());
+        let theta_radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
+        for it in &rec.iterates {
+            let abs_boxes = tight::boxes(&it.nominal, &u_op, &cfg.input_limits, it.fraction);
+            assert_eq!(it.abs_boxes, abs_boxes, "{name} k={}", step.k);
             let lin = tight::linearise(
                 &x_k,
-                theta_radius(state),
-                &x_op,
+                theta_radius,
+                &plan.x_op,
                 &u_op,
-                &nominal,
+                &it.nominal,
                 &abs_boxes,
                 cfg.step,
             );
-            let qp = mpc.solve(&step_data(state, &x_op, &u_op, &lin), spec.reference);
-            iterates.push(Iterate {
-                fraction,
-                abs_boxes: abs_boxes.clone(),
-                lin: lin.clone(),
-                feasible: qp.outcome == SolveOutcome::Optimal,
-            });
-            if let (SolveOutcome::Optimal, Some(controls)) = (qp.outcome, &qp.controls) {
-                let next = controls.clone();
-                accepted = Some(Accepted {
-                    nominal: std::mem::replace(&mut nominal, next),
-                    fraction,
-                    abs_boxes,
-                    lin,
-                    qp,
-                    iterate: i + 1,
-                });
-            }
+            assert_eq!(it.linearisation, lin, "{name} k={}", step.k);
         }
-        let plan = &step.plan;
-        match (&accepted, plan.rule) {
+        match (rec.accepted(), plan.rule) {
             (Some(a), PlanRule::Tight) => {
-                assert_eq!(
-                    plan.trust_region,
-                    Some(a.fraction),
-                    "{name} k={}: replayed fraction differs",
-                    step.k
-                );
-                assert_eq!(
-                    plan.qp.controls, a.qp.controls,
-                    "{name} k={}: replayed controls differ from the session's",
-                    step.k
-                );
-                assert_eq!(
-                    plan.qp.model_error, a.qp.model_error,
-                    "{name} k={}: replayed L differs from the session's",
-                    step.k
-                );
-                assert_eq!(plan.qp.predicted, a.qp.predicted);
-                assert_eq!(plan.qp_solves as usize, schedule.len());
+                assert_eq!(plan.trust_region, Some(a.fraction), "{name} k={}", step.k);
+                assert_eq!(plan.qp_solves as usize, rec.iterates.len());
+                assert_eq!(plan.qp.outcome, SolveOutcome::Optimal);
+                // The plan's L_j are the accepted iterate's half-widths.
+                for (z, l) in plan.qp.model_error.iter().zip(&a.linearisation.model_error) {
+                    let g = z.generators();
+                    let diag = State::new(g[(0, 0)], g[(1, 1)], g[(2, 2)]);
+                    assert_eq!(diag, *l, "{name} k={}: L differs from the record", step.k);
+                }
             }
-            (None, PlanRule::SoundFallback | PlanRule::None) => {}
+            (None, PlanRule::SoundFallback | PlanRule::None) => {
+                assert_eq!(plan.qp_solves as usize, rec.iterates.len() + 1);
+            }
             (a, rule) => panic!(
-                "{name} k={}: replay accepted {:?}, session rule {rule:?}",
+                "{name} k={}: record accepted {:?}, plan rule {rule:?}",
                 step.k,
-                a.as_ref().map(|a| a.fraction)
+                a.map(|a| a.fraction)
             ),
         }
         // The route a client of POST /v1/plan takes: a fresh planner given the warm start.
@@ -234,76 +153,77 @@ fn replay(
             spec.walls,
             QpSettings::default(),
         );
-        fresh.set_warm_start(warm_used);
-        let again = fresh.plan(state, &x_op);
+        fresh.set_warm_start(warm.clone());
+        let again = fresh.plan(&step.state, &plan.x_op);
         assert_eq!(
             (again.rule, again.trust_region),
             (plan.rule, plan.trust_region)
         );
         if let (Some(a), Some(b)) = (&again.qp.controls, &plan.qp.controls) {
             for (a, b) in a.iter().zip(b) {
-                fresh_diff.set(fresh_diff.get().max((a - b).amax()));
+                fresh_diff = fresh_diff.max((a - b).amax());
             }
         }
         warm = match (step.applied, &plan.qp.controls) {
             (AppliedRule::Plan, Some(c)) => Some(tight::shift_plan(c)),
             _ => None,
         };
-        out.push(accepted);
-        all.push(iterates);
     }
-    (out, all)
+    fresh_diff
 }
 
 fn run_scenario(name: &'static str) -> Run {
-    let req = request(name);
-    let mut steps = Vec::new();
-    let outcome = PlannerService::default()
-        .run_session(&req, |step| {
-            steps.push(step);
-            ControlFlow::Continue(())
-        })
-        .expect("session runs");
-    let fresh_diff = std::cell::Cell::new(0.0);
-    let (accepted, iterates) = replay(name, &req.spec, &steps, &fresh_diff);
+    let req = scenario_request(name, Some("tight"), None);
+    let (steps, outcome) = serve_session(&req);
+    let fresh_planner_diff = check_records(name, &req.spec, &steps);
     Run {
         name,
         spec: req.spec,
         steps,
         outcome,
-        accepted,
-        iterates,
-        fresh_planner_diff: fresh_diff.get(),
+        fresh_planner_diff,
     }
 }
 
-/// The three closed loops, run (and replayed) once per test binary.
+/// The three closed loops, run (and their records checked) once per test binary.
 fn runs() -> &'static [Run] {
-    static RUNS: OnceLock<Vec<Run>> = OnceLock::new();
+    static RUNS: std::sync::OnceLock<Vec<Run>> = std::sync::OnceLock::new();
     RUNS.get_or_init(|| {
         let started = Instant::now();
         let runs: Vec<Run> = SCENARIOS.iter().map(|&s| run_scenario(s)).collect();
         for run in &runs {
             let m = &run.outcome.metrics;
-            let tight_steps = run.accepted.iter().flatten().count();
+            let tight_steps = run.steps.iter().filter_map(accepted).count();
             let mut fractions: Vec<(f64, usize, usize)> = Vec::new();
-            for a in run.accepted.iter().flatten() {
+            for step in &run.steps {
+                let rec = trace(step);
+                let (Some(a), Some(i)) = (accepted(step), rec.accepted) else {
+                    continue;
+                };
                 match fractions
                     .iter_mut()
-                    .find(|(f, i, _)| *f == a.fraction && *i == a.iterate)
+                    .find(|(f, it, _)| *f == a.fraction && *it == i + 1)
                 {
                     Some((_, _, n)) => *n += 1,
-                    None => fractions.push((a.fraction, a.iterate, 1)),
+                    None => fractions.push((a.fraction, i + 1, 1)),
                 }
             }
-            let iterates = run.iterates.iter().flatten().count();
-            let feasible = run.iterates.iter().flatten().filter(|i| i.feasible).count();
+            let iterates = run
+                .steps
+                .iter()
+                .map(|s| trace(s).iterates.len())
+                .sum::<usize>();
+            let feasible = run
+                .steps
+                .iter()
+                .flat_map(|s| &trace(s).iterates)
+                .filter(|i| i.feasible)
+                .count();
             println!(
                 "[run] {:>18}: K = {}, tight plans {tight_steps}, infeasible {}, e_p {:.5}, \
                  feasible trust-region iterates {feasible} of {iterates}, \
-                 QPs/step {:.3}, accepted (f, iterate, steps): {fractions:?}; the replay \
-                 reproduces every plan exactly; a fresh Planner with the warm start agrees to \
-                 max |Δu| = {:.1e}",
+                 QPs/step {:.3}, accepted (f, iterate, steps): {fractions:?}; every record is \
+                 the plan; a fresh Planner with the warm start agrees to max |Δu| = {:.1e}",
                 run.name,
                 m.steps,
                 m.infeasible_steps,
@@ -314,7 +234,7 @@ fn runs() -> &'static [Run] {
             assert!(run.fresh_planner_diff <= 1e-6);
         }
         println!(
-            "[run] 3 sessions run and replayed in {:.2} s",
+            "[run] 3 sessions run and checked in {:.2} s",
             started.elapsed().as_secs_f64()
         );
         runs
@@ -331,231 +251,12 @@ fn named_steps(k_total: usize) -> Vec<usize> {
     ks
 }
 
-// ---------------------------------------------------------------------------------------
-// Sampling
-// ---------------------------------------------------------------------------------------
-
-/// A zonotope with fixed-size columns, for fast point evaluation.
-struct Sampler {
-    center: State,
-    columns: Vec<State>,
-}
-
-impl Sampler {
-    fn new(z: &Zonotope) -> Self {
-        Self {
-            center: state_of(z.center()),
-            columns: z
-                .generators()
-                .column_iter()
-                .map(|c| State::new(c[0], c[1], c[2]))
-                .collect(),
-        }
-    }
-
-    fn at(&self, xi: &[f64]) -> State {
-        let mut p = self.center;
-        for (g, &x) in self.columns.iter().zip(xi) {
-            p += g * x;
-        }
-        p
-    }
-}
-
-/// Every vertex coefficient vector ξ ∈ {−1, 1}^m (X_k has 3 generators here).
-fn vertex_coefficients(m: usize) -> Vec<Vec<f64>> {
-    assert!(m <= 10, "X_k with {m} generators");
-    (0..1usize << m)
-        .map(|mask| {
-            (0..m)
-                .map(|i| if mask >> i & 1 == 1 { 1.0 } else { -1.0 })
-                .collect()
-        })
-        .collect()
-}
-
-fn uniform_coefficients(m: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    (0..m).map(|_| rng.random_range(-1.0..=1.0)).collect()
-}
-
-/// A point of [lo, hi]: lo or hi with probability 1/4 each, else uniform.
-fn biased(lo: f64, hi: f64, rng: &mut ChaCha8Rng) -> f64 {
-    match rng.random_range(0..4u8) {
-        0 => lo,
-        1 => hi,
-        _ => rng.random_range(lo..=hi),
-    }
-}
-
-fn random_in_box(b: &(Input, Input), rng: &mut ChaCha8Rng) -> Input {
-    Input::new(biased(b.0[0], b.1[0], rng), biased(b.0[1], b.1[1], rng))
-}
-
-/// Corner `c` (0..4) of a box: bit 0 picks v, bit 1 picks ω.
-fn corner(b: &(Input, Input), c: usize) -> Input {
-    Input::new(
-        if c & 1 == 0 { b.0[0] } else { b.1[0] },
-        if c & 2 == 0 { b.0[1] } else { b.1[1] },
-    )
-}
-
-/// The affine model of horizon step j in absolute coordinates, as the MPC uses it:
-/// x⁺ = x* + A_j (x − x*) + B_j (u − u*) + c_j = A_j x + B_j u + e_j.
-fn model_step(m: &StepModel, x_op: &State, u_op: &Input, x: &State, u: &Input) -> State {
-    x_op + m.a * (x - x_op) + m.b * (u - u_op) + m.offset
-}
-
-// ---------------------------------------------------------------------------------------
-// Fast exact containment
-// ---------------------------------------------------------------------------------------
-
-/// A zonotope whose generators are [known columns | axis-aligned L columns], prepared for
-/// the certificate of `soundness.rs`: the coefficients of the known columns are those the
-/// sampled trajectory was built with; the residual is spread evenly over the L columns
-/// of each axis. A certificate with ‖ξ‖_∞ ≤ 1 + 1e-7 and an explicitly recomputed residual
-/// ≤ 1e-12 proves membership (the residual is far below the LP's own tolerance); otherwise
-/// the exact LP (`Zonotope::contains`) decides.
-struct PreparedSet {
-    set: Zonotope,
-    center: State,
-    columns: Vec<State>,
-    lower: State,
-    upper: State,
-    /// `Some(axis)` for an L column (a multiple of e_x or e_y), `None` for a known one.
-    l_axis: Vec<Option<usize>>,
-}
-
-impl PreparedSet {
-    /// `is_l(i)` says whether column i is an L column (it must then be axis-aligned).
-    fn new(set: Zonotope, is_l: impl Fn(usize) -> bool) -> Self {
-        let s = Sampler::new(&set);
-        let (lo, hi) = set.interval_hull();
-        let l_axis = s
-            .columns
-            .iter()
-            .enumerate()
-            .map(|(i, g)| {
-                if !is_l(i) {
-                    return None;
-                }
-                match (g[0] != 0.0, g[1] != 0.0, g[2] != 0.0) {
-                    (true, false, false) => Some(0),
-                    (false, true, false) => Some(1),
-                    _ => panic!("L column {i} is not axis-aligned: {g:?}"),
-                }
-            })
-            .collect();
-        Self {
-            center: s.center,
-            columns: s.columns,
-            lower: state_of(&lo),
-            upper: state_of(&hi),
-            l_axis,
-            set,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Verdict {
-    Certified { fill: f64 },
-    OutsideHull,
-    Lp(bool),
-}
-
-/// `known` holds the coefficients of the known columns, in column order.
-fn verdict(p: &PreparedSet, x: &State, known: &[f64]) -> Verdict {
-    if (0..3).any(|i| x[i] < p.lower[i] - CERT_SLACK || x[i] > p.upper[i] + CERT_SLACK) {
-        return Verdict::OutsideHull;
-    }
-    let mut r = x - p.center;
-    let mut sums = [0.0f64; 2];
-    let mut it = known.iter();
-    for (g, axis) in p.columns.iter().zip(&p.l_axis) {
-        match axis {
-            None => r -= g * *it.next().expect("a coefficient per known column"),
-            Some(a) => sums[*a] += g[*a].abs(),
-        }
-    }
-    assert!(it.next().is_none(), "more coefficients than known columns");
-    let coef = |a: usize| if sums[a] > 0.0 { r[a] / sums[a] } else { 0.0 };
-    let (cx, cy) = (coef(0), coef(1));
-    let mut q = p.center;
-    let mut norm = 0.0f64;
-    let mut it = known.iter();
-    for (g, axis) in p.columns.iter().zip(&p.l_axis) {
-        let c = match axis {
-            None => *it.next().expect("checked above"),
-            Some(a) => g[*a].signum() * if *a == 0 { cx } else { cy },
-        };
-        norm = norm.max(c.abs());
-        q += g * c;
-    }
-    if norm <= 1.0 + CONTAINS_TOL && (q - x).amax() <= CERT_SLACK {
-        return Verdict::Certified {
-            fill: cx.abs().max(cy.abs()),
-        };
-    }
-    let inside = p
-        .set
-        .contains(&DVector::from_column_slice(x.as_slice()), CONTAINS_TOL)
-        .expect("containment LP solves");
-    Verdict::Lp(inside)
-}
-
-#[derive(Debug, Default)]
-struct TubeReport {
-    steps: usize,
-    trajectories: usize,
-    points: usize,
-    certified: usize,
-    lp: usize,
-    lp_cross_checks: usize,
-    max_lp_norm: f64,
-    max_fill: f64,
-    outside: usize,
-    first_outside: Option<String>,
-}
-
-impl TubeReport {
-    fn record(&mut self, v: Verdict, describe: impl FnOnce() -> String) {
-        self.points += 1;
-        let inside = match v {
-            Verdict::Certified { fill } => {
-                self.certified += 1;
-                self.max_fill = self.max_fill.max(fill);
-                true
-            }
-            Verdict::Lp(inside) => {
-                self.lp += 1;
-                inside
-            }
-            Verdict::OutsideHull => false,
-        };
-        if !inside {
-            self.outside += 1;
-            if self.first_outside.is_none() {
-                self.first_outside = Some(format!("{} ({v:?})", describe()));
-            }
-        }
-    }
-
-    /// The exact LP on a point already decided, which must agree with a certificate.
-    fn cross_check(&mut self, p: &PreparedSet, x: &State, v: Verdict, at: impl Fn() -> String) {
-        let norm = p
-            .set
-            .containment_norm(&DVector::from_column_slice(x.as_slice()))
-            .expect("containment LP solves");
-        self.lp_cross_checks += 1;
-        self.max_lp_norm = self.max_lp_norm.max(norm);
-        if matches!(v, Verdict::Certified { .. }) {
-            assert!(
-                norm <= 1.0 + CONTAINS_TOL,
-                "certificate and LP disagree at {}: LP norm {norm}",
-                at()
-            );
-        }
-    }
+/// The known columns of a tube set are X_k's and the inputs'; the rest are L columns,
+/// which must be axis-aligned for the certificate.
+fn prepared(set: Zonotope, is_l: impl Fn(usize) -> bool) -> PreparedSet {
+    let p = PreparedSet::new(set, is_l);
+    assert!(p.certifiable, "an L column is not axis-aligned");
+    p
 }
 
 // ---------------------------------------------------------------------------------------
@@ -578,38 +279,21 @@ fn planned_tube_check(run: &Run, rng: &mut ChaCha8Rng) -> TubeReport {
         let (Some(controls), Some(predicted)) = (&qp.controls, &qp.predicted) else {
             panic!("{} k={k}: optimal without a plan", run.name);
         };
-        rep.steps += 1;
         let m0 = step.state.num_generators();
-        let prepared: Vec<PreparedSet> = predicted
-            .iter()
-            .map(|z| PreparedSet::new(z.clone(), |i| i >= m0))
-            .collect();
-        let sampler = Sampler::new(&step.state);
-        let mut starts = vertex_coefficients(m0);
+        let tube = PlannedTube {
+            label: format!("{} k={k}", run.name),
+            state: &step.state,
+            controls,
+            sets: predicted
+                .iter()
+                .map(|z| prepared(z.clone(), |i| i >= m0))
+                .collect(),
+            h,
+        };
+        let mut starts = all_vertices(m0);
         let n_vertices = starts.len();
         starts.extend((n_vertices..TUBE_STARTS).map(|_| uniform_coefficients(m0, rng)));
-        for (s, xi0) in starts.iter().enumerate() {
-            rep.trajectories += 1;
-            let mut x = sampler.at(xi0);
-            for (j, p) in prepared.iter().enumerate() {
-                let v = verdict(p, &x, xi0);
-                let at = || {
-                    format!(
-                        "{} k={k} j={j} ξ0={xi0:?} x_j={:?} centre={:?}",
-                        run.name,
-                        x.as_slice(),
-                        p.center.as_slice()
-                    )
-                };
-                if s < n_vertices + LP_CROSS_CHECKS {
-                    rep.cross_check(p, &x, v, at);
-                }
-                rep.record(v, at);
-                if j < controls.len() {
-                    x = flow(&x, &controls[j], h);
-                }
-            }
-        }
+        tube.check(&mut rep, &starts, n_vertices + LP_CROSS_CHECKS, true);
     }
     rep
 }
@@ -633,30 +317,14 @@ fn tight_planned_tube_contains_exact_trajectories() {
             .collect();
         let rep = planned_tube_check(run, &mut rng);
         println!(
-            "[tight tube] {:>18}: steps {named:?} (rules {rules:?}), {} trajectories, {} points \
-             (j = 0..{}): {} certified, {} by LP, {} LP cross-checks (max ‖ξ‖ {:.9}), max \
-             L-tube fill {:.4}, outside {}",
+            "[tight tube] {:>18}: steps {named:?} (rules {rules:?}), j = 0..{}: {}",
             run.name,
-            rep.trajectories,
-            rep.points,
             run.spec.config.horizon,
-            rep.certified,
-            rep.lp,
-            rep.lp_cross_checks,
-            rep.max_lp_norm,
-            rep.max_fill,
-            rep.outside
+            rep.summary()
         );
         assert_eq!(rep.steps, named.len());
         assert_eq!(rep.trajectories, TUBE_STARTS * named.len());
-        assert_eq!(
-            rep.outside,
-            0,
-            "{}: {} points leave the predicted sets; first: {}",
-            run.name,
-            rep.outside,
-            rep.first_outside.unwrap_or_default()
-        );
+        rep.assert_all_inside(&format!("{}: the predicted sets", run.name));
         total.0 += rep.trajectories;
         total.1 += rep.points;
     }
@@ -676,19 +344,20 @@ fn tight_planned_tube_contains_exact_trajectories() {
 /// c_{j+1} = A_j c_j + B_j ū^c_j + e_j (ū^c the box centres),
 /// G_{j+1} = [A_j G_j, B_j diag(box half-widths), diag(ℓ_x, ℓ_y)].
 /// Columns of G_j: X_k's m0, then per i < j two input columns and two L columns.
-fn box_tube(state: &Zonotope, a: &Accepted, x_op: &State, u_op: &Input) -> Vec<PreparedSet> {
-    let n = a.lin.models.len();
+fn box_tube(state: &Zonotope, a: &TightIterate, x_op: &State, u_op: &Input) -> Vec<PreparedSet> {
+    let lin = &a.linearisation;
+    let n = lin.models.len();
     let m0 = state.num_generators();
     let mut c = state_of(state.center());
     let mut g = state.generators().clone();
     let mut out = Vec::with_capacity(n + 1);
     let is_l = move |i: usize| i >= m0 && (i - m0) % 4 >= 2;
-    out.push(PreparedSet::new(
+    out.push(prepared(
         Zonotope::new(state.center().clone(), g.clone()).unwrap(),
         is_l,
     ));
     for j in 0..n {
-        let m = &a.lin.models[j];
+        let m = &lin.models[j];
         let (lo, hi) = a.abs_boxes[j];
         let uc = 0.5 * (lo + hi);
         let hw = 0.5 * (hi - lo);
@@ -702,12 +371,16 @@ fn box_tube(state: &Zonotope, a: &Accepted, x_op: &State, u_op: &Input) -> Vec<P
             next[(i, cols)] = m.b[(i, 0)] * hw[0];
             next[(i, cols + 1)] = m.b[(i, 1)] * hw[1];
         }
-        let l = a.lin.model_error[j];
+        let l = lin.model_error[j];
         next[(0, cols + 2)] = l[0];
         next[(1, cols + 3)] = l[1];
         g = next;
-        out.push(PreparedSet::new(
-            Zonotope::new(DVector::from_column_slice(c.as_slice()), g.clone()).unwrap(),
+        out.push(prepared(
+            Zonotope::new(
+                nalgebra::DVector::from_column_slice(c.as_slice()),
+                g.clone(),
+            )
+            .unwrap(),
             is_l,
         ));
     }
@@ -725,13 +398,14 @@ fn tight_box_inputs_keep_states_in_the_tube() {
         let mut rep = TubeReport::default();
         let mut skipped = Vec::new();
         let named = named_steps(run.steps.len());
-        for (step, accepted) in run.steps.iter().zip(&run.accepted) {
-            let Some(a) = accepted else {
+        for step in &run.steps {
+            let Some(a) = accepted(step) else {
                 skipped.push(step.k);
                 continue;
             };
-            rep.steps += 1;
-            let controls = a.qp.controls.as_ref().expect("accepted plans have inputs");
+            rep.begin_step();
+            let qp = &step.plan.qp;
+            let controls = qp.controls.as_ref().expect("accepted plans have inputs");
             // Acceptance: the plan's inputs lie in the boxes its bounds were computed for,
             // and the nominal it was linearised about is the box's expansion point.
             for (j, (u, b)) in controls.iter().zip(&a.abs_boxes).enumerate() {
@@ -750,7 +424,7 @@ fn tight_box_inputs_keep_states_in_the_tube() {
             // their centres are points of it.
             for (j, (p, z)) in tube
                 .iter()
-                .zip(a.qp.predicted.as_ref().expect("accepted plans have sets"))
+                .zip(qp.predicted.as_ref().expect("accepted plans have sets"))
                 .enumerate()
             {
                 let c = state_of(z.center());
@@ -765,9 +439,9 @@ fn tight_box_inputs_keep_states_in_the_tube() {
             }
             let m0 = step.state.num_generators();
             let sampler = Sampler::new(&step.state);
-            let vertices = vertex_coefficients(m0);
+            let vertices = all_vertices(m0);
             for t in 0..BOX_TRAJECTORIES {
-                rep.trajectories += 1;
+                rep.begin_trajectory();
                 // Vertex starts with constant corner inputs first, then random.
                 let (xi0, corner_ix) = if t < 4 * vertices.len() {
                     (vertices[t / 4].clone(), Some(t % 4))
@@ -777,7 +451,7 @@ fn tight_box_inputs_keep_states_in_the_tube() {
                 let mut known = xi0.clone();
                 let mut x = sampler.at(&xi0);
                 for (j, p) in tube.iter().enumerate() {
-                    let v = verdict(p, &x, &known);
+                    let v = verdict(p, &x, &known, true);
                     let at = || {
                         format!(
                             "{} k={} j={j} ξ0={xi0:?} x_j={:?} centre={:?}",
@@ -811,36 +485,26 @@ fn tight_box_inputs_keep_states_in_the_tube() {
             }
         }
         println!(
-            "[tight box tube] {:>18}: {} tight steps (not tight: {skipped:?}), {} trajectories, \
-             {} points: {} certified, {} by LP, {} LP cross-checks (max ‖ξ‖ {:.9}), max L-tube \
-             fill {:.4}, outside {}",
+            "[tight box tube] {:>18}: not tight: {skipped:?}; {}",
             run.name,
-            rep.steps,
-            rep.trajectories,
-            rep.points,
-            rep.certified,
-            rep.lp,
-            rep.lp_cross_checks,
-            rep.max_lp_norm,
-            rep.max_fill,
-            rep.outside
+            rep.summary()
         );
-        assert!(rep.steps > 0);
-        for k in &named {
-            assert!(
-                !skipped.contains(k),
-                "{}: named step {k} is not a tight plan",
-                run.name
-            );
-        }
+        // Every step of the three sessions is a tight plan (measured: no sound fallback), so
+        // every step is checked, each with all BOX_TRAJECTORIES trajectories.
         assert_eq!(
-            rep.outside,
-            0,
-            "{}: {} points leave the box tube; first: {}",
-            run.name,
-            rep.outside,
-            rep.first_outside.unwrap_or_default()
+            skipped,
+            Vec::<usize>::new(),
+            "{}: steps not tight",
+            run.name
         );
+        assert_eq!(rep.steps, run.steps.len());
+        assert!(
+            rep.per_step.iter().all(|&n| n == BOX_TRAJECTORIES),
+            "{}: trajectories per step {:?}",
+            run.name,
+            rep.per_step
+        );
+        rep.assert_all_inside(&format!("{}: the box tube", run.name));
         totals.0 += rep.steps;
         totals.1 += rep.trajectories;
         totals.2 += rep.points;
@@ -891,15 +555,16 @@ fn remainder_check(run: &Run, which: Which, scale: f64, rng: &mut ChaCha8Rng) ->
     let cfg = &run.spec.config;
     let (h, u_op) = (cfg.step, cfg.operating_input);
     let mut rep = RemainderReport::default();
-    for ((step, accepted), iterates) in run.steps.iter().zip(&run.accepted).zip(&run.iterates) {
+    for step in &run.steps {
         let chosen: Vec<Chosen<'_>> = match which {
-            Which::Accepted => accepted
+            Which::Accepted => accepted(step)
                 .iter()
-                .map(|a| (a.fraction, a.abs_boxes.as_slice(), &a.lin))
+                .map(|a| (a.fraction, a.abs_boxes.as_slice(), &a.linearisation))
                 .collect(),
-            Which::All => iterates
+            Which::All => trace(step)
+                .iterates
                 .iter()
-                .map(|it| (it.fraction, it.abs_boxes.as_slice(), &it.lin))
+                .map(|it| (it.fraction, it.abs_boxes.as_slice(), &it.linearisation))
                 .collect(),
         };
         let x_op = step.plan.x_op;

@@ -9,26 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use zonoplan::core::zonotope::{Zonotope, ZonotopeError};
 
-fn dv(v: &[f64]) -> DVector<f64> {
-    DVector::from_column_slice(v)
-}
-
-/// A random zonotope: centre in [−2, 2]^n, generators in [−1, 1]^{n×m}.
-fn random_zonotope(rng: &mut ChaCha8Rng, n: usize, m: usize) -> Zonotope {
-    let c = DVector::from_fn(n, |_, _| rng.random_range(-2.0..2.0));
-    let g = DMatrix::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0));
-    Zonotope::new(c, g).unwrap()
-}
-
-/// A random direction with entries in [−1, 1] (not normalised; never zero in practice).
-fn random_direction(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
-    loop {
-        let d = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
-        if d.norm() > 1e-3 {
-            return d;
-        }
-    }
-}
+use crate::support::sample::{dv, random_direction, random_zonotope};
 
 /// max over the vertex candidates of d·p: the support function by enumeration.
 fn support_by_enumeration(z: &Zonotope, d: &DVector<f64>) -> f64 {
