@@ -2,6 +2,8 @@
 
 use std::process::Command;
 
+use crate::support::requests::{THESIS_E_P_TOLERANCE, THESIS_TABLES};
+
 fn zonoplan(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
         .args(args)
@@ -28,9 +30,36 @@ fn simulate_default_prints_metrics() {
         "thesis",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("e_p = 0.0018"), "{out}");
-    assert!(out.contains("t(e_p) = 24"), "{out}");
-    assert!(out.contains("violations 0"), "{out}");
+    // "e_p = 0.00183 m at t(e_p) = 24": Table 6.4's default row is 0.00184 at 24.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("e_p = "))
+        .unwrap_or_else(|| panic!("no e_p line: {out}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (e_p, t): (f64, usize) = (words[2].parse().unwrap(), words[7].parse().unwrap());
+    let &(_, _, thesis_e_p, thesis_t) = thesis_row("default");
+    assert_close_to_thesis("default", e_p, thesis_e_p);
+    assert_eq!(t, thesis_t, "{out}");
+    assert!(out.contains("violations 0,"), "{out}");
+}
+
+/// The thesis table row of a scenario.
+fn thesis_row(name: &str) -> &'static (&'static str, &'static str, f64, usize) {
+    THESIS_TABLES
+        .iter()
+        .find(|r| r.0 == name)
+        .expect("a scenario of the tables")
+}
+
+/// The CLI prints e_p with 5 decimals: within the README's 1 % of the thesis's value, plus
+/// half a unit of the last printed digit.
+#[track_caller]
+fn assert_close_to_thesis(name: &str, printed: f64, thesis: f64) {
+    let tol = THESIS_E_P_TOLERANCE * thesis + 0.5e-5;
+    assert!(
+        (printed - thesis).abs() <= tol,
+        "{name}: e_p {printed} against the thesis's {thesis} (tolerance {tol:e})"
+    );
 }
 
 #[test]
@@ -63,13 +92,27 @@ fn simulate_writes_the_session_response() {
 fn simulate_all_prints_one_row_per_scenario() {
     let (code, out, err) = zonoplan(&["simulate", "--all", "--error-bound", "thesis"]);
     assert_eq!(code, 0, "{err}");
-    let rows = out.lines().filter(|l| !l.starts_with("scenario")).count();
-    assert_eq!(rows, 16, "{out}");
+    let mut lines = out.lines();
     assert!(
-        out.lines()
-            .any(|l| l.starts_with("wall-0.15") && l.contains("0.0748")),
+        lines.next().is_some_and(|h| h.starts_with("scenario")),
         "{out}"
     );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split_whitespace().collect()).collect();
+    assert_eq!(rows.len(), 16, "{out}");
+    // Columns: scenario, e_p (m), t(e_p), steps, infeasible, violations, ...
+    let mut compared = 0;
+    for row in &rows {
+        assert_eq!(row[5], "0", "{}: violations", row[0]);
+        let Some(&(name, _, thesis_e_p, thesis_t)) = THESIS_TABLES.iter().find(|r| r.0 == row[0])
+        else {
+            continue;
+        };
+        let e_p: f64 = row[1].parse().unwrap();
+        assert_close_to_thesis(name, e_p, thesis_e_p);
+        assert_eq!(row[2].parse::<usize>().unwrap(), thesis_t, "{name}: t(e_p)");
+        compared += 1;
+    }
+    assert_eq!(compared, THESIS_TABLES.len(), "{out}");
 }
 
 #[test]

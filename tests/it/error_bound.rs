@@ -1,13 +1,15 @@
 //! Integration tests for `zonoplan::core::error_bound`: Algorithm 1 (thesis §5.4.1), the
 //! sequential estimation of the Lagrange remainders L_{k+j} (5.48)–(5.61) over the
 //! reachable estimates T̃_{k+j} (5.64)–(5.66), in the `thesis` and `sound` readings of
-//! INTERPRETATION.md.
+//! docs/thesis-reading.md.
 
 use std::f64::consts::{FRAC_PI_4, PI};
 use std::ops::ControlFlow;
 
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use zonoplan::core::config::{ErrorBoundMode, InputLimits, PlannerConfig, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::error_bound::{
@@ -19,6 +21,10 @@ use zonoplan::core::session::{
 };
 use zonoplan::core::unicycle::{discretize, flow, Input, LinearModel, State};
 use zonoplan::core::zonotope::Zonotope;
+
+use crate::support::sample::{
+    corner, limits_box, random_in_box, uniform_coefficients, vertex_coefficients, Sampler,
+};
 
 const MODES: [ErrorBoundMode; 2] = [ErrorBoundMode::Thesis, ErrorBoundMode::Sound];
 
@@ -200,40 +206,69 @@ fn reachable_estimate_is_eq_5_66() {
     }
 }
 
-/// (5.61): G_L = diag(h l_1, h l_2, 0) — θ has no linearisation error (θ̇ = ω is linear),
-/// and `estimate`'s θ recursion relies on L having no θ part.
-#[test]
-fn thesis_model_error_has_no_theta_part() {
-    let case = Case::new(
+/// The largest |θ error| of the one-step model, x* + A (x − x*) + B du (+ the drift when
+/// `with_drift`), against the exact flow, over states of `set` + x* (vertices and random
+/// points) and inputs of U (corners and random points).
+fn theta_model_error(case: &Case, set: &Zonotope, with_drift: bool) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x7e7a_0001);
+    let u_box = limits_box(case.limits);
+    let sampler = Sampler::new(&set.translate(&DVector::from_column_slice(case.x_op.as_slice())));
+    let mut starts = vertex_coefficients(&sampler.columns, &mut rng);
+    starts.extend((0..2_000).map(|_| uniform_coefficients(sampler.columns.len(), &mut rng)));
+    let mut worst = 0.0f64;
+    for (i, xi) in starts.iter().enumerate() {
+        let x = sampler.at(xi);
+        let du = if i % 2 == 0 {
+            corner(&u_box, i / 2 % 4)
+        } else {
+            random_in_box(&u_box, &mut rng)
+        };
+        let exact = flow(&x, &(case.u_op + du), case.step);
+        let model = case.model.step(&(x - case.x_op), &du, with_drift) + case.x_op;
+        worst = worst.max((exact[2] - model[2]).abs());
+    }
+    worst
+}
+
+/// T_k = 0.01-box, x* = (0, 0, 1), u* = (0.05, 0), the default U, h = 0.1.
+fn small_box_case() -> Case {
+    Case::new(
         Zonotope::axis_box(DVector::zeros(3), &DVector::from_element(3, 0.01)),
         State::new(0.0, 0.0, 1.0),
         Input::new(0.05, 0.0),
         PlannerConfig::default().input_limits,
         0.1,
-    );
-    for l in estimate(&case.input(ErrorBoundMode::Thesis, 6)) {
-        assert_eq!(l[2], 0.0);
+    )
+}
+
+/// (5.61): G_L = diag(h l_1, h l_2, 0). The θ half-width 0 is a valid bound only because θ
+/// has no linearisation error (θ̇ = ω is linear): the exact one-step θ equals the model's
+/// up to rounding, in both readings, at every horizon index's reachable estimate.
+#[test]
+fn the_theta_row_has_no_linearisation_error() {
+    let case = small_box_case();
+    for mode in MODES {
+        let input = case.input(mode, 6);
+        let hw = estimate(&input);
+        for (j, set) in reachable_estimates(&input, &hw).iter().enumerate() {
+            let e = theta_model_error(&case, set, mode.keeps_drift());
+            // θ ≈ 1 rad: a few ulps.
+            assert!(
+                e <= 1e-14,
+                "{mode:?} j={j}: exact θ differs from the model's by {e:e}"
+            );
+        }
     }
 }
 
-/// The same for sound mode: the rounding inflation of the x and y bounds must not give L a
-/// θ part, or `reachable_estimates` (which adds L) and the θ recursion of `estimate` would
-/// disagree by j·1e-12 in the θ radius.
+/// Sound mode's rounding inflation of the x and y bounds must not give L a θ part, or
+/// `reachable_estimates` (which adds L) and the θ recursion of `estimate` would disagree by
+/// j·1e-12 in the θ radius: the full T̃ θ radius equals the recursion's d_0 + j h dω_max.
 #[test]
-fn sound_model_error_has_no_theta_part() {
-    let case = Case::new(
-        Zonotope::axis_box(DVector::zeros(3), &DVector::from_element(3, 0.01)),
-        State::new(0.0, 0.0, 1.0),
-        Input::new(0.05, 0.0),
-        PlannerConfig::default().input_limits,
-        0.1,
-    );
+fn sound_theta_radius_grows_by_h_dw_max_only() {
+    let case = small_box_case();
     let input = case.input(ErrorBoundMode::Sound, 6);
     let hw = estimate(&input);
-    for l in &hw {
-        assert_eq!(l[2], 0.0, "sound L_θ = {}", l[2]);
-    }
-    // Consequently the full T̃ θ radius equals the recursion's d_0 + j h dω_max.
     let sets = reachable_estimates(&input, &hw);
     for (j, t) in sets.iter().enumerate() {
         let d = 0.01 + j as f64 * 0.1 * FRAC_PI_4;
@@ -284,7 +319,6 @@ fn first_steps_of_the_default_scenario_match_hand_computation() {
         let ly = 0.5 * (dv * ms * d * d + 2.0 * mc * d * dv);
         assert!(rel_close(thesis[j][0], h * lx, 1e-12), "thesis j={j} l_x");
         assert!(rel_close(thesis[j][1], h * ly, 1e-12), "thesis j={j} l_y");
-        assert_eq!(thesis[j][2], 0.0);
         // sound: θ range θ* ± d hulled with θ* and widened by h·[−dω, dω]; γ_θ its
         // largest distance from θ*; v_ζ ∈ [v*, v* + dv].
         let g = d + h * dw;
@@ -296,7 +330,6 @@ fn first_steps_of_the_default_scenario_match_hand_computation() {
         assert!(rel_close(sound[j][0], h * lx, 2e-9), "sound j={j} l_x");
         assert!(rel_close(sound[j][1], h * ly, 2e-9), "sound j={j} l_y");
         assert!(sound[j][0] >= h * lx && sound[j][1] >= h * ly);
-        assert!(sound[j][2] >= 0.0 && sound[j][2] <= 1e-11);
     }
 }
 
@@ -427,7 +460,7 @@ fn table_6_6_plan_of_the_second_iteration() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
-    /// With u* = [v*, 0], v* ≥ 0 (how the planner linearises, INTERPRETATION.md) every
+    /// With u* = [v*, 0], v* ≥ 0 (how the planner linearises, docs/thesis-reading.md) every
     /// ingredient of the sound reading dominates the thesis reading: its θ range contains
     /// θ* + c ± d, γ_θ ≥ |c| + d ≥ d, max|v| = v* + dv ≥ dv. So the bounds dominate.
     #[test]

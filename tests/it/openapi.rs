@@ -27,10 +27,9 @@ use zonoplan::service::validate::limits;
 use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
 
-const SPEC_TEXT: &str = include_str!("../../openapi.yaml");
-/// The router's source: the list of `.route(...)` calls is read from it, so a route added
-/// there without a spec entry fails `every_routed_path_is_documented`.
-const ROUTER_SRC: &str = include_str!("../../src/http/mod.rs");
+use crate::support::http::f64s;
+
+const SPEC_TEXT: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"));
 
 const METHODS: [&str; 5] = ["get", "post", "put", "patch", "delete"];
 
@@ -461,52 +460,16 @@ fn assert_documented(spec: &Value, schema: &Value, v: &Value, at: &str) {
 // ---------------------------------------------------------------------------------------
 // Paths and methods.
 
-/// (path, method) of every `.route("path", get(..).post(..))` call in src/http/mod.rs.
+/// (path, method) of every route the router serves, from the router's own table.
 fn routed() -> BTreeSet<(String, String)> {
-    let mut out = BTreeSet::new();
-    let mut rest = ROUTER_SRC;
-    while let Some(i) = rest.find(".route(\"") {
-        rest = &rest[i + ".route(\"".len()..];
-        let end = rest.find('"').expect("closing quote");
-        let path = rest[..end].to_string();
-        // The method chain runs to the parenthesis that closes `.route(`.
-        let mut depth = 1usize;
-        let mut chain_end = rest.len();
-        for (j, c) in rest[end..].char_indices() {
-            match c {
-                '(' => depth += 1,
-                ')' => {
-                    depth -= 1;
-                    if depth == 0 {
-                        chain_end = end + j;
-                        break;
-                    }
-                }
-                _ => {}
-            }
-        }
-        let chain = &rest[end + 1..chain_end];
-        let mut found = false;
-        for m in METHODS {
-            let needle = format!("{m}(");
-            let mut from = 0;
-            while let Some(k) = chain[from..].find(&needle) {
-                let at = from + k;
-                let before = chain[..at].chars().next_back();
-                if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-                    out.insert((path.clone(), m.to_string()));
-                    found = true;
-                }
-                from = at + needle.len();
-            }
-        }
-        assert!(found, "no method found for the route {path}: {chain}");
-        rest = &rest[chain_end..];
+    let out: BTreeSet<(String, String)> = zonoplan::http::route_table()
+        .into_iter()
+        .map(|(method, path)| (path.to_string(), method.as_str().to_ascii_lowercase()))
+        .collect();
+    assert!(!out.is_empty(), "the router has no routes");
+    for (path, method) in &out {
+        assert!(METHODS.contains(&method.as_str()), "{method} {path}");
     }
-    assert!(
-        !out.is_empty(),
-        "no `.route(` calls found in src/http/mod.rs"
-    );
     out
 }
 
@@ -638,6 +601,45 @@ fn assert_problem(spec: &Value, reply: &Reply, status: u16) {
     assert_eq!(body["status"], status);
 }
 
+/// POSTs `body` as JSON, in-process.
+async fn post_json(path: &str, body: &Value) -> Reply {
+    send("post", path, serde_json::to_vec(body).unwrap(), None).await
+}
+
+/// POSTs `body` in-process; it must be answered 200 with JSON, which is returned.
+async fn post_ok(path: &str, body: &Value) -> Value {
+    let reply = post_json(path, body).await;
+    assert_eq!(
+        reply.status,
+        StatusCode::OK,
+        "{path}: {}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    reply.json()
+}
+
+/// POSTs a request example in-process: it must be answered 200 with JSON that is valid
+/// against, and documented by, the `ok` schema. Returns the body.
+async fn example_reply(spec: &Value, ok: &Value, path: &str, name: &str, example: &Value) -> Value {
+    let reply = post_json(path, example).await;
+    assert_eq!(
+        reply.status,
+        StatusCode::OK,
+        "{path} example {name}: {}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    assert!(reply.content_type().starts_with("application/json"));
+    let body = reply.json();
+    assert_valid(
+        spec,
+        ok,
+        &body,
+        &format!("the reply to {path} example {name}"),
+    );
+    assert_documented(spec, ok, &body, "");
+    body
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn plan_examples_are_accepted_and_replies_match_the_schema() {
     let spec = spec();
@@ -669,28 +671,7 @@ async fn plan_examples_are_accepted_and_replies_match_the_schema() {
     assert!(!examples.is_empty(), "POST /v1/plan has request examples");
     for (name, example) in examples {
         assert_valid(&spec, request, &example, &format!("plan example {name}"));
-        let reply = send(
-            "post",
-            "/v1/plan",
-            serde_json::to_vec(&example).unwrap(),
-            None,
-        )
-        .await;
-        assert_eq!(
-            reply.status,
-            StatusCode::OK,
-            "plan example {name}: {}",
-            String::from_utf8_lossy(&reply.body)
-        );
-        assert!(reply.content_type().starts_with("application/json"));
-        let body = reply.json();
-        assert_valid(
-            &spec,
-            ok,
-            &body,
-            &format!("the reply to plan example {name}"),
-        );
-        assert_documented(&spec, ok, &body, "");
+        let body = example_reply(&spec, ok, "/v1/plan", &name, &example).await;
         for field in &required {
             assert!(body.get(*field).is_some(), "{field} missing: {body}");
         }
@@ -780,14 +761,6 @@ async fn session_examples_are_accepted_as_json_and_as_ndjson() {
     assert_valid(&spec, ok, &reply.json(), "the reply to an empty body");
 }
 
-fn f64s(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("{v} is not an array"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn propagate_examples_are_accepted_and_replies_match_the_schema() {
     let spec = spec();
@@ -802,28 +775,7 @@ async fn propagate_examples_are_accepted_and_replies_match_the_schema() {
             &example,
             &format!("propagate example {name}"),
         );
-        let reply = send(
-            "post",
-            "/v1/propagate",
-            serde_json::to_vec(&example).unwrap(),
-            None,
-        )
-        .await;
-        assert_eq!(
-            reply.status,
-            StatusCode::OK,
-            "propagate example {name}: {}",
-            String::from_utf8_lossy(&reply.body)
-        );
-        assert!(reply.content_type().starts_with("application/json"));
-        let body = reply.json();
-        assert_valid(
-            &spec,
-            ok,
-            &body,
-            &format!("the reply to propagate example {name}"),
-        );
-        assert_documented(&spec, ok, &body, "");
+        let body = example_reply(&spec, ok, "/v1/propagate", &name, &example).await;
         assert_eq!(
             body["model"],
             example.get("model").unwrap_or(&json!("exact")).clone()
@@ -906,28 +858,7 @@ async fn verify_examples_are_accepted_and_replies_match_the_schema() {
     assert!(!examples.is_empty(), "POST /v1/verify has request examples");
     for (name, example) in examples {
         assert_valid(&spec, request, &example, &format!("verify example {name}"));
-        let reply = send(
-            "post",
-            "/v1/verify",
-            serde_json::to_vec(&example).unwrap(),
-            None,
-        )
-        .await;
-        assert_eq!(
-            reply.status,
-            StatusCode::OK,
-            "verify example {name}: {}",
-            String::from_utf8_lossy(&reply.body)
-        );
-        assert!(reply.content_type().starts_with("application/json"));
-        let body = reply.json();
-        assert_valid(
-            &spec,
-            ok,
-            &body,
-            &format!("the reply to verify example {name}"),
-        );
-        assert_documented(&spec, ok, &body, "");
+        let body = example_reply(&spec, ok, "/v1/verify", &name, &example).await;
         let n = example["config"]["horizon"].as_u64().unwrap_or(4) as usize;
         let per_step = body["per_step"].as_array().unwrap();
         assert_eq!(per_step.len(), n + 1, "{name}: j = 0..N");
@@ -1164,7 +1095,7 @@ async fn errors_are_documented_problems() {
         "walls": {"x_min": 1, "x_max": 0},
         "config": {"horizon": 0}
     });
-    let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+    let reply = post_json("/v1/plan", &body).await;
     assert_problem(&spec, &reply, 422);
     let pointers: Vec<Value> = reply.json()["errors"]
         .as_array()
@@ -1175,13 +1106,7 @@ async fn errors_are_documented_problems() {
     for p in ["/state/center/2", "/walls/x_min", "/config/horizon"] {
         assert!(pointers.contains(&json!(p)), "{p} in {pointers:?}");
     }
-    let reply = send(
-        "post",
-        "/v1/sessions",
-        serde_json::to_vec(&json!({"scenario": "nope"})).unwrap(),
-        None,
-    )
-    .await;
+    let reply = post_json("/v1/sessions", &json!({"scenario": "nope"})).await;
     assert_problem(&spec, &reply, 422);
 
     // The documented 422 examples are what the server says for such requests.
@@ -1203,7 +1128,7 @@ async fn errors_are_documented_problems() {
         "seed": 1
     });
     for (path, body) in [("/v1/propagate", propagate), ("/v1/verify", verify)] {
-        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
+        let reply = post_json(path, &body).await;
         assert_problem(&spec, &reply, 422);
         let documented = &response(&spec, path, "post", 422).unwrap()["content"]
             ["application/problem+json"]["example"];
@@ -1418,7 +1343,7 @@ async fn request_schemas_name_the_wire_fields() {
     ] {
         assert_valid(&spec, schema, &value, &format!("a full {path} wire value"));
         assert_all_properties_present(&spec, schema, &value, path);
-        let reply = send("post", path, serde_json::to_vec(&value).unwrap(), None).await;
+        let reply = post_json(path, &value).await;
         assert_eq!(
             reply.status,
             StatusCode::OK,
@@ -1445,7 +1370,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         }
     });
     assert_valid(&spec, plan_schema, &body, "a plan request of nulls");
-    let reply = send("post", "/v1/plan", serde_json::to_vec(&body).unwrap(), None).await;
+    let reply = post_json("/v1/plan", &body).await;
     assert_eq!(
         reply.status,
         StatusCode::OK,
@@ -1460,13 +1385,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         "include_plans": null
     });
     assert_valid(&spec, session_schema, &body, "a session request of nulls");
-    let reply = send(
-        "post",
-        "/v1/sessions",
-        serde_json::to_vec(&body).unwrap(),
-        None,
-    )
-    .await;
+    let reply = post_json("/v1/sessions", &body).await;
     assert_eq!(reply.status, StatusCode::OK);
     // Required fields are not nullable.
     for bad in [
@@ -1475,7 +1394,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         json!({"state": {"center": [0, 0, 0], "generators": null}, "reference": [0, 0]}),
     ] {
         assert!(!is_valid(&spec, plan_schema, &bad), "{bad}");
-        let reply = send("post", "/v1/plan", serde_json::to_vec(&bad).unwrap(), None).await;
+        let reply = post_json("/v1/plan", &bad).await;
         assert_problem(&spec, &reply, 400);
     }
 
@@ -1498,21 +1417,8 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         &body,
         "a propagate request of nulls",
     );
-    let reply = send(
-        "post",
-        "/v1/propagate",
-        serde_json::to_vec(&body).unwrap(),
-        None,
-    )
-    .await;
-    assert_eq!(
-        reply.status,
-        StatusCode::OK,
-        "{}",
-        String::from_utf8_lossy(&reply.body)
-    );
     // The defaults: the exact model, DEFAULT_SAMPLES ω values, DEFAULT_DIRECTIONS directions.
-    let reply = reply.json();
+    let reply = post_ok("/v1/propagate", &body).await;
     assert_eq!(reply["model"], "exact");
     assert_eq!(
         reply["sets"].as_array().unwrap().len() as u64,
@@ -1536,13 +1442,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         let mut bad = propagate();
         *bad.pointer_mut(pointer).unwrap() = Value::Null;
         assert!(!is_valid(&spec, propagate_schema, &bad), "{pointer}: null");
-        let reply = send(
-            "post",
-            "/v1/propagate",
-            serde_json::to_vec(&bad).unwrap(),
-            None,
-        )
-        .await;
+        let reply = post_json("/v1/propagate", &bad).await;
         assert_problem(&spec, &reply, 400);
     }
 
@@ -1554,20 +1454,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         "samples": null, "seed": null
     });
     assert_valid(&spec, verify_schema, &body, "a verify request of nulls");
-    let reply = send(
-        "post",
-        "/v1/verify",
-        serde_json::to_vec(&body).unwrap(),
-        None,
-    )
-    .await;
-    assert_eq!(
-        reply.status,
-        StatusCode::OK,
-        "{}",
-        String::from_utf8_lossy(&reply.body)
-    );
-    let reply = reply.json();
+    let reply = post_ok("/v1/verify", &body).await;
     assert_eq!(
         reply["samples"],
         zonoplan::service::verify::DEFAULT_SAMPLES,
@@ -1579,13 +1466,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         json!({"state": {"center": [0, 0, 0]}, "reference": null}),
     ] {
         assert!(!is_valid(&spec, verify_schema, &bad), "{bad}");
-        let reply = send(
-            "post",
-            "/v1/verify",
-            serde_json::to_vec(&bad).unwrap(),
-            None,
-        )
-        .await;
+        let reply = post_json("/v1/verify", &bad).await;
         assert_problem(&spec, &reply, 400);
     }
 }
@@ -1937,7 +1818,7 @@ async fn check_boundaries(
     assert_valid(spec, schema, &base, &format!("the base {path} request"));
     for (pointer, body) in rules {
         assert_valid(spec, schema, &body, &format!("{path} rule case {pointer}"));
-        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
+        let reply = post_json(path, &body).await;
         assert_problem(spec, &reply, 422);
         let pointers = problem_pointers(&reply);
         assert!(
@@ -1949,7 +1830,7 @@ async fn check_boundaries(
     for (pointer, value) in cases {
         let body = with(&base, &[(pointer, value.clone())]);
         let valid = is_valid(spec, schema, &body);
-        let reply = send("post", path, serde_json::to_vec(&body).unwrap(), None).await;
+        let reply = post_json(path, &body).await;
         if valid {
             inside += 1;
             assert_eq!(

@@ -7,98 +7,15 @@
 //! The protobuf requests and replies are mapped to and from the JSON shapes here, by hand, so
 //! that the comparison does not go through the server's own conversions.
 
-use std::time::Duration;
-
 use serde_json::{json, Value};
-use crate::support::TestServer;
-use tonic::Code;
-use tonic_types::StatusExt;
 use zonoplan::core::propagation::polygon_contains;
 use zonoplan::core::unicycle::{flow, Input, State};
-use zonoplan::grpc::pb::{self, planner_client::PlannerClient};
+use zonoplan::grpc::pb;
 
-const PROBLEM: &str = "application/problem+json";
-const FIG5_4: &str = include_str!("../../examples/requests/propagate_fig5_4.json");
-const FIG5_5: &str = include_str!("../../examples/requests/propagate_fig5_5.json");
-const VERIFY_DEFAULT: &str = include_str!("../../examples/requests/verify_default.json");
-
-type Client = PlannerClient<tonic::transport::Channel>;
-
-async fn planner(server: &TestServer) -> Client {
-    PlannerClient::connect(server.grpc_url()).await.unwrap()
-}
-
-fn http() -> reqwest::Client {
-    reqwest::Client::builder()
-        .timeout(Duration::from_secs(120))
-        .build()
-        .unwrap()
-}
-
-struct Reply {
-    status: u16,
-    content_type: String,
-    text: String,
-}
-
-impl Reply {
-    fn json(&self) -> Value {
-        serde_json::from_str(&self.text).unwrap_or_else(|e| panic!("not JSON ({e}): {}", self.text))
-    }
-
-    /// The problem's `(pointer, detail)` list, after checking it is a problem+json `status`.
-    #[track_caller]
-    fn problem(&self, status: u16) -> Vec<(String, String)> {
-        assert_eq!(self.status, status, "{}", self.text);
-        assert_eq!(self.content_type, PROBLEM, "{}", self.text);
-        let v = self.json();
-        assert_eq!(v["status"], status);
-        v["errors"]
-            .as_array()
-            .expect("a problem lists the offending fields")
-            .iter()
-            .map(|e| {
-                (
-                    e["pointer"].as_str().unwrap().to_string(),
-                    e["detail"].as_str().unwrap().to_string(),
-                )
-            })
-            .collect()
-    }
-}
-
-async fn post_text(server: &TestServer, path: &str, body: String, accept: Option<&str>) -> Reply {
-    let mut req = http()
-        .post(server.url(path))
-        .header("content-type", "application/json")
-        .body(body);
-    if let Some(a) = accept {
-        req = req.header("accept", a);
-    }
-    let res = req.send().await.unwrap();
-    let status = res.status().as_u16();
-    let content_type = res
-        .headers()
-        .get("content-type")
-        .map(|v| v.to_str().unwrap().to_string())
-        .unwrap_or_default();
-    Reply {
-        status,
-        content_type,
-        text: res.text().await.unwrap(),
-    }
-}
-
-async fn post(server: &TestServer, path: &str, body: &Value) -> Reply {
-    post_text(server, path, body.to_string(), None).await
-}
-
-/// The JSON reply of a request that must succeed.
-async fn ok(server: &TestServer, path: &str, body: &Value) -> Value {
-    let reply = post(server, path, body).await;
-    assert_eq!(reply.status, 200, "{path} {body}: {}", reply.text);
-    reply.json()
-}
+use crate::support::grpc::{collect_session, planner, violations, Client};
+use crate::support::http::{f64s, ok, post, post_text};
+use crate::support::requests::{FIG5_4, FIG5_5, VERIFY_DEFAULT};
+use crate::support::TestServer;
 
 // ---------------------------------------------------------------------------------------
 // Bit-for-bit comparison of two JSON values.
@@ -146,14 +63,6 @@ const CLOCKS: &[&str] = &["timing_us", "solve_time_us", "elapsed_ms"];
 
 // ---------------------------------------------------------------------------------------
 // JSON → protobuf requests.
-
-fn f64s(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("{v} is not an array"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 fn vector(v: &Value) -> pb::Vector {
     pb::Vector { values: f64s(v) }
@@ -425,20 +334,6 @@ fn metrics_json(m: &pb::Metrics) -> Value {
 // ---------------------------------------------------------------------------------------
 // gRPC errors.
 
-/// The field paths of an INVALID_ARGUMENT status's BadRequest, each with a description.
-#[track_caller]
-fn violations(status: &tonic::Status) -> Vec<String> {
-    assert_eq!(status.code(), Code::InvalidArgument, "{status:?}");
-    let bad = status
-        .get_details_bad_request()
-        .unwrap_or_else(|| panic!("no BadRequest details: {status:?}"));
-    assert!(!bad.field_violations.is_empty(), "{status:?}");
-    for v in &bad.field_violations {
-        assert!(!v.description.is_empty(), "{v:?}");
-    }
-    bad.field_violations.into_iter().map(|v| v.field).collect()
-}
-
 fn constrained_thesis() -> Value {
     json!({
         "position_set": {"center": [0.1, -0.2],
@@ -472,10 +367,10 @@ async fn propagate_gives_the_same_bits_over_rest_and_grpc() {
             .into_inner();
         assert_same_bits(&rest, &propagate_json(&grpc), name, CLOCKS);
         let t = grpc.timing_us.unwrap();
-        assert!(
-            t.total >= t.build && t.build >= 0.0 && t.polygon >= 0.0,
-            "{t:?}"
-        );
+        // Building and the polygons are disjoint parts of the request: each took time, and
+        // the total covers both (1e-6 µs for the rounding of the sum).
+        assert!(t.build > 0.0 && t.polygon > 0.0, "{name}: {t:?}");
+        assert!(t.total + 1e-6 >= t.build + t.polygon, "{name}: {t:?}");
         // The interval forms have one set per sample and the envelope.
         let sets = rest["sets"].as_array().unwrap().len();
         match request["input"].get("samples") {
@@ -1092,18 +987,7 @@ async fn grpc_session(
     client: &mut Client,
     req: pb::SessionRequest,
 ) -> (Vec<pb::SessionStep>, pb::SessionSummary) {
-    let mut stream = client.run_session(req).await.unwrap().into_inner();
-    let (mut steps, mut summary) = (Vec::new(), None);
-    while let Some(event) = stream.message().await.unwrap() {
-        match event.event {
-            Some(pb::session_event::Event::Step(s)) => {
-                assert!(summary.is_none(), "a step after the summary");
-                steps.push(s);
-            }
-            Some(pb::session_event::Event::Summary(s)) => summary = Some(s),
-            None => panic!("an empty event"),
-        }
-    }
+    let (steps, summary) = collect_session(client, req).await.unwrap();
     (steps, summary.expect("the stream ends with the summary"))
 }
 

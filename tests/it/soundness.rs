@@ -15,7 +15,6 @@
 //! solution of (4.1); `exact_flow_matches_rk4` checks it against an independent integrator.
 
 use std::f64::consts::{FRAC_PI_4, FRAC_PI_8, PI};
-use std::ops::ControlFlow;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -25,17 +24,18 @@ use rand_chacha::ChaCha8Rng;
 use zonoplan::core::config::{ErrorBoundMode, InputLimits, PlannerConfig, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::error_bound::{estimate, reachable_estimates, ErrorBoundInput};
-use zonoplan::core::mpc::QpSettings;
-use zonoplan::core::session::{
-    run_session, MeasurementUpdate, SessionOutcome, SessionSpec, SessionStep,
-};
+use zonoplan::core::session::{MeasurementUpdate, SessionOutcome, SessionSpec, SessionStep};
 use zonoplan::core::unicycle::{discretize, dynamics, flow, Input, LinearModel, State};
 use zonoplan::core::zonotope::Zonotope;
 
+use crate::support::certify::{PlannedTube, PreparedSet, TubeReport};
+use crate::support::requests::core_session;
+use crate::support::sample::{
+    corners, limits_box, random_in_box, uniform_coefficients, vertex_coefficients, Sampler,
+};
+
 /// Random (non-vertex) samples per checked set.
 const RANDOM_SAMPLES: usize = 10_000;
-/// Relative tolerance of the LP containment test (on ‖ξ‖_∞).
-const CONTAINS_TOL: f64 = 1e-7;
 /// Random samples per (step, j) that are also checked with the exact LP, besides vertices.
 const LP_RANDOM_SAMPLES: usize = 200;
 /// Allowance on the θ component of the one-step error. θ evolves linearly (θ⁺ = θ + ωh in
@@ -116,11 +116,7 @@ struct Run {
 
 fn run_scenario(s: &Scenario, mode: ErrorBoundMode) -> Run {
     let spec = session_spec(s, mode);
-    let mut steps = Vec::new();
-    let outcome = run_session(&spec, QpSettings::default(), |step| {
-        steps.push(step);
-        ControlFlow::Continue(())
-    });
+    let (steps, outcome) = core_session(&spec);
     Run {
         scenario: *s,
         mode,
@@ -151,114 +147,6 @@ fn named_steps(k_total: usize) -> Vec<usize> {
         .collect();
     ks.dedup();
     ks
-}
-
-// ---------------------------------------------------------------------------------------
-// Sampling
-// ---------------------------------------------------------------------------------------
-
-fn state_of(v: &DVector<f64>) -> State {
-    State::new(v[0], v[1], v[2])
-}
-
-/// A zonotope with fixed-size columns, for fast point evaluation.
-struct Sampler {
-    center: State,
-    columns: Vec<State>,
-}
-
-impl Sampler {
-    fn new(z: &Zonotope) -> Self {
-        Self {
-            center: state_of(z.center()),
-            columns: z
-                .generators()
-                .column_iter()
-                .map(|c| State::new(c[0], c[1], c[2]))
-                .collect(),
-        }
-    }
-
-    fn at(&self, xi: &[f64]) -> State {
-        let mut p = self.center;
-        for (g, &x) in self.columns.iter().zip(xi) {
-            p += g * x;
-        }
-        p
-    }
-}
-
-fn random_sign(rng: &mut ChaCha8Rng) -> f64 {
-    if rng.random_bool(0.5) {
-        1.0
-    } else {
-        -1.0
-    }
-}
-
-/// Vertex coefficient vectors ξ ∈ {−1, 1}^m: all of them when m ≤ 10; otherwise, for each
-/// axis and sign, 16 vertices extremal along that axis (ξ_i = s·sign(g_i,axis), the rest
-/// random) and 256 random vertices.
-fn vertex_coefficients(columns: &[State], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
-    let m = columns.len();
-    if m <= 10 {
-        return (0..1usize << m)
-            .map(|mask| {
-                (0..m)
-                    .map(|i| if mask >> i & 1 == 1 { 1.0 } else { -1.0 })
-                    .collect()
-            })
-            .collect();
-    }
-    let mut out = Vec::new();
-    for axis in 0..3 {
-        for s in [-1.0, 1.0] {
-            for _ in 0..16 {
-                out.push(
-                    columns
-                        .iter()
-                        .map(|g| {
-                            if g[axis] != 0.0 {
-                                s * g[axis].signum()
-                            } else {
-                                random_sign(rng)
-                            }
-                        })
-                        .collect(),
-                );
-            }
-        }
-    }
-    for _ in 0..256 {
-        out.push((0..m).map(|_| random_sign(rng)).collect());
-    }
-    out
-}
-
-fn uniform_coefficients(m: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    (0..m).map(|_| rng.random_range(-1.0..=1.0)).collect()
-}
-
-/// The four corners of U: dv ∈ {0, dv_max}, dω ∈ {−dω_max, dω_max}.
-fn input_corners(l: InputLimits) -> [Input; 4] {
-    [
-        Input::new(0.0, -l.dw_max),
-        Input::new(0.0, l.dw_max),
-        Input::new(l.dv_max, -l.dw_max),
-        Input::new(l.dv_max, l.dw_max),
-    ]
-}
-
-/// A random du ∈ U; each coordinate is at its lower or upper end with probability 1/4 each.
-fn random_input(l: InputLimits, rng: &mut ChaCha8Rng) -> Input {
-    let mut pick = |lo: f64, hi: f64| match rng.random_range(0..4u8) {
-        0 => lo,
-        1 => hi,
-        _ => rng.random_range(lo..=hi),
-    };
-    let dv = pick(0.0, l.dv_max);
-    let dw = pick(-l.dw_max, l.dw_max);
-    Input::new(dv, dw)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -371,7 +259,8 @@ fn one_step_check(run: &Run, rng: &mut ChaCha8Rng) -> OneStepReport {
     let cfg = &run.spec.config;
     let (h, limits) = (cfg.step, cfg.input_limits);
     let with_drift = run.mode.keeps_drift();
-    let corners = input_corners(limits);
+    let u_box = limits_box(limits);
+    let corners = corners(&u_box);
     let mut rep = OneStepReport {
         by_j: vec![0.0; cfg.horizon + 1],
         ..OneStepReport::default()
@@ -433,7 +322,7 @@ fn one_step_check(run: &Run, rng: &mut ChaCha8Rng) -> OneStepReport {
             for _ in 0..RANDOM_SAMPLES {
                 let xi = uniform_coefficients(sampler.columns.len(), rng);
                 let x = sampler.at(&xi);
-                let du = random_input(limits, rng);
+                let du = random_in_box(&u_box, rng);
                 eval(&x, &du, &mut rep);
             }
         }
@@ -444,131 +333,6 @@ fn one_step_check(run: &Run, rng: &mut ChaCha8Rng) -> OneStepReport {
 // ---------------------------------------------------------------------------------------
 // Tube containment
 // ---------------------------------------------------------------------------------------
-
-/// A predicted set X_{k+j} prepared for fast membership tests.
-struct PreparedSet<'a> {
-    set: &'a Zonotope,
-    center: State,
-    columns: Vec<State>,
-    lower: State,
-    upper: State,
-    /// Number of leading columns that are A^j G_{X_k}.
-    state_columns: usize,
-    /// For each later column (an L generator): the axis (0 or 1) of its single non-zero
-    /// entry; `None` if the column does not have that form (then no certificate is tried).
-    l_axes: Option<Vec<usize>>,
-}
-
-impl<'a> PreparedSet<'a> {
-    fn new(set: &'a Zonotope, state_columns: usize) -> Self {
-        let s = Sampler::new(set);
-        let (lo, hi) = set.interval_hull();
-        let l_axes = s.columns[state_columns..]
-            .iter()
-            .map(|g| match (g[0] != 0.0, g[1] != 0.0, g[2] != 0.0) {
-                (true, false, false) => Some(0),
-                (false, true, false) => Some(1),
-                _ => None,
-            })
-            .collect();
-        Self {
-            set,
-            center: s.center,
-            columns: s.columns,
-            lower: state_of(&lo),
-            upper: state_of(&hi),
-            state_columns,
-            l_axes,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Verdict {
-    /// An explicit ξ with ‖ξ‖_∞ ≤ 1 + 1e-7 and ‖Gξ + c − x‖_∞ ≤ 1e-12 was found.
-    Certified { fill: f64 },
-    /// Outside the interval hull: certainly not in the set.
-    OutsideHull,
-    /// Decided by the exact LP (`Zonotope::contains`).
-    Lp(bool),
-    /// Inside the hull, no certificate, and the LP was not asked for.
-    Undecided,
-}
-
-/// Whether x lies in the predicted set, for a trajectory that started at X_k's point with
-/// coefficients `xi0`.
-///
-/// 1. Interval hull (a necessary condition): outside it, x is not in the set.
-/// 2. Certificate (a sufficient condition): the set's generators are
-///    [A^j G_X | L columns, each a multiple of e_x or e_y]. Keep ξ0 on the A^j G_X block
-///    and spread the residual r = x − c − A^j G_X ξ0 evenly over the L columns of each
-///    axis (η = r_a / Σ|l_a| · sign). If ‖(ξ0, η)‖_∞ ≤ 1 + 1e-7 and the explicitly
-///    recomputed ‖G(ξ0, η) + c − x‖_∞ ≤ 1e-12, then x = G ξ' + c for some ξ' within the
-///    tolerance: a residual of 1e-12 m is far below the LP's own feasibility tolerance
-///    (Clarabel `tol_feas` = 1e-10) that `contains` would accept.
-/// 3. Otherwise the exact LP decides (if `use_lp`; else the point is undecided).
-fn tube_verdict(p: &PreparedSet<'_>, x: &State, xi0: &[f64], use_lp: bool) -> Verdict {
-    let slack = 1e-12;
-    if (0..3).any(|i| x[i] < p.lower[i] - slack || x[i] > p.upper[i] + slack) {
-        return Verdict::OutsideHull;
-    }
-    if let Some(axes) = &p.l_axes {
-        let m0 = p.state_columns;
-        let mut r = x - p.center;
-        for (g, &c) in p.columns[..m0].iter().zip(xi0) {
-            r -= g * c;
-        }
-        let mut sums = [0.0f64; 2];
-        for (g, &a) in p.columns[m0..].iter().zip(axes) {
-            sums[a] += g[a].abs();
-        }
-        let coef = |a: usize| if sums[a] > 0.0 { r[a] / sums[a] } else { 0.0 };
-        let (cx, cy) = (coef(0), coef(1));
-        let mut xi: Vec<f64> = xi0.to_vec();
-        for (g, &a) in p.columns[m0..].iter().zip(axes) {
-            let c = if a == 0 { cx } else { cy };
-            xi.push(c * g[a].signum());
-        }
-        let norm = xi.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut q = p.center;
-        for (g, &c) in p.columns.iter().zip(&xi) {
-            q += g * c;
-        }
-        if norm <= 1.0 + CONTAINS_TOL && (q - x).amax() <= slack {
-            return Verdict::Certified {
-                fill: cx.abs().max(cy.abs()),
-            };
-        }
-    }
-    if !use_lp {
-        return Verdict::Undecided;
-    }
-    let x_v = DVector::from_column_slice(x.as_slice());
-    Verdict::Lp(
-        p.set
-            .contains(&x_v, CONTAINS_TOL)
-            .expect("containment LP solves"),
-    )
-}
-
-#[derive(Debug, Default)]
-struct TubeReport {
-    trajectories: usize,
-    points: usize,
-    certified: usize,
-    lp_fallback: usize,
-    lp_cross_checks: usize,
-    max_lp_norm: f64,
-    /// Largest share of the accumulated L tube a certified point used.
-    max_fill: f64,
-    /// Points outside their predicted set (hull or LP), with a description of the first.
-    outside: usize,
-    outside_hull: usize,
-    /// Points neither certified nor outside the hull, when the LP is not used.
-    undecided: usize,
-    first_outside: Option<String>,
-    infeasible_steps: Vec<usize>,
-}
 
 /// Drives samples of X_k with the planned inputs through the exact flow and checks each
 /// x_j ∈ X_{k+j} (`plan.qp.predicted[j]`), at every step of `run`. With `exact`, points
@@ -582,80 +346,31 @@ fn tube_check(run: &Run, rng: &mut ChaCha8Rng, exact: bool) -> TubeReport {
     for step in &run.steps {
         let qp = &step.plan.qp;
         let (Some(controls), Some(predicted)) = (&qp.controls, &qp.predicted) else {
-            rep.infeasible_steps.push(step.k);
+            rep.skipped.push(step.k);
             continue;
         };
         assert_eq!(qp.outcome, SolveOutcome::Optimal);
         let m0 = step.state.num_generators();
-        let prepared: Vec<PreparedSet<'_>> =
-            predicted.iter().map(|z| PreparedSet::new(z, m0)).collect();
-        let sampler = Sampler::new(&step.state);
-        let cross = exact && named.contains(&step.k);
-        let mut starts = vertex_coefficients(&sampler.columns, rng);
+        let tube = PlannedTube {
+            label: format!("{} k={}", run.scenario.name, step.k),
+            state: &step.state,
+            controls,
+            sets: predicted
+                .iter()
+                .map(|z| PreparedSet::leading(z.clone(), m0))
+                .collect(),
+            h,
+        };
+        let columns = Sampler::new(&step.state).columns;
+        let mut starts = vertex_coefficients(&columns, rng);
         let n_vertices = starts.len();
         starts.extend((0..RANDOM_SAMPLES).map(|_| uniform_coefficients(m0, rng)));
-        for (s, xi0) in starts.iter().enumerate() {
-            rep.trajectories += 1;
-            let mut x = sampler.at(xi0);
-            for (j, p) in prepared.iter().enumerate() {
-                rep.points += 1;
-                let verdict = tube_verdict(p, &x, xi0, exact);
-                let inside = match verdict {
-                    Verdict::Certified { fill } => {
-                        rep.certified += 1;
-                        rep.max_fill = rep.max_fill.max(fill);
-                        true
-                    }
-                    Verdict::OutsideHull => {
-                        rep.outside_hull += 1;
-                        false
-                    }
-                    Verdict::Lp(inside) => {
-                        rep.lp_fallback += 1;
-                        inside
-                    }
-                    Verdict::Undecided => {
-                        rep.undecided += 1;
-                        true
-                    }
-                };
-                if cross && s < n_vertices + LP_RANDOM_SAMPLES {
-                    let norm = p
-                        .set
-                        .containment_norm(&DVector::from_column_slice(x.as_slice()))
-                        .expect("containment LP solves");
-                    rep.lp_cross_checks += 1;
-                    rep.max_lp_norm = rep.max_lp_norm.max(norm);
-                    if matches!(verdict, Verdict::Certified { .. }) {
-                        assert!(
-                            norm <= 1.0 + CONTAINS_TOL,
-                            "certificate and LP disagree: {} k={} j={j} x={:?} LP norm {norm}",
-                            run.scenario.name,
-                            step.k,
-                            x.as_slice()
-                        );
-                    }
-                }
-                if !inside {
-                    rep.outside += 1;
-                    if rep.first_outside.is_none() {
-                        let c = p.center;
-                        rep.first_outside = Some(format!(
-                            "{} k={} j={j} start ξ={xi0:?} x_j={:?} set centre={:?} hull=[{:?}, {:?}] ({verdict:?})",
-                            run.scenario.name,
-                            step.k,
-                            x.as_slice(),
-                            c.as_slice(),
-                            p.lower.as_slice(),
-                            p.upper.as_slice()
-                        ));
-                    }
-                }
-                if j < controls.len() {
-                    x = flow(&x, &controls[j], h);
-                }
-            }
-        }
+        let cross = if exact && named.contains(&step.k) {
+            n_vertices + LP_RANDOM_SAMPLES
+        } else {
+            0
+        };
+        tube.check(&mut rep, &starts, cross, exact);
     }
     rep
 }
@@ -754,38 +469,28 @@ fn sound_planned_tube_contains_exact_trajectories() {
     for run in runs(ErrorBoundMode::Sound) {
         let rep = tube_check(run, &mut rng, true);
         println!(
-            "[sound tube] {:>9}: {} trajectories, {} points (j=0..{}): {} certified, {} by LP \
-             fallback, {} LP cross-checks (max LP ‖ξ‖ = {:.9}), max L-tube fill {:.4}, \
-             outside: {} (outside hull {}), infeasible steps {:?}",
+            "[sound tube] {:>9} (j = 0..{}): {}; steps without a plan {:?}",
             run.scenario.name,
-            rep.trajectories,
-            rep.points,
             run.spec.config.horizon,
-            rep.certified,
-            rep.lp_fallback,
-            rep.lp_cross_checks,
-            rep.max_lp_norm,
-            rep.max_fill,
-            rep.outside,
-            rep.outside_hull,
-            rep.infeasible_steps
+            rep.summary(),
+            rep.skipped
         );
-        let named = named_steps(run.steps.len());
-        assert!(
-            rep.infeasible_steps.iter().all(|k| !named.contains(k)),
-            "{}: the named steps {named:?} must have plans; infeasible: {:?}",
-            run.scenario.name,
-            rep.infeasible_steps
-        );
+        // Every step of the three sound closed loops has a plan (measured: none infeasible),
+        // so every step is checked, each with all its vertex starts and RANDOM_SAMPLES more.
         assert_eq!(
-            rep.outside,
-            0,
-            "{}: {} points leave the predicted tube; first: {}",
-            run.scenario.name,
-            rep.outside,
-            rep.first_outside.unwrap_or_default()
+            rep.skipped,
+            Vec::<usize>::new(),
+            "{}: steps without a plan, not checked",
+            run.scenario.name
         );
-        assert!(rep.trajectories >= 10_000 * named.len());
+        assert_eq!(rep.steps, run.steps.len());
+        assert!(
+            rep.min_per_step() >= RANDOM_SAMPLES + 8,
+            "{}: a step had only {} trajectories",
+            run.scenario.name,
+            rep.min_per_step()
+        );
+        rep.assert_all_inside(&format!("{}: the predicted tube", run.scenario.name));
     }
     println!(
         "[sound tube] done in {:.2} s",
@@ -799,6 +504,7 @@ fn thesis_mode_is_not_sound() {
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_0030);
     let mut overall = Worst::default();
+    let mut tube_outside = Vec::new();
     for run in runs(ErrorBoundMode::Thesis) {
         let rep = one_step_check(run, &mut rng);
         println!(
@@ -833,23 +539,34 @@ fn thesis_mode_is_not_sound() {
         if rep.worst.ratio > overall.ratio {
             overall = rep.worst.clone();
         }
-        // For information: the thesis-mode tube against exact trajectories. No LP: the
-        // points outside the interval hull are certainly outside; the rest are not decided.
+        // The thesis-mode tube against exact trajectories. No LP: the points outside the
+        // interval hull are certainly outside; the rest are not decided.
         let tube = tube_check(run, &mut rng, false);
         println!(
             "    thesis tube: {} of {} points certainly outside the predicted set (outside \
-             its interval hull), {} undecided; first: {}",
+             its interval hull), {} undecided, steps without a plan {:?}; first: {}",
             tube.outside_hull,
             tube.points,
             tube.undecided,
-            tube.first_outside.unwrap_or_default()
+            tube.skipped,
+            tube.first_outside.as_deref().unwrap_or_default()
         );
+        tube_outside.push((run.scenario.name, tube.outside_hull, tube.points));
     }
     println!(
         "[thesis one-step] overall max |e|/L = {:.3} — the thesis mode is not a bound ({:.2} s)",
         overall.ratio,
         started.elapsed().as_secs_f64()
     );
+    // The thesis mode is not a valid bound on the tube either: exact trajectories driven by
+    // its plans leave its predicted sets (outside their interval hulls, so certainly).
+    println!("[thesis tube] (scenario, points outside the hull, points): {tube_outside:?}");
+    for (name, outside, points) in &tube_outside {
+        assert!(
+            *outside > 0,
+            "{name}: no exact trajectory left the thesis-mode tube ({points} points)"
+        );
+    }
 }
 
 /// Test 4: both modes keep every X_k (and every predicted X_{k+j}) clear of the wall.

@@ -9,12 +9,9 @@
 //!   their predicted sets; `thesis` plans are caught leaving them.
 //! - Seeds repeat; errors are errors; an infeasible plan still gets its tube checked.
 
-use std::ops::ControlFlow;
-
 use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use zonoplan::api::json::{ConfigJson, SessionRequestJson};
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::halfspace::{Halfspaces, Polygon};
@@ -27,7 +24,9 @@ use zonoplan::core::verify::{
 };
 use zonoplan::core::zonotope::Zonotope;
 use zonoplan::service::request::SessionRequest;
-use zonoplan::service::PlannerService;
+
+use crate::support::requests::{scenario_request, serve_session};
+use crate::support::sample::segment_distance;
 
 // ---------------------------------------------------------------------------------------
 // Half-space representation against the LP
@@ -402,17 +401,6 @@ fn least_squares_residual(z: &Zonotope, p: &DVector<f64>) -> f64 {
     r.norm()
 }
 
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
-    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if len2 > 0.0 {
-        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
-}
-
 // ---------------------------------------------------------------------------------------
 // Verification of hand-made and real plans
 // ---------------------------------------------------------------------------------------
@@ -493,22 +481,8 @@ fn excursion_is_measured_in_metres() {
 
 /// The default scenario's closed loop in one mode, through the service as a client sees it.
 fn session(mode: &str) -> (SessionRequest, Vec<SessionStep>) {
-    let req = SessionRequest::from_json(SessionRequestJson {
-        scenario: Some("default".into()),
-        config: Some(ConfigJson {
-            error_bound: Some(mode.into()),
-            ..ConfigJson::default()
-        }),
-        ..SessionRequestJson::default()
-    })
-    .expect("valid scenario request");
-    let mut steps = Vec::new();
-    PlannerService::default()
-        .run_session(&req, |s| {
-            steps.push(s);
-            ControlFlow::Continue(())
-        })
-        .expect("session runs");
+    let req = scenario_request("default", Some(mode), None);
+    let (steps, _) = serve_session(&req);
     (req, steps)
 }
 
@@ -619,6 +593,16 @@ fn thesis_plans_are_caught_leaving_their_sets() {
         if (p < 1.0 || t < 1.0) && ep.max(et) > 0.0 {
             caught += 1;
         }
+        // Measured (5,000 samples, seed 1000 + k): at every step at most 0.62 of the samples
+        // stay in the worst predicted set, and the farthest leaves it by 8.2 mm or more.
+        assert!(
+            p <= 0.75,
+            "k={k}: {p} of the samples stay in every predicted set"
+        );
+        assert!(
+            ep >= 5e-3,
+            "k={k}: the worst planned excursion is only {ep} m"
+        );
         worst = worst.max(ep.max(et));
     }
     println!(
@@ -626,8 +610,13 @@ fn thesis_plans_are_caught_leaving_their_sets() {
         reports.len(),
         worst * 1e3
     );
-    assert!(caught > 0, "the thesis bound must be found wanting");
-    assert!(worst > 0.0);
+    // The thesis bound is found wanting at every step of the closed loop, not just at one.
+    assert_eq!(reports.len(), 30);
+    assert_eq!(
+        caught,
+        reports.len(),
+        "the thesis bound must be found wanting at every step"
+    );
 }
 
 fn default_request(mode: ErrorBoundMode, sampling: Sampling) -> VerifyRequest {
