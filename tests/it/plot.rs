@@ -53,6 +53,14 @@ fn render(fig: &Figure) -> Pixmap {
     pixmap
 }
 
+/// The SVG has every one of `texts` (titles, axis labels, legend entries).
+#[track_caller]
+fn assert_labels(fig: &Figure, texts: &[&str]) {
+    for text in texts {
+        assert!(fig.svg.contains(text), "the SVG has no {text:?}");
+    }
+}
+
 fn pixel(pm: &Pixmap, (x, y): (f64, f64)) -> Rgb {
     let c = pm
         .pixel(x.floor() as u32, y.floor() as u32)
@@ -248,26 +256,27 @@ fn session_figure_puts_every_set_where_the_data_says() {
     )
     .unwrap();
     assert_eq!((fig.width, fig.height), (1000, 800));
-    for text in [
-        "x (m)",
-        "y (m)",
-        "t (s)",
-        "θ (rad)",
-        "v (m/s)",
-        "ω (rad/s)",
-        "X_k, k even",
-        "X_k, k odd",
-        "centre path",
-        "reference (0.15, 2) m",
-        "wall x_max = 0.22 m (beyond: shaded)",
-        "interval hull",
-        "v applied",
-        "limits v*, v* + dv_max",
-        "limits ω* ± dω_max",
-        "Closed-loop session: K = 30 steps",
-    ] {
-        assert!(fig.svg.contains(text), "the SVG has no {text:?}");
-    }
+    assert_labels(
+        &fig,
+        &[
+            "x (m)",
+            "y (m)",
+            "t (s)",
+            "θ (rad)",
+            "v (m/s)",
+            "ω (rad/s)",
+            "X_k, k even",
+            "X_k, k odd",
+            "centre path",
+            "reference (0.15, 2) m",
+            "wall x_max = 0.22 m (beyond: shaded)",
+            "interval hull",
+            "v applied",
+            "limits v*, v* + dv_max",
+            "limits ω* ± dω_max",
+            "Closed-loop session: K = 30 steps",
+        ],
+    );
     let pm = render(&fig);
     assert!(non_white(&pm) > 20_000, "too little drawn");
 
@@ -582,19 +591,20 @@ fn plan_figure_draws_the_predicted_tube_and_the_l_sets() {
         )
         .unwrap();
         assert_eq!((fig.width, fig.height), (800, 800));
-        for text in [
-            "Plan at k = 0: N = 4, optimal",
-            "x (m)",
-            "y (m)",
-            "X_k (j = 0)",
-            "X_k+j, j = 1..4 (graded)",
-            "L_k+j at the centre of X_k+j",
-            "planned centres",
-            "reference (0.15, 2) m (off view)",
-            "wall x_max = 0.22 m",
-        ] {
-            assert!(fig.svg.contains(text), "the SVG has no {text:?}");
-        }
+        assert_labels(
+            &fig,
+            &[
+                "Plan at k = 0: N = 4, optimal",
+                "x (m)",
+                "y (m)",
+                "X_k (j = 0)",
+                "X_k+j, j = 1..4 (graded)",
+                "L_k+j at the centre of X_k+j",
+                "planned centres",
+                "reference (0.15, 2) m (off view)",
+                "wall x_max = 0.22 m",
+            ],
+        );
         let pm = render(&fig);
         assert!(non_white(&pm) > 5_000);
         let map = fig.panel(PLAN_PANEL).unwrap();
@@ -717,15 +727,16 @@ fn sets_figure_draws_plain_polygons_and_points() {
         1,
         "one legend entry per label"
     );
-    for text in [
-        "Fig. 5.4: one propagation step",
-        "initial set",
-        "samples",
-        "x (m)",
-        "y (m)",
-    ] {
-        assert!(fig.svg.contains(text), "the SVG has no {text:?}");
-    }
+    assert_labels(
+        &fig,
+        &[
+            "Fig. 5.4: one propagation step",
+            "initial set",
+            "samples",
+            "x (m)",
+            "y (m)",
+        ],
+    );
     let pm = render(&fig);
     let map = fig.panel(SETS_FIGURE_PANEL).unwrap();
     // The square's centre: black at 50 % over white.

@@ -1,6 +1,6 @@
 //! Monte-Carlo soundness tests of Algorithm 1 and the MPC tube against the exact unicycle.
 //!
-//! Scenarios (INTERPRETATION.md, thesis Ch. 6): start set (0.01·I3, [0, 0, 2π/5]), reference
+//! Scenarios (docs/thesis-reading.md, thesis Ch. 6): start set (0.01·I3, [0, 0, 2π/5]), reference
 //! [0.15, 2], measurement generators 0.01·I3, `replace` update, and
 //! - `default`:   x_max = 0.22, U = [0, 1] × [−π/4, π/4], 3 s;
 //! - `wall-0.15`: x_max = 0.15, same U, 3 s;

@@ -1,4 +1,4 @@
-//! Monte-Carlo soundness of the `tight` error-bound mode (TIGHT.md) against the exact
+//! Monte-Carlo soundness of the `tight` error-bound mode (docs/error-bounds.md) against the exact
 //! unicycle `unicycle::flow`, in the scenarios `default`, `wall-0.15` and
 //! `horizon6-wall-0.15`, each run once through the service in `tight` mode.
 //!

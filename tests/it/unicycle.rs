@@ -166,7 +166,7 @@ fn integrator_self_check_on_a_harmonic_oscillator() {
 }
 
 // ---------------------------------------------------------------------------------------
-// (a) exact flow versus adaptive Runge–Kutta (INTERPRETATION.md, "The plant")
+// (a) exact flow versus adaptive Runge–Kutta (docs/thesis-reading.md, "The plant")
 // ---------------------------------------------------------------------------------------
 
 #[test]
