@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Value};
 use zonoplan::grpc::pb::{self, planner_client::PlannerClient};
 
+use crate::support::requests::plan_request;
+
 /// The real binary on free ports, stopped when dropped.
 struct Server {
     child: Child,
@@ -67,14 +69,6 @@ impl Drop for Server {
     }
 }
 
-fn plan_body() -> Value {
-    json!({
-        "state": {"center": [0.0, 0.0, 1.2566370614359172],
-                  "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
-        "reference": [0.15, 2.0], "walls": {"x_max": 0.22}, "config": {"horizon": 4}
-    })
-}
-
 /// The value of one metric sample, e.g. `zonoplan_connections_refused_total{listener="http"}`.
 fn metric(text: &str, sample: &str) -> f64 {
     text.lines()
@@ -100,7 +94,7 @@ async fn plans_meanwhile(server: &Server, until: Instant) -> (usize, Duration) {
         let started = Instant::now();
         let res = client
             .post(server.url("/v1/plan"))
-            .json(&plan_body())
+            .json(&plan_request())
             .timeout(Duration::from_secs(20))
             .send()
             .await

@@ -11,6 +11,8 @@ use tower::ServiceExt;
 use zonoplan::service::runner::RunnerLimits;
 use zonoplan::service::{AppState, PlannerService};
 
+use crate::support::requests::plan_request;
+
 fn state(budget: Duration) -> AppState {
     AppState::new(
         PlannerService::default(),
@@ -48,11 +50,9 @@ async fn call(
 }
 
 fn plan_body(horizon: u64) -> Value {
-    json!({
-        "state": {"center": [0.0, 0.0, 1.2566370614359172],
-                  "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
-        "reference": [0.15, 2.0], "walls": {"x_max": 0.22}, "config": {"horizon": horizon}
-    })
+    let mut body = plan_request();
+    body["config"]["horizon"] = json!(horizon);
+    body
 }
 
 /// A 64-generator position set under 64 constraints: each of its 512 directions is one

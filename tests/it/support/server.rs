@@ -1,6 +1,5 @@
-//! Starts the real server in-process on port 0 (listeners bound first, addresses read
-//! back), for tests that talk to it with real HTTP and gRPC clients.
-#![allow(dead_code)]
+//! The real server in-process on port 0 (listeners bound first, addresses read back), for
+//! tests that talk to it with real HTTP and gRPC clients.
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -46,12 +45,31 @@ impl TestServer {
         Self::start(RunnerLimits::default(), Duration::ZERO).await
     }
 
+    /// A server that runs one request at a time (one slot, one compute thread, 30 s
+    /// budget), for tests of shedding.
+    pub async fn one_slot() -> Self {
+        let limits = RunnerLimits {
+            max_in_flight: 1,
+            compute_threads: 1,
+            budget: Duration::from_secs(30),
+        };
+        Self::start(limits, Duration::ZERO).await
+    }
+
     pub fn url(&self, path: &str) -> String {
         format!("http://{}{}", self.http, path)
     }
 
     pub fn grpc_url(&self) -> String {
         format!("http://{}", self.grpc)
+    }
+
+    /// Whether the number of requests in flight reaches `n` within 5 s.
+    pub async fn in_flight_reaches(&self, n: usize) -> bool {
+        eventually(Duration::from_secs(5), || {
+            self.state.runner.in_flight() == n
+        })
+        .await
     }
 
     /// Begins shutdown and waits for both transports to finish.
@@ -63,17 +81,6 @@ impl TestServer {
             .expect("server task joins")
             .expect("server exits cleanly");
     }
-}
-
-/// The default scenario's state as a plan request.
-pub fn plan_request() -> serde_json::Value {
-    serde_json::json!({
-        "state": {"center": [0.0, 0.0, 1.2566370614359172],
-                  "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
-        "reference": [0.15, 2.0],
-        "walls": {"x_min": null, "x_max": 0.22, "y_min": null, "y_max": null},
-        "config": {"horizon": 4}
-    })
 }
 
 /// Polls until `cond` holds or the timeout passes.

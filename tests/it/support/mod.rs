@@ -1,0 +1,12 @@
+//! Helpers shared by the test modules.
+
+pub mod certify;
+pub mod grpc;
+pub mod http;
+pub mod requests;
+pub mod sample;
+pub mod server;
+pub mod svg;
+
+pub use requests::plan_request;
+pub use server::TestServer;

@@ -1,0 +1,72 @@
+//! The `thesis` error-bound mode reproduces the thesis's Chapter 6 tables
+//! (docs/thesis-reading.md) within the README's 1 %, and no scenario's set ever crosses a wall
+//! in either mode.
+
+use zonoplan::core::session::SessionMetrics;
+use zonoplan::service::scenarios;
+
+use crate::support::requests::{
+    scenario_request, serve_session, THESIS_E_P_TOLERANCE, THESIS_TABLES,
+};
+
+fn run(scenario: &str, mode: &str) -> SessionMetrics {
+    serve_session(&scenario_request(scenario, Some(mode), None))
+        .1
+        .metrics
+}
+
+#[test]
+fn thesis_mode_reproduces_tables_6_4_6_7_6_9_6_13() {
+    let mut failures = Vec::new();
+    let mut worst = 0.0f64;
+    for &(name, table, e_p, t) in THESIS_TABLES {
+        let m = run(name, "thesis");
+        let rel = (m.min_position_error - e_p).abs() / e_p;
+        worst = worst.max(rel);
+        println!(
+            "Table {table:<12} {name:<20} e_p {:.6} (thesis {e_p}, {:+.2} %) t(e_p) {} (thesis {t})",
+            m.min_position_error,
+            100.0 * (m.min_position_error - e_p) / e_p,
+            m.min_error_step
+        );
+        if rel > THESIS_E_P_TOLERANCE || m.min_error_step != t {
+            failures.push(format!(
+                "{name}: e_p {} ({:+.2} %) t {}",
+                m.min_position_error,
+                100.0 * (m.min_position_error - e_p) / e_p,
+                m.min_error_step
+            ));
+        }
+    }
+    println!(
+        "largest |e_p − thesis| / thesis: {:.2} % (tolerance {} %)",
+        100.0 * worst,
+        100.0 * THESIS_E_P_TOLERANCE
+    );
+    assert!(failures.is_empty(), "off the thesis's tables: {failures:?}");
+}
+
+#[test]
+fn table_6_13_row_1_is_a_copy_error() {
+    // With q_x = 0.15 and less actuation the centre stays about 0.01 m or more off the
+    // reference, so the printed 0.00184 cannot be right.
+    let m = run("actuation-wall-0.15", "thesis");
+    assert!(
+        m.min_position_error > 0.01,
+        "e_p = {}",
+        m.min_position_error
+    );
+}
+
+#[test]
+fn no_scenario_crosses_a_wall_in_either_mode() {
+    for mode in ["sound", "thesis"] {
+        for name in scenarios::names() {
+            let m = run(name, mode);
+            assert_eq!(m.violations, 0, "{mode} {name}");
+            if let Some(c) = m.min_clearance {
+                assert!(c >= 0.0, "{mode} {name}: clearance {c}");
+            }
+        }
+    }
+}
