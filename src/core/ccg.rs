@@ -650,41 +650,14 @@ impl Ccg {
         rhs.extend_from_slice(self.b.as_slice());
         row += n_c;
         let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
-        let mut inf_rows = 0;
-        let mut col = 0;
-        for block in &self.blocks {
-            if block.norm == Norm::Inf {
-                for j in col..col + block.size {
-                    // ξ_j − t ≤ 0 and −ξ_j − t ≤ 0.
-                    rows.push(row, j, 1.0);
-                    rows.push(row, t_col, -1.0);
-                    rows.push(row + 1, j, -1.0);
-                    rows.push(row + 1, t_col, -1.0);
-                    rhs.extend_from_slice(&[0.0, 0.0]);
-                    row += 2;
-                    inf_rows += 2;
-                }
-            }
-            col += block.size;
-        }
-        if inf_rows > 0 {
-            cones.push(SupportedConeT::NonnegativeConeT(inf_rows));
-        }
-        col = 0;
-        for block in &self.blocks {
-            if block.norm == Norm::Two {
-                // s = (t, ξ_k) ∈ SOC: rows −t and −ξ_j with zero right-hand side.
-                rows.push(row, t_col, -1.0);
-                rhs.push(0.0);
-                for (i, j) in (col..col + block.size).enumerate() {
-                    rows.push(row + 1 + i, j, -1.0);
-                    rhs.push(0.0);
-                }
-                row += block.size + 1;
-                cones.push(SupportedConeT::SecondOrderConeT(block.size + 1));
-            }
-            col += block.size;
-        }
+        let row = push_block_rows(
+            &mut rows,
+            &mut rhs,
+            &mut cones,
+            row,
+            &self.blocks,
+            Some(t_col),
+        );
         let a = rows.into_csc(row, n_g + 1);
         let mut q = vec![0.0; n_g + 1];
         q[t_col] = 1.0;
@@ -815,16 +788,40 @@ fn support_rows(a: &DMatrix<f64>, b: &DVector<f64>, blocks: &[Block]) -> ConicRo
     let mut rhs = Vec::with_capacity(n_c + 2 * n_g + blocks.len());
     push_dense(&mut rows, 0, a);
     rhs.extend_from_slice(b.as_slice());
-    let mut row = n_c;
     let mut cones = vec![SupportedConeT::ZeroConeT(n_c)];
+    let row = push_block_rows(&mut rows, &mut rhs, &mut cones, n_c, blocks, None);
+    (rows.into_csc(row, n_g), rhs, cones)
+}
+
+/// Appends, from row `row`, the conic rows of ξ ∈ C = C_1 × … × C_{n_p} (5.11) or, with
+/// `scale = Some(t)` (the column of a variable t), of ξ ∈ t·C: ±ξ_i ≤ 1 (or ≤ t) for every
+/// ℓ_∞ coordinate in one nonnegative cone, then (1, ξ_k) (or (t, ξ_k)) ∈ SOC for every ℓ_2
+/// block. Returns the next free row.
+fn push_block_rows(
+    rows: &mut Triplets,
+    rhs: &mut Vec<f64>,
+    cones: &mut Vec<SupportedConeT<f64>>,
+    mut row: usize,
+    blocks: &[Block],
+    scale: Option<usize>,
+) -> usize {
+    // The unit right-hand side, or 0 with the bound moved into −t on the left.
+    let bound = if scale.is_some() { 0.0 } else { 1.0 };
     let mut inf_rows = 0;
     let mut col = 0;
     for block in blocks {
         if block.norm == Norm::Inf {
             for j in col..col + block.size {
+                // ξ_j (− t) ≤ bound and −ξ_j (− t) ≤ bound.
                 rows.push(row, j, 1.0);
+                if let Some(t) = scale {
+                    rows.push(row, t, -1.0);
+                }
                 rows.push(row + 1, j, -1.0);
-                rhs.extend_from_slice(&[1.0, 1.0]);
+                if let Some(t) = scale {
+                    rows.push(row + 1, t, -1.0);
+                }
+                rhs.extend_from_slice(&[bound, bound]);
                 row += 2;
                 inf_rows += 2;
             }
@@ -837,8 +834,12 @@ fn support_rows(a: &DMatrix<f64>, b: &DVector<f64>, blocks: &[Block]) -> ConicRo
     col = 0;
     for block in blocks {
         if block.norm == Norm::Two {
-            // s = (1, ξ_k): an empty first row with right-hand side 1, then rows −ξ_j.
-            rhs.push(1.0);
+            // s = (1, ξ_k): an empty first row with right-hand side 1; s = (t, ξ_k): a row −t
+            // with right-hand side 0. Then rows −ξ_j.
+            if let Some(t) = scale {
+                rows.push(row, t, -1.0);
+            }
+            rhs.push(bound);
             for (i, j) in (col..col + block.size).enumerate() {
                 rows.push(row + 1 + i, j, -1.0);
                 rhs.push(0.0);
@@ -848,7 +849,7 @@ fn support_rows(a: &DMatrix<f64>, b: &DVector<f64>, blocks: &[Block]) -> ConicRo
         }
         col += block.size;
     }
-    (rows.into_csc(row, n_g), rhs, cones)
+    row
 }
 
 /// Verification accuracy (1e-10) with the problem structure kept, so that `update_q` is
