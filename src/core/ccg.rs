@@ -446,7 +446,7 @@ impl Ccg {
     /// prediction small (n generators). Volumes of flat sets are compared after adding a
     /// 1e-6-relative box, so a flat candidate does not win on volume alone.
     ///
-    /// Measured (tests/ccg.rs, BENCHMARKS.md): for one step X̂ ∩ M it is 0.10–1.0 of the
+    /// Measured (tests/it/ccg.rs, BENCHMARKS.md): for one step X̂ ∩ M it is 0.10–1.0 of the
     /// interval hull's volume. Used *recursively* with a full-state axis-box measurement,
     /// though, the per-step smallest volume is not the best policy: slanted parallelotopes
     /// stick out of the next measurement box, and over 20 steps the mean x + y radius with
