@@ -103,6 +103,8 @@ fn session_spec(mode: ErrorBoundMode) -> SessionSpec {
         initial_state: initial_state(),
         reference: REFERENCE,
         walls: Wall::Default.walls(),
+        obstacles: vec![],
+        path: None,
         config: config(4, mode),
         duration: 3.0,
         measurement_generators: DMatrix::from_diagonal_element(3, 3, 0.01),
@@ -137,7 +139,7 @@ impl QpReplica {
         let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); cfg.horizon];
         let layout = QpLayout::new(
             cfg.horizon,
-            &wall.walls(),
+            &wall.walls().into(),
             cfg.weights,
             cfg.input_limits,
             settings.wall_margin,
@@ -149,8 +151,11 @@ impl QpReplica {
             models: &models,
             model_error: &model_error,
             input_bounds: None,
+            time: 0.0,
+            step: cfg.step,
+            expected: None,
         };
-        let problem = layout.assemble(&step, REFERENCE);
+        let problem = layout.assemble(&step, &REFERENCE.into());
         let solver = layout
             .solver(&problem, settings.clarabel().expect("valid settings"))
             .expect("valid QP data");

@@ -89,6 +89,8 @@ fn spec(x_max: Option<f64>) -> SessionSpec {
             .expect("3 x 3 generators"),
         reference: REFERENCE,
         walls: Walls::new(None, x_max, None, None),
+        obstacles: vec![],
+        path: None,
         config: PlannerConfig {
             error_bound: ErrorBoundMode::Thesis,
             ..PlannerConfig::default()
@@ -123,7 +125,7 @@ fn solve_step(
     let models = vec![StepModel::constant(&model, cfg.error_bound.keeps_drift()); n];
     let layout = QpLayout::new(
         n,
-        &Walls::new(None, x_max, None, None),
+        &Walls::new(None, x_max, None, None).into(),
         cfg.weights,
         cfg.input_limits,
         v.settings.wall_margin,
@@ -135,8 +137,11 @@ fn solve_step(
         models: &models,
         model_error: &half_widths,
         input_bounds: None,
+        time: 0.0,
+        step: cfg.step,
+        expected: None,
     };
-    let problem = layout.assemble(&step, REFERENCE);
+    let problem = layout.assemble(&step, &REFERENCE.into());
     let settings = if v.clarabel_defaults {
         DefaultSettingsBuilder::default()
             .verbose(false)

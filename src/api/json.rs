@@ -26,6 +26,44 @@ pub struct WallsJson {
     pub y_max: Option<f64>,
 }
 
+/// An obstacle (docs/api.md, "Obstacles, time and paths"); `kind` picks the shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleJson {
+    /// The free side is normal · p ≤ offset.
+    HalfPlane { normal: Vec<f64>, offset: f64 },
+    /// A convex polygon, vertices [x, y] in either orientation.
+    Polygon {
+        vertices: Vec<Vec<f64>>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity: Option<Vec<f64>>,
+    },
+    Disc {
+        center: Vec<f64>,
+        radius: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity: Option<Vec<f64>>,
+    },
+}
+
+/// A plan's target: one point [x, y], or one per predicted step [[x, y], ...].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ReferenceJson {
+    Point(Vec<f64>),
+    PerStep(Vec<Vec<f64>>),
+}
+
+/// Waypoints a session follows instead of `reference`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathJson {
+    pub waypoints: Vec<Vec<f64>>,
+    /// Default 0.05 m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub switch_radius: Option<f64>,
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingPointJson {
@@ -148,9 +186,14 @@ impl ConfigJson {
 #[serde(deny_unknown_fields)]
 pub struct PlanRequestJson {
     pub state: ZonotopeJson,
-    pub reference: Vec<f64>,
+    pub reference: ReferenceJson,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub walls: Option<WallsJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<ObstacleJson>>,
+    /// The time of `state` (s, default 0): where moving obstacles are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<ConfigJson>,
     /// The previous plan's inputs [v, ω] (`tight` mode): the nominal plan to start from.
@@ -194,7 +237,11 @@ pub struct SessionRequestJson {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub walls: Option<WallsJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<ObstacleJson>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<ConfigJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -214,8 +261,13 @@ pub struct ScenarioJson {
     pub description: String,
     pub source: String,
     pub initial_state: ZonotopeJson,
+    /// The goal (with a `path`, its last waypoint).
     pub reference: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathJson>,
     pub walls: WallsJson,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleJson>,
     pub config: ConfigJson,
     pub duration: f64,
     pub measurement: MeasurementJson,
@@ -272,6 +324,11 @@ pub struct SessionStepJson {
     pub true_state: Option<[f64; 3]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measurement: Option<[f64; 3]>,
+    /// The target this step's plan aimed at (a path's current waypoint).
+    pub target: [f64; 2],
+    /// The least signed distance (m) from X_k to the walls and obstacles at its time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -314,6 +371,9 @@ pub struct MetricsJson {
         deserialize_with = "present"
     )]
     pub failure_min_true_clearance_horizon: Option<Option<f64>>,
+    /// With a `failure`: the first obstacle the vehicle touched after it was moving.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_struck_by_moving_obstacle: Option<bool>,
 }
 
 /// POST /v1/sessions response 200.
@@ -485,9 +545,13 @@ pub struct PropagateResponseJson {
 #[serde(deny_unknown_fields)]
 pub struct VerifyRequestJson {
     pub state: ZonotopeJson,
-    pub reference: Vec<f64>,
+    pub reference: ReferenceJson,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub walls: Option<WallsJson>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<ObstacleJson>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<ConfigJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

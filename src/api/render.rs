@@ -80,6 +80,8 @@ pub fn session_step(
         plan: include_plan.then(|| plan(&step.plan, mode)),
         true_state: step.true_state.map(|x| [x[0], x[1], x[2]]),
         measurement: step.measurement.map(|y| [y[0], y[1], y[2]]),
+        target: step.target,
+        clearance: step.clearance,
     }
 }
 
@@ -102,6 +104,7 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
             .failure
             .as_ref()
             .map(|f| f.min_true_clearance_horizon),
+        failure_struck_by_moving_obstacle: m.failure.as_ref().map(|f| f.struck_by_moving_obstacle),
     }
 }
 

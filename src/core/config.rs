@@ -118,6 +118,57 @@ impl Walls {
     }
 }
 
+/// The target of the cost (4.5): one point, or one point per predicted step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reference {
+    Point([f64; 2]),
+    /// p_ref of steps j = 1..N (the last is the terminal target; step 0 uses the first).
+    PerStep(Vec<[f64; 2]>),
+}
+
+impl Reference {
+    /// p_ref of predicted step j (a list shorter than the horizon repeats its last point).
+    pub fn at(&self, j: usize) -> [f64; 2] {
+        match self {
+            Self::Point(p) => *p,
+            Self::PerStep(list) => match list.get(j.saturating_sub(1)).or(list.last()) {
+                Some(p) => *p,
+                None => [0.0, 0.0],
+            },
+        }
+    }
+
+    /// The last target: where the plan should end.
+    pub fn goal(&self) -> [f64; 2] {
+        match self {
+            Self::Point(p) => *p,
+            Self::PerStep(list) => list.last().copied().unwrap_or([0.0, 0.0]),
+        }
+    }
+}
+
+/// Waypoints a session follows instead of one reference (docs/api.md, "paths"): the target
+/// of a step is the first waypoint the state centre has not yet come within `switch_radius`
+/// of; the last one is the goal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    pub waypoints: Vec<[f64; 2]>,
+    pub switch_radius: f64,
+}
+
+impl Path {
+    /// The goal: the last waypoint.
+    pub fn goal(&self) -> [f64; 2] {
+        self.waypoints.last().copied().unwrap_or([0.0, 0.0])
+    }
+}
+
+impl From<[f64; 2]> for Reference {
+    fn from(p: [f64; 2]) -> Self {
+        Self::Point(p)
+    }
+}
+
 /// Everything one MPC step needs besides the state set and the reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerConfig {

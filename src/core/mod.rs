@@ -15,6 +15,7 @@
 //! | plane geometry: convex hulls, polygon areas and membership, distances, half-plane intersection, zonogon vertices | [`geometry`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
+//! | obstacles (half-planes, convex polygons, discs, moving), their separating half-planes and exact clearances | [`world`] |
 //! | the deadline of the work a thread runs (a request's compute budget) | [`budget`] |
 
 pub mod budget;
@@ -34,4 +35,5 @@ pub mod session;
 pub mod tight;
 pub mod unicycle;
 pub mod verify;
+pub mod world;
 pub mod zonotope;

@@ -1,5 +1,7 @@
 //! The MPC quadratic program (4.5) with the set propagation (5.68)–(5.70) and the wall
-//! tightening (5.71), solved with Clarabel.
+//! tightening (5.71), solved with Clarabel. Obstacles ([`super::world`]) add one row per
+//! obstacle and predicted step: the half-plane [`Obstacle::separator`] chooses for that
+//! step, tightened by the support of the predicted set exactly as a wall is.
 //!
 //! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, docs/thesis-reading.md R1).
 //! Clarabel's form: min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^{m}.
@@ -17,10 +19,12 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
-use super::config::{InputLimits, Walls, Weights};
+use super::config::{InputLimits, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
+use super::geometry::Point;
 use super::unicycle::{Input, LinearModel, State};
+use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
 
 /// Solver limits and tolerances for the planning QP.
@@ -132,6 +136,13 @@ pub struct StepData<'a> {
     pub model_error: &'a [State],
     /// Bounds on du_j per j; `None` is U at every j.
     pub input_bounds: Option<&'a [InputBox]>,
+    /// The time of X_k (s); predicted step j is at `time + j·step`.
+    pub time: f64,
+    /// h (s), the spacing of the predicted steps.
+    pub step: f64,
+    /// Where the sets X_{k+j}, j = 0..N, are expected to be (their centres' positions under
+    /// a nominal plan): what the obstacle half-planes face. `None`: the centre of X_k.
+    pub expected: Option<&'a [Point]>,
 }
 
 /// The result of one MPC solve.
@@ -146,6 +157,8 @@ pub struct QpResult {
     pub model_error: Vec<Zonotope>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71, absolute values).
     pub tightening: Vec<[f64; 2]>,
+    /// The obstacle half-planes (a, β), free side a·p ≤ β, per j = 0..N then per obstacle.
+    pub separators: Vec<(Point, f64)>,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
     pub iterations: u32,
@@ -186,8 +199,8 @@ const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 /// from one step's data can be updated with another's.
 ///
 /// Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}]; rows: dx_0 = x_k − x* and the N model
-/// equations (zero cone, 3(N + 1) rows), then the wall rows per j = 0..N and the four input
-/// bounds per j = 0..N−1 (nonnegative cone).
+/// equations (zero cone, 3(N + 1) rows), then per j = 0..N the wall rows and one row per
+/// obstacle, then the four input bounds per j = 0..N−1 (nonnegative cone).
 #[derive(Debug, Clone)]
 pub struct QpLayout {
     horizon: usize,
@@ -195,6 +208,7 @@ pub struct QpLayout {
     limits: InputLimits,
     wall_margin: f64,
     rows: Vec<WallRow>,
+    obstacles: Vec<Obstacle>,
     p: CscMatrix<f64>,
     cones: Vec<SupportedConeT<f64>>,
 }
@@ -209,12 +223,14 @@ pub struct QpProblem {
     /// A as triplets in a fixed order (every structural entry of A_j, B_j, zeros included).
     pub a: Triplets,
     /// b: dx_0, the drift of each step (5.68), the walls tightened by r_j (5.71) and the
-    /// margin, the input bounds.
+    /// margin, the obstacle half-planes tightened the same way, the input bounds.
     pub b: Vec<f64>,
     /// G_{X_{k+j}}, j = 0..N (5.70).
     pub generators: Vec<DMatrix<f64>>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71).
     pub tightening: Vec<[f64; 2]>,
+    /// The obstacle half-planes (a, β) chosen per j = 0..N, then per obstacle.
+    pub separators: Vec<(Point, f64)>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
 }
@@ -237,14 +253,15 @@ impl StepData<'_> {
 impl QpLayout {
     pub fn new(
         horizon: usize,
-        walls: &Walls,
+        world: &World,
         weights: Weights,
         limits: InputLimits,
         wall_margin: f64,
     ) -> Self {
-        let rows = wall_rows(walls);
+        let rows = wall_rows(&world.walls);
+        let obstacles = world.obstacles.clone();
         let n_zero = 3 * (horizon + 1);
-        let n_ineq = rows.len() * (horizon + 1) + 4 * horizon;
+        let n_ineq = (rows.len() + obstacles.len()) * (horizon + 1) + 4 * horizon;
         let cones = vec![
             SupportedConeT::ZeroConeT(n_zero),
             SupportedConeT::NonnegativeConeT(n_ineq),
@@ -256,9 +273,15 @@ impl QpLayout {
             limits,
             wall_margin,
             rows,
+            obstacles,
             p,
             cones,
         }
+    }
+
+    /// Rows per predicted step: the walls, then the obstacles.
+    pub fn rows_per_step(&self) -> usize {
+        self.rows.len() + self.obstacles.len()
     }
 
     pub fn horizon(&self) -> usize {
@@ -272,7 +295,7 @@ impl QpLayout {
 
     /// Rows of A (length of b).
     pub fn n_rows(&self) -> usize {
-        3 * (self.horizon + 1) + self.rows.len() * (self.horizon + 1) + 4 * self.horizon
+        3 * (self.horizon + 1) + self.rows_per_step() * (self.horizon + 1) + 4 * self.horizon
     }
 
     fn ix(j: usize) -> usize {
@@ -303,10 +326,12 @@ impl QpLayout {
 
     /// The constraint matrix as triplets, always in the same order and pattern: the model
     /// equations dx_{j+1} − A_j dx_j − B_j du_j = offset_j of (5.68), the wall rows, the
-    /// input bounds.
-    fn constraint_triplets(&self, models: &[StepModel]) -> Triplets {
+    /// input bounds. Each obstacle row stores both entries of its normal, zeros included.
+    fn constraint_triplets(&self, models: &[StepModel], separators: &[(Point, f64)]) -> Triplets {
         let n = self.horizon;
-        let mut t = Triplets::with_capacity(3 + 13 * n + self.rows.len() * (n + 1) + 4 * n);
+        let m = self.obstacles.len();
+        let mut t =
+            Triplets::with_capacity(3 + 13 * n + (self.rows.len() + 2 * m) * (n + 1) + 4 * n);
         for i in 0..3 {
             t.push(i, Self::ix(0) + i, 1.0);
         }
@@ -328,6 +353,11 @@ impl QpLayout {
                 t.push(r, Self::ix(j) + w.axis, if w.upper { 1.0 } else { -1.0 });
                 r += 1;
             }
+            for (a, _) in &separators[j * m..(j + 1) * m] {
+                t.push(r, Self::ix(j), a[0]);
+                t.push(r, Self::ix(j) + 1, a[1]);
+                r += 1;
+            }
         }
         for j in 0..n {
             for k in 0..2 {
@@ -340,8 +370,9 @@ impl QpLayout {
     }
 
     /// The QP (4.5) of one step: the sets X_{k+j} (5.70) from X_k and L_{k+j}, the
-    /// tightened walls (5.71), the delta model (5.68) as equality rows, the input bounds.
-    pub fn assemble(&self, step: &StepData<'_>, reference: [f64; 2]) -> QpProblem {
+    /// tightened walls (5.71), the delta model (5.68) as equality rows, the obstacle
+    /// half-planes tightened by the support of X_{k+j}, the input bounds.
+    pub fn assemble(&self, step: &StepData<'_>, reference: &Reference) -> QpProblem {
         let n = self.horizon;
         let x_k = step.state.center();
         let x_op = step.x_op;
@@ -366,8 +397,9 @@ impl QpLayout {
             } else {
                 self.weights.terminal
             };
+            let target = reference.at(j);
             for i in 0..2 {
-                q[Self::ix(j) + i] = 2.0 * w[i] * (x_op[i] - reference[i]);
+                q[Self::ix(j) + i] = 2.0 * w[i] * (x_op[i] - target[i]);
             }
         }
 
@@ -379,7 +411,9 @@ impl QpLayout {
         }
         let mut r = 3 * (n + 1);
         let margin = self.wall_margin;
-        for tj in &tightening {
+        let separators = self.separators(step, &generators);
+        let m = self.obstacles.len();
+        for (j, tj) in tightening.iter().enumerate() {
             for w in &self.rows {
                 let rad = tj[w.axis];
                 b[r] = if w.upper {
@@ -387,6 +421,12 @@ impl QpLayout {
                 } else {
                     -(w.bound + rad + margin - x_op[w.axis])
                 };
+                r += 1;
+            }
+            // a·(x* + dx_j) + h_{X}(a) ≤ β − margin, h the support of the generators.
+            for &(a, beta) in &separators[j * m..(j + 1) * m] {
+                let support = position_support(&generators[j], a);
+                b[r] = beta - support - margin - (a[0] * x_op[0] + a[1] * x_op[1]);
                 r += 1;
             }
         }
@@ -401,12 +441,32 @@ impl QpLayout {
 
         QpProblem {
             q,
-            a: self.constraint_triplets(step.models),
+            a: self.constraint_triplets(step.models, &separators),
             b,
             generators,
             tightening,
+            separators,
             dx0,
         }
+    }
+
+    /// The obstacle half-planes of every predicted step, j-major: each obstacle at the
+    /// step's time, facing the expected centre, with the predicted set's own extent.
+    fn separators(&self, step: &StepData<'_>, generators: &[DMatrix<f64>]) -> Vec<(Point, f64)> {
+        let c = step.state.center();
+        let here = [c[0], c[1]];
+        let mut out = Vec::with_capacity(self.obstacles.len() * generators.len());
+        for (j, g) in generators.iter().enumerate() {
+            let toward = step
+                .expected
+                .and_then(|e| e.get(j).copied())
+                .unwrap_or(here);
+            let t = step.time + j as f64 * step.step;
+            for o in &self.obstacles {
+                out.push(o.separator(t, toward, |d| position_support(g, d)));
+            }
+        }
+        out
     }
 
     /// A fresh Clarabel solver for `problem`; `None` if Clarabel rejects the data.
@@ -425,6 +485,13 @@ impl QpLayout {
         )
         .ok()
     }
+}
+
+/// max over ξ ∈ [−1, 1]^m of a·(G ξ) restricted to the position rows: Σ_i |a·g_i|.
+pub fn position_support(g: &DMatrix<f64>, a: Point) -> f64 {
+    g.column_iter()
+        .map(|col| (a[0] * col[0] + a[1] * col[1]).abs())
+        .sum()
 }
 
 /// P of ½ z'Pz: 2Q on p_j (j < N), 2Q_f on p_N, 2R on du_j (diagonal, upper triangle).
@@ -457,13 +524,13 @@ pub struct Mpc {
 impl Mpc {
     pub fn new(
         horizon: usize,
-        walls: Walls,
+        world: &World,
         weights: Weights,
         limits: InputLimits,
         settings: QpSettings,
     ) -> Self {
         Self {
-            layout: QpLayout::new(horizon, &walls, weights, limits, settings.wall_margin),
+            layout: QpLayout::new(horizon, world, weights, limits, settings.wall_margin),
             settings,
             solver: None,
             a_permutation: Vec::new(),
@@ -480,7 +547,7 @@ impl Mpc {
     }
 
     /// Solves (4.5) for one step.
-    pub fn solve(&mut self, step: &StepData<'_>, reference: [f64; 2]) -> QpResult {
+    pub fn solve(&mut self, step: &StepData<'_>, reference: &Reference) -> QpResult {
         let started = Instant::now();
         let n = self.layout.horizon;
         let x_op = step.x_op;
@@ -490,6 +557,7 @@ impl Mpc {
             b,
             generators,
             tightening,
+            separators,
             dx0,
         } = self.layout.assemble(step, reference);
         let (weights, limits, u_offset) = (
@@ -507,6 +575,7 @@ impl Mpc {
                 predicted: None,
                 model_error,
                 tightening,
+                separators,
                 cost: None,
                 iterations: 0,
                 solve_time_us: 0.0,
@@ -527,6 +596,7 @@ impl Mpc {
                 predicted: None,
                 model_error,
                 tightening,
+                separators,
                 cost: None,
                 iterations,
                 solve_time_us,
@@ -563,6 +633,7 @@ impl Mpc {
             predicted,
             model_error,
             tightening,
+            separators,
             cost: Some(cost),
             iterations,
             solve_time_us,
@@ -652,12 +723,13 @@ pub fn predicted_generators_varying(
 }
 
 /// The objective of (4.5) (docs/thesis-reading.md R15) for given centres x_{k+j} and du_j.
-pub fn plan_cost(centres: &[State], du: &[Input], reference: [f64; 2], w: &Weights) -> f64 {
+pub fn plan_cost(centres: &[State], du: &[Input], reference: &Reference, w: &Weights) -> f64 {
     let n = du.len();
     let mut cost = 0.0;
     for (j, x) in centres.iter().enumerate() {
         let q = if j < n { w.position } else { w.terminal };
-        let (ex, ey) = (x[0] - reference[0], x[1] - reference[1]);
+        let target = reference.at(j);
+        let (ex, ey) = (x[0] - target[0], x[1] - target[1]);
         cost += q[0] * ex * ex + q[1] * ey * ey;
     }
     for d in du {
@@ -707,11 +779,20 @@ mod tests {
             models,
             model_error: errors,
             input_bounds: None,
+            time: 0.0,
+            step: cfg.step,
+            expected: None,
         }
     }
 
     fn layout(cfg: &PlannerConfig, walls: &Walls, margin: f64) -> QpLayout {
-        QpLayout::new(cfg.horizon, walls, cfg.weights, cfg.input_limits, margin)
+        QpLayout::new(
+            cfg.horizon,
+            &(*walls).into(),
+            cfg.weights,
+            cfg.input_limits,
+            margin,
+        )
     }
 
     #[test]
@@ -752,7 +833,7 @@ mod tests {
         let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
         let (models, errors) = models_and_errors(&cfg, &x_op);
         let step = step_data(&x, &x_op, &cfg, &models, &errors);
-        let qp = layout.assemble(&step, [0.15, 2.0]);
+        let qp = layout.assemble(&step, &[0.15, 2.0].into());
         assert_eq!(qp.q.len(), layout.n_vars());
         assert_eq!(qp.b.len(), layout.n_rows());
         let a = qp.a_matrix();
@@ -788,7 +869,7 @@ mod tests {
             ..step_data(&x, &x_op, &cfg, &models, &errors)
         };
         let reference = [0.15, 2.0];
-        let qp = layout.assemble(&step, reference);
+        let qp = layout.assemble(&step, &reference.into());
         // q = 2 W_j (x* − p_ref) on the positions only.
         assert_eq!(qp.q[..3], [2e4 * -0.15, 2e4 * -2.0, 0.0]);
         assert_eq!(qp.q[6..9], [2e6 * -0.15, 2e6 * -2.0, 0.0]);
@@ -829,7 +910,13 @@ mod tests {
         let settings = QpSettings::default();
         let x_op = State::new(0.0, 0.0, 2.0 * PI / 5.0);
         let (models, errors) = models_and_errors(&cfg, &x_op);
-        let mut mpc = Mpc::new(cfg.horizon, walls, cfg.weights, cfg.input_limits, settings);
+        let mut mpc = Mpc::new(
+            cfg.horizon,
+            &walls.into(),
+            cfg.weights,
+            cfg.input_limits,
+            settings,
+        );
         let layout = mpc.layout().clone();
         // Two steps: the first builds Mpc's solver, the second updates it in place.
         for (k, centre) in [[0.01, -0.02], [0.015, 0.05]].into_iter().enumerate() {
@@ -839,8 +926,8 @@ mod tests {
             )
             .expect("3 x 3 generators");
             let step = step_data(&x, &x_op, &cfg, &models, &errors);
-            let planned = mpc.solve(&step, [0.15, 2.0]);
-            let problem = layout.assemble(&step, [0.15, 2.0]);
+            let planned = mpc.solve(&step, &[0.15, 2.0].into());
+            let problem = layout.assemble(&step, &[0.15, 2.0].into());
             assert_eq!(planned.tightening, problem.tightening);
             let mut solver = layout
                 .solver(&problem, settings.clarabel().expect("valid settings"))

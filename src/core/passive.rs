@@ -1,8 +1,15 @@
 //! The passive-safety report: the thesis's claim (§5.4.3, Chapter 6) that a plan's
 //! over-approximated tube keeps the vehicle safe "for a number of time steps, with null or
 //! unwanted actuation", measured. The session is run once per failure step k_f = 0..K−1 and
-//! failure mode; each run says whether the vehicle stayed clear of the walls over the N steps
-//! after the failure (the horizon the last plan claimed safety for) and for the rest of the run.
+//! failure mode; each run says whether the vehicle stayed clear of the walls and obstacles over
+//! the N steps after the failure (the horizon the last plan claimed safety for) and for the
+//! rest of the run.
+//!
+//! Among moving obstacles a plan promises less than passivity: its sets are clear of every
+//! obstacle at every predicted time *under the planned inputs*. A vehicle whose actuator fails
+//! and stops can still be run into by an obstacle that keeps moving; the report counts those
+//! runs (`struck_by_moving_obstacle`) apart from the ones where the vehicle itself drove into
+//! something.
 
 use std::ops::ControlFlow;
 
@@ -24,6 +31,8 @@ pub struct PassiveRow {
     pub safe_rest: bool,
     pub min_true_clearance_rest: Option<f64>,
     pub first_crossing_step: Option<usize>,
+    /// The first obstacle the vehicle touched after the failure was a moving one.
+    pub struck_by_moving_obstacle: bool,
 }
 
 /// Per failure mode: how many failure steps were safe.
@@ -33,6 +42,8 @@ pub struct PassiveSummary {
     pub runs: usize,
     pub safe_horizon: usize,
     pub safe_rest: usize,
+    /// Runs whose first contact after the failure was a moving obstacle running into it.
+    pub struck_by_moving_obstacle: usize,
     /// Least true clearance over every run's horizon.
     pub min_true_clearance_horizon: Option<f64>,
 }
@@ -71,6 +82,7 @@ pub fn passive_safety(
                 safe_rest: clear(f.min_true_clearance_rest),
                 min_true_clearance_rest: f.min_true_clearance_rest,
                 first_crossing_step: f.first_crossing_step,
+                struck_by_moving_obstacle: f.struck_by_moving_obstacle,
             });
         }
     }
@@ -93,6 +105,7 @@ impl PassiveReport {
                         runs: 0,
                         safe_horizon: 0,
                         safe_rest: 0,
+                        struck_by_moving_obstacle: 0,
                         min_true_clearance_horizon: None,
                     });
                     out.last_mut().expect("just pushed")
@@ -101,6 +114,7 @@ impl PassiveReport {
             entry.runs += 1;
             entry.safe_horizon += usize::from(row.safe_horizon);
             entry.safe_rest += usize::from(row.safe_rest);
+            entry.struck_by_moving_obstacle += usize::from(row.struck_by_moving_obstacle);
             entry.min_true_clearance_horizon = min_opt(
                 entry.min_true_clearance_horizon,
                 row.min_true_clearance_horizon,

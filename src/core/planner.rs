@@ -4,14 +4,16 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Walls};
+use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Reference};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
+use super::geometry::Point;
 use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
     boxes, fit_warm_start, linearise, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE,
 };
-use super::unicycle::{discretize, Input, State};
+use super::unicycle::{discretize, flow, Input, State};
+use super::world::World;
 use super::zonotope::Zonotope;
 
 /// Wall-clock split of one step (µs).
@@ -105,35 +107,73 @@ impl PlanStep {
     }
 }
 
-/// A planner for one horizon, wall set and configuration: owns the reusable MPC solver.
+/// A planner for one horizon, world and configuration: owns the reusable MPC solver.
 pub struct Planner {
     config: PlannerConfig,
-    reference: [f64; 2],
+    reference: Reference,
     mpc: Mpc,
-    /// The `tight` mode's nominal plan for the next step (absolute inputs).
+    /// The nominal plan for the next step (absolute inputs): where `tight` linearises, and
+    /// in every mode where the obstacle half-planes expect the sets to be.
     warm_start: Option<Vec<Input>>,
+    /// The time of the next step's X_k (s).
+    time: f64,
+    has_obstacles: bool,
 }
 
 impl Planner {
     pub fn new(
         config: PlannerConfig,
-        reference: [f64; 2],
-        walls: Walls,
+        reference: impl Into<Reference>,
+        world: impl Into<World>,
         settings: QpSettings,
     ) -> Self {
+        let world = world.into();
         let mpc = Mpc::new(
             config.horizon,
-            walls,
+            &world,
             config.weights,
             config.input_limits,
             settings,
         );
         Self {
             config,
-            reference,
+            reference: reference.into(),
             mpc,
             warm_start: None,
+            time: 0.0,
+            has_obstacles: !world.obstacles.is_empty(),
         }
+    }
+
+    /// The target of the next steps (a session following a path moves it).
+    pub fn set_reference(&mut self, reference: impl Into<Reference>) {
+        self.reference = reference.into();
+    }
+
+    /// The time of the next step's X_k (s): where moving obstacles are.
+    pub fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    /// The centres' positions along `nominal` from x_k under the exact flow (4.1), j = 0..N:
+    /// what the obstacle half-planes face. Empty without obstacles (nothing uses them).
+    fn expected_centres(&self, x_k: &State, nominal: Option<&[Input]>) -> Vec<Point> {
+        if !self.has_obstacles {
+            return Vec::new();
+        }
+        let cfg = &self.config;
+        let mut x = *x_k;
+        let mut out = Vec::with_capacity(cfg.horizon + 1);
+        out.push([x[0], x[1]]);
+        for j in 0..cfg.horizon {
+            let u = nominal
+                .and_then(|n| n.get(j))
+                .copied()
+                .unwrap_or(cfg.operating_input);
+            x = flow(&x, &u, cfg.step);
+            out.push([x[0], x[1]]);
+        }
+        out
     }
 
     /// Sets the nominal plan the next `tight` step starts from (a caller stepping its own
@@ -167,14 +207,24 @@ impl Planner {
         match self.config.error_bound {
             ErrorBoundMode::Tight => self.plan_tight(state, x_op),
             mode @ (ErrorBoundMode::Sound | ErrorBoundMode::Thesis) => {
-                self.plan_direct(state, x_op, mode)
+                let nominal = self.warm_start.take();
+                self.plan_direct(state, x_op, mode, nominal.as_deref())
             }
         }
     }
 
-    /// Algorithm 1 and the MPC (one QP).
-    fn plan_direct(&mut self, state: &Zonotope, x_op: &State, mode: ErrorBoundMode) -> PlanStep {
+    /// Algorithm 1 and the MPC (one QP); `nominal` is where the obstacle half-planes expect
+    /// the plan to go (u* when `None`).
+    fn plan_direct(
+        &mut self,
+        state: &Zonotope,
+        x_op: &State,
+        mode: ErrorBoundMode,
+        nominal: Option<&[Input]>,
+    ) -> PlanStep {
         let started = Instant::now();
+        let c = state.center();
+        let expected = self.expected_centres(&State::new(c[0], c[1], c[2]), nominal);
         let cfg = &self.config;
         let u_op = cfg.operating_input;
         let model = discretize(x_op, &u_op, cfg.step);
@@ -200,9 +250,12 @@ impl Planner {
             models: &models,
             model_error: &model_error,
             input_bounds: None,
+            time: self.time,
+            step: cfg.step,
+            expected: self.has_obstacles.then_some(expected.as_slice()),
         };
         let solve_started = Instant::now();
-        let qp = self.mpc.solve(&step, self.reference);
+        let qp = self.mpc.solve(&step, &self.reference);
         let solve_us = solve_started.elapsed().as_secs_f64() * 1e6;
         let rule = if qp.outcome == SolveOutcome::Optimal {
             PlanRule::Direct
@@ -254,6 +307,7 @@ impl Planner {
                 &abs_boxes,
                 cfg.step,
             );
+            let expected = self.expected_centres(&x_k, Some(&nominal));
             estimation_us += t0.elapsed().as_secs_f64() * 1e6;
             let step = StepData {
                 state,
@@ -262,9 +316,12 @@ impl Planner {
                 models: &lin.models,
                 model_error: &lin.model_error,
                 input_bounds: Some(&lin.boxes),
+                time: self.time,
+                step: cfg.step,
+                expected: self.has_obstacles.then_some(expected.as_slice()),
             };
             let t1 = Instant::now();
-            let qp = self.mpc.solve(&step, self.reference);
+            let qp = self.mpc.solve(&step, &self.reference);
             solve_us += t1.elapsed().as_secs_f64() * 1e6;
             qp_solves += 1;
             iterations += qp.iterations;
@@ -300,7 +357,7 @@ impl Planner {
                 tight: Some(trace),
             };
         }
-        let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound);
+        let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound, Some(&nominal));
         let rule = if fallback.rule == PlanRule::Direct {
             PlanRule::SoundFallback
         } else {

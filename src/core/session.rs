@@ -7,7 +7,11 @@
 //! X̂_{k+1} (5.72) ∩ M_{k+1} (5.16) ([`super::estimator`]).
 //!
 //! An actuation failure (the request's `failure`) stops obeying the planner from a step on; the
-//! run goes on, and the metrics say whether and when the vehicle and its set cross a wall.
+//! run goes on, and the metrics say whether and when the vehicle and its set cross a wall or
+//! touch an obstacle.
+//!
+//! Step k is at time k·h: the obstacles are where they are at that time, both for the plan
+//! made at step k (its predicted step j at (k + j)·h) and for the metrics of X_k.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -16,13 +20,14 @@ use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ErrorBoundMode, PlannerConfig, Walls};
+use super::config::{ErrorBoundMode, Path, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
 use super::planner::{PlanStep, Planner};
 use super::tight::shift_plan;
 use super::unicycle::{flow, Input, State};
+use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
 
 /// How X_{k+1} is obtained from the prediction and the measurement.
@@ -77,8 +82,12 @@ pub struct Failure {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionSpec {
     pub initial_state: Zonotope,
+    /// The goal: e_p is measured to it (with a path, its last waypoint).
     pub reference: [f64; 2],
     pub walls: Walls,
+    pub obstacles: Vec<Obstacle>,
+    /// Waypoints to follow instead of heading straight for `reference`.
+    pub path: Option<Path>,
     pub config: PlannerConfig,
     /// N_T (s).
     pub duration: f64,
@@ -91,6 +100,11 @@ pub struct SessionSpec {
 }
 
 impl SessionSpec {
+    /// The walls and the obstacles.
+    pub fn world(&self) -> World {
+        World::new(self.walls, self.obstacles.clone())
+    }
+
     /// K = round(N_T / h).
     pub fn steps(&self) -> usize {
         (self.duration / self.config.step).round().max(0.0) as usize
@@ -137,6 +151,10 @@ pub struct SessionStep {
     /// With `intersect`: the simulated vehicle x_k and the measurement y_k behind X_k.
     pub true_state: Option<State>,
     pub measurement: Option<State>,
+    /// The target the plan of this step aimed at (a path's current waypoint).
+    pub target: [f64; 2],
+    /// The least signed distance from X_k to the walls and obstacles at time k·h.
+    pub clearance: Option<f64>,
 }
 
 /// The metrics of a session reply (docs/api.md).
@@ -148,9 +166,9 @@ pub struct SessionMetrics {
     pub min_error_step: usize,
     /// K.
     pub steps: usize,
-    /// States k whose set X_k crosses a wall.
+    /// States k whose set X_k crosses a wall or touches an obstacle at time k·h.
     pub violations: usize,
-    /// Least signed distance from any X_k to any wall (None without walls).
+    /// Least signed distance from any X_k to any wall or obstacle (None without either).
     pub min_clearance: Option<f64>,
     pub infeasible_steps: usize,
     pub elapsed_ms: f64,
@@ -171,10 +189,16 @@ pub struct SessionMetrics {
 pub struct FailureMetrics {
     pub at_step: usize,
     pub mode: FailureMode,
-    /// First k > k_f whose true position crosses a wall (None: never, in the run).
+    /// First k > k_f whose true position crosses a wall or enters an obstacle (None: never,
+    /// in the run).
     pub first_crossing_step: Option<usize>,
-    /// First k > k_f whose set X_k crosses a wall.
+    /// First k > k_f whose set X_k crosses a wall or touches an obstacle.
     pub set_first_crossing_step: Option<usize>,
+    /// The first obstacle (index) the true position entered after k_f, and at which step.
+    pub first_obstacle_contact: Option<(usize, usize)>,
+    /// Whether that obstacle was moving: a vehicle that stopped where its plan was safe can
+    /// still be run into (docs/api.md, "what a plan guarantees").
+    pub struck_by_moving_obstacle: bool,
     /// Least clearance of the sets X_k, k = k_f+1..k_f+N (the plan's horizon), None without
     /// walls or steps.
     pub min_clearance_horizon: Option<f64>,
@@ -206,7 +230,9 @@ pub fn run_session(
     let cfg = &spec.config;
     let k_total = spec.steps();
     let intersect = spec.update == MeasurementUpdate::Intersect;
-    let mut planner = Planner::new(cfg.clone(), spec.reference, spec.walls, settings);
+    let world = spec.world();
+    let mut planner = Planner::new(cfg.clone(), spec.reference, world.clone(), settings);
+    let mut waypoint = 0;
     let c0 = spec.initial_state.center();
     let x0 = State::new(c0[0], c0[1], c0[2]);
     let fixed_op = cfg.operating_state.unwrap_or(x0);
@@ -226,7 +252,7 @@ pub fn run_session(
         });
         measured = Some(y);
     }
-    let mut tracker = MetricsTracker::new(spec);
+    let mut tracker = MetricsTracker::new(spec, world);
     tracker.observe(0, &set, &truth);
     let mut fallback: Option<(Vec<Input>, usize)> = None;
     let mut last_applied = cfg.operating_input;
@@ -237,6 +263,22 @@ pub fn run_session(
         let c = set.center();
         let x_k = State::new(c[0], c[1], c[2]);
         let x_op = planner.operating_state(&set, Some(&fixed_op));
+        let target = match &spec.path {
+            Some(path) => {
+                // Waypoints reached stay reached; the last one is never passed.
+                while waypoint + 1 < path.waypoints.len()
+                    && (x_k[0] - path.waypoints[waypoint][0])
+                        .hypot(x_k[1] - path.waypoints[waypoint][1])
+                        <= path.switch_radius
+                {
+                    waypoint += 1;
+                }
+                path.waypoints[waypoint]
+            }
+            None => spec.reference,
+        };
+        planner.set_reference(target);
+        planner.set_time(k as f64 * cfg.step);
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
         qp_solves += plan.qp_solves as usize;
@@ -295,6 +337,8 @@ pub fn run_session(
         let step = SessionStep {
             k,
             time: k as f64 * cfg.step,
+            clearance: tracker.last_clearance,
+            target,
             state: set,
             control,
             status,
@@ -341,7 +385,10 @@ const CONTAINMENT_TOL: f64 = 1e-7;
 /// the states X_0..X_K and the true states x_0..x_K.
 struct MetricsTracker {
     reference: [f64; 2],
-    walls: Walls,
+    world: World,
+    step: f64,
+    /// The clearance of the last observed set.
+    last_clearance: Option<f64>,
     check_truth: bool,
     failure: Option<(Failure, usize)>,
     best: (f64, usize),
@@ -363,10 +410,12 @@ pub(crate) fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
 }
 
 impl MetricsTracker {
-    fn new(spec: &SessionSpec) -> Self {
+    fn new(spec: &SessionSpec, world: World) -> Self {
         Self {
             reference: spec.reference,
-            walls: spec.walls,
+            world,
+            step: spec.config.step,
+            last_clearance: None,
             check_truth: spec.update == MeasurementUpdate::Intersect,
             failure: spec.failure.map(|f| (f, spec.config.horizon)),
             best: (f64::INFINITY, 0),
@@ -380,6 +429,8 @@ impl MetricsTracker {
                 mode: f.mode,
                 first_crossing_step: None,
                 set_first_crossing_step: None,
+                first_obstacle_contact: None,
+                struck_by_moving_obstacle: false,
                 min_clearance_horizon: None,
                 min_true_clearance_horizon: None,
                 min_true_clearance_rest: None,
@@ -395,7 +446,7 @@ impl MetricsTracker {
         if err < self.best.0 {
             self.best = (err, k);
         }
-        let c = set.center();
+        let _ = ();
         let r = set.radius();
         for i in 0..3 {
             self.width_sum[i] += 2.0 * r[i];
@@ -412,7 +463,9 @@ impl MetricsTracker {
                 self.misses += 1;
             }
         }
-        let set_clearance = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
+        let t = k as f64 * self.step;
+        let set_clearance = self.world.clearance(t, set);
+        self.last_clearance = set_clearance;
         if let Some(d) = set_clearance {
             if d < 0.0 {
                 self.violations += 1;
@@ -421,9 +474,16 @@ impl MetricsTracker {
         }
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
             if k > f.at_step {
-                let true_clearance = self.walls.clearance([truth[0], truth[1]], [0.0, 0.0]);
+                let position = [truth[0], truth[1]];
+                let true_clearance = self.world.point_clearance(t, position);
                 if true_clearance.is_some_and(|d| d < 0.0) && after.first_crossing_step.is_none() {
                     after.first_crossing_step = Some(k);
+                }
+                if after.first_obstacle_contact.is_none() {
+                    if let Some(i) = self.world.obstacle_at(t, position) {
+                        after.first_obstacle_contact = Some((k, i));
+                        after.struck_by_moving_obstacle = self.world.obstacles[i].is_moving();
+                    }
                 }
                 if set_clearance.is_some_and(|d| d < 0.0) && after.set_first_crossing_step.is_none()
                 {

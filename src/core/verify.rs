@@ -37,13 +37,14 @@ use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ErrorBoundMode, InputLimits, PlannerConfig, Walls};
+use super::config::{ErrorBoundMode, InputLimits, PlannerConfig, Reference, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, reachable_estimates, ErrorBoundInput};
 use super::halfspace::{HalfspaceError, Halfspaces, Polygon};
 use super::mpc::QpSettings;
 use super::planner::{PlanStep, Planner};
 use super::unicycle::{discretize, flow, Input, State};
+use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
 
 /// The most trajectories of each kind one check may sample.
@@ -130,12 +131,14 @@ pub struct VerifyReport {
     pub tube: Vec<Zonotope>,
     /// j = 0..N.
     pub by_j: Vec<HorizonCheck>,
-    /// Samples of both kinds whose position crosses a wall at some j (each counted once).
+    /// Samples of both kinds whose position crosses a wall or enters an obstacle (at that
+    /// step's time) at some j, each counted once.
     pub wall_crossings: usize,
-    /// Planned samples that cross a wall (a failure of the plan); `None` without a plan.
+    /// Planned samples that cross a wall or enter an obstacle (a failure of the plan);
+    /// `None` without a plan.
     pub wall_crossings_planned: Option<usize>,
-    /// Tube samples that cross a wall (arbitrary inputs in U are not constrained by the
-    /// walls, so these are expected near a wall).
+    /// Tube samples that do (arbitrary inputs in U are not constrained by the walls or
+    /// obstacles, so these are expected near one).
     pub wall_crossings_tube: usize,
 }
 
@@ -143,8 +146,11 @@ pub struct VerifyReport {
 #[derive(Debug, Clone, PartialEq)]
 pub struct VerifyRequest {
     pub state: Zonotope,
-    pub reference: [f64; 2],
+    pub reference: Reference,
     pub walls: Walls,
+    pub obstacles: Vec<Obstacle>,
+    /// The time of X_k (s).
+    pub time: f64,
     pub config: PlannerConfig,
     /// The previous plan's inputs, for `tight` (as in a plan request).
     pub warm_start: Option<Vec<Input>>,
@@ -358,12 +364,21 @@ impl Tally {
     }
 }
 
-/// Whether the position of x is strictly beyond a wall (4.4).
-fn crosses(walls: &Walls, x: &State) -> bool {
+/// Whether the position of x is strictly beyond a wall (4.4) or in an obstacle at time t.
+fn crosses(world: &World, t: f64, x: &State) -> bool {
+    let walls = &world.walls;
     walls.x_max.is_some_and(|q| x[0] > q)
         || walls.x_min.is_some_and(|o| x[0] < o)
         || walls.y_max.is_some_and(|q| x[1] > q)
         || walls.y_min.is_some_and(|o| x[1] < o)
+        || world.obstacle_at(t, [x[0], x[1]]).is_some()
+}
+
+/// Where the samples are checked: the walls and obstacles, from time t0 in steps of h.
+struct Surroundings<'a> {
+    world: &'a World,
+    t0: f64,
+    h: f64,
 }
 
 /// Drives x_0 through the exact flow with `input(j)` and records x_j against `targets[j]`.
@@ -371,17 +386,16 @@ fn trajectory(
     x0: State,
     mut input: impl FnMut(usize) -> Input,
     targets: &[Target],
-    h: f64,
-    walls: &Walls,
+    around: &Surroundings<'_>,
     tally: &mut Tally,
 ) {
     let mut x = x0;
     let mut crossed = false;
     for (j, target) in targets.iter().enumerate() {
         tally.observe(j, target, &x);
-        crossed |= crosses(walls, &x);
+        crossed |= crosses(around.world, around.t0 + j as f64 * around.h, &x);
         if j + 1 < targets.len() {
-            x = flow(&x, &input(j), h);
+            x = flow(&x, &input(j), around.h);
         }
     }
     if crossed {
@@ -457,7 +471,8 @@ fn planned_part(plan: &PlanStep, horizon: usize) -> Result<Option<Planned<'_>>, 
 /// `TooMuchWork` above [`MAX_WORK`]; `Halfspace` if a set has non-finite entries.
 pub fn verify_plan(
     state: &Zonotope,
-    walls: &Walls,
+    world: &World,
+    time: f64,
     config: &PlannerConfig,
     plan: &PlanStep,
     sampling: Sampling,
@@ -500,6 +515,7 @@ pub fn verify_plan(
     let (s, m, h) = (sampling.samples, sampler.num_generators(), config.step);
     let (limits, u_op) = (config.input_limits, config.operating_input);
     let mut rng = ChaCha8Rng::seed_from_u64(sampling.seed);
+    let around = Surroundings { world, t0: time, h };
     let planned_tally = match (planned, &planned_targets) {
         (Some((controls, _)), Some(targets)) => {
             let mut tally = Tally::new(targets.len());
@@ -516,8 +532,7 @@ pub fn verify_plan(
                     sampler.at(&xi),
                     |j| controls[j],
                     targets,
-                    h,
-                    walls,
+                    &around,
                     &mut tally,
                 );
             }
@@ -553,8 +568,7 @@ pub fn verify_plan(
                 u_op + du
             },
             &tube_targets,
-            h,
-            walls,
+            &around,
             &mut tube_tally,
         );
     }
@@ -602,10 +616,24 @@ pub fn plan_and_verify(
     check_sampling(req.sampling)?;
     check_config(&req.config)?;
     StateSampler::new(&req.state)?;
-    let mut planner = Planner::new(req.config.clone(), req.reference, req.walls, settings);
+    let world = World::new(req.walls, req.obstacles.clone());
+    let mut planner = Planner::new(
+        req.config.clone(),
+        req.reference.clone(),
+        world.clone(),
+        settings,
+    );
     planner.set_warm_start(req.warm_start.clone());
+    planner.set_time(req.time);
     let x_op = planner.operating_state(&req.state, None);
     let plan = planner.plan(&req.state, &x_op);
-    let report = verify_plan(&req.state, &req.walls, &req.config, &plan, req.sampling)?;
+    let report = verify_plan(
+        &req.state,
+        &world,
+        req.time,
+        &req.config,
+        &plan,
+        req.sampling,
+    )?;
     Ok(Verification { plan, report })
 }

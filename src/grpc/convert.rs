@@ -5,10 +5,11 @@
 use super::pb;
 use crate::api::json::{
     BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson,
-    InputLimitsJson, MeasurementJson, MetricsJson, OperatingPointJson, PlanRequestJson,
-    PlanResponseJson, PropagateRequestJson, PropagateResponseJson, PropagationInputJson,
-    ScenarioJson, SessionRequestJson, SessionStepJson, UncertainInputJson, VerifyRequestJson,
-    VerifyResponseJson, WallsJson, WeightsJson, ZonotopeJson,
+    InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson, OperatingPointJson, PathJson,
+    PlanRequestJson, PlanResponseJson, PropagateRequestJson, PropagateResponseJson,
+    PropagationInputJson, ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson,
+    UncertainInputJson, VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson,
+    ZonotopeJson,
 };
 use crate::api::FieldViolation;
 
@@ -58,6 +59,100 @@ fn config_in(c: &pb::Config) -> ConfigJson {
     }
 }
 
+fn obstacle_in(o: &pb::Obstacle, i: usize) -> Result<ObstacleJson, FieldViolation> {
+    use pb::obstacle::Kind;
+    Ok(match &o.kind {
+        Some(Kind::HalfPlane(h)) => ObstacleJson::HalfPlane {
+            normal: h.normal.clone(),
+            offset: h.offset,
+        },
+        Some(Kind::Polygon(p)) => ObstacleJson::Polygon {
+            vertices: columns(&p.vertices),
+            velocity: non_empty(&p.velocity),
+        },
+        Some(Kind::Disc(d)) => ObstacleJson::Disc {
+            center: d.center.clone(),
+            radius: d.radius,
+            velocity: non_empty(&d.velocity),
+        },
+        None => {
+            return Err(FieldViolation {
+                field: format!("/obstacles/{i}"),
+                message: "needs one of half_plane, polygon, disc".into(),
+            })
+        }
+    })
+}
+
+fn obstacles_in(list: &[pb::Obstacle]) -> Result<Option<Vec<ObstacleJson>>, FieldViolation> {
+    if list.is_empty() {
+        return Ok(None);
+    }
+    list.iter()
+        .enumerate()
+        .map(|(i, o)| obstacle_in(o, i))
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+fn obstacle_out(o: &ObstacleJson) -> pb::Obstacle {
+    use pb::obstacle::Kind;
+    let kind = match o {
+        ObstacleJson::HalfPlane { normal, offset } => Kind::HalfPlane(pb::HalfPlane {
+            normal: normal.clone(),
+            offset: *offset,
+        }),
+        ObstacleJson::Polygon { vertices, velocity } => Kind::Polygon(pb::Polygon {
+            vertices: vertices.iter().map(|v| vector(v)).collect(),
+            velocity: velocity.clone().unwrap_or_default(),
+        }),
+        ObstacleJson::Disc {
+            center,
+            radius,
+            velocity,
+        } => Kind::Disc(pb::Disc {
+            center: center.clone(),
+            radius: *radius,
+            velocity: velocity.clone().unwrap_or_default(),
+        }),
+    };
+    pb::Obstacle { kind: Some(kind) }
+}
+
+fn path_in(p: &pb::Path) -> PathJson {
+    PathJson {
+        waypoints: columns(&p.waypoints),
+        switch_radius: p.switch_radius,
+    }
+}
+
+fn path_out(p: &PathJson) -> pb::Path {
+    pb::Path {
+        waypoints: p.waypoints.iter().map(|w| vector(w)).collect(),
+        switch_radius: p.switch_radius,
+    }
+}
+
+/// `reference` (one point) or `reference_steps` (one per predicted step), not both.
+fn reference_in(point: &[f64], steps: &[pb::Vector]) -> Result<ReferenceJson, FieldViolation> {
+    match (point.is_empty(), steps.is_empty()) {
+        (_, true) => Ok(ReferenceJson::Point(point.to_vec())),
+        (true, false) => Ok(ReferenceJson::PerStep(columns(steps))),
+        (false, false) => Err(FieldViolation {
+            field: "/reference".into(),
+            message: "give reference or reference_steps, not both".into(),
+        }),
+    }
+}
+
+/// The wire reference as the two protobuf fields (point, per step).
+fn reference_out(r: &ReferenceJson) -> (Vec<f64>, Vec<pb::Vector>) {
+    match r {
+        ReferenceJson::Point(p) => (p.clone(), Vec::new()),
+        ReferenceJson::PerStep(list) => (Vec::new(), list.iter().map(|p| vector(p)).collect()),
+    }
+}
+
 /// # Errors
 /// A missing `state` (a required message).
 pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequestJson, FieldViolation> {
@@ -67,19 +162,25 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequestJson, FieldViolati
     })?;
     Ok(PlanRequestJson {
         state: zonotope_in(state),
-        reference: r.reference.clone(),
+        reference: reference_in(&r.reference, &r.reference_steps)?,
         walls: r.walls.as_ref().map(walls_in),
+        obstacles: obstacles_in(&r.obstacles)?,
+        time: r.time,
         config: r.config.as_ref().map(config_in),
         warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
     })
 }
 
-pub fn session_request(r: &pb::SessionRequest) -> SessionRequestJson {
-    SessionRequestJson {
+/// # Errors
+/// An obstacle with no shape.
+pub fn session_request(r: &pb::SessionRequest) -> Result<SessionRequestJson, FieldViolation> {
+    Ok(SessionRequestJson {
         scenario: r.scenario.clone(),
         initial_state: r.initial_state.as_ref().map(zonotope_in),
         reference: non_empty(&r.reference),
+        path: r.path.as_ref().map(path_in),
         walls: r.walls.as_ref().map(walls_in),
+        obstacles: obstacles_in(&r.obstacles)?,
         config: r.config.as_ref().map(config_in),
         duration: r.duration,
         measurement: r.measurement.as_ref().map(|m| MeasurementJson {
@@ -92,7 +193,7 @@ pub fn session_request(r: &pb::SessionRequest) -> SessionRequestJson {
             at_step: f.at_step,
             mode: f.mode.clone(),
         }),
-    }
+    })
 }
 
 fn vector(values: &[f64]) -> pb::Vector {
@@ -144,6 +245,8 @@ pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
         plan: s.plan.as_ref().map(plan_response),
         true_state: s.true_state.map(|x| vector(&x)),
         measurement: s.measurement.map(|y| vector(&y)),
+        target: Some(vector(&s.target)),
+        clearance: s.clearance,
     }
 }
 
@@ -169,6 +272,7 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
                     .map(|k| k as u64),
                 min_clearance_horizon: m.failure_min_clearance_horizon.flatten(),
                 min_true_clearance_horizon: m.failure_min_true_clearance_horizon.flatten(),
+                struck_by_moving_obstacle: m.failure_struck_by_moving_obstacle.unwrap_or(false),
             }),
     }
 }
@@ -206,12 +310,46 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
 
 /// The wire model as the protobuf message (the inverse of [`plan_request`]), for clients.
 pub fn plan_request_out(r: &PlanRequestJson) -> pb::PlanRequest {
+    let (reference, reference_steps) = reference_out(&r.reference);
     pb::PlanRequest {
         state: Some(zonotope_out(&r.state)),
-        reference: r.reference.clone(),
+        reference,
         walls: r.walls.as_ref().map(walls_out),
         config: r.config.as_ref().map(config_out),
         warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),
+        obstacles: r.obstacles.iter().flatten().map(obstacle_out).collect(),
+        time: r.time,
+        reference_steps,
+    }
+}
+
+/// The wire session request as the protobuf message (the inverse of [`session_request`]).
+pub fn session_request_out(r: &SessionRequestJson) -> pb::SessionRequest {
+    pb::SessionRequest {
+        scenario: r.scenario.clone(),
+        initial_state: r.initial_state.as_ref().map(zonotope_out),
+        reference: r.reference.clone().unwrap_or_default(),
+        walls: r.walls.as_ref().map(walls_out),
+        config: r.config.as_ref().map(config_out),
+        duration: r.duration,
+        measurement: r.measurement.as_ref().map(measurement_out),
+        include_plans: r.include_plans,
+        failure: r.failure.as_ref().map(|f| pb::Failure {
+            at_step: f.at_step,
+            mode: f.mode.clone(),
+        }),
+        obstacles: r.obstacles.iter().flatten().map(obstacle_out).collect(),
+        path: r.path.as_ref().map(path_out),
+    }
+}
+
+fn measurement_out(m: &MeasurementJson) -> pb::Measurement {
+    pb::Measurement {
+        generators: m.generators.as_ref().map(|g| pb::GeneratorList {
+            generators: g.iter().map(|c| vector(c)).collect(),
+        }),
+        update: m.update.clone(),
+        seed: m.seed,
     }
 }
 
@@ -225,17 +363,9 @@ pub fn scenario(name: &str, s: &ScenarioJson) -> pb::Scenario {
         walls: Some(walls_out(&s.walls)),
         config: Some(config_out(&s.config)),
         duration: s.duration,
-        measurement: Some(pb::Measurement {
-            generators: s
-                .measurement
-                .generators
-                .as_ref()
-                .map(|g| pb::GeneratorList {
-                    generators: g.iter().map(|c| vector(c)).collect(),
-                }),
-            update: s.measurement.update.clone(),
-            seed: s.measurement.seed,
-        }),
+        measurement: Some(measurement_out(&s.measurement)),
+        obstacles: s.obstacles.iter().map(obstacle_out).collect(),
+        path: s.path.as_ref().map(path_out),
     }
 }
 
@@ -429,8 +559,10 @@ pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldV
     let state = required("/state", r.state.as_ref())?;
     Ok(VerifyRequestJson {
         state: zonotope_in(state),
-        reference: r.reference.clone(),
+        reference: reference_in(&r.reference, &r.reference_steps)?,
         walls: r.walls.as_ref().map(walls_in),
+        obstacles: obstacles_in(&r.obstacles)?,
+        time: r.time,
         config: r.config.as_ref().map(config_in),
         warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
         samples: r.samples,
@@ -440,9 +572,13 @@ pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldV
 
 /// The wire request as the protobuf message (the inverse of [`verify_request`]).
 pub fn verify_request_out(r: &VerifyRequestJson) -> pb::VerifyRequest {
+    let (reference, reference_steps) = reference_out(&r.reference);
     pb::VerifyRequest {
         state: Some(zonotope_out(&r.state)),
-        reference: r.reference.clone(),
+        reference,
+        reference_steps,
+        obstacles: r.obstacles.iter().flatten().map(obstacle_out).collect(),
+        time: r.time,
         walls: r.walls.as_ref().map(walls_out),
         config: r.config.as_ref().map(config_out),
         warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),

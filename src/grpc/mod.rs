@@ -179,7 +179,8 @@ impl GrpcPlanner {
         started: Instant,
     ) -> Result<SessionStream, Status> {
         let deadline = client_deadline(request.metadata());
-        let wire = convert::session_request(request.get_ref());
+        let wire = convert::session_request(request.get_ref())
+            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
         let req = SessionRequest::from_json(wire).map_err(|e| to_status(&e.into()))?;
         let admission = self
             .state

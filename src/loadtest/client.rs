@@ -15,7 +15,7 @@ use hyper_util::rt::TokioExecutor;
 use tonic::transport::{Channel, Endpoint};
 
 use super::target::{Target, Transport};
-use crate::api::json::{ConfigJson, PlanRequestJson, WallsJson, ZonotopeJson};
+use crate::api::json::{ConfigJson, PlanRequestJson, ReferenceJson, WallsJson, ZonotopeJson};
 use crate::grpc::pb;
 use crate::grpc::pb::planner_client::PlannerClient;
 
@@ -204,11 +204,13 @@ pub fn default_plan_request() -> PlanRequestJson {
                 vec![0.0, 0.0, 0.01],
             ],
         },
-        reference: vec![0.15, 2.0],
+        reference: ReferenceJson::Point(vec![0.15, 2.0]),
         walls: Some(WallsJson {
             x_max: Some(0.22),
             ..WallsJson::default()
         }),
+        obstacles: None,
+        time: None,
         config: Some(ConfigJson {
             horizon: Some(4),
             ..ConfigJson::default()

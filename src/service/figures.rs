@@ -23,7 +23,7 @@ pub fn plan_figure(req: &PlanRequest, step: &PlanStep) -> Result<String, Service
     let data = PlanFigureData {
         state: &req.state,
         plan: step,
-        reference: req.reference,
+        reference: req.reference.goal(),
         walls: req.walls,
         k: None,
     };

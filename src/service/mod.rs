@@ -11,6 +11,7 @@ pub mod scenarios;
 pub mod stream;
 pub mod validate;
 pub mod verify;
+pub mod world;
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -50,8 +51,14 @@ impl PlannerService {
     /// # Errors
     /// `Internal` if the numbers produced are not finite (never sent to a client).
     pub fn plan(&self, req: &PlanRequest) -> Result<PlanStep, ServiceError> {
-        let mut planner = Planner::new(req.config.clone(), req.reference, req.walls, self.settings);
+        let mut planner = Planner::new(
+            req.config.clone(),
+            req.reference.clone(),
+            req.world(),
+            self.settings,
+        );
         planner.set_warm_start(req.warm_start.clone());
+        planner.set_time(req.time);
         let x_op = planner.operating_state(&req.state, None);
         let step = planner.plan(&req.state, &x_op);
         ensure_finite_plan(&step)?;
@@ -91,8 +98,8 @@ impl PlannerService {
     pub fn verify(&self, req: &VerifyRequest) -> Result<(PlanStep, VerifyReport), ServiceError> {
         let step = self.plan(&req.plan)?;
         let p = &req.plan;
-        let report = verify_plan(&p.state, &p.walls, &p.config, &step, req.sampling).map_err(
-            |e| match e {
+        let report = verify_plan(&p.state, &p.world(), p.time, &p.config, &step, req.sampling)
+            .map_err(|e| match e {
                 // The caller (`AppState::run`) names its budget in the error.
                 VerifyError::DeadlineExceeded { .. } => {
                     ServiceError::DeadlineExceeded { budget_ms: 0 }
@@ -104,8 +111,7 @@ impl PlannerService {
                     }])
                 }
                 other => ServiceError::Internal(other.to_string()),
-            },
-        )?;
+            })?;
         Ok((step, report))
     }
 

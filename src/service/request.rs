@@ -6,27 +6,39 @@ use nalgebra::{DMatrix, DVector};
 
 use super::scenarios::{self, Scenario};
 use super::validate::{limits, Violations};
+use super::world;
 use crate::api::json::{
     ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson,
     ZonotopeJson,
 };
 use crate::api::FieldViolation;
 use crate::core::config::{
-    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
+    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Reference, Walls, Weights,
 };
 use crate::core::session::{Failure, FailureMode, MeasurementUpdate, SessionSpec};
 use crate::core::unicycle::{Input, State};
+use crate::core::world::{Obstacle, World};
 use crate::core::zonotope::Zonotope;
 
 /// A validated POST /v1/plan request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanRequest {
     pub state: Zonotope,
-    pub reference: [f64; 2],
+    pub reference: Reference,
     pub walls: Walls,
+    pub obstacles: Vec<Obstacle>,
+    /// The time of `state` (s).
+    pub time: f64,
     pub config: PlannerConfig,
     /// The previous plan's inputs, for `tight` (fitted to the horizon).
     pub warm_start: Option<Vec<Input>>,
+}
+
+impl PlanRequest {
+    /// The walls and the obstacles.
+    pub fn world(&self) -> World {
+        World::new(self.walls, self.obstacles.clone())
+    }
 }
 
 /// A validated POST /v1/sessions request.
@@ -284,22 +296,35 @@ impl TryFrom<PlanRequestJson> for PlanRequest {
     fn try_from(r: PlanRequestJson) -> Result<Self, Self::Error> {
         let mut v = Violations::default();
         let state = zonotope3(&mut v, "/state", &r.state, limits::MAX_COORDINATE);
-        let reference = v.vector::<2>("/reference", &r.reference, limits::MAX_COORDINATE);
         let walls = walls(&mut v, "/walls", &r.walls.unwrap_or_default());
         let config = config(&mut v, "/config", &r.config.unwrap_or_default());
+        let reference = world::reference(&mut v, &r.reference, config.as_ref().map(|c| c.horizon));
+        let obstacles = world::obstacles(&mut v, r.obstacles.as_deref().unwrap_or_default());
+        let time = start_time(&mut v, r.time);
         let warm_start = r.warm_start.as_ref().map(|w| warm_start(&mut v, w));
-        let value = match (state, reference, config) {
-            (Some(state), Some(reference), Some(config)) => Some(PlanRequest {
-                state,
-                reference,
-                walls,
-                config,
-                warm_start: warm_start.flatten(),
-            }),
+        let value = match (state, reference, config, obstacles, time) {
+            (Some(state), Some(reference), Some(config), Some(obstacles), Some(time)) => {
+                let world = World::new(walls, obstacles);
+                world::start_clear(&mut v, &world, time, &state);
+                Some(PlanRequest {
+                    state,
+                    reference,
+                    walls,
+                    obstacles: world.obstacles,
+                    time,
+                    config,
+                    warm_start: warm_start.flatten(),
+                })
+            }
             _ => None,
         };
         finish(v, value)
     }
+}
+
+/// The time of the request's state set (s, default 0).
+pub(crate) fn start_time(v: &mut Violations, t: Option<f64>) -> Option<f64> {
+    v.number("/time", t.unwrap_or(0.0), 0.0, limits::MAX_TIME)
 }
 
 /// 1..=64 inputs [v, ω]; fitted to the horizon later (truncated or padded with the last).
@@ -404,12 +429,30 @@ impl SessionRequest {
         };
         let initial = r.initial_state.as_ref().unwrap_or(&base.initial_state);
         let initial_state = zonotope3(&mut v, "/initial_state", initial, limits::MAX_COORDINATE);
-        let reference = v.vector::<2>(
-            "/reference",
-            r.reference.as_ref().unwrap_or(&base.reference),
-            limits::MAX_COORDINATE,
-        );
+        if r.reference.is_some() && r.path.is_some() {
+            v.push(
+                "/path",
+                "give either reference or path, not both (a path's last waypoint is the goal)",
+            );
+        }
+        // The request's reference or path replaces the preset's target, whichever it has.
+        let path_json = match (&r.reference, &r.path) {
+            (_, Some(p)) => Some(p),
+            (Some(_), None) => None,
+            (None, None) => base.path.as_ref(),
+        };
+        let path = path_json.and_then(|p| world::path(&mut v, p));
+        let reference = match (&path, path_json) {
+            (Some(p), _) => Some(p.goal()),
+            (None, Some(_)) => None,
+            (None, None) => v.vector::<2>(
+                "/reference",
+                r.reference.as_ref().unwrap_or(&base.reference),
+                limits::MAX_COORDINATE,
+            ),
+        };
         let walls = walls(&mut v, "/walls", r.walls.as_ref().unwrap_or(&base.walls));
+        let obstacles = world::obstacles(&mut v, r.obstacles.as_ref().unwrap_or(&base.obstacles));
         let merged = r.config.clone().unwrap_or_default().overlay(&base.config);
         let config = config(&mut v, "/config", &merged);
         let duration = v.positive("/duration", r.duration.unwrap_or(base.duration), 1e6);
@@ -440,6 +483,10 @@ impl SessionRequest {
             }
         }
         let failure = r.failure.as_ref().and_then(|f| failure(&mut v, f, steps));
+        if let (Some(start), Some(obstacles)) = (&initial_state, &obstacles) {
+            let world = World::new(walls, obstacles.clone());
+            world::start_clear(&mut v, &world, 0.0, start);
+        }
         let value = match (
             initial_state,
             reference,
@@ -447,6 +494,7 @@ impl SessionRequest {
             duration,
             generators,
             update,
+            obstacles,
         ) {
             (
                 Some(initial_state),
@@ -455,11 +503,14 @@ impl SessionRequest {
                 Some(duration),
                 Some(g),
                 Some(u),
+                Some(obstacles),
             ) => Some(SessionRequest {
                 spec: SessionSpec {
                     initial_state,
                     reference,
                     walls,
+                    obstacles,
+                    path,
                     config,
                     duration,
                     measurement_generators: g,

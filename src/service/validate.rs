@@ -16,6 +16,8 @@ pub mod limits {
     pub const MAX_STEP: f64 = 1.0;
     /// Largest |coordinate| of positions, references and walls below "no wall" (m).
     pub const MAX_COORDINATE: f64 = 1e6;
+    /// Largest start time of a plan request (s).
+    pub const MAX_TIME: f64 = 1e6;
     /// Largest |θ| (rad).
     pub const MAX_ANGLE: f64 = 1e3;
     /// Largest |generator entry| (m or rad).

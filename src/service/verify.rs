@@ -31,6 +31,8 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             state: r.state,
             reference: r.reference,
             walls: r.walls,
+            obstacles: r.obstacles,
+            time: r.time,
             config: r.config,
             warm_start: r.warm_start,
         });

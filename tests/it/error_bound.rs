@@ -350,6 +350,8 @@ fn wall_015_first_two_steps() -> (SessionStep, SessionStep) {
             .unwrap(),
         reference: [0.15, 2.0],
         walls: Walls::new(None, Some(0.15), None, Some(1e99)),
+        obstacles: vec![],
+        path: None,
         config,
         duration: 3.0,
         measurement_generators: g,

@@ -17,9 +17,9 @@ use tower::ServiceExt;
 
 use zonoplan::api::json::{
     BlockJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson, InputLimitsJson,
-    MeasurementJson, OperatingPointJson, PlanRequestJson, PropagateRequestJson,
-    PropagationInputJson, SessionRequestJson, UncertainInputJson, VerifyRequestJson, WallsJson,
-    WeightsJson, ZonotopeJson,
+    MeasurementJson, ObstacleJson, OperatingPointJson, PathJson, PlanRequestJson,
+    PropagateRequestJson, PropagationInputJson, ReferenceJson, SessionRequestJson,
+    UncertainInputJson, VerifyRequestJson, WallsJson, WeightsJson, ZonotopeJson,
 };
 use zonoplan::service::propagate::propagate_limits as pl;
 use zonoplan::service::runner::RunnerLimits;
@@ -1239,6 +1239,30 @@ fn full_walls() -> WallsJson {
     }
 }
 
+/// One obstacle of each kind, every optional field set.
+fn full_obstacles() -> Vec<ObstacleJson> {
+    vec![
+        ObstacleJson::HalfPlane {
+            normal: vec![0.94, -0.34],
+            offset: 0.1,
+        },
+        ObstacleJson::Polygon {
+            vertices: vec![
+                vec![-0.1, 0.8],
+                vec![0.05, 0.8],
+                vec![0.05, 1.0],
+                vec![-0.1, 1.0],
+            ],
+            velocity: Some(vec![0.0, 0.1]),
+        },
+        ObstacleJson::Disc {
+            center: vec![0.3, 1.2],
+            radius: 0.05,
+            velocity: Some(vec![-0.2, 0.0]),
+        },
+    ]
+}
+
 /// A CCG with every field set: an ℓ_2 disc and an ℓ_∞ segment, one constraint.
 fn full_ccg() -> CcgJson {
     CcgJson {
@@ -1289,8 +1313,10 @@ async fn request_schemas_name_the_wire_fields() {
 
     let plan = serde_json::to_value(PlanRequestJson {
         state: zonotope(),
-        reference: vec![0.15, 2.0],
+        reference: ReferenceJson::PerStep(vec![vec![0.15, 2.0], vec![0.15, 2.1]]),
         walls: Some(full_walls()),
+        obstacles: Some(full_obstacles()),
+        time: Some(0.5),
         config: Some(full_config()),
         warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
     })
@@ -1299,7 +1325,12 @@ async fn request_schemas_name_the_wire_fields() {
         scenario: Some("default".into()),
         initial_state: Some(zonotope()),
         reference: Some(vec![0.15, 2.0]),
+        path: Some(PathJson {
+            waypoints: vec![vec![0.1, 1.0], vec![0.15, 2.0]],
+            switch_radius: Some(0.05),
+        }),
         walls: Some(full_walls()),
+        obstacles: Some(full_obstacles()),
         config: Some(full_config()),
         duration: Some(0.3),
         measurement: Some(MeasurementJson {
@@ -1326,8 +1357,10 @@ async fn request_schemas_name_the_wire_fields() {
     .unwrap();
     let verify = serde_json::to_value(VerifyRequestJson {
         state: zonotope(),
-        reference: vec![0.15, 2.0],
+        reference: ReferenceJson::Point(vec![0.15, 2.0]),
         walls: Some(full_walls()),
+        obstacles: Some(full_obstacles()),
+        time: Some(0.5),
         config: Some(full_config()),
         warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
         samples: Some(200),

@@ -158,6 +158,7 @@ fn verify_pb(r: &Value) -> pb::VerifyRequest {
         warm_start: vec![],
         samples: r["samples"].as_u64(),
         seed: r["seed"].as_u64(),
+        ..Default::default()
     }
 }
 

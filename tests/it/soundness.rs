@@ -97,6 +97,8 @@ fn session_spec(s: &Scenario, mode: ErrorBoundMode) -> SessionSpec {
             .expect("3 × 3 generators"),
         reference: [0.15, 2.0],
         walls: Walls::new(None, Some(s.x_max), None, None),
+        obstacles: vec![],
+        path: None,
         config,
         duration: s.duration,
         measurement_generators: g,

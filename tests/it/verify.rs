@@ -430,6 +430,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
             predicted: Some(predicted),
             model_error: Vec::new(),
             tightening: Vec::new(),
+            separators: Vec::new(),
             cost: Some(0.0),
             iterations: 0,
             solve_time_us: 0.0,
@@ -456,7 +457,15 @@ fn excursion_is_measured_in_metres() {
     let walls = Walls::new(None, Some(0.25), None, None);
     let samples = 400;
     let sampling = Sampling { samples, seed: 3 };
-    let rep = verify_plan(&state, &walls, &config, &hand_made_plan(n), sampling).unwrap();
+    let rep = verify_plan(
+        &state,
+        &walls.into(),
+        0.0,
+        &config,
+        &hand_made_plan(n),
+        sampling,
+    )
+    .unwrap();
     let expected = 0.2f64.hypot(0.04);
     for c in &rep.by_j {
         println!("{c:?}");
@@ -498,7 +507,8 @@ fn verify_session(mode: &str, samples: usize) -> Vec<(usize, VerifyReport)> {
             };
             let rep = verify_plan(
                 &s.state,
-                &req.spec.walls,
+                &req.spec.world(),
+                s.time,
                 &req.spec.config,
                 &s.plan,
                 sampling,
@@ -622,8 +632,10 @@ fn thesis_plans_are_caught_leaving_their_sets() {
 fn default_request(mode: ErrorBoundMode, sampling: Sampling) -> VerifyRequest {
     VerifyRequest {
         state: box3([0.0, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]),
-        reference: [0.15, 2.0],
+        reference: [0.15, 2.0].into(),
         walls: Walls::new(None, Some(0.22), None, None),
+        obstacles: vec![],
+        time: 0.0,
         config: PlannerConfig {
             error_bound: mode,
             ..PlannerConfig::default()
@@ -700,7 +712,7 @@ fn bad_requests_are_errors() {
         ..req.config.clone()
     };
     assert!(matches!(
-        verify_plan(&req.state, &req.walls, &longer, &plan, ok).unwrap_err(),
+        verify_plan(&req.state, &req.walls.into(), 0.0, &longer, &plan, ok).unwrap_err(),
         VerifyError::PlanMismatch(_)
     ));
     let bad_step = PlannerConfig {
@@ -708,7 +720,7 @@ fn bad_requests_are_errors() {
         ..req.config.clone()
     };
     assert!(matches!(
-        verify_plan(&req.state, &req.walls, &bad_step, &plan, ok).unwrap_err(),
+        verify_plan(&req.state, &req.walls.into(), 0.0, &bad_step, &plan, ok).unwrap_err(),
         VerifyError::InvalidConfig(_)
     ));
 }

@@ -32,7 +32,7 @@ pub fn default_plan() -> pb::PlanRequest {
             horizon: Some(4),
             ..Default::default()
         }),
-        warm_start: vec![],
+        ..Default::default()
     }
 }
 

@@ -1,0 +1,615 @@
+//! The world beyond walls: half-planes at any angle, convex polygons and discs, the last two
+//! optionally moving at constant velocity (docs/api.md, "Obstacles, time and paths").
+//!
+//! Two jobs, kept apart on purpose:
+//! - [`Obstacle::separator`] picks, for one predicted step, a half-plane that has the
+//!   obstacle on its far side. The MPC constrains the predicted set to it exactly as it does
+//!   a wall (support function plus the tightening of (5.71)). Free space around a polygon or
+//!   a disc is not convex; a half-plane inside it is, and whatever half-plane is chosen, a set
+//!   that satisfies it does not touch the obstacle. That is the whole soundness argument: the
+//!   choice only decides how good the plan is, never whether it is safe.
+//! - [`Obstacle::clearance`] is the exact signed distance between a set's position polygon
+//!   and the obstacle, computed from the polygon's own vertices: the metrics and the tests
+//!   use it, so a safety claim never rests on the planner's own choice of half-planes.
+//!
+//! Times are seconds; an obstacle's position at time t is its given one shifted by
+//! `velocity · t`.
+
+use super::config::Walls;
+use super::geometry::{
+    boundary_distance, cross, dot, norm, polygon_contains, segment_distance, sub, Point,
+};
+use super::halfspace::Polygon;
+use super::zonotope::Zonotope;
+
+/// The most obstacles one request may carry.
+pub const MAX_OBSTACLES: usize = 64;
+/// The fewest and the most vertices of a polygon.
+pub const MIN_VERTICES: usize = 3;
+pub const MAX_VERTICES: usize = 64;
+/// Below this fraction of the edge lengths' product, a turn counts as straight: the polygon
+/// would have three collinear vertices in a row, a degenerate corner.
+const STRAIGHT_TURN: f64 = 1e-9;
+
+/// The region an obstacle occupies at time 0.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// The obstacle is {p : normal · p > offset}; `normal` is a unit vector.
+    HalfPlane {
+        normal: Point,
+        offset: f64,
+    },
+    /// A convex polygon, counter-clockwise, every turn strictly to the left.
+    Polygon {
+        vertices: Vec<Point>,
+    },
+    Disc {
+        center: Point,
+        radius: f64,
+    },
+}
+
+/// One obstacle: a shape and its constant velocity (zero for a half-plane).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    shape: Shape,
+    velocity: Point,
+}
+
+/// Why an obstacle was rejected; the wire layer names the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObstacleError {
+    #[error("must be finite numbers")]
+    NonFinite,
+    #[error("the normal must not be zero")]
+    ZeroNormal,
+    #[error("a polygon needs {MIN_VERTICES} to {MAX_VERTICES} vertices, got {0}")]
+    VertexCount(usize),
+    #[error("vertices {0} and {1} coincide")]
+    RepeatedVertex(usize, usize),
+    #[error("vertices {0}, {1} and {2} are collinear: the polygon is degenerate there")]
+    Collinear(usize, usize, usize),
+    #[error("the polygon is not convex (it turns both ways, at vertex {0})")]
+    NotConvex(usize),
+    #[error("the polygon intersects itself (its boundary winds {0} times)")]
+    SelfIntersecting(i64),
+    #[error("the radius must be positive")]
+    NonPositiveRadius,
+    #[error("a half-plane cannot move: velocity applies to polygons and discs")]
+    MovingHalfPlane,
+}
+
+impl Obstacle {
+    /// The half-plane {p : normal · p ≤ offset} is free; the normal is normalised.
+    pub fn half_plane(normal: Point, offset: f64) -> Result<Self, ObstacleError> {
+        if !normal.iter().chain([&offset]).all(|x| x.is_finite()) {
+            return Err(ObstacleError::NonFinite);
+        }
+        let len = norm(normal);
+        if len == 0.0 || !len.is_normal() {
+            return Err(ObstacleError::ZeroNormal);
+        }
+        Ok(Self {
+            shape: Shape::HalfPlane {
+                normal: [normal[0] / len, normal[1] / len],
+                offset: offset / len,
+            },
+            velocity: [0.0, 0.0],
+        })
+    }
+
+    /// A convex polygon in either orientation (stored counter-clockwise).
+    pub fn polygon(vertices: &[Point], velocity: Point) -> Result<Self, ObstacleError> {
+        let n = vertices.len();
+        if !(MIN_VERTICES..=MAX_VERTICES).contains(&n) {
+            return Err(ObstacleError::VertexCount(n));
+        }
+        if !vertices
+            .iter()
+            .chain([&velocity])
+            .flatten()
+            .all(|x| x.is_finite())
+        {
+            return Err(ObstacleError::NonFinite);
+        }
+        for i in 0..n {
+            if vertices[i] == vertices[(i + 1) % n] {
+                return Err(ObstacleError::RepeatedVertex(i, (i + 1) % n));
+            }
+        }
+        // Orientation from the turn signs: a convex polygon turns one way at every vertex.
+        let turn = |i: usize| {
+            let (a, b, c) = (
+                vertices[(i + n - 1) % n],
+                vertices[i],
+                vertices[(i + 1) % n],
+            );
+            let (e, f) = (sub(b, a), sub(c, b));
+            (cross(e, f), norm(e) * norm(f), dot(e, f))
+        };
+        let mut sign = 0.0;
+        let mut winding = 0.0;
+        for i in 0..n {
+            let (c, scale, d) = turn(i);
+            if c.abs() <= STRAIGHT_TURN * scale {
+                return Err(ObstacleError::Collinear((i + n - 1) % n, i, (i + 1) % n));
+            }
+            if sign == 0.0 {
+                sign = c.signum();
+            } else if c.signum() != sign {
+                return Err(ObstacleError::NotConvex(i));
+            }
+            winding += c.atan2(d);
+        }
+        // Turning one way at every vertex still allows a star (a pentagram turns 4π).
+        let turns = (winding.abs() / std::f64::consts::TAU).round() as i64;
+        if turns != 1 {
+            return Err(ObstacleError::SelfIntersecting(turns));
+        }
+        let mut vertices = vertices.to_vec();
+        if sign < 0.0 {
+            vertices.reverse();
+        }
+        Ok(Self {
+            shape: Shape::Polygon { vertices },
+            velocity,
+        })
+    }
+
+    pub fn disc(center: Point, radius: f64, velocity: Point) -> Result<Self, ObstacleError> {
+        if !center
+            .iter()
+            .chain(&velocity)
+            .chain([&radius])
+            .all(|x| x.is_finite())
+        {
+            return Err(ObstacleError::NonFinite);
+        }
+        if radius <= 0.0 {
+            return Err(ObstacleError::NonPositiveRadius);
+        }
+        Ok(Self {
+            shape: Shape::Disc { center, radius },
+            velocity,
+        })
+    }
+
+    /// A half-plane with a velocity is rejected; otherwise as [`Self::half_plane`].
+    pub fn moving_half_plane(
+        normal: Point,
+        offset: f64,
+        velocity: Point,
+    ) -> Result<Self, ObstacleError> {
+        if velocity != [0.0, 0.0] {
+            return Err(ObstacleError::MovingHalfPlane);
+        }
+        Self::half_plane(normal, offset)
+    }
+
+    pub fn shape(&self) -> &Shape {
+        &self.shape
+    }
+
+    pub fn velocity(&self) -> Point {
+        self.velocity
+    }
+
+    pub fn is_moving(&self) -> bool {
+        self.velocity != [0.0, 0.0]
+    }
+
+    /// The kind's name on the wire.
+    pub fn kind(&self) -> &'static str {
+        match self.shape {
+            Shape::HalfPlane { .. } => "half_plane",
+            Shape::Polygon { .. } => "polygon",
+            Shape::Disc { .. } => "disc",
+        }
+    }
+
+    fn shift(&self, t: f64) -> Point {
+        [self.velocity[0] * t, self.velocity[1] * t]
+    }
+
+    /// The shape at time t (moved by velocity · t).
+    pub fn at(&self, t: f64) -> Shape {
+        let s = self.shift(t);
+        let mv = |p: Point| [p[0] + s[0], p[1] + s[1]];
+        match &self.shape {
+            Shape::HalfPlane { normal, offset } => Shape::HalfPlane {
+                normal: *normal,
+                offset: *offset,
+            },
+            Shape::Polygon { vertices } => Shape::Polygon {
+                vertices: vertices.iter().map(|&v| mv(v)).collect(),
+            },
+            Shape::Disc { center, radius } => Shape::Disc {
+                center: mv(*center),
+                radius: *radius,
+            },
+        }
+    }
+
+    /// A half-plane (a, β), |a| = 1, whose free side {p : a · p ≤ β} does not meet the
+    /// obstacle at time t, chosen to face a set expected at `toward` with half-extent
+    /// `extent(a)` = max over the set of a · (p − toward) (the support of its generators).
+    ///
+    /// - half-plane: itself.
+    /// - polygon: the free side of the edge whose line the set clears most, i.e. the edge
+    ///   maximising (n_i · toward − d_i) − extent(n_i) with n_i its outward normal. When the
+    ///   expected set overlaps the polygon this is the face of least penetration; ties go to
+    ///   the lowest edge index. Any edge would be sound; this one leaves the most room.
+    /// - disc: the tangent facing `toward` (normal from the centre to `toward`); when
+    ///   `toward` is within 1e-12 m of the centre, the tangent on the −x side, a fixed choice.
+    pub fn separator(&self, t: f64, toward: Point, extent: impl Fn(Point) -> f64) -> (Point, f64) {
+        let s = self.shift(t);
+        match &self.shape {
+            Shape::HalfPlane { normal, offset } => (*normal, *offset),
+            Shape::Polygon { vertices } => {
+                let n = vertices.len();
+                let mut best = ([0.0, 0.0], 0.0, f64::NEG_INFINITY);
+                for i in 0..n {
+                    let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                    let e = sub(b, a);
+                    let len = norm(e);
+                    let outward = [e[1] / len, -e[0] / len];
+                    let offset = dot(outward, [a[0] + s[0], a[1] + s[1]]);
+                    let minus = [-outward[0], -outward[1]];
+                    let room = dot(outward, toward) - offset - extent(minus);
+                    if room > best.2 {
+                        best = (minus, -offset, room);
+                    }
+                }
+                (best.0, best.1)
+            }
+            Shape::Disc { center, radius } => {
+                let c = [center[0] + s[0], center[1] + s[1]];
+                let d = sub(toward, c);
+                let len = norm(d);
+                let u = if len > 1e-12 {
+                    [d[0] / len, d[1] / len]
+                } else {
+                    [-1.0, 0.0]
+                };
+                // Free side: u · p ≥ u · c + r, written as (−u) · p ≤ −(u · c + r).
+                ([-u[0], -u[1]], -(dot(u, c) + radius))
+            }
+        }
+    }
+
+    /// The exact signed distance (m) between the convex polygon `set` (a set's position
+    /// projection; one or two vertices for a point or a segment) and the obstacle at time t:
+    /// the gap when they are apart, minus the penetration depth when they overlap, 0 when they
+    /// touch.
+    pub fn clearance(&self, t: f64, set: &[Point]) -> f64 {
+        match self.at(t) {
+            Shape::HalfPlane { normal, offset } => {
+                offset
+                    - set
+                        .iter()
+                        .map(|&p| dot(normal, p))
+                        .fold(f64::NEG_INFINITY, f64::max)
+            }
+            Shape::Polygon { vertices } => polygon_clearance(set, &vertices),
+            Shape::Disc { center, radius } => point_signed_distance(set, center) - radius,
+        }
+    }
+
+    /// Whether the point p lies in the obstacle (its interior or boundary) at time t.
+    pub fn contains_point(&self, t: f64, p: Point) -> bool {
+        self.clearance(t, &[p]) <= 0.0
+    }
+}
+
+/// Signed distance from the point c to the convex polygon (negative inside: minus the
+/// distance to the boundary).
+fn point_signed_distance(poly: &[Point], c: Point) -> f64 {
+    match poly {
+        [] => f64::INFINITY,
+        [a] => norm(sub(c, *a)),
+        [a, b] => segment_distance(c, *a, *b),
+        _ => {
+            let d = boundary_distance(poly, c);
+            if polygon_contains(poly, c, 0.0) {
+                -d
+            } else {
+                d
+            }
+        }
+    }
+}
+
+/// The unit normals of a polygon's edges (a segment has the two normals of its line).
+fn edge_normals(poly: &[Point]) -> Vec<Point> {
+    let n = poly.len();
+    let edges = match n {
+        0 | 1 => 0,
+        2 => 1,
+        _ => n,
+    };
+    let mut out = Vec::with_capacity(2 * edges);
+    for i in 0..edges {
+        let e = sub(poly[(i + 1) % n], poly[i]);
+        let len = norm(e);
+        if len > 0.0 {
+            out.push([e[1] / len, -e[0] / len]);
+            if n == 2 {
+                out.push([-e[1] / len, e[0] / len]);
+            }
+        }
+    }
+    out
+}
+
+/// Signed distance between two convex polygons, `a` possibly degenerate and `b` proper.
+///
+/// Overlap: by the separating-axis theorem the penetration depth (the least translation
+/// that separates them) is the least overlap along the edge normals of both, since those are
+/// the edge normals of the Minkowski difference. Apart: the distance between disjoint convex
+/// polygons is reached between a vertex of one and an edge of the other.
+fn polygon_clearance(a: &[Point], b: &[Point]) -> f64 {
+    if a.is_empty() {
+        return f64::INFINITY;
+    }
+    let mut gap = f64::NEG_INFINITY;
+    for axis in edge_normals(a).into_iter().chain(edge_normals(b)) {
+        let (a_lo, a_hi) = extent(a, axis);
+        let (b_lo, b_hi) = extent(b, axis);
+        gap = gap.max((b_lo - a_hi).max(a_lo - b_hi));
+    }
+    if gap <= 0.0 {
+        return gap;
+    }
+    let vertex_edge = |p: &[Point], q: &[Point]| {
+        p.iter()
+            .map(|&v| point_signed_distance(q, v).abs())
+            .fold(f64::INFINITY, f64::min)
+    };
+    vertex_edge(a, b).min(vertex_edge(b, a))
+}
+
+fn extent(poly: &[Point], axis: Point) -> (f64, f64) {
+    poly.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+            let s = dot(axis, p);
+            (lo.min(s), hi.max(s))
+        })
+}
+
+/// The vertices of the (x, y) projection of a state set; `None` for non-finite entries.
+pub fn position_polygon(set: &Zonotope) -> Option<Vec<Point>> {
+    Polygon::projection(set, [0, 1])
+        .ok()
+        .map(|p| p.vertices().to_vec())
+}
+
+/// The walls and the obstacles of one request.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct World {
+    pub walls: Walls,
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl From<Walls> for World {
+    fn from(walls: Walls) -> Self {
+        Self {
+            walls,
+            obstacles: Vec::new(),
+        }
+    }
+}
+
+impl World {
+    pub fn new(walls: Walls, obstacles: Vec<Obstacle>) -> Self {
+        Self { walls, obstacles }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.walls.is_empty() && self.obstacles.is_empty()
+    }
+
+    /// The least signed distance from the set's position to the walls (through its interval
+    /// hull, exact for axis-aligned walls) and to every obstacle at time t (through the exact
+    /// polygon of its (x, y) projection); `None` when there is nothing to hit.
+    pub fn clearance(&self, t: f64, set: &Zonotope) -> Option<f64> {
+        let (c, r) = (set.center(), set.radius());
+        let walls = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
+        if self.obstacles.is_empty() {
+            return walls;
+        }
+        let Some(polygon) = position_polygon(set) else {
+            // A set with non-finite entries touches everything.
+            return Some(f64::NEG_INFINITY);
+        };
+        self.obstacles_clearance(t, &polygon, walls)
+    }
+
+    /// The signed distance from the set's position to each obstacle at time t.
+    pub fn obstacle_clearances(&self, t: f64, set: &Zonotope) -> Vec<f64> {
+        let polygon = position_polygon(set);
+        self.obstacles
+            .iter()
+            .map(|o| {
+                polygon
+                    .as_ref()
+                    .map_or(f64::NEG_INFINITY, |p| o.clearance(t, p))
+            })
+            .collect()
+    }
+
+    /// The same for a point (a true state's position).
+    pub fn point_clearance(&self, t: f64, p: Point) -> Option<f64> {
+        let walls = self.walls.clearance(p, [0.0, 0.0]);
+        self.obstacles_clearance(t, &[p], walls)
+    }
+
+    fn obstacles_clearance(&self, t: f64, polygon: &[Point], walls: Option<f64>) -> Option<f64> {
+        self.obstacles
+            .iter()
+            .map(|o| o.clearance(t, polygon))
+            .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+    }
+
+    /// The index of the first obstacle that contains p at time t.
+    pub fn obstacle_at(&self, t: f64, p: Point) -> Option<usize> {
+        self.obstacles.iter().position(|o| o.contains_point(t, p))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Vec<Point> {
+        vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+    }
+
+    #[test]
+    fn polygons_are_validated_and_oriented() {
+        let cw: Vec<Point> = square().into_iter().rev().collect();
+        let p = Obstacle::polygon(&cw, [0.0, 0.0]).unwrap();
+        let Shape::Polygon { vertices } = p.shape() else {
+            panic!("a polygon")
+        };
+        assert_eq!(vertices, &square());
+        let bowtie = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
+        assert!(matches!(
+            Obstacle::polygon(&bowtie, [0.0, 0.0]),
+            Err(ObstacleError::NotConvex(_))
+        ));
+        let dart = [[0.0, 0.0], [2.0, 1.0], [0.0, 2.0], [0.5, 1.0]];
+        assert!(matches!(
+            Obstacle::polygon(&dart, [0.0, 0.0]),
+            Err(ObstacleError::NotConvex(_))
+        ));
+        // A pentagram turns left at every vertex but winds twice.
+        let star: Vec<Point> = (0..5)
+            .map(|i| {
+                let a = std::f64::consts::TAU * (2 * i) as f64 / 5.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert_eq!(
+            Obstacle::polygon(&star, [0.0, 0.0]),
+            Err(ObstacleError::SelfIntersecting(2))
+        );
+        let collinear = [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        assert_eq!(
+            Obstacle::polygon(&collinear, [0.0, 0.0]),
+            Err(ObstacleError::Collinear(0, 1, 2))
+        );
+        assert_eq!(
+            Obstacle::polygon(&square()[..2], [0.0, 0.0]),
+            Err(ObstacleError::VertexCount(2))
+        );
+        assert_eq!(
+            Obstacle::polygon(&[[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]], [0.0, 0.0]),
+            Err(ObstacleError::RepeatedVertex(0, 1))
+        );
+        assert_eq!(
+            Obstacle::half_plane([0.0, 0.0], 1.0),
+            Err(ObstacleError::ZeroNormal)
+        );
+        assert_eq!(
+            Obstacle::disc([0.0, 0.0], 0.0, [0.0, 0.0]),
+            Err(ObstacleError::NonPositiveRadius)
+        );
+        assert_eq!(
+            Obstacle::disc([f64::NAN, 0.0], 1.0, [0.0, 0.0]),
+            Err(ObstacleError::NonFinite)
+        );
+    }
+
+    #[test]
+    fn half_planes_are_normalised() {
+        let h = Obstacle::half_plane([2.0, 0.0], 0.44).unwrap();
+        assert_eq!(
+            h.shape(),
+            &Shape::HalfPlane {
+                normal: [1.0, 0.0],
+                offset: 0.22
+            }
+        );
+        // x_max = 0.22 as a half-plane: a box reaching 0.25 is 0.03 m over it.
+        let boxed = [[0.0, 0.0], [0.25, 0.0], [0.25, 0.1], [0.0, 0.1]];
+        assert!((h.clearance(0.0, &boxed) + 0.03).abs() < 1e-15);
+    }
+
+    #[test]
+    fn clearances_are_exact_distances() {
+        let sq = Obstacle::polygon(&square(), [0.0, 0.0]).unwrap();
+        // Corner to corner: (2, 2) to (1, 1).
+        assert!((sq.clearance(0.0, &[[2.0, 2.0]]) - 2f64.sqrt()).abs() < 1e-15);
+        // A segment passing under the square at distance 0.5.
+        assert!((sq.clearance(0.0, &[[-1.0, -0.5], [3.0, -0.5]]) - 0.5).abs() < 1e-15);
+        // A triangle poking 0.1 into the bottom edge: penetration depth 0.1.
+        let tri = [[0.4, -0.5], [0.6, -0.5], [0.5, 0.1]];
+        assert!((sq.clearance(0.0, &tri) + 0.1).abs() < 1e-12);
+        // Moving: the square at t = 2 with velocity (1, 0) spans x ∈ [2, 3].
+        let mv = Obstacle::polygon(&square(), [1.0, 0.0]).unwrap();
+        assert!((mv.clearance(2.0, &[[1.5, 0.5]]) - 0.5).abs() < 1e-15);
+        assert!(mv.contains_point(2.0, [2.5, 0.5]));
+        assert!(!mv.contains_point(0.0, [2.5, 0.5]));
+        let disc = Obstacle::disc([0.0, 0.0], 0.5, [0.0, 0.0]).unwrap();
+        assert!((disc.clearance(0.0, &[[3.0, 4.0]]) - 4.5).abs() < 1e-15);
+        // Centre inside a unit box around it: depth = 1 (to the boundary) + 0.5.
+        let around = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+        assert!((disc.clearance(0.0, &around) + 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn separators_never_meet_the_obstacle() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let obstacles = [
+            Obstacle::polygon(&square(), [0.3, -0.1]).unwrap(),
+            Obstacle::polygon(&[[0.0, 0.0], [2.0, 0.5], [0.5, 1.5]], [0.0, 0.0]).unwrap(),
+            Obstacle::disc([0.2, 0.3], 0.4, [-0.2, 0.1]).unwrap(),
+        ];
+        for _ in 0..2000 {
+            let toward = [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)];
+            let t = rng.random_range(0.0..2.0);
+            let r = rng.random_range(0.0..0.3);
+            for o in &obstacles {
+                let (a, beta) = o.separator(t, toward, |d| r * d[0].abs() + r * d[1].abs());
+                assert!((norm(a) - 1.0).abs() < 1e-12);
+                // Every point of the obstacle is on the far side: a · p ≥ β.
+                match o.at(t) {
+                    Shape::Polygon { vertices } => {
+                        for v in vertices {
+                            assert!(dot(a, v) >= beta - 1e-12);
+                        }
+                    }
+                    Shape::Disc { center, radius } => {
+                        assert!(dot(a, center) - radius >= beta - 1e-12);
+                    }
+                    Shape::HalfPlane { .. } => unreachable!(),
+                }
+                // A point strictly on the free side is clear of the obstacle.
+                let p = [toward[0] - a[0] * 10.0, toward[1] - a[1] * 10.0];
+                if dot(a, p) < beta {
+                    assert!(o.clearance(t, &[p]) > 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_separator_faces_the_expected_set() {
+        let sq = Obstacle::polygon(&square(), [0.0, 0.0]).unwrap();
+        // From below, the bottom edge: free side y ≤ 0.
+        let (a, beta) = sq.separator(0.0, [0.5, -1.0], |_| 0.0);
+        assert_eq!((a, beta), ([0.0, 1.0], 0.0));
+        // From the left, the left edge: x ≤ 0.
+        let (a, beta) = sq.separator(0.0, [-1.0, 0.4], |_| 0.0);
+        assert_eq!((a, beta), ([1.0, 0.0], 0.0));
+        // Inside, nearer the right edge: the face of least penetration, x ≥ 1.
+        let (a, beta) = sq.separator(0.0, [0.9, 0.5], |_| 0.0);
+        assert_eq!((a, beta), ([-1.0, 0.0], -1.0));
+        // Below-left of the corner, nearer the left line; but a set wide in x clears the
+        // bottom line by more, so the bottom edge is chosen.
+        assert_eq!(sq.separator(0.0, [-0.5, -0.3], |_| 0.0).0, [1.0, 0.0]);
+        let wide = |d: Point| 0.45 * d[0].abs() + 0.05 * d[1].abs();
+        assert_eq!(sq.separator(0.0, [-0.5, -0.3], wide).0, [0.0, 1.0]);
+    }
+}
