@@ -92,30 +92,36 @@ impl FailureModeArg {
     }
 }
 
-/// How a simulated session measures.
+/// How a simulated session measures (absent: the scenario's or the request file's).
 #[derive(Debug, Clone, clap::Args)]
 struct MeasureArgs {
-    /// Measurement update of Algorithm 2.
-    #[arg(long, value_enum, default_value = "replace")]
-    measurement: MeasurementArg,
-    /// Seed of the `intersect` measurement noise.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Measurement update of Algorithm 2 [default: replace].
+    #[arg(long, value_enum)]
+    measurement: Option<MeasurementArg>,
+    /// Seed of the `intersect` measurement noise [default: 0].
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
 impl MeasureArgs {
+    /// Overlays the flags given onto the request's measurement (its G_M stays).
     fn apply(&self, req: &mut SessionRequestJson) {
-        req.measurement = Some(MeasurementJson {
-            update: Some(
-                match self.measurement {
+        if self.measurement.is_none() && self.seed.is_none() {
+            return;
+        }
+        let m = req.measurement.get_or_insert_with(MeasurementJson::default);
+        if let Some(update) = self.measurement {
+            m.update = Some(
+                match update {
                     MeasurementArg::Replace => "replace",
                     MeasurementArg::Intersect => "intersect",
                 }
                 .into(),
-            ),
-            seed: Some(self.seed),
-            ..MeasurementJson::default()
-        });
+            );
+        }
+        if let Some(seed) = self.seed {
+            m.seed = Some(seed);
+        }
     }
 }
 
@@ -135,10 +141,12 @@ struct SessionArgs {
 impl SessionArgs {
     fn apply(&self, req: &mut SessionRequestJson) {
         self.measure.apply(req);
-        req.failure = self.failure_step.map(|k| FailureJson {
-            at_step: k,
-            mode: self.failure_mode.as_str().into(),
-        });
+        if let Some(k) = self.failure_step {
+            req.failure = Some(FailureJson {
+                at_step: k,
+                mode: self.failure_mode.as_str().into(),
+            });
+        }
     }
 }
 
@@ -148,20 +156,26 @@ enum Command {
     Serve(ServeArgs),
     /// Send bounded load (open or closed loop) to a running server's plan endpoint; loopback only.
     Loadtest(crate::loadtest::LoadtestArgs),
-    /// Run a closed-loop simulation (Algorithm 2) of a Chapter 6 scenario and print its metrics.
+    /// Run a closed-loop simulation (Algorithm 2) of a scenario preset or a session request
+    /// file and print its metrics.
     Simulate {
         /// Scenario name (see `zonoplan scenarios`).
-        #[arg(long, default_value = scenarios::DEFAULT, conflicts_with = "all")]
+        #[arg(long, default_value = scenarios::DEFAULT, conflicts_with_all = ["all", "request"])]
         scenario: String,
+        /// A session request (POST /v1/sessions JSON, `-` for standard input): obstacles,
+        /// paths and any other field over its `scenario`; the flags below override it.
+        #[arg(long, conflicts_with = "all")]
+        request: Option<PathBuf>,
         /// Run every scenario and print one table row each.
         #[arg(long)]
         all: bool,
-        /// Error-bound mode of Algorithm 1.
-        #[arg(long, value_enum, default_value = "tight")]
-        error_bound: ErrorBoundArg,
-        /// Operating point: the current state centre each step, or fixed for the run.
-        #[arg(long, value_enum, default_value = "current")]
-        linearization: LinearizationArg,
+        /// Error-bound mode of Algorithm 1 [default: the request's, else tight].
+        #[arg(long, value_enum)]
+        error_bound: Option<ErrorBoundArg>,
+        /// Operating point: the current state centre each step, or fixed for the run
+        /// [default: the request's, else current].
+        #[arg(long, value_enum)]
+        linearization: Option<LinearizationArg>,
         /// Write the session response (the JSON of POST /v1/sessions) to this file.
         #[arg(long, conflicts_with = "all")]
         json: Option<PathBuf>,
@@ -425,6 +439,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Simulate {
             scenario,
+            request,
             all,
             error_bound,
             linearization,
@@ -434,8 +449,8 @@ fn run(cli: Cli) -> Result<(), String> {
             session,
         } => {
             let config = ConfigJson {
-                error_bound: Some(error_bound.as_str().into()),
-                linearization: Some(match linearization {
+                error_bound: error_bound.map(|m| m.as_str().into()),
+                linearization: linearization.map(|l| match l {
                     LinearizationArg::Current => "current".into(),
                     LinearizationArg::Fixed => "fixed".into(),
                 }),
@@ -444,9 +459,16 @@ fn run(cli: Cli) -> Result<(), String> {
             if all {
                 simulate_all(&service, &config, &session)
             } else {
+                let base = match &request {
+                    Some(path) => parse_json(&read_input(path)?, path)?,
+                    None => SessionRequestJson {
+                        scenario: Some(scenario),
+                        ..SessionRequestJson::default()
+                    },
+                };
                 simulate_one(
                     &service,
-                    &scenario,
+                    base,
                     config,
                     &session,
                     json.as_deref(),
@@ -537,32 +559,33 @@ fn describe(e: ServiceError) -> String {
 }
 
 fn session_request(
-    name: &str,
+    mut req: SessionRequestJson,
     config: ConfigJson,
     session: &SessionArgs,
     include_plans: bool,
 ) -> Result<SessionRequest, String> {
-    let mut req = SessionRequestJson {
-        scenario: Some(name.to_string()),
-        config: Some(config),
-        include_plans: Some(include_plans),
-        ..SessionRequestJson::default()
-    };
-    // The scenario's own G_M stays (request.rs overlays only the given fields).
+    // The flags given override the request; the scenario's own G_M stays (request.rs
+    // overlays only the given fields).
+    req.config = Some(config.overlay(&req.config.unwrap_or_default()));
+    req.include_plans = Some(include_plans);
     session.apply(&mut req);
     SessionRequest::from_json(req).map_err(|e| e.to_string())
 }
 
 fn simulate_one(
     service: &PlannerService,
-    name: &str,
+    base: SessionRequestJson,
     config: ConfigJson,
     session: &SessionArgs,
     json: Option<&Path>,
     svg: Option<&Path>,
     include_plans: bool,
 ) -> Result<(), String> {
-    let req = session_request(name, config, session, include_plans)?;
+    let name = base
+        .scenario
+        .clone()
+        .unwrap_or_else(|| scenarios::DEFAULT.to_string());
+    let req = session_request(base, config, session, include_plans)?;
     let mode = req.spec.config.error_bound;
     let mut steps = Vec::new();
     let mut raw = Vec::new();
@@ -581,7 +604,7 @@ fn simulate_one(
         write_svg(path, figures::session_figure(&req, &raw, &outcome))?;
     }
     let m = &outcome.metrics;
-    let preset = scenarios::get(name).map(|s| &s.spec);
+    let preset = scenarios::get(&name).map(|s| &s.spec);
     outln!(
         "scenario {name}: {} ({})",
         preset.map_or("", |p| p.description.as_str()),
@@ -681,7 +704,11 @@ fn simulate_all(
     let mut rows = Vec::new();
     for s in all {
         bar.set_message(s.name.clone());
-        let req = session_request(&s.name, config.clone(), session, false)?;
+        let base = SessionRequestJson {
+            scenario: Some(s.name.clone()),
+            ..SessionRequestJson::default()
+        };
+        let req = session_request(base, config.clone(), session, false)?;
         let outcome = service
             .run_session(&req, |_| ControlFlow::Continue(()))
             .map_err(describe)?;
