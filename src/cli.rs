@@ -811,8 +811,13 @@ fn verify_passive(
                 x.min_true_clearance_horizon
                     .map_or("-".into(), |c| format!("{c:.4}")),
                 yes_no(x.safe_rest),
-                x.first_crossing_step
-                    .map_or("never".into(), |k| k.to_string())
+                x.first_crossing_step.map_or("never".into(), |k| {
+                    if x.struck_by_moving_obstacle {
+                        format!("{k} (run into)")
+                    } else {
+                        k.to_string()
+                    }
+                })
             ));
         }
         outln!("{line}");
@@ -821,7 +826,7 @@ fn verify_passive(
     for (bound, r) in &reports {
         for s in r.summary() {
             outln!(
-                "{} / {}: safe for the N = {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}",
+                "{} / {}: safe for the N = {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}; run into by a moving obstacle in {}",
                 bound.as_str(),
                 s.mode.as_str(),
                 r.horizon,
@@ -830,7 +835,8 @@ fn verify_passive(
                 s.min_true_clearance_horizon
                     .map_or("- (no wall)".into(), |c| format!("{c:.4} m")),
                 s.safe_rest,
-                s.runs
+                s.runs,
+                s.struck_by_moving_obstacle
             );
         }
     }

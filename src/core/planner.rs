@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Reference};
+use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Reference, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
@@ -13,7 +13,7 @@ use super::tight::{
     boxes, fit_warm_start, linearise, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE,
 };
 use super::unicycle::{discretize, flow, Input, State};
-use super::world::World;
+use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
 
 /// Wall-clock split of one step (µs).
@@ -104,6 +104,44 @@ impl TightTrace {
 impl PlanStep {
     pub fn outcome(&self) -> SolveOutcome {
         self.qp.outcome
+    }
+}
+
+/// One planning problem as a client states it (`POST /v1/plan`): the state set and its
+/// time, the target, the world, the configuration and the previous plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanInput {
+    pub state: Zonotope,
+    pub reference: Reference,
+    pub walls: Walls,
+    pub obstacles: Vec<Obstacle>,
+    /// The time of `state` (s).
+    pub time: f64,
+    pub config: PlannerConfig,
+    /// The previous plan's inputs, for `tight` and for the obstacle half-planes (fitted to
+    /// the horizon).
+    pub warm_start: Option<Vec<Input>>,
+}
+
+impl PlanInput {
+    /// The walls and the obstacles.
+    pub fn world(&self) -> World {
+        World::new(self.walls, self.obstacles.clone())
+    }
+
+    /// One control step for this problem, linearised about the centre or the configured
+    /// point as the configuration says.
+    pub fn plan(&self, settings: QpSettings) -> PlanStep {
+        let mut planner = Planner::new(
+            self.config.clone(),
+            self.reference.clone(),
+            self.world(),
+            settings,
+        );
+        planner.set_warm_start(self.warm_start.clone());
+        planner.set_time(self.time);
+        let x_op = planner.operating_state(&self.state, None);
+        planner.plan(&self.state, &x_op)
     }
 }
 

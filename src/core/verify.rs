@@ -37,14 +37,14 @@ use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ErrorBoundMode, InputLimits, PlannerConfig, Reference, Walls};
+use super::config::{ErrorBoundMode, InputLimits, PlannerConfig};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, reachable_estimates, ErrorBoundInput};
 use super::halfspace::{HalfspaceError, Halfspaces, Polygon};
 use super::mpc::QpSettings;
-use super::planner::{PlanStep, Planner};
+use super::planner::{PlanInput, PlanStep};
 use super::unicycle::{discretize, flow, Input, State};
-use super::world::{Obstacle, World};
+use super::world::World;
 use super::zonotope::Zonotope;
 
 /// The most trajectories of each kind one check may sample.
@@ -145,15 +145,7 @@ pub struct VerifyReport {
 /// A plan request plus the sampling of the check.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VerifyRequest {
-    pub state: Zonotope,
-    pub reference: Reference,
-    pub walls: Walls,
-    pub obstacles: Vec<Obstacle>,
-    /// The time of X_k (s).
-    pub time: f64,
-    pub config: PlannerConfig,
-    /// The previous plan's inputs, for `tight` (as in a plan request).
-    pub warm_start: Option<Vec<Input>>,
+    pub plan: PlanInput,
     pub sampling: Sampling,
 }
 
@@ -613,27 +605,11 @@ pub fn plan_and_verify(
     req: &VerifyRequest,
     settings: QpSettings,
 ) -> Result<Verification, VerifyError> {
+    let p = &req.plan;
     check_sampling(req.sampling)?;
-    check_config(&req.config)?;
-    StateSampler::new(&req.state)?;
-    let world = World::new(req.walls, req.obstacles.clone());
-    let mut planner = Planner::new(
-        req.config.clone(),
-        req.reference.clone(),
-        world.clone(),
-        settings,
-    );
-    planner.set_warm_start(req.warm_start.clone());
-    planner.set_time(req.time);
-    let x_op = planner.operating_state(&req.state, None);
-    let plan = planner.plan(&req.state, &x_op);
-    let report = verify_plan(
-        &req.state,
-        &world,
-        req.time,
-        &req.config,
-        &plan,
-        req.sampling,
-    )?;
+    check_config(&p.config)?;
+    StateSampler::new(&p.state)?;
+    let plan = p.plan(settings);
+    let report = verify_plan(&p.state, &p.world(), p.time, &p.config, &plan, req.sampling)?;
     Ok(Verification { plan, report })
 }

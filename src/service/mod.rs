@@ -20,7 +20,7 @@ use crate::core::conic::SolveOutcome;
 
 use crate::core::ccg::CcgError;
 use crate::core::mpc::QpSettings;
-use crate::core::planner::{PlanStep, Planner};
+use crate::core::planner::PlanStep;
 use crate::core::propagation::{propagate, Propagation, PropagationError};
 use crate::core::session::{run_session, SessionOutcome, SessionStep};
 use crate::core::verify::{verify_plan, VerifyError, VerifyReport};
@@ -51,16 +51,7 @@ impl PlannerService {
     /// # Errors
     /// `Internal` if the numbers produced are not finite (never sent to a client).
     pub fn plan(&self, req: &PlanRequest) -> Result<PlanStep, ServiceError> {
-        let mut planner = Planner::new(
-            req.config.clone(),
-            req.reference.clone(),
-            req.world(),
-            self.settings,
-        );
-        planner.set_warm_start(req.warm_start.clone());
-        planner.set_time(req.time);
-        let x_op = planner.operating_state(&req.state, None);
-        let step = planner.plan(&req.state, &x_op);
+        let step = req.plan(self.settings);
         ensure_finite_plan(&step)?;
         Ok(step)
     }

@@ -13,33 +13,15 @@ use crate::api::json::{
 };
 use crate::api::FieldViolation;
 use crate::core::config::{
-    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Reference, Walls, Weights,
+    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
 };
 use crate::core::session::{Failure, FailureMode, MeasurementUpdate, SessionSpec};
 use crate::core::unicycle::{Input, State};
-use crate::core::world::{Obstacle, World};
+use crate::core::world::World;
 use crate::core::zonotope::Zonotope;
 
 /// A validated POST /v1/plan request.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanRequest {
-    pub state: Zonotope,
-    pub reference: Reference,
-    pub walls: Walls,
-    pub obstacles: Vec<Obstacle>,
-    /// The time of `state` (s).
-    pub time: f64,
-    pub config: PlannerConfig,
-    /// The previous plan's inputs, for `tight` (fitted to the horizon).
-    pub warm_start: Option<Vec<Input>>,
-}
-
-impl PlanRequest {
-    /// The walls and the obstacles.
-    pub fn world(&self) -> World {
-        World::new(self.walls, self.obstacles.clone())
-    }
-}
+pub type PlanRequest = crate::core::planner::PlanInput;
 
 /// A validated POST /v1/sessions request.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,5 +1,6 @@
-//! The thesis's Chapter 6 presets, compiled into the binary from `scenarios/scenarios.json`
-//! (so nothing is read from disk at run time).
+//! The presets, compiled into the binary from `scenarios/scenarios.json` (so nothing is read
+//! from disk at run time): the thesis's sixteen Chapter 6 scenarios (their `source` names
+//! the thesis table) and the obstacle presets (docs/api.md, "Presets with obstacles").
 
 use std::sync::OnceLock;
 
@@ -70,6 +71,21 @@ pub fn all() -> &'static [Scenario] {
     }
 }
 
+impl Scenario {
+    /// One of the thesis's Chapter 6 scenarios (its source is a thesis table).
+    pub fn is_thesis(&self) -> bool {
+        self.spec.source.starts_with("Table")
+    }
+}
+
+/// The names of the thesis's Chapter 6 scenarios, in file order.
+pub fn thesis_names() -> impl Iterator<Item = &'static str> {
+    all()
+        .iter()
+        .filter(|s| s.is_thesis())
+        .map(|s| s.name.as_str())
+}
+
 pub fn get(name: &str) -> Option<&'static Scenario> {
     all().iter().find(|s| s.name == name)
 }
@@ -86,13 +102,24 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(16));
+        assert_eq!(check(), Ok(21));
     }
 
     #[test]
-    fn embedded_file_has_the_sixteen_presets() {
+    fn embedded_file_has_the_sixteen_thesis_presets_and_five_with_obstacles() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 16);
+        assert_eq!(all.len(), 21);
+        assert_eq!(thesis_names().count(), 16);
+        for name in [
+            "diagonal-wall",
+            "slalom",
+            "doorway",
+            "disc-field",
+            "crossing",
+        ] {
+            let s = get(name).expect("an obstacle preset");
+            assert!(!s.is_thesis() && !s.spec.obstacles.is_empty(), "{name}");
+        }
         assert_eq!(all[0].name, DEFAULT);
         assert!(get("wall-0.15").is_some());
         assert!(get("actuation-no-wall").is_some());

@@ -116,10 +116,10 @@ fn simulate_all_prints_one_row_per_scenario() {
 }
 
 #[test]
-fn scenarios_lists_sixteen_presets() {
+fn scenarios_lists_the_twenty_one_presets() {
     let (code, out, _) = zonoplan(&["scenarios"]);
     assert_eq!(code, 0);
-    assert_eq!(out.lines().count(), 16);
+    assert_eq!(out.lines().count(), 21);
     assert!(out.starts_with("default"));
 }
 

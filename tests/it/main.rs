@@ -29,4 +29,5 @@ mod tight_performance;
 mod tight_soundness;
 mod unicycle;
 mod verify;
+mod world;
 mod zonotope;

@@ -1,6 +1,6 @@
 //! The `thesis` error-bound mode reproduces the thesis's Chapter 6 tables
 //! (docs/thesis-reading.md) within the README's 1 %, and no scenario's set ever crosses a wall
-//! in either mode.
+//! in either mode; their metrics are, to the bit, those recorded before obstacles existed.
 
 use zonoplan::core::session::SessionMetrics;
 use zonoplan::service::scenarios;
@@ -61,7 +61,7 @@ fn table_6_13_row_1_is_a_copy_error() {
 #[test]
 fn no_scenario_crosses_a_wall_in_either_mode() {
     for mode in ["sound", "thesis"] {
-        for name in scenarios::names() {
+        for name in scenarios::thesis_names() {
             let m = run(name, mode);
             assert_eq!(m.violations, 0, "{mode} {name}");
             if let Some(c) = m.min_clearance {
@@ -69,4 +69,39 @@ fn no_scenario_crosses_a_wall_in_either_mode() {
             }
         }
     }
+}
+
+/// Every f64 of a JSON value as its bit pattern, "f64:<16 hex digits>", so that recorded
+/// numbers compare bit for bit whatever the JSON parser rounds.
+fn as_bits(v: serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            Value::String(format!("f64:{:016x}", n.as_f64().expect("f64").to_bits()))
+        }
+        Value::Array(a) => Value::Array(a.into_iter().map(as_bits).collect()),
+        Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, as_bits(v))).collect()),
+        other => other,
+    }
+}
+
+/// The metrics of every thesis preset in every mode, recorded (elapsed time aside) by the
+/// release before obstacles were added (`tests/it/golden/thesis_metrics.json`: `zonoplan
+/// simulate --json` at commit ceb5014, each f64 as its bits): obstacles, paths and
+/// per-step references change nothing for a run without them, to the last bit.
+#[test]
+fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
+    let golden: serde_json::Value =
+        serde_json::from_str(include_str!("golden/thesis_metrics.json")).expect("golden JSON");
+    let mut compared = 0;
+    for name in scenarios::thesis_names() {
+        for mode in ["thesis", "sound", "tight"] {
+            let mut now = serde_json::to_value(zonoplan::api::render::metrics(&run(name, mode)))
+                .expect("metrics serialise");
+            now.as_object_mut().expect("an object").remove("elapsed_ms");
+            assert_eq!(as_bits(now), golden[name][mode], "{name} {mode}");
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 48);
 }

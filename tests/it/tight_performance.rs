@@ -100,7 +100,7 @@ fn nominal_runs() -> &'static [NominalRun] {
     static RUNS: OnceLock<Vec<NominalRun>> = OnceLock::new();
     RUNS.get_or_init(|| {
         let started = Instant::now();
-        let runs: Vec<NominalRun> = scenarios::names()
+        let runs: Vec<NominalRun> = scenarios::thesis_names()
             .map(|name| NominalRun {
                 name,
                 thesis: run(name, "thesis", None),
@@ -132,7 +132,7 @@ fn perturbed_runs() -> &'static [PerturbedRun] {
         let started = Instant::now();
         let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0100);
         let mut runs = Vec::new();
-        for name in scenarios::names() {
+        for name in scenarios::thesis_names() {
             let base = &scenarios::get(name)
                 .expect("listed scenario")
                 .spec

@@ -16,7 +16,7 @@ use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::halfspace::{Halfspaces, Polygon};
 use zonoplan::core::mpc::{QpResult, QpSettings};
-use zonoplan::core::planner::{PlanRule, PlanStep, StepTiming};
+use zonoplan::core::planner::{PlanInput, PlanRule, PlanStep, StepTiming};
 use zonoplan::core::session::SessionStep;
 use zonoplan::core::unicycle::{Input, State};
 use zonoplan::core::verify::{
@@ -631,16 +631,18 @@ fn thesis_plans_are_caught_leaving_their_sets() {
 
 fn default_request(mode: ErrorBoundMode, sampling: Sampling) -> VerifyRequest {
     VerifyRequest {
-        state: box3([0.0, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]),
-        reference: [0.15, 2.0].into(),
-        walls: Walls::new(None, Some(0.22), None, None),
-        obstacles: vec![],
-        time: 0.0,
-        config: PlannerConfig {
-            error_bound: mode,
-            ..PlannerConfig::default()
+        plan: PlanInput {
+            state: box3([0.0, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]),
+            reference: [0.15, 2.0].into(),
+            walls: Walls::new(None, Some(0.22), None, None),
+            obstacles: vec![],
+            time: 0.0,
+            config: PlannerConfig {
+                error_bound: mode,
+                ..PlannerConfig::default()
+            },
+            warm_start: None,
         },
-        warm_start: None,
         sampling,
     }
 }
@@ -693,13 +695,13 @@ fn bad_requests_are_errors() {
         assert!(err.to_string().contains("100000"), "{err}");
     }
     let mut flat = default_request(ErrorBoundMode::Sound, ok);
-    flat.state = Zonotope::point(DVector::zeros(2));
+    flat.plan.state = Zonotope::point(DVector::zeros(2));
     assert_eq!(
         plan_and_verify(&flat, s).unwrap_err(),
         VerifyError::StateDimension(2)
     );
     let mut nan = default_request(ErrorBoundMode::Sound, ok);
-    nan.state = box3([f64::NAN, 0.0, 0.0], [0.01; 3]);
+    nan.plan.state = box3([f64::NAN, 0.0, 0.0], [0.01; 3]);
     assert!(matches!(
         plan_and_verify(&nan, s).unwrap_err(),
         VerifyError::NonFinite(_)
@@ -709,18 +711,34 @@ fn bad_requests_are_errors() {
     let plan = plan_and_verify(&req, s).unwrap().plan;
     let longer = PlannerConfig {
         horizon: 5,
-        ..req.config.clone()
+        ..req.plan.config.clone()
     };
     assert!(matches!(
-        verify_plan(&req.state, &req.walls.into(), 0.0, &longer, &plan, ok).unwrap_err(),
+        verify_plan(
+            &req.plan.state,
+            &req.plan.walls.into(),
+            0.0,
+            &longer,
+            &plan,
+            ok
+        )
+        .unwrap_err(),
         VerifyError::PlanMismatch(_)
     ));
     let bad_step = PlannerConfig {
         step: f64::NAN,
-        ..req.config.clone()
+        ..req.plan.config.clone()
     };
     assert!(matches!(
-        verify_plan(&req.state, &req.walls.into(), 0.0, &bad_step, &plan, ok).unwrap_err(),
+        verify_plan(
+            &req.plan.state,
+            &req.plan.walls.into(),
+            0.0,
+            &bad_step,
+            &plan,
+            ok
+        )
+        .unwrap_err(),
         VerifyError::InvalidConfig(_)
     ));
 }
@@ -735,11 +753,11 @@ fn infeasible_plan_still_gets_its_tube_checked() {
             seed: 5,
         },
     );
-    req.state = box3([0.25, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]);
+    req.plan.state = box3([0.25, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]);
     let v = plan_and_verify(&req, QpSettings::default()).unwrap();
     assert_eq!(v.plan.qp.outcome, SolveOutcome::Infeasible);
     assert_eq!(v.report.wall_crossings_planned, None);
-    assert_eq!(v.report.by_j.len(), req.config.horizon + 1);
+    assert_eq!(v.report.by_j.len(), req.plan.config.horizon + 1);
     for c in &v.report.by_j {
         assert_eq!(c.inside_planned, None);
         assert_eq!(c.excursion_planned, None);
