@@ -48,37 +48,43 @@ fn variants() -> Vec<Variant> {
         time_limit: 10.0,
         ..QpSettings::default()
     };
+    let variant = |name, settings, refine, clarabel_defaults| Variant {
+        name,
+        settings,
+        refine,
+        clarabel_defaults,
+    };
     vec![
-        Variant {
-            name: "QpSettings::default() (1e-10)",
-            settings: QpSettings::default(),
-            refine: false,
-            clarabel_defaults: false,
-        },
-        Variant {
-            name: "Clarabel default tolerances (1e-8)",
-            settings: with_tol(1e-8, 100),
-            refine: false,
-            clarabel_defaults: false,
-        },
-        Variant {
-            name: "reference (1e-12, 500 it)",
-            settings: with_tol(1e-12, 500),
-            refine: false,
-            clarabel_defaults: false,
-        },
-        Variant {
-            name: "reference + refinement (1e-12)",
-            settings: with_tol(1e-12, 500),
-            refine: true,
-            clarabel_defaults: false,
-        },
-        Variant {
-            name: "Clarabel `DefaultSettings::default()`",
-            settings: with_tol(1e-8, 200),
-            refine: true,
-            clarabel_defaults: true,
-        },
+        variant(
+            "QpSettings::default() (1e-10)",
+            QpSettings::default(),
+            false,
+            false,
+        ),
+        variant(
+            "Clarabel default tolerances (1e-8)",
+            with_tol(1e-8, 100),
+            false,
+            false,
+        ),
+        variant(
+            "reference (1e-12, 500 it)",
+            with_tol(1e-12, 500),
+            false,
+            false,
+        ),
+        variant(
+            "reference + refinement (1e-12)",
+            with_tol(1e-12, 500),
+            true,
+            false,
+        ),
+        variant(
+            "Clarabel `DefaultSettings::default()`",
+            with_tol(1e-8, 200),
+            true,
+            true,
+        ),
     ]
 }
 

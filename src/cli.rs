@@ -404,9 +404,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 measure,
             } => verify_passive(&scenario, &error_bound, &modes, &measure),
             VerifyCommand::Plan { request } => {
-                let text = read_input(&request)?;
-                let wire: VerifyRequestJson = parse_json(&text, &request)?;
-                let req = VerifyRequest::try_from(wire).map_err(|e| e.to_string())?;
+                let req: VerifyRequest = read_request::<VerifyRequestJson, _>(&request)?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
                 let json = render::verify(&step, &report);
                 print_json(&json)?;
@@ -414,9 +412,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         },
         Command::Propagate { request, svg } => {
-            let text = read_input(&request)?;
-            let wire: PropagateRequestJson = parse_json(&text, &request)?;
-            let req = PropagateRequest::try_from(wire).map_err(|e| e.to_string())?;
+            let req: PropagateRequest = read_request::<PropagateRequestJson, _>(&request)?;
             let out = service.propagate(&req).map_err(describe)?;
             if let Some(path) = &svg {
                 write_svg(path, figures::propagation_figure(&req, &out))?;
@@ -426,9 +422,7 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Plan { request, svg } => {
-            let text = read_input(&request)?;
-            let wire: PlanRequestJson = parse_json(&text, &request)?;
-            let req = PlanRequest::try_from(wire).map_err(|e| e.to_string())?;
+            let req: PlanRequest = read_request::<PlanRequestJson, _>(&request)?;
             let step = service.plan(&req).map_err(describe)?;
             if let Some(path) = &svg {
                 write_svg(path, figures::plan_figure(&req, &step))?;
@@ -519,6 +513,17 @@ fn healthcheck(url: &str, timeout_ms: u64) -> Result<(), String> {
             Ok(Ok(res)) => Err(format!("{url}: status {}", res.status())),
         }
     })
+}
+
+/// A request file (`-`: standard input) as its wire type `W`, then validated into `R`.
+fn read_request<W, R>(path: &Path) -> Result<R, String>
+where
+    W: serde::de::DeserializeOwned + serde::Serialize,
+    R: TryFrom<W>,
+    R::Error: std::fmt::Display,
+{
+    let wire: W = parse_json(&read_input(path)?, path)?;
+    R::try_from(wire).map_err(|e| e.to_string())
 }
 
 fn read_input(path: &Path) -> Result<String, String> {

@@ -568,73 +568,57 @@ impl Mpc {
         let built = self.load(a, q, b);
         let assembly_us = started.elapsed().as_secs_f64() * 1e6;
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
-        let Some(solver) = built else {
-            return QpResult {
-                outcome: SolveOutcome::SolverFailure,
-                controls: None,
-                predicted: None,
-                model_error,
-                tightening,
-                separators,
-                cost: None,
-                iterations: 0,
-                solve_time_us: 0.0,
-                assembly_us,
-            };
+        let (outcome, iterations, solve_time_us, solution) = match built {
+            None => (SolveOutcome::SolverFailure, 0, 0.0, None),
+            Some(solver) => {
+                // Clarabel adds up its timers over the life of a reused solver, which would
+                // inflate `solve_time` and make `time_limit` fire after many steps: start
+                // each solve afresh.
+                solver.timers = Some(clarabel::timers::Timers::default());
+                solver.solve();
+                let sol = &solver.solution;
+                let outcome = classify(sol.status);
+                let du = (outcome == SolveOutcome::Optimal).then(|| {
+                    (0..n)
+                        .map(|j| Input::new(sol.x[u_offset + 2 * j], sol.x[u_offset + 2 * j + 1]))
+                        .collect::<Vec<_>>()
+                });
+                (outcome, sol.iterations, sol.solve_time * 1e6, du)
+            }
         };
-        // Clarabel adds up its timers over the life of a reused solver, which would inflate
-        // `solve_time` and make `time_limit` fire after many steps: start each solve afresh.
-        solver.timers = Some(clarabel::timers::Timers::default());
-        solver.solve();
-        let sol = &solver.solution;
-        let outcome = classify(sol.status);
-        let (iterations, solve_time_us) = (sol.iterations, sol.solve_time * 1e6);
-        if outcome != SolveOutcome::Optimal {
-            return QpResult {
-                outcome,
-                controls: None,
-                predicted: None,
-                model_error,
-                tightening,
-                separators,
-                cost: None,
-                iterations,
-                solve_time_us,
-                assembly_us,
-            };
-        }
-        // Clamp to U (the solver is feasible only to its tolerance), then rebuild the
-        // centres from the model so that the returned sets are exactly (5.70).
-        let du: Vec<Input> = (0..n)
-            .map(|j| {
-                let i = u_offset + 2 * j;
-                step.input_box(j, &limits)
-                    .clamp(&Input::new(sol.x[i], sol.x[i + 1]))
-            })
-            .collect();
-        let mut centres = Vec::with_capacity(n + 1);
-        let mut dx = dx0;
-        centres.push(dx + x_op);
-        for (d, m) in du.iter().zip(step.models) {
-            dx = m.a * dx + m.b * d + m.offset;
+        let (mut controls, mut predicted, mut cost) = (None, None, None);
+        if let Some(raw) = solution {
+            // Clamp to U (the solver is feasible only to its tolerance), then rebuild the
+            // centres from the model so that the returned sets are exactly (5.70).
+            let du: Vec<Input> = raw
+                .iter()
+                .enumerate()
+                .map(|(j, d)| step.input_box(j, &limits).clamp(d))
+                .collect();
+            let mut centres = Vec::with_capacity(n + 1);
+            let mut dx = dx0;
             centres.push(dx + x_op);
+            for (d, m) in du.iter().zip(step.models) {
+                dx = m.a * dx + m.b * d + m.offset;
+                centres.push(dx + x_op);
+            }
+            cost = Some(plan_cost(&centres, &du, reference, &weights));
+            controls = Some(du.iter().map(|d| d + step.u_op).collect());
+            predicted = centres
+                .iter()
+                .zip(generators)
+                .map(|(c, g)| Zonotope::new(DVector::from_column_slice(c.as_slice()), g))
+                .collect::<Result<Vec<_>, _>>()
+                .ok();
         }
-        let cost = plan_cost(&centres, &du, reference, &weights);
-        let controls = du.iter().map(|d| d + step.u_op).collect();
-        let predicted = centres
-            .iter()
-            .zip(generators)
-            .map(|(c, g)| Zonotope::new(DVector::from_column_slice(c.as_slice()), g))
-            .collect::<Result<Vec<_>, _>>()
-            .ok();
         QpResult {
             outcome,
-            controls: Some(controls),
+            controls,
             predicted,
             model_error,
             tightening,
             separators,
-            cost: Some(cost),
+            cost,
             iterations,
             solve_time_us,
             assembly_us,

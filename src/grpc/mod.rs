@@ -19,11 +19,12 @@ use crate::core::session::SessionStep;
 use crate::net::ConnLimits;
 use crate::service::app::Transport;
 use crate::service::request::{InvalidRequest, PlanRequest, SessionRequest};
+use crate::service::runner::Slot;
 use crate::service::stream::{SessionEnd, SessionSink};
 use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
-use crate::service::{PropagateRequest, VerifyRequest};
+use crate::service::{PlannerService, PropagateRequest, VerifyRequest};
 
 pub use self::status::to_status;
 
@@ -143,16 +144,26 @@ impl GrpcPlanner {
         &self,
         request: Request<pb::PropagateRequest>,
     ) -> Result<pb::PropagateResponse, Status> {
-        let deadline = client_deadline(request.metadata());
         let req: PropagateRequest = checked(convert::propagate_request(request.get_ref()))?;
         let model = req.core.model;
+        self.unary(request.metadata(), move |service, _| {
+            let out = service.propagate(&req)?;
+            Ok(convert::propagate_response(&render::propagation(
+                &out, model,
+            )))
+        })
+        .await
+    }
+
+    /// Admits one unary call and runs its work on a compute slot within the client's
+    /// deadline (`grpc-timeout`) and the server's budget.
+    async fn unary<T: Send + 'static>(
+        &self,
+        metadata: &tonic::metadata::MetadataMap,
+        work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, Status> {
         self.state
-            .compute(Transport::Grpc, deadline, move |service, _| {
-                let out = service.propagate(&req)?;
-                Ok(convert::propagate_response(&render::propagation(
-                    &out, model,
-                )))
-            })
+            .compute(Transport::Grpc, client_deadline(metadata), work)
             .await
             .map_err(|e| to_status(&e))
     }
@@ -161,15 +172,12 @@ impl GrpcPlanner {
         &self,
         request: Request<pb::VerifyRequest>,
     ) -> Result<pb::VerifyResponse, Status> {
-        let deadline = client_deadline(request.metadata());
         let req: VerifyRequest = checked(convert::verify_request(request.get_ref()))?;
-        self.state
-            .compute(Transport::Grpc, deadline, move |service, _| {
-                let (step, report) = service.verify(&req)?;
-                Ok(convert::verify_response(&render::verify(&step, &report)))
-            })
-            .await
-            .map_err(|e| to_status(&e))
+        self.unary(request.metadata(), move |service, _| {
+            let (step, report) = service.verify(&req)?;
+            Ok(convert::verify_response(&render::verify(&step, &report)))
+        })
+        .await
     }
 
     /// Starts the session; its final code is recorded when the stream ends.

@@ -123,43 +123,19 @@ impl Histogram {
     }
 }
 
-/// Outcomes of the requests sent so far (one per worker, merged at the end).
+/// Replies by status and failures by kind, each with the first detail seen.
 #[derive(Debug, Clone, Default)]
-pub struct Tally {
+pub struct Outcomes {
     pub statuses: BTreeMap<String, u64>,
     /// The first detail seen of each status other than 200 / OK.
     pub status_samples: BTreeMap<String, String>,
     pub errors: BTreeMap<String, u64>,
     /// The first message seen of each error kind.
     pub error_samples: BTreeMap<String, String>,
-    /// Every response, whatever its status.
-    pub all: Histogram,
-    /// 200 / OK responses only.
-    pub ok: Histogram,
 }
 
-impl Tally {
-    pub fn record(&mut self, outcome: Outcome, latency: Duration) {
-        let us = u64::try_from(latency.as_micros()).unwrap_or(u64::MAX);
-        match outcome {
-            Outcome::Status { name, ok, detail } => {
-                if let Some(detail) = detail {
-                    self.status_samples.entry(name.clone()).or_insert(detail);
-                }
-                *self.statuses.entry(name).or_default() += 1;
-                self.all.record(us);
-                if ok {
-                    self.ok.record(us);
-                }
-            }
-            Outcome::Error { kind, detail } => {
-                *self.errors.entry(kind.to_string()).or_default() += 1;
-                self.error_samples.entry(kind.to_string()).or_insert(detail);
-            }
-        }
-    }
-
-    pub fn merge(&mut self, other: Tally) {
+impl Outcomes {
+    fn merge(&mut self, other: Outcomes) {
         for (k, v) in other.statuses {
             *self.statuses.entry(k).or_default() += v;
         }
@@ -172,6 +148,44 @@ impl Tally {
         for (k, v) in other.error_samples {
             self.error_samples.entry(k).or_insert(v);
         }
+    }
+}
+
+/// Outcomes of the requests sent so far (one per worker, merged at the end).
+#[derive(Debug, Clone, Default)]
+pub struct Tally {
+    pub outcomes: Outcomes,
+    /// Every response, whatever its status.
+    pub all: Histogram,
+    /// 200 / OK responses only.
+    pub ok: Histogram,
+}
+
+impl Tally {
+    pub fn record(&mut self, outcome: Outcome, latency: Duration) {
+        let us = u64::try_from(latency.as_micros()).unwrap_or(u64::MAX);
+        match outcome {
+            Outcome::Status { name, ok, detail } => {
+                let o = &mut self.outcomes;
+                if let Some(detail) = detail {
+                    o.status_samples.entry(name.clone()).or_insert(detail);
+                }
+                *o.statuses.entry(name).or_default() += 1;
+                self.all.record(us);
+                if ok {
+                    self.ok.record(us);
+                }
+            }
+            Outcome::Error { kind, detail } => {
+                let o = &mut self.outcomes;
+                *o.errors.entry(kind.to_string()).or_default() += 1;
+                o.error_samples.entry(kind.to_string()).or_insert(detail);
+            }
+        }
+    }
+
+    pub fn merge(&mut self, other: Tally) {
+        self.outcomes.merge(other.outcomes);
         self.all.merge(&other.all);
         self.ok.merge(&other.ok);
     }
@@ -191,28 +205,8 @@ pub struct LatencySummary {
 /// What one run did.
 #[derive(Debug, Clone)]
 pub struct Report {
-    pub target: String,
-    /// `http/1.1`, `h2c` or `grpc`.
-    pub protocol: String,
-    /// Requests per second asked for; 0 for a closed loop.
-    pub rate: f64,
-    pub concurrency: usize,
-    pub duration: Duration,
-    pub requests_limit: Option<u64>,
-    pub timeout: Duration,
-    /// Requests that were due (sent + dropped).
-    pub issued: u64,
-    pub sent: u64,
-    /// Due while `concurrency` requests were in flight, so never sent.
-    pub dropped_client_saturated: u64,
-    /// From the first request to the last reply.
-    pub elapsed: Duration,
-    /// True if stopped by a signal before the duration or count was reached.
-    pub interrupted: bool,
-    pub statuses: BTreeMap<String, u64>,
-    pub status_samples: BTreeMap<String, String>,
-    pub errors: BTreeMap<String, u64>,
-    pub error_samples: BTreeMap<String, String>,
+    pub head: ReportHead,
+    pub outcomes: Outcomes,
     pub latency: LatencySummary,
     pub latency_ok: LatencySummary,
 }
@@ -220,30 +214,16 @@ pub struct Report {
 impl Report {
     pub(super) fn new(head: ReportHead, tally: Tally) -> Self {
         Self {
-            target: head.target,
-            protocol: head.protocol,
-            rate: head.rate,
-            concurrency: head.concurrency,
-            duration: head.duration,
-            requests_limit: head.requests_limit,
-            timeout: head.timeout,
-            issued: head.issued,
-            sent: head.sent,
-            dropped_client_saturated: head.dropped,
-            elapsed: head.elapsed,
-            interrupted: head.interrupted,
+            head,
             latency: tally.all.summary(),
             latency_ok: tally.ok.summary(),
-            statuses: tally.statuses,
-            status_samples: tally.status_samples,
-            errors: tally.errors,
-            error_samples: tally.error_samples,
+            outcomes: tally.outcomes,
         }
     }
 
     /// Replies received (any status).
     pub fn responses(&self) -> u64 {
-        self.statuses.values().sum()
+        self.outcomes.statuses.values().sum()
     }
 
     /// 200 / OK replies.
@@ -252,11 +232,11 @@ impl Report {
     }
 
     pub fn error_count(&self) -> u64 {
-        self.errors.values().sum()
+        self.outcomes.errors.values().sum()
     }
 
     fn per_second(&self, n: u64) -> f64 {
-        let s = self.elapsed.as_secs_f64();
+        let s = self.head.elapsed.as_secs_f64();
         if s > 0.0 {
             n as f64 / s
         } else {
@@ -275,13 +255,16 @@ impl Report {
     }
 
     fn mode(&self) -> String {
-        if self.rate > 0.0 {
+        if self.head.rate > 0.0 {
             format!(
                 "open loop at {} req/s, at most {} in flight",
-                self.rate, self.concurrency
+                self.head.rate, self.head.concurrency
             )
         } else {
-            format!("closed loop, {} workers back to back", self.concurrency)
+            format!(
+                "closed loop, {} workers back to back",
+                self.head.concurrency
+            )
         }
     }
 
@@ -289,17 +272,18 @@ impl Report {
     pub fn text(&self) -> String {
         let mut s = String::new();
         let limit = self
+            .head
             .requests_limit
             .map_or(String::new(), |n| format!(" or {n} requests"));
         let _ = writeln!(
             s,
             "zonoplan loadtest: {} ({}), {}, for {} s{limit}, timeout {} ms{}",
-            self.target,
-            self.protocol,
+            self.head.target,
+            self.head.protocol,
             self.mode(),
-            self.duration.as_secs_f64(),
-            self.timeout.as_millis(),
-            if self.interrupted {
+            self.head.duration.as_secs_f64(),
+            self.head.timeout.as_millis(),
+            if self.head.interrupted {
                 " (interrupted)"
             } else {
                 ""
@@ -308,9 +292,9 @@ impl Report {
         let _ = writeln!(
             s,
             "  sent        {} in {:.3} s; dropped (client saturated) {}",
-            self.sent,
-            self.elapsed.as_secs_f64(),
-            self.dropped_client_saturated
+            self.head.sent,
+            self.head.elapsed.as_secs_f64(),
+            self.head.dropped
         );
         let _ = writeln!(
             s,
@@ -318,20 +302,20 @@ impl Report {
             self.achieved_rps(),
             self.ok_rps()
         );
-        let statuses = if self.statuses.is_empty() {
+        let statuses = if self.outcomes.statuses.is_empty() {
             "none".into()
         } else {
-            join(&self.statuses)
+            join(&self.outcomes.statuses)
         };
         let _ = writeln!(s, "  statuses    {statuses}");
-        for (name, sample) in &self.status_samples {
+        for (name, sample) in &self.outcomes.status_samples {
             let _ = writeln!(s, "    first {name}: {sample}");
         }
-        if self.errors.is_empty() {
+        if self.outcomes.errors.is_empty() {
             let _ = writeln!(s, "  errors      none");
         } else {
-            let _ = writeln!(s, "  errors      {}", join(&self.errors));
-            for (kind, sample) in &self.error_samples {
+            let _ = writeln!(s, "  errors      {}", join(&self.outcomes.errors));
+            for (kind, sample) in &self.outcomes.error_samples {
                 let _ = writeln!(s, "    first {kind}: {sample}");
             }
         }
@@ -369,46 +353,53 @@ impl Report {
             })
         };
         serde_json::json!({
-            "target": self.target,
-            "protocol": self.protocol,
-            "mode": if self.rate > 0.0 { "open" } else { "closed" },
-            "rate": self.rate,
-            "concurrency": self.concurrency,
-            "duration_s": self.duration.as_secs_f64(),
-            "requests_limit": self.requests_limit,
-            "timeout_ms": self.timeout.as_millis() as u64,
-            "interrupted": self.interrupted,
-            "issued": self.issued,
-            "sent": self.sent,
-            "dropped_client_saturated": self.dropped_client_saturated,
-            "elapsed_s": self.elapsed.as_secs_f64(),
+            "target": self.head.target,
+            "protocol": self.head.protocol,
+            "mode": if self.head.rate > 0.0 { "open" } else { "closed" },
+            "rate": self.head.rate,
+            "concurrency": self.head.concurrency,
+            "duration_s": self.head.duration.as_secs_f64(),
+            "requests_limit": self.head.requests_limit,
+            "timeout_ms": self.head.timeout.as_millis() as u64,
+            "interrupted": self.head.interrupted,
+            "issued": self.head.issued,
+            "sent": self.head.sent,
+            "dropped_client_saturated": self.head.dropped,
+            "elapsed_s": self.head.elapsed.as_secs_f64(),
             "responses": self.responses(),
             "ok": self.ok(),
             "achieved_rps": self.achieved_rps(),
             "ok_rps": self.ok_rps(),
-            "statuses": self.statuses,
-            "status_samples": self.status_samples,
-            "errors": self.errors,
-            "error_samples": self.error_samples,
+            "statuses": self.outcomes.statuses,
+            "status_samples": self.outcomes.status_samples,
+            "errors": self.outcomes.errors,
+            "error_samples": self.outcomes.error_samples,
             "latency_us": lat(&self.latency),
             "latency_ok_us": lat(&self.latency_ok),
         })
     }
 }
 
-/// The run's parameters and counters, before the tally is folded in.
-pub(super) struct ReportHead {
+/// The run's parameters and counters.
+#[derive(Debug, Clone)]
+pub struct ReportHead {
     pub target: String,
+    /// `http/1.1`, `h2c` or `grpc`.
     pub protocol: String,
+    /// Requests per second asked for; 0 for a closed loop.
     pub rate: f64,
     pub concurrency: usize,
     pub duration: Duration,
     pub requests_limit: Option<u64>,
     pub timeout: Duration,
+    /// Requests that were due (sent + dropped).
     pub issued: u64,
     pub sent: u64,
+    /// Due while `concurrency` requests were in flight, so never sent.
     pub dropped: u64,
+    /// From the first request to the last reply.
     pub elapsed: Duration,
+    /// True if stopped by a signal before the duration or count was reached.
     pub interrupted: bool,
 }
 

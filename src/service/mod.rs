@@ -116,17 +116,27 @@ impl PlannerService {
         deadline: Instant,
         budget_ms: u64,
     ) -> Result<PlanStep, ServiceError> {
+        let step = Self::new(self.settings_until(deadline, budget_ms)?).plan(req)?;
+        if step.qp.outcome == SolveOutcome::SolverFailure && Instant::now() >= deadline {
+            return Err(ServiceError::DeadlineExceeded { budget_ms });
+        }
+        Ok(step)
+    }
+
+    /// The QP settings for work that must end by `deadline`: Clarabel's time limit cut to
+    /// the time left.
+    fn settings_until(
+        &self,
+        deadline: Instant,
+        budget_ms: u64,
+    ) -> Result<QpSettings, ServiceError> {
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
             return Err(ServiceError::DeadlineExceeded { budget_ms });
         }
         let mut settings = self.settings;
         settings.time_limit = settings.time_limit.min(left.as_secs_f64());
-        let step = Self::new(settings).plan(req)?;
-        if step.qp.outcome == SolveOutcome::SolverFailure && Instant::now() >= deadline {
-            return Err(ServiceError::DeadlineExceeded { budget_ms });
-        }
-        Ok(step)
+        Ok(settings)
     }
 
     /// [`Self::run_session`] within a deadline and until `cancelled` says the client is
@@ -142,12 +152,7 @@ impl PlannerService {
         cancelled: impl Fn() -> bool,
         mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
     ) -> Result<SessionOutcome, ServiceError> {
-        let left = deadline.saturating_duration_since(Instant::now());
-        if left.is_zero() {
-            return Err(ServiceError::DeadlineExceeded { budget_ms });
-        }
-        let mut settings = self.settings;
-        settings.time_limit = settings.time_limit.min(left.as_secs_f64());
+        let settings = self.settings_until(deadline, budget_ms)?;
         let mut expired = false;
         let outcome = Self::new(settings).run_session(req, |step| {
             if cancelled() {

@@ -141,6 +141,24 @@ fn walls(v: &mut Violations, field: &str, w: &WallsJson) -> Walls {
     walls
 }
 
+/// The value named `name` among `options`, or a violation listing them.
+fn choice<T: Copy>(
+    v: &mut Violations,
+    field: &str,
+    name: &str,
+    options: &[(&str, T)],
+) -> Option<T> {
+    let found = options.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
+    if found.is_none() {
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        v.push(
+            field,
+            format!("must be one of {}; got {name:?}", names.join(", ")),
+        );
+    }
+    found
+}
+
 /// Config over the Table 6.1 defaults.
 pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<PlannerConfig> {
     let mut cfg = PlannerConfig::default();
@@ -199,28 +217,22 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         }
     }
     if let Some(l) = &c.input_limits {
-        let mut lim = cfg.input_limits;
-        if let Some(x) = l.dv_max {
-            match v.positive(
-                &format!("{field}/input_limits/dv_max"),
-                x,
-                limits::MAX_INPUT,
-            ) {
-                Some(x) => lim.dv_max = x,
-                None => ok = false,
+        let mut limit = |name: &str, x: Option<f64>, slot: &mut f64| {
+            if let Some(x) = x {
+                match v.positive(
+                    &format!("{field}/input_limits/{name}"),
+                    x,
+                    limits::MAX_INPUT,
+                ) {
+                    Some(x) => *slot = x,
+                    None => ok = false,
+                }
             }
-        }
-        if let Some(x) = l.dw_max {
-            match v.positive(
-                &format!("{field}/input_limits/dw_max"),
-                x,
-                limits::MAX_INPUT,
-            ) {
-                Some(x) => lim.dw_max = x,
-                None => ok = false,
-            }
-        }
-        cfg.input_limits = InputLimits { ..lim };
+        };
+        let mut lim: InputLimits = cfg.input_limits;
+        limit("dv_max", l.dv_max, &mut lim.dv_max);
+        limit("dw_max", l.dw_max, &mut lim.dw_max);
+        cfg.input_limits = lim;
     }
     if let Some(w) = &c.weights {
         let mut weights: Weights = cfg.weights;
@@ -243,30 +255,24 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         cfg.weights = weights;
     }
     if let Some(m) = &c.error_bound {
-        match m.as_str() {
-            "sound" => cfg.error_bound = ErrorBoundMode::Sound,
-            "thesis" => cfg.error_bound = ErrorBoundMode::Thesis,
-            "tight" => cfg.error_bound = ErrorBoundMode::Tight,
-            other => {
-                v.push(
-                    format!("{field}/error_bound"),
-                    format!("must be one of tight, sound, thesis; got {other:?}"),
-                );
-                ok = false;
-            }
+        let modes = [
+            ("tight", ErrorBoundMode::Tight),
+            ("sound", ErrorBoundMode::Sound),
+            ("thesis", ErrorBoundMode::Thesis),
+        ];
+        match choice(v, &format!("{field}/error_bound"), m, &modes) {
+            Some(mode) => cfg.error_bound = mode,
+            None => ok = false,
         }
     }
     if let Some(m) = &c.linearization {
-        match m.as_str() {
-            "current" => cfg.linearization = Linearization::Current,
-            "fixed" => cfg.linearization = Linearization::Fixed,
-            other => {
-                v.push(
-                    format!("{field}/linearization"),
-                    format!("must be one of current, fixed; got {other:?}"),
-                );
-                ok = false;
-            }
+        let kinds = [
+            ("current", Linearization::Current),
+            ("fixed", Linearization::Fixed),
+        ];
+        match choice(v, &format!("{field}/linearization"), m, &kinds) {
+            Some(kind) => cfg.linearization = kind,
+            None => ok = false,
         }
     }
     ok.then_some(cfg)

@@ -64,12 +64,7 @@ fn obstacle(v: &mut Violations, field: &str, o: &ObstacleJson) -> Option<Obstacl
                 );
                 return None;
             }
-            let points: Vec<Option<[f64; 2]>> = vertices
-                .iter()
-                .enumerate()
-                .map(|(k, p)| v.vector::<2>(&format!("{field}/vertices/{k}"), p, bound))
-                .collect();
-            let points: Option<Vec<[f64; 2]>> = points.into_iter().collect();
+            let points = points(v, &format!("{field}/vertices"), vertices);
             (Obstacle::polygon(&points?, vel?), "vertices")
         }
         ObstacleJson::Disc {
@@ -120,14 +115,7 @@ pub fn reference(
                     return None;
                 }
             }
-            let points: Option<Vec<[f64; 2]>> = list
-                .iter()
-                .enumerate()
-                .map(|(j, p)| v.vector::<2>(&format!("/reference/{j}"), p, bound))
-                .collect::<Vec<_>>()
-                .into_iter()
-                .collect();
-            points.map(Reference::PerStep)
+            points(v, "/reference", list).map(Reference::PerStep)
         }
     }
 }
@@ -142,14 +130,7 @@ pub fn path(v: &mut Violations, p: &PathJson) -> Option<Path> {
         );
         return None;
     }
-    let points: Option<Vec<[f64; 2]>> = p
-        .waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, w)| v.vector::<2>(&format!("/path/waypoints/{i}"), w, limits::MAX_COORDINATE))
-        .collect::<Vec<_>>()
-        .into_iter()
-        .collect();
+    let points = points(v, "/path/waypoints", &p.waypoints);
     let radius = v.positive(
         "/path/switch_radius",
         p.switch_radius.unwrap_or(DEFAULT_SWITCH_RADIUS),
@@ -159,6 +140,17 @@ pub fn path(v: &mut Violations, p: &PathJson) -> Option<Path> {
         waypoints: points?,
         switch_radius: radius?,
     })
+}
+
+/// Points [x, y] within the coordinate limit, each violation named `{field}/i`; `None` if
+/// any is bad (all of them are checked).
+fn points(v: &mut Violations, field: &str, list: &[Vec<f64>]) -> Option<Vec<[f64; 2]>> {
+    let checked: Vec<Option<[f64; 2]>> = list
+        .iter()
+        .enumerate()
+        .map(|(i, p)| v.vector::<2>(&format!("{field}/{i}"), p, limits::MAX_COORDINATE))
+        .collect();
+    checked.into_iter().collect()
 }
 
 /// A start set that already touches an obstacle (at the start time) is refused, naming the

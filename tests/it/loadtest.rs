@@ -33,17 +33,21 @@ impl Server {
 /// Every request was answered 200 / OK, and the counts add up.
 fn assert_all_ok(r: &Report, ok_name: &str) {
     let text = r.text();
-    assert!(r.errors.is_empty(), "{text}");
-    assert_eq!(r.statuses.len(), 1, "{text}");
-    assert_eq!(r.statuses.get(ok_name), Some(&r.sent), "{text}");
-    assert_eq!(r.ok(), r.sent, "{text}");
-    assert_eq!(r.issued, r.sent + r.dropped_client_saturated, "{text}");
+    assert!(r.outcomes.errors.is_empty(), "{text}");
+    assert_eq!(r.outcomes.statuses.len(), 1, "{text}");
+    assert_eq!(
+        r.outcomes.statuses.get(ok_name),
+        Some(&r.head.sent),
+        "{text}"
+    );
+    assert_eq!(r.ok(), r.head.sent, "{text}");
+    assert_eq!(r.head.issued, r.head.sent + r.head.dropped, "{text}");
     assert!(r.latency_ok.p50_us > 0, "{text}");
     assert!(r.latency_ok.p50_us <= r.latency_ok.p99_us, "{text}");
     assert!(r.latency_ok.p99_us <= r.latency_ok.max_us, "{text}");
     let json = r.json();
-    assert_eq!(json["sent"], r.sent, "{json}");
-    assert_eq!(json["statuses"][ok_name], r.sent, "{json}");
+    assert_eq!(json["sent"], r.head.sent, "{json}");
+    assert_eq!(json["statuses"][ok_name], r.head.sent, "{json}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -54,11 +58,11 @@ async fn open_loop_over_both_transports() {
         let r = loadtest::execute(&cfg).await.expect("runs");
         println!("{}", r.text());
         // 100 requests are due in 1 s at 100/s; a busy machine may drop a few.
-        assert_eq!(r.issued, 100, "{}", r.text());
-        assert!(r.sent >= 50, "{}", r.text());
+        assert_eq!(r.head.issued, 100, "{}", r.text());
+        assert!(r.head.sent >= 50, "{}", r.text());
         assert_all_ok(&r, ok_name);
-        assert!(r.elapsed >= Duration::from_millis(980), "{}", r.text());
-        assert!(r.elapsed < Duration::from_secs(5), "{}", r.text());
+        assert!(r.head.elapsed >= Duration::from_millis(980), "{}", r.text());
+        assert!(r.head.elapsed < Duration::from_secs(5), "{}", r.text());
     }
     server.stop().await;
 }
@@ -76,8 +80,8 @@ async fn closed_loop_stops_at_the_request_count() {
         cfg.http2 = http2;
         let r = loadtest::execute(&cfg).await.expect("runs");
         println!("{}", r.text());
-        assert_eq!(r.sent, 40, "{}", r.text());
-        assert_eq!(r.dropped_client_saturated, 0);
+        assert_eq!(r.head.sent, 40, "{}", r.text());
+        assert_eq!(r.head.dropped, 0);
         assert_all_ok(&r, ok_name);
     }
     server.stop().await;
@@ -97,7 +101,7 @@ async fn a_custom_body_is_sent_over_grpc_and_rest() {
         cfg.requests = Some(10);
         cfg.body = Some(body.clone());
         let r = loadtest::execute(&cfg).await.expect("runs");
-        assert_eq!(r.sent, 10, "{}", r.text());
+        assert_eq!(r.head.sent, 10, "{}", r.text());
         assert_all_ok(&r, ok_name);
     }
     // An invalid body reaches the server as is over REST (and is refused there) ...
@@ -114,7 +118,7 @@ async fn a_custom_body_is_sent_over_grpc_and_rest() {
     assert_eq!(r.ok(), 0, "{}", r.text());
     assert_eq!(r.responses(), 3, "{}", r.text());
     assert!(
-        r.statuses.keys().all(|k| k.starts_with('4')),
+        r.outcomes.statuses.keys().all(|k| k.starts_with('4')),
         "{}",
         r.text()
     );

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use crate::support::grpc::{collect_session, default_plan, planner};
+use crate::support::grpc::{collect_scenario, collect_session, default_plan, planner};
 use crate::support::http::ok;
 use crate::support::{plan_request, TestServer};
 use serde_json::Value;
@@ -107,15 +107,7 @@ async fn the_same_request_gives_the_same_numbers_over_rest_and_grpc() {
         &serde_json::json!({"scenario": "wall-0.19"}),
     )
     .await;
-    let (steps, summary) = collect_session(
-        &mut client,
-        pb::SessionRequest {
-            scenario: Some("wall-0.19".into()),
-            ..Default::default()
-        },
-    )
-    .await
-    .unwrap();
+    let (steps, summary) = collect_scenario(&mut client, "wall-0.19").await.unwrap();
     let m = summary.unwrap().metrics.unwrap();
     assert_eq!(
         rest["metrics"]["min_position_error"].as_f64().unwrap(),
@@ -177,15 +169,7 @@ async fn nan_and_other_bad_input_is_invalid_argument_with_field_violations() {
         .unwrap_err();
     assert_eq!(missing.code(), Code::InvalidArgument);
 
-    let unknown = collect_session(
-        &mut client,
-        pb::SessionRequest {
-            scenario: Some("nope".into()),
-            ..Default::default()
-        },
-    )
-    .await
-    .unwrap_err();
+    let unknown = collect_scenario(&mut client, "nope").await.unwrap_err();
     assert_eq!(unknown.code(), Code::InvalidArgument);
     let mut nan_walls = default_plan();
     nan_walls.walls.as_mut().unwrap().x_max = Some(f64::NAN);

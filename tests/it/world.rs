@@ -187,6 +187,20 @@ fn sampled_states_driven_by_the_plans_never_enter_an_obstacle() {
     }
 }
 
+/// The contacts of a run with the obstacles of `preset` (which the run may not have seen).
+fn contacts_with(
+    preset: &SessionRequest,
+    steps: &[SessionStep],
+    outcome: &SessionOutcome,
+) -> Vec<(usize, usize)> {
+    contacts(
+        steps,
+        outcome,
+        &preset.spec.obstacles,
+        preset.spec.config.step,
+    )
+}
+
 fn preset_without(name: &str, obstacles: Value) -> SessionRequest {
     session_request(json!({"scenario": name, "obstacles": obstacles}))
 }
@@ -197,12 +211,7 @@ fn without_the_obstacle_rows_slalom_and_crossing_collide_so_the_check_bites() {
         let preset = scenario_request(name, None, None);
         let blind = preset_without(name, json!([]));
         let (steps, outcome) = serve_session(&blind);
-        let found = contacts(
-            &steps,
-            &outcome,
-            &preset.spec.obstacles,
-            preset.spec.config.step,
-        );
+        let found = contacts_with(&preset, &steps, &outcome);
         println!("{name} without obstacle rows: contacts {found:?}");
         assert!(!found.is_empty(), "{name}: the blind run should collide");
         // The sampled check bites too.
@@ -216,12 +225,7 @@ fn without_the_obstacle_rows_slalom_and_crossing_collide_so_the_check_bites() {
         json!([{"kind": "polygon", "vertices": [[-0.6, 0.9], [-0.4, 0.9], [-0.4, 1.1], [-0.6, 1.1]]}]),
     );
     let (steps, outcome) = serve_session(&frozen);
-    let found = contacts(
-        &steps,
-        &outcome,
-        &preset.spec.obstacles,
-        preset.spec.config.step,
-    );
+    let found = contacts_with(&preset, &steps, &outcome);
     assert!(!found.is_empty(), "ignoring the motion should collide");
 }
 

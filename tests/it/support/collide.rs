@@ -6,6 +6,8 @@
 use zonoplan::core::world::{Obstacle, Shape};
 use zonoplan::core::zonotope::Zonotope;
 
+use super::sample::segment_distance;
+
 type P = [f64; 2];
 
 /// The vertices of the (x, y) projection of `z`, counter-clockwise: from the lowest point,
@@ -60,17 +62,6 @@ fn range(poly: &[P], d: P) -> (f64, f64) {
         })
 }
 
-fn point_segment(p: P, a: P, b: P) -> f64 {
-    let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
-    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if l2 > 0.0 {
-        ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
-}
-
 /// Whether p lies in the convex polygon (closed).
 fn inside(poly: &[P], p: P) -> bool {
     let n = poly.len();
@@ -97,7 +88,7 @@ pub fn touches(set: &[P], obstacle: &Obstacle, t: f64) -> bool {
             }
             let n = set.len();
             let d = (0..n)
-                .map(|i| point_segment(center, set[i], set[(i + 1) % n]))
+                .map(|i| segment_distance(center, set[i], set[(i + 1) % n]))
                 .fold(f64::INFINITY, f64::min);
             d <= radius
         }

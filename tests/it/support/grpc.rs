@@ -57,6 +57,18 @@ pub async fn collect_session(
     Ok((steps, summary))
 }
 
+/// [`collect_session`] of a preset as it is.
+pub async fn collect_scenario(
+    client: &mut Client,
+    scenario: &str,
+) -> Result<(Vec<pb::SessionStep>, Option<pb::SessionSummary>), tonic::Status> {
+    let req = pb::SessionRequest {
+        scenario: Some(scenario.into()),
+        ..Default::default()
+    };
+    collect_session(client, req).await
+}
+
 /// The field paths of an INVALID_ARGUMENT status's BadRequest, each with a description.
 #[track_caller]
 pub fn violations(status: &tonic::Status) -> Vec<String> {
