@@ -20,6 +20,17 @@ fn unit_box(n: usize) -> Ccg {
     ))
 }
 
+/// The unit box or disc of R² (`block`) cut by one constraint a·ξ = b, centred at 0.
+fn unit_cut(a: [f64; 2], b: f64, block: Block) -> Ccg {
+    Ccg::new(
+        DVector::zeros(2),
+        DMatrix::identity(2, 2),
+        DMatrix::from_row_slice(1, 2, &a),
+        dv(&[b]),
+        vec![block],
+    )
+    .unwrap()
+}
 #[test]
 fn support_of_a_zonotope_matches_the_closed_form() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -75,14 +86,7 @@ fn support_of_a_ball_is_norm_times_radius_plus_centre_term() {
 #[test]
 fn support_of_a_box_cut_by_a_constraint() {
     // [−1, 1]² with ξ_1 + ξ_2 = 1: the segment from (0, 1) to (1, 0).
-    let cut = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
-        dv(&[1.0]),
-        vec![Block::inf(2)],
-    )
-    .unwrap();
+    let cut = unit_cut([1.0, 1.0], 1.0, Block::inf(2));
     for (d, exact) in [
         ([1.0, 0.0], 1.0),
         ([-1.0, 0.0], 0.0),
@@ -96,14 +100,7 @@ fn support_of_a_box_cut_by_a_constraint() {
         assert!(h >= exact && h - exact < 1e-7, "{d:?}: {h} vs {exact}");
     }
     // A ball cut by a chord: the unit disc with ξ_2 = 0.5 is the chord y = 0.5, |x| ≤ √0.75.
-    let chord = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(1, 2, &[0.0, 1.0]),
-        dv(&[0.5]),
-        vec![Block::two(2)],
-    )
-    .unwrap();
+    let chord = unit_cut([0.0, 1.0], 0.5, Block::two(2));
     let h = chord.support(&dv(&[1.0, 0.0])).unwrap();
     assert!(h >= 0.75f64.sqrt() && h - 0.75f64.sqrt() < 1e-7, "{h}");
     let h = chord.support(&dv(&[0.0, 1.0])).unwrap();
@@ -159,14 +156,7 @@ fn membership_of_analytic_sets() {
     let s = disc.containment_scale(&dv(&[2.0, -1.0])).unwrap();
     assert!((s - 0.5).abs() < 1e-7, "{s}");
     // The cut box (segment from (0, 1) to (1, 0)).
-    let cut = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
-        dv(&[1.0]),
-        vec![Block::inf(2)],
-    )
-    .unwrap();
+    let cut = unit_cut([1.0, 1.0], 1.0, Block::inf(2));
     assert!(cut.contains(&dv(&[0.3, 0.7]), 1e-7).unwrap());
     assert!(!cut.contains(&dv(&[0.3, 0.6]), 1e-7).unwrap());
     assert!(!cut.contains(&dv(&[-0.2, 1.2]), 1e-7).unwrap());
@@ -408,14 +398,7 @@ fn degenerate_sets() {
     assert_eq!(none.support(&dv(&[1.0, 0.0])), Err(CcgError::Empty));
     assert_eq!(none.enclosing_zonotope(), Err(CcgError::Empty));
     // A box whose constraints make it empty: ξ_1 = 2.
-    let cut = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
-        dv(&[2.0]),
-        vec![Block::inf(2)],
-    )
-    .unwrap();
+    let cut = unit_cut([1.0, 0.0], 2.0, Block::inf(2));
     assert!(cut.is_empty().unwrap());
     assert!(cut.emptiness_scale().unwrap() > 1.9);
     assert_eq!(cut.support(&dv(&[0.0, 1.0])), Err(CcgError::Empty));

@@ -98,7 +98,7 @@ fn simulate_all_prints_one_row_per_scenario() {
         "{out}"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split_whitespace().collect()).collect();
-    assert_eq!(rows.len(), 16, "{out}");
+    assert_eq!(rows.len(), 21, "{out}");
     // Columns: scenario, e_p (m), t(e_p), steps, infeasible, violations, ...
     let mut compared = 0;
     for row in &rows {

@@ -51,7 +51,7 @@ async fn plan_session_and_scenarios() {
         .await
         .unwrap()
         .into_inner();
-    assert_eq!(list.scenarios.len(), 16);
+    assert_eq!(list.scenarios.len(), 21);
     assert_eq!(list.scenarios[0].name, "default");
     assert_eq!(list.scenarios[0].walls.as_ref().unwrap().x_max, Some(0.22));
     server.stop().await;

@@ -86,7 +86,7 @@ async fn health_readiness_metrics_openapi_and_scenarios() {
         .await
         .unwrap();
     let all = list["scenarios"].as_array().unwrap();
-    assert_eq!(all.len(), 16);
+    assert_eq!(all.len(), 21);
     assert_eq!(all[0]["name"], "default");
     assert_eq!(all[0]["walls"]["x_max"], 0.22);
     let one = c
@@ -170,6 +170,7 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
     let v: Value = res.json().await.unwrap();
     assert_eq!(pointers(&v), ["/state/center/2"]);
 
+    let with_config = |config: Value| json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": config});
     let cases: Vec<(Value, u16, &str)> = vec![
         (
             json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "extra": 1}),
@@ -196,43 +197,23 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
             422,
             "/state/center/0",
         ),
+        (with_config(json!({"step": 0})), 422, "/config/step"),
+        (with_config(json!({"step": -1})), 422, "/config/step"),
+        (with_config(json!({"horizon": 0})), 422, "/config/horizon"),
+        (with_config(json!({"horizon": 65})), 422, "/config/horizon"),
+        (with_config(json!({"horizon": -1})), 400, "/config/horizon"),
         (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"step": 0}}),
-            422,
-            "/config/step",
-        ),
-        (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"step": -1}}),
-            422,
-            "/config/step",
-        ),
-        (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"horizon": 0}}),
-            422,
-            "/config/horizon",
-        ),
-        (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"horizon": 65}}),
-            422,
-            "/config/horizon",
-        ),
-        (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"horizon": -1}}),
-            400,
-            "/config/horizon",
-        ),
-        (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"error_bound": "loose"}}),
+            with_config(json!({"error_bound": "loose"})),
             422,
             "/config/error_bound",
         ),
         (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"input_limits": {"dv_max": 0}}}),
+            with_config(json!({"input_limits": {"dv_max": 0}})),
             422,
             "/config/input_limits/dv_max",
         ),
         (
-            json!({"state": {"center": [0, 0, 0]}, "reference": [0, 1], "config": {"weights": {"input": [-1, 0]}}}),
+            with_config(json!({"weights": {"input": [-1, 0]}})),
             422,
             "/config/weights/input",
         ),

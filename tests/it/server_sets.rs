@@ -308,6 +308,12 @@ fn step_json(s: &pb::SessionStep) -> Value {
     if let Some(y) = &s.measurement {
         v["measurement"] = vec_json(y);
     }
+    if let Some(t) = &s.target {
+        v["target"] = vec_json(t);
+    }
+    if let Some(c) = s.clearance {
+        v["clearance"] = c.into();
+    }
     v
 }
 

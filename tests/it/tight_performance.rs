@@ -96,24 +96,32 @@ struct NominalRun {
     tight: Outcome,
 }
 
+/// The runs `make` gives, made once for every test that asks, with how long they took.
+fn once<T>(
+    cell: &'static OnceLock<Vec<T>>,
+    what: &str,
+    make: impl FnOnce() -> Vec<T>,
+) -> &'static [T] {
+    cell.get_or_init(|| {
+        let started = Instant::now();
+        let runs = make();
+        let secs = started.elapsed().as_secs_f64();
+        println!("[runs] {} {what} in {secs:.2} s", runs.len());
+        runs
+    })
+}
+
 fn nominal_runs() -> &'static [NominalRun] {
     static RUNS: OnceLock<Vec<NominalRun>> = OnceLock::new();
-    RUNS.get_or_init(|| {
-        let started = Instant::now();
-        let runs: Vec<NominalRun> = scenarios::thesis_names()
+    once(&RUNS, "scenarios × 3 modes", || {
+        scenarios::thesis_names()
             .map(|name| NominalRun {
                 name,
                 thesis: run(name, "thesis", None),
                 sound: run(name, "sound", None),
                 tight: run(name, "tight", None),
             })
-            .collect();
-        println!(
-            "[runs] {} scenarios × 3 modes in {:.2} s",
-            runs.len(),
-            started.elapsed().as_secs_f64()
-        );
-        runs
+            .collect()
     })
 }
 
@@ -128,8 +136,7 @@ struct PerturbedRun {
 
 fn perturbed_runs() -> &'static [PerturbedRun] {
     static RUNS: OnceLock<Vec<PerturbedRun>> = OnceLock::new();
-    RUNS.get_or_init(|| {
-        let started = Instant::now();
+    once(&RUNS, "perturbed initial states × 2 modes", || {
         let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0100);
         let mut runs = Vec::new();
         for name in scenarios::thesis_names() {
@@ -155,11 +162,6 @@ fn perturbed_runs() -> &'static [PerturbedRun] {
                 });
             }
         }
-        println!(
-            "[runs] {} perturbed initial states × 2 modes in {:.2} s",
-            runs.len(),
-            started.elapsed().as_secs_f64()
-        );
         runs
     })
 }

@@ -248,6 +248,15 @@ fn sinc_derivative_series(a: f64) -> f64 {
     sum
 }
 
+/// Two values of sinc within 1e-15 and two of its derivative within 1e-12.
+#[track_caller]
+fn assert_sinc_pair(sinc_values: (f64, f64), derivative_values: (f64, f64), what: &str) {
+    let (a, b) = sinc_values;
+    assert!((a - b).abs() <= 1e-15, "sinc {what}: {a} vs {b}");
+    let (a, b) = derivative_values;
+    assert!((a - b).abs() <= 1e-12, "sinc' {what}: {a} vs {b}");
+}
+
 #[test]
 fn sinc_at_zero_symmetry_and_reference_values() {
     assert_eq!(sinc(0.0), 1.0);
@@ -255,14 +264,12 @@ fn sinc_at_zero_symmetry_and_reference_values() {
     let mut a = 1e-9;
     while a < 1.0 {
         for s in [a, -a] {
-            assert!((sinc(s) - sinc_series(s)).abs() <= 1e-15, "sinc({s})");
             // The quotient (a cos a − sin a)/a² loses ~ε/a² relative digits just above
             // the threshold; 1e-12 absolute covers that with margin.
-            assert!(
-                (sinc_derivative(s) - sinc_derivative_series(s)).abs() <= 1e-12,
-                "sinc'({s}): {} vs {}",
-                sinc_derivative(s),
-                sinc_derivative_series(s)
+            assert_sinc_pair(
+                (sinc(s), sinc_series(s)),
+                (sinc_derivative(s), sinc_derivative_series(s)),
+                &format!("at {s} against the series"),
             );
         }
         assert_eq!(sinc(-a), sinc(a));
@@ -285,12 +292,10 @@ fn sinc_is_continuous_across_the_series_threshold() {
         let at = side * t;
         let above = side * f64::from_bits(t.to_bits() + 1);
         for (x, y) in [(below, at), (at, above), (below, above)] {
-            assert!((sinc(x) - sinc(y)).abs() <= 1e-15, "sinc jump at {x}/{y}");
-            assert!(
-                (sinc_derivative(x) - sinc_derivative(y)).abs() <= 1e-12,
-                "sinc' jump at {x}/{y}: {} vs {}",
-                sinc_derivative(x),
-                sinc_derivative(y)
+            assert_sinc_pair(
+                (sinc(x), sinc(y)),
+                (sinc_derivative(x), sinc_derivative(y)),
+                &format!("jump at {x}/{y}"),
             );
         }
         // Both sides also agree with the reference series.
