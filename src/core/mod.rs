@@ -8,6 +8,7 @@
 //! | §5.2 set propagation (5.19)–(5.32), sound model error, ω envelope, funnel | [`propagation`] |
 //! | Algorithm 1, (5.48)–(5.67) | [`error_bound`] |
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
+//! | (4.5) condensed, Goldfarb–Idnani dual active set (warm-started, allocation-free) | [`qp`] |
 //! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
@@ -30,6 +31,7 @@ pub mod mpc;
 pub mod passive;
 pub mod planner;
 pub mod propagation;
+pub mod qp;
 pub mod session;
 pub mod tight;
 pub mod unicycle;

@@ -1,0 +1,220 @@
+//! Condensing: dx eliminated from the MPC QP, leaving a dense QP in u = (du_0..du_{N−1}).
+//!
+//! dx_j = x̄_j + Σ_{i<j} G_{j,i} du_i with the free response x̄_0 = dx_0,
+//! x̄_{j+1} = A_j x̄_j + c_j and G_{j+1,j} = B_j, G_{j+1,i} = A_j G_{j,i} (i < j).
+//! Only the position rows S_{j,i} = [I₂ 0] G_{j,i} enter cost and rows. With
+//! W̃_j = [I₂ 0]' diag(w_j) [I₂ 0], the cost Hessian blocks
+//! H_{i,k} = 2 Σ_{j>max(i,k)} G_{j,i}' W̃_j G_{j,k} + 2R δ_{ik} factor through the
+//! cost-to-go M_m = W̃_m + A_m' M_{m+1} A_m, M_N = W̃_N: for i ≤ k,
+//! H_{i,k} = 2 G_{k+1,i}' M_{k+1} B_k (+ 2R if i = k), O(N²) blocks instead of O(N³).
+//! The gradient likewise: g_i = B_i' λ_{i+1}, λ_m = v_m + A_m' λ_{m+1}, λ_N = v_N,
+//! v_j = [I₂ 0]'(2 diag(w_j) p̄_j + q_j). General A_j, B_j throughout.
+
+use nalgebra::{Matrix3, Matrix3x2, Vector3};
+
+use super::active_set::DenseQp;
+use super::MpcQp;
+
+/// The condensed QP's buffers, sized once for (N, rows per step).
+#[derive(Debug, Clone)]
+pub struct Condensed {
+    horizon: usize,
+    rows_per_step: usize,
+    /// x̄_j, j = 0..N.
+    free: Vec<Vector3<f64>>,
+    /// G_{j,i}, j = 1..N, i < j, at `tri(j, i)`.
+    sens: Vec<Matrix3x2<f64>>,
+    /// M_m, m = 0..N (m = 0 unused).
+    cost_to_go: Vec<Matrix3<f64>>,
+    /// M_{k+1} B_k, k < N.
+    mb: Vec<Matrix3x2<f64>>,
+    /// λ_m, m = 0..N.
+    costate: Vec<Vector3<f64>>,
+    /// H, column-major 2N × 2N.
+    h: Vec<f64>,
+    g: Vec<f64>,
+    /// State rows of j = 1..N over u, row-major (2N wide); row of step j uses 2j entries.
+    c: Vec<f64>,
+    row_len: Vec<usize>,
+    d: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    constant: f64,
+}
+
+#[inline]
+fn tri(j: usize, i: usize) -> usize {
+    j * (j - 1) / 2 + i
+}
+
+impl Condensed {
+    pub fn new(horizon: usize, rows_per_step: usize) -> Self {
+        let n = 2 * horizon;
+        let m = horizon * rows_per_step;
+        Self {
+            horizon,
+            rows_per_step,
+            free: vec![Vector3::zeros(); horizon + 1],
+            sens: vec![Matrix3x2::zeros(); horizon * (horizon + 1) / 2],
+            cost_to_go: vec![Matrix3::zeros(); horizon + 1],
+            mb: vec![Matrix3x2::zeros(); horizon],
+            costate: vec![Vector3::zeros(); horizon + 1],
+            h: vec![0.0; n * n],
+            g: vec![0.0; n],
+            c: vec![0.0; m * n],
+            row_len: vec![0; m],
+            d: vec![0.0; m],
+            lo: vec![0.0; n],
+            hi: vec![0.0; n],
+            constant: 0.0,
+        }
+    }
+
+    pub fn capacities(&self) -> Vec<usize> {
+        vec![
+            self.free.capacity(),
+            self.sens.capacity(),
+            self.cost_to_go.capacity(),
+            self.mb.capacity(),
+            self.costate.capacity(),
+            self.h.capacity(),
+            self.g.capacity(),
+            self.c.capacity(),
+            self.row_len.capacity(),
+            self.d.capacity(),
+            self.lo.capacity(),
+            self.hi.capacity(),
+        ]
+    }
+
+    /// The objective's part that does not depend on u: Σ_j p̄_j' diag(w_j) p̄_j + q_j·p̄_j.
+    pub fn constant(&self) -> f64 {
+        self.constant
+    }
+
+    pub fn problem(&self) -> DenseQp<'_> {
+        DenseQp {
+            n: 2 * self.horizon,
+            h: &self.h,
+            g: &self.g,
+            c: &self.c,
+            row_len: &self.row_len,
+            d: &self.d,
+            lo: &self.lo,
+            hi: &self.hi,
+        }
+    }
+
+    /// Condenses `qp`. `false` if a row of step 0 (constant given dx_0) is violated by
+    /// more than `feas_tol`: the QP is infeasible whatever u.
+    pub fn fill(&mut self, qp: &MpcQp<'_>, feas_tol: f64) -> bool {
+        let nh = self.horizon;
+        let n = 2 * nh;
+        let rps = self.rows_per_step;
+
+        // Free response and sensitivities (forward).
+        self.free[0] = qp.dx0;
+        for j in 0..nh {
+            self.free[j + 1] = qp.a[j] * self.free[j] + qp.c[j];
+            for i in 0..j {
+                self.sens[tri(j + 1, i)] = qp.a[j] * self.sens[tri(j, i)];
+            }
+            self.sens[tri(j + 1, j)] = qp.b[j];
+        }
+
+        // Constant, cost-to-go and costate (backward).
+        let weight = |j: usize| {
+            let w = qp.w[j];
+            Matrix3::new(w[0], 0.0, 0.0, 0.0, w[1], 0.0, 0.0, 0.0, 0.0)
+        };
+        let linear = |j: usize, p: &Vector3<f64>| {
+            let (w, q) = (qp.w[j], qp.q[j]);
+            Vector3::new(2.0 * w[0] * p[0] + q[0], 2.0 * w[1] * p[1] + q[1], 0.0)
+        };
+        let mut constant = 0.0;
+        for j in 0..=nh {
+            let (p, w, q) = (self.free[j], qp.w[j], qp.q[j]);
+            constant += w[0] * p[0] * p[0] + w[1] * p[1] * p[1] + q[0] * p[0] + q[1] * p[1];
+        }
+        self.constant = constant;
+        self.cost_to_go[nh] = weight(nh);
+        self.costate[nh] = linear(nh, &self.free[nh]);
+        for m in (1..nh).rev() {
+            let am = &qp.a[m];
+            self.cost_to_go[m] = weight(m) + am.transpose() * self.cost_to_go[m + 1] * am;
+            self.costate[m] = linear(m, &self.free[m]) + am.transpose() * self.costate[m + 1];
+        }
+
+        // H (both triangles) and g.
+        for k in 0..nh {
+            self.mb[k] = self.cost_to_go[k + 1] * qp.b[k];
+            let gk = qp.b[k].transpose() * self.costate[k + 1];
+            self.g[2 * k] = gk[0];
+            self.g[2 * k + 1] = gk[1];
+        }
+        for k in 0..nh {
+            for i in 0..=k {
+                let mut blk = 2.0 * (self.sens[tri(k + 1, i)].transpose() * self.mb[k]);
+                if i == k {
+                    blk[(0, 0)] += 2.0 * qp.r[0];
+                    blk[(1, 1)] += 2.0 * qp.r[1];
+                    // Exactly symmetric diagonal blocks, whatever the rounding.
+                    let off = 0.5 * (blk[(0, 1)] + blk[(1, 0)]);
+                    blk[(0, 1)] = off;
+                    blk[(1, 0)] = off;
+                }
+                for a in 0..2 {
+                    for b in 0..2 {
+                        let (ri, ck) = (2 * i + a, 2 * k + b);
+                        self.h[ri + ck * n] = blk[(a, b)];
+                        self.h[ck + ri * n] = blk[(a, b)];
+                    }
+                }
+            }
+        }
+
+        // Input box.
+        for j in 0..nh {
+            for k in 0..2 {
+                self.lo[2 * j + k] = qp.input_lo[j][k];
+                self.hi[2 * j + k] = qp.input_hi[j][k];
+            }
+        }
+
+        // State rows: j = 0 checked, j ≥ 1 condensed.
+        for r in 0..rps {
+            let (a, beta) = normalised(qp.rows[r], qp.bounds[r]);
+            let p = self.free[0];
+            if a[0] * p[0] + a[1] * p[1] - beta > feas_tol {
+                return false;
+            }
+        }
+        for j in 1..=nh {
+            let p = self.free[j];
+            for r in 0..rps {
+                let src = j * rps + r;
+                let (a, beta) = normalised(qp.rows[src], qp.bounds[src]);
+                let dst = (j - 1) * rps + r;
+                let row = &mut self.c[dst * n..(dst + 1) * n];
+                for i in 0..j {
+                    let s = &self.sens[tri(j, i)];
+                    row[2 * i] = s[(0, 0)] * a[0] + s[(1, 0)] * a[1];
+                    row[2 * i + 1] = s[(0, 1)] * a[0] + s[(1, 1)] * a[1];
+                }
+                self.row_len[dst] = 2 * j;
+                self.d[dst] = beta - (a[0] * p[0] + a[1] * p[1]);
+            }
+        }
+        true
+    }
+}
+
+/// a·p ≤ β scaled to |a| = 1 (a zero normal is left as is: 0 ≤ β).
+fn normalised(a: [f64; 2], beta: f64) -> ([f64; 2], f64) {
+    let s = a[0].hypot(a[1]);
+    if s > 0.0 {
+        ([a[0] / s, a[1] / s], beta / s)
+    } else {
+        (a, beta)
+    }
+}

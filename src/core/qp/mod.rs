@@ -1,0 +1,330 @@
+//! A structure-exploiting solver for the planner's MPC QP (4.5) with (5.68)–(5.71): the
+//! states are eliminated ("condensing", [`condense`]) and the dense strictly convex QP in
+//! the inputs is solved by the dual active-set method of Goldfarb & Idnani (1983)
+//! ([`active_set`]), warm-started from the previous solve's active set.
+//!
+//! | file | job |
+//! |---|---|
+//! | `mod.rs` | the problem view [`MpcQp`], constraint numbering, [`QpWorkspace::solve`] |
+//! | [`condense`] | dx eliminated: H, g, the constant, the dense state rows |
+//! | [`active_set`] | Goldfarb–Idnani on min ½u'Hu + g'u s.t. C u ≤ d, lo ≤ u ≤ hi |
+//! | [`linalg`] | in-place Cholesky, L⁻ᵀ, Givens rotations (no allocation) |
+//! | [`random`] | seeded random instances (tests, benches, integration tests) |
+//! | [`reference`] | the same QP uncondensed, solved by Clarabel (the test oracle) |
+//!
+//! Conventions. Delta state dx_j = (x, y, θ), j = 0..N, input du_j ∈ R², j < N. The
+//! objective is exactly
+//! Σ_{j≤N} (w_j[0] px_j² + w_j[1] py_j² + q_j·p_j) + Σ_{j<N} (r[0] du_j[0]² + r[1] du_j[1]²)
+//! with p_j = (dx_j[0], dx_j[1]) — the value of ½z'Pz + q'z of the repo's Clarabel form
+//! (P = 2·diag). Rows a·p_j ≤ β are normalised to |a| = 1 inside, so feasibility
+//! tolerances are in metres.
+//!
+//! Allocation: [`QpWorkspace::new`] sizes every buffer for (N, rows per step); a solve with
+//! the same sizes allocates nothing (the tests check that no buffer's capacity changes).
+
+pub mod active_set;
+pub mod condense;
+pub mod linalg;
+pub mod random;
+pub mod reference;
+
+#[cfg(test)]
+mod tests;
+
+use nalgebra::{Matrix3, Matrix3x2, Vector3};
+
+use active_set::{ActiveSetSolver, DualOutcome};
+use condense::Condensed;
+
+/// One step's MPC QP as borrowed plain data (the planner fills its own buffers).
+///
+/// Lengths: `a`, `b`, `c`, `input_lo`, `input_hi`: N; `w`, `q`: N + 1;
+/// `rows`, `bounds`: (N + 1)·`rows_per_step`, j-major (the rows of step j are
+/// `rows[j*rows_per_step..(j+1)*rows_per_step]`).
+#[derive(Debug, Clone, Copy)]
+pub struct MpcQp<'a> {
+    pub horizon: usize,
+    /// dx_{j+1} = a[j] dx_j + b[j] du_j + c[j].
+    pub a: &'a [Matrix3<f64>],
+    pub b: &'a [Matrix3x2<f64>],
+    pub c: &'a [Vector3<f64>],
+    pub dx0: Vector3<f64>,
+    /// Position weights w_j ≥ 0 (j = N: terminal).
+    pub w: &'a [[f64; 2]],
+    /// Linear position terms q_j.
+    pub q: &'a [[f64; 2]],
+    /// Input weights, strictly positive (they make the condensed H positive definite).
+    pub r: [f64; 2],
+    pub rows_per_step: usize,
+    /// Row normals a (any nonzero length; normalised inside).
+    pub rows: &'a [[f64; 2]],
+    /// Row bounds β: a·p_j ≤ β.
+    pub bounds: &'a [f64],
+    pub input_lo: &'a [[f64; 2]],
+    pub input_hi: &'a [[f64; 2]],
+}
+
+impl MpcQp<'_> {
+    /// Panics on inconsistent lengths: a caller bug, not a property of the data.
+    fn check_lengths(&self) {
+        let n = self.horizon;
+        assert!(n >= 1, "horizon must be at least 1");
+        assert_eq!(self.a.len(), n, "a: N models");
+        assert_eq!(self.b.len(), n, "b: N models");
+        assert_eq!(self.c.len(), n, "c: N offsets");
+        assert_eq!(self.w.len(), n + 1, "w: N + 1 weights");
+        assert_eq!(self.q.len(), n + 1, "q: N + 1 linear terms");
+        assert_eq!(self.rows.len(), (n + 1) * self.rows_per_step, "rows");
+        assert_eq!(self.bounds.len(), (n + 1) * self.rows_per_step, "bounds");
+        assert_eq!(self.input_lo.len(), n, "input_lo: N boxes");
+        assert_eq!(self.input_hi.len(), n, "input_hi: N boxes");
+    }
+}
+
+/// Which constraint an active-set entry is. Ids are stable for fixed (N, rows per step),
+/// so an active set can be fed back to the next solve.
+///
+/// Numbering: state rows of steps j = 1..N first, `(j − 1)·rows_per_step + row`
+/// (the rows of j = 0 do not depend on u and are only checked), then per input
+/// component i = 2·j + k of u: `2i` is u_i ≤ hi, `2i + 1` is u_i ≥ lo.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    State { step: usize, row: usize },
+    InputUpper { step: usize, component: usize },
+    InputLower { step: usize, component: usize },
+}
+
+/// Maps constraint ids to [`Constraint`]s for one (N, rows per step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConstraintNumbering {
+    pub horizon: usize,
+    pub rows_per_step: usize,
+}
+
+impl ConstraintNumbering {
+    pub fn n_state_rows(&self) -> usize {
+        self.horizon * self.rows_per_step
+    }
+
+    pub fn n_constraints(&self) -> usize {
+        self.n_state_rows() + 4 * self.horizon
+    }
+
+    pub fn decode(&self, id: usize) -> Option<Constraint> {
+        let m = self.n_state_rows();
+        if id < m {
+            let step = 1 + id / self.rows_per_step;
+            return Some(Constraint::State {
+                step,
+                row: id % self.rows_per_step,
+            });
+        }
+        let k = id - m;
+        if k >= 4 * self.horizon {
+            return None;
+        }
+        let (step, component) = ((k / 2) / 2, (k / 2) % 2);
+        Some(if k % 2 == 0 {
+            Constraint::InputUpper { step, component }
+        } else {
+            Constraint::InputLower { step, component }
+        })
+    }
+
+    pub fn encode(&self, c: Constraint) -> usize {
+        let m = self.n_state_rows();
+        match c {
+            Constraint::State { step, row } => (step - 1) * self.rows_per_step + row,
+            Constraint::InputUpper { step, component } => m + 2 * (2 * step + component),
+            Constraint::InputLower { step, component } => m + 2 * (2 * step + component) + 1,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpStatus {
+    /// KKT point found and verified (feasibility, multipliers, stationarity).
+    Optimal,
+    /// Certified by the dual method (a violated row no step can reduce) or a violated
+    /// row of step 0 (it does not depend on u).
+    Infeasible,
+    /// Iteration cap, a non-positive-definite H, or a final check that failed: the
+    /// caller should fall back to Clarabel.
+    NumericalFailure,
+}
+
+/// Tolerances and limits of [`QpWorkspace::solve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QpSettings {
+    /// A constraint is violated (and enters the active set) below −`feas_tol`
+    /// (metres for state rows, input units for the box).
+    pub feas_tol: f64,
+    /// A new normal is linearly dependent on the active ones if its component outside
+    /// their span, |J₂'n|, is below `dependence_tol`·|J'n| (Goldfarb–Idnani step 2(a)).
+    pub dependence_tol: f64,
+    /// Cap on dual steps (add or drop); `None`: 10·(variables + constraints) + 50.
+    pub max_iter: Option<usize>,
+    /// Recompute u from the final active set's equality KKT system.
+    pub polish: bool,
+    /// The returned u must satisfy every constraint to this and stationarity to this
+    /// relative to the data, else [`QpStatus::NumericalFailure`].
+    pub verify_tol: f64,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        Self {
+            feas_tol: 1e-10,
+            dependence_tol: 1e-11,
+            max_iter: None,
+            polish: true,
+            verify_tol: 1e-9,
+        }
+    }
+}
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy)]
+pub enum WarmStart<'a> {
+    Cold,
+    /// The active set the previous solve of this workspace ended with.
+    Previous,
+    /// Given constraint ids (invalid, duplicate or dependent ids are skipped).
+    Given(&'a [usize]),
+}
+
+/// Summary of a solve; u, the active set and the multipliers are read from the workspace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QpSummary {
+    pub status: QpStatus,
+    /// The objective above at u, constant included (NaN unless optimal).
+    pub objective: f64,
+    /// Dual steps taken (the warm-set factorisation is not counted; see `warm_rows`).
+    pub iterations: usize,
+    /// Warm-start constraints kept (independent and with multipliers ≥ 0).
+    pub warm_rows: usize,
+    /// Largest constraint violation at u (≤ 0 when strictly feasible).
+    pub max_violation: f64,
+    /// |H u + g + Σ λ_k c_k|∞ at the returned point.
+    pub stationarity: f64,
+}
+
+/// Every buffer of a solve, sized once for (N, rows per step).
+#[derive(Debug, Clone)]
+pub struct QpWorkspace {
+    numbering: ConstraintNumbering,
+    settings: QpSettings,
+    condensed: Condensed,
+    solver: ActiveSetSolver,
+    warm: Vec<usize>,
+}
+
+impl QpWorkspace {
+    pub fn new(horizon: usize, rows_per_step: usize, settings: QpSettings) -> Self {
+        let numbering = ConstraintNumbering {
+            horizon,
+            rows_per_step,
+        };
+        let n = 2 * horizon;
+        Self {
+            numbering,
+            settings,
+            condensed: Condensed::new(horizon, rows_per_step),
+            solver: ActiveSetSolver::new(n, numbering.n_state_rows()),
+            warm: Vec::with_capacity(n),
+        }
+    }
+
+    pub fn numbering(&self) -> ConstraintNumbering {
+        self.numbering
+    }
+
+    pub fn settings(&self) -> &QpSettings {
+        &self.settings
+    }
+
+    /// u = (du_0, …, du_{N−1}) of the last solve.
+    pub fn u(&self) -> &[f64] {
+        self.solver.x()
+    }
+
+    /// du_j of the last solve.
+    pub fn du(&self, j: usize) -> [f64; 2] {
+        let u = self.solver.x();
+        [u[2 * j], u[2 * j + 1]]
+    }
+
+    /// Constraint ids of the last solve's active set (see [`ConstraintNumbering`]).
+    pub fn active_set(&self) -> &[usize] {
+        self.solver.active()
+    }
+
+    /// Multipliers (≥ 0) of [`Self::active_set`], same order.
+    pub fn multipliers(&self) -> &[f64] {
+        self.solver.multipliers()
+    }
+
+    /// Capacities of every buffer, to check that a solve did not allocate.
+    pub fn capacities(&self) -> Vec<usize> {
+        let mut v = self.condensed.capacities();
+        v.extend(self.solver.capacities());
+        v.push(self.warm.capacity());
+        v
+    }
+
+    /// Solves `qp` (its sizes must be this workspace's). Allocation-free.
+    pub fn solve(&mut self, qp: &MpcQp<'_>, warm: WarmStart<'_>) -> QpSummary {
+        qp.check_lengths();
+        assert_eq!(qp.horizon, self.numbering.horizon, "workspace horizon");
+        assert_eq!(
+            qp.rows_per_step, self.numbering.rows_per_step,
+            "workspace rows per step"
+        );
+        let fail = |status| QpSummary {
+            status,
+            objective: f64::NAN,
+            iterations: 0,
+            warm_rows: 0,
+            max_violation: f64::NAN,
+            stationarity: f64::NAN,
+        };
+        match warm {
+            WarmStart::Cold => self.warm.clear(),
+            WarmStart::Previous => {
+                self.warm.clear();
+                self.warm.extend_from_slice(self.solver.active());
+            }
+            WarmStart::Given(ids) => {
+                self.warm.clear();
+                let room = self.warm.capacity();
+                self.warm.extend(ids.iter().copied().take(room));
+            }
+        }
+        let st = &self.settings;
+        if !self.condensed.fill(qp, st.feas_tol) {
+            self.solver.reset();
+            return fail(QpStatus::Infeasible);
+        }
+        let problem = self.condensed.problem();
+        let outcome = self.solver.solve(&problem, &self.warm, st);
+        let stats = self.solver.stats();
+        let status = match outcome {
+            DualOutcome::Optimal => QpStatus::Optimal,
+            DualOutcome::Infeasible => QpStatus::Infeasible,
+            DualOutcome::NumericalFailure => QpStatus::NumericalFailure,
+        };
+        let objective = if status == QpStatus::Optimal {
+            problem.objective(self.solver.x()) + self.condensed.constant()
+        } else {
+            f64::NAN
+        };
+        QpSummary {
+            status,
+            objective,
+            iterations: stats.iterations,
+            warm_rows: stats.warm_rows,
+            max_violation: stats.max_violation,
+            stationarity: stats.stationarity,
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! The MPC QP in its original, uncondensed form: simulation, objective and violations
+//! evaluated on the states directly, and a Clarabel solve of z = [dx_0..dx_N, du_0..du_{N−1}]
+//! with the dynamics as equality rows. The test oracle of the condensed dual solver; it
+//! shares no code with [`super::condense`] or [`super::active_set`].
+
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::Vector3;
+
+use super::MpcQp;
+use crate::core::conic::{classify, SolveOutcome, Triplets};
+
+/// dx_0..dx_N under u = (du_0..du_{N−1}).
+pub fn simulate(qp: &MpcQp<'_>, u: &[f64]) -> Vec<Vector3<f64>> {
+    let mut x = Vec::with_capacity(qp.horizon + 1);
+    x.push(qp.dx0);
+    for j in 0..qp.horizon {
+        let du = nalgebra::Vector2::new(u[2 * j], u[2 * j + 1]);
+        x.push(qp.a[j] * x[j] + qp.b[j] * du + qp.c[j]);
+    }
+    x
+}
+
+/// The objective of the module docs at u, from the simulated states.
+pub fn objective(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
+    let x = simulate(qp, u);
+    let mut f = 0.0;
+    for (j, xj) in x.iter().enumerate() {
+        let (w, q) = (qp.w[j], qp.q[j]);
+        f += w[0] * xj[0] * xj[0] + w[1] * xj[1] * xj[1] + q[0] * xj[0] + q[1] * xj[1];
+    }
+    for j in 0..qp.horizon {
+        f += qp.r[0] * u[2 * j] * u[2 * j] + qp.r[1] * u[2 * j + 1] * u[2 * j + 1];
+    }
+    f
+}
+
+/// Largest violation over every row (normalised to |a| = 1) and box bound at u.
+pub fn max_violation(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
+    let x = simulate(qp, u);
+    let mut v = f64::NEG_INFINITY;
+    for j in 0..=qp.horizon {
+        for r in 0..qp.rows_per_step {
+            let k = j * qp.rows_per_step + r;
+            let a = qp.rows[k];
+            let s = a[0].hypot(a[1]).max(f64::MIN_POSITIVE);
+            v = v.max((a[0] * x[j][0] + a[1] * x[j][1] - qp.bounds[k]) / s);
+        }
+    }
+    for j in 0..qp.horizon {
+        for k in 0..2 {
+            v = v.max(u[2 * j + k] - qp.input_hi[j][k]);
+            v = v.max(qp.input_lo[j][k] - u[2 * j + k]);
+        }
+    }
+    v
+}
+
+/// Clarabel's answer on the uncondensed QP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceSolution {
+    pub outcome: SolveOutcome,
+    /// Clarabel reached its full accuracy (`Solved`, not `AlmostSolved`).
+    pub full_accuracy: bool,
+    /// du_0..du_{N−1} (empty unless optimal).
+    pub u: Vec<f64>,
+    /// ½z'Pz + q'z, the objective of the module docs.
+    pub objective: f64,
+}
+
+/// Solves `qp` with Clarabel (tolerances 1e-10, presolve off, as the planner does).
+pub fn solve_with_clarabel(qp: &MpcQp<'_>) -> ReferenceSolution {
+    let failed = ReferenceSolution {
+        outcome: SolveOutcome::SolverFailure,
+        full_accuracy: false,
+        u: Vec::new(),
+        objective: f64::NAN,
+    };
+    let Some(mut solver) = clarabel_solver(qp) else {
+        return failed;
+    };
+    solver.solve();
+    let sol = &solver.solution;
+    let outcome = classify(sol.status);
+    if outcome != SolveOutcome::Optimal {
+        return ReferenceSolution { outcome, ..failed };
+    }
+    ReferenceSolution {
+        outcome,
+        full_accuracy: sol.status == SolverStatus::Solved,
+        u: sol.x[3 * (qp.horizon + 1)..].to_vec(),
+        objective: sol.obj_val,
+    }
+}
+
+/// A Clarabel solver of the uncondensed QP (`None` if Clarabel rejects the data).
+pub fn clarabel_solver(qp: &MpcQp<'_>) -> Option<DefaultSolver<f64>> {
+    let nh = qp.horizon;
+    let rps = qp.rows_per_step;
+    let ix = |j: usize| 3 * j;
+    let iu = |j: usize| 3 * (nh + 1) + 2 * j;
+    let n_vars = 3 * (nh + 1) + 2 * nh;
+
+    let mut p = Triplets::with_capacity(4 * nh + 2);
+    let mut q = vec![0.0; n_vars];
+    for j in 0..=nh {
+        for i in 0..2 {
+            p.push(ix(j) + i, ix(j) + i, 2.0 * qp.w[j][i]);
+            q[ix(j) + i] = qp.q[j][i];
+        }
+    }
+    for j in 0..nh {
+        for i in 0..2 {
+            p.push(iu(j) + i, iu(j) + i, 2.0 * qp.r[i]);
+        }
+    }
+
+    let n_eq = 3 * (nh + 1);
+    let n_ineq = rps * (nh + 1) + 4 * nh;
+    let mut a = Triplets::with_capacity(3 + 18 * nh + 2 * rps * (nh + 1) + 4 * nh);
+    let mut b = vec![0.0; n_eq + n_ineq];
+    for i in 0..3 {
+        a.push(i, ix(0) + i, 1.0);
+        b[i] = qp.dx0[i];
+    }
+    for j in 0..nh {
+        let r0 = 3 + 3 * j;
+        for i in 0..3 {
+            a.push(r0 + i, ix(j + 1) + i, 1.0);
+            for l in 0..3 {
+                a.push(r0 + i, ix(j) + l, -qp.a[j][(i, l)]);
+            }
+            for l in 0..2 {
+                a.push(r0 + i, iu(j) + l, -qp.b[j][(i, l)]);
+            }
+            b[r0 + i] = qp.c[j][i];
+        }
+    }
+    let mut row = n_eq;
+    for j in 0..=nh {
+        for r in 0..rps {
+            let k = j * rps + r;
+            let n = qp.rows[k];
+            let s = n[0].hypot(n[1]);
+            let s = if s > 0.0 { s } else { 1.0 };
+            a.push(row, ix(j), n[0] / s);
+            a.push(row, ix(j) + 1, n[1] / s);
+            b[row] = qp.bounds[k] / s;
+            row += 1;
+        }
+    }
+    for j in 0..nh {
+        for k in 0..2 {
+            a.push(row, iu(j) + k, 1.0);
+            b[row] = qp.input_hi[j][k];
+            a.push(row + 1, iu(j) + k, -1.0);
+            b[row + 1] = -qp.input_lo[j][k];
+            row += 2;
+        }
+    }
+    let cones = [
+        SupportedConeT::ZeroConeT(n_eq),
+        SupportedConeT::NonnegativeConeT(n_ineq),
+    ];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .presolve_enable(false)
+        .build()
+        .expect("static settings are valid");
+    let p = p.into_csc(n_vars, n_vars);
+    let a = a.into_csc(n_eq + n_ineq, n_vars);
+    DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()
+}

@@ -1,0 +1,476 @@
+//! The condensed dual solver against Clarabel on the uncondensed QP, and against the
+//! simulated objective and rows (which share no code with the solver).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::random::{random_instance, random_mixed, InstanceKind, MpcQpData, ALL_KINDS};
+use super::reference::{max_violation, objective, solve_with_clarabel};
+use super::*;
+use crate::core::conic::SolveOutcome;
+
+fn workspace_for(data: &MpcQpData) -> QpWorkspace {
+    QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default())
+}
+
+fn rel_diff(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+#[derive(Default, Debug)]
+struct Agreement {
+    optimal: usize,
+    infeasible: usize,
+    /// Clarabel stopped short (limits, insufficient progress): only ours is checked.
+    clarabel_failures: usize,
+    /// Clarabel's `AlmostSolved` (checked like the others).
+    clarabel_reduced: usize,
+    /// Clarabel `Solved` but less accurate than ours, told apart on its own point: it is
+    /// feasible with a higher cost (stopped early in a flat direction), or it violates a
+    /// row by more than its 1e-10 tolerance and buys a lower cost with it.
+    clarabel_less_accurate: usize,
+    with_state_rows_active: usize,
+    max_cost_rel: f64,
+    max_u: f64,
+    max_violation: f64,
+    failures: Vec<String>,
+}
+
+/// The status the construction of `kind` guarantees, if any.
+fn expected_status(data: &MpcQpData, kind: InstanceKind) -> Option<QpStatus> {
+    if data.rows_per_step < 2 {
+        return None;
+    }
+    match kind {
+        InstanceKind::BarelyInfeasible | InstanceKind::Contradictory => Some(QpStatus::Infeasible),
+        InstanceKind::Generic
+        | InstanceKind::GeneralModel
+        | InstanceKind::Duplicates
+        | InstanceKind::Parallel
+        | InstanceKind::DegenerateBox
+        | InstanceKind::BarelyFeasible => Some(QpStatus::Optimal),
+    }
+}
+
+/// Solves `data` both ways and records (in `acc.failures`) every way the agreement
+/// required of the solver is missed.
+fn check_against_clarabel(seed: u64, data: &MpcQpData, kind: InstanceKind, acc: &mut Agreement) {
+    check_expecting(seed, data, kind, expected_status(data, kind), acc);
+}
+
+fn check_expecting(
+    seed: u64,
+    data: &MpcQpData,
+    kind: InstanceKind,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) {
+    if let Err(e) = check_one(data, expected, acc) {
+        acc.failures.push(format!(
+            "seed {seed} kind {kind:?} N {} rows {}: {e}",
+            data.horizon, data.rows_per_step
+        ));
+    }
+}
+
+fn check_one(
+    data: &MpcQpData,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) -> Result<(), String> {
+    let qp = data.view();
+    let mut ws = workspace_for(data);
+    let ours = ws.solve(&qp, WarmStart::Cold);
+    let reference = solve_with_clarabel(&qp);
+    let ctx = format!("ours {ours:?}, clarabel {:?}", reference.outcome);
+    if let Some(expected) = expected {
+        if ours.status != expected {
+            return Err(format!("expected {expected:?}; {ctx}"));
+        }
+    }
+    let ours_optimal = match (ours.status, reference.outcome) {
+        (QpStatus::NumericalFailure, _) => return Err(format!("numerical failure; {ctx}")),
+        (QpStatus::Infeasible, SolveOutcome::Infeasible) => {
+            acc.infeasible += 1;
+            return Ok(());
+        }
+        (QpStatus::Optimal, SolveOutcome::Optimal) => true,
+        (s, SolveOutcome::SolverFailure) => {
+            acc.clarabel_failures += 1;
+            s == QpStatus::Optimal
+        }
+        _ => return Err(format!("status differs; {ctx}")),
+    };
+    if !ours_optimal {
+        acc.infeasible += 1;
+        return Ok(());
+    }
+    acc.optimal += 1;
+    let u = ws.u();
+    let viol = max_violation(&qp, u);
+    if viol > 1e-9 {
+        return Err(format!("violation {viol:e}; {ctx}"));
+    }
+    acc.max_violation = acc.max_violation.max(viol);
+    let f_sim = objective(&qp, u);
+    if rel_diff(ours.objective, f_sim) > 1e-10 {
+        return Err(format!("objective {} vs simulated {f_sim}", ours.objective));
+    }
+    let m = ws.numbering().n_state_rows();
+    if ws.active_set().iter().any(|&k| k < m) {
+        acc.with_state_rows_active += 1;
+    }
+    if reference.outcome != SolveOutcome::Optimal {
+        return Ok(());
+    }
+    let cost = rel_diff(ours.objective, reference.objective);
+    let ctx = format!(
+        "{ctx}; clarabel's u: violation {:e}, simulated cost − ours {:e}",
+        max_violation(&qp, &reference.u),
+        objective(&qp, &reference.u) - ours.objective
+    );
+    if !reference.full_accuracy {
+        // Held to the same test: a disagreement must be Clarabel's, judged on its point.
+        acc.clarabel_reduced += 1;
+    }
+    let du = max_abs_diff(u, &reference.u);
+    if cost > 1e-8 || du > 1e-6 {
+        let their_violation = max_violation(&qp, &reference.u);
+        let their_excess = objective(&qp, &reference.u) - ours.objective;
+        let scale = ours.objective.abs().max(1.0);
+        let feasible_but_worse = their_violation <= 1e-10 && their_excess >= -1e-12 * scale;
+        let cut_corner = their_violation > 1e-10 && their_excess < 0.0;
+        if feasible_but_worse || cut_corner {
+            acc.clarabel_less_accurate += 1;
+            return Ok(());
+        }
+        return Err(format!(
+            "cost {} vs {} (rel {cost:e}), |u − u_clarabel| {du:e}; {ctx}",
+            ours.objective, reference.objective
+        ));
+    }
+    acc.max_cost_rel = acc.max_cost_rel.max(cost);
+    acc.max_u = acc.max_u.max(du);
+    Ok(())
+}
+
+fn assert_agreement(label: &str, acc: &Agreement) {
+    eprintln!(
+        "{label}: optimal {}, infeasible {}, clarabel failures {}, clarabel reduced accuracy {}, \
+         clarabel less accurate {}, state rows active {}, max cost rel diff {:e}, \
+         max |u| diff {:e}, max violation {:e}, {} failures",
+        acc.optimal,
+        acc.infeasible,
+        acc.clarabel_failures,
+        acc.clarabel_reduced,
+        acc.clarabel_less_accurate,
+        acc.with_state_rows_active,
+        acc.max_cost_rel,
+        acc.max_u,
+        acc.max_violation,
+        acc.failures.len()
+    );
+    for f in acc.failures.iter().take(10) {
+        eprintln!("  {f}");
+    }
+    assert!(
+        acc.failures.is_empty(),
+        "{label}: {} failures",
+        acc.failures.len()
+    );
+}
+
+#[test]
+fn matches_clarabel_on_random_instances() {
+    let mut acc = Agreement::default();
+    let instances = 3000;
+    for seed in 0..instances {
+        let (data, kind) = random_mixed(seed, 8, 10);
+        check_against_clarabel(seed, &data, kind, &mut acc);
+    }
+    assert_agreement("mixed N ≤ 8", &acc);
+    // The instances exercise the interesting cases, and a broken oracle cannot pass the
+    // test vacuously.
+    let n = instances as usize;
+    assert!(
+        acc.clarabel_failures + acc.clarabel_reduced <= n / 10,
+        "{acc:?}"
+    );
+    assert!(acc.clarabel_less_accurate <= n / 100, "{acc:?}");
+    assert!(acc.infeasible >= n / 20, "{acc:?}");
+    assert!(acc.with_state_rows_active >= acc.optimal / 3, "{acc:?}");
+}
+
+#[test]
+fn threshold_instances_land_on_the_right_side() {
+    let mut acc = Agreement::default();
+    for seed in 0..200 {
+        for kind in [InstanceKind::BarelyFeasible, InstanceKind::BarelyInfeasible] {
+            let horizon = 1 + (seed as usize % 6);
+            let data = random_instance(seed, horizon, 3, kind);
+            let mut ws = workspace_for(&data);
+            let s = ws.solve(&data.view(), WarmStart::Cold);
+            let expected = if kind == InstanceKind::BarelyFeasible {
+                QpStatus::Optimal
+            } else {
+                QpStatus::Infeasible
+            };
+            assert_eq!(s.status, expected, "seed {seed} {kind:?}");
+            check_against_clarabel(seed, &data, kind, &mut acc);
+        }
+    }
+    assert_agreement("threshold ±1e-7", &acc);
+}
+
+#[test]
+fn larger_horizons_match_clarabel() {
+    let mut acc = Agreement::default();
+    for seed in 0..60 {
+        let kind = ALL_KINDS[seed as usize % ALL_KINDS.len()];
+        let data = random_instance(10_000 + seed, 16 + (seed as usize % 3) * 8, 8, kind);
+        check_against_clarabel(seed, &data, kind, &mut acc);
+    }
+    assert_agreement("N 16..32", &acc);
+}
+
+#[test]
+fn warm_start_from_the_previous_active_set() {
+    let mut cold_total = 0;
+    let mut warm_total = 0;
+    for seed in 0..300 {
+        let (data, _) = random_mixed(seed, 8, 10);
+        let qp = data.view();
+        let mut ws = workspace_for(&data);
+        let cold = ws.solve(&qp, WarmStart::Cold);
+        if cold.status != QpStatus::Optimal {
+            continue;
+        }
+        let u_cold = ws.u().to_vec();
+        let warm = ws.solve(&qp, WarmStart::Previous);
+        assert_eq!(warm.status, QpStatus::Optimal, "seed {seed}");
+        assert!(max_abs_diff(ws.u(), &u_cold) <= 1e-9, "seed {seed}");
+        assert!(
+            rel_diff(warm.objective, cold.objective) <= 1e-12,
+            "seed {seed}"
+        );
+        assert!(
+            warm.iterations <= cold.iterations,
+            "seed {seed}: {warm:?} vs {cold:?}"
+        );
+        cold_total += cold.iterations;
+        warm_total += warm.iterations;
+    }
+    eprintln!("same problem: cold {cold_total} iterations, warm {warm_total}");
+    assert!(warm_total < cold_total);
+}
+
+/// The next MPC step: the same instance with perturbed data, warm-started from the last
+/// active set. Not guaranteed fewer iterations per instance, so compared in total.
+#[test]
+fn warm_start_on_a_perturbed_problem() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut cold_total, mut warm_total, mut solved) = (0, 0, 0);
+    for seed in 0..300 {
+        let data = random_instance(seed, 6, 8, InstanceKind::Generic);
+        let mut ws = workspace_for(&data);
+        if ws.solve(&data.view(), WarmStart::Cold).status != QpStatus::Optimal {
+            continue;
+        }
+        let mut next = data.clone();
+        next.dx0 += nalgebra::Vector3::from_fn(|_, _| rng.random_range(-1e-3..1e-3));
+        for b in &mut next.bounds {
+            *b += rng.random_range(0.0..1e-3);
+        }
+        let warm = ws.solve(&next.view(), WarmStart::Previous);
+        let u_warm = ws.u().to_vec();
+        let cold = ws.solve(&next.view(), WarmStart::Cold);
+        assert_eq!(warm.status, cold.status, "seed {seed}");
+        if cold.status == QpStatus::Optimal {
+            assert!(max_abs_diff(&u_warm, ws.u()) <= 1e-8, "seed {seed}");
+            cold_total += cold.iterations;
+            warm_total += warm.iterations;
+            solved += 1;
+        }
+    }
+    eprintln!("perturbed ({solved} solved): cold {cold_total} iterations, warm {warm_total}");
+    assert!(warm_total < cold_total);
+}
+
+#[test]
+fn contradictory_rows_are_infeasible_well_under_the_cap() {
+    for seed in 0..50 {
+        let data = random_instance(seed, 8, 6, InstanceKind::Contradictory);
+        let mut ws = workspace_for(&data);
+        let s = ws.solve(&data.view(), WarmStart::Cold);
+        assert_eq!(s.status, QpStatus::Infeasible, "seed {seed}");
+        let n = 2 * data.horizon;
+        let cap = 10 * (n + ws.numbering().n_constraints()) + 50;
+        assert!(
+            s.iterations < cap / 10,
+            "seed {seed}: {} iterations",
+            s.iterations
+        );
+    }
+}
+
+#[test]
+fn violated_step_zero_row_is_infeasible() {
+    let mut data = random_instance(3, 4, 2, InstanceKind::Generic);
+    let n = data.rows[0];
+    data.bounds[0] = n[0] * data.dx0[0] + n[1] * data.dx0[1] - 1e-7;
+    let mut ws = workspace_for(&data);
+    assert_eq!(
+        ws.solve(&data.view(), WarmStart::Cold).status,
+        QpStatus::Infeasible
+    );
+    // Clarabel certifies or stops short; it must not call it solved.
+    assert_ne!(
+        solve_with_clarabel(&data.view()).outcome,
+        SolveOutcome::Optimal
+    );
+}
+
+#[test]
+fn edge_cases_match_clarabel() {
+    let mut acc = Agreement::default();
+    for seed in 0..100 {
+        // N = 1.
+        let data = random_instance(seed, 1, 4, InstanceKind::Generic);
+        check_against_clarabel(seed, &data, InstanceKind::Generic, &mut acc);
+        // No state rows.
+        let data = random_instance(seed, 5, 0, InstanceKind::Generic);
+        check_against_clarabel(seed, &data, InstanceKind::Generic, &mut acc);
+        // Every box degenerate: u is fixed.
+        let mut data = random_instance(seed, 4, 4, InstanceKind::Generic);
+        for j in 0..data.horizon {
+            data.input_hi[j] = data.input_lo[j];
+        }
+        let mut ws = workspace_for(&data);
+        let s = ws.solve(&data.view(), WarmStart::Cold);
+        if s.status == QpStatus::Optimal {
+            let fixed: Vec<f64> = data.input_lo.iter().flatten().copied().collect();
+            assert!(max_abs_diff(ws.u(), &fixed) <= 1e-12, "seed {seed}");
+        }
+        check_expecting(seed, &data, InstanceKind::DegenerateBox, None, &mut acc);
+    }
+    assert_agreement("edge cases", &acc);
+}
+
+#[test]
+fn solves_of_one_size_do_not_allocate() {
+    let first = random_instance(1, 6, 8, InstanceKind::Generic);
+    let mut ws = workspace_for(&first);
+    let before = ws.capacities();
+    for seed in 0..50 {
+        let kind = ALL_KINDS[seed as usize % ALL_KINDS.len()];
+        let data = random_instance(seed, 6, 8, kind);
+        ws.solve(&data.view(), WarmStart::Cold);
+        ws.solve(&data.view(), WarmStart::Previous);
+        let junk: Vec<usize> = (0..200).collect();
+        ws.solve(&data.view(), WarmStart::Given(&junk));
+        assert_eq!(ws.capacities(), before, "seed {seed}");
+    }
+}
+
+#[test]
+fn given_warm_sets_with_junk_still_solve() {
+    for seed in 0..100 {
+        let (data, _) = random_mixed(seed, 6, 8);
+        let mut ws = workspace_for(&data);
+        let cold = ws.solve(&data.view(), WarmStart::Cold);
+        let u_cold = ws.u().to_vec();
+        // Every constraint, twice, and out-of-range ids: dependent and inconsistent sets.
+        let total = ws.numbering().n_constraints();
+        let junk: Vec<usize> = (0..total)
+            .chain(0..total)
+            .chain([total, total + 7])
+            .collect();
+        let warm = ws.solve(&data.view(), WarmStart::Given(&junk));
+        assert_eq!(warm.status, cold.status, "seed {seed}");
+        if cold.status == QpStatus::Optimal {
+            assert!(max_abs_diff(ws.u(), &u_cold) <= 1e-8, "seed {seed}");
+        }
+    }
+}
+
+#[test]
+fn constraint_numbering_round_trips() {
+    let numbering = ConstraintNumbering {
+        horizon: 5,
+        rows_per_step: 3,
+    };
+    for id in 0..numbering.n_constraints() {
+        let c = numbering.decode(id).expect("in range");
+        assert_eq!(numbering.encode(c), id);
+    }
+    assert_eq!(numbering.decode(numbering.n_constraints()), None);
+    assert_eq!(
+        numbering.decode(numbering.n_state_rows() + 5),
+        Some(Constraint::InputLower {
+            step: 1,
+            component: 0
+        })
+    );
+}
+
+/// Rough single-solve timings against Clarabel (run with `-- --ignored --nocapture`,
+/// ideally `--release`). Prints; asserts nothing but agreement.
+#[test]
+#[ignore]
+fn timing_against_clarabel() {
+    use super::reference::clarabel_solver;
+    use clarabel::solver::IPSolver;
+    use std::time::Instant;
+    for horizon in [4, 16] {
+        let (mut ours_cold, mut ours_warm, mut clarabel, mut count) = (0.0, 0.0, 0.0, 0);
+        let (mut it_cold, mut it_warm, mut active) = (0, 0, 0);
+        for seed in 0..200 {
+            let data = random_instance(seed, horizon, 8, InstanceKind::Generic);
+            let qp = data.view();
+            let mut ws = workspace_for(&data);
+            let reps = 200;
+            let t = Instant::now();
+            let mut s = ws.solve(&qp, WarmStart::Cold);
+            for _ in 1..reps {
+                s = ws.solve(&qp, WarmStart::Cold);
+            }
+            let cold = t.elapsed().as_secs_f64() / reps as f64;
+            if s.status != QpStatus::Optimal {
+                continue;
+            }
+            it_cold += s.iterations;
+            active += ws.active_set().len();
+            let t = Instant::now();
+            for _ in 0..reps {
+                s = ws.solve(&qp, WarmStart::Previous);
+            }
+            let warm = t.elapsed().as_secs_f64() / reps as f64;
+            it_warm += s.iterations;
+            let mut solver = clarabel_solver(&qp).expect("clarabel accepts the data");
+            let creps = 20;
+            let t = Instant::now();
+            for _ in 0..creps {
+                solver.solve();
+            }
+            clarabel += t.elapsed().as_secs_f64() / creps as f64;
+            ours_cold += cold;
+            ours_warm += warm;
+            count += 1;
+        }
+        let c = count as f64;
+        eprintln!(
+            "N={horizon}, 8 rows/step, {count} optimal instances: ours cold {:.2} µs ({:.1} it), \
+             warm same problem {:.2} µs ({:.1} it), clarabel solve {:.1} µs; mean active {:.1}",
+            1e6 * ours_cold / c,
+            it_cold as f64 / c,
+            1e6 * ours_warm / c,
+            it_warm as f64 / c,
+            1e6 * clarabel / c,
+            active as f64 / c
+        );
+    }
+}
