@@ -68,7 +68,7 @@ impl DenseQp<'_> {
             self.d[k] - dot(row, &u[..row.len()])
         } else {
             let i = (k - m) / 2;
-            if (k - m) % 2 == 0 {
+            if (k - m).is_multiple_of(2) {
                 self.hi[i] - u[i]
             } else {
                 u[i] - self.lo[i]
@@ -91,7 +91,11 @@ impl DenseQp<'_> {
             }
         } else {
             let i = (k - m) / 2;
-            out[i] += if (k - m) % 2 == 0 { lambda } else { -lambda };
+            out[i] += if (k - m).is_multiple_of(2) {
+                lambda
+            } else {
+                -lambda
+            };
         }
     }
 }
@@ -222,7 +226,11 @@ impl ActiveSetSolver {
             }
         } else {
             let i = (k - self.m) / 2;
-            let sign = if (k - self.m) % 2 == 0 { -1.0 } else { 1.0 };
+            let sign = if (k - self.m).is_multiple_of(2) {
+                -1.0
+            } else {
+                1.0
+            };
             for col in 0..n {
                 self.dv[col] = sign * self.j[at(n, i, col)];
             }

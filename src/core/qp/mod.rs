@@ -124,7 +124,7 @@ impl ConstraintNumbering {
             return None;
         }
         let (step, component) = ((k / 2) / 2, (k / 2) % 2);
-        Some(if k % 2 == 0 {
+        Some(if k.is_multiple_of(2) {
             Constraint::InputUpper { step, component }
         } else {
             Constraint::InputLower { step, component }

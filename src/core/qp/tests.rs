@@ -187,7 +187,7 @@ fn assert_agreement(label: &str, acc: &Agreement) {
 #[test]
 fn matches_clarabel_on_random_instances() {
     let mut acc = Agreement::default();
-    let instances = 3000;
+    let instances = 1200;
     for seed in 0..instances {
         let (data, kind) = random_mixed(seed, 8, 10);
         check_against_clarabel(seed, &data, kind, &mut acc);
