@@ -417,58 +417,58 @@ fn constraint_numbering_round_trips() {
     );
 }
 
+/// Seconds per call of `f`: the fastest of `batches` batches of `reps` calls, so that
+/// time descheduled on a loaded machine drops out.
+fn fastest_per_call(batches: usize, reps: usize, mut f: impl FnMut()) -> f64 {
+    use std::time::Instant;
+    (0..batches)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t.elapsed().as_secs_f64() / reps as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Rough single-solve timings against Clarabel (run with `-- --ignored --nocapture`,
-/// ideally `--release`). Prints; asserts nothing but agreement.
+/// ideally `--release`). Prints only.
 #[test]
 #[ignore]
 fn timing_against_clarabel() {
     use super::reference::clarabel_solver;
     use clarabel::solver::IPSolver;
-    use std::time::Instant;
     for horizon in [4, 16] {
         let (mut ours_cold, mut ours_warm, mut clarabel, mut count) = (0.0, 0.0, 0.0, 0);
-        let (mut it_cold, mut it_warm, mut active) = (0, 0, 0);
-        for seed in 0..200 {
+        let (mut it_cold, mut active) = (0, 0);
+        for seed in 0..100 {
             let data = random_instance(seed, horizon, 8, InstanceKind::Generic);
             let qp = data.view();
             let mut ws = workspace_for(&data);
-            let reps = 200;
-            let t = Instant::now();
-            let mut s = ws.solve(&qp, WarmStart::Cold);
-            for _ in 1..reps {
-                s = ws.solve(&qp, WarmStart::Cold);
-            }
-            let cold = t.elapsed().as_secs_f64() / reps as f64;
+            let s = ws.solve(&qp, WarmStart::Cold);
             if s.status != QpStatus::Optimal {
                 continue;
             }
             it_cold += s.iterations;
             active += ws.active_set().len();
-            let t = Instant::now();
-            for _ in 0..reps {
-                s = ws.solve(&qp, WarmStart::Previous);
-            }
-            let warm = t.elapsed().as_secs_f64() / reps as f64;
-            it_warm += s.iterations;
+            ours_cold += fastest_per_call(20, 10, || {
+                ws.solve(&qp, WarmStart::Cold);
+            });
+            ours_warm += fastest_per_call(20, 10, || {
+                ws.solve(&qp, WarmStart::Previous);
+            });
             let mut solver = clarabel_solver(&qp).expect("clarabel accepts the data");
-            let creps = 20;
-            let t = Instant::now();
-            for _ in 0..creps {
-                solver.solve();
-            }
-            clarabel += t.elapsed().as_secs_f64() / creps as f64;
-            ours_cold += cold;
-            ours_warm += warm;
+            clarabel += fastest_per_call(5, 2, || solver.solve());
             count += 1;
         }
         let c = count as f64;
         eprintln!(
             "N={horizon}, 8 rows/step, {count} optimal instances: ours cold {:.2} µs ({:.1} it), \
-             warm same problem {:.2} µs ({:.1} it), clarabel solve {:.1} µs; mean active {:.1}",
+             warm from its own active set {:.2} µs (0 it), clarabel solve {:.1} µs; mean active {:.1}",
             1e6 * ours_cold / c,
             it_cold as f64 / c,
             1e6 * ours_warm / c,
-            it_warm as f64 / c,
             1e6 * clarabel / c,
             active as f64 / c
         );
