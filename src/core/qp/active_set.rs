@@ -14,6 +14,8 @@
 //! no r_j > 0, i.e. n_p is a nonpositive combination of active normals (infeasible,
 //! step 2(c)(i) of the paper).
 
+use nalgebra::{Matrix3, Matrix3x2, Vector2, Vector3};
+
 use super::linalg::{at, cholesky_in_place, dot, givens, inverse_transpose_lower, rotate_columns};
 use super::QpSettings;
 
@@ -32,6 +34,20 @@ pub struct DenseQp<'a> {
     pub d: &'a [f64],
     pub lo: &'a [f64],
     pub hi: &'a [f64],
+    /// The rows' origin, if they are MPC state rows: then all of C u costs one O(N)
+    /// simulation instead of O(m·n) dot products.
+    pub steps: Option<StepRows<'a>>,
+}
+
+/// Row k of C is a_k' S_j with S_j u the position of step j = 1 + k / rows_per_step under
+/// dx_{i+1} = A_i dx_i + B_i du_i, dx_0 = 0 (see `condense`).
+#[derive(Debug, Clone, Copy)]
+pub struct StepRows<'a> {
+    pub a: &'a [Matrix3<f64>],
+    pub b: &'a [Matrix3x2<f64>],
+    /// a_k, unit length.
+    pub normals: &'a [[f64; 2]],
+    pub rows_per_step: usize,
 }
 
 impl DenseQp<'_> {
@@ -139,6 +155,8 @@ pub struct ActiveSetSolver {
     active: Vec<usize>,
     lambda: Vec<f64>,
     is_active: Vec<bool>,
+    /// s_k(x) of every constraint.
+    slacks: Vec<f64>,
     stats: SolveStats,
 }
 
@@ -161,6 +179,7 @@ impl ActiveSetSolver {
             active: Vec::with_capacity(n),
             lambda: Vec::with_capacity(n),
             is_active: vec![false; m + 2 * n],
+            slacks: vec![0.0; m + 2 * n],
             stats: SolveStats::default(),
         }
     }
@@ -179,6 +198,7 @@ impl ActiveSetSolver {
             &self.y,
             &self.lam_scratch,
             &self.lambda,
+            &self.slacks,
         ]
         .iter()
         .map(|v| v.capacity())
@@ -330,11 +350,37 @@ impl ActiveSetSolver {
         }
     }
 
-    /// Largest violation −s_k(u) over all constraints.
-    fn max_violation(qp: &DenseQp<'_>, u: &[f64]) -> f64 {
-        (0..qp.n_constraints())
-            .map(|k| -qp.slack(k, u))
-            .fold(f64::NEG_INFINITY, f64::max)
+    /// Every slack at `self.x` into `self.slacks`.
+    fn fill_slacks(&mut self, qp: &DenseQp<'_>) {
+        let m = self.m;
+        match qp.steps {
+            Some(steps) if steps.rows_per_step > 0 => {
+                let rps = steps.rows_per_step;
+                let mut dx = Vector3::zeros();
+                for j in 0..steps.a.len() {
+                    let du = Vector2::new(self.x[2 * j], self.x[2 * j + 1]);
+                    dx = steps.a[j] * dx + steps.b[j] * du;
+                    for k in j * rps..(j + 1) * rps {
+                        let a = steps.normals[k];
+                        self.slacks[k] = qp.d[k] - (a[0] * dx[0] + a[1] * dx[1]);
+                    }
+                }
+            }
+            _ => {
+                for k in 0..m {
+                    self.slacks[k] = qp.slack(k, &self.x);
+                }
+            }
+        }
+        for k in m..qp.n_constraints() {
+            self.slacks[k] = qp.slack(k, &self.x);
+        }
+    }
+
+    /// Largest violation −s_k(x) over all constraints.
+    fn max_violation(&mut self, qp: &DenseQp<'_>) -> f64 {
+        self.fill_slacks(qp);
+        self.slacks.iter().fold(f64::NEG_INFINITY, |v, s| v.max(-s))
     }
 
     pub fn solve(&mut self, qp: &DenseQp<'_>, warm: &[usize], st: &QpSettings) -> DualOutcome {
@@ -419,11 +465,12 @@ impl ActiveSetSolver {
             // Step 1: the most violated constraint (rows are in metres, see `condense`).
             let mut p = usize::MAX;
             let mut worst = -st.feas_tol;
+            self.fill_slacks(qp);
             for k in 0..total {
                 if self.is_active[k] {
                     continue;
                 }
-                let s = qp.slack(k, &self.x);
+                let s = self.slacks[k];
                 if s < worst {
                     worst = s;
                     p = k;
@@ -506,12 +553,12 @@ impl ActiveSetSolver {
     fn finish(&mut self, qp: &DenseQp<'_>, st: &QpSettings) -> DualOutcome {
         let n = self.n;
         let q = self.q();
-        let mut violation = Self::max_violation(qp, &self.x);
+        let mut violation = self.max_violation(qp);
         if st.polish && q > 0 {
             self.x_keep.copy_from_slice(&self.x);
             self.lam_scratch[..q].copy_from_slice(&self.lambda);
             self.equality_solution(qp);
-            let polished = Self::max_violation(qp, &self.x);
+            let polished = self.max_violation(qp);
             let dual_ok = self.rstep[..q].iter().all(|&l| l >= -st.verify_tol);
             if dual_ok && polished <= violation.max(st.feas_tol) {
                 violation = polished;

@@ -12,7 +12,7 @@
 
 use nalgebra::{Matrix3, Matrix3x2, Vector3};
 
-use super::active_set::DenseQp;
+use super::active_set::{DenseQp, StepRows};
 use super::MpcQp;
 
 /// The condensed QP's buffers, sized once for (N, rows per step).
@@ -39,6 +39,10 @@ pub struct Condensed {
     d: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// A_j, B_j and the unit row normals of j = 1..N, for O(N) evaluations of C u.
+    a: Vec<Matrix3<f64>>,
+    b: Vec<Matrix3x2<f64>>,
+    normals: Vec<[f64; 2]>,
     constant: f64,
 }
 
@@ -66,6 +70,9 @@ impl Condensed {
             d: vec![0.0; m],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
+            a: vec![Matrix3::zeros(); horizon],
+            b: vec![Matrix3x2::zeros(); horizon],
+            normals: vec![[0.0; 2]; m],
             constant: 0.0,
         }
     }
@@ -84,6 +91,9 @@ impl Condensed {
             self.d.capacity(),
             self.lo.capacity(),
             self.hi.capacity(),
+            self.a.capacity(),
+            self.b.capacity(),
+            self.normals.capacity(),
         ]
     }
 
@@ -102,6 +112,12 @@ impl Condensed {
             d: &self.d,
             lo: &self.lo,
             hi: &self.hi,
+            steps: Some(StepRows {
+                a: &self.a,
+                b: &self.b,
+                normals: &self.normals,
+                rows_per_step: self.rows_per_step,
+            }),
         }
     }
 
@@ -112,6 +128,8 @@ impl Condensed {
         let n = 2 * nh;
         let rps = self.rows_per_step;
 
+        self.a.copy_from_slice(qp.a);
+        self.b.copy_from_slice(qp.b);
         // Free response and sensitivities (forward).
         self.free[0] = qp.dx0;
         for j in 0..nh {
@@ -202,6 +220,7 @@ impl Condensed {
                     row[2 * i + 1] = s[(0, 1)] * a[0] + s[(1, 1)] * a[1];
                 }
                 self.row_len[dst] = 2 * j;
+                self.normals[dst] = a;
                 self.d[dst] = beta - (a[0] * p[0] + a[1] * p[1]);
             }
         }
