@@ -30,7 +30,7 @@ use crate::api::render;
 use crate::api::FieldViolation;
 use crate::net::ConnLimits;
 use crate::service::app::Transport;
-use crate::service::request::PlanRequest;
+use crate::service::request::{InvalidRequest, PlanRequest};
 use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
@@ -213,6 +213,17 @@ pub(crate) fn parse<T: serde::de::DeserializeOwned + serde::Serialize>(
     from_json_slice(bytes).map_err(|v: FieldViolation| Problem::malformed(&v))
 }
 
+/// A request body as the validated request `R` of its wire type `W`: the body's own
+/// problems (too slow, too large), then malformed JSON (400), then invalid fields (422).
+pub(crate) fn checked<W, R>(body: Result<Bytes, BytesRejection>) -> Result<R, Problem>
+where
+    W: serde::de::DeserializeOwned + serde::Serialize,
+    R: TryFrom<W, Error = InvalidRequest>,
+{
+    let wire: W = parse(&body_or_problem(body)?)?;
+    R::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))
+}
+
 pub const SVG: &str = "image/svg+xml";
 
 /// Whether the client asked for the figure (`Accept: image/svg+xml`).
@@ -236,9 +247,7 @@ async fn plan(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
-    let bytes = body_or_problem(body)?;
-    let wire: PlanRequestJson = parse(&bytes)?;
-    let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let req: PlanRequest = checked::<PlanRequestJson, _>(body)?;
     let mode = req.config.error_bound;
     let svg = wants_svg(&headers);
     // The reply is rendered on the compute slot too: a figure is work like the plan.

@@ -7,22 +7,19 @@ use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 
 use super::problem::Problem;
-use super::{body_or_problem, parse, wants_svg, Reply};
+use super::{checked, wants_svg, Reply};
 use crate::api::json::PropagateRequestJson;
 use crate::api::render;
 use crate::service::app::Transport;
 use crate::service::AppState;
-use crate::service::{figures, PropagateRequest, ServiceError};
+use crate::service::{figures, PropagateRequest};
 
 pub(super) async fn run(
     State(state): State<AppState>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
-    let bytes = body_or_problem(body)?;
-    let wire: PropagateRequestJson = parse(&bytes)?;
-    let req =
-        PropagateRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let req: PropagateRequest = checked::<PropagateRequestJson, _>(body)?;
     let model = req.core.model;
     let svg = wants_svg(&headers);
     let reply = state

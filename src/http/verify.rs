@@ -6,20 +6,18 @@ use axum::extract::State;
 use axum::response::{IntoResponse, Response};
 
 use super::problem::Problem;
-use super::{body_or_problem, parse, Reply};
+use super::{checked, Reply};
 use crate::api::json::VerifyRequestJson;
 use crate::api::render;
 use crate::service::app::Transport;
 use crate::service::AppState;
-use crate::service::{ServiceError, VerifyRequest};
+use crate::service::VerifyRequest;
 
 pub(super) async fn run(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
-    let bytes = body_or_problem(body)?;
-    let wire: VerifyRequestJson = parse(&bytes)?;
-    let req = VerifyRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let req: VerifyRequest = checked::<VerifyRequestJson, _>(body)?;
     let reply = state
         .compute(Transport::Http, None, move |service, _| {
             let (step, report) = service.verify(&req)?;

@@ -560,3 +560,38 @@ fn a_moving_disc_is_where_its_velocity_puts_it() {
         assert!(disc.contains_point(t, c));
     }
 }
+
+/// The passive-safety report among a moving obstacle: a vehicle whose actuator fails and
+/// stops (`zero`, or `nominal` with u* = 0) is safe from static obstacles, but the crossing
+/// box runs into it when it stops in the box's way; the report counts those runs apart.
+#[test]
+fn the_passive_report_counts_runs_a_moving_obstacle_runs_into() {
+    use zonoplan::core::mpc::QpSettings as Settings;
+    use zonoplan::core::passive::passive_safety;
+    use zonoplan::core::session::FailureMode;
+    let crossing = scenario_request("crossing", None, None);
+    let report = passive_safety(&crossing.spec, Settings::default(), &[FailureMode::Zero]);
+    let summary = &report.summary()[0];
+    println!(
+        "crossing, zero: {} runs, safe for N steps {}, safe to the end {}, run into {}",
+        summary.runs, summary.safe_horizon, summary.safe_rest, summary.struck_by_moving_obstacle
+    );
+    assert_eq!(summary.runs, crossing.spec.steps());
+    assert!(summary.struck_by_moving_obstacle > 0, "the check bites");
+    // Every run that is not safe to the end was run into: a stopped vehicle never drives
+    // into anything itself.
+    for row in &report.rows {
+        assert_eq!(
+            !row.safe_rest, row.struck_by_moving_obstacle,
+            "k_f = {}",
+            row.at_step
+        );
+    }
+    // Among static obstacles, a stopped vehicle is never run into.
+    let slalom = scenario_request("slalom", None, None);
+    let report = passive_safety(&slalom.spec, Settings::default(), &[FailureMode::Zero]);
+    assert!(report
+        .rows
+        .iter()
+        .all(|r| r.safe_rest && !r.struck_by_moving_obstacle));
+}
