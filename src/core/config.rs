@@ -169,6 +169,25 @@ impl From<[f64; 2]> for Reference {
     }
 }
 
+/// Which solver plans a step's QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum QpSolverKind {
+    /// Clarabel, the conic interior-point solver.
+    Clarabel,
+    /// The condensed dual active-set method (`core::qp`), Clarabel when it reports a
+    /// numerical failure.
+    ActiveSet,
+}
+
+impl QpSolverKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Clarabel => "clarabel",
+            Self::ActiveSet => "active_set",
+        }
+    }
+}
+
 /// Everything one MPC step needs besides the state set and the reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerConfig {
@@ -184,6 +203,7 @@ pub struct PlannerConfig {
     pub weights: Weights,
     pub error_bound: ErrorBoundMode,
     pub linearization: Linearization,
+    pub qp_solver: QpSolverKind,
 }
 
 impl Default for PlannerConfig {
@@ -205,6 +225,7 @@ impl Default for PlannerConfig {
             },
             error_bound: ErrorBoundMode::Tight,
             linearization: Linearization::Current,
+            qp_solver: QpSolverKind::Clarabel,
         }
     }
 }

@@ -19,10 +19,11 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
-use super::config::{InputLimits, Reference, Walls, Weights};
+use super::config::{InputLimits, QpSolverKind, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
 use super::geometry::Point;
+use super::qp::{MpcQp, QpStatus, QpWorkspace, WarmStart};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -161,6 +162,10 @@ pub struct QpResult {
     pub separators: Vec<(Point, f64)>,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
+    /// The solver that produced the outcome.
+    pub solver: QpSolverKind,
+    /// The active-set solver reported a numerical failure and Clarabel solved instead.
+    pub fell_back: bool,
     pub iterations: u32,
     pub solve_time_us: f64,
     /// Wall time of QP data assembly and update (µs).
@@ -282,6 +287,25 @@ impl QpLayout {
     /// Rows per predicted step: the walls, then the obstacles.
     pub fn rows_per_step(&self) -> usize {
         self.rows.len() + self.obstacles.len()
+    }
+
+    /// The normals of the state rows of step j in row order (walls, then the obstacle
+    /// half-planes of `separators`): row i of step j is normal · p_j ≤ b of that row.
+    fn state_row_normals<'a>(
+        &'a self,
+        separators: &'a [(Point, f64)],
+        j: usize,
+    ) -> impl Iterator<Item = Point> + 'a {
+        let m = self.obstacles.len();
+        let walls = self.rows.iter().map(|w| {
+            let s = if w.upper { 1.0 } else { -1.0 };
+            if w.axis == 0 {
+                [s, 0.0]
+            } else {
+                [0.0, s]
+            }
+        });
+        walls.chain(separators[j * m..(j + 1) * m].iter().map(|(a, _)| *a))
     }
 
     pub fn horizon(&self) -> usize {
@@ -515,6 +539,8 @@ fn cost_matrix(horizon: usize, w: &Weights) -> CscMatrix<f64> {
 pub struct Mpc {
     layout: QpLayout,
     settings: QpSettings,
+    kind: QpSolverKind,
+    active: Option<ActiveSetPath>,
     solver: Option<DefaultSolver<f64>>,
     /// For each triplet of A (in generation order), its index in the CSC value array.
     a_permutation: Vec<usize>,
@@ -532,10 +558,18 @@ impl Mpc {
         Self {
             layout: QpLayout::new(horizon, world, weights, limits, settings.wall_margin),
             settings,
+            kind: QpSolverKind::Clarabel,
+            active: None,
             solver: None,
             a_permutation: Vec::new(),
             a_values: Vec::new(),
         }
+    }
+
+    /// Plans with `kind` from the next solve on.
+    pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
+        self.kind = kind;
+        self
     }
 
     pub fn horizon(&self) -> usize {
@@ -565,25 +599,37 @@ impl Mpc {
             self.layout.limits,
             self.layout.input_index(0),
         );
-        let built = self.load(a, q, b);
-        let assembly_us = started.elapsed().as_secs_f64() * 1e6;
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
-        let (outcome, iterations, solve_time_us, solution) = match built {
-            None => (SolveOutcome::SolverFailure, 0, 0.0, None),
-            Some(solver) => {
-                // Clarabel adds up its timers over the life of a reused solver, which would
-                // inflate `solve_time` and make `time_limit` fire after many steps: start
-                // each solve afresh.
-                solver.timers = Some(clarabel::timers::Timers::default());
-                solver.solve();
-                let sol = &solver.solution;
-                let outcome = classify(sol.status);
-                let du = (outcome == SolveOutcome::Optimal).then(|| {
-                    (0..n)
-                        .map(|j| Input::new(sol.x[u_offset + 2 * j], sol.x[u_offset + 2 * j + 1]))
-                        .collect::<Vec<_>>()
-                });
-                (outcome, sol.iterations, sol.solve_time * 1e6, du)
+        let mut solved = None;
+        if self.kind == QpSolverKind::ActiveSet {
+            let layout = &self.layout;
+            let path = self
+                .active
+                .get_or_insert_with(|| ActiveSetPath::new(layout));
+            solved = path.solve(layout, step, &q, &b, &separators, dx0);
+        }
+        let fell_back = self.kind == QpSolverKind::ActiveSet && solved.is_none();
+        let (solver, outcome, iterations, solve_time_us, solution, assembly_us) = match solved {
+            Some((outcome, iterations, solve_time_us, du)) => (
+                QpSolverKind::ActiveSet,
+                outcome,
+                iterations,
+                solve_time_us,
+                du,
+                started.elapsed().as_secs_f64() * 1e6 - solve_time_us,
+            ),
+            None => {
+                let built = self.load(a, q, b);
+                let assembly_us = started.elapsed().as_secs_f64() * 1e6;
+                let (outcome, iterations, solve_time_us, du) = clarabel_solve(built, n, u_offset);
+                (
+                    QpSolverKind::Clarabel,
+                    outcome,
+                    iterations,
+                    solve_time_us,
+                    du,
+                    assembly_us,
+                )
             }
         };
         let (mut controls, mut predicted, mut cost) = (None, None, None);
@@ -619,6 +665,8 @@ impl Mpc {
             tightening,
             separators,
             cost,
+            solver,
+            fell_back,
             iterations,
             solve_time_us,
             assembly_us,
@@ -660,6 +708,141 @@ impl Mpc {
         solver.update_q(&q).ok()?;
         solver.update_b(&b).ok()?;
         Some(solver)
+    }
+}
+
+/// Solves the loaded Clarabel problem: (outcome, iterations, solve time µs, du_j if optimal).
+fn clarabel_solve(
+    built: Option<&mut DefaultSolver<f64>>,
+    n: usize,
+    u_offset: usize,
+) -> (SolveOutcome, u32, f64, Option<Vec<Input>>) {
+    let Some(solver) = built else {
+        return (SolveOutcome::SolverFailure, 0, 0.0, None);
+    };
+    // Clarabel adds up its timers over the life of a reused solver, which would inflate
+    // `solve_time` and make `time_limit` fire after many steps: start each solve afresh.
+    solver.timers = Some(clarabel::timers::Timers::default());
+    solver.solve();
+    let sol = &solver.solution;
+    let outcome = classify(sol.status);
+    let du = (outcome == SolveOutcome::Optimal).then(|| {
+        (0..n)
+            .map(|j| Input::new(sol.x[u_offset + 2 * j], sol.x[u_offset + 2 * j + 1]))
+            .collect::<Vec<_>>()
+    });
+    (outcome, sol.iterations, sol.solve_time * 1e6, du)
+}
+
+/// The active-set path of one session: the workspace and the problem's buffers, sized once
+/// for the layout (so a session's solves allocate nothing in the solver), and the previous
+/// solve's active set as the next one's warm start.
+struct ActiveSetPath {
+    workspace: QpWorkspace,
+    a: Vec<Matrix3<f64>>,
+    b: Vec<Matrix3x2<f64>>,
+    c: Vec<nalgebra::Vector3<f64>>,
+    w: Vec<[f64; 2]>,
+    q: Vec<[f64; 2]>,
+    rows: Vec<Point>,
+    bounds: Vec<f64>,
+    lo: Vec<[f64; 2]>,
+    hi: Vec<[f64; 2]>,
+}
+
+impl ActiveSetPath {
+    fn new(layout: &QpLayout) -> Self {
+        let (n, rps) = (layout.horizon, layout.rows_per_step());
+        Self {
+            workspace: QpWorkspace::new(n, rps, Default::default()),
+            a: Vec::with_capacity(n),
+            b: Vec::with_capacity(n),
+            c: Vec::with_capacity(n),
+            w: Vec::with_capacity(n + 1),
+            q: Vec::with_capacity(n + 1),
+            rows: Vec::with_capacity((n + 1) * rps),
+            bounds: Vec::with_capacity((n + 1) * rps),
+            lo: Vec::with_capacity(n),
+            hi: Vec::with_capacity(n),
+        }
+    }
+
+    /// The step's QP, the same rows and bounds as Clarabel's (`q`, `b` of
+    /// [`QpLayout::assemble`]): (outcome, iterations, solve time µs, du_j if optimal);
+    /// `None` on a numerical failure, for Clarabel to solve instead.
+    #[allow(clippy::type_complexity)]
+    fn solve(
+        &mut self,
+        layout: &QpLayout,
+        step: &StepData<'_>,
+        q: &[f64],
+        b: &[f64],
+        separators: &[(Point, f64)],
+        dx0: State,
+    ) -> Option<(SolveOutcome, u32, f64, Option<Vec<Input>>)> {
+        let (n, rps) = (layout.horizon, layout.rows_per_step());
+        for v in [&mut self.w, &mut self.q, &mut self.lo, &mut self.hi] {
+            v.clear();
+        }
+        self.rows.clear();
+        self.bounds.clear();
+        self.a.clear();
+        self.b.clear();
+        self.c.clear();
+        for m in step.models {
+            self.a.push(m.a);
+            self.b.push(m.b);
+            self.c.push(m.offset);
+        }
+        for j in 0..=n {
+            let w = if j < n {
+                layout.weights.position
+            } else {
+                layout.weights.terminal
+            };
+            self.w.push(w);
+            self.q.push([q[QpLayout::ix(j)], q[QpLayout::ix(j) + 1]]);
+            self.rows.extend(layout.state_row_normals(separators, j));
+            let first = 3 * (n + 1) + j * rps;
+            self.bounds.extend_from_slice(&b[first..first + rps]);
+        }
+        for j in 0..n {
+            let bx = step.input_box(j, &layout.limits);
+            self.lo.push([bx.lo[0], bx.lo[1]]);
+            self.hi.push([bx.hi[0], bx.hi[1]]);
+        }
+        let qp = MpcQp {
+            horizon: n,
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+            dx0,
+            w: &self.w,
+            q: &self.q,
+            r: layout.weights.input,
+            rows_per_step: rps,
+            rows: &self.rows,
+            bounds: &self.bounds,
+            input_lo: &self.lo,
+            input_hi: &self.hi,
+        };
+        let started = Instant::now();
+        let summary = self.workspace.solve(&qp, WarmStart::Previous);
+        let solve_us = started.elapsed().as_secs_f64() * 1e6;
+        let iterations = u32::try_from(summary.iterations).unwrap_or(u32::MAX);
+        match summary.status {
+            QpStatus::Optimal => {
+                let du = (0..n)
+                    .map(|j| {
+                        let d = self.workspace.du(j);
+                        Input::new(d[0], d[1])
+                    })
+                    .collect();
+                Some((SolveOutcome::Optimal, iterations, solve_us, Some(du)))
+            }
+            QpStatus::Infeasible => Some((SolveOutcome::Infeasible, iterations, solve_us, None)),
+            QpStatus::NumericalFailure => None,
+        }
     }
 }
 

@@ -172,7 +172,8 @@ impl Planner {
             config.weights,
             config.input_limits,
             settings,
-        );
+        )
+        .with_solver(config.qp_solver);
         Self {
             config,
             reference: reference.into(),

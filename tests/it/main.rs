@@ -19,6 +19,7 @@ mod loadtest;
 mod openapi;
 mod plot;
 mod propagation;
+mod qp_solver;
 mod serve_binary;
 mod server_grpc;
 mod server_http;

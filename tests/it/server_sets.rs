@@ -334,6 +334,7 @@ fn metrics_json(m: &pb::Metrics) -> Value {
         v["failure_set_first_crossing_step"] = json!(f.set_first_crossing_step);
         v["failure_min_clearance_horizon"] = json!(f.min_clearance_horizon);
         v["failure_min_true_clearance_horizon"] = json!(f.min_true_clearance_horizon);
+        v["failure_struck_by_moving_obstacle"] = json!(f.struck_by_moving_obstacle);
     }
     v
 }

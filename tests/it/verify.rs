@@ -431,6 +431,8 @@ fn hand_made_plan(n: usize) -> PlanStep {
             model_error: Vec::new(),
             tightening: Vec::new(),
             separators: Vec::new(),
+            solver: zonoplan::core::config::QpSolverKind::Clarabel,
+            fell_back: false,
             cost: Some(0.0),
             iterations: 0,
             solve_time_us: 0.0,

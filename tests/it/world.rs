@@ -561,22 +561,34 @@ fn a_moving_disc_is_where_its_velocity_puts_it() {
     }
 }
 
-/// The passive-safety report among a moving obstacle: a vehicle whose actuator fails and
-/// stops (`zero`, or `nominal` with u* = 0) is safe from static obstacles, but the crossing
-/// box runs into it when it stops in the box's way; the report counts those runs apart.
+/// The passive-safety report among a moving obstacle: a disc coming down the way at
+/// 0.15 m/s, which the plans pass (no violation without a failure). A vehicle whose actuator
+/// fails and stops (`zero`) is safe from static obstacles, but the disc runs into it when it
+/// stops in the disc's way; the report counts those runs apart.
 #[test]
 fn the_passive_report_counts_runs_a_moving_obstacle_runs_into() {
     use zonoplan::core::mpc::QpSettings as Settings;
     use zonoplan::core::passive::passive_safety;
     use zonoplan::core::session::FailureMode;
-    let crossing = scenario_request("crossing", None, None);
-    let report = passive_safety(&crossing.spec, Settings::default(), &[FailureMode::Zero]);
+    let head_on = session_request(json!({
+        "scenario": "crossing",
+        "obstacles": [{"kind": "disc", "center": [0.1, 2.2], "radius": 0.06, "velocity": [0, -0.15]}]
+    }));
+    let (_, outcome) = serve_session(&head_on);
+    assert_eq!(outcome.metrics.violations, 0, "the plans pass the disc");
+    let report = passive_safety(&head_on.spec, Settings::default(), &[FailureMode::Zero]);
     let summary = &report.summary()[0];
+    let struck: Vec<usize> = report
+        .rows
+        .iter()
+        .filter(|r| r.struck_by_moving_obstacle)
+        .map(|r| r.at_step)
+        .collect();
     println!(
-        "crossing, zero: {} runs, safe for N steps {}, safe to the end {}, run into {}",
+        "head-on disc, zero: {} runs, safe for N steps {}, safe to the end {}, run into {} (k_f = {struck:?})",
         summary.runs, summary.safe_horizon, summary.safe_rest, summary.struck_by_moving_obstacle
     );
-    assert_eq!(summary.runs, crossing.spec.steps());
+    assert_eq!(summary.runs, head_on.spec.steps());
     assert!(summary.struck_by_moving_obstacle > 0, "the check bites");
     // Every run that is not safe to the end was run into: a stopped vehicle never drives
     // into anything itself.
