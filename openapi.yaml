@@ -31,7 +31,10 @@ info:
     blocks, and |constraint matrix entry| at most 1e3, |constraint vector entry| at most
     1e6; a propagation's speed is in [0, 100] m/s, |ω| at most 100 rad/s, the heading
     deviation in [0, π], 2..16 ω samples and 3..1024 directions; a verification draws
-    1..100 000 samples of each kind; request bodies are limited to 1 MiB (1 048 576 bytes).
+    1..100 000 samples of each kind; a request has at most 64 obstacles, a polygon 3..64
+    vertices, |obstacle velocity component| at most 100 m/s, a path 1..1024 waypoints and a
+    positive switch radius (default 0.05 m), and a plan's start `time` lies in [0, 1e6] s;
+    request bodies are limited to 1 MiB (1 048 576 bytes).
 
     Some rules cannot be written in JSON Schema and are enforced by the server (422):
     `walls.x_min < walls.x_max` and `walls.y_min < walls.y_max` when both are walls (plan
@@ -41,7 +44,11 @@ info:
     constraint vector one entry per row, the set is not empty, ω_min ≤ ω_max, and
     directions × sets is at most 8192 (512 when the position set has constraints, each
     direction then being one conic solve); a verification does at most 1e9 half-space
-    evaluations (see POST /v1/verify).
+    evaluations (see POST /v1/verify); a polygon obstacle is convex and not degenerate (no
+    repeated consecutive vertices, no three collinear in a row, no self-intersection), a
+    half-plane's normal is not zero, the start set does not touch any obstacle at the start
+    time (422 naming `/obstacles/i`), a `reference` list has exactly N points, and a session
+    gives `reference` or `path`, not both.
 
     With `Accept: image/svg+xml`, POST /v1/plan, /v1/sessions and /v1/propagate answer 200
     with an SVG figure of the result (`Content-Type: image/svg+xml`) for the same request
@@ -55,7 +62,10 @@ info:
     propagation's `envelope`, `model` and per-set `heading`, and a verification's
     `samples`, `seed`, `tube_error_bound`, `excursion_planned`, `excursion_tube`,
     `wall_crossings_planned` and `wall_crossings_tube` (its per-j figures are the list
-    `per_step`, and the plan is the field `plan`).
+    `per_step`, and the plan is the field `plan`), and the world beyond walls: requests'
+    `obstacles`, `time`, per-step `reference` lists and a session's `path`, a session
+    step's `target` and `clearance`, the metric `failure_struck_by_moving_obstacle`, and a
+    scenario's `obstacles` and `path`.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -79,8 +89,8 @@ paths:
       description: |
         Bounds the linearisation error over the horizon by a Lagrange remainder
         (Algorithm 1), propagates the state set through the linear model (eq. 5.70),
-        tightens the walls by its extent (eq. 5.71) and solves the MPC quadratic program
-        (eq. 4.5). An infeasible problem is a valid answer: 200 with
+        tightens the walls, and one separating half-plane per obstacle and predicted step,
+        by its extent (eq. 5.71) and solves the MPC quadratic program (eq. 4.5). An infeasible problem is a valid answer: 200 with
         `status: "infeasible"` and `controls`, `predicted` and `cost` null.
       requestBody:
         required: true
@@ -151,6 +161,36 @@ paths:
                     horizon: 2
                     error_bound: tight
                   warm_start: [[1.05, 0.785], [1.05, 0.785]]
+              obstacles:
+                summary: A square obstacle in the way and the wall x <= 0.22 m (docs/api.md)
+                value:
+                  state:
+                    center: [0, 0, 1.2566370614359172]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [0.15, 2]
+                  walls:
+                    x_max: 0.22
+                  obstacles:
+                    - kind: polygon
+                      vertices: [[0.02, 0.25], [0.12, 0.25], [0.12, 0.35], [0.02, 0.35]]
+              moving:
+                summary: A disc moving across, 1.5 s into a run, and one target per step
+                value:
+                  state:
+                    center: [0.05, 0.5, 1.4]
+                    generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+                  reference: [[0.06, 0.6], [0.07, 0.7], [0.08, 0.8], [0.09, 0.9]]
+                  obstacles:
+                    - kind: disc
+                      center: [-0.4, 0.8]
+                      radius: 0.05
+                      velocity: [0.2, 0]
+                    - kind: half_plane
+                      normal: [1, 0]
+                      offset: 0.3
+                  time: 1.5
+                  config:
+                    horizon: 4
       responses:
         "200":
           description: |
@@ -288,6 +328,21 @@ paths:
                     generators: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
                     update: replace
                   include_plans: true
+              path:
+                summary: Waypoints around a still polygon, past a moving disc
+                value:
+                  scenario: no-wall
+                  duration: 1.5
+                  path:
+                    waypoints: [[0.1, 0.5], [0.0, 1.0], [0.05, 1.5]]
+                    switch_radius: 0.1
+                  obstacles:
+                    - kind: polygon
+                      vertices: [[0.15, 0.7], [0.3, 0.7], [0.3, 0.9], [0.15, 0.9]]
+                    - kind: disc
+                      center: [-0.5, 1.2]
+                      radius: 0.05
+                      velocity: [0.1, 0]
       responses:
         "200":
           description: |
@@ -315,6 +370,8 @@ paths:
                         control: [1.05, 0.7853981633805621]
                         status: optimal
                         applied: plan
+                        target: [0.15, 2.0]
+                        clearance: 0.21
                       - k: 1
                         time: 0.1
                         state:
@@ -323,6 +380,8 @@ paths:
                         control: [1.05, 0.7853981620921893]
                         status: optimal
                         applied: plan
+                        target: [0.15, 2.0]
+                        clearance: 0.18150607761684875
                     final_state:
                       center: [0.048973141666252995, 0.20398781569260177, 1.4137166939831924]
                       generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
@@ -341,8 +400,8 @@ paths:
               schema:
                 $ref: "#/components/schemas/SessionStreamLine"
               example: |
-                {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan"}
-                {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan"}
+                {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.21}
+                {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.18150607761684875}
                 {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0}}
             image/svg+xml:
               schema:
@@ -979,6 +1038,146 @@ components:
           $ref: "#/components/schemas/Wall"
         y_max:
           $ref: "#/components/schemas/Wall"
+    Velocity2:
+      description: A constant velocity [vx, vy] (m/s), each component at most 100 in magnitude.
+      type: array
+      items:
+        type: number
+        minimum: -100
+        maximum: 100
+      minItems: 2
+      maxItems: 2
+    HalfPlaneObstacle:
+      description: |
+        The region normal · p > offset; its free side is normal · p ≤ offset. The normal need
+        not be a unit vector (the server normalises it, offset with it) but must not be zero
+        (422). A half-plane cannot move: it has no `velocity`.
+      type: object
+      additionalProperties: false
+      required: [kind, normal, offset]
+      properties:
+        kind:
+          type: string
+          enum: [half_plane]
+        normal:
+          description: The outward normal [n_x, n_y], pointing into the obstacle.
+          $ref: "#/components/schemas/Position2"
+        offset:
+          description: The offset (m) of the boundary line normal · p = offset.
+          $ref: "#/components/schemas/Coordinate"
+    PolygonObstacle:
+      description: |
+        A convex polygon, its vertices in either orientation. The server rejects (422) a
+        polygon with repeated consecutive vertices, three collinear vertices in a row, a
+        reflex corner or a self-intersecting boundary.
+      type: object
+      additionalProperties: false
+      required: [kind, vertices]
+      properties:
+        kind:
+          type: string
+          enum: [polygon]
+        vertices:
+          description: 3 to 64 vertices [x, y] (m), in order around the polygon.
+          type: array
+          minItems: 3
+          maxItems: 64
+          items:
+            $ref: "#/components/schemas/Position2"
+        velocity:
+          description: Moves the polygon by velocity · t at time t (default still).
+          oneOf:
+            - $ref: "#/components/schemas/Velocity2"
+            - type: "null"
+    DiscObstacle:
+      description: A closed disc.
+      type: object
+      additionalProperties: false
+      required: [kind, center, radius]
+      properties:
+        kind:
+          type: string
+          enum: [disc]
+        center:
+          description: The centre [x, y] (m) at time 0.
+          $ref: "#/components/schemas/Position2"
+        radius:
+          description: m, positive.
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1000000
+        velocity:
+          description: Moves the disc by velocity · t at time t (default still).
+          oneOf:
+            - $ref: "#/components/schemas/Velocity2"
+            - type: "null"
+    Obstacle:
+      description: |
+        A region the predicted position sets must never touch (docs/api.md, "Obstacles, time
+        and paths"), its shape picked by `kind`. For every predicted step the MPC keeps the
+        whole set X_{k+j} on the free side of one separating half-plane per obstacle, with
+        the same tightening (5.71) as the walls. A request whose start set already touches
+        an obstacle (at the start time) gets 422 naming `/obstacles/i`.
+      oneOf:
+        - $ref: "#/components/schemas/HalfPlaneObstacle"
+        - $ref: "#/components/schemas/PolygonObstacle"
+        - $ref: "#/components/schemas/DiscObstacle"
+      discriminator:
+        propertyName: kind
+        mapping:
+          half_plane: "#/components/schemas/HalfPlaneObstacle"
+          polygon: "#/components/schemas/PolygonObstacle"
+          disc: "#/components/schemas/DiscObstacle"
+    Obstacles:
+      description: Up to 64 obstacles, besides the walls (default none).
+      oneOf:
+        - type: array
+          maxItems: 64
+          items:
+            $ref: "#/components/schemas/Obstacle"
+        - type: "null"
+    StartTime:
+      description: |
+        The time t (s) of the request's state set, in [0, 1e6] (default 0): predicted step j
+        is at t + j h, and a moving obstacle is shifted by velocity · (t + j h) there.
+      type: [number, "null"]
+      minimum: 0
+      maximum: 1000000
+      default: 0
+    Reference:
+      description: |
+        The target: one position p_ref [x, y] (m) for every predicted step, or a list of
+        exactly N positions [[x, y], ...], the j-th (from 1) the target of predicted step j
+        and the last the terminal one (a list of another length is a 422).
+      oneOf:
+        - $ref: "#/components/schemas/Position2"
+        - type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            $ref: "#/components/schemas/Position2"
+    Path:
+      description: |
+        Waypoints a session follows instead of one `reference`: each step aims at the first
+        waypoint that the state set's centre has not yet come within `switch_radius` of, in
+        order; the last waypoint is the goal (and what e_p is measured to).
+      type: object
+      additionalProperties: false
+      required: [waypoints]
+      properties:
+        waypoints:
+          description: 1 to 1024 positions [x, y] (m).
+          type: array
+          minItems: 1
+          maxItems: 1024
+          items:
+            $ref: "#/components/schemas/Position2"
+        switch_radius:
+          description: m, positive (default 0.05).
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 1000000
+          default: 0.05
     OperatingPoint:
       description: (x*, u*), the linearisation point of thesis eq. 5.35.
       type: object
@@ -1099,12 +1298,16 @@ components:
           $ref: "#/components/schemas/Zonotope3"
           description: The state set X_k (thesis eq. 5.1).
         reference:
-          $ref: "#/components/schemas/Position2"
-          description: The target position p_ref [x, y] (m).
+          $ref: "#/components/schemas/Reference"
+          description: The target p_ref [x, y] (m), or one per predicted step j = 1..N.
         walls:
           oneOf:
             - $ref: "#/components/schemas/Walls"
             - type: "null"
+        obstacles:
+          $ref: "#/components/schemas/Obstacles"
+        time:
+          $ref: "#/components/schemas/StartTime"
         config:
           oneOf:
             - $ref: "#/components/schemas/Config"
@@ -1140,12 +1343,16 @@ components:
           $ref: "#/components/schemas/Zonotope3"
           description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from.
         reference:
-          $ref: "#/components/schemas/Position2"
-          description: The target position p_ref [x, y] (m).
+          $ref: "#/components/schemas/Reference"
+          description: The target p_ref [x, y] (m), or one per predicted step j = 1..N.
         walls:
           oneOf:
             - $ref: "#/components/schemas/Walls"
             - type: "null"
+        obstacles:
+          $ref: "#/components/schemas/Obstacles"
+        time:
+          $ref: "#/components/schemas/StartTime"
         config:
           oneOf:
             - $ref: "#/components/schemas/Config"
@@ -1221,15 +1428,15 @@ components:
           items:
             $ref: "#/components/schemas/HorizonCheck"
         wall_crossings:
-          description: Samples (of both kinds, each counted once) whose position crosses a wall at some j.
+          description: Samples (of both kinds, each counted once) whose position crosses a wall or lies in an obstacle (at that step's time) at some j.
           type: integer
           minimum: 0
         wall_crossings_planned:
-          description: Planned samples that cross a wall; null without an optimal plan.
+          description: Planned samples that cross a wall or enter an obstacle; null without an optimal plan.
           type: [integer, "null"]
           minimum: 0
         wall_crossings_tube:
-          description: Tube samples that cross a wall.
+          description: Tube samples that cross a wall or enter an obstacle.
           type: integer
           minimum: 0
     Generator2:
@@ -1604,14 +1811,24 @@ components:
             - $ref: "#/components/schemas/Zonotope3"
             - type: "null"
         reference:
-          description: The target position p_ref [x, y] (m).
+          description: The target position p_ref [x, y] (m). Not together with `path` (422).
           oneOf:
             - $ref: "#/components/schemas/Position2"
+            - type: "null"
+        path:
+          description: Waypoints to follow instead of `reference` (either replaces the scenario's target).
+          oneOf:
+            - $ref: "#/components/schemas/Path"
             - type: "null"
         walls:
           oneOf:
             - $ref: "#/components/schemas/Walls"
             - type: "null"
+        obstacles:
+          $ref: "#/components/schemas/Obstacles"
+          description: |
+            Up to 64 obstacles (default the scenario's). Step k is at time k h, and a moving
+            obstacle is shifted by velocity · k h there.
         config:
           description: Overlaid field by field on the scenario's config.
           oneOf:
@@ -1763,7 +1980,7 @@ components:
     SessionStep:
       description: Control step k of a session.
       type: object
-      required: [k, time, state, control, status, applied]
+      required: [k, time, state, control, status, applied, target]
       properties:
         k:
           type: integer
@@ -1797,6 +2014,18 @@ components:
         measurement:
           $ref: "#/components/schemas/State3"
           description: With `intersect`, the measurement y_k behind X_k.
+        target:
+          description: The target [x, y] (m) this step's plan aimed at (with a `path`, its current waypoint).
+          type: array
+          items:
+            type: number
+          minItems: 2
+          maxItems: 2
+        clearance:
+          description: |
+            The least signed distance (m) from X_k's (x, y) projection to the walls and the
+            obstacles at time k h (negative = overlapping); absent without walls and obstacles.
+          type: number
     Metrics:
       type: object
       required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets]
@@ -1814,11 +2043,11 @@ components:
           type: integer
           minimum: 0
         violations:
-          description: The number of states k whose set X_k crosses a wall.
+          description: The number of states k whose set X_k crosses a wall or touches an obstacle at time k h.
           type: integer
           minimum: 0
         min_clearance:
-          description: The least distance (m), over k and walls, from the set X_k to a wall (negative = crossing); null without walls.
+          description: The least signed distance (m), over k, walls and obstacles, from the set X_k to a wall or an obstacle at time k h (exact, from X_k's polygon; negative = crossing); null without walls and obstacles.
           type: [number, "null"]
         infeasible_steps:
           description: Steps whose QP had no optimal solution.
@@ -1844,19 +2073,25 @@ components:
           type: integer
           minimum: 0
         failure_first_crossing_step:
-          description: With a `failure`, the first step after it whose true position crosses a wall (null if none).
+          description: With a `failure`, the first step after it whose true position crosses a wall or enters an obstacle (null if none).
           type: [integer, "null"]
           minimum: 0
         failure_set_first_crossing_step:
-          description: With a `failure`, the first step after it whose set X_k crosses a wall (null if none).
+          description: With a `failure`, the first step after it whose set X_k crosses a wall or touches an obstacle (null if none).
           type: [integer, "null"]
           minimum: 0
         failure_min_clearance_horizon:
-          description: With a `failure`, the least clearance (m) of the sets X_k over the N steps after it (null without walls).
+          description: With a `failure`, the least clearance (m) of the sets X_k over the N steps after it (null without walls and obstacles).
           type: [number, "null"]
         failure_min_true_clearance_horizon:
           description: With a `failure`, the least clearance (m) of the true position over the N steps after it.
           type: [number, "null"]
+        failure_struck_by_moving_obstacle:
+          description: |
+            With a `failure`: whether the first obstacle the vehicle touched after it was a
+            moving one, i.e. an obstacle ran into the failed vehicle (false if it touched none,
+            or a still one first). A plan does not promise to avoid this.
+          type: boolean
     SessionResponse:
       type: object
       required: [steps, final_state, metrics]
@@ -1953,11 +2188,15 @@ components:
         initial_state:
           $ref: "#/components/schemas/Zonotope"
         reference:
+          description: The goal (with a `path`, its last waypoint).
           type: array
           items:
             type: number
           minItems: 2
           maxItems: 2
+        path:
+          description: The waypoints the preset follows (absent for one reference).
+          $ref: "#/components/schemas/Path"
         walls:
           type: object
           required: [x_min, x_max, y_min, y_max]
@@ -1970,6 +2209,11 @@ components:
               type: [number, "null"]
             y_max:
               type: [number, "null"]
+        obstacles:
+          description: The preset's obstacles (absent when it has none).
+          type: array
+          items:
+            $ref: "#/components/schemas/Obstacle"
         config:
           $ref: "#/components/schemas/ScenarioConfig"
         duration:

@@ -85,7 +85,11 @@ log "server $SERVER_PID on $BASE"
 # hook repairs just those in *positive* cases, so positive_data_acceptance stays meaningful
 # (every other schema-valid body must be accepted). It also caps a positive session at 100
 # steps (5 with include_plans, whose whole-JSON reply is limited to 8 MiB) so that the run
-# stays bounded. Negative cases are sent as generated.
+# stays bounded. Obstacles, per-step references and paths have rules of their own (a convex,
+# non-degenerate polygon, a non-zero normal, a start set clear of every obstacle, a reference
+# list of exactly N points, not both `reference` and `path`): positive cases get each
+# obstacle moved far from the start set (keeping its kind and vertex count) and the rest
+# fitted. Negative cases are sent as generated.
 #
 # The NDJSON alternative of POST /v1/sessions: schemathesis never asks for it, so the hook
 # sends about half of the positive session cases with `Accept: application/x-ndjson`
@@ -169,6 +173,84 @@ def _bound_steps(body):
         failure["at_step"] = min(int(at_step), k - 1)
 
 
+# Obstacles of positive cases: far from the start set, FAR m from its centre on each axis
+# (more than 64 generators of at most 1e3 m can reach, and more than 100 steps of at most
+# 1 s at 100 m/s can move an obstacle), still within the 1e6 m coordinate limit.
+FAR = 5e5
+OBSTACLE_SIZE = 10.0
+DEFAULT_HORIZON = 4
+
+
+def _centre(body, key):
+    s = body.get(key)
+    c = s.get("center") if isinstance(s, dict) else None
+    if isinstance(c, list) and len(c) >= 2 and all(_is_number(x) for x in c[:2]):
+        return c[0], c[1]
+    # A session without initial_state starts from its scenario's, at the origin.
+    return 0.0, 0.0
+
+
+def _away(c):
+    return c - FAR if c >= 0 else c + FAR
+
+
+def _placed(o, far, t):
+    """Where an obstacle must be given so that it is at `far` at time t; drops a velocity
+    that would need a position beyond the coordinate limit."""
+    v = o.get("velocity")
+    if isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v):
+        base = (far[0] - v[0] * t, far[1] - v[1] * t)
+        if max(abs(base[0]), abs(base[1])) <= 9e5:
+            return base
+        o["velocity"] = None
+    return far
+
+
+def _repair_obstacles(body, centre_key, t):
+    obstacles = body.get("obstacles")
+    if not isinstance(obstacles, list):
+        return
+    cx, cy = _centre(body, centre_key)
+    far = (_away(cx), _away(cy))
+    for o in obstacles:
+        if not isinstance(o, dict):
+            continue
+        kind = o.get("kind")
+        if kind == "half_plane":
+            # The obstacle x < cx - FAR (or x > cx + FAR): |offset| <= FAR.
+            o["normal"] = [-1, 0] if cx >= 0 else [1, 0]
+            o["offset"] = FAR - cx if cx >= 0 else cx + FAR
+        elif kind == "polygon":
+            vertices = o.get("vertices")
+            n = min(max(len(vertices), 3), 64) if isinstance(vertices, list) else 3
+            px, py = _placed(o, far, t)
+            o["vertices"] = [
+                [px + OBSTACLE_SIZE * math.cos(2 * math.pi * i / n),
+                 py + OBSTACLE_SIZE * math.sin(2 * math.pi * i / n)]
+                for i in range(n)
+            ]
+        elif kind == "disc":
+            o["center"] = list(_placed(o, far, t))
+            r = o.get("radius")
+            o["radius"] = min(r, OBSTACLE_SIZE) if _is_number(r) and r > 0 else OBSTACLE_SIZE
+
+
+def _repair_world(body, path):
+    if path == "/v1/sessions":
+        _repair_obstacles(body, "initial_state", 0.0)
+        if body.get("reference") is not None and body.get("path") is not None:
+            body["reference"] = None
+        return
+    t = body.get("time")
+    _repair_obstacles(body, "state", t if _is_number(t) else 0.0)
+    reference = body.get("reference")
+    if isinstance(reference, list) and reference and all(isinstance(p, list) for p in reference):
+        config = body.get("config")
+        n = config.get("horizon") if isinstance(config, dict) else None
+        n = int(n) if _is_number(n) and 1 <= n <= 64 else DEFAULT_HORIZON
+        body["reference"] = (reference + [reference[-1]] * n)[:n]
+
+
 # Positive propagate and verify cases: the rules the spec states in words. A CCG's block
 # sizes add up to its generators (the columns are split among the given blocks), each
 # constraint row has one entry per generator and the vector one per row, and b = 0 (xi = 0
@@ -232,6 +314,8 @@ def map_case(ctx, case):
     path = case.operation.path
     if path in ("/v1/plan", "/v1/sessions"):
         _order_walls(case.body.get("walls"))
+    if path in ("/v1/plan", "/v1/sessions", "/v1/verify"):
+        _repair_world(case.body, path)
     if path == "/v1/propagate":
         _repair_propagate(case.body)
     if path == "/v1/verify":

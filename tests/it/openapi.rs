@@ -228,6 +228,7 @@ const KNOWN_KEYWORDS: &[&str] = &[
     "pattern",
     // annotations
     "description",
+    "discriminator",
     "title",
     "default",
     "example",
@@ -1313,7 +1314,12 @@ async fn request_schemas_name_the_wire_fields() {
 
     let plan = serde_json::to_value(PlanRequestJson {
         state: zonotope(),
-        reference: ReferenceJson::PerStep(vec![vec![0.15, 2.0], vec![0.15, 2.1]]),
+        reference: ReferenceJson::PerStep(vec![
+            vec![0.15, 0.5],
+            vec![0.15, 1.0],
+            vec![0.15, 1.5],
+            vec![0.15, 2.0],
+        ]),
         walls: Some(full_walls()),
         obstacles: Some(full_obstacles()),
         time: Some(0.5),
@@ -1367,16 +1373,25 @@ async fn request_schemas_name_the_wire_fields() {
         seed: Some(3),
     })
     .unwrap();
-    for (path, schema, value) in [
-        ("/v1/plan", plan_schema, plan),
-        ("/v1/sessions", session_schema, session),
-        ("/v1/propagate", propagate_schema, known),
-        ("/v1/propagate", propagate_schema, interval),
-        ("/v1/verify", verify_schema, verify),
+    // `reference` and `path` are both in the schema but a session takes one of them: the
+    // full value names every field, the one sent drops `reference`.
+    let mut session_sent = session.clone();
+    session_sent.as_object_mut().unwrap().remove("reference");
+    for (path, schema, value, sent) in [
+        ("/v1/plan", plan_schema, plan.clone(), plan),
+        ("/v1/sessions", session_schema, session, session_sent),
+        ("/v1/propagate", propagate_schema, known.clone(), known),
+        (
+            "/v1/propagate",
+            propagate_schema,
+            interval.clone(),
+            interval,
+        ),
+        ("/v1/verify", verify_schema, verify.clone(), verify),
     ] {
         assert_valid(&spec, schema, &value, &format!("a full {path} wire value"));
         assert_all_properties_present(&spec, schema, &value, path);
-        let reply = post_json(path, &value).await;
+        let reply = post_json(path, &sent).await;
         assert_eq!(
             reply.status,
             StatusCode::OK,
@@ -1395,6 +1410,11 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         "state": {"center": [0, 0, 1.2566370614359172]},
         "reference": [0.15, 2],
         "walls": {"x_min": null, "x_max": 0.22, "y_min": null, "y_max": 1e99},
+        "obstacles": [
+            {"kind": "polygon", "vertices": [[1, 1], [2, 1], [2, 2]], "velocity": null},
+            {"kind": "disc", "center": [-1, 1], "radius": 0.1, "velocity": null}
+        ],
+        "time": null,
         "config": {
             "step": null, "horizon": null, "operating_point": {"state": null, "input": null},
             "input_limits": {"dv_max": null, "dw_max": null},
@@ -1414,7 +1434,7 @@ async fn nulls_are_absent_where_the_spec_says_so() {
         ["application/json"]["schema"];
     let body = json!({
         "scenario": null, "initial_state": null, "reference": null, "walls": null,
-        "config": null, "duration": 0.2, "measurement": {"generators": null, "update": null},
+        "path": null, "obstacles": null, "config": null, "duration": 0.2, "measurement": {"generators": null, "update": null},
         "include_plans": null
     });
     assert_valid(&spec, session_schema, &body, "a session request of nulls");
@@ -1729,7 +1749,15 @@ fn schema_limits_are_the_validators() {
         .contains("is at most 1e9"));
     // The plan fields of a verify request are the plan request's schemas.
     let plan = &schema(&spec, "PlanRequest")["properties"];
-    for field in ["state", "reference", "walls", "config", "warm_start"] {
+    for field in [
+        "state",
+        "reference",
+        "walls",
+        "obstacles",
+        "time",
+        "config",
+        "warm_start",
+    ] {
         let strip = |v: &Value| {
             let mut v = v.clone();
             if let Some(o) = v.as_object_mut() {
@@ -1741,6 +1769,66 @@ fn schema_limits_are_the_validators() {
             strip(&plan[field]),
             strip(&schema(&spec, "VerifyRequest")["properties"][field]),
             "VerifyRequest/{field} is PlanRequest/{field}"
+        );
+    }
+
+    // Obstacles, time and paths (core::world, service::world).
+    let o = format!("{s}/Obstacles/oneOf/0");
+    assert_eq!(
+        num(&spec, &format!("{o}/maxItems")),
+        zonoplan::core::world::MAX_OBSTACLES as f64
+    );
+    let vertices = format!("{s}/PolygonObstacle/properties/vertices");
+    assert_eq!(
+        num(&spec, &format!("{vertices}/minItems")),
+        zonoplan::core::world::MIN_VERTICES as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{vertices}/maxItems")),
+        zonoplan::core::world::MAX_VERTICES as f64
+    );
+    let speed = zonoplan::service::world::MAX_OBSTACLE_SPEED;
+    assert_eq!(num(&spec, &format!("{s}/Velocity2/items/minimum")), -speed);
+    assert_eq!(num(&spec, &format!("{s}/Velocity2/items/maximum")), speed);
+    assert_eq!(
+        num(
+            &spec,
+            &format!("{s}/DiscObstacle/properties/radius/maximum")
+        ),
+        limits::MAX_COORDINATE
+    );
+    assert_eq!(num(&spec, &format!("{s}/StartTime/minimum")), 0.0);
+    assert_eq!(
+        num(&spec, &format!("{s}/StartTime/maximum")),
+        limits::MAX_TIME
+    );
+    let w = format!("{s}/Path/properties");
+    assert_eq!(num(&spec, &format!("{w}/waypoints/minItems")), 1.0);
+    assert_eq!(
+        num(&spec, &format!("{w}/waypoints/maxItems")),
+        zonoplan::service::world::MAX_WAYPOINTS as f64
+    );
+    assert_eq!(
+        num(&spec, &format!("{w}/switch_radius/default")),
+        zonoplan::service::world::DEFAULT_SWITCH_RADIUS
+    );
+    assert_eq!(
+        num(&spec, &format!("{s}/Reference/oneOf/1/maxItems")),
+        limits::MAX_HORIZON as f64,
+        "a per-step reference has N <= MAX_HORIZON points"
+    );
+    for (kind, variant) in [
+        ("half_plane", "HalfPlaneObstacle"),
+        ("polygon", "PolygonObstacle"),
+        ("disc", "DiscObstacle"),
+    ] {
+        assert_eq!(
+            schema(&spec, variant)["properties"]["kind"]["enum"],
+            json!([kind])
+        );
+        assert_eq!(
+            schema(&spec, "Obstacle")["discriminator"]["mapping"][kind],
+            json!(format!("#/components/schemas/{variant}"))
         );
     }
 
@@ -1801,12 +1889,91 @@ async fn boundary_values_agree_with_the_server() {
         ("/warm_start", json!([[100, -100]])),
         ("/warm_start", json!([[100.5, 0]])),
         ("/warm_start", json!([[1, 0, 0]])),
+        ("/obstacles", json!(vec![far_disc(); 64])),
+        ("/obstacles", json!(vec![far_disc(); 65])),
+        ("/obstacles", json!([far_polygon(64)])),
+        ("/obstacles", json!([far_polygon(65)])),
+        ("/obstacles", json!([far_polygon(2)])),
+        (
+            "/obstacles",
+            json!([{"kind": "disc", "center": [50, 50], "radius": 1, "velocity": [100, -100]}]),
+        ),
+        (
+            "/obstacles",
+            json!([{"kind": "disc", "center": [50, 50], "radius": 1, "velocity": [100.5, 0]}]),
+        ),
+        (
+            "/obstacles",
+            json!([{"kind": "disc", "center": [50, 50], "radius": 0}]),
+        ),
+        (
+            "/obstacles",
+            json!([{"kind": "half_plane", "normal": [1, 0], "offset": 1e6}]),
+        ),
+        (
+            "/obstacles",
+            json!([{"kind": "half_plane", "normal": [1, 0], "offset": 1, "velocity": [1, 0]}]),
+        ),
+        (
+            "/obstacles",
+            json!([{"kind": "square", "center": [50, 50], "radius": 1}]),
+        ),
+        ("/time", json!(1e6)),
+        ("/time", json!(1.000001e6)),
+        ("/time", json!(-1)),
+        ("/reference", json!([[0.15, 2]])),
+        ("/reference", json!([[0.15, 2, 0]])),
     ];
-    let rules = vec![(
-        "/walls/x_min",
-        with(&base(), &[("/walls", json!({"x_min": 0.3, "x_max": 0.2}))]),
-    )];
+    let obstacle = |o: Value| with(&base(), &[("/obstacles", json!([o]))]);
+    let rules = vec![
+        (
+            "/walls/x_min",
+            with(&base(), &[("/walls", json!({"x_min": 0.3, "x_max": 0.2}))]),
+        ),
+        (
+            "/obstacles/0/vertices",
+            obstacle(json!({"kind": "polygon",
+                "vertices": [[50, 50], [52, 50], [51, 50.2], [51, 52]]})),
+        ),
+        (
+            "/obstacles/0/normal",
+            obstacle(json!({"kind": "half_plane", "normal": [0, 0], "offset": 1})),
+        ),
+        (
+            "/obstacles/0",
+            obstacle(json!({"kind": "disc", "center": [0.05, 0], "radius": 0.1})),
+        ),
+        (
+            "/obstacles/0",
+            // Still clear at time 0, on the start set at the request's time 2 s.
+            with(
+                &obstacle(json!({"kind": "disc", "center": [-2, 0], "radius": 0.1,
+                    "velocity": [1, 0]})),
+                &[("/time", json!(2.0))],
+            ),
+        ),
+        (
+            "/reference",
+            with(&base(), &[("/reference", json!([[0.15, 2], [0.15, 2]]))]),
+        ),
+    ];
     check_boundaries(&spec, "/v1/plan", base(), cases, rules).await;
+}
+
+/// A disc well away from the boundary tests' start set.
+fn far_disc() -> Value {
+    json!({"kind": "disc", "center": [50, 50], "radius": 1})
+}
+
+/// A regular polygon of `n` vertices well away from the start set.
+fn far_polygon(n: usize) -> Value {
+    let vertices: Vec<Value> = (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            json!([50.0 + a.cos(), 50.0 + a.sin()])
+        })
+        .collect();
+    json!({"kind": "polygon", "vertices": vertices})
 }
 
 /// `base` with each `pointer` set to its value (a missing last key is added).
