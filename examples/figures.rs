@@ -98,6 +98,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 plan: &steps[0].plan,
                 reference: spec.reference,
                 walls: spec.walls,
+                obstacles: &spec.obstacles,
+                time: steps[0].time,
+                step: spec.config.step,
                 k: Some(0),
             };
             write(
@@ -119,6 +122,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         plan: &step.plan,
         reference: spec.reference,
         walls: spec.walls,
+        obstacles: &spec.obstacles,
+        time: step.time,
+        step: spec.config.step,
         k: Some(step.k),
     };
     let options = PlanFigureOptions {

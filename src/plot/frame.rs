@@ -9,8 +9,9 @@ use super::PlotError;
 
 /// Fraction of the data span added on each side.
 const MARGIN: f64 = 0.06;
-/// A wall farther than this fraction of the larger data span from the data is not drawn.
-const WALL_REACH: f64 = 0.5;
+/// A wall farther than this fraction of the larger data span from the data is not drawn
+/// (and an obstacle farther than it does not stretch the view).
+pub(crate) const WALL_REACH: f64 = 0.5;
 /// Visible width of a wall band, as a fraction of the shown span along its axis.
 const BAND: f64 = 0.08;
 

@@ -20,6 +20,7 @@ mod propagation;
 mod session;
 mod sets;
 pub mod style;
+mod world;
 
 pub use geometry::{convex_hull, polygon_contains, zonotope_polygon, Point};
 pub use plan::{plan_svg, PlanFigureData, PlanFigureOptions, PLAN_PANEL};
@@ -30,6 +31,7 @@ pub use session::{
 };
 pub use sets::{sets_svg, LabelledPoints, LabelledPolygon, SetsFigureOptions, SETS_FIGURE_PANEL};
 pub use style::{PolygonStyle, Rgb};
+pub use world::{obstacle_region, MOVING_POSITIONS};
 
 /// A rendered figure: the SVG document and where each panel put its data.
 #[derive(Debug, Clone, PartialEq)]

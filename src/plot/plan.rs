@@ -1,11 +1,13 @@
 //! The plan figure: one step's predicted tube X_{k+j}, j = 0..N (5.70), in graded colours,
 //! the model-error boxes L_{k+j} drawn at the predicted centres, the planned centre path,
-//! the walls and the reference (thesis Figs. 6.7–6.8).
+//! the walls, the obstacles at the predicted step times and the reference (thesis
+//! Figs. 6.7–6.8).
 
 use crate::core::config::Walls;
 use crate::core::conic::SolveOutcome;
 use crate::core::geometry::is_finite;
 use crate::core::planner::PlanStep;
+use crate::core::world::Obstacle;
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{number, walls_of, Frame};
@@ -13,6 +15,7 @@ use super::geometry::{zonotope_polygon, Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::session::push_wall_entries;
 use super::style::{self, PolygonStyle, Rgb};
+use super::world::{check_world, draw_obstacles, include_near_obstacles, push_world_entries};
 use super::{check_size, Figure, PlotError};
 
 /// The one panel of the plan figure.
@@ -26,6 +29,12 @@ pub struct PlanFigureData<'a> {
     pub plan: &'a PlanStep,
     pub reference: [f64; 2],
     pub walls: Walls,
+    pub obstacles: &'a [Obstacle],
+    /// The time of X_k (s): predicted step j is at `time + j step`, where moving obstacles
+    /// are drawn.
+    pub time: f64,
+    /// h (s).
+    pub step: f64,
     /// The step index k, for the title.
     pub k: Option<usize>,
 }
@@ -54,9 +63,13 @@ impl Default for PlanFigureOptions {
 /// Draws the plan figure. The tube's sets are drawn in order j = 0..N with
 /// [`style::tube_colour`]`(j, N)` fills; L_{k+j} is outlined in
 /// [`style::MODEL_ERROR_COLOUR`] around the centre of X_{k+j} (of X_k when there is no tube).
+/// Obstacles are drawn under the tube in [`style::OBSTACLE_COLOUR`], clipped to the view: a
+/// moving one at the predicted step times `time + j step`, j = 0..N (at most
+/// [`super::MOVING_POSITIONS`] of them), fainter.
 ///
 /// # Errors
-/// `NonFinite` for non-finite sets or reference; `Dimension` for sets of fewer than two
+/// `NonFinite` for non-finite sets, reference, obstacles, time or step; `Dimension` for sets
+/// of fewer than two
 /// coordinates; `Size` for a size outside 200..=8000.
 pub fn plan_svg(
     data: &PlanFigureData<'_>,
@@ -95,6 +108,14 @@ pub fn plan_svg(
         })
         .collect::<Result<Vec<_>, _>>()?;
     let n = tube.len() - 1;
+    let horizon = qp.model_error.len().saturating_sub(1).max(n);
+    if !(data.time.is_finite() && data.step.is_finite()) {
+        return Err(PlotError::NonFinite("the time or the step"));
+    }
+    let times: Vec<f64> = (0..=horizon)
+        .map(|j| data.time + j as f64 * data.step)
+        .collect();
+    check_world(data.obstacles, &times, None)?;
     let walls = walls_of(&data.walls);
     let mut bounds = Bounds::default();
     for p in tube_polys.iter().chain(&l_polys) {
@@ -109,6 +130,7 @@ pub fn plan_svg(
     if reference_shown {
         bounds.include(data.reference);
     }
+    include_near_obstacles(&mut bounds, data.obstacles, &times);
     let fr = Frame::new(bounds, &walls)?;
     let title = options.title.clone().unwrap_or_else(|| default_title(data));
 
@@ -146,6 +168,7 @@ pub fn plan_svg(
         Swatch::Cross(style::REFERENCE_COLOUR),
     ));
     push_wall_entries(&mut legend, &fr);
+    push_world_entries(&mut legend, data.obstacles, &times, None);
 
     panel::figure(options.width, options.height, &title, |body| {
         let area = panel::with_legend(body, &legend)?;
@@ -161,6 +184,7 @@ pub fn plan_svg(
             },
         )?;
         panel::wall_bands(&chart, &map, &fr.shown)?;
+        draw_obstacles(&chart, &map, data.obstacles, &times)?;
         for (j, poly) in tube_polys.iter().enumerate() {
             panel::polygon(
                 &chart,

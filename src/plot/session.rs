@@ -1,20 +1,24 @@
-//! The session figure: (a) every X_k in the (x, y) plane with the walls, the reference and
-//! the centre path (thesis Fig. 6.1); (b) x, y, θ of the centre against time with their
+//! The session figure: (a) every X_k in the (x, y) plane with the walls, the obstacles, the
+//! waypoints of a path, the reference and the centre path (thesis Fig. 6.1); (b) x, y, θ of the centre against time with their
 //! interval-hull bands (Fig. 6.2); (c) the applied v and ω against time with the limits of
 //! U (Fig. 6.3), as two charts.
 
 use plotters::prelude::*;
 
-use crate::core::config::{PlannerConfig, Walls};
+use crate::core::config::{Path, PlannerConfig, Walls};
 use crate::core::geometry::is_finite;
 use crate::core::session::{AppliedRule, SessionSpec, SessionStep};
 use crate::core::unicycle::State;
+use crate::core::world::Obstacle;
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{self, number, walls_of, Frame, Wall};
 use super::geometry::{zonotope_polygon, Bounds, Point};
 use super::panel::{self, Axes, LegendEntry, Swatch};
 use super::style::{self, PolygonStyle, Rgb};
+use super::world::{
+    check_world, draw_obstacles, draw_path, include_near_obstacles, push_world_entries,
+};
 use super::{check_size, Figure, PanelMap, PlotError};
 
 /// Panel (a): the sets in the plane.
@@ -35,6 +39,10 @@ pub struct SessionFigureData<'a> {
     pub final_state: Option<&'a Zonotope>,
     pub reference: [f64; 2],
     pub walls: Walls,
+    /// Drawn at the times of the states shown (a moving one at several of them).
+    pub obstacles: &'a [Obstacle],
+    /// The waypoints the run followed, if it had a path.
+    pub path: Option<&'a Path>,
     /// h, u* and the limits of U.
     pub config: &'a PlannerConfig,
     /// The simulated vehicle x_0..x_K (drawn as dots), when the caller has it.
@@ -53,6 +61,8 @@ impl<'a> SessionFigureData<'a> {
             final_state,
             reference: spec.reference,
             walls: spec.walls,
+            obstacles: &spec.obstacles,
+            path: spec.path.as_ref(),
             config: &spec.config,
             true_states: None,
         }
@@ -95,8 +105,8 @@ struct Sample<'a> {
 /// Draws the session figure.
 ///
 /// # Errors
-/// `NonFinite` if a set, the reference, a true state, an input or h is not finite;
-/// `Dimension` for sets of fewer than 3 coordinates; `Size` for a size outside 200..=8000.
+/// `NonFinite` if a set, the reference, a true state, an input, h, an obstacle or a path is
+/// not finite; `Dimension` for sets of fewer than 3 coordinates; `Size` for a size outside 200..=8000.
 pub fn session_svg(
     data: &SessionFigureData<'_>,
     options: &SessionFigureOptions,
@@ -131,6 +141,8 @@ pub fn session_svg(
     {
         return Err(PlotError::NonFinite("an input"));
     }
+    let times: Vec<f64> = samples.iter().map(|s| s.time).collect();
+    check_world(data.obstacles, &times, data.path)?;
     let walls = walls_of(&data.walls);
     let title = options.title.clone().unwrap_or_else(|| default_title(data));
 
@@ -283,6 +295,11 @@ impl Ctx<'_, '_> {
         for x in self.truth {
             bounds.include([x[0], x[1]]);
         }
+        if let Some(path) = data.path {
+            bounds.include_all(&path.waypoints);
+        }
+        let times: Vec<f64> = self.samples.iter().map(|s| s.time).collect();
+        include_near_obstacles(&mut bounds, data.obstacles, &times);
         let fr = Frame::new(bounds, self.walls)?;
         let failure = self
             .options
@@ -320,6 +337,7 @@ impl Ctx<'_, '_> {
             ));
         }
         push_wall_entries(&mut legend, &fr);
+        push_world_entries(&mut legend, data.obstacles, &times, data.path);
         let area = panel::with_legend(&area, &legend)?;
         let (chart, map) = panel::chart(
             &area,
@@ -333,6 +351,7 @@ impl Ctx<'_, '_> {
             },
         )?;
         panel::wall_bands(&chart, &map, &fr.shown)?;
+        draw_obstacles(&chart, &map, data.obstacles, &times)?;
         for (s, poly) in self.samples.iter().zip(self.polygons) {
             panel::polygon(
                 &chart,
@@ -355,6 +374,10 @@ impl Ctx<'_, '_> {
         panel::line(&chart, &path, Rgb::BLACK, 1)?;
         let truth: Vec<Point> = self.truth.iter().map(|x| [x[0], x[1]]).collect();
         panel::dots(&chart, &truth, style::TRUE_STATE_COLOUR, 2)?;
+        // Over the sets, so that waypoints the run passed through stay visible.
+        if let Some(path) = data.path {
+            draw_path(&chart, path)?;
+        }
         panel::cross(&chart, data.reference, style::REFERENCE_COLOUR)?;
         panel::frame_box(&chart, &map)?;
         Ok(map)

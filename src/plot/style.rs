@@ -92,6 +92,12 @@ pub const SET_OPACITY: f64 = 0.35;
 pub const BAND_OPACITY: f64 = 0.2;
 /// Fill opacity of the wall bands (opaque: nothing is drawn under them).
 pub const WALL_OPACITY: f64 = 1.0;
+/// Fill opacity of a still obstacle (and of a half-plane's shaded side): the sets drawn
+/// over it stay readable.
+pub const OBSTACLE_OPACITY: f64 = 0.5;
+/// Fill opacity of each position of a moving obstacle: fainter, so the copies along its
+/// track read as one faded trail where they overlap.
+pub const MOVING_OBSTACLE_OPACITY: f64 = 0.2;
 
 /// The colour of X_k in the session figure: red and blue alternating (Fig. 6.1).
 pub fn session_set_colour(k: usize) -> Rgb {
@@ -120,6 +126,13 @@ pub const INPUT_COLOUR: Rgb = Rgb::BLUE;
 pub const LIMIT_COLOUR: Rgb = Rgb::GREY;
 pub const FAILURE_COLOUR: Rgb = Rgb::PURPLE;
 pub const TRUE_STATE_COLOUR: Rgb = Rgb::BLACK;
+/// Obstacles: polygons, discs and the shaded side of half-planes (brown, apart from the
+/// grey walls and the red and blue sets).
+pub const OBSTACLE_COLOUR: Rgb = Rgb(140, 86, 75);
+/// The time labels of a moving obstacle's first and last position.
+pub const OBSTACLE_LABEL_COLOUR: Rgb = Rgb(70, 43, 37);
+/// A path's waypoints and the dashed line joining them.
+pub const PATH_COLOUR: Rgb = Rgb(23, 190, 207);
 
 pub(crate) const FONT: &str = "sans-serif";
 pub(crate) const TITLE_SIZE: u32 = 22;

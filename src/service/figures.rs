@@ -25,6 +25,9 @@ pub fn plan_figure(req: &PlanRequest, step: &PlanStep) -> Result<String, Service
         plan: step,
         reference: req.reference.goal(),
         walls: req.walls,
+        obstacles: &req.obstacles,
+        time: req.time,
+        step: req.config.step,
         k: None,
     };
     plan_svg(&data, &PlanFigureOptions::default())

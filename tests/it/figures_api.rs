@@ -10,6 +10,7 @@ use crate::support::svg::render_svg;
 use crate::support::{plan_request, TestServer};
 use zonoplan::api::json::PropagateRequestJson;
 use zonoplan::core::propagation::propagate;
+use zonoplan::plot::style::{self, Rgb};
 use zonoplan::plot::{exact_end_positions, propagation_svg, SETS_FIGURE_PANEL};
 use zonoplan::service::PropagateRequest;
 
@@ -64,6 +65,50 @@ async fn plan_session_and_propagate_answer_with_svg_figures() {
     bad["reference"] = json!([1.0]);
     let (status, ct, _) = svg_post(&server, "/v1/plan", &bad).await;
     assert_eq!((status, ct.as_str()), (422, "application/problem+json"));
+    server.stop().await;
+}
+
+/// The `<polygon>` and `<circle>` elements filled with `colour`.
+fn filled(svg: &str, tag: &str, colour: Rgb) -> usize {
+    let fill = format!("fill=\"#{:02X}{:02X}{:02X}\"", colour.0, colour.1, colour.2);
+    svg.lines()
+        .filter(|l| l.trim_start().starts_with(tag) && l.contains(&fill))
+        .count()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_served_figures_draw_the_request_s_obstacles_and_path() {
+    let server = TestServer::default().await;
+    // A still polygon beside the start and a disc moving past it: the plan's figure shows
+    // the polygon once and the disc at each of the N + 1 = 5 predicted step times.
+    let mut plan = plan_request();
+    plan["obstacles"] = json!([
+        {"kind": "polygon", "vertices": [[-0.12, 0.05], [-0.05, 0.05], [-0.05, 0.15]]},
+        {"kind": "disc", "center": [-0.2, 0.3], "radius": 0.04, "velocity": [0.2, 0]}
+    ]);
+    plan["time"] = json!(0.5);
+    let (status, _, svg) = svg_post(&server, "/v1/plan", &plan).await;
+    assert_eq!(status, 200, "{svg}");
+    assert_eq!(filled(&svg, "<polygon", style::OBSTACLE_COLOUR), 1 + 5);
+    assert!(
+        svg.contains("t = 0.5 s") && svg.contains("t = 0.9 s"),
+        "time labels"
+    );
+    // A session along a path among the same obstacles: the disc at six of its step times.
+    let session = json!({"scenario": "default", "duration": 1.0, "obstacles": plan["obstacles"],
+        "path": {"waypoints": [[0.05, 0.3], [0.1, 0.6]]}});
+    let (status, _, svg) = svg_post(&server, "/v1/sessions", &session).await;
+    assert_eq!(status, 200, "{svg}");
+    assert_eq!(filled(&svg, "<polygon", style::OBSTACLE_COLOUR), 1 + 6);
+    assert_eq!(
+        filled(&svg, "<circle", style::PATH_COLOUR),
+        2,
+        "the waypoints"
+    );
+    assert!(
+        svg.contains("t = 0 s") && svg.contains("t = 1 s"),
+        "time labels"
+    );
     server.stop().await;
 }
 

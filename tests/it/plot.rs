@@ -11,18 +11,20 @@ use zonoplan::core::mpc::QpSettings;
 use zonoplan::core::planner::{PlanStep, Planner};
 use zonoplan::core::session::{SessionOutcome, SessionSpec, SessionStep};
 use zonoplan::core::unicycle::State;
+use zonoplan::core::world::Obstacle;
 use zonoplan::core::zonotope::Zonotope;
 use zonoplan::plot::style::{self, Rgb, SET_OPACITY};
 use zonoplan::plot::{
-    convex_hull, plan_svg, polygon_contains, session_svg, sets_svg, zonotope_polygon, Figure,
-    LabelledPoints, LabelledPolygon, PanelMap, PlanFigureData, PlanFigureOptions, PlotError, Point,
-    PolygonStyle, SessionFigureData, SessionFigureOptions, SetsFigureOptions, OMEGA_PANEL,
-    PLAN_PANEL, SETS_FIGURE_PANEL, SETS_PANEL, SPEED_PANEL, STATES_PANEL,
+    convex_hull, obstacle_region, plan_svg, polygon_contains, session_svg, sets_svg,
+    zonotope_polygon, Figure, LabelledPoints, LabelledPolygon, PanelMap, PlanFigureData,
+    PlanFigureOptions, PlotError, Point, PolygonStyle, SessionFigureData, SessionFigureOptions,
+    SetsFigureOptions, MOVING_POSITIONS, OMEGA_PANEL, PLAN_PANEL, SETS_FIGURE_PANEL, SETS_PANEL,
+    SPEED_PANEL, STATES_PANEL,
 };
 
-use crate::support::requests::{core_session, scenario_request};
+use crate::support::requests::{core_session, scenario_request, session_request};
 use crate::support::sample::segment_distance;
-use crate::support::svg::render_svg;
+use crate::support::svg::{filled_polygons, render_svg};
 
 // ---------------------------------------------------------------- data from the real core
 
@@ -579,6 +581,9 @@ fn plan_figure_draws_the_predicted_tube_and_the_l_sets() {
             plan: &plan,
             reference: spec.reference,
             walls: spec.walls,
+            obstacles: &[],
+            time: 0.0,
+            step: spec.config.step,
             k: Some(0),
         };
         // Unequal axes make the small sets large enough to probe inside.
@@ -653,6 +658,9 @@ fn an_infeasible_plan_draws_what_exists() {
         plan: &plan,
         reference: spec.reference,
         walls: spec.walls,
+        obstacles: &[],
+        time: 0.0,
+        step: spec.config.step,
         k: None,
     };
     let fig = plan_svg(
@@ -809,4 +817,242 @@ fn sets_figure_draws_plain_polygons_and_points() {
         style: fill(Rgb::RED),
     }];
     assert!(sets_svg("bad", &bad, &[], &SetsFigureOptions::default()).is_err());
+}
+
+// ---------------------------------------------------------------- obstacles and paths
+
+/// A colour as plotters writes it into the SVG.
+fn hex(c: Rgb) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+fn centroid(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (x, y) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
+    (x / n, y / n)
+}
+
+/// Where the panel shows each obstacle at each of `times` (a still one at the first), as
+/// fills in drawing order: (region, colour, opacity); a position outside the view has none.
+fn obstacle_fills(
+    map: &PanelMap,
+    obstacles: &[Obstacle],
+    times: &[f64],
+) -> Vec<(Vec<Point>, Rgb, f64)> {
+    let mut out = Vec::new();
+    for o in obstacles {
+        let (at, opacity) = if o.is_moving() {
+            (times, style::MOVING_OBSTACLE_OPACITY)
+        } else {
+            (&times[..1], style::OBSTACLE_OPACITY)
+        };
+        for &t in at {
+            let region = obstacle_region(&o.at(t), map.x_range, map.y_range);
+            if !region.is_empty() {
+                out.push((region, style::OBSTACLE_COLOUR, opacity));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn plan_figure_draws_obstacles_at_the_predicted_step_times() {
+    let mut spec = spec("default");
+    let h = spec.config.step;
+    let still = Obstacle::polygon(
+        &[[-0.12, 0.05], [-0.05, 0.05], [-0.05, 0.15], [-0.12, 0.15]],
+        [0.0, 0.0],
+    )
+    .unwrap();
+    let moving = Obstacle::disc([-0.2, 0.3], 0.04, [0.2, 0.0]).unwrap();
+    // The obstacle y < -0.015, just below X_0.
+    let below = Obstacle::half_plane([0.0, -1.0], 0.015).unwrap();
+    spec.obstacles = vec![still, moving, below];
+    let mut planner = Planner::new(
+        spec.config.clone(),
+        spec.reference,
+        spec.world(),
+        QpSettings::default(),
+    );
+    let x_op = planner.operating_state(&spec.initial_state, None);
+    let plan = planner.plan(&spec.initial_state, &x_op);
+    assert!(plan.qp.predicted.is_some(), "feasible among the obstacles");
+    let data = PlanFigureData {
+        state: &spec.initial_state,
+        plan: &plan,
+        reference: spec.reference,
+        walls: spec.walls,
+        obstacles: &spec.obstacles,
+        time: 0.0,
+        step: h,
+        k: Some(0),
+    };
+    let fig = plan_svg(
+        &data,
+        &PlanFigureOptions {
+            equal_axes: false,
+            ..PlanFigureOptions::default()
+        },
+    )
+    .unwrap();
+    let map = fig.panel(PLAN_PANEL).unwrap();
+    let n = spec.config.horizon;
+    let times: Vec<f64> = (0..=n).map(|j| j as f64 * h).collect();
+    let fills = obstacle_fills(map, &spec.obstacles, &times);
+    let moving_fills = fills
+        .iter()
+        .filter(|f| f.2 == style::MOVING_OBSTACLE_OPACITY)
+        .count();
+    assert_eq!(moving_fills, n + 1, "the disc is in view at every step");
+    assert_eq!(fills.len(), n + 3, "and the polygon and the half-plane too");
+
+    // One filled polygon per obstacle position, nothing else in the obstacle colour.
+    let drawn = filled_polygons(&fig.svg, &hex(style::OBSTACLE_COLOUR));
+    assert_eq!(drawn.len(), fills.len(), "obstacle fills in the SVG");
+    let moving: Vec<(f64, f64)> = drawn
+        .iter()
+        .filter(|(opacity, _)| *opacity == style::MOVING_OBSTACLE_OPACITY)
+        .map(|(_, pts)| centroid(pts))
+        .collect();
+    assert_eq!(moving.len(), n + 1);
+    for pair in moving.windows(2) {
+        assert!(
+            pair[1].0 > pair[0].0 + 10.0,
+            "the disc moves right: {moving:?}"
+        );
+    }
+    assert_labels(
+        &fig,
+        &[
+            "obstacle",
+            "half-plane obstacle (beyond: shaded)",
+            "moving obstacle at t = 0..0.4 s (5 positions)",
+            "t = 0 s",
+            "t = 0.4 s",
+        ],
+    );
+
+    // The pixels: each obstacle region has its composite colour, the disc at t = 0 and at
+    // t = N h included (clear of the time labels at their centres).
+    let pm = render(&fig);
+    let mut scene = plan_scene(map, &spec.initial_state, &plan, spec.reference);
+    let labels = [
+        map.to_data(moving[0]),
+        map.to_data(moving[moving.len() - 1]),
+    ];
+    scene.markers.extend(labels.iter().map(|c| (*c, 30.0)));
+    scene
+        .strokes
+        .extend(fills.iter().map(|(poly, _, _)| (poly.clone(), true)));
+    let tube_fills = std::mem::take(&mut scene.fills);
+    scene.fills = fills.clone();
+    scene.fills.extend(tube_fills);
+    for (i, (poly, _, _)) in fills.iter().enumerate() {
+        let p = scene
+            .interior_pixel(poly, 2.0)
+            .unwrap_or_else(|| panic!("no clear pixel in obstacle fill {i}"));
+        let d = map.to_data(p);
+        let below = if d[0] > 0.22 { Rgb::WALL } else { Rgb::WHITE };
+        let expected = scene.expected(d, below);
+        assert_ne!(expected, below, "fill {i} covers its own pixel");
+        assert_colour(&pm, p, expected, &format!("inside obstacle fill {i}"));
+    }
+}
+
+#[test]
+fn session_figure_draws_obstacles_along_the_run_and_the_path() {
+    let req = session_request(serde_json::json!({
+        "scenario": "default",
+        "obstacles": [
+            {"kind": "polygon", "vertices": [[-0.25, 1.0], [-0.12, 1.0], [-0.12, 1.3], [-0.25, 1.3]]},
+            {"kind": "disc", "center": [-0.4, 0.5], "radius": 0.12, "velocity": [0.0, 0.5]}
+        ],
+        "path": {"waypoints": [[0.05, 0.6], [0.1, 1.3], [0.15, 2.0]], "switch_radius": 0.1}
+    }));
+    let spec = req.spec;
+    let (steps, outcome) = core_session(&spec);
+    assert_eq!(steps.len(), 30);
+    let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
+    let fig = session_svg(&data, &SessionFigureOptions::default()).unwrap();
+    let map = fig.panel(SETS_PANEL).unwrap();
+
+    // The disc at six evenly spaced states' times, 0 s and K h = 3 s among them.
+    assert_eq!(MOVING_POSITIONS, 6);
+    let times: Vec<f64> = (0..6).map(|i| f64::from(i) * 0.6).collect();
+    let fills = obstacle_fills(map, &spec.obstacles, &times);
+    assert_eq!(fills.len(), 7, "the polygon and six discs are in view");
+    let drawn = filled_polygons(&fig.svg, &hex(style::OBSTACLE_COLOUR));
+    assert_eq!(drawn.len(), 7, "obstacle fills in the SVG");
+    let discs: Vec<(f64, f64)> = drawn
+        .iter()
+        .filter(|(opacity, _)| *opacity == style::MOVING_OBSTACLE_OPACITY)
+        .map(|(_, pts)| centroid(pts))
+        .collect();
+    assert_eq!(discs.len(), 6);
+    for (pair, t) in discs.windows(2).zip(&times[1..]) {
+        // 0.3 m apart in y (pixel y grows downwards).
+        let expected =
+            map.to_pixel([-0.4, 0.5 + 0.5 * t]).1 - map.to_pixel([-0.4, 0.5 + 0.5 * (t - 0.6)]).1;
+        assert!(
+            (pair[1].1 - pair[0].1 - expected).abs() < 2.0,
+            "the disc moves up by 0.3 m between positions: {discs:?}"
+        );
+    }
+    assert_labels(
+        &fig,
+        &[
+            "obstacle",
+            "moving obstacle at t = 0..3 s (6 positions)",
+            "t = 0 s",
+            "t = 3 s",
+            "path waypoints",
+        ],
+    );
+    // The waypoints: one dot each in the path colour.
+    let dots = fig
+        .svg
+        .lines()
+        .filter(|l| {
+            l.contains("<circle") && l.contains(&format!("fill=\"{}\"", hex(style::PATH_COLOUR)))
+        })
+        .count();
+    assert_eq!(dots, 3, "one marker per waypoint");
+
+    let pm = render(&fig);
+    let faded = style::OBSTACLE_COLOUR.over(Rgb::WHITE, style::MOVING_OBSTACLE_OPACITY);
+    for t in [0.0, 3.0] {
+        // Above the time label at the centre.
+        let p = map.to_pixel([-0.4, 0.5 + 0.5 * t + 0.07]);
+        assert_colour(&pm, p, faded, &format!("the disc at t = {t} s"));
+    }
+    assert_colour(
+        &pm,
+        map.to_pixel([-0.185, 1.15]),
+        style::OBSTACLE_COLOUR.over(Rgb::WHITE, style::OBSTACLE_OPACITY),
+        "the polygon",
+    );
+    let between = map.to_pixel([-0.4, 0.5 + 0.15]);
+    assert_colour(
+        &pm,
+        between,
+        Rgb::WHITE,
+        "between two positions of the disc",
+    );
+    // The goal's marker is under the reference's cross; the others show their colour.
+    for w in spec
+        .path
+        .as_ref()
+        .unwrap()
+        .waypoints
+        .iter()
+        .filter(|w| **w != spec.reference)
+    {
+        assert!(
+            near_colour(&pm, map.to_pixel(*w), 2, style::PATH_COLOUR),
+            "waypoint {w:?}"
+        );
+    }
 }

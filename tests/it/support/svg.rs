@@ -11,3 +11,29 @@ pub fn render_svg(svg: &str) -> Pixmap {
     resvg::render(&tree, Transform::default(), &mut pixmap.as_mut());
     pixmap
 }
+
+/// The `<polygon>` fills plotters wrote with colour `fill` ("#RRGGBB"): each one's opacity
+/// and vertices in pixels, in drawing order.
+pub fn filled_polygons(svg: &str, fill: &str) -> Vec<(f64, Vec<(f64, f64)>)> {
+    let attr = |line: &str, name: &str| -> Option<String> {
+        let start = line.find(&format!(" {name}=\""))? + name.len() + 3;
+        let len = line[start..].find('"')?;
+        Some(line[start..start + len].to_string())
+    };
+    svg.lines()
+        .filter(|l| l.trim_start().starts_with("<polygon"))
+        .filter(|l| attr(l, "fill").is_some_and(|f| f.eq_ignore_ascii_case(fill)))
+        .map(|l| {
+            let opacity = attr(l, "opacity").map_or(1.0, |o| o.parse().expect("an opacity"));
+            let points = attr(l, "points")
+                .unwrap_or_default()
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').expect("x,y");
+                    (x.parse().expect("x"), y.parse().expect("y"))
+                })
+                .collect();
+            (opacity, points)
+        })
+        .collect()
+}
