@@ -1736,7 +1736,7 @@ components:
             total:
               type: number
     ScenarioName:
-      description: The thesis's Chapter 6 presets (scenarios.json).
+      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios and the five with obstacles (docs/obstacles.md).
       type: string
       enum:
         - default
@@ -1755,6 +1755,11 @@ components:
         - actuation-wall-0.19
         - actuation-wall-0.22
         - actuation-no-wall
+        - diagonal-wall
+        - slalom
+        - doorway
+        - disc-field
+        - crossing
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object

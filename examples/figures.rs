@@ -72,6 +72,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
     }
     let png = png.as_deref();
+    // The obstacle presets at equal scales: the gaps and clearances are the point.
+    for (scenario, name) in [
+        ("slalom", "session_slalom"),
+        ("crossing", "session_crossing"),
+    ] {
+        let spec = spec(scenario)?;
+        let (steps, outcome) = session(&spec);
+        let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
+        let m = &outcome.metrics;
+        let options = SessionFigureOptions {
+            equal_axes: true,
+            title: Some(format!(
+                "Scenario {scenario}: e_p = {:.4} m at k = {}, least clearance {:.4} m, {} violations ({} bound)",
+                m.min_position_error,
+                m.min_error_step,
+                m.min_clearance.unwrap_or(f64::NAN),
+                m.violations,
+                spec.config.error_bound.as_str()
+            )),
+            ..SessionFigureOptions::default()
+        };
+        write(&session_svg(&data, &options)?, &out, name, png)?;
+    }
     for (scenario, name) in [
         ("default", "session_default"),
         ("wall-0.15", "session_wall_0_15"),

@@ -149,37 +149,35 @@ pub(crate) fn polygon(
     Ok(())
 }
 
+/// A polyline through `points` (nothing for fewer than two), solid or dashed.
+pub(crate) fn polyline(
+    chart: &Chart<'_>,
+    points: &[Point],
+    colour: Rgb,
+    width: u32,
+    dashed: bool,
+) -> Result<(), PlotError> {
+    if points.len() < 2 {
+        return Ok(());
+    }
+    let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0], p[1])).collect();
+    let stroke = colour.rgb().stroke_width(width);
+    let area = chart.plotting_area();
+    if dashed {
+        area.draw(&DashedPathElement::new(pts, 7, 5, stroke))?;
+    } else {
+        area.draw(&PathElement::new(pts, stroke))?;
+    }
+    Ok(())
+}
+
 pub(crate) fn line(
     chart: &Chart<'_>,
     points: &[Point],
     colour: Rgb,
     width: u32,
 ) -> Result<(), PlotError> {
-    if points.len() >= 2 {
-        let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0], p[1])).collect();
-        chart
-            .plotting_area()
-            .draw(&PathElement::new(pts, colour.rgb().stroke_width(width)))?;
-    }
-    Ok(())
-}
-
-pub(crate) fn dashed(
-    chart: &Chart<'_>,
-    points: &[Point],
-    colour: Rgb,
-    width: u32,
-) -> Result<(), PlotError> {
-    if points.len() >= 2 {
-        let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0], p[1])).collect();
-        chart.plotting_area().draw(&DashedPathElement::new(
-            pts,
-            7,
-            5,
-            colour.rgb().stroke_width(width),
-        ))?;
-    }
-    Ok(())
+    polyline(chart, points, colour, width, false)
 }
 
 /// Dots of radius `r` pixels.
@@ -240,7 +238,7 @@ pub(crate) fn rule(
     } else {
         [[map.x_range[0], at], [map.x_range[1], at]]
     };
-    dashed(chart, &pts, colour, 2)
+    polyline(chart, &pts, colour, 2, true)
 }
 
 /// What a legend entry shows next to its label.

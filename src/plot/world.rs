@@ -286,7 +286,7 @@ fn label(chart: &Chart<'_>, at: Point, text: &str) -> Result<(), PlotError> {
 
 /// The path: its waypoints as small markers joined by a dashed line.
 pub(crate) fn draw_path(chart: &Chart<'_>, path: &Path) -> Result<(), PlotError> {
-    panel::dashed(chart, &path.waypoints, style::PATH_COLOUR, 2)?;
+    panel::polyline(chart, &path.waypoints, style::PATH_COLOUR, 2, true)?;
     panel::dots(chart, &path.waypoints, style::PATH_COLOUR, 4)
 }
 
