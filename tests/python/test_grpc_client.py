@@ -45,7 +45,7 @@ DEFAULT_GENERATORS = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
 DEFAULT_REFERENCE = [0.15, 2.0]
 DEFAULT_X_MAX = 0.22
 HORIZON = 4
-SCENARIO_COUNT = 16
+SCENARIO_COUNT = 21
 
 
 # --------------------------------------------------------------------------------------
@@ -307,6 +307,36 @@ def test_plan_default_state(planner, stubs):
     for z in reply.predicted:
         x_extent = sum(abs(g.values[0]) for g in z.generators)
         assert z.center[0] + x_extent <= DEFAULT_X_MAX + 1e-9
+
+
+def test_plan_among_obstacles_keeps_every_set_clear(planner, stubs):
+    pb = stubs.pb
+    req = default_plan_request(pb)
+    # A half-plane at an angle: x - 0.25 y <= 0.05, which the first plan must respect.
+    req.obstacles.append(pb.Obstacle(half_plane=pb.HalfPlane(normal=[1.0, -0.25], offset=0.05)))
+    req.obstacles.append(
+        pb.Obstacle(disc=pb.Disc(center=[-0.3, 0.6], radius=0.05, velocity=[0.1, 0.0]))
+    )
+    req.time = 0.5
+    reply = planner.Plan(req, timeout=RPC_TIMEOUT_S)
+    assert_optimal_plan(reply, "tight")
+    norm = math.hypot(1.0, 0.25)
+    for z in reply.predicted:
+        support = sum(abs(g.values[0] - 0.25 * g.values[1]) for g in z.generators) / norm
+        assert (z.center[0] - 0.25 * z.center[1]) / norm + support <= 0.05 / norm + 1e-9
+
+
+def test_a_non_convex_polygon_is_invalid_argument_naming_its_vertices(planner, stubs):
+    pb = stubs.pb
+    req = default_plan_request(pb)
+    bowtie = [pb.Vector(values=v) for v in ([1, 1], [2, 2], [2, 1], [1, 2])]
+    req.obstacles.append(pb.Obstacle(polygon=pb.Polygon(vertices=bowtie)))
+    with pytest.raises(grpc.RpcError) as err:
+        planner.Plan(req, timeout=RPC_TIMEOUT_S)
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
+    _, bad_requests = bad_request_of(err.value)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert "obstacles[0].vertices" in fields, fields
 
 
 def test_plan_thesis_error_bound(planner, stubs):
