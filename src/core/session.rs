@@ -446,7 +446,6 @@ impl MetricsTracker {
         if err < self.best.0 {
             self.best = (err, k);
         }
-        let _ = ();
         let r = set.radius();
         for i in 0..3 {
             self.width_sum[i] += 2.0 * r[i];

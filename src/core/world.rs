@@ -75,8 +75,6 @@ pub enum ObstacleError {
     SelfIntersecting(i64),
     #[error("the radius must be positive")]
     NonPositiveRadius,
-    #[error("a half-plane cannot move: velocity applies to polygons and discs")]
-    MovingHalfPlane,
 }
 
 impl Obstacle {
@@ -172,18 +170,6 @@ impl Obstacle {
             shape: Shape::Disc { center, radius },
             velocity,
         })
-    }
-
-    /// A half-plane with a velocity is rejected; otherwise as [`Self::half_plane`].
-    pub fn moving_half_plane(
-        normal: Point,
-        offset: f64,
-        velocity: Point,
-    ) -> Result<Self, ObstacleError> {
-        if velocity != [0.0, 0.0] {
-            return Err(ObstacleError::MovingHalfPlane);
-        }
-        Self::half_plane(normal, offset)
     }
 
     pub fn shape(&self) -> &Shape {

@@ -5,7 +5,7 @@
 use super::validate::{limits, Violations};
 use crate::api::json::{ObstacleJson, PathJson, ReferenceJson};
 use crate::core::config::{Path, Reference};
-use crate::core::world::{Obstacle, ObstacleError, World, MAX_OBSTACLES, MAX_VERTICES};
+use crate::core::world::{Obstacle, World, MAX_OBSTACLES, MAX_VERTICES};
 use crate::core::zonotope::Zonotope;
 
 /// Largest |velocity| component of a moving obstacle (m/s).
@@ -81,12 +81,7 @@ fn obstacle(v: &mut Violations, field: &str, o: &ObstacleJson) -> Option<Obstacl
     match built {
         Ok(o) => Some(o),
         Err(e) => {
-            let name = match e {
-                ObstacleError::NonPositiveRadius => "radius",
-                ObstacleError::MovingHalfPlane => "velocity",
-                _ => at,
-            };
-            v.push(format!("{field}/{name}"), e.to_string());
+            v.push(format!("{field}/{at}"), e.to_string());
             None
         }
     }
