@@ -11,8 +11,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DVector;
 use zonoplan::core::ccg::Ccg;
 use zonoplan::core::propagation::{
-    circle_segment, compose, funnel, model_error, propagate, AngularVelocity, Model,
-    PropagationRequest,
+    compose, funnel, propagate, AngularVelocity, Model, Motion, PropagationRequest,
 };
 
 fn request(model: Model, angular_velocity: AngularVelocity, step: f64) -> PropagationRequest {
@@ -35,8 +34,8 @@ fn build(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("fig5.4", format!("{model:?}")), |b| {
             b.iter(|| {
                 let (tn, d, v, w, h) = black_box((PI / 5.0, PI / 10.0, 1.0, FRAC_PI_4, 0.5));
-                let segment = circle_segment(model, tn, d, v, w, h);
-                let error = model_error(model, tn, d, v, w, h);
+                let segment = Motion::new(model, tn, d, v, w, h).circle_segment();
+                let error = Motion::new(model, tn, d, v, w, h).model_error();
                 compose(&segment, &z, &error).expect("T")
             })
         });

@@ -72,44 +72,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
     }
     let png = png.as_deref();
-    // The obstacle presets at equal scales: the gaps and clearances are the point.
+    // The obstacle presets at equal scales: the gaps and clearances are the point. The
+    // others as in Fig. 6.1, x stretched: at equal scales the run is a straight line.
     for (scenario, name) in [
         ("slalom", "session_slalom"),
         ("crossing", "session_crossing"),
-    ] {
-        let spec = spec(scenario)?;
-        let (steps, outcome) = session(&spec);
-        let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
-        let m = &outcome.metrics;
-        let options = SessionFigureOptions {
-            equal_axes: true,
-            title: Some(format!(
-                "Scenario {scenario}: e_p = {:.4} m at k = {}, least clearance {:.4} m, {} violations ({} bound)",
-                m.min_position_error,
-                m.min_error_step,
-                m.min_clearance.unwrap_or(f64::NAN),
-                m.violations,
-                spec.config.error_bound.as_str()
-            )),
-            ..SessionFigureOptions::default()
-        };
-        write(&session_svg(&data, &options)?, &out, name, png)?;
-    }
-    for (scenario, name) in [
         ("default", "session_default"),
         ("wall-0.15", "session_wall_0_15"),
     ] {
         let spec = spec(scenario)?;
         let (steps, outcome) = session(&spec);
         let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
+        let m = &outcome.metrics;
+        let with_obstacles = !spec.obstacles.is_empty();
+        let clearance = match m.min_clearance {
+            Some(c) if with_obstacles => format!(", least clearance {c:.4} m"),
+            _ => String::new(),
+        };
         let options = SessionFigureOptions {
-            // As in Fig. 6.1, x is stretched: at equal scales the run is a straight line.
-            equal_axes: false,
+            equal_axes: with_obstacles,
             title: Some(format!(
-                "Scenario {scenario}: e_p = {:.4} m at k = {}, {} violations ({} bound)",
-                outcome.metrics.min_position_error,
-                outcome.metrics.min_error_step,
-                outcome.metrics.violations,
+                "Scenario {scenario}: e_p = {:.4} m at k = {}{clearance}, {} violations ({} bound)",
+                m.min_position_error,
+                m.min_error_step,
+                m.violations,
                 spec.config.error_bound.as_str()
             )),
             ..SessionFigureOptions::default()

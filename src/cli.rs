@@ -414,22 +414,14 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Propagate { request, svg } => {
             let req: PropagateRequest = read_request::<PropagateRequestJson, _>(&request)?;
             let out = service.propagate(&req).map_err(describe)?;
-            if let Some(path) = &svg {
-                write_svg(path, figures::propagation_figure(&req, &out))?;
-            }
             let json = render::propagation(&out, req.core.model);
-            print_json(&json)?;
-            Ok(())
+            reply(&svg, || figures::propagation_figure(&req, &out), &json)
         }
         Command::Plan { request, svg } => {
             let req: PlanRequest = read_request::<PlanRequestJson, _>(&request)?;
             let step = service.plan(&req).map_err(describe)?;
-            if let Some(path) = &svg {
-                write_svg(path, figures::plan_figure(&req, &step))?;
-            }
             let json = render::plan(&step, req.config.error_bound);
-            print_json(&json)?;
-            Ok(())
+            reply(&svg, || figures::plan_figure(&req, &step), &json)
         }
         Command::Simulate {
             scenario,
@@ -677,6 +669,18 @@ fn print_json(value: &impl serde::Serialize) -> Result<(), String> {
     let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
     outln!("{text}");
     Ok(())
+}
+
+/// Writes the figure to `svg` when one is asked for, then prints the reply.
+fn reply(
+    svg: &Option<PathBuf>,
+    figure: impl FnOnce() -> Result<String, ServiceError>,
+    json: &impl serde::Serialize,
+) -> Result<(), String> {
+    if let Some(path) = svg {
+        write_svg(path, figure())?;
+    }
+    print_json(json)
 }
 
 fn write_svg(path: &Path, svg: Result<String, ServiceError>) -> Result<(), String> {

@@ -496,58 +496,81 @@ impl ErrorSet {
     }
 }
 
-/// S for one ω (steps 1–3): the hull of the arc of the model's displacements over
-/// [θ_n − d, θ_n + d].
-pub fn circle_segment(
-    model: Model,
-    heading_nominal: f64,
-    heading_deviation: f64,
-    speed: f64,
-    omega: f64,
-    step: f64,
-) -> CircleSegment {
-    let e = heading_frame_displacement(model, speed, omega, step);
-    let radius = travelled_distance(model, speed, omega, step);
-    // The phase of e: atan(hω/2) (thesis) or ωh/2 (+π where sinc < 0) (exact).
-    let phase = if radius > 0.0 { e[1].atan2(e[0]) } else { 0.0 };
-    CircleSegment::of_arc(radius, heading_nominal + phase, heading_deviation)
+/// One step of the motion for one ω from the heading interval [θ_n − d, θ_n + d]: what
+/// its displacement set S and model error L depend on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    pub model: Model,
+    pub heading_nominal: f64,
+    pub heading_deviation: f64,
+    pub speed: f64,
+    pub omega: f64,
+    pub step: f64,
 }
 
-/// L for one ω (5.30): what separates the model's end positions from the exact ones over
-/// the whole heading interval, plus rounding.
-pub fn model_error(
-    model: Model,
-    heading_nominal: f64,
-    heading_deviation: f64,
-    speed: f64,
-    omega: f64,
-    step: f64,
-) -> ErrorSet {
-    let eps = rounding(travelled_distance(model, speed, omega, step));
-    match model {
-        Model::Exact => ErrorSet::Ball { radius: eps },
-        Model::Thesis => {
-            // exact − model = −R(θ)(m_0 − e_0), θ ∈ Θ: an arc of radius δ.
-            let err = thesis_error_vector(speed, omega, step);
-            let delta = err[0].hypot(err[1]);
-            let ball = ErrorSet::Ball {
-                radius: delta + eps,
-            };
-            if delta == 0.0 {
-                return ball;
-            }
-            let chi = err[1].atan2(err[0]);
-            let angles = Interval::centered(heading_nominal + chi, heading_deviation);
-            let boxed = ErrorSet::Box {
-                half_widths: [
-                    delta * max_abs_cos(&angles) + eps,
-                    delta * max_abs_sin(&angles) + eps,
-                ],
-            };
-            if boxed.area() < ball.area() {
-                boxed
-            } else {
-                ball
+impl Motion {
+    /// (model, θ_n, d, v, ω, h).
+    pub fn new(
+        model: Model,
+        heading_nominal: f64,
+        heading_deviation: f64,
+        speed: f64,
+        omega: f64,
+        step: f64,
+    ) -> Self {
+        Self {
+            model,
+            heading_nominal,
+            heading_deviation,
+            speed,
+            omega,
+            step,
+        }
+    }
+
+    fn travelled(&self) -> f64 {
+        travelled_distance(self.model, self.speed, self.omega, self.step)
+    }
+
+    /// S for one ω (steps 1–3): the hull of the arc of the model's displacements over
+    /// [θ_n − d, θ_n + d].
+    pub fn circle_segment(&self) -> CircleSegment {
+        let e = heading_frame_displacement(self.model, self.speed, self.omega, self.step);
+        let radius = self.travelled();
+        // The phase of e: atan(hω/2) (thesis) or ωh/2 (+π where sinc < 0) (exact).
+        let phase = if radius > 0.0 { e[1].atan2(e[0]) } else { 0.0 };
+        CircleSegment::of_arc(radius, self.heading_nominal + phase, self.heading_deviation)
+    }
+
+    /// L for one ω (5.30): what separates the model's end positions from the exact ones
+    /// over the whole heading interval, plus rounding.
+    pub fn model_error(&self) -> ErrorSet {
+        let eps = rounding(self.travelled());
+        match self.model {
+            Model::Exact => ErrorSet::Ball { radius: eps },
+            Model::Thesis => {
+                // exact − model = −R(θ)(m_0 − e_0), θ ∈ Θ: an arc of radius δ.
+                let err = thesis_error_vector(self.speed, self.omega, self.step);
+                let delta = err[0].hypot(err[1]);
+                let ball = ErrorSet::Ball {
+                    radius: delta + eps,
+                };
+                if delta == 0.0 {
+                    return ball;
+                }
+                let chi = err[1].atan2(err[0]);
+                let angles = Interval::centered(self.heading_nominal + chi, self.heading_deviation);
+                let boxed = ErrorSet::Box {
+                    half_widths: [
+                        delta * max_abs_cos(&angles) + eps,
+                        delta * max_abs_sin(&angles) + eps,
+                    ],
+                };
+                if boxed.area() < ball.area() {
+                    boxed
+                } else {
+                    ball
+                }
             }
         }
     }
@@ -845,8 +868,8 @@ fn build_one(req: &PropagationRequest, z: &Ccg, omega: f64) -> Result<Built, Ccg
         req.speed,
         req.step,
     );
-    let segment = circle_segment(req.model, tn, d, v, omega, h);
-    let error = model_error(req.model, tn, d, v, omega, h);
+    let motion = Motion::new(req.model, tn, d, v, omega, h);
+    let (segment, error) = (motion.circle_segment(), motion.model_error());
     Ok(Built {
         set: compose(&segment, z, &error)?,
         segment,

@@ -185,11 +185,8 @@ fn ccg2(v: &mut Violations, field: &str, c: &CcgJson) -> Option<Ccg> {
         limits::MAX_COORDINATE,
     );
     let n_g = c.generators.len();
-    if n_g > pl::MAX_GENERATORS {
-        v.push(
-            format!("{field}/generators"),
-            format!("at most {} generators, got {n_g}", pl::MAX_GENERATORS),
-        );
+    let (generators, max) = (format!("{field}/generators"), pl::MAX_GENERATORS);
+    if !v.at_most(generators, "generators", n_g, max) {
         return None;
     }
     let mut g = DMatrix::zeros(2, n_g);
@@ -234,11 +231,8 @@ fn constraints(
     n_g: usize,
 ) -> Option<(DMatrix<f64>, DVector<f64>)> {
     let rows = k.matrix.len();
-    if rows > pl::MAX_CONSTRAINTS {
-        v.push(
-            format!("{field}/matrix"),
-            format!("at most {} constraints, got {rows}", pl::MAX_CONSTRAINTS),
-        );
+    let (matrix, max) = (format!("{field}/matrix"), pl::MAX_CONSTRAINTS);
+    if !v.at_most(matrix, "constraints", rows, max) {
         return None;
     }
     if k.vector.len() != rows {
@@ -293,11 +287,7 @@ fn constraints(
 }
 
 fn blocks(v: &mut Violations, field: &str, list: &[BlockJson], n_g: usize) -> Option<Vec<Block>> {
-    if list.len() > pl::MAX_BLOCKS {
-        v.push(
-            field,
-            format!("at most {} blocks, got {}", pl::MAX_BLOCKS, list.len()),
-        );
+    if !v.at_most(field, "blocks", list.len(), pl::MAX_BLOCKS) {
         return None;
     }
     let mut out = Vec::with_capacity(list.len());

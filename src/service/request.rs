@@ -73,15 +73,7 @@ fn zonotope3(
 }
 
 fn generators3(v: &mut Violations, field: &str, gens: &[Vec<f64>]) -> Option<DMatrix<f64>> {
-    if gens.len() > limits::MAX_GENERATORS {
-        v.push(
-            field,
-            format!(
-                "at most {} generators are allowed, got {}",
-                limits::MAX_GENERATORS,
-                gens.len()
-            ),
-        );
+    if !v.at_most(field, "generators", gens.len(), limits::MAX_GENERATORS) {
         return None;
     }
     let mut g = DMatrix::zeros(3, gens.len());

@@ -54,6 +54,25 @@ impl Violations {
         self.0
     }
 
+    /// `got` items of `noun` within the limit `max`; records "at most {max} {noun} are
+    /// allowed, got {got}" and returns `false` otherwise.
+    pub fn at_most(
+        &mut self,
+        field: impl Into<String>,
+        noun: &str,
+        got: usize,
+        max: usize,
+    ) -> bool {
+        let ok = got <= max;
+        if !ok {
+            self.push(
+                field,
+                format!("at most {max} {noun} are allowed, got {got}"),
+            );
+        }
+        ok
+    }
+
     /// A finite number in [lo, hi]; records a violation and returns `None` otherwise.
     pub fn number(&mut self, field: &str, v: f64, lo: f64, hi: f64) -> Option<f64> {
         if !v.is_finite() {

@@ -17,14 +17,7 @@ pub const DEFAULT_SWITCH_RADIUS: f64 = 0.05;
 
 /// Up to [`MAX_OBSTACLES`] obstacles; `None` if any is invalid.
 pub fn obstacles(v: &mut Violations, list: &[ObstacleJson]) -> Option<Vec<Obstacle>> {
-    if list.len() > MAX_OBSTACLES {
-        v.push(
-            "/obstacles",
-            format!(
-                "at most {MAX_OBSTACLES} obstacles are allowed, got {}",
-                list.len()
-            ),
-        );
+    if !v.at_most("/obstacles", "obstacles", list.len(), MAX_OBSTACLES) {
         return None;
     }
     let before = v.len();

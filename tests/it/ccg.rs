@@ -22,15 +22,25 @@ fn unit_box(n: usize) -> Ccg {
 
 /// The unit box or disc of R² (`block`) cut by one constraint a·ξ = b, centred at 0.
 fn unit_cut(a: [f64; 2], b: f64, block: Block) -> Ccg {
+    cut_rows(&a, &[b], block)
+}
+
+/// The unit box of R² cut by the constraints A ξ = b (A row-major, one row per entry of b).
+fn unit_box_with(a: &[f64], b: &[f64]) -> Ccg {
+    cut_rows(a, b, Block::inf(2))
+}
+
+fn cut_rows(a: &[f64], b: &[f64], block: Block) -> Ccg {
     Ccg::new(
         DVector::zeros(2),
         DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(1, 2, &a),
-        dv(&[b]),
+        DMatrix::from_row_slice(b.len(), 2, a),
+        dv(b),
         vec![block],
     )
     .unwrap()
 }
+
 #[test]
 fn support_of_a_zonotope_matches_the_closed_form() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -404,25 +414,11 @@ fn degenerate_sets() {
     assert_eq!(cut.support(&dv(&[0.0, 1.0])), Err(CcgError::Empty));
     assert_eq!(cut.outer_polygon(8), Err(CcgError::Empty));
     // Inconsistent equalities (ξ_1 = 0 and ξ_1 = 0.5).
-    let inconsistent = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 1.0, 0.0]),
-        dv(&[0.0, 0.5]),
-        vec![Block::inf(2)],
-    )
-    .unwrap();
+    let inconsistent = unit_box_with(&[1.0, 0.0, 1.0, 0.0], &[0.0, 0.5]);
     assert!(inconsistent.is_empty().unwrap());
     assert_eq!(inconsistent.emptiness_scale().unwrap(), f64::INFINITY);
     // The same constraint twice (rank-deficient A) is fine.
-    let twice = Ccg::new(
-        DVector::zeros(2),
-        DMatrix::identity(2, 2),
-        DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]),
-        dv(&[1.0, 1.0]),
-        vec![Block::inf(2)],
-    )
-    .unwrap();
+    let twice = unit_box_with(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0]);
     let h = twice.support(&dv(&[1.0, 0.0])).unwrap();
     assert!((h - 1.0).abs() < 1e-7, "{h}");
     // Touching boxes: the intersection is the segment x = 1, |y| ≤ 1.

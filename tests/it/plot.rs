@@ -243,20 +243,49 @@ fn session_scene<'a>(
     }
 }
 
+/// The figure with unequal axes, which make the small sets large enough to probe inside.
+fn session_unequal(data: &SessionFigureData<'_>) -> Figure {
+    let options = SessionFigureOptions {
+        equal_axes: false,
+        ..SessionFigureOptions::default()
+    };
+    session_svg(data, &options).unwrap()
+}
+
+/// The figure data of `plan`, the first plan of `spec` (at time 0, before any obstacle).
+fn first_plan_data<'a>(
+    spec: &'a SessionSpec,
+    plan: &'a PlanStep,
+    k: Option<usize>,
+) -> PlanFigureData<'a> {
+    PlanFigureData {
+        state: &spec.initial_state,
+        plan,
+        reference: spec.reference,
+        walls: spec.walls,
+        obstacles: &[],
+        time: 0.0,
+        step: spec.config.step,
+        k,
+    }
+}
+
+/// The plan figure with unequal axes.
+fn plan_unequal(data: &PlanFigureData<'_>) -> Figure {
+    let options = PlanFigureOptions {
+        equal_axes: false,
+        ..PlanFigureOptions::default()
+    };
+    plan_svg(data, &options).unwrap()
+}
+
 #[test]
 fn session_figure_puts_every_set_where_the_data_says() {
     let spec = spec("default");
     let (steps, outcome) = core_session(&spec);
     assert_eq!(steps.len(), 30);
     let data = SessionFigureData::new(&spec, &steps, Some(&outcome.final_state));
-    let fig = session_svg(
-        &data,
-        &SessionFigureOptions {
-            equal_axes: false,
-            ..SessionFigureOptions::default()
-        },
-    )
-    .unwrap();
+    let fig = session_unequal(&data);
     assert_eq!((fig.width, fig.height), (1000, 800));
     assert_labels(
         &fig,
@@ -461,14 +490,7 @@ fn session_figure_survives_degenerate_input() {
     }
     let point = Zonotope::point(outcome.final_state.center().clone());
     let data = SessionFigureData::new(&spec, &few, Some(&point));
-    let fig = session_svg(
-        &data,
-        &SessionFigureOptions {
-            equal_axes: false,
-            ..SessionFigureOptions::default()
-        },
-    )
-    .unwrap();
+    let fig = session_unequal(&data);
     let pm = render(&fig);
     let map = fig.panel(SETS_PANEL).unwrap();
     let at = map.to_pixel(xy(&few[1].state));
@@ -576,25 +598,9 @@ fn plan_figure_draws_the_predicted_tube_and_the_l_sets() {
             .as_ref()
             .expect("the first plan is feasible");
         assert_eq!(tube.len(), spec.config.horizon + 1);
-        let data = PlanFigureData {
-            state: &spec.initial_state,
-            plan: &plan,
-            reference: spec.reference,
-            walls: spec.walls,
-            obstacles: &[],
-            time: 0.0,
-            step: spec.config.step,
-            k: Some(0),
-        };
+        let data = first_plan_data(&spec, &plan, Some(0));
         // Unequal axes make the small sets large enough to probe inside.
-        let fig = plan_svg(
-            &data,
-            &PlanFigureOptions {
-                equal_axes: false,
-                ..PlanFigureOptions::default()
-            },
-        )
-        .unwrap();
+        let fig = plan_unequal(&data);
         assert_eq!((fig.width, fig.height), (800, 800));
         assert_labels(
             &fig,
@@ -653,24 +659,8 @@ fn an_infeasible_plan_draws_what_exists() {
     spec.reference = [-0.05, 0.1];
     let plan = first_plan(&spec);
     assert!(plan.qp.predicted.is_none(), "{:?}", plan.qp.outcome);
-    let data = PlanFigureData {
-        state: &spec.initial_state,
-        plan: &plan,
-        reference: spec.reference,
-        walls: spec.walls,
-        obstacles: &[],
-        time: 0.0,
-        step: spec.config.step,
-        k: None,
-    };
-    let fig = plan_svg(
-        &data,
-        &PlanFigureOptions {
-            equal_axes: false,
-            ..PlanFigureOptions::default()
-        },
-    )
-    .unwrap();
+    let data = first_plan_data(&spec, &plan, None);
+    let fig = plan_unequal(&data);
     assert!(fig.svg.contains("infeasible"), "title says infeasible");
     assert!(fig.svg.contains("L_k+j at the centre of X_k"));
     let pm = render(&fig);
@@ -890,14 +880,7 @@ fn plan_figure_draws_obstacles_at_the_predicted_step_times() {
         step: h,
         k: Some(0),
     };
-    let fig = plan_svg(
-        &data,
-        &PlanFigureOptions {
-            equal_axes: false,
-            ..PlanFigureOptions::default()
-        },
-    )
-    .unwrap();
+    let fig = plan_unequal(&data);
     let map = fig.panel(PLAN_PANEL).unwrap();
     let n = spec.config.horizon;
     let times: Vec<f64> = (0..=n).map(|j| j as f64 * h).collect();

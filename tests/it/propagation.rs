@@ -30,9 +30,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use zonoplan::core::ccg::{convex_hull, polygon_area, Ccg};
 use zonoplan::core::propagation::{
-    circle_segment, compose, displacement, envelope_geometry, funnel, model_error,
-    polygon_contains, propagate, thesis_model_error_norm, travelled_distance, AngularVelocity,
-    CircleSegment, ErrorSet, Model, PropagatedSet, PropagationError, PropagationRequest,
+    compose, displacement, envelope_geometry, funnel, polygon_contains, propagate,
+    thesis_model_error_norm, travelled_distance, AngularVelocity, CircleSegment, ErrorSet, Model,
+    Motion, PropagatedSet, PropagationError, PropagationRequest,
 };
 use zonoplan::core::unicycle::{discretize, flow};
 
@@ -196,12 +196,12 @@ fn fig54_contains_exact_samples_both_models() {
 /// Negative controls for L (5.30), at the Figure 5.4 set and headings with ω = π/2: the
 /// thesis model's S alone misses most exact end positions, and S ⊕ L with the thesis's own
 /// L — the box of |exact − model| at the nominal heading only — misses the one at θ_n + d
-/// by 0.33 mm (at ω = π/4 it happens to cover). The sound L of `model_error` covers all.
+/// by 0.33 mm (at ω = π/4 it happens to cover). The sound L of `Motion::model_error` covers all.
 #[test]
 fn thesis_model_without_sound_error_set_misses_samples() {
     let (v, w, h) = (1.0, FRAC_PI_2, 0.5);
     let (tn, d) = (FIG_HEADING, FIG_DEVIATION);
-    let seg = circle_segment(Model::Thesis, tn, d, v, w, h);
+    let seg = Motion::new(Model::Thesis, tn, d, v, w, h).circle_segment();
     let delta = thesis_model_error_norm(v, w, h);
     assert!(delta > 1e-3, "δ = {delta}");
     let model = displacement(Model::Thesis, tn, v, w, h);
@@ -211,7 +211,7 @@ fn thesis_model_without_sound_error_set_misses_samples() {
     };
     let origin = Ccg::point(DVector::zeros(2));
     let thesis_t = compose(&seg, &origin, &nominal_l).unwrap();
-    let sound_l = model_error(Model::Thesis, tn, d, v, w, h);
+    let sound_l = Motion::new(Model::Thesis, tn, d, v, w, h).model_error();
     let sound_t = compose(&seg, &origin, &sound_l).unwrap();
     let n = 200;
     let mut outside_s = 0;
@@ -433,7 +433,7 @@ fn points_and_radius_match_the_closed_forms() {
         let w = rng.random_range(-3.0..3.0);
         let h = rng.random_range(0.01..1.0);
         // Thesis model: (5.21), (5.19)'s B u and (5.20).
-        let seg = circle_segment(Model::Thesis, theta, d, v, w, h);
+        let seg = Motion::new(Model::Thesis, theta, d, v, w, h).circle_segment();
         assert!(close(seg.p1(), thesis_point(theta + d, v, w, h), 1e-12));
         assert!(close(seg.p2(), thesis_point(theta - d, v, w, h), 1e-12));
         assert!(close(seg.pn(), thesis_point(theta, v, w, h), 1e-12));
@@ -452,7 +452,7 @@ fn points_and_radius_match_the_closed_forms() {
         assert!((np1 - seg.chord_offset).abs() <= 1e-12);
         assert!((seg.chord_offset + seg.slack_width - seg.radius).abs() <= 1e-12);
         // Exact model: p's are the exact flow's displacements.
-        let seg = circle_segment(Model::Exact, theta, d, v, w, h);
+        let seg = Motion::new(Model::Exact, theta, d, v, w, h).circle_segment();
         for (p, th) in [
             (seg.p1(), theta + d),
             (seg.p2(), theta - d),
@@ -503,7 +503,7 @@ fn displacement_is_a_rotation_finite_differences() {
 #[test]
 fn thesis_line_agrees_with_the_normal_form() {
     for theta in [0.3, FRAC_PI_2, 2.5] {
-        let seg = circle_segment(Model::Thesis, theta, 0.2, 1.0, FRAC_PI_4, 0.5);
+        let seg = Motion::new(Model::Thesis, theta, 0.2, 1.0, FRAC_PI_4, 0.5).circle_segment();
         let (a, b, s) = seg.thesis_line().unwrap();
         let [xn, yn] = seg.pn();
         assert!(yn > 0.0);
@@ -516,9 +516,9 @@ fn thesis_line_agrees_with_the_normal_form() {
         assert!((b * scale - seg.chord_offset).abs() < 1e-12);
         assert!((s * scale - seg.slack_width).abs() < 1e-12);
     }
-    let below = circle_segment(Model::Thesis, -1.0, 0.2, 1.0, 0.0, 0.5);
+    let below = Motion::new(Model::Thesis, -1.0, 0.2, 1.0, 0.0, 0.5).circle_segment();
     assert!(below.thesis_line().unwrap().2 < 0.0);
-    let along_x = circle_segment(Model::Exact, 0.0, 0.2, 1.0, 0.0, 0.5);
+    let along_x = Motion::new(Model::Exact, 0.0, 0.2, 1.0, 0.0, 0.5).circle_segment();
     assert!(along_x.thesis_line().is_none());
 }
 
@@ -534,9 +534,9 @@ fn ccg_support_matches_closed_form() {
         (Model::Exact, 0.0, FRAC_PI_2, 1.0),
     ];
     for (model, theta, d, w) in cases {
-        let seg = circle_segment(model, theta, d, 1.2, w, 0.5);
+        let seg = Motion::new(model, theta, d, 1.2, w, 0.5).circle_segment();
         let s = seg.to_ccg().unwrap();
-        let err = model_error(model, theta, d, 1.2, w, 0.5);
+        let err = Motion::new(model, theta, d, 1.2, w, 0.5).model_error();
         let req = PropagationRequest {
             heading_nominal: theta,
             heading_deviation: d,
@@ -596,7 +596,7 @@ fn polygon_agrees_with_the_ccg_support() {
 fn thesis_error_set_bounds_and_is_tight() {
     let (v, w, h) = (1.0, FRAC_PI_4, 0.5);
     let (lo, hi) = (FIG_HEADING - FIG_DEVIATION, FIG_HEADING + FIG_DEVIATION);
-    let err = model_error(Model::Thesis, FIG_HEADING, FIG_DEVIATION, v, w, h);
+    let err = Motion::new(Model::Thesis, FIG_HEADING, FIG_DEVIATION, v, w, h).model_error();
     let mut max_norm: f64 = 0.0;
     let mut max_abs = [0.0f64; 2];
     for i in 0..=10_000 {
@@ -660,7 +660,7 @@ fn thesis_error_set_bounds_and_is_tight() {
 
 #[test]
 fn exact_model_error_set_is_rounding_only() {
-    let err = model_error(Model::Exact, 0.3, 0.2, 1.0, FRAC_PI_4, 0.5);
+    let err = Motion::new(Model::Exact, 0.3, 0.2, 1.0, FRAC_PI_4, 0.5).model_error();
     let ErrorSet::Ball { radius } = err else {
         panic!("a ball");
     };

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use crate::support::http::{client, pointers, post, PROBLEM};
+use crate::support::http::{assert_problem, client, pointers, post, PROBLEM};
 use crate::support::{plan_request, TestServer};
 use serde_json::{json, Value};
 use zonoplan::service::runner::RunnerLimits;
@@ -102,8 +102,7 @@ async fn health_readiness_metrics_openapi_and_scenarios() {
         .send()
         .await
         .unwrap();
-    assert_eq!(missing.status(), 404);
-    assert_eq!(missing.headers()["content-type"], PROBLEM);
+    assert_problem(&missing, 404);
     server.stop().await;
 }
 
@@ -157,8 +156,7 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
         .send()
         .await
         .unwrap();
-    assert_eq!(res.status(), 400);
-    assert_eq!(res.headers()["content-type"], PROBLEM);
+    assert_problem(&res, 400);
     // A number JSON cannot hold as f64.
     let res = c
         .post(server.url("/v1/plan"))
@@ -272,11 +270,9 @@ async fn each_class_of_bad_input_is_a_problem_naming_the_field() {
     }
     // Wrong method, unknown route.
     let res = c.delete(server.url("/v1/plan")).send().await.unwrap();
-    assert_eq!(res.status(), 405);
-    assert_eq!(res.headers()["content-type"], PROBLEM);
+    assert_problem(&res, 405);
     let res = c.get(server.url("/v2/plan")).send().await.unwrap();
-    assert_eq!(res.status(), 404);
-    assert_eq!(res.headers()["content-type"], PROBLEM);
+    assert_problem(&res, 404);
     server.stop().await;
 }
 
@@ -335,8 +331,7 @@ async fn size_limits_hold_at_and_beyond_the_boundary() {
         .send()
         .await
         .unwrap();
-    assert_eq!(res.status(), 413);
-    assert_eq!(res.headers()["content-type"], PROBLEM);
+    assert_problem(&res, 413);
     let v: Value = res.json().await.unwrap();
     assert!(v["detail"].as_str().unwrap().contains("1048576"), "{v}");
     server.stop().await;
@@ -459,8 +454,7 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
     assert!(server.in_flight_reaches(1).await);
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
-    assert_eq!(ready.status(), 503);
-    assert_eq!(ready.headers()["content-type"], PROBLEM);
+    assert_problem(&ready, 503);
     let refused = client()
         .post(server.url("/v1/plan"))
         .json(&plan_request())

@@ -302,7 +302,7 @@ fn planned_tube_check(run: &Run, rng: &mut ChaCha8Rng) -> TubeReport {
 fn tight_planned_tube_contains_exact_trajectories() {
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0001);
-    let mut total = (0, 0);
+    let mut total = TubeReport::default();
     for run in runs() {
         assert!(run.outcome.completed);
         assert_eq!(
@@ -325,13 +325,12 @@ fn tight_planned_tube_contains_exact_trajectories() {
         assert_eq!(rep.steps, named.len());
         assert_eq!(rep.trajectories, TUBE_STARTS * named.len());
         rep.assert_all_inside(&format!("{}: the predicted sets", run.name));
-        total.0 += rep.trajectories;
-        total.1 += rep.points;
+        total.absorb(&rep);
     }
+    total.assert_all_inside("all presets");
     println!(
-        "[tight tube] {} trajectories, {} points, 100 % inside ({:.2} s)",
-        total.0,
-        total.1,
+        "[tight tube] {}, 100 % inside ({:.2} s)",
+        total.summary(),
         started.elapsed().as_secs_f64()
     );
 }
@@ -391,7 +390,7 @@ fn box_tube(state: &Zonotope, a: &TightIterate, x_op: &State, u_op: &Input) -> V
 fn tight_box_inputs_keep_states_in_the_tube() {
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0002);
-    let mut totals = (0, 0, 0);
+    let mut totals = TubeReport::default();
     for run in runs() {
         let cfg = &run.spec.config;
         let (h, u_op) = (cfg.step, cfg.operating_input);
@@ -505,15 +504,12 @@ fn tight_box_inputs_keep_states_in_the_tube() {
             rep.per_step
         );
         rep.assert_all_inside(&format!("{}: the box tube", run.name));
-        totals.0 += rep.steps;
-        totals.1 += rep.trajectories;
-        totals.2 += rep.points;
+        totals.absorb(&rep);
     }
+    totals.assert_all_inside("all presets");
     println!(
-        "[tight box tube] {} steps, {} trajectories, {} points, 100 % inside ({:.2} s)",
-        totals.0,
-        totals.1,
-        totals.2,
+        "[tight box tube] {}, 100 % inside ({:.2} s)",
+        totals.summary(),
         started.elapsed().as_secs_f64()
     );
 }

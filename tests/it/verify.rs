@@ -91,6 +91,25 @@ fn random_zonotope(n: usize, shape: Shape, rng: &mut ChaCha8Rng) -> Zonotope {
 
 /// The test points of one zonotope: vertices, random ξ in [−1.4, 1.4]^m (inside and
 /// outside), random points of a box around it, and points pushed off its affine hull.
+/// `count` random zonotopes in R^n of each shape, each with its shape and the scale of its
+/// coordinates (what the tolerances are relative to).
+fn zonotopes_of(
+    shapes: &[Shape],
+    n: usize,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(Shape, Zonotope, f64)> {
+    let mut out = Vec::with_capacity(shapes.len() * count);
+    for &shape in shapes {
+        for _ in 0..count {
+            let z = random_zonotope(n, shape, rng);
+            let scale = 1.0 + z.center().amax() + z.radius().amax();
+            out.push((shape, z, scale));
+        }
+    }
+    out
+}
+
 fn test_points(z: &Zonotope, hs: &Halfspaces, rng: &mut ChaCha8Rng) -> Vec<DVector<f64>> {
     let m = z.num_generators();
     let mut pts: Vec<DVector<f64>> = z.vertex_candidates().into_iter().take(4).collect();
@@ -224,43 +243,40 @@ fn halfspace_gauge_equals_the_containment_lp() {
 #[test]
 fn facets_support_the_set_and_equations_hold_at_its_vertices() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x4a1f_0002);
-    for shape in [
+    let shapes = [
         Shape::Generic,
         Shape::WithParallel,
         Shape::Coplanar,
         Shape::Collinear,
-    ] {
-        for _ in 0..40 {
-            let z = random_zonotope(3, shape, &mut rng);
-            let hs = Halfspaces::new(&z).unwrap();
-            let vertices = z.vertex_candidates();
-            let scale = 1.0 + z.center().amax() + z.radius().amax();
-            for f in hs.facets() {
-                let a = DVector::from_column_slice(&f.normal);
-                assert!((a.norm() - 1.0).abs() < 1e-12);
-                let best = vertices
-                    .iter()
-                    .map(|v| a.dot(v))
-                    .fold(f64::NEG_INFINITY, f64::max);
-                // h(n) is the support function: attained at a vertex, never exceeded.
-                assert!(
-                    (best - f.offset).abs() <= 1e-12 * scale,
-                    "{shape:?}: facet offset {} but max over vertices {best}",
-                    f.offset
-                );
+    ];
+    for (shape, z, scale) in zonotopes_of(&shapes, 3, 40, &mut rng) {
+        let hs = Halfspaces::new(&z).unwrap();
+        let vertices = z.vertex_candidates();
+        for f in hs.facets() {
+            let a = DVector::from_column_slice(&f.normal);
+            assert!((a.norm() - 1.0).abs() < 1e-12);
+            let best = vertices
+                .iter()
+                .map(|v| a.dot(v))
+                .fold(f64::NEG_INFINITY, f64::max);
+            // h(n) is the support function: attained at a vertex, never exceeded.
+            assert!(
+                (best - f.offset).abs() <= 1e-12 * scale,
+                "{shape:?}: facet offset {} but max over vertices {best}",
+                f.offset
+            );
+        }
+        for e in hs.equations() {
+            let a = DVector::from_column_slice(&e.normal);
+            for v in &vertices {
+                assert!((a.dot(v) - e.offset).abs() <= 1e-9 * scale);
             }
-            for e in hs.equations() {
-                let a = DVector::from_column_slice(&e.normal);
-                for v in &vertices {
-                    assert!((a.dot(v) - e.offset).abs() <= 1e-9 * scale);
-                }
-            }
-            // A full-dimensional zonotope with m pairwise non-parallel generators has
-            // m(m − 1) facets in R³.
-            if hs.rank() == 3 {
-                let m = hs.reduced_generators();
-                assert_eq!(hs.num_facets(), m * (m - 1));
-            }
+        }
+        // A full-dimensional zonotope with m pairwise non-parallel generators has
+        // m(m − 1) facets in R³.
+        if hs.rank() == 3 {
+            let m = hs.reduced_generators();
+            assert_eq!(hs.num_facets(), m * (m - 1));
         }
     }
 }
@@ -316,52 +332,49 @@ fn parallel_and_zero_generators_are_reduced() {
 #[test]
 fn polygon_is_the_hull_of_the_vertices_and_distances_are_exact() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x4a1f_0003);
-    for shape in [
+    let shapes = [
         Shape::Generic,
         Shape::WithZeros,
         Shape::WithParallel,
         Shape::Collinear,
         Shape::Point,
-    ] {
-        for _ in 0..40 {
-            let z = random_zonotope(2, shape, &mut rng);
-            let poly = Polygon::of_zonotope(&z).unwrap();
-            let candidates = z.vertex_candidates();
-            let scale = 1.0 + z.center().amax() + z.radius().amax();
-            // Every corner of the zonotope is in the polygon, every polygon vertex is one.
-            for c in &candidates {
-                assert!(poly.distance([c[0], c[1]]) <= 1e-12 * scale);
+    ];
+    for (shape, z, scale) in zonotopes_of(&shapes, 2, 40, &mut rng) {
+        let poly = Polygon::of_zonotope(&z).unwrap();
+        let candidates = z.vertex_candidates();
+        // Every corner of the zonotope is in the polygon, every polygon vertex is one.
+        for c in &candidates {
+            assert!(poly.distance([c[0], c[1]]) <= 1e-12 * scale);
+        }
+        for v in poly.vertices() {
+            assert!(candidates
+                .iter()
+                .any(|c| (c[0] - v[0]).hypot(c[1] - v[1]) <= 1e-12 * scale));
+        }
+        // Outside points: the distance to a convex polygon is the least distance to the
+        // segments between its corner points (its edges are among them).
+        let hs = Halfspaces::new(&z).unwrap();
+        for _ in 0..20 {
+            let p = [
+                z.center()[0] + rng.random_range(-3.0..=3.0) * scale,
+                z.center()[1] + rng.random_range(-3.0..=3.0) * scale,
+            ];
+            let d = poly.distance(p);
+            let inside = hs.norm(&p).unwrap() <= 1.0;
+            if inside {
+                assert_eq!(d, 0.0);
+                continue;
             }
-            for v in poly.vertices() {
-                assert!(candidates
-                    .iter()
-                    .any(|c| (c[0] - v[0]).hypot(c[1] - v[1]) <= 1e-12 * scale));
-            }
-            // Outside points: the distance to a convex polygon is the least distance to the
-            // segments between its corner points (its edges are among them).
-            let hs = Halfspaces::new(&z).unwrap();
-            for _ in 0..20 {
-                let p = [
-                    z.center()[0] + rng.random_range(-3.0..=3.0) * scale,
-                    z.center()[1] + rng.random_range(-3.0..=3.0) * scale,
-                ];
-                let d = poly.distance(p);
-                let inside = hs.norm(&p).unwrap() <= 1.0;
-                if inside {
-                    assert_eq!(d, 0.0);
-                    continue;
+            let mut brute = f64::INFINITY;
+            for a in &candidates {
+                for b in &candidates {
+                    brute = brute.min(segment_distance(p, [a[0], a[1]], [b[0], b[1]]));
                 }
-                let mut brute = f64::INFINITY;
-                for a in &candidates {
-                    for b in &candidates {
-                        brute = brute.min(segment_distance(p, [a[0], a[1]], [b[0], b[1]]));
-                    }
-                }
-                assert!(
-                    (d - brute).abs() <= 1e-12 * scale,
-                    "{shape:?}: polygon distance {d}, brute force {brute}"
-                );
             }
+            assert!(
+                (d - brute).abs() <= 1e-12 * scale,
+                "{shape:?}: polygon distance {d}, brute force {brute}"
+            );
         }
     }
     // By hand: the box [−0.1, 0.1] × [−0.2, 0.2] and a rotated square.

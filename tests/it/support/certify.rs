@@ -248,6 +248,26 @@ impl TubeReport {
         );
     }
 
+    /// Adds `other`'s counts to these (a total over runs).
+    pub fn absorb(&mut self, other: &TubeReport) {
+        self.steps += other.steps;
+        self.per_step.extend_from_slice(&other.per_step);
+        self.skipped.extend_from_slice(&other.skipped);
+        self.trajectories += other.trajectories;
+        self.points += other.points;
+        self.certified += other.certified;
+        self.lp += other.lp;
+        self.lp_cross_checks += other.lp_cross_checks;
+        self.max_lp_norm = self.max_lp_norm.max(other.max_lp_norm);
+        self.max_fill = self.max_fill.max(other.max_fill);
+        self.outside += other.outside;
+        self.outside_hull += other.outside_hull;
+        self.undecided += other.undecided;
+        if self.first_outside.is_none() {
+            self.first_outside.clone_from(&other.first_outside);
+        }
+    }
+
     /// The fewest trajectories any checked step had.
     pub fn min_per_step(&self) -> usize {
         self.per_step.iter().copied().min().unwrap_or(0)

@@ -17,6 +17,13 @@ pub fn client() -> reqwest::Client {
         .unwrap()
 }
 
+/// Checks that `res` is a problem+json reply with `status` (before its body is read).
+#[track_caller]
+pub fn assert_problem(res: &reqwest::Response, status: u16) {
+    assert_eq!(res.status().as_u16(), status);
+    assert_eq!(res.headers()["content-type"], PROBLEM);
+}
+
 /// A reply as the client saw it.
 pub struct Reply {
     pub status: u16,
