@@ -23,7 +23,7 @@ use super::config::{InputLimits, QpSolverKind, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
 use super::geometry::Point;
-use super::qp::{MpcQp, QpStatus, QpWorkspace, WarmStart};
+use super::qp::{MpcQpData, QpStatus, QpWorkspace, WarmStart};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -509,6 +509,50 @@ impl QpLayout {
         )
         .ok()
     }
+
+    /// `problem` (assembled by [`QpLayout::assemble`] from `step`) in the condensable form
+    /// of [`crate::core::qp`]: the same models, weights, rows and bounds, written into `out`
+    /// (its buffers are cleared and refilled, so a reused `out` does not allocate).
+    pub fn fill_mpc_qp(&self, step: &StepData<'_>, problem: &QpProblem, out: &mut MpcQpData) {
+        let (n, rps) = (self.horizon, self.rows_per_step());
+        out.horizon = n;
+        out.rows_per_step = rps;
+        out.dx0 = problem.dx0;
+        out.r = self.weights.input;
+        out.a.clear();
+        out.b.clear();
+        out.c.clear();
+        for m in step.models {
+            out.a.push(m.a);
+            out.b.push(m.b);
+            out.c.push(m.offset);
+        }
+        out.w.clear();
+        out.q.clear();
+        out.rows.clear();
+        out.bounds.clear();
+        for j in 0..=n {
+            let w = if j < n {
+                self.weights.position
+            } else {
+                self.weights.terminal
+            };
+            out.w.push(w);
+            out.q
+                .push([problem.q[Self::ix(j)], problem.q[Self::ix(j) + 1]]);
+            out.rows
+                .extend(self.state_row_normals(&problem.separators, j));
+            let first = 3 * (n + 1) + j * rps;
+            out.bounds.extend_from_slice(&problem.b[first..first + rps]);
+        }
+        out.input_lo.clear();
+        out.input_hi.clear();
+        for j in 0..n {
+            let bx = step.input_box(j, &self.limits);
+            out.input_lo.push([bx.lo[0], bx.lo[1]]);
+            out.input_hi.push([bx.hi[0], bx.hi[1]]);
+        }
+    }
 }
 
 /// max over ξ ∈ [−1, 1]^m of a·(G ξ) restricted to the position rows: Σ_i |a·g_i|.
@@ -585,6 +629,15 @@ impl Mpc {
         let started = Instant::now();
         let n = self.layout.horizon;
         let x_op = step.x_op;
+        let problem = self.layout.assemble(step, reference);
+        let mut solved = None;
+        if self.kind == QpSolverKind::ActiveSet {
+            let layout = &self.layout;
+            let path = self
+                .active
+                .get_or_insert_with(|| ActiveSetPath::new(layout));
+            solved = path.solve(layout, step, &problem);
+        }
         let QpProblem {
             q,
             a,
@@ -593,21 +646,13 @@ impl Mpc {
             tightening,
             separators,
             dx0,
-        } = self.layout.assemble(step, reference);
+        } = problem;
         let (weights, limits, u_offset) = (
             self.layout.weights,
             self.layout.limits,
             self.layout.input_index(0),
         );
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
-        let mut solved = None;
-        if self.kind == QpSolverKind::ActiveSet {
-            let layout = &self.layout;
-            let path = self
-                .active
-                .get_or_insert_with(|| ActiveSetPath::new(layout));
-            solved = path.solve(layout, step, &q, &b, &separators, dx0);
-        }
         let fell_back = self.kind == QpSolverKind::ActiveSet && solved.is_none();
         let (solver, outcome, iterations, solve_time_us, solution, assembly_us) = match solved {
             Some((outcome, iterations, solve_time_us, du)) => (
@@ -739,15 +784,7 @@ fn clarabel_solve(
 /// solve's active set as the next one's warm start.
 struct ActiveSetPath {
     workspace: QpWorkspace,
-    a: Vec<Matrix3<f64>>,
-    b: Vec<Matrix3x2<f64>>,
-    c: Vec<nalgebra::Vector3<f64>>,
-    w: Vec<[f64; 2]>,
-    q: Vec<[f64; 2]>,
-    rows: Vec<Point>,
-    bounds: Vec<f64>,
-    lo: Vec<[f64; 2]>,
-    hi: Vec<[f64; 2]>,
+    data: MpcQpData,
 }
 
 impl ActiveSetPath {
@@ -755,84 +792,28 @@ impl ActiveSetPath {
         let (n, rps) = (layout.horizon, layout.rows_per_step());
         Self {
             workspace: QpWorkspace::new(n, rps, Default::default()),
-            a: Vec::with_capacity(n),
-            b: Vec::with_capacity(n),
-            c: Vec::with_capacity(n),
-            w: Vec::with_capacity(n + 1),
-            q: Vec::with_capacity(n + 1),
-            rows: Vec::with_capacity((n + 1) * rps),
-            bounds: Vec::with_capacity((n + 1) * rps),
-            lo: Vec::with_capacity(n),
-            hi: Vec::with_capacity(n),
+            data: MpcQpData::with_capacity(n, rps),
         }
     }
 
-    /// The step's QP, the same rows and bounds as Clarabel's (`q`, `b` of
-    /// [`QpLayout::assemble`]): (outcome, iterations, solve time µs, du_j if optimal);
-    /// `None` on a numerical failure, for Clarabel to solve instead.
+    /// The step's QP, the same rows and bounds as Clarabel's: (outcome, iterations, solve
+    /// time µs, du_j if optimal); `None` on a numerical failure, for Clarabel to solve
+    /// instead.
     #[allow(clippy::type_complexity)]
     fn solve(
         &mut self,
         layout: &QpLayout,
         step: &StepData<'_>,
-        q: &[f64],
-        b: &[f64],
-        separators: &[(Point, f64)],
-        dx0: State,
+        problem: &QpProblem,
     ) -> Option<(SolveOutcome, u32, f64, Option<Vec<Input>>)> {
-        let (n, rps) = (layout.horizon, layout.rows_per_step());
-        for v in [&mut self.w, &mut self.q, &mut self.lo, &mut self.hi] {
-            v.clear();
-        }
-        self.rows.clear();
-        self.bounds.clear();
-        self.a.clear();
-        self.b.clear();
-        self.c.clear();
-        for m in step.models {
-            self.a.push(m.a);
-            self.b.push(m.b);
-            self.c.push(m.offset);
-        }
-        for j in 0..=n {
-            let w = if j < n {
-                layout.weights.position
-            } else {
-                layout.weights.terminal
-            };
-            self.w.push(w);
-            self.q.push([q[QpLayout::ix(j)], q[QpLayout::ix(j) + 1]]);
-            self.rows.extend(layout.state_row_normals(separators, j));
-            let first = 3 * (n + 1) + j * rps;
-            self.bounds.extend_from_slice(&b[first..first + rps]);
-        }
-        for j in 0..n {
-            let bx = step.input_box(j, &layout.limits);
-            self.lo.push([bx.lo[0], bx.lo[1]]);
-            self.hi.push([bx.hi[0], bx.hi[1]]);
-        }
-        let qp = MpcQp {
-            horizon: n,
-            a: &self.a,
-            b: &self.b,
-            c: &self.c,
-            dx0,
-            w: &self.w,
-            q: &self.q,
-            r: layout.weights.input,
-            rows_per_step: rps,
-            rows: &self.rows,
-            bounds: &self.bounds,
-            input_lo: &self.lo,
-            input_hi: &self.hi,
-        };
+        layout.fill_mpc_qp(step, problem, &mut self.data);
         let started = Instant::now();
-        let summary = self.workspace.solve(&qp, WarmStart::Previous);
+        let summary = self.workspace.solve(&self.data.view(), WarmStart::Previous);
         let solve_us = started.elapsed().as_secs_f64() * 1e6;
         let iterations = u32::try_from(summary.iterations).unwrap_or(u32::MAX);
         match summary.status {
             QpStatus::Optimal => {
-                let du = (0..n)
+                let du = (0..layout.horizon)
                     .map(|j| {
                         let d = self.workspace.du(j);
                         Input::new(d[0], d[1])

@@ -1,14 +1,28 @@
-//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) against Clarabel in
-//! the closed loop: every preset in every mode gives the same statuses and rules, the same
-//! violation and infeasible-step counts, and trajectories within 1 mm. The active-set
-//! answers are exact to rounding, Clarabel's only to its tolerances (up to about 2e-6 in u
-//! on barely feasible QPs), and the closed loop carries such differences on — in `tight`
-//! through the nominal plans the trust region linearises about: over the 2,985 steps of the
-//! 63 sessions, 6.4e-4 m at most. Closing that to the 1e-6 m the QP issue asks for is open
-//! work.
+//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) against Clarabel.
+//!
+//! One QP at a time: the QPs of every step of every preset in every mode (4,064, each
+//! `tight` trust-region iterate included) and seeded random ones, 20,000 in all, judged by
+//! `core::qp::agreement` (same status, cost within 1e-8, u within 1e-6, rows to 1e-9, or
+//! Clarabel's own point shows the difference is its inaccuracy).
+//!
+//! In the closed loop: every preset in every mode gives the same statuses and rules, the
+//! same violation and infeasible-step counts, and trajectories within 1 mm. The active-set
+//! answers are exact to rounding, Clarabel's only to its tolerances (up to about 1e-6 in u
+//! on the planner's QPs, whose objective carries a constant of order 1e6), and the closed
+//! loop carries such differences on — in `tight` through the nominal plans the trust
+//! region linearises about: over the 2,985 steps of the 63 sessions, 6.4e-4 m at most.
+//! Closing that to the 1e-6 m the QP issue asks for needs an exact Clarabel answer
+//! (polishing on its active set), which is open work.
 
-use zonoplan::core::config::{ErrorBoundMode, QpSolverKind};
-use zonoplan::core::session::SessionSpec;
+use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
+use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
+use zonoplan::core::qp::agreement::{
+    assert_agreement, check_against_clarabel, check_one, Agreement,
+};
+use zonoplan::core::qp::random::random_mixed;
+use zonoplan::core::qp::MpcQpData;
+use zonoplan::core::session::{SessionSpec, SessionStep};
+use zonoplan::core::unicycle::{discretize, State};
 use zonoplan::service::scenarios;
 
 use crate::support::requests::{core_session, scenario_request};
@@ -61,5 +75,110 @@ fn sessions_with_the_active_set_solver_match_clarabel_in_every_preset_and_mode()
     assert!(
         active_steps * 10 >= steps_compared * 9,
         "too many fallbacks"
+    );
+}
+
+/// Every QP the planner solved in `steps` (each `tight` trust-region iterate, the one QP of
+/// a `sound` or `thesis` step), rebuilt from the step's record with `QpLayout::assemble` and
+/// put in the condensable form by `QpLayout::fill_mpc_qp`, as the active-set path does.
+/// The obstacle rows face the centre of X_k (the planner's expected centres are not
+/// recorded): the same kind of row, at a slightly different angle.
+fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
+    let cfg = &spec.config;
+    let (n, u_op) = (cfg.horizon, cfg.operating_input);
+    let layout = QpLayout::new(
+        n,
+        &spec.world(),
+        cfg.weights,
+        cfg.input_limits,
+        QpSettings::default().wall_margin,
+    );
+    let mut out = Vec::new();
+    for s in steps {
+        let reference = Reference::Point(s.target);
+        let mut add = |models: &[StepModel], model_error: &[State], boxes| {
+            let step = StepData {
+                state: &s.state,
+                x_op: &s.plan.x_op,
+                u_op: &u_op,
+                models,
+                model_error,
+                input_bounds: boxes,
+                time: s.time,
+                step: cfg.step,
+                expected: None,
+            };
+            let problem = layout.assemble(&step, &reference);
+            let mut data = MpcQpData::with_capacity(n, layout.rows_per_step());
+            layout.fill_mpc_qp(&step, &problem, &mut data);
+            out.push(data);
+        };
+        match &s.plan.tight {
+            Some(trace) => {
+                for it in &trace.iterates {
+                    let lin = &it.linearisation;
+                    add(&lin.models, &lin.model_error, Some(&lin.boxes[..]));
+                }
+            }
+            None => {
+                let model = discretize(&s.plan.x_op, &u_op, cfg.step);
+                let keeps_drift = cfg.error_bound.keeps_drift();
+                let models = vec![StepModel::constant(&model, keeps_drift); n];
+                let half_widths: Vec<State> = s
+                    .plan
+                    .qp
+                    .model_error
+                    .iter()
+                    .map(|l| {
+                        let r = l.radius();
+                        State::new(r[0], r[1], r[2])
+                    })
+                    .collect();
+                add(&models, &half_widths, None);
+            }
+        }
+    }
+    out
+}
+
+/// The QP issue's agreement on at least 20,000 instances: the QPs of every step of every
+/// preset in every mode, and seeded random ones (random models, states, references, walls
+/// and half-planes; duplicated, parallel and slab rows; degenerate boxes; margins 1e-7 on
+/// either side of feasibility). Same status always; where cost (1e-8 relative) or u (1e-6)
+/// differ, Clarabel's own point must show the error is its own.
+#[test]
+fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
+    let mut presets = Agreement::default();
+    let mut n_preset = 0;
+    for s in scenarios::all() {
+        for mode in ["tight", "sound", "thesis"] {
+            let spec = scenario_request(&s.name, Some(mode), None).spec;
+            let (steps, _) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));
+            for (i, data) in planner_qps(&spec, &steps).iter().enumerate() {
+                n_preset += 1;
+                if let Err(e) = check_one(data, None, &mut presets) {
+                    presets
+                        .failures
+                        .push(format!("{} {mode} QP {i}: {e}", s.name));
+                }
+            }
+        }
+    }
+    assert_agreement("planner QPs of every preset and mode", &presets);
+    let n_random = 20_000usize.saturating_sub(n_preset).max(10_000);
+    let mut random = Agreement::default();
+    for seed in 0..n_random as u64 {
+        let (data, kind) = random_mixed(0x9e37_0000 + seed, 12, 6);
+        check_against_clarabel(seed, &data, kind, &mut random);
+    }
+    assert_agreement("random instances", &random);
+    println!("{n_preset} planner QPs and {n_random} random instances agree");
+    assert!(n_preset >= 4_000, "only {n_preset} planner QPs");
+    assert!(n_preset + n_random >= 20_000);
+    assert!(
+        presets.with_state_rows_active * 5 >= presets.optimal,
+        "the preset QPs exercise the walls and obstacles: {} of {} with a state row active",
+        presets.with_state_rows_active,
+        presets.optimal
     );
 }

@@ -10,6 +10,7 @@
 //! | [`active_set`] | Goldfarb–Idnani on min ½u'Hu + g'u s.t. C u ≤ d, lo ≤ u ≤ hi |
 //! | [`linalg`] | in-place Cholesky, L⁻ᵀ, Givens rotations (no allocation) |
 //! | [`random`] | seeded random instances (tests, benches, integration tests) |
+//! | [`agreement`] | one instance solved both ways and judged (tests) |
 //! | [`reference`] | the same QP uncondensed, solved by Clarabel (the test oracle) |
 //!
 //! Conventions. Delta state dx_j = (x, y, θ), j = 0..N, input du_j ∈ R², j < N. The
@@ -23,6 +24,7 @@
 //! the same sizes allocates nothing (the tests check that no buffer's capacity changes).
 
 pub mod active_set;
+pub mod agreement;
 pub mod condense;
 pub mod linalg;
 pub mod random;
@@ -62,6 +64,65 @@ pub struct MpcQp<'a> {
     pub bounds: &'a [f64],
     pub input_lo: &'a [[f64; 2]],
     pub input_hi: &'a [[f64; 2]],
+}
+
+/// An owned [`MpcQp`]: what the planner fills once per solve, and what tests and benches
+/// generate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcQpData {
+    pub horizon: usize,
+    pub a: Vec<Matrix3<f64>>,
+    pub b: Vec<Matrix3x2<f64>>,
+    pub c: Vec<Vector3<f64>>,
+    pub dx0: Vector3<f64>,
+    pub w: Vec<[f64; 2]>,
+    pub q: Vec<[f64; 2]>,
+    pub r: [f64; 2],
+    pub rows_per_step: usize,
+    pub rows: Vec<[f64; 2]>,
+    pub bounds: Vec<f64>,
+    pub input_lo: Vec<[f64; 2]>,
+    pub input_hi: Vec<[f64; 2]>,
+}
+
+impl MpcQpData {
+    /// Empty, with room for a QP of horizon N and `rows_per_step` rows per step.
+    pub fn with_capacity(horizon: usize, rows_per_step: usize) -> Self {
+        let (n, rows) = (horizon, (horizon + 1) * rows_per_step);
+        Self {
+            horizon,
+            a: Vec::with_capacity(n),
+            b: Vec::with_capacity(n),
+            c: Vec::with_capacity(n),
+            dx0: Vector3::zeros(),
+            w: Vec::with_capacity(n + 1),
+            q: Vec::with_capacity(n + 1),
+            r: [0.0; 2],
+            rows_per_step,
+            rows: Vec::with_capacity(rows),
+            bounds: Vec::with_capacity(rows),
+            input_lo: Vec::with_capacity(n),
+            input_hi: Vec::with_capacity(n),
+        }
+    }
+
+    pub fn view(&self) -> MpcQp<'_> {
+        MpcQp {
+            horizon: self.horizon,
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+            dx0: self.dx0,
+            w: &self.w,
+            q: &self.q,
+            r: self.r,
+            rows_per_step: self.rows_per_step,
+            rows: &self.rows,
+            bounds: &self.bounds,
+            input_lo: &self.input_lo,
+            input_hi: &self.input_hi,
+        }
+    }
 }
 
 impl MpcQp<'_> {

@@ -10,45 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::reference::simulate;
-use super::MpcQp;
-
-/// An owned [`MpcQp`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct MpcQpData {
-    pub horizon: usize,
-    pub a: Vec<Matrix3<f64>>,
-    pub b: Vec<Matrix3x2<f64>>,
-    pub c: Vec<Vector3<f64>>,
-    pub dx0: Vector3<f64>,
-    pub w: Vec<[f64; 2]>,
-    pub q: Vec<[f64; 2]>,
-    pub r: [f64; 2],
-    pub rows_per_step: usize,
-    pub rows: Vec<[f64; 2]>,
-    pub bounds: Vec<f64>,
-    pub input_lo: Vec<[f64; 2]>,
-    pub input_hi: Vec<[f64; 2]>,
-}
-
-impl MpcQpData {
-    pub fn view(&self) -> MpcQp<'_> {
-        MpcQp {
-            horizon: self.horizon,
-            a: &self.a,
-            b: &self.b,
-            c: &self.c,
-            dx0: self.dx0,
-            w: &self.w,
-            q: &self.q,
-            r: self.r,
-            rows_per_step: self.rows_per_step,
-            rows: &self.rows,
-            bounds: &self.bounds,
-            input_lo: &self.input_lo,
-            input_hi: &self.input_hi,
-        }
-    }
-}
+use super::MpcQpData;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InstanceKind {

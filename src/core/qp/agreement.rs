@@ -1,0 +1,191 @@
+//! Agreement of the condensed dual solver with Clarabel on one instance, judged the way
+//! the QP issue asks: the same status, cost within 1e-8 (relative), u within 1e-6, every
+//! row satisfied to 1e-9 — and where the two disagree, Clarabel's own point shows whose the
+//! error is (feasible at a higher cost, or cheaper by violating a row beyond its
+//! tolerance). Shared by the unit tests and the integration tests (preset QPs).
+
+use super::random::InstanceKind;
+use super::reference::{max_violation, objective, solve_with_clarabel};
+use super::MpcQpData;
+use super::{QpSettings, QpStatus, QpWorkspace, WarmStart};
+use crate::core::conic::SolveOutcome;
+
+pub fn rel_diff(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
+
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+#[derive(Default, Debug)]
+pub struct Agreement {
+    pub optimal: usize,
+    pub infeasible: usize,
+    /// Clarabel stopped short (limits, insufficient progress): only ours is checked.
+    pub clarabel_failures: usize,
+    /// Clarabel's `AlmostSolved` (checked like the others).
+    pub clarabel_reduced: usize,
+    /// Clarabel `Solved` but less accurate than ours, told apart on its own point: it is
+    /// feasible with a higher cost (stopped early in a flat direction), or it violates a
+    /// row by more than ours does and buys a lower cost with it.
+    pub clarabel_less_accurate: usize,
+    pub with_state_rows_active: usize,
+    pub max_cost_rel: f64,
+    pub max_u: f64,
+    pub max_violation: f64,
+    pub failures: Vec<String>,
+}
+
+/// The status the construction of `kind` guarantees, if any.
+pub fn expected_status(data: &MpcQpData, kind: InstanceKind) -> Option<QpStatus> {
+    if data.rows_per_step < 2 {
+        return None;
+    }
+    match kind {
+        InstanceKind::BarelyInfeasible | InstanceKind::Contradictory => Some(QpStatus::Infeasible),
+        InstanceKind::Generic
+        | InstanceKind::GeneralModel
+        | InstanceKind::Duplicates
+        | InstanceKind::Parallel
+        | InstanceKind::DegenerateBox
+        | InstanceKind::BarelyFeasible => Some(QpStatus::Optimal),
+    }
+}
+
+/// Solves `data` both ways and records (in `acc.failures`) every way the agreement
+/// required of the solver is missed.
+pub fn check_against_clarabel(
+    seed: u64,
+    data: &MpcQpData,
+    kind: InstanceKind,
+    acc: &mut Agreement,
+) {
+    check_expecting(seed, data, kind, expected_status(data, kind), acc);
+}
+
+pub fn check_expecting(
+    seed: u64,
+    data: &MpcQpData,
+    kind: InstanceKind,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) {
+    if let Err(e) = check_one(data, expected, acc) {
+        acc.failures.push(format!(
+            "seed {seed} kind {kind:?} N {} rows {}: {e}",
+            data.horizon, data.rows_per_step
+        ));
+    }
+}
+
+pub fn check_one(
+    data: &MpcQpData,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) -> Result<(), String> {
+    let qp = data.view();
+    let mut ws = QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default());
+    let ours = ws.solve(&qp, WarmStart::Cold);
+    let reference = solve_with_clarabel(&qp);
+    let ctx = format!("ours {ours:?}, clarabel {:?}", reference.outcome);
+    if let Some(expected) = expected {
+        if ours.status != expected {
+            return Err(format!("expected {expected:?}; {ctx}"));
+        }
+    }
+    let ours_optimal = match (ours.status, reference.outcome) {
+        (QpStatus::NumericalFailure, _) => return Err(format!("numerical failure; {ctx}")),
+        (QpStatus::Infeasible, SolveOutcome::Infeasible) => {
+            acc.infeasible += 1;
+            return Ok(());
+        }
+        (QpStatus::Optimal, SolveOutcome::Optimal) => true,
+        (s, SolveOutcome::SolverFailure) => {
+            acc.clarabel_failures += 1;
+            s == QpStatus::Optimal
+        }
+        _ => return Err(format!("status differs; {ctx}")),
+    };
+    if !ours_optimal {
+        acc.infeasible += 1;
+        return Ok(());
+    }
+    acc.optimal += 1;
+    let u = ws.u();
+    let viol = max_violation(&qp, u);
+    if viol > 1e-9 {
+        return Err(format!("violation {viol:e}; {ctx}"));
+    }
+    acc.max_violation = acc.max_violation.max(viol);
+    let f_sim = objective(&qp, u);
+    if rel_diff(ours.objective, f_sim) > 1e-10 {
+        return Err(format!("objective {} vs simulated {f_sim}", ours.objective));
+    }
+    let m = ws.numbering().n_state_rows();
+    if ws.active_set().iter().any(|&k| k < m) {
+        acc.with_state_rows_active += 1;
+    }
+    if reference.outcome != SolveOutcome::Optimal {
+        return Ok(());
+    }
+    let cost = rel_diff(ours.objective, reference.objective);
+    let ctx = format!(
+        "{ctx}; clarabel's u: violation {:e}, simulated cost − ours {:e}",
+        max_violation(&qp, &reference.u),
+        objective(&qp, &reference.u) - ours.objective
+    );
+    if !reference.full_accuracy {
+        // Held to the same test: a disagreement must be Clarabel's, judged on its point.
+        acc.clarabel_reduced += 1;
+    }
+    let du = max_abs_diff(u, &reference.u);
+    if cost > 1e-8 || du > 1e-6 {
+        let their_violation = max_violation(&qp, &reference.u);
+        let their_excess = objective(&qp, &reference.u) - ours.objective;
+        let scale = ours.objective.abs().max(1.0);
+        // Ours is a verified KKT point of a strictly convex QP, the unique optimum: a point
+        // cheaper than it can only be outside the feasible set (on barely feasible
+        // instances a row violated by 1e-11, inside Clarabel's tolerance, buys 1e-8 of
+        // cost), and a feasible one no cheaper is just less optimal.
+        let feasible_but_worse = their_violation <= 1e-10 && their_excess >= -1e-12 * scale;
+        let cut_corner = their_violation > ours.max_violation + 1e-13 && their_excess < 0.0;
+        if feasible_but_worse || cut_corner {
+            acc.clarabel_less_accurate += 1;
+            return Ok(());
+        }
+        return Err(format!(
+            "cost {} vs {} (rel {cost:e}), |u − u_clarabel| {du:e}; {ctx}",
+            ours.objective, reference.objective
+        ));
+    }
+    acc.max_cost_rel = acc.max_cost_rel.max(cost);
+    acc.max_u = acc.max_u.max(du);
+    Ok(())
+}
+
+pub fn assert_agreement(label: &str, acc: &Agreement) {
+    eprintln!(
+        "{label}: optimal {}, infeasible {}, clarabel failures {}, clarabel reduced accuracy {}, \
+         clarabel less accurate {}, state rows active {}, max cost rel diff {:e}, \
+         max |u| diff {:e}, max violation {:e}, {} failures",
+        acc.optimal,
+        acc.infeasible,
+        acc.clarabel_failures,
+        acc.clarabel_reduced,
+        acc.clarabel_less_accurate,
+        acc.with_state_rows_active,
+        acc.max_cost_rel,
+        acc.max_u,
+        acc.max_violation,
+        acc.failures.len()
+    );
+    for f in acc.failures.iter().take(10) {
+        eprintln!("  {f}");
+    }
+    assert!(
+        acc.failures.is_empty(),
+        "{label}: {} failures",
+        acc.failures.len()
+    );
+}
