@@ -172,6 +172,9 @@ impl From<[f64; 2]> for Reference {
 /// Which solver plans a step's QP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum QpSolverKind {
+    /// Chosen per planner from the problem's size ([`QpSolverKind::resolve`]); a result
+    /// always names the solver that ran, never `Auto`.
+    Auto,
     /// Clarabel, the conic interior-point solver.
     Clarabel,
     /// The condensed dual active-set method (`core::qp`), Clarabel when it reports a
@@ -179,11 +182,38 @@ pub enum QpSolverKind {
     ActiveSet,
 }
 
+/// `Auto` picks the active-set method up to this horizon and Clarabel beyond
+/// (BENCHMARKS.md, "QP solvers side by side").
+pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 32;
+
 impl QpSolverKind {
+    /// The wire names (`config.qp_solver`, `solver.name`), in the order the docs list them.
+    pub const ALL: [Self; 3] = [Self::Auto, Self::Clarabel, Self::ActiveSet];
+    /// The solvers that can run (and so appear in results and metrics).
+    pub const CONCRETE: [Self; 2] = [Self::Clarabel, Self::ActiveSet];
+
     pub fn as_str(self) -> &'static str {
         match self {
+            Self::Auto => "auto",
             Self::Clarabel => "clarabel",
             Self::ActiveSet => "active_set",
+        }
+    }
+
+    /// The solver that plans a problem of `horizon` steps with `rows_per_step` wall and
+    /// obstacle rows per step: a named solver is itself; `Auto` follows the measurements
+    /// of `benches/qp_solvers.rs`.
+    pub fn resolve(self, horizon: usize, rows_per_step: usize) -> Self {
+        match self {
+            Self::Auto => {
+                let _ = rows_per_step;
+                if horizon <= AUTO_ACTIVE_SET_MAX_HORIZON {
+                    Self::ActiveSet
+                } else {
+                    Self::Clarabel
+                }
+            }
+            named => named,
         }
     }
 }

@@ -566,10 +566,16 @@ impl Mpc {
         }
     }
 
-    /// Plans with `kind` from the next solve on.
+    /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from the
+    /// layout's size).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
-        self.kind = kind;
+        self.kind = kind.resolve(self.layout.horizon, self.layout.rows_per_step());
         self
+    }
+
+    /// The solver this MPC plans with (never `Auto`).
+    pub fn solver_kind(&self) -> QpSolverKind {
+        self.kind
     }
 
     pub fn horizon(&self) -> usize {

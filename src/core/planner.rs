@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::config::{ErrorBoundMode, Linearization, PlannerConfig, Reference, Walls};
+use super::config::{ErrorBoundMode, Linearization, PlannerConfig, QpSolverKind, Reference, Walls};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
@@ -48,6 +48,44 @@ impl PlanRule {
     }
 }
 
+/// QPs solved, by the solver that produced each outcome: what the service counts per solver
+/// (a step's accepted QP alone would miss the trust-region iterates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct QpCounts {
+    pub clarabel: u64,
+    pub active_set: u64,
+    /// Active-set solves that reported a numerical failure and were solved by Clarabel
+    /// instead (so also counted in `clarabel`).
+    pub fallbacks: u64,
+}
+
+impl QpCounts {
+    /// Counts one QP.
+    pub fn record(&mut self, qp: &QpResult) {
+        match qp.solver {
+            QpSolverKind::ActiveSet => self.active_set += 1,
+            // `Auto` never names a result (Mpc resolves it); count it where it would run.
+            QpSolverKind::Clarabel | QpSolverKind::Auto => self.clarabel += 1,
+        }
+        self.fallbacks += u64::from(qp.fell_back);
+    }
+
+    pub fn add(&mut self, other: &QpCounts) {
+        self.clarabel += other.clarabel;
+        self.active_set += other.active_set;
+        self.fallbacks += other.fallbacks;
+    }
+
+    /// The QPs solved by `kind` (0 for `Auto`).
+    pub fn by(&self, kind: QpSolverKind) -> u64 {
+        match kind {
+            QpSolverKind::Clarabel => self.clarabel,
+            QpSolverKind::ActiveSet => self.active_set,
+            QpSolverKind::Auto => 0,
+        }
+    }
+}
+
 /// One planned step: the QP result plus the operating point used and timings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanStep {
@@ -61,6 +99,8 @@ pub struct PlanStep {
     pub qp_solves: u32,
     /// Interior-point iterations over all of them.
     pub total_iterations: u32,
+    /// The same QPs by solver, with the fallbacks among them.
+    pub qp_counts: QpCounts,
     /// The trust-region fraction f of the accepted `tight` plan.
     pub trust_region: Option<f64>,
     /// The `tight` mode's trust-region iterates, in the order they were solved (`None` in
@@ -226,6 +266,11 @@ impl Planner {
         &self.config
     }
 
+    /// The solver this planner's QPs go to (`config.qp_solver` with `Auto` resolved).
+    pub fn solver_kind(&self) -> QpSolverKind {
+        self.mpc.solver_kind()
+    }
+
     /// The operating point x* for a step from `state`: the centre (`current`), or the
     /// configured/initial point (`fixed`).
     pub fn operating_state(&self, state: &Zonotope, fixed: Option<&State>) -> State {
@@ -301,8 +346,11 @@ impl Planner {
         } else {
             PlanRule::None
         };
+        let mut qp_counts = QpCounts::default();
+        qp_counts.record(&qp);
         PlanStep {
             total_iterations: qp.iterations,
+            qp_counts,
             qp,
             x_op: *x_op,
             timing: StepTiming {
@@ -332,6 +380,7 @@ impl Planner {
         };
         let (mut estimation_us, mut solve_us) = (0.0, 0.0);
         let (mut qp_solves, mut iterations) = (0, 0);
+        let mut qp_counts = QpCounts::default();
         let mut accepted: Option<(QpResult, f64)> = None;
         let mut trace = TightTrace::default();
         for &fraction in schedule {
@@ -364,6 +413,7 @@ impl Planner {
             solve_us += t1.elapsed().as_secs_f64() * 1e6;
             qp_solves += 1;
             iterations += qp.iterations;
+            qp_counts.record(&qp);
             let feasible = qp.outcome == SolveOutcome::Optimal && qp.controls.is_some();
             trace.iterates.push(TightIterate {
                 fraction,
@@ -392,6 +442,7 @@ impl Planner {
                 rule: PlanRule::Tight,
                 qp_solves,
                 total_iterations: iterations,
+                qp_counts,
                 trust_region: Some(fraction),
                 tight: Some(trace),
             };
@@ -410,6 +461,10 @@ impl Planner {
             rule,
             qp_solves: qp_solves + 1,
             total_iterations: iterations + fallback.total_iterations,
+            qp_counts: {
+                qp_counts.add(&fallback.qp_counts);
+                qp_counts
+            },
             trust_region: None,
             tight: Some(trace),
             ..fallback

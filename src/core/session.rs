@@ -24,7 +24,7 @@ use super::config::{ErrorBoundMode, Path, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
-use super::planner::{PlanStep, Planner};
+use super::planner::{PlanStep, Planner, QpCounts};
 use super::tight::shift_plan;
 use super::unicycle::{flow, Input, State};
 use super::world::{Obstacle, World};
@@ -174,6 +174,8 @@ pub struct SessionMetrics {
     pub elapsed_ms: f64,
     /// Total QPs solved over the run.
     pub qp_solves: usize,
+    /// The same QPs by solver, with the active-set fallbacks to Clarabel among them.
+    pub qp_counts: QpCounts,
     /// Mean full widths of the interval hulls of X_0..X_K (x, y, θ).
     pub mean_width: [f64; 3],
     /// States k whose set X_k does not contain the true state (0 when the estimate is sound).
@@ -258,6 +260,7 @@ pub fn run_session(
     let mut last_applied = cfg.operating_input;
     let mut infeasible = 0;
     let mut qp_solves = 0;
+    let mut qp_counts = QpCounts::default();
     let mut completed = true;
     for k in 0..k_total {
         let c = set.center();
@@ -282,6 +285,7 @@ pub fn run_session(
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
         qp_solves += plan.qp_solves as usize;
+        qp_counts.add(&plan.qp_counts);
         let tight = cfg.error_bound == ErrorBoundMode::Tight;
         let (control, applied) = match (&plan.qp.controls, status) {
             (Some(controls), SolveOutcome::Optimal) => {
@@ -358,6 +362,7 @@ pub fn run_session(
         steps: k_total,
         infeasible_steps: infeasible,
         qp_solves,
+        qp_counts,
         estimate_resets: resets,
         elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
     });
@@ -374,6 +379,7 @@ struct RunCounts {
     steps: usize,
     infeasible_steps: usize,
     qp_solves: usize,
+    qp_counts: QpCounts,
     estimate_resets: usize,
     elapsed_ms: f64,
 }
@@ -511,6 +517,7 @@ impl MetricsTracker {
             infeasible_steps: counts.infeasible_steps,
             elapsed_ms: counts.elapsed_ms,
             qp_solves: counts.qp_solves,
+            qp_counts: counts.qp_counts,
             mean_width: self.width_sum.map(|w| w / n),
             estimate_misses: self.misses,
             estimate_resets: counts.estimate_resets,

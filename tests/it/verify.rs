@@ -16,7 +16,7 @@ use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::halfspace::{Halfspaces, Polygon};
 use zonoplan::core::mpc::{QpResult, QpSettings};
-use zonoplan::core::planner::{PlanInput, PlanRule, PlanStep, StepTiming};
+use zonoplan::core::planner::{PlanInput, PlanRule, PlanStep, QpCounts, StepTiming};
 use zonoplan::core::session::SessionStep;
 use zonoplan::core::unicycle::{Input, State};
 use zonoplan::core::verify::{
@@ -443,6 +443,10 @@ fn hand_made_plan(n: usize) -> PlanStep {
         rule: PlanRule::Direct,
         qp_solves: 1,
         total_iterations: 0,
+        qp_counts: QpCounts {
+            clarabel: 1,
+            ..QpCounts::default()
+        },
         trust_region: None,
         tight: None,
     }
