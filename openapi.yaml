@@ -58,6 +58,7 @@ info:
     basic v1 shapes: a plan's
     `operating_point`, `error_bound`, `rule`, `qp_solves` and `trust_region`, a session
     step's `applied`, the metrics `mean_width`, `estimate_misses`, `estimate_resets`,
+    `qp_solves`, `qp_solves_by_solver`, `qp_fallbacks`,
     `failure_set_first_crossing_step` and `failure_min_true_clearance_horizon`, a
     propagation's `envelope`, `model` and per-set `heading`, and a verification's
     `samples`, `seed`, `tube_error_bound`, `excursion_planned`, `excursion_tube`,
@@ -65,7 +66,8 @@ info:
     `per_step`, and the plan is the field `plan`), and the world beyond walls: requests'
     `obstacles`, `time`, per-step `reference` lists and a session's `path`, a session
     step's `target` and `clearance`, the metric `failure_struck_by_moving_obstacle`, and a
-    scenario's `obstacles` and `path`.
+    scenario's `obstacles` and `path`; and the solver choice `config.qp_solver` with the
+    plan's `solver.name`.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -138,6 +140,7 @@ paths:
                       input: [1000, 1000]
                     error_bound: thesis
                     linearization: fixed
+                    qp_solver: auto
               infeasible:
                 summary: A point state already past the wall (200, status infeasible; the default error bound, tight)
                 value:
@@ -225,6 +228,7 @@ paths:
                     tightening: [[0.01, 0.01], [0.018838429482274523, 0.013886484712314507]]
                     cost: 3665558.104850768
                     solver:
+                      name: clarabel
                       iterations: 6
                       solve_time_us: 79.243
                     timing_us:
@@ -250,6 +254,7 @@ paths:
                     tightening: [[0.0, 0.0], [0.007760906154765651, 0.0033204871464964695]]
                     cost: null
                     solver:
+                      name: clarabel
                       iterations: 43
                       solve_time_us: 370.983
                     timing_us:
@@ -396,13 +401,16 @@ paths:
                       mean_width: [0.02, 0.02, 0.02]
                       estimate_misses: 0
                       estimate_resets: 0
+                      qp_solves: 8
+                      qp_solves_by_solver: {clarabel: 8, active_set: 0}
+                      qp_fallbacks: 0
             application/x-ndjson:
               schema:
                 $ref: "#/components/schemas/SessionStreamLine"
               example: |
                 {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.21}
                 {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.18150607761684875}
-                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0}}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0},"qp_fallbacks":0}}
             image/svg+xml:
               schema:
                 type: string
@@ -672,6 +680,7 @@ paths:
                       tightening: [[0.01, 0.01], [0.011003244467873085, 0.010338733295438591]]
                       cost: 3684017.7606682605
                       solver:
+                        name: clarabel
                         iterations: 6
                         solve_time_us: 241.218
                       timing_us:
@@ -817,7 +826,7 @@ paths:
       summary: Prometheus metrics (text exposition format 0.0.4).
       responses:
         "200":
-          description: Request counts and latencies by route, in-flight and shed requests, QP iterations and statuses, session steps, process metrics.
+          description: Request counts and latencies by route, in-flight and shed requests, QP iterations and statuses, QPs by solver (`zonoplan_qp_solves_total{solver}`) and active-set fallbacks to Clarabel (`zonoplan_qp_fallbacks_total`), session steps, process metrics.
           content:
             text/plain:
               schema:
@@ -1289,6 +1298,16 @@ components:
             whole session.
           type: [string, "null"]
           enum: [current, fixed, null]
+        qp_solver:
+          description: |
+            Which solver plans the step's QPs: `auto` (default) picks by the problem's size
+            (the active-set method up to N = 64, Clarabel beyond; BENCHMARKS.md, "QP solvers
+            side by side"); `clarabel` is the conic interior-point solver; `active_set` the
+            condensed dual active-set method, which hands a QP it fails on numerically to
+            Clarabel (counted in `zonoplan_qp_fallbacks_total`). Every solver keeps the same
+            wall margin semantics: no set may cross a wall by solver tolerance.
+          type: [string, "null"]
+          enum: [auto, clarabel, active_set, null]
     PlanRequest:
       type: object
       additionalProperties: false
@@ -1934,10 +1953,17 @@ components:
           type: [number, "null"]
         solver:
           type: object
-          required: [iterations, solve_time_us]
+          required: [name, iterations, solve_time_us]
           properties:
+            name:
+              description: |
+                The solver that produced the accepted (or last) QP: `clarabel` or
+                `active_set`; `clarabel` when the active-set method failed numerically and
+                Clarabel solved instead. Never `auto`.
+              type: string
+              enum: [clarabel, active_set]
             iterations:
-              description: Clarabel interior-point iterations, over all the QPs of this plan.
+              description: Solver iterations (Clarabel's interior-point or the active-set method's), over all the QPs of this plan.
               type: integer
               minimum: 0
             solve_time_us:
@@ -2033,7 +2059,7 @@ components:
           type: number
     Metrics:
       type: object
-      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets]
+      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets, qp_solves, qp_solves_by_solver, qp_fallbacks]
       properties:
         min_position_error:
           description: e_p = min over k = 0..K of ||C x_k - p_ref|| (m).
@@ -2075,6 +2101,26 @@ components:
           minimum: 0
         estimate_resets:
           description: "`intersect` updates whose intersection was empty, so X_{k+1} = M_{k+1}."
+          type: integer
+          minimum: 0
+        qp_solves:
+          description: QPs solved over the run (trust-region iterations and fallbacks included).
+          type: integer
+          minimum: 0
+        qp_solves_by_solver:
+          description: The same QPs by the solver that produced each outcome (`config.qp_solver`); every name is present, 0 when it did not run.
+          type: object
+          additionalProperties: false
+          required: [clarabel, active_set]
+          properties:
+            clarabel:
+              type: integer
+              minimum: 0
+            active_set:
+              type: integer
+              minimum: 0
+        qp_fallbacks:
+          description: Active-set solves that failed numerically and were solved by Clarabel instead (counted under `clarabel` above).
           type: integer
           minimum: 0
         failure_first_crossing_step:
@@ -2177,6 +2223,8 @@ components:
         error_bound:
           type: string
         linearization:
+          type: string
+        qp_solver:
           type: string
     Scenario:
       description: A thesis preset with its full parameters; a session request with `scenario` set to its name starts from these.

@@ -139,6 +139,9 @@ pub struct ConfigJson {
     pub error_bound: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub linearization: Option<String>,
+    /// `auto` (default), `clarabel` or `active_set`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qp_solver: Option<String>,
 }
 
 impl ConfigJson {
@@ -177,6 +180,7 @@ impl ConfigJson {
             weights,
             error_bound: pick(self.error_bound, &base.error_bound),
             linearization: pick(self.linearization, &base.linearization),
+            qp_solver: pick(self.qp_solver, &base.qp_solver),
         }
     }
 }
@@ -275,6 +279,8 @@ pub struct ScenarioJson {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolverJson {
+    /// The solver of the returned QP (`clarabel` after an active-set fallback).
+    pub name: String,
     pub iterations: u32,
     pub solve_time_us: f64,
 }
@@ -345,6 +351,12 @@ pub struct MetricsJson {
     /// `intersect`: states whose X_k misses the true state, and updates that fell back to M.
     pub estimate_misses: usize,
     pub estimate_resets: usize,
+    /// QPs solved over the run (trust-region iterates and fallbacks included).
+    pub qp_solves: usize,
+    /// The same QPs by the solver that produced each outcome.
+    pub qp_solves_by_solver: QpSolvesJson,
+    /// Active-set solves that failed numerically and were solved by Clarabel instead.
+    pub qp_fallbacks: u64,
     /// With a `failure`: the first step after it whose true position crosses a wall (or
     /// null), the same for the set X_k, and the least clearances over the N steps after it.
     #[serde(
@@ -374,6 +386,13 @@ pub struct MetricsJson {
     /// With a `failure`: the first obstacle the vehicle touched after it was moving.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure_struck_by_moving_obstacle: Option<bool>,
+}
+
+/// QPs per solver: every solver name is present, 0 when it did not run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct QpSolvesJson {
+    pub clarabel: u64,
+    pub active_set: u64,
 }
 
 /// POST /v1/sessions response 200.

@@ -3,7 +3,8 @@
 use super::json::{
     BlockJson, BoxJson, CcgJson, ConstraintsJson, EnvelopeJson, HeadingJson, HorizonCheckJson,
     MetricsJson, PlanResponseJson, PropagateResponseJson, PropagateTimingJson, PropagatedSetJson,
-    SessionResponseJson, SessionStepJson, SolverJson, TimingJson, VerifyResponseJson, ZonotopeJson,
+    QpSolvesJson, SessionResponseJson, SessionStepJson, SolverJson, TimingJson, VerifyResponseJson,
+    ZonotopeJson,
 };
 use crate::core::ccg::{Ccg, Norm};
 use crate::core::config::ErrorBoundMode;
@@ -49,6 +50,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
         tightening: qp.tightening.clone(),
         cost: qp.cost,
         solver: SolverJson {
+            name: qp.solver.as_str().into(),
             iterations: step.total_iterations,
             solve_time_us: qp.solve_time_us,
         },
@@ -97,6 +99,12 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
         mean_width: m.mean_width,
         estimate_misses: m.estimate_misses,
         estimate_resets: m.estimate_resets,
+        qp_solves: m.qp_solves,
+        qp_solves_by_solver: QpSolvesJson {
+            clarabel: m.qp_counts.clarabel,
+            active_set: m.qp_counts.active_set,
+        },
+        qp_fallbacks: m.qp_counts.fallbacks,
         failure_first_crossing_step: m.failure.as_ref().map(|f| f.first_crossing_step),
         failure_set_first_crossing_step: m.failure.as_ref().map(|f| f.set_first_crossing_step),
         failure_min_clearance_horizon: m.failure.as_ref().map(|f| f.min_clearance_horizon),

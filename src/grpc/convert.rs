@@ -56,6 +56,7 @@ fn config_in(c: &pb::Config) -> ConfigJson {
         }),
         error_bound: c.error_bound.clone(),
         linearization: c.linearization.clone(),
+        qp_solver: c.qp_solver.clone(),
     }
 }
 
@@ -220,6 +221,7 @@ pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
         solver: Some(pb::SolverInfo {
             iterations: p.solver.iterations,
             solve_time_us: p.solver.solve_time_us,
+            name: p.solver.name.clone(),
         }),
         timing_us: Some(pb::Timing {
             error_estimation: p.timing_us.error_estimation,
@@ -262,6 +264,12 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
         mean_width: m.mean_width.to_vec(),
         estimate_misses: m.estimate_misses as u64,
         estimate_resets: m.estimate_resets as u64,
+        qp_solves: m.qp_solves as u64,
+        qp_solves_by_solver: Some(pb::QpSolves {
+            clarabel: m.qp_solves_by_solver.clarabel,
+            active_set: m.qp_solves_by_solver.active_set,
+        }),
+        qp_fallbacks: m.qp_fallbacks,
         failure: m
             .failure_first_crossing_step
             .map(|first| pb::FailureOutcome {
@@ -305,6 +313,7 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
         }),
         error_bound: c.error_bound.clone(),
         linearization: c.linearization.clone(),
+        qp_solver: c.qp_solver.clone(),
     }
 }
 

@@ -315,6 +315,7 @@ mod tests {
             }),
             error_bound: Some("thesis".into()),
             linearization: Some("fixed".into()),
+            qp_solver: Some("active_set".into()),
         });
         wire.warm_start = Some(vec![vec![0.05, 0.1], vec![0.06, -0.1]]);
         let back = crate::grpc::convert::plan_request(&plan_request_pb(&wire)).unwrap();

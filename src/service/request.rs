@@ -13,7 +13,7 @@ use crate::api::json::{
 };
 use crate::api::FieldViolation;
 use crate::core::config::{
-    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, Walls, Weights,
+    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, QpSolverKind, Walls, Weights,
 };
 use crate::core::session::{Failure, FailureMode, MeasurementUpdate, SessionSpec};
 use crate::core::unicycle::{Input, State};
@@ -272,6 +272,13 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         ];
         match choice(v, &format!("{field}/linearization"), m, &kinds) {
             Some(kind) => cfg.linearization = kind,
+            None => ok = false,
+        }
+    }
+    if let Some(m) = &c.qp_solver {
+        let solvers = QpSolverKind::ALL.map(|k| (k.as_str(), k));
+        match choice(v, &format!("{field}/qp_solver"), m, &solvers) {
+            Some(kind) => cfg.qp_solver = kind,
             None => ok = false,
         }
     }

@@ -1228,6 +1228,7 @@ fn full_config() -> ConfigJson {
         }),
         error_bound: Some("sound".into()),
         linearization: Some("current".into()),
+        qp_solver: Some("active_set".into()),
     }
 }
 

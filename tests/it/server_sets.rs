@@ -264,7 +264,7 @@ fn plan_json(p: &pb::PlanResponse) -> Value {
         "model_error": p.model_error.iter().map(zonotope_json).collect::<Vec<_>>(),
         "tightening": vecs_json(&p.tightening),
         "cost": p.cost,
-        "solver": {"iterations": solver.iterations},
+        "solver": {"name": solver.name, "iterations": solver.iterations},
         "operating_point": nums(&p.operating_point),
         "error_bound": p.error_bound,
         "rule": p.rule,
@@ -328,6 +328,12 @@ fn metrics_json(m: &pb::Metrics) -> Value {
         "mean_width": nums(&m.mean_width),
         "estimate_misses": m.estimate_misses,
         "estimate_resets": m.estimate_resets,
+        "qp_solves": m.qp_solves,
+        "qp_solves_by_solver": m.qp_solves_by_solver.as_ref().map(|q| json!({
+            "clarabel": q.clarabel,
+            "active_set": q.active_set,
+        })),
+        "qp_fallbacks": m.qp_fallbacks,
     });
     if let Some(f) = &m.failure {
         v["failure_first_crossing_step"] = json!(f.first_crossing_step);

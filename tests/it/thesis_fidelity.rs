@@ -2,6 +2,7 @@
 //! (docs/thesis-reading.md) within the README's 1 %, and no scenario's set ever crosses a wall
 //! in either mode; their metrics are, to the bit, those recorded before obstacles existed.
 
+use zonoplan::core::config::QpSolverKind;
 use zonoplan::core::session::SessionMetrics;
 use zonoplan::service::scenarios;
 
@@ -13,6 +14,14 @@ fn run(scenario: &str, mode: &str) -> SessionMetrics {
     serve_session(&scenario_request(scenario, Some(mode), None))
         .1
         .metrics
+}
+
+/// [`run`] on Clarabel, the solver the golden bits were recorded with (`auto` may pick
+/// another, whose numbers agree only to its tolerance).
+fn run_on_clarabel(scenario: &str, mode: &str) -> SessionMetrics {
+    let mut req = scenario_request(scenario, Some(mode), None);
+    req.spec.config.qp_solver = QpSolverKind::Clarabel;
+    serve_session(&req).1.metrics
 }
 
 #[test]
@@ -88,7 +97,8 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
 /// The metrics of every thesis preset in every mode, recorded (elapsed time aside) by the
 /// release before obstacles were added (`tests/it/golden/thesis_metrics.json`: `zonoplan
 /// simulate --json` at commit ceb5014, each f64 as its bits): obstacles, paths and
-/// per-step references change nothing for a run without them, to the last bit.
+/// per-step references change nothing for a run without them, to the last bit. Pinned to
+/// Clarabel; the QP counts (added after the golden file) are left out.
 #[test]
 fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let golden: serde_json::Value =
@@ -96,9 +106,18 @@ fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let mut compared = 0;
     for name in scenarios::thesis_names() {
         for mode in ["thesis", "sound", "tight"] {
-            let mut now = serde_json::to_value(zonoplan::api::render::metrics(&run(name, mode)))
+            let metrics = run_on_clarabel(name, mode);
+            let mut now = serde_json::to_value(zonoplan::api::render::metrics(&metrics))
                 .expect("metrics serialise");
-            now.as_object_mut().expect("an object").remove("elapsed_ms");
+            let now_map = now.as_object_mut().expect("an object");
+            for later in [
+                "elapsed_ms",
+                "qp_solves",
+                "qp_solves_by_solver",
+                "qp_fallbacks",
+            ] {
+                now_map.remove(later);
+            }
             assert_eq!(as_bits(now), golden[name][mode], "{name} {mode}");
             compared += 1;
         }
