@@ -2,9 +2,12 @@
 //! units; labels are low-cardinality (matched route, method, status).
 
 use prometheus::{
-    Encoder, Histogram, HistogramOpts, HistogramVec, IntCounterVec, IntGauge, IntGaugeVec, Opts,
-    Registry, TextEncoder,
+    Encoder, Histogram, HistogramOpts, HistogramVec, IntCounter, IntCounterVec, IntGauge,
+    IntGaugeVec, Opts, Registry, TextEncoder,
 };
+
+use crate::core::config::QpSolverKind;
+use crate::core::planner::QpCounts;
 use tracing_subscriber::EnvFilter;
 
 /// Log output format.
@@ -39,7 +42,7 @@ const LATENCY_BUCKETS: &[f64] = &[
     0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0,
     2.5, 5.0, 10.0, 30.0,
 ];
-/// Interior-point iterations per QP.
+/// QP solver iterations per plan step.
 const ITERATION_BUCKETS: &[f64] = &[
     2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0, 50.0, 100.0,
 ];
@@ -55,6 +58,8 @@ pub struct Metrics {
     pub plan_compute: Histogram,
     pub solver_iterations: Histogram,
     pub solver_status: IntCounterVec,
+    pub qp_solves: IntCounterVec,
+    pub qp_fallbacks: IntCounter,
     pub shed: IntCounterVec,
     pub in_flight: IntGauge,
     pub session_steps: IntCounterVec,
@@ -118,7 +123,7 @@ impl Metrics {
         .with_label_values(&[] as &[&str]);
         let solver_iterations = histogram(
             "zonoplan_solver_iterations",
-            "Clarabel interior-point iterations per QP.",
+            "QP solver iterations (Clarabel interior-point or active-set) per plan step.",
             &[],
             ITERATION_BUCKETS,
         )
@@ -128,6 +133,21 @@ impl Metrics {
             "QP outcomes.",
             &["status"],
         );
+        // `solver` takes only the fixed names of `QpSolverKind::CONCRETE`, never input.
+        let qp_solves = counter(
+            "zonoplan_qp_solves_total",
+            "QPs solved, by the solver that produced the outcome (fallbacks under clarabel).",
+            &["solver"],
+        );
+        for kind in QpSolverKind::CONCRETE {
+            qp_solves.with_label_values(&[kind.as_str()]);
+        }
+        let qp_fallbacks = counter(
+            "zonoplan_qp_fallbacks_total",
+            "Active-set QP solves that failed numerically and were solved by Clarabel instead.",
+            &[],
+        )
+        .with_label_values(&[] as &[&str]);
         let shed = counter(
             "zonoplan_requests_shed_total",
             "Requests refused at the concurrency limit.",
@@ -192,6 +212,8 @@ impl Metrics {
             plan_compute,
             solver_iterations,
             solver_status,
+            qp_solves,
+            qp_fallbacks,
             shed,
             in_flight,
             session_steps,
@@ -208,6 +230,17 @@ impl Metrics {
         self.solver_status.with_label_values(&[status]).inc();
     }
 
+    /// Records the QPs of one plan step by solver, and the fallbacks among them.
+    pub fn observe_qp_counts(&self, counts: &QpCounts) {
+        for kind in QpSolverKind::CONCRETE {
+            let n = counts.by(kind);
+            if n > 0 {
+                self.qp_solves.with_label_values(&[kind.as_str()]).inc_by(n);
+            }
+        }
+        self.qp_fallbacks.inc_by(counts.fallbacks);
+    }
+
     /// The Prometheus text exposition format 0.0.4.
     pub fn encode(&self) -> String {
         let mut buf = Vec::new();
@@ -219,5 +252,29 @@ impl Metrics {
 impl Default for Metrics {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn qp_counts_land_in_their_counters() {
+        let m = Metrics::new();
+        let text = m.encode();
+        // Present at 0 before any plan, so a dashboard sees 0 rather than nothing.
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 0"));
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 0"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total 0"));
+        m.observe_qp_counts(&QpCounts {
+            clarabel: 2,
+            active_set: 5,
+            fallbacks: 1,
+        });
+        let text = m.encode();
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 2"));
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 5"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total 1"));
     }
 }

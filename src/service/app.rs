@@ -180,6 +180,7 @@ impl AppState {
             let step = service.plan_until(&req, slot.deadline(), slot.budget_ms())?;
             metrics.plan_compute.observe(step.timing.total_us * 1e-6);
             metrics.observe_qp(step.total_iterations, render::status(step.qp.outcome));
+            metrics.observe_qp_counts(&step.qp_counts);
             finish(&req, &step)
         })
         .await
@@ -210,6 +211,7 @@ impl AppState {
                         step.plan.qp.iterations,
                         render::status(step.plan.qp.outcome),
                     );
+                    metrics.observe_qp_counts(&step.plan.qp_counts);
                     metrics
                         .session_steps
                         .with_label_values(&[transport.label()])
