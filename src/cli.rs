@@ -57,6 +57,43 @@ impl ErrorBoundArg {
     }
 }
 
+/// `config.qp_solver` (docs/api.md).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum QpSolverArg {
+    Auto,
+    Clarabel,
+    // The wire name, so that the flag and `config.qp_solver` are spelt alike.
+    #[value(name = "active_set")]
+    ActiveSet,
+}
+
+impl QpSolverArg {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Clarabel => "clarabel",
+            Self::ActiveSet => "active_set",
+        }
+    }
+}
+
+/// `--qp-solver`, on every command that plans.
+#[derive(Debug, Clone, clap::Args)]
+struct SolverArgs {
+    /// Which QP solver plans [default: the request's, else auto].
+    #[arg(long, value_enum)]
+    qp_solver: Option<QpSolverArg>,
+}
+
+impl SolverArgs {
+    /// Overlays the flag, when given, onto a request's config.
+    fn apply(&self, config: &mut Option<ConfigJson>) {
+        if let Some(kind) = self.qp_solver {
+            config.get_or_insert_with(ConfigJson::default).qp_solver = Some(kind.as_str().into());
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum LinearizationArg {
     Current,
@@ -176,6 +213,8 @@ enum Command {
         /// [default: the request's, else current].
         #[arg(long, value_enum)]
         linearization: Option<LinearizationArg>,
+        #[command(flatten)]
+        solver: SolverArgs,
         /// Write the session response (the JSON of POST /v1/sessions) to this file.
         #[arg(long, conflicts_with = "all")]
         json: Option<PathBuf>,
@@ -224,6 +263,8 @@ enum Command {
         /// Also write the plan figure (thesis Figs. 6.7–6.8) as SVG to this file.
         #[arg(long)]
         svg: Option<PathBuf>,
+        #[command(flatten)]
+        solver: SolverArgs,
     },
 }
 
@@ -243,6 +284,8 @@ enum VerifyCommand {
         modes: Vec<FailureModeArg>,
         #[command(flatten)]
         measure: MeasureArgs,
+        #[command(flatten)]
+        solver: SolverArgs,
     },
     /// Plan a request (POST /v1/verify JSON: a plan request plus `samples` and `seed`) and check
     /// the plan by Monte-Carlo sampling of the exact unicycle; prints the verify response.
@@ -250,6 +293,8 @@ enum VerifyCommand {
         /// The request file (`-` for standard input).
         #[arg(long)]
         request: PathBuf,
+        #[command(flatten)]
+        solver: SolverArgs,
     },
 }
 
@@ -402,9 +447,12 @@ fn run(cli: Cli) -> Result<(), String> {
                 error_bound,
                 modes,
                 measure,
-            } => verify_passive(&scenario, &error_bound, &modes, &measure),
-            VerifyCommand::Plan { request } => {
-                let req: VerifyRequest = read_request::<VerifyRequestJson, _>(&request)?;
+                solver,
+            } => verify_passive(&scenario, &error_bound, &modes, &measure, &solver),
+            VerifyCommand::Plan { request, solver } => {
+                let req: VerifyRequest = read_request::<VerifyRequestJson, _>(&request, |w| {
+                    solver.apply(&mut w.config)
+                })?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
                 let json = render::verify(&step, &report);
                 print_json(&json)?;
@@ -412,7 +460,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         },
         Command::Propagate { request, svg } => {
-            let req: PropagateRequest = read_request::<PropagateRequestJson, _>(&request)?;
+            let req: PropagateRequest = read_request::<PropagateRequestJson, _>(&request, |_| ())?;
             let out = service.propagate(&req).map_err(describe)?;
             if let Some(path) = &svg {
                 write_svg(path, figures::propagation_figure(&req, &out))?;
@@ -421,8 +469,13 @@ fn run(cli: Cli) -> Result<(), String> {
             print_json(&json)?;
             Ok(())
         }
-        Command::Plan { request, svg } => {
-            let req: PlanRequest = read_request::<PlanRequestJson, _>(&request)?;
+        Command::Plan {
+            request,
+            svg,
+            solver,
+        } => {
+            let req: PlanRequest =
+                read_request::<PlanRequestJson, _>(&request, |w| solver.apply(&mut w.config))?;
             let step = service.plan(&req).map_err(describe)?;
             if let Some(path) = &svg {
                 write_svg(path, figures::plan_figure(&req, &step))?;
@@ -437,19 +490,22 @@ fn run(cli: Cli) -> Result<(), String> {
             all,
             error_bound,
             linearization,
+            solver,
             json,
             include_plans,
             svg,
             session,
         } => {
-            let config = ConfigJson {
+            let mut config = Some(ConfigJson {
                 error_bound: error_bound.map(|m| m.as_str().into()),
                 linearization: linearization.map(|l| match l {
                     LinearizationArg::Current => "current".into(),
                     LinearizationArg::Fixed => "fixed".into(),
                 }),
                 ..ConfigJson::default()
-            };
+            });
+            solver.apply(&mut config);
+            let config = config.unwrap_or_default();
             if all {
                 simulate_all(&service, &config, &session)
             } else {
@@ -515,14 +571,16 @@ fn healthcheck(url: &str, timeout_ms: u64) -> Result<(), String> {
     })
 }
 
-/// A request file (`-`: standard input) as its wire type `W`, then validated into `R`.
-fn read_request<W, R>(path: &Path) -> Result<R, String>
+/// A request file (`-`: standard input) as its wire type `W`, with the flags' overrides
+/// `edit` applied, then validated into `R`.
+fn read_request<W, R>(path: &Path, edit: impl FnOnce(&mut W)) -> Result<R, String>
 where
     W: serde::de::DeserializeOwned + serde::Serialize,
     R: TryFrom<W>,
     R::Error: std::fmt::Display,
 {
-    let wire: W = parse_json(&read_input(path)?, path)?;
+    let mut wire: W = parse_json(&read_input(path)?, path)?;
+    edit(&mut wire);
     R::try_from(wire).map_err(|e| e.to_string())
 }
 
@@ -657,6 +715,15 @@ fn simulate_one(
             metres(f.min_true_clearance_rest),
         );
     }
+    let q = &m.qp_counts;
+    outln!(
+        "QP solver {}: {} QPs (clarabel {}, active_set {}), {} fallbacks to clarabel",
+        req.spec.config.qp_solver.as_str(),
+        m.qp_solves,
+        q.clarabel,
+        q.active_set,
+        q.fallbacks
+    );
     outln!(
         "elapsed {:.2} ms ({:.1} µs per step)",
         m.elapsed_ms,
@@ -760,6 +827,7 @@ fn verify_passive(
     bounds: &[ErrorBoundArg],
     modes: &[FailureModeArg],
     measure: &MeasureArgs,
+    solver: &SolverArgs,
 ) -> Result<(), String> {
     let modes: Vec<FailureMode> = if modes.is_empty() {
         FailureMode::ALL.to_vec()
@@ -778,6 +846,7 @@ fn verify_passive(
             ..SessionRequestJson::default()
         };
         measure.apply(&mut req);
+        solver.apply(&mut req.config);
         let req = SessionRequest::from_json(req).map_err(|e| e.to_string())?;
         spec_line = format!(
             "scenario {name}: N = {}, h = {} s, K = {}, measurement {}",
