@@ -1301,7 +1301,7 @@ components:
         qp_solver:
           description: |
             Which solver plans the step's QPs: `auto` (default) picks by the problem's size
-            (the active-set method up to N = 64, Clarabel beyond; BENCHMARKS.md, "QP solvers
+            (the active-set method up to N = 32, Clarabel beyond; BENCHMARKS.md, "QP solvers
             side by side"); `clarabel` is the conic interior-point solver; `active_set` the
             condensed dual active-set method, which hands a QP it fails on numerically to
             Clarabel (counted in `zonoplan_qp_fallbacks_total`). Every solver keeps the same

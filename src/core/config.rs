@@ -182,8 +182,12 @@ pub enum QpSolverKind {
     ActiveSet,
 }
 
-/// `Auto` picks the active-set method up to this horizon and Clarabel beyond
-/// (BENCHMARKS.md, "QP solvers side by side").
+/// `Auto` picks the active-set method up to this horizon and Clarabel beyond. Measured side
+/// by side (`benches/qp_solvers.rs`, BENCHMARKS.md "QP solvers side by side"): at N <= 16 the
+/// active-set method is 2.5-14x faster in every case; at N = 32 faster (up to 2x) or within
+/// 13 %; at N = 64 Clarabel is faster in every case (1.4-3x), its cost growing about linearly
+/// in N against the condensed method's cubic. More obstacle rows per step (0-32) favour the
+/// active-set method, but only between N = 32 and 56, not enough to be worth a second input.
 pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 32;
 
 impl QpSolverKind {
@@ -200,19 +204,12 @@ impl QpSolverKind {
         }
     }
 
-    /// The solver that plans a problem of `horizon` steps with `rows_per_step` wall and
-    /// obstacle rows per step: a named solver is itself; `Auto` follows the measurements
-    /// of `benches/qp_solvers.rs`.
-    pub fn resolve(self, horizon: usize, rows_per_step: usize) -> Self {
+    /// The solver that plans a problem of `horizon` steps: a named solver is itself; `Auto`
+    /// is the active-set method up to [`AUTO_ACTIVE_SET_MAX_HORIZON`], else Clarabel.
+    pub fn resolve(self, horizon: usize) -> Self {
         match self {
-            Self::Auto => {
-                let _ = rows_per_step;
-                if horizon <= AUTO_ACTIVE_SET_MAX_HORIZON {
-                    Self::ActiveSet
-                } else {
-                    Self::Clarabel
-                }
-            }
+            Self::Auto if horizon <= AUTO_ACTIVE_SET_MAX_HORIZON => Self::ActiveSet,
+            Self::Auto => Self::Clarabel,
             named => named,
         }
     }

@@ -566,10 +566,9 @@ impl Mpc {
         }
     }
 
-    /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from the
-    /// layout's size).
+    /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
-        self.kind = kind.resolve(self.layout.horizon, self.layout.rows_per_step());
+        self.kind = kind.resolve(self.layout.horizon);
         self
     }
 
