@@ -206,7 +206,7 @@ paths:
                 $ref: "#/components/schemas/PlanResponse"
               examples:
                 optimal:
-                  summary: The README's request with horizon 1
+                  summary: The README's request with horizon 1 (computed with `qp_solver` clarabel; the default `auto` runs `active_set` here, whose numbers agree to its tolerance)
                   value:
                     status: optimal
                     controls: [[1.0499999999941279, 0.11883644718547456]]
@@ -241,7 +241,7 @@ paths:
                     qp_solves: 1
                     trust_region: null
                 infeasible:
-                  summary: The infeasible request example
+                  summary: The infeasible request example (computed with `qp_solver` clarabel)
                   value:
                     status: infeasible
                     controls: null
@@ -364,7 +364,7 @@ paths:
                 $ref: "#/components/schemas/SessionResponse"
               examples:
                 short:
-                  summary: "`{\"duration\": 0.2}` (two steps of the default scenario)"
+                  summary: "`{\"duration\": 0.2}` (two steps of the default scenario; computed with `qp_solver` clarabel)"
                   value:
                     steps:
                       - k: 0
@@ -657,7 +657,7 @@ paths:
                 $ref: "#/components/schemas/VerifyResponse"
               examples:
                 thesis:
-                  summary: The thesis example with horizon 1 and 1000 samples
+                  summary: The thesis example with horizon 1 and 1000 samples (computed with `qp_solver` clarabel)
                   value:
                     plan:
                       status: optimal

@@ -230,6 +230,7 @@ pub struct PlannerConfig {
     pub weights: Weights,
     pub error_bound: ErrorBoundMode,
     pub linearization: Linearization,
+    /// Default `Auto`.
     pub qp_solver: QpSolverKind,
 }
 
@@ -252,7 +253,7 @@ impl Default for PlannerConfig {
             },
             error_bound: ErrorBoundMode::Tight,
             linearization: Linearization::Current,
-            qp_solver: QpSolverKind::Clarabel,
+            qp_solver: QpSolverKind::Auto,
         }
     }
 }

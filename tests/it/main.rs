@@ -20,6 +20,7 @@ mod openapi;
 mod plot;
 mod propagation;
 mod qp_solver;
+mod qp_solver_api;
 mod serve_binary;
 mod server_grpc;
 mod server_http;

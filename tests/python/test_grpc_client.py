@@ -350,6 +350,24 @@ def test_plan_thesis_error_bound(planner, stubs):
     assert thesis.model_error[1] != sound.model_error[1]
 
 
+def test_qp_solver_is_named_and_an_unknown_one_is_invalid_argument(planner, stubs):
+    pb = stubs.pb
+    for asked in ("clarabel", "active_set"):
+        reply = planner.Plan(
+            default_plan_request(pb, config=pb.Config(qp_solver=asked)), timeout=RPC_TIMEOUT_S
+        )
+        assert_optimal_plan(reply, "tight")
+        assert reply.solver.name == asked
+    with pytest.raises(grpc.RpcError) as err:
+        planner.Plan(
+            default_plan_request(pb, config=pb.Config(qp_solver="nope")), timeout=RPC_TIMEOUT_S
+        )
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
+    _, bad_requests = bad_request_of(err.value)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert "config.qp_solver" in fields, fields
+
+
 def test_run_session_wall_015(planner, stubs):
     pb = stubs.pb
     events = list(
@@ -369,6 +387,9 @@ def test_run_session_wall_015(planner, stubs):
     assert summary.metrics.steps == 30
     assert summary.metrics.violations == 0
     assert summary.metrics.infeasible_steps == 0
+    counts = summary.metrics.qp_solves_by_solver
+    assert summary.metrics.qp_solves == counts.clarabel + counts.active_set > 0
+    assert summary.metrics.qp_fallbacks == 0
 
 
 def test_list_scenarios(planner, stubs):
