@@ -172,6 +172,9 @@ impl From<[f64; 2]> for Reference {
 /// Which solver plans a step's QP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum QpSolverKind {
+    /// Chosen per planner from the problem's size ([`QpSolverKind::resolve`]); a result
+    /// always names the solver that ran, never `Auto`.
+    Auto,
     /// Clarabel, the conic interior-point solver.
     Clarabel,
     /// The condensed dual active-set method (`core::qp`), Clarabel when it reports a
@@ -179,11 +182,35 @@ pub enum QpSolverKind {
     ActiveSet,
 }
 
+/// `Auto` picks the active-set method up to this horizon and Clarabel beyond. Measured side
+/// by side (`benches/qp_solvers.rs`, BENCHMARKS.md "QP solvers side by side"): at N <= 16 the
+/// active-set method is 2.5-14x faster in every case; at N = 32 faster (up to 2x) or within
+/// 13 %; at N = 64 Clarabel is faster in every case (1.4-3x), its cost growing about linearly
+/// in N against the condensed method's cubic. More obstacle rows per step (0-32) favour the
+/// active-set method, but only between N = 32 and 56, not enough to be worth a second input.
+pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 32;
+
 impl QpSolverKind {
+    /// The wire names (`config.qp_solver`, `solver.name`), in the order the docs list them.
+    pub const ALL: [Self; 3] = [Self::Auto, Self::Clarabel, Self::ActiveSet];
+    /// The solvers that can run (and so appear in results and metrics).
+    pub const CONCRETE: [Self; 2] = [Self::Clarabel, Self::ActiveSet];
+
     pub fn as_str(self) -> &'static str {
         match self {
+            Self::Auto => "auto",
             Self::Clarabel => "clarabel",
             Self::ActiveSet => "active_set",
+        }
+    }
+
+    /// The solver that plans a problem of `horizon` steps: a named solver is itself; `Auto`
+    /// is the active-set method up to [`AUTO_ACTIVE_SET_MAX_HORIZON`], else Clarabel.
+    pub fn resolve(self, horizon: usize) -> Self {
+        match self {
+            Self::Auto if horizon <= AUTO_ACTIVE_SET_MAX_HORIZON => Self::ActiveSet,
+            Self::Auto => Self::Clarabel,
+            named => named,
         }
     }
 }
@@ -203,6 +230,7 @@ pub struct PlannerConfig {
     pub weights: Weights,
     pub error_bound: ErrorBoundMode,
     pub linearization: Linearization,
+    /// Default `Auto`.
     pub qp_solver: QpSolverKind,
 }
 
@@ -225,7 +253,7 @@ impl Default for PlannerConfig {
             },
             error_bound: ErrorBoundMode::Tight,
             linearization: Linearization::Current,
-            qp_solver: QpSolverKind::Clarabel,
+            qp_solver: QpSolverKind::Auto,
         }
     }
 }

@@ -1228,6 +1228,7 @@ fn full_config() -> ConfigJson {
         }),
         error_bound: Some("sound".into()),
         linearization: Some("current".into()),
+        qp_solver: Some("active_set".into()),
     }
 }
 
@@ -1883,6 +1884,10 @@ async fn boundary_values_agree_with_the_server() {
         ("/config/error_bound", json!("tight")),
         ("/config/linearization", json!("fixed")),
         ("/config/linearization", json!("sometimes")),
+        ("/config/qp_solver", json!("auto")),
+        ("/config/qp_solver", json!("clarabel")),
+        ("/config/qp_solver", json!("active_set")),
+        ("/config/qp_solver", json!("nope")),
         ("/warm_start", json!(vec![json!([1.05, 0.5]); 64])),
         ("/warm_start", json!(vec![json!([1.05, 0.5]); 65])),
         ("/warm_start", json!([])),
