@@ -21,28 +21,15 @@ use zonoplan::core::mpc::QpSettings;
 use zonoplan::core::planner::Planner;
 use zonoplan::core::tight::shift_plan;
 use zonoplan::core::unicycle::{Input, State};
-use zonoplan::core::world::{Obstacle, World};
+use zonoplan::core::world::World;
 use zonoplan::core::zonotope::Zonotope;
+
+#[path = "common/squares.rs"]
+mod squares;
+use squares::squares;
 
 const COUNTS: [usize; 4] = [0, 1, 8, 32];
 const HORIZONS: [usize; 2] = [4, 16];
-
-/// `count` squares of side 8 cm, alternately left and right of the way, 12 cm apart in y.
-fn squares(count: usize) -> Vec<Obstacle> {
-    (0..count)
-        .map(|i| {
-            let x0 = if i % 2 == 0 { -0.38 } else { 0.45 };
-            let y0 = 0.12 * (i / 2) as f64;
-            let v = [
-                [x0, y0],
-                [x0 + 0.08, y0],
-                [x0 + 0.08, y0 + 0.08],
-                [x0, y0 + 0.08],
-            ];
-            Obstacle::polygon(&v, [0.0, 0.0]).expect("a square")
-        })
-        .collect()
-}
 
 fn config(horizon: usize) -> PlannerConfig {
     PlannerConfig {

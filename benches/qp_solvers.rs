@@ -40,10 +40,14 @@ use zonoplan::core::planner::{PlanStep, Planner};
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
 use zonoplan::core::tight::shift_plan;
 use zonoplan::core::unicycle::{Input, State};
-use zonoplan::core::world::{Obstacle, World};
+use zonoplan::core::world::World;
 use zonoplan::core::zonotope::Zonotope;
 use zonoplan::service::request::PlanRequest;
 use zonoplan::service::PlannerService;
+
+#[path = "common/squares.rs"]
+mod squares;
+use squares::squares;
 
 const SOLVERS: [QpSolverKind; 2] = [QpSolverKind::Clarabel, QpSolverKind::ActiveSet];
 const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
@@ -102,6 +106,22 @@ fn assert_ran(what: &str, step: &PlanStep, kind: QpSolverKind) {
     );
 }
 
+/// The first plans of the two solvers (`SOLVERS` order) agree, and each ran on its own
+/// solver only; prints what they were.
+fn assert_pair(what: &str, first: &[PlanStep]) {
+    assert_same(what, &first[0], &first[1]);
+    for (step, kind) in first.iter().zip(SOLVERS) {
+        assert_ran(what, step, kind);
+    }
+    eprintln!(
+        "{what}: {:?}, {} QPs; iterations clarabel {}, active_set {}",
+        first[0].qp.outcome,
+        first[0].qp_solves,
+        first[0].total_iterations,
+        first[1].total_iterations
+    );
+}
+
 fn bench_warm(c: &mut Criterion) {
     let state = initial_state();
     let x_op = centre(&state);
@@ -128,14 +148,7 @@ fn bench_warm(c: &mut Criterion) {
             // The first plan builds the solvers; the timed ones reuse them.
             let first: Vec<PlanStep> = planners.iter_mut().map(|p| p.plan(&state, &x_op)).collect();
             let what = format!("{name} N = {n}");
-            assert_same(&what, &first[0], &first[1]);
-            for (step, kind) in first.iter().zip(SOLVERS) {
-                assert_ran(&what, step, kind);
-            }
-            eprintln!(
-                "{what}: {:?}; clarabel {} iterations, active_set {}",
-                first[0].qp.outcome, first[0].qp.iterations, first[1].qp.iterations
-            );
+            assert_pair(&what, &first);
             for (planner, kind) in planners.iter_mut().zip(SOLVERS) {
                 group.bench_with_input(BenchmarkId::new(kind.as_str(), n), &n, |b, _| {
                     b.iter(|| planner.plan(black_box(&state), black_box(&x_op)))
@@ -144,24 +157,6 @@ fn bench_warm(c: &mut Criterion) {
         }
         group.finish();
     }
-}
-
-/// `count` squares of side 8 cm, alternately left and right of the way, 12 cm apart in y
-/// (as `benches/obstacles.rs`).
-fn squares(count: usize) -> Vec<Obstacle> {
-    (0..count)
-        .map(|i| {
-            let x0 = if i % 2 == 0 { -0.38 } else { 0.45 };
-            let y0 = 0.12 * (i / 2) as f64;
-            let v = [
-                [x0, y0],
-                [x0 + 0.08, y0],
-                [x0 + 0.08, y0 + 0.08],
-                [x0, y0 + 0.08],
-            ];
-            Obstacle::polygon(&v, [0.0, 0.0]).expect("a square")
-        })
-        .collect()
 }
 
 fn bench_obstacles(c: &mut Criterion) {
@@ -266,14 +261,7 @@ fn bench_tight_step(c: &mut Criterion) {
             p.plan(&state, &x_op)
         })
         .collect();
-    assert_same("tight step", &first[0], &first[1]);
-    for (step, kind) in first.iter().zip(SOLVERS) {
-        assert_ran("tight step", step, kind);
-    }
-    eprintln!(
-        "tight step k = 10: {:?}, {} QPs",
-        first[0].qp.outcome, first[0].qp_solves
-    );
+    assert_pair("tight step k = 10", &first);
     for (planner, kind) in planners.iter_mut().zip(SOLVERS) {
         group.bench_with_input(BenchmarkId::new(kind.as_str(), 4), &4, |b, _| {
             b.iter(|| {
@@ -343,14 +331,7 @@ fn bench_stateless(c: &mut Criterion) {
         .iter()
         .map(|r| service.plan(r).expect("a plan"))
         .collect();
-    assert_same("stateless", &first[0], &first[1]);
-    for (step, kind) in first.iter().zip(SOLVERS) {
-        assert_ran("stateless", step, kind);
-    }
-    eprintln!(
-        "stateless tight plan: {:?}, {} QPs",
-        first[0].qp.outcome, first[0].qp_solves
-    );
+    assert_pair("stateless tight plan", &first);
     for (req, kind) in requests.iter().zip(SOLVERS) {
         group.bench_function(kind.as_str(), |b| b.iter(|| service.plan(black_box(req))));
     }

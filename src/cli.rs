@@ -462,8 +462,8 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Propagate { request, svg } => {
             let req: PropagateRequest = read_request::<PropagateRequestJson, _>(&request, |_| ())?;
             let out = service.propagate(&req).map_err(describe)?;
-            let json = render::propagation(&out, req.core.model);
-            reply(&svg, || figures::propagation_figure(&req, &out), &json)
+            let figure = || figures::propagation_figure(&req, &out);
+            reply(&svg, figure, &render::propagation(&out, req.core.model))
         }
         Command::Plan {
             request,
@@ -473,8 +473,11 @@ fn run(cli: Cli) -> Result<(), String> {
             let req: PlanRequest =
                 read_request::<PlanRequestJson, _>(&request, |w| solver.apply(&mut w.config))?;
             let step = service.plan(&req).map_err(describe)?;
-            let json = render::plan(&step, req.config.error_bound);
-            reply(&svg, || figures::plan_figure(&req, &step), &json)
+            reply(
+                &svg,
+                || figures::plan_figure(&req, &step),
+                &render::plan(&step, req.config.error_bound),
+            )
         }
         Command::Simulate {
             scenario,

@@ -134,6 +134,27 @@ fn walls(v: &mut Violations, field: &str, w: &WallsJson) -> Walls {
 }
 
 /// The value named `name` among `options`, or a violation listing them.
+/// Sets `target` to the option `given` names, if one is given; `false` (and a violation)
+/// if it names none.
+fn set_choice<T: Copy>(
+    v: &mut Violations,
+    field: &str,
+    given: &Option<String>,
+    options: &[(&str, T)],
+    target: &mut T,
+) -> bool {
+    let Some(name) = given else {
+        return true;
+    };
+    match choice(v, field, name, options) {
+        Some(t) => {
+            *target = t;
+            true
+        }
+        None => false,
+    }
+}
+
 fn choice<T: Copy>(
     v: &mut Violations,
     field: &str,
@@ -246,34 +267,39 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         weight("input", &w.input, &mut weights.input);
         cfg.weights = weights;
     }
-    if let Some(m) = &c.error_bound {
-        let modes = [
-            ("tight", ErrorBoundMode::Tight),
-            ("sound", ErrorBoundMode::Sound),
-            ("thesis", ErrorBoundMode::Thesis),
-        ];
-        match choice(v, &format!("{field}/error_bound"), m, &modes) {
-            Some(mode) => cfg.error_bound = mode,
-            None => ok = false,
-        }
-    }
-    if let Some(m) = &c.linearization {
-        let kinds = [
-            ("current", Linearization::Current),
-            ("fixed", Linearization::Fixed),
-        ];
-        match choice(v, &format!("{field}/linearization"), m, &kinds) {
-            Some(kind) => cfg.linearization = kind,
-            None => ok = false,
-        }
-    }
-    if let Some(m) = &c.qp_solver {
-        let solvers = QpSolverKind::ALL.map(|k| (k.as_str(), k));
-        match choice(v, &format!("{field}/qp_solver"), m, &solvers) {
-            Some(kind) => cfg.qp_solver = kind,
-            None => ok = false,
-        }
-    }
+    let modes = [
+        ("tight", ErrorBoundMode::Tight),
+        ("sound", ErrorBoundMode::Sound),
+        ("thesis", ErrorBoundMode::Thesis),
+    ];
+    let field_of = |name: &str| format!("{field}/{name}");
+    ok &= set_choice(
+        v,
+        &field_of("error_bound"),
+        &c.error_bound,
+        &modes,
+        &mut cfg.error_bound,
+    );
+    let kinds = [
+        ("current", Linearization::Current),
+        ("fixed", Linearization::Fixed),
+    ];
+    let linearization = &mut cfg.linearization;
+    ok &= set_choice(
+        v,
+        &field_of("linearization"),
+        &c.linearization,
+        &kinds,
+        linearization,
+    );
+    let solvers = QpSolverKind::ALL.map(|k| (k.as_str(), k));
+    ok &= set_choice(
+        v,
+        &field_of("qp_solver"),
+        &c.qp_solver,
+        &solvers,
+        &mut cfg.qp_solver,
+    );
     ok.then_some(cfg)
 }
 

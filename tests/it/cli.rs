@@ -1,20 +1,7 @@
 //! The real binary, as a user runs it: output, JSON files, and one-line errors.
 
-use std::process::Command;
-
+use crate::support::cli::zonoplan;
 use crate::support::requests::{THESIS_E_P_TOLERANCE, THESIS_TABLES};
-
-fn zonoplan(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
-        .args(args)
-        .output()
-        .expect("binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn temp_path(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("zonoplan-cli-{}-{name}", std::process::id()))

@@ -4,8 +4,7 @@
 //! transports; /metrics exports `zonoplan_qp_solves_total{solver}` and
 //! `zonoplan_qp_fallbacks_total`; the CLI's `--qp-solver` reaches the planner.
 
-use std::process::Command;
-
+use crate::support::cli::zonoplan;
 use crate::support::grpc::{collect_session, default_plan, planner, violations};
 use crate::support::http::{client, ok, pointers, post, PROBLEM};
 use crate::support::{plan_request, TestServer};
@@ -76,7 +75,7 @@ async fn plan_replies_name_the_solver_and_metrics_count_it() {
 }
 
 #[tokio::test]
-async fn an_unknown_solver_is_a_422_naming_the_field() {
+async fn an_unknown_solver_is_refused_naming_the_field_over_rest_and_grpc() {
     let server = TestServer::default().await;
     for bad in [json!("nope"), json!("Clarabel"), json!("")] {
         let mut req = plan_request();
@@ -95,15 +94,29 @@ async fn an_unknown_solver_is_a_422_naming_the_field() {
     let (status, _, v) = post(&server, "/v1/plan", &req).await.parts();
     assert_eq!(status, 400, "{v}");
     assert!(pointers(&v).iter().any(|p| p == "/config/qp_solver"), "{v}");
-    let (status, _, v) = post(
-        &server,
-        "/v1/sessions",
-        &json!({"scenario": "default", "config": {"qp_solver": "nope"}}),
-    )
-    .await
-    .parts();
-    assert_eq!(status, 422, "{v}");
-    assert!(pointers(&v).iter().any(|p| p == "/config/qp_solver"), "{v}");
+    let session = json!({"scenario": "default", "config": {"qp_solver": "nope"}});
+    let problem = post(&server, "/v1/sessions", &session).await.problem(422);
+    assert!(
+        problem.iter().any(|(p, _)| p == "/config/qp_solver"),
+        "{problem:?}"
+    );
+    // gRPC: the solver is named, an unknown one is INVALID_ARGUMENT naming the field.
+    let mut client = planner(&server).await;
+    let plan = client.plan(default_plan()).await.unwrap().into_inner();
+    assert_eq!(plan.solver.unwrap().name, auto_name());
+    let mut req = default_plan();
+    req.config.as_mut().unwrap().qp_solver = Some("active_set".into());
+    let plan = client.plan(req).await.unwrap().into_inner();
+    assert_eq!(plan.solver.unwrap().name, "active_set");
+
+    let mut req = default_plan();
+    req.config.as_mut().unwrap().qp_solver = Some("nope".into());
+    let status = client.plan(req).await.unwrap_err();
+    let fields = violations(&status);
+    assert!(
+        fields.iter().any(|f| f.starts_with("config.qp_solver")),
+        "{fields:?}"
+    );
     server.stop().await;
 }
 
@@ -164,40 +177,6 @@ async fn sessions_count_qps_per_solver_alike_over_rest_and_grpc() {
         );
     }
     server.stop().await;
-}
-
-#[tokio::test]
-async fn grpc_names_the_solver_and_refuses_an_unknown_one() {
-    let server = TestServer::default().await;
-    let mut client = planner(&server).await;
-    let plan = client.plan(default_plan()).await.unwrap().into_inner();
-    assert_eq!(plan.solver.unwrap().name, auto_name());
-    let mut req = default_plan();
-    req.config.as_mut().unwrap().qp_solver = Some("active_set".into());
-    let plan = client.plan(req).await.unwrap().into_inner();
-    assert_eq!(plan.solver.unwrap().name, "active_set");
-
-    let mut req = default_plan();
-    req.config.as_mut().unwrap().qp_solver = Some("nope".into());
-    let status = client.plan(req).await.unwrap_err();
-    let fields = violations(&status);
-    assert!(
-        fields.iter().any(|f| f.starts_with("config.qp_solver")),
-        "{fields:?}"
-    );
-    server.stop().await;
-}
-
-fn zonoplan(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
-        .args(args)
-        .output()
-        .expect("binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -326,17 +326,24 @@ def test_plan_among_obstacles_keeps_every_set_clear(planner, stubs):
         assert (z.center[0] - 0.25 * z.center[1]) / norm + support <= 0.05 / norm + 1e-9
 
 
+def assert_invalid_argument_naming(call, field):
+    """`call()` fails with INVALID_ARGUMENT whose BadRequest names `field`."""
+    with pytest.raises(grpc.RpcError) as err:
+        call()
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
+    _, bad_requests = bad_request_of(err.value)
+    fields = [v.field for br in bad_requests for v in br.field_violations]
+    assert field in fields, fields
+
+
 def test_a_non_convex_polygon_is_invalid_argument_naming_its_vertices(planner, stubs):
     pb = stubs.pb
     req = default_plan_request(pb)
     bowtie = [pb.Vector(values=v) for v in ([1, 1], [2, 2], [2, 1], [1, 2])]
     req.obstacles.append(pb.Obstacle(polygon=pb.Polygon(vertices=bowtie)))
-    with pytest.raises(grpc.RpcError) as err:
-        planner.Plan(req, timeout=RPC_TIMEOUT_S)
-    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
-    _, bad_requests = bad_request_of(err.value)
-    fields = [v.field for br in bad_requests for v in br.field_violations]
-    assert "obstacles[0].vertices" in fields, fields
+    assert_invalid_argument_naming(
+        lambda: planner.Plan(req, timeout=RPC_TIMEOUT_S), "obstacles[0].vertices"
+    )
 
 
 def test_plan_thesis_error_bound(planner, stubs):
@@ -358,14 +365,10 @@ def test_qp_solver_is_named_and_an_unknown_one_is_invalid_argument(planner, stub
         )
         assert_optimal_plan(reply, "tight")
         assert reply.solver.name == asked
-    with pytest.raises(grpc.RpcError) as err:
-        planner.Plan(
-            default_plan_request(pb, config=pb.Config(qp_solver="nope")), timeout=RPC_TIMEOUT_S
-        )
-    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT
-    _, bad_requests = bad_request_of(err.value)
-    fields = [v.field for br in bad_requests for v in br.field_violations]
-    assert "config.qp_solver" in fields, fields
+    unknown = default_plan_request(pb, config=pb.Config(qp_solver="nope"))
+    assert_invalid_argument_naming(
+        lambda: planner.Plan(unknown, timeout=RPC_TIMEOUT_S), "config.qp_solver"
+    )
 
 
 def test_run_session_wall_015(planner, stubs):

@@ -1,6 +1,7 @@
 //! Helpers shared by the test modules.
 
 pub mod certify;
+pub mod cli;
 pub mod collide;
 pub mod grpc;
 pub mod http;
