@@ -232,6 +232,10 @@ pub struct PlannerConfig {
     pub linearization: Linearization,
     /// Default `Auto`.
     pub qp_solver: QpSolverKind,
+    /// For comparison only, never on the wire: plan as if the linearisation were exact,
+    /// L = 0 in every mode. Not sound; it is the floor against which the price of the
+    /// sound bounds is measured (RESULTS.md, "The price of soundness").
+    pub zero_model_error: bool,
 }
 
 impl Default for PlannerConfig {
@@ -254,6 +258,7 @@ impl Default for PlannerConfig {
             error_bound: ErrorBoundMode::Tight,
             linearization: Linearization::Current,
             qp_solver: QpSolverKind::Auto,
+            zero_model_error: false,
         }
     }
 }

@@ -324,7 +324,10 @@ impl Planner {
             horizon: cfg.horizon,
             mode,
         };
-        let model_error = estimate(&input);
+        let mut model_error = estimate(&input);
+        if cfg.zero_model_error {
+            model_error.fill(State::zeros());
+        }
         let error_estimation_us = started.elapsed().as_secs_f64() * 1e6;
         let models = vec![StepModel::constant(&model, mode.keeps_drift()); cfg.horizon];
         let step = StepData {
@@ -386,7 +389,7 @@ impl Planner {
         for &fraction in schedule {
             let t0 = Instant::now();
             let abs_boxes = boxes(&nominal, &u_op, &cfg.input_limits, fraction);
-            let lin = linearise(
+            let mut lin = linearise(
                 &x_k,
                 theta_radius,
                 x_op,
@@ -395,6 +398,9 @@ impl Planner {
                 &abs_boxes,
                 cfg.step,
             );
+            if cfg.zero_model_error {
+                lin.model_error.fill(State::zeros());
+            }
             let expected = self.expected_centres(&x_k, Some(&nominal));
             estimation_us += t0.elapsed().as_secs_f64() * 1e6;
             let step = StepData {

@@ -18,6 +18,7 @@ mod interval;
 mod loadtest;
 mod openapi;
 mod plot;
+mod price_of_soundness;
 mod propagation;
 mod qp_solver;
 mod qp_solver_api;

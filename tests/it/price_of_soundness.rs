@@ -1,0 +1,76 @@
+//! The price of soundness: e_p of the sound modes against the floor, the same `tight`
+//! planner with no linearisation error at all (`PlannerConfig::zero_model_error`, L = 0,
+//! not sound and not on the wire). Every preset (the 16 of Chapter 6 and the obstacle
+//! ones): the table of RESULTS.md, "The price of soundness". The floor is not a bound on
+//! what a sound mode can reach: e_p is a closed-loop minimum, and the floor's own plans
+//! can lead elsewhere (in wall-0.19 `tight` comes closer than the floor).
+
+use zonoplan::core::config::ErrorBoundMode;
+use zonoplan::core::session::{SessionMetrics, SessionSpec};
+use zonoplan::service::scenarios;
+
+use crate::support::requests::{core_session, scenario_request};
+
+fn metrics(spec: &SessionSpec) -> SessionMetrics {
+    core_session(spec).1.metrics
+}
+
+fn in_mode(spec: &SessionSpec, mode: ErrorBoundMode) -> SessionSpec {
+    let mut s = spec.clone();
+    s.config.error_bound = mode;
+    s
+}
+
+#[test]
+fn the_gap_to_the_zero_error_floor_in_every_preset() {
+    println!(
+        "| preset | thesis | sound | tight | L = 0 floor | tight − floor (mm) | floor infeasible steps |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let mut worst_gap = (0.0f64, "");
+    for s in scenarios::all() {
+        let spec = scenario_request(&s.name, Some("tight"), None).spec;
+        let mut floor_spec = spec.clone();
+        floor_spec.config.zero_model_error = true;
+        let (floor_steps, floor_outcome) = core_session(&floor_spec);
+        let floor = floor_outcome.metrics;
+        // The setting took effect: every plan was made with L = 0, and its own (too small)
+        // sets stayed off the walls and obstacles as the QP requires.
+        for step in &floor_steps {
+            assert!(
+                step.plan
+                    .qp
+                    .model_error
+                    .iter()
+                    .all(|l| l.radius().amax() == 0.0),
+                "{} k = {}: L ≠ 0",
+                s.name,
+                step.k
+            );
+        }
+        assert!(floor_outcome.completed, "{}", s.name);
+        assert_eq!(floor.violations, 0, "{}: the floor's sets", s.name);
+        let tight = metrics(&spec);
+        let sound = metrics(&in_mode(&spec, ErrorBoundMode::Sound));
+        let thesis = metrics(&in_mode(&spec, ErrorBoundMode::Thesis));
+        let gap = tight.min_position_error - floor.min_position_error;
+        println!(
+            "| {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.2} | {} |",
+            s.name,
+            thesis.min_position_error,
+            sound.min_position_error,
+            tight.min_position_error,
+            floor.min_position_error,
+            gap * 1e3,
+            floor.infeasible_steps
+        );
+        if gap > worst_gap.0 && s.is_thesis() {
+            worst_gap = (gap, &s.name);
+        }
+    }
+    println!(
+        "largest gap tight − floor among the thesis presets: {:.2} mm ({})",
+        worst_gap.0 * 1e3,
+        worst_gap.1
+    );
+}
