@@ -14,6 +14,7 @@ use crate::api::json::{
     SessionRequestJson, VerifyRequestJson,
 };
 use crate::api::render;
+use crate::core::config::QpSolverKind;
 use crate::core::passive::{passive_safety, PassiveReport};
 use crate::core::session::{FailureMode, SessionMetrics};
 use crate::service::request::{PlanRequest, SessionRequest};
@@ -68,11 +69,11 @@ enum QpSolverArg {
 }
 
 impl QpSolverArg {
-    fn as_str(self) -> &'static str {
+    fn kind(self) -> QpSolverKind {
         match self {
-            Self::Auto => "auto",
-            Self::Clarabel => "clarabel",
-            Self::ActiveSet => "active_set",
+            Self::Auto => QpSolverKind::Auto,
+            Self::Clarabel => QpSolverKind::Clarabel,
+            Self::ActiveSet => QpSolverKind::ActiveSet,
         }
     }
 }
@@ -89,7 +90,8 @@ impl SolverArgs {
     /// Overlays the flag, when given, onto a request's config.
     fn apply(&self, config: &mut Option<ConfigJson>) {
         if let Some(kind) = self.qp_solver {
-            config.get_or_insert_with(ConfigJson::default).qp_solver = Some(kind.as_str().into());
+            config.get_or_insert_with(ConfigJson::default).qp_solver =
+                Some(kind.kind().as_str().into());
         }
     }
 }

@@ -70,6 +70,11 @@ impl QpCounts {
         self.fallbacks += u64::from(qp.fell_back);
     }
 
+    /// Every QP counted (a fallback is one QP, counted under `clarabel`).
+    pub fn total(&self) -> u64 {
+        self.clarabel + self.active_set
+    }
+
     pub fn add(&mut self, other: &QpCounts) {
         self.clarabel += other.clarabel;
         self.active_set += other.active_set;
@@ -84,6 +89,11 @@ impl QpCounts {
             QpSolverKind::Auto => 0,
         }
     }
+}
+
+/// `PlanStep::qp_solves` of the QPs `counts` has counted.
+fn solves(counts: &QpCounts) -> u32 {
+    u32::try_from(counts.total()).unwrap_or(u32::MAX)
 }
 
 /// One planned step: the QP result plus the operating point used and timings.
@@ -382,7 +392,7 @@ impl Planner {
             None => (vec![u_op; cfg.horizon], &FIRST_SCHEDULE),
         };
         let (mut estimation_us, mut solve_us) = (0.0, 0.0);
-        let (mut qp_solves, mut iterations) = (0, 0);
+        let mut iterations = 0;
         let mut qp_counts = QpCounts::default();
         let mut accepted: Option<(QpResult, f64)> = None;
         let mut trace = TightTrace::default();
@@ -417,7 +427,6 @@ impl Planner {
             let t1 = Instant::now();
             let qp = self.mpc.solve(&step, &self.reference);
             solve_us += t1.elapsed().as_secs_f64() * 1e6;
-            qp_solves += 1;
             iterations += qp.iterations;
             qp_counts.record(&qp);
             let feasible = qp.outcome == SolveOutcome::Optimal && qp.controls.is_some();
@@ -446,7 +455,7 @@ impl Planner {
                 x_op: *x_op,
                 timing: timing(estimation_us, solve_us),
                 rule: PlanRule::Tight,
-                qp_solves,
+                qp_solves: solves(&qp_counts),
                 total_iterations: iterations,
                 qp_counts,
                 trust_region: Some(fraction),
@@ -465,7 +474,7 @@ impl Planner {
                 solve_us + fallback.timing.solve_us,
             ),
             rule,
-            qp_solves: qp_solves + 1,
+            qp_solves: solves(&qp_counts) + fallback.qp_solves,
             total_iterations: iterations + fallback.total_iterations,
             qp_counts: {
                 qp_counts.add(&fallback.qp_counts);

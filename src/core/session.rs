@@ -259,7 +259,6 @@ pub fn run_session(
     let mut fallback: Option<(Vec<Input>, usize)> = None;
     let mut last_applied = cfg.operating_input;
     let mut infeasible = 0;
-    let mut qp_solves = 0;
     let mut qp_counts = QpCounts::default();
     let mut completed = true;
     for k in 0..k_total {
@@ -284,7 +283,6 @@ pub fn run_session(
         planner.set_time(k as f64 * cfg.step);
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
-        qp_solves += plan.qp_solves as usize;
         qp_counts.add(&plan.qp_counts);
         let tight = cfg.error_bound == ErrorBoundMode::Tight;
         let (control, applied) = match (&plan.qp.controls, status) {
@@ -361,7 +359,6 @@ pub fn run_session(
     let metrics = tracker.finish(RunCounts {
         steps: k_total,
         infeasible_steps: infeasible,
-        qp_solves,
         qp_counts,
         estimate_resets: resets,
         elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
@@ -378,7 +375,6 @@ pub fn run_session(
 struct RunCounts {
     steps: usize,
     infeasible_steps: usize,
-    qp_solves: usize,
     qp_counts: QpCounts,
     estimate_resets: usize,
     elapsed_ms: f64,
@@ -516,7 +512,7 @@ impl MetricsTracker {
             min_clearance: self.min_clearance,
             infeasible_steps: counts.infeasible_steps,
             elapsed_ms: counts.elapsed_ms,
-            qp_solves: counts.qp_solves,
+            qp_solves: counts.qp_counts.total() as usize,
             qp_counts: counts.qp_counts,
             mean_width: self.width_sum.map(|w| w / n),
             estimate_misses: self.misses,
