@@ -2000,11 +2000,11 @@ components:
           type: string
           enum: [direct, tight, sound_fallback, none]
         qp_solves:
-          description: QPs solved for this plan (trust-region iterations and the fallback included).
+          description: QPs solved for this plan (guesses, trust-region iterations and the fallback included).
           type: integer
           minimum: 1
         trust_region:
-          description: The trust-region fraction of the accepted `tight` plan, in (0, 1]; null for any other rule.
+          description: The trust-region fraction of the accepted `tight` plan, in (0, 1]; null when guess and check accepted it, and for any other rule.
           type: [number, "null"]
           exclusiveMinimum: 0
           maximum: 1

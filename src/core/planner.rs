@@ -10,7 +10,9 @@ use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
 use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
-    boxes, fit_warm_start, linearise, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE,
+    boxes, covers, enlarge, fit_warm_start, hull_boxes, linearise, Linearisation, FIRST_SCHEDULE,
+    GUESS_BOX_FRACTION, GUESS_QPS, GUESS_SEED_FRACTION, REFINE_GUESS_RATIO, REFINE_SCHEDULE,
+    WARM_SCHEDULE,
 };
 use super::unicycle::{discretize, flow, Input, State};
 use super::world::{Obstacle, World};
@@ -111,7 +113,8 @@ pub struct PlanStep {
     pub total_iterations: u32,
     /// The same QPs by solver, with the fallbacks among them.
     pub qp_counts: QpCounts,
-    /// The trust-region fraction f of the accepted `tight` plan.
+    /// The trust-region fraction f of the accepted `tight` plan (`None` when guess and
+    /// check accepted it).
     pub trust_region: Option<f64>,
     /// The `tight` mode's trust-region iterates, in the order they were solved (`None` in
     /// the `sound` and `thesis` modes). Not part of any reply: it is what a caller needs to
@@ -119,28 +122,54 @@ pub struct PlanStep {
     pub tight: Option<TightTrace>,
 }
 
-/// One trust-region iterate of a `tight` step, feasible or not.
+/// How a `tight` iterate's boxes and bounds were chosen.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TightIterate {
-    /// The trust-region fraction f.
-    pub fraction: f64,
-    /// ū_j: the nominal plan the iterate was linearised about (absolute inputs).
-    pub nominal: Vec<Input>,
-    /// U_j = [ū_j − f·du_max, ū_j + f·du_max] ∩ (u* + U), absolute inputs (`tight::boxes`).
-    pub abs_boxes: Vec<(Input, Input)>,
-    /// The models A_j, B_j, c_j, the remainder bounds L_j and the θ ranges Θ_j the
-    /// iterate's QP was given (`tight::linearise`).
-    pub linearisation: Linearisation,
-    /// Whether its QP was solved to optimality (then its plan became the next nominal).
-    pub feasible: bool,
+pub enum IterateKind {
+    /// The trust region of fraction f: U_j = [ū_j − f·du_max, ū_j + f·du_max] ∩ (u* + U)
+    /// (`tight::boxes`), L_j the sound bound over them.
+    TrustRegion(f64),
+    /// Guess and check: L_j guessed, the QP held to the trust region of
+    /// `tight::GUESS_BOX_FRACTION`; U_j = hull(ū_j, u_j) of the plan it returned
+    /// (`tight::hull_boxes`, the QP's boxes when it returned none) and `needed` the sound
+    /// bound over them (`tight::linearise`), which the guess must cover.
+    Guess {
+        box_fraction: f64,
+        needed: Vec<State>,
+    },
 }
 
-/// Every trust-region iterate of one `tight` step and which of them was accepted.
+/// One iterate of a `tight` step, certified or not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TightIterate {
+    pub kind: IterateKind,
+    /// ū_j: the nominal plan the iterate was linearised about (absolute inputs).
+    pub nominal: Vec<Input>,
+    /// U_j: the absolute input boxes its bounds hold over.
+    pub abs_boxes: Vec<(Input, Input)>,
+    /// The models A_j, B_j, c_j, the bounds L_j the iterate's QP was given (the guess, for
+    /// a guess), and the θ ranges Θ_j over the boxes U_j.
+    pub linearisation: Linearisation,
+    /// Whether its plan is certified: its QP was solved to optimality and, for a guess,
+    /// the guess covers `needed` (then its plan became the next nominal).
+    pub certified: bool,
+}
+
+impl TightIterate {
+    /// The trust-region fraction, `None` for a guess.
+    pub fn fraction(&self) -> Option<f64> {
+        match self.kind {
+            IterateKind::TrustRegion(f) => Some(f),
+            IterateKind::Guess { .. } => None,
+        }
+    }
+}
+
+/// Every iterate of one `tight` step and which of them was accepted.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TightTrace {
     pub iterates: Vec<TightIterate>,
     /// Index into `iterates` of the accepted iterate, whose QP is `PlanStep::qp` (the last
-    /// feasible one); `None` when none was feasible and the `sound` fallback was used.
+    /// certified one); `None` when none was and the `sound` fallback was used.
     pub accepted: Option<usize>,
 }
 
@@ -378,70 +407,32 @@ impl Planner {
         }
     }
 
-    /// "One control step" of docs/error-bounds.md: trust-region iterations along the nominal
-    /// plan, each accepted when feasible; else the `sound` plan; else no plan.
+    /// "One control step" of docs/error-bounds.md: without a warm start the first-step
+    /// trust-region schedule, then guess and check about the last certified plan (about
+    /// the warm start, with one), then the small trust region about an accepted guess
+    /// (the warm schedule when no guess was accepted); else the `sound` plan; else none.
     fn plan_tight(&mut self, state: &Zonotope, x_op: &State) -> PlanStep {
         let started = Instant::now();
-        let cfg = self.config.clone();
-        let u_op = cfg.operating_input;
         let c = state.center();
-        let x_k = State::new(c[0], c[1], c[2]);
-        let theta_radius: f64 = state.generators().row(2).iter().map(|g| g.abs()).sum();
-        let (mut nominal, schedule): (Vec<Input>, &[f64]) = match self.warm_start.take() {
-            Some(w) => (w, &WARM_SCHEDULE),
-            None => (vec![u_op; cfg.horizon], &FIRST_SCHEDULE),
+        let step = TightStep {
+            state,
+            x_op,
+            x_k: State::new(c[0], c[1], c[2]),
+            theta_radius: state.generators().row(2).iter().map(|g| g.abs()).sum(),
         };
-        let (mut estimation_us, mut solve_us) = (0.0, 0.0);
-        let mut iterations = 0;
-        let mut qp_counts = QpCounts::default();
-        let mut accepted: Option<(QpResult, f64)> = None;
-        let mut trace = TightTrace::default();
-        for &fraction in schedule {
-            let t0 = Instant::now();
-            let abs_boxes = boxes(&nominal, &u_op, &cfg.input_limits, fraction);
-            let mut lin = linearise(
-                &x_k,
-                theta_radius,
-                x_op,
-                &u_op,
-                &nominal,
-                &abs_boxes,
-                cfg.step,
-            );
-            if cfg.zero_model_error {
-                lin.model_error.fill(State::zeros());
-            }
-            let expected = self.expected_centres(&x_k, Some(&nominal));
-            estimation_us += t0.elapsed().as_secs_f64() * 1e6;
-            let step = StepData {
-                state,
-                x_op,
-                u_op: &u_op,
-                models: &lin.models,
-                model_error: &lin.model_error,
-                input_bounds: Some(&lin.boxes),
-                time: self.time,
-                step: cfg.step,
-                expected: self.has_obstacles.then_some(expected.as_slice()),
-            };
-            let t1 = Instant::now();
-            let qp = self.mpc.solve(&step, &self.reference);
-            solve_us += t1.elapsed().as_secs_f64() * 1e6;
-            iterations += qp.iterations;
-            qp_counts.record(&qp);
-            let feasible = qp.outcome == SolveOutcome::Optimal && qp.controls.is_some();
-            trace.iterates.push(TightIterate {
-                fraction,
-                nominal: nominal.clone(),
-                abs_boxes,
-                linearisation: lin,
-                feasible,
-            });
-            // An infeasible iterate keeps the last certified plan and nominal.
-            if let (Some(controls), SolveOutcome::Optimal) = (&qp.controls, qp.outcome) {
-                nominal.clone_from(controls);
-                accepted = Some((qp, fraction));
-                trace.accepted = Some(trace.iterates.len() - 1);
+        let mut run = TightRun::default();
+        let warm = self.warm_start.take();
+        let warm_started = warm.is_some();
+        let mut nominal =
+            warm.unwrap_or_else(|| vec![self.config.operating_input; self.config.horizon]);
+        if !warm_started {
+            self.trust_region(&step, &mut nominal, &FIRST_SCHEDULE, &mut run);
+        }
+        if warm_started || run.accepted.is_some() {
+            if self.guess_and_check(&step, &mut nominal, &mut run) {
+                self.refine(&step, &mut nominal, &mut run);
+            } else if warm_started {
+                self.trust_region(&step, &mut nominal, &WARM_SCHEDULE, &mut run);
             }
         }
         let timing = |estimation_us: f64, solve_us: f64| StepTiming {
@@ -449,17 +440,17 @@ impl Planner {
             solve_us,
             total_us: started.elapsed().as_secs_f64() * 1e6,
         };
-        if let Some((qp, fraction)) = accepted {
+        if let Some((qp, trust_region)) = run.accepted {
             return PlanStep {
                 qp,
                 x_op: *x_op,
-                timing: timing(estimation_us, solve_us),
+                timing: timing(run.estimation_us, run.solve_us),
                 rule: PlanRule::Tight,
-                qp_solves: solves(&qp_counts),
-                total_iterations: iterations,
-                qp_counts,
-                trust_region: Some(fraction),
-                tight: Some(trace),
+                qp_solves: solves(&run.qp_counts),
+                total_iterations: run.iterations,
+                qp_counts: run.qp_counts,
+                trust_region,
+                tight: Some(run.trace),
             };
         }
         let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound, Some(&nominal));
@@ -468,21 +459,262 @@ impl Planner {
         } else {
             PlanRule::None
         };
+        let mut qp_counts = run.qp_counts;
+        qp_counts.add(&fallback.qp_counts);
         PlanStep {
             timing: timing(
-                estimation_us + fallback.timing.error_estimation_us,
-                solve_us + fallback.timing.solve_us,
+                run.estimation_us + fallback.timing.error_estimation_us,
+                run.solve_us + fallback.timing.solve_us,
             ),
             rule,
-            qp_solves: solves(&qp_counts) + fallback.qp_solves,
-            total_iterations: iterations + fallback.total_iterations,
-            qp_counts: {
-                qp_counts.add(&fallback.qp_counts);
-                qp_counts
-            },
+            qp_solves: solves(&qp_counts),
+            total_iterations: run.iterations + fallback.total_iterations,
+            qp_counts,
             trust_region: None,
-            tight: Some(trace),
+            tight: Some(run.trace),
             ..fallback
         }
+    }
+
+    /// Trust-region iterates of the fractions in `schedule` about `nominal`; each certified
+    /// one (an optimal QP) is accepted and becomes the nominal, an infeasible one keeps the
+    /// last certified plan and nominal.
+    fn trust_region(
+        &mut self,
+        step: &TightStep<'_>,
+        nominal: &mut Vec<Input>,
+        schedule: &[f64],
+        run: &mut TightRun,
+    ) {
+        for &fraction in schedule {
+            let t0 = Instant::now();
+            let abs_boxes = boxes(
+                nominal,
+                &self.config.operating_input,
+                &self.config.input_limits,
+                fraction,
+            );
+            let mut lin = self.linearise(step, nominal, &abs_boxes);
+            if self.config.zero_model_error {
+                lin.model_error.fill(State::zeros());
+            }
+            run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
+            let qp = self.tight_qp(step, nominal, &lin, &lin.model_error, run);
+            let controls = optimal_controls(&qp);
+            run.trace.iterates.push(TightIterate {
+                kind: IterateKind::TrustRegion(fraction),
+                nominal: nominal.clone(),
+                abs_boxes,
+                linearisation: lin,
+                certified: controls.is_some(),
+            });
+            if let Some(controls) = controls {
+                *nominal = controls;
+                run.accept(qp, Some(fraction));
+            }
+        }
+    }
+
+    /// Guess and check about `nominal` (docs/error-bounds.md, "Guess and check"): solve
+    /// with guessed bounds in the trust region of `GUESS_BOX_FRACTION`, accept when the
+    /// guess covers the sound bound over the inputs the plan uses, else enlarge the guess;
+    /// at most `GUESS_QPS` QPs. True when a plan was accepted (it is then the nominal).
+    fn guess_and_check(
+        &mut self,
+        step: &TightStep<'_>,
+        nominal: &mut Vec<Input>,
+        run: &mut TightRun,
+    ) -> bool {
+        let mut guess = self.seed_guess(step, nominal, GUESS_SEED_FRACTION);
+        for _ in 0..GUESS_QPS {
+            match self.guess_iterate(step, nominal, GUESS_BOX_FRACTION, &guess, run) {
+                Guessed::Covered => return true,
+                Guessed::Missed(needed) => guess = enlarge(&guess, &needed),
+                // Infeasible with these bounds: larger ones will not help.
+                Guessed::Infeasible => return false,
+            }
+        }
+        false
+    }
+
+    /// Refinement about an accepted plan: per fraction f of `REFINE_SCHEDULE`, a guess held
+    /// to the trust region f, its bounds guessed over the boxes f·`REFINE_GUESS_RATIO`; when
+    /// that guess misses, the trust-region iterate f (certified by construction).
+    fn refine(&mut self, step: &TightStep<'_>, nominal: &mut Vec<Input>, run: &mut TightRun) {
+        for &fraction in &REFINE_SCHEDULE {
+            let guess = self.seed_guess(step, nominal, fraction * REFINE_GUESS_RATIO);
+            if self.guess_iterate(step, nominal, fraction, &guess, run) != Guessed::Covered {
+                self.trust_region(step, nominal, &[fraction], run);
+            }
+        }
+    }
+
+    /// A first guess along `nominal`: the sound bound over boxes of `fraction`, enlarged
+    /// (zero for the L = 0 floor).
+    fn seed_guess(&self, step: &TightStep<'_>, nominal: &[Input], fraction: f64) -> Vec<State> {
+        let (u_op, limits) = (self.config.operating_input, self.config.input_limits);
+        let seed = boxes(nominal, &u_op, &limits, fraction);
+        let seed = self.linearise(step, nominal, &seed).model_error;
+        if self.config.zero_model_error {
+            vec![State::zeros(); seed.len()]
+        } else {
+            enlarge(&seed, &seed)
+        }
+    }
+
+    /// One guess: the QP along `nominal` with the bounds `guess`, held to the trust region
+    /// `box_fraction`, and its check; a covered plan is accepted and becomes the nominal.
+    fn guess_iterate(
+        &mut self,
+        step: &TightStep<'_>,
+        nominal: &mut Vec<Input>,
+        box_fraction: f64,
+        guess: &[State],
+        run: &mut TightRun,
+    ) -> Guessed {
+        let t0 = Instant::now();
+        let (u_op, limits) = (self.config.operating_input, self.config.input_limits);
+        let qp_boxes = boxes(nominal, &u_op, &limits, box_fraction);
+        let lin = self.linearise(step, nominal, &qp_boxes);
+        run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
+        let qp = self.tight_qp(step, nominal, &lin, guess, run);
+        let Some(controls) = optimal_controls(&qp) else {
+            run.trace.iterates.push(TightIterate {
+                kind: IterateKind::Guess {
+                    box_fraction,
+                    needed: lin.model_error.clone(),
+                },
+                nominal: nominal.clone(),
+                abs_boxes: qp_boxes,
+                linearisation: Linearisation {
+                    model_error: guess.to_vec(),
+                    ..lin
+                },
+                certified: false,
+            });
+            return Guessed::Infeasible;
+        };
+        let t1 = Instant::now();
+        let used = hull_boxes(nominal, &controls);
+        let check = self.linearise(step, nominal, &used);
+        run.estimation_us += t1.elapsed().as_secs_f64() * 1e6;
+        let needed = check.model_error.clone();
+        let covered = self.config.zero_model_error || covers(guess, &needed);
+        run.trace.iterates.push(TightIterate {
+            kind: IterateKind::Guess {
+                box_fraction,
+                needed: needed.clone(),
+            },
+            nominal: nominal.clone(),
+            abs_boxes: used,
+            linearisation: Linearisation {
+                model_error: guess.to_vec(),
+                ..check
+            },
+            certified: covered,
+        });
+        if covered {
+            *nominal = controls;
+            run.accept(qp, None);
+            Guessed::Covered
+        } else {
+            Guessed::Missed(needed)
+        }
+    }
+
+    /// `tight::linearise` along `nominal` from this step's X_k over `abs_boxes`.
+    fn linearise(
+        &self,
+        step: &TightStep<'_>,
+        nominal: &[Input],
+        abs_boxes: &[(Input, Input)],
+    ) -> Linearisation {
+        linearise(
+            &step.x_k,
+            step.theta_radius,
+            step.x_op,
+            &self.config.operating_input,
+            nominal,
+            abs_boxes,
+            self.config.step,
+        )
+    }
+
+    /// One `tight` QP: the models and input boxes of `lin`, the bounds `model_error`.
+    fn tight_qp(
+        &mut self,
+        step: &TightStep<'_>,
+        nominal: &[Input],
+        lin: &Linearisation,
+        model_error: &[State],
+        run: &mut TightRun,
+    ) -> QpResult {
+        let t0 = Instant::now();
+        let expected = self.expected_centres(&step.x_k, Some(nominal));
+        run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
+        let data = StepData {
+            state: step.state,
+            x_op: step.x_op,
+            u_op: &self.config.operating_input,
+            models: &lin.models,
+            model_error,
+            input_bounds: Some(&lin.boxes),
+            time: self.time,
+            step: self.config.step,
+            expected: self.has_obstacles.then_some(expected.as_slice()),
+        };
+        let t1 = Instant::now();
+        let qp = self.mpc.solve(&data, &self.reference);
+        run.solve_us += t1.elapsed().as_secs_f64() * 1e6;
+        run.iterations += qp.iterations;
+        run.qp_counts.record(&qp);
+        qp
+    }
+}
+
+/// The fixed data of one `tight` step.
+struct TightStep<'a> {
+    state: &'a Zonotope,
+    x_op: &'a State,
+    /// The centre of X_k.
+    x_k: State,
+    /// The radius of X_k in θ.
+    theta_radius: f64,
+}
+
+/// What the iterates of one `tight` step have cost and certified so far.
+#[derive(Default)]
+struct TightRun {
+    trace: TightTrace,
+    qp_counts: QpCounts,
+    iterations: u32,
+    estimation_us: f64,
+    solve_us: f64,
+    /// The last certified QP and its trust-region fraction (`None`: a guess).
+    accepted: Option<(QpResult, Option<f64>)>,
+}
+
+impl TightRun {
+    /// The last iterate pushed is certified: its QP is the step's plan so far.
+    fn accept(&mut self, qp: QpResult, fraction: Option<f64>) {
+        self.trace.accepted = Some(self.trace.iterates.len() - 1);
+        self.accepted = Some((qp, fraction));
+    }
+}
+
+/// What a guess came to.
+#[derive(Debug, PartialEq)]
+enum Guessed {
+    Covered,
+    /// Its plan needs these bounds.
+    Missed(Vec<State>),
+    Infeasible,
+}
+
+/// The plan of an optimal QP.
+fn optimal_controls(qp: &QpResult) -> Option<Vec<Input>> {
+    match (&qp.controls, qp.outcome) {
+        (Some(c), SolveOutcome::Optimal) => Some(c.clone()),
+        _ => None,
     }
 }

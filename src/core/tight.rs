@@ -15,9 +15,24 @@ use super::unicycle::{flow, flow_jacobians, Input, State};
 const INFLATION_REL: f64 = 1e-9;
 const INFLATION_ABS: f64 = 1e-12;
 
-/// Trust-region fractions at the first step (no warm start) and afterwards.
+/// Trust-region fractions at the first step (no warm start) and after a warm start whose
+/// guess and check failed.
 pub const FIRST_SCHEDULE: [f64; 6] = [1.0, 0.5, 0.5, 0.2, 0.05, 0.01];
 pub const WARM_SCHEDULE: [f64; 2] = [0.5, 0.01];
+/// The refinement about an accepted guess: trust regions shrinking five-fold, each tried
+/// first with a guess over boxes of `REFINE_GUESS_RATIO` of it. Measured on the 16 presets
+/// (RESULTS.md): two stages leave up to 2 mm of e_p to the L = 0 floor, three 0.4 mm.
+pub const REFINE_SCHEDULE: [f64; 3] = [0.2, 0.04, 0.008];
+pub const REFINE_GUESS_RATIO: f64 = 0.2;
+
+/// Guess and check (docs/error-bounds.md, "Guess and check"): the QPs tried at most, the
+/// trust region the guessed plans are held to (the whole of U would let a plan linearised
+/// about a stopped vehicle drive into a wall it cannot turn away from), the boxes of the
+/// first guess, and how far a guess grows past the bound it missed.
+pub const GUESS_QPS: usize = 3;
+pub const GUESS_BOX_FRACTION: f64 = 0.5;
+pub const GUESS_SEED_FRACTION: f64 = 0.05;
+pub const GUESS_GROWTH: f64 = 1.5;
 
 /// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)
 /// over θ ∈ Θ, v ∈ V, ω ∈ Ω (docs/error-bounds.md: Lagrange form, interval bounds on the second
@@ -167,6 +182,38 @@ pub fn linearise(
         model_error,
         theta,
     }
+}
+
+/// Per step j, the box spanned by the nominal input and the planned one (absolute): the
+/// inputs whose remainder a plan linearised along the nominal needs bounded.
+pub fn hull_boxes(nominal: &[Input], controls: &[Input]) -> Vec<(Input, Input)> {
+    nominal
+        .iter()
+        .zip(controls)
+        .map(|(a, b)| (a.inf(b), a.sup(b)))
+        .collect()
+}
+
+/// Whether the guessed bounds cover the sound ones componentwise at every step the MPC
+/// uses (j < N: the last entry only reports a further step).
+pub fn covers(guess: &[State], bound: &[State]) -> bool {
+    let used = bound.len().saturating_sub(1);
+    guess.len() >= used
+        && guess
+            .iter()
+            .zip(bound)
+            .take(used)
+            .all(|(g, b)| g.iter().zip(b.iter()).all(|(g, b)| g >= b))
+}
+
+/// The next guess: the larger of the last guess and the bound it had to cover, grown by
+/// [`GUESS_GROWTH`] so that a plan moving a little further is still covered.
+pub fn enlarge(guess: &[State], bound: &[State]) -> Vec<State> {
+    guess
+        .iter()
+        .zip(bound)
+        .map(|(g, b)| g.sup(b) * GUESS_GROWTH)
+        .collect()
 }
 
 /// The warm start for the next step: the applied plan shifted by one, its last input

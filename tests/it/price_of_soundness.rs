@@ -6,13 +6,26 @@
 //! can lead elsewhere (in wall-0.19 `tight` comes closer than the floor).
 
 use zonoplan::core::config::ErrorBoundMode;
-use zonoplan::core::session::{SessionMetrics, SessionSpec};
+use zonoplan::core::planner::PlanRule;
+use zonoplan::core::session::{SessionMetrics, SessionSpec, SessionStep};
 use zonoplan::service::scenarios;
 
 use crate::support::requests::{core_session, scenario_request};
 
 fn metrics(spec: &SessionSpec) -> SessionMetrics {
     core_session(spec).1.metrics
+}
+
+/// QPs per step of a session: mean and max; and the steps whose plan guess and check
+/// accepted (no trust-region iterate after it was certified).
+fn qp_use(steps: &[SessionStep]) -> (f64, u32, usize) {
+    let total: u32 = steps.iter().map(|s| s.plan.qp_solves).sum();
+    let max = steps.iter().map(|s| s.plan.qp_solves).max().unwrap_or(0);
+    let guessed = steps
+        .iter()
+        .filter(|s| s.plan.rule == PlanRule::Tight && s.plan.trust_region.is_none())
+        .count();
+    (f64::from(total) / steps.len().max(1) as f64, max, guessed)
 }
 
 fn in_mode(spec: &SessionSpec, mode: ErrorBoundMode) -> SessionSpec {
@@ -24,9 +37,9 @@ fn in_mode(spec: &SessionSpec, mode: ErrorBoundMode) -> SessionSpec {
 #[test]
 fn the_gap_to_the_zero_error_floor_in_every_preset() {
     println!(
-        "| preset | thesis | sound | tight | L = 0 floor | tight − floor (mm) | floor infeasible steps |"
+        "| preset | thesis | sound | tight | L = 0 floor | tight − floor (mm) | tight QPs/step mean, max | guess-accepted steps | tight infeasible steps |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let mut worst_gap = (0.0f64, "");
     for s in scenarios::all() {
         let spec = scenario_request(&s.name, Some("tight"), None).spec;
@@ -50,20 +63,24 @@ fn the_gap_to_the_zero_error_floor_in_every_preset() {
         }
         assert!(floor_outcome.completed, "{}", s.name);
         assert_eq!(floor.violations, 0, "{}: the floor's sets", s.name);
-        let tight = metrics(&spec);
+        let (tight_steps, tight_outcome) = core_session(&spec);
+        let tight = tight_outcome.metrics;
+        let (qp_mean, qp_max, guessed) = qp_use(&tight_steps);
         let sound = metrics(&in_mode(&spec, ErrorBoundMode::Sound));
         let thesis = metrics(&in_mode(&spec, ErrorBoundMode::Thesis));
         let gap = tight.min_position_error - floor.min_position_error;
         println!(
-            "| {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.2} | {} |",
+            "| {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.2} | {qp_mean:.2}, {qp_max} | {guessed}/{} | {} |",
             s.name,
             thesis.min_position_error,
             sound.min_position_error,
             tight.min_position_error,
             floor.min_position_error,
             gap * 1e3,
-            floor.infeasible_steps
+            tight_steps.len(),
+            tight.infeasible_steps
         );
+        assert_eq!(floor.infeasible_steps, 0, "{}: the floor", s.name);
         if gap > worst_gap.0 && s.is_thesis() {
             worst_gap = (gap, &s.name);
         }

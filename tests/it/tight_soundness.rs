@@ -26,9 +26,11 @@ use rand_chacha::ChaCha8Rng;
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::interval::Interval;
 use zonoplan::core::mpc::QpSettings;
-use zonoplan::core::planner::{PlanRule, Planner, TightIterate, TightTrace};
+use zonoplan::core::planner::{IterateKind, PlanRule, Planner, TightIterate, TightTrace};
 use zonoplan::core::session::{AppliedRule, SessionOutcome, SessionSpec, SessionStep};
-use zonoplan::core::tight::{self, Linearisation, FIRST_SCHEDULE, WARM_SCHEDULE};
+use zonoplan::core::tight::{
+    self, Linearisation, FIRST_SCHEDULE, GUESS_QPS, REFINE_SCHEDULE, WARM_SCHEDULE,
+};
 use zonoplan::core::unicycle::{flow, Input, State};
 use zonoplan::core::zonotope::Zonotope;
 
@@ -80,21 +82,68 @@ fn accepted(step: &SessionStep) -> Option<&TightIterate> {
     }
 }
 
-/// The schedule the planner must have run at a step: the first-step schedule without a warm
-/// start, the warm one after a step whose plan was applied.
-fn schedule(warm: bool) -> &'static [f64] {
-    if warm {
-        &WARM_SCHEDULE
-    } else {
-        &FIRST_SCHEDULE
+/// What an iterate was, for comparing sequences: (trust-region fraction or guess box
+/// fraction, is a guess).
+fn label(it: &TightIterate) -> (f64, bool) {
+    match it.kind {
+        IterateKind::TrustRegion(f) => (f, false),
+        IterateKind::Guess { box_fraction, .. } => (box_fraction, true),
     }
 }
 
+/// Checks the order of a step's iterates (docs/error-bounds.md, "One control step"):
+/// without a warm start the first-step schedule; then, with a warm start or a certified
+/// plan, 1..=GUESS_QPS guesses in the trust region GUESS_BOX_FRACTION, only the last one
+/// possibly certified; after a certified guess each refinement fraction as a guess,
+/// followed by its trust-region iterate when the guess was not certified; after none, with
+/// a warm start, the warm schedule.
+fn check_sequence(rec: &TightTrace, warm: bool, at: &str) {
+    let its = &rec.iterates;
+    let mut pos = 0;
+    let take = |pos: &mut usize, want: (f64, bool)| {
+        let it = its
+            .get(*pos)
+            .unwrap_or_else(|| panic!("{at}: no iterate {want:?}"));
+        assert_eq!(label(it), want, "{at}: iterate {pos}");
+        *pos += 1;
+        it.certified
+    };
+    let mut certified = false;
+    if !warm {
+        for &f in &FIRST_SCHEDULE {
+            certified |= take(&mut pos, (f, false));
+        }
+    }
+    if warm || certified {
+        let search = (tight::GUESS_BOX_FRACTION, true);
+        let mut covered = take(&mut pos, search);
+        let mut guesses = 1;
+        while !covered && its.get(pos).map(label) == Some(search) {
+            covered = take(&mut pos, search);
+            guesses += 1;
+        }
+        assert!(guesses <= GUESS_QPS, "{at}: {guesses} guesses");
+        if covered {
+            for &f in &REFINE_SCHEDULE {
+                if !take(&mut pos, (f, true)) {
+                    take(&mut pos, (f, false));
+                }
+            }
+        } else if warm {
+            for &f in &WARM_SCHEDULE {
+                take(&mut pos, (f, false));
+            }
+        }
+    }
+    assert_eq!(pos, its.len(), "{at}: iterates left over");
+}
+
 /// Checks that each step's record is the plan it reports (the accepted iterate is the last
-/// feasible one, its fraction and L are the plan's, the schedule is the one the warm start
-/// calls for, and each iterate's boxes and linearisation are `tight::boxes` and
-/// `tight::linearise` of its nominal), and that a fresh `Planner` given the same warm start
-/// plans the same; returns the largest |Δu| of the latter.
+/// certified one, its fraction and L are the plan's, the trust-region fractions are the
+/// ones the warm start and the guesses call for, each iterate's boxes and linearisation are
+/// `tight::boxes`/`tight::hull_boxes` and `tight::linearise` of its nominal, and a
+/// certified guess covers the sound bound over its boxes), and that a fresh `Planner` given
+/// the same warm start plans the same; returns the largest |Δu| of the latter.
 fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
     let cfg = &spec.config;
     let u_op = cfg.operating_input;
@@ -103,45 +152,60 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
     for step in steps {
         let plan = &step.plan;
         let rec = trace(step);
-        let fractions: Vec<f64> = rec.iterates.iter().map(|i| i.fraction).collect();
-        assert_eq!(fractions, schedule(warm.is_some()), "{name} k={}", step.k);
-        let last_feasible = rec.iterates.iter().rposition(|i| i.feasible);
-        assert_eq!(rec.accepted, last_feasible, "{name} k={}", step.k);
+        let at = format!("{name} k={}", step.k);
+        check_sequence(rec, warm.is_some(), &at);
+        let last_certified = rec.iterates.iter().rposition(|i| i.certified);
+        assert_eq!(rec.accepted, last_certified, "{at}");
         let x_k = state_of(step.state.center());
         let theta_radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
         for it in &rec.iterates {
-            let abs_boxes = tight::boxes(&it.nominal, &u_op, &cfg.input_limits, it.fraction);
-            assert_eq!(it.abs_boxes, abs_boxes, "{name} k={}", step.k);
-            let lin = tight::linearise(
+            if let IterateKind::TrustRegion(f) = it.kind {
+                let abs_boxes = tight::boxes(&it.nominal, &u_op, &cfg.input_limits, f);
+                assert_eq!(it.abs_boxes, abs_boxes, "{at}");
+            }
+            let mut lin = tight::linearise(
                 &x_k,
                 theta_radius,
                 &plan.x_op,
                 &u_op,
                 &it.nominal,
-                &abs_boxes,
+                &it.abs_boxes,
                 cfg.step,
             );
-            assert_eq!(it.linearisation, lin, "{name} k={}", step.k);
+            if let IterateKind::Guess { needed, .. } = &it.kind {
+                assert_eq!(
+                    *needed, lin.model_error,
+                    "{at}: the bound a guess must cover"
+                );
+                if it.certified {
+                    assert!(tight::covers(&it.linearisation.model_error, needed), "{at}");
+                }
+                lin.model_error.clone_from(&it.linearisation.model_error);
+            }
+            assert_eq!(it.linearisation, lin, "{at}");
         }
         match (rec.accepted(), plan.rule) {
             (Some(a), PlanRule::Tight) => {
-                assert_eq!(plan.trust_region, Some(a.fraction), "{name} k={}", step.k);
+                assert_eq!(plan.trust_region, a.fraction(), "{at}");
                 assert_eq!(plan.qp_solves as usize, rec.iterates.len());
                 assert_eq!(plan.qp.outcome, SolveOutcome::Optimal);
+                if let IterateKind::Guess { .. } = a.kind {
+                    let controls = plan.qp.controls.as_ref().expect("a plan");
+                    assert_eq!(a.abs_boxes, tight::hull_boxes(&a.nominal, controls), "{at}");
+                }
                 // The plan's L_j are the accepted iterate's half-widths.
                 for (z, l) in plan.qp.model_error.iter().zip(&a.linearisation.model_error) {
                     let g = z.generators();
                     let diag = State::new(g[(0, 0)], g[(1, 1)], g[(2, 2)]);
-                    assert_eq!(diag, *l, "{name} k={}: L differs from the record", step.k);
+                    assert_eq!(diag, *l, "{at}: L differs from the record");
                 }
             }
             (None, PlanRule::SoundFallback | PlanRule::None) => {
                 assert_eq!(plan.qp_solves as usize, rec.iterates.len() + 1);
             }
             (a, rule) => panic!(
-                "{name} k={}: record accepted {:?}, plan rule {rule:?}",
-                step.k,
-                a.map(|a| a.fraction)
+                "{at}: record accepted {:?}, plan rule {rule:?}",
+                a.map(|a| &a.kind)
             ),
         }
         // The route a client of POST /v1/plan takes: a fresh planner given the warm start.
@@ -194,7 +258,7 @@ fn runs() -> &'static [Run] {
         for run in &runs {
             let m = &run.outcome.metrics;
             let tight_steps = run.steps.iter().filter_map(accepted).count();
-            let mut fractions: Vec<(f64, usize, usize)> = Vec::new();
+            let mut fractions: Vec<(Option<f64>, usize, usize)> = Vec::new();
             for step in &run.steps {
                 let rec = trace(step);
                 let (Some(a), Some(i)) = (accepted(step), rec.accepted) else {
@@ -202,10 +266,10 @@ fn runs() -> &'static [Run] {
                 };
                 match fractions
                     .iter_mut()
-                    .find(|(f, it, _)| *f == a.fraction && *it == i + 1)
+                    .find(|(f, it, _)| *f == a.fraction() && *it == i + 1)
                 {
                     Some((_, _, n)) => *n += 1,
-                    None => fractions.push((a.fraction, i + 1, 1)),
+                    None => fractions.push((a.fraction(), i + 1, 1)),
                 }
             }
             let iterates = run
@@ -213,16 +277,16 @@ fn runs() -> &'static [Run] {
                 .iter()
                 .map(|s| trace(s).iterates.len())
                 .sum::<usize>();
-            let feasible = run
+            let certified = run
                 .steps
                 .iter()
                 .flat_map(|s| &trace(s).iterates)
-                .filter(|i| i.feasible)
+                .filter(|i| i.certified)
                 .count();
             println!(
                 "[run] {:>18}: K = {}, tight plans {tight_steps}, infeasible {}, e_p {:.5}, \
-                 feasible trust-region iterates {feasible} of {iterates}, \
-                 QPs/step {:.3}, accepted (f, iterate, steps): {fractions:?}; every record is \
+                 certified iterates {certified} of {iterates}, QPs/step {:.3}, accepted \
+                 (f or None for a guess, iterate, steps): {fractions:?}; every record is \
                  the plan; a fresh Planner with the warm start agrees to max |Δu| = {:.1e}",
                 run.name,
                 m.steps,
@@ -528,8 +592,8 @@ struct RemainderReport {
     max_ratio_y: f64,
     max_theta: f64,
     worst: String,
-    /// Per accepted fraction f: max ratio.
-    by_fraction: Vec<(f64, f64)>,
+    /// Per fraction f (`None`: a guess): max ratio.
+    by_fraction: Vec<(Option<f64>, f64)>,
 }
 
 /// Which linearisations the remainder check samples.
@@ -537,12 +601,36 @@ struct RemainderReport {
 enum Which {
     /// The accepted iterate of every `tight` step (the bounds the plans rely on).
     Accepted,
-    /// Every trust-region iterate of every step, feasible or not (f up to 1: boxes up to U).
+    /// Every certified guess (accepted or refined afterwards), against the guessed L.
+    Guesses,
+    /// Every iterate of every step, certified or not (f up to 1: boxes up to U), against
+    /// the sound bound over its boxes (a guess's `needed`).
     All,
 }
 
-/// A linearisation to sample: its fraction f, boxes U_j and model.
-type Chosen<'a> = (f64, &'a [(Input, Input)], &'a Linearisation);
+/// A linearisation to sample: its fraction f (`None`: a guess), boxes U_j, model, and the
+/// L_j to compare with.
+type Chosen<'a> = (
+    Option<f64>,
+    &'a [(Input, Input)],
+    &'a Linearisation,
+    &'a [State],
+);
+
+/// What the remainder check samples of an iterate, against the L its QP was given.
+fn given(it: &TightIterate) -> Chosen<'_> {
+    let lin = &it.linearisation;
+    (it.fraction(), &it.abs_boxes, lin, &lin.model_error)
+}
+
+/// The same, against the sound bound over its boxes.
+fn sound(it: &TightIterate) -> Chosen<'_> {
+    let lin = &it.linearisation;
+    match &it.kind {
+        IterateKind::Guess { needed, .. } => (None, &it.abs_boxes, lin, needed),
+        IterateKind::TrustRegion(_) => given(it),
+    }
+}
 
 /// Samples (θ, v, ω) ∈ Θ_j × U_j (the 8 corners first) for every j < N of the chosen
 /// linearisations and compares φ with the affine model; `scale` multiplies L (1 for the
@@ -552,23 +640,22 @@ fn remainder_check(run: &Run, which: Which, scale: f64, rng: &mut ChaCha8Rng) ->
     let (h, u_op) = (cfg.step, cfg.operating_input);
     let mut rep = RemainderReport::default();
     for step in &run.steps {
+        let iterates = &trace(step).iterates;
         let chosen: Vec<Chosen<'_>> = match which {
-            Which::Accepted => accepted(step)
+            Which::Accepted => accepted(step).into_iter().map(given).collect(),
+            Which::Guesses => iterates
                 .iter()
-                .map(|a| (a.fraction, a.abs_boxes.as_slice(), &a.linearisation))
+                .filter(|it| it.certified && it.fraction().is_none())
+                .map(given)
                 .collect(),
-            Which::All => trace(step)
-                .iterates
-                .iter()
-                .map(|it| (it.fraction, it.abs_boxes.as_slice(), &it.linearisation))
-                .collect(),
+            Which::All => iterates.iter().map(sound).collect(),
         };
         let x_op = step.plan.x_op;
-        for (fraction, boxes, lin) in chosen {
+        for (fraction, boxes, lin, bound) in chosen {
             let mut iterate_max = 0.0f64;
             for j in 0..lin.models.len() {
                 let m = &lin.models[j];
-                let l = lin.model_error[j];
+                let l = bound[j];
                 let th: Interval = lin.theta[j];
                 let b = boxes[j];
                 let mut eval = |theta: f64, u: Input, rep: &mut RemainderReport| {
@@ -587,7 +674,7 @@ fn remainder_check(run: &Run, which: Which, scale: f64, rng: &mut ChaCha8Rng) ->
                     if rx.max(ry) > rep.max_ratio {
                         rep.max_ratio = rx.max(ry);
                         rep.worst = format!(
-                            "{} k={} j={j} f={fraction} θ={theta} u={:?} Θ=[{}, {}] U=[{:?}, \
+                            "{} k={} j={j} f={fraction:?} θ={theta} u={:?} Θ=[{}, {}] U=[{:?}, \
                              {:?}] r={:?} L={:?}",
                             run.name,
                             step.k,
@@ -625,7 +712,7 @@ fn remainder_check(run: &Run, which: Which, scale: f64, rng: &mut ChaCha8Rng) ->
 fn tight_remainder_never_exceeds_l() {
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0003);
-    for which in [Which::Accepted, Which::All] {
+    for which in [Which::Accepted, Which::Guesses, Which::All] {
         let (mut total, mut overall, mut worst) = (0, 0.0f64, String::new());
         for run in runs() {
             let rep = remainder_check(run, which, 1.0, &mut rng);
@@ -683,7 +770,7 @@ fn tight_remainder_never_exceeds_l() {
 #[test]
 fn halved_l_is_exceeded() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x7197_0004);
-    for which in [Which::Accepted, Which::All] {
+    for which in [Which::Accepted, Which::Guesses, Which::All] {
         let mut total = (0, 0);
         for run in runs() {
             let rep = remainder_check(run, which, 0.5, &mut rng);
