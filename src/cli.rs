@@ -1,5 +1,5 @@
-//! The command line: `simulate`, `scenarios`, `plan`. Every failure is one line on stderr and
-//! a non-zero exit status, never a panic.
+//! The command line: `simulate`, `scenarios`, `plan`, `sweep` (in `crate::sweep`). Every
+//! failure is one line on stderr and a non-zero exit status, never a panic.
 
 use std::io::Write;
 use std::ops::ControlFlow;
@@ -229,6 +229,9 @@ enum Command {
         #[command(flatten)]
         session: SessionArgs,
     },
+    /// Run a sweep spec's grid of sessions on every core (resumable, shardable), or merge
+    /// the shards' outputs (docs/api.md, "Sweeps").
+    Sweep(crate::sweep::SweepArgs),
     /// List the scenario presets.
     Scenarios,
     /// One step of the §5.2 CCG set propagation for a request (POST /v1/propagate JSON); prints
@@ -431,6 +434,7 @@ fn run(cli: Cli) -> Result<(), String> {
             healthcheck(&url.unwrap_or_else(default_health_url), timeout_ms)
         }
         Command::Loadtest(args) => crate::loadtest::run(args),
+        Command::Sweep(args) => crate::sweep::run(args),
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
             for s in scenarios::all() {

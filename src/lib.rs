@@ -25,4 +25,5 @@ pub mod net;
 pub mod plot;
 pub mod server;
 pub mod service;
+pub mod sweep;
 pub mod telemetry;

@@ -22,29 +22,48 @@ pub fn from_json_str<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, F
 /// As [`from_json_str`].
 pub fn from_json_slice<T: DeserializeOwned + Serialize>(bytes: &[u8]) -> Result<T, FieldViolation> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    let value: T = serde_path_to_error::deserialize(de).map_err(|e| {
-        let message = e.inner().to_string();
-        let mut field = to_pointer(e.path());
-        // serde's path ends at the object that lacks the field: name the field itself.
-        if let Some(missing) = missing_field(&message) {
-            field.push('/');
-            field.push_str(&pointer_escape(missing));
-        }
-        FieldViolation { field, message }
-    })?;
-    // serde's derived structs also accept a JSON array of their fields by position; the
-    // contract says objects. The typed value re-serialised shows where objects belong.
+    let value: T = serde_path_to_error::deserialize(de).map_err(path_violation)?;
     let original: serde_json::Value =
         serde_json::from_slice(bytes).map_err(|e| FieldViolation {
             field: String::new(),
             message: e.to_string(),
         })?;
-    let shape = serde_json::to_value(&value).map_err(|e| FieldViolation {
+    check_shape(&value, &original)?;
+    Ok(value)
+}
+
+/// [`from_json_str`] for a JSON value already parsed (or built, e.g. a sweep's request with
+/// its overrides applied): no text round trip, so every number stays the bits it was.
+///
+/// # Errors
+/// As [`from_json_str`].
+pub fn from_json_value<T: DeserializeOwned + Serialize>(
+    original: &Value,
+) -> Result<T, FieldViolation> {
+    let value: T = serde_path_to_error::deserialize(original).map_err(path_violation)?;
+    check_shape(&value, original)?;
+    Ok(value)
+}
+
+fn path_violation<E: std::fmt::Display>(e: serde_path_to_error::Error<E>) -> FieldViolation {
+    let message = e.inner().to_string();
+    let mut field = to_pointer(e.path());
+    // serde's path ends at the object that lacks the field: name the field itself.
+    if let Some(missing) = missing_field(&message) {
+        field.push('/');
+        field.push_str(&pointer_escape(missing));
+    }
+    FieldViolation { field, message }
+}
+
+/// serde's derived structs also accept a JSON array of their fields by position; the
+/// contract says objects. The typed value re-serialised shows where objects belong.
+fn check_shape<T: Serialize>(value: &T, original: &Value) -> Result<(), FieldViolation> {
+    let shape = serde_json::to_value(value).map_err(|e| FieldViolation {
         field: String::new(),
         message: e.to_string(),
     })?;
-    objects_where_expected(&shape, &original, &mut String::new())?;
-    Ok(value)
+    objects_where_expected(&shape, original, &mut String::new())
 }
 
 fn objects_where_expected(

@@ -7,6 +7,7 @@
 //! | one plan: the predicted tube X_{k+j} with the L_{k+j} boxes | [`plan_svg`] | Figs. 6.7, 6.8 |
 //! | any labelled convex polygons and points | [`sets_svg`] | e.g. Fig. 5.4 |
 //! | a §5.2 propagation: Z, the sets T, the envelope, exact samples | [`propagation_svg`] | Fig. 5.4 |
+//! | a sweep: one metric against one parameter, a series per mode | [`sweep_svg`] | Chapter 6's studies |
 //!
 //! Every figure comes back with the data-to-pixel map of each of its panels
 //! ([`PanelMap`]), read from the chart plotters laid out, so a caller (or a test) can tell
@@ -20,6 +21,7 @@ mod propagation;
 mod session;
 mod sets;
 pub mod style;
+mod sweep;
 mod world;
 
 pub use geometry::{convex_hull, polygon_contains, zonotope_polygon, Point};
@@ -31,6 +33,7 @@ pub use session::{
 };
 pub use sets::{sets_svg, LabelledPoints, LabelledPolygon, SetsFigureOptions, SETS_FIGURE_PANEL};
 pub use style::{PolygonStyle, Rgb};
+pub use sweep::{sweep_svg, SweepSeries, SWEEP_PANEL};
 pub use world::{obstacle_region, MOVING_POSITIONS};
 
 /// A rendered figure: the SVG document and where each panel put its data.
