@@ -61,7 +61,7 @@ impl std::str::FromStr for Shard {
 
 /// Every run of the spec, in grid order.
 pub fn runs(spec: &Spec) -> Vec<Run> {
-    let sizes: Vec<usize> = spec.axes.iter().map(Axis::len).collect();
+    let sizes: Vec<usize> = spec.axes.iter().map(Axis::values).collect();
     let offsets = perturbations(spec);
     (0..spec.runs())
         .map(|index| {
@@ -153,7 +153,7 @@ fn perturbations(spec: &Spec) -> Option<Perturbations> {
         Axis::Perturb(p) => Some((i, p.clone())),
         Axis::Set { .. } => None,
     })?;
-    let groups: usize = spec.axes[..axis].iter().map(Axis::len).product();
+    let groups: usize = spec.axes[..axis].iter().map(Axis::values).product();
     let mut rng = ChaCha8Rng::seed_from_u64(perturb.seed);
     let (xy, th) = (perturb.xy, perturb.theta);
     let draws = (0..groups * perturb.count)

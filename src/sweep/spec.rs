@@ -106,7 +106,8 @@ pub enum Axis {
 }
 
 impl Axis {
-    pub fn len(&self) -> usize {
+    /// How many values the axis takes.
+    pub fn values(&self) -> usize {
         match self {
             Self::Set { values, .. } => values.len(),
             Self::Perturb(p) => p.count + usize::from(p.nominal),
@@ -170,7 +171,7 @@ pub struct Spec {
 
 impl Spec {
     pub fn runs(&self) -> usize {
-        self.axes.iter().map(Axis::len).product()
+        self.axes.iter().map(Axis::values).product()
     }
 }
 
@@ -308,7 +309,7 @@ fn check(raw: SpecJson, canonical: String, hash: String, text: &str) -> Result<S
     }
     let mut runs: usize = 1;
     for a in &axes {
-        runs = runs.saturating_mul(a.len());
+        runs = runs.saturating_mul(a.values());
     }
     if runs > MAX_RUNS {
         return Err(SpecError::new(
@@ -402,7 +403,7 @@ fn axis(i: usize, a: AxisJson) -> Result<Axis, SpecError> {
             ))
         }
     };
-    if axis.len() == 0 {
+    if axis.values() == 0 {
         return Err(SpecError::new(
             format!("/grid/{i}"),
             format!("axis {} has no values", axis.name()),

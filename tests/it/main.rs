@@ -27,6 +27,7 @@ mod server_grpc;
 mod server_http;
 mod server_sets;
 mod soundness;
+mod sweep;
 mod thesis_fidelity;
 mod tight_performance;
 mod tight_soundness;
