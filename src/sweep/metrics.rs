@@ -80,6 +80,23 @@ mod tests {
         assert_eq!(cells(&out.metrics).len(), METRIC_COLUMNS.len());
     }
 
+    /// docs/sweep-spec.schema.json lists the same metric columns.
+    #[test]
+    fn the_schema_names_the_same_columns() {
+        let schema: Value = serde_json::from_str(include_str!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/sweep-spec.schema.json"
+        )))
+        .unwrap();
+        let listed: Vec<&str> = schema["$defs"]["metric"]["enum"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        assert_eq!(listed, METRIC_COLUMNS);
+    }
+
     fn flatten(v: &Value, at: String, out: &mut Vec<String>) {
         let join = |k: &str| {
             if at.is_empty() {

@@ -45,7 +45,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "0/1")]
     shard: Shard,
     /// Sessions run at once [default: the number of cores].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, env = "ZONOPLAN_SWEEP_JOBS", value_parser = clap::value_parser!(u32).range(1..=1024))]
     jobs: Option<u32>,
 }
 
