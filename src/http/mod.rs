@@ -1,6 +1,7 @@
 //! The REST transport (axum): wire JSON ↔ domain, nothing else. Every error body is
 //! problem+json; every request gets a span and metrics keyed by its matched route.
 
+mod console;
 pub mod problem;
 mod propagate;
 mod sessions;
@@ -73,6 +74,8 @@ fn routes() -> Vec<Route> {
         route(Method::GET, "/readyz", readyz),
         route(Method::GET, "/metrics", metrics),
         route(Method::GET, "/openapi.yaml", openapi),
+        route(Method::GET, "/", console::index),
+        route(Method::GET, "/console/{asset}", console::asset),
     ]
 }
 

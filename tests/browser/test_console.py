@@ -1,0 +1,278 @@
+"""The console (GET /) in a real browser: Debian's chromium driven by Playwright.
+
+The server is a real ``zonoplan serve`` started by ``.ci/browser.sh``, which passes its
+address in ``ZONOPLAN_URL`` and the binary in ``ZONOPLAN_BIN`` (the CLI is the reference
+for e_p). Each test opens a fresh page, records every request the page makes and checks at
+the end that none left the server's origin. Screenshots are written to ``target/browser/``.
+
+Run with ``bash .ci/browser.sh``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import time
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import pytest
+from playwright.sync_api import Page, expect, sync_playwright
+
+REPO = Path(__file__).resolve().parents[2]
+SHOTS = REPO / "target" / "browser"
+BASE = os.environ.get("ZONOPLAN_URL", "http://127.0.0.1:8080")
+BIN = os.environ.get("ZONOPLAN_BIN", str(REPO / "target" / "debug" / "zonoplan"))
+
+# wall-0.15: h = 0.1 s, 3 s, so K = 30 steps and 31 sets X_0..X_30.
+WALL = "wall-0.15"
+WALL_SETS = 31
+HORIZON = 4
+# 1000 s at h = 0.1 s: K = 10,000 steps (the documented maximum), 10,001 sets.
+LONG_DURATION = "1000"
+LONG_SETS = 10_001
+# Waits in the browser: generous, since CI shares two cores (they bound a hang, they are
+# not measurements).
+RUN_TIMEOUT_MS = 60_000
+LONG_TIMEOUT_MS = 180_000
+
+
+@pytest.fixture(scope="module")
+def browser():
+    chromium = shutil.which("chromium")
+    assert chromium, "Debian's chromium is not on PATH (.ci/browser.sh installs it)"
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+class Requests:
+    """Every URL the page asked for."""
+
+    def __init__(self, page: Page):
+        self.urls: list[str] = []
+        page.on("request", lambda r: self.urls.append(r.url))
+
+    def assert_same_origin(self):
+        origin = urlsplit(BASE)
+        foreign = []
+        for url in self.urls:
+            u = urlsplit(url)
+            if u.scheme == "data":
+                continue
+            # A download's object URL is blob:<origin>/<uuid>, of the page's own origin.
+            inner = urlsplit(url[len("blob:"):]) if u.scheme == "blob" else u
+            if (inner.scheme, inner.netloc) != (origin.scheme, origin.netloc):
+                foreign.append(url)
+        assert self.urls, "the page made no request at all"
+        assert not foreign, f"requests outside {BASE}: {foreign}"
+
+
+@pytest.fixture
+def page(browser):
+    context = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.requests = Requests(page)
+    page.goto(BASE + "/")
+    expect(page.locator(f"#scenario-select option[value='{WALL}']")).to_have_count(1)
+    yield page
+    context.close()
+    assert not errors, f"uncaught errors in the page: {errors}"
+
+
+def shot(page: Page, name: str, **kw) -> Path:
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    path = SHOTS / f"{name}.png"
+    page.screenshot(path=str(path), **kw)
+    return path
+
+
+def run_and_wait(page: Page, sets: int, timeout: int = RUN_TIMEOUT_MS):
+    page.click("#run-button")
+    expect(page.locator("#layer-sets polygon.set")).to_have_count(sets, timeout=timeout)
+    expect(page.locator("#run-button")).to_be_enabled(timeout=timeout)
+
+
+def cli_e_p(scenario: str, *flags: str) -> str:
+    """e_p as `zonoplan simulate` prints it ("e_p = 0.02846 m at ...")."""
+    out = subprocess.run(
+        [BIN, "simulate", "--scenario", scenario, *flags],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    ).stdout
+    m = re.search(r"^e_p = ([0-9.]+) m", out, re.M)
+    assert m, f"no e_p line in:\n{out}"
+    return m.group(1)
+
+
+def metric(page: Page, key: str, run: str = "current") -> str:
+    return page.inner_text(f"#metrics [data-metric='{key}'][data-run='{run}']").strip()
+
+
+def move_slider(page: Page, k: int):
+    slider = page.locator("#step-slider")
+    slider.focus()
+    slider.press("Home")
+    for _ in range(k):
+        slider.press("ArrowRight")
+
+
+def test_wall_run_matches_the_cli_and_shows_a_plan_tube(page: Page):
+    page.select_option("#scenario-select", WALL)
+    assert page.input_value("#horizon-input") == str(HORIZON)
+    run_and_wait(page, WALL_SETS)
+    assert metric(page, "min_position_error") == cli_e_p(WALL)
+    assert metric(page, "steps") == str(WALL_SETS - 1)
+    shot(page, "wall-0.15")
+
+    # The slider, moved by keyboard, shows step 12's plan: N + 1 predicted sets and as many
+    # model-error sets, and its inputs in the table.
+    assert page.locator("#layer-tube polygon").count() == 2 * (HORIZON + 1)  # step 0 after the run
+    move_slider(page, 12)
+    expect(page.locator("#step-label")).to_contain_text("k = 12")
+    expect(page.locator("#layer-tube polygon.tube")).to_have_count(HORIZON + 1)
+    expect(page.locator("#layer-tube polygon.model-error")).to_have_count(HORIZON + 1)
+    expect(page.locator("#inputs-table tbody tr")).to_have_count(HORIZON)
+    expect(page.locator("#layer-sets polygon.set.current")).to_have_attribute("data-k", "12")
+    shot(page, "plan-tube")
+
+    # A second run in another mode keeps the first one drawn faintly, and both metrics show.
+    page.select_option("#mode-select", "sound")
+    run_and_wait(page, WALL_SETS)
+    expect(page.locator("#layer-previous polygon.set")).to_have_count(WALL_SETS)
+    assert metric(page, "min_position_error", "previous") == cli_e_p(WALL)
+    assert metric(page, "min_position_error") == cli_e_p(WALL, "--error-bound", "sound")
+    move_slider(page, 12)
+    shot(page, "compare-tight-sound")
+    page.requests.assert_same_origin()
+
+
+def test_an_obstacle_on_the_start_is_a_422_naming_the_field(page: Page):
+    page.select_option("#scenario-select", WALL)
+    run_and_wait(page, WALL_SETS)
+    page.click("#add-disc")
+    # The new disc is drawn where the view's centre is; dragging it moves its centre.
+    disc = page.locator("#layer-obstacles circle.obstacle")
+    expect(disc).to_have_count(1)
+    before = float(page.input_value("#obstacle-0-cx"))
+    box = disc.bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] / 2 - 40, box["y"] + box["height"] / 2, steps=5)
+    page.mouse.up()
+    assert float(page.input_value("#obstacle-0-cx")) < before
+
+    for field, value in (("cx", "0"), ("cy", "0"), ("radius", "0.05")):
+        page.fill(f"#obstacle-0-{field}", value)
+    page.click("#run-button")
+    error = page.locator("#error")
+    expect(error).to_be_visible(timeout=RUN_TIMEOUT_MS)
+    expect(error).to_contain_text("422")
+    expect(error.locator("li[data-pointer='/obstacles/0']")).to_contain_text("start set")
+    # A refused run leaves the last good run on the canvas.
+    expect(page.locator("#layer-sets polygon.set")).to_have_count(WALL_SETS)
+    shot(page, "obstacle-422")
+
+    # Deleting the obstacle makes the request valid again.
+    page.click("#obstacle-0-delete")
+    run_and_wait(page, WALL_SETS)
+    expect(error).to_be_hidden()
+    page.requests.assert_same_origin()
+
+
+def test_downloads_carry_the_edited_request(page: Page, tmp_path: Path):
+    page.select_option("#scenario-select", WALL)
+    page.fill("#wall-x_max", "0.19")
+    page.fill("#waypoints-input", "0.1 1\n0.15 2")
+    page.select_option("#measurement-select", "intersect")
+    page.fill("#seed-input", "7")
+    page.check("#failure-toggle")
+    page.fill("#failure-step", "12")
+    page.select_option("#failure-mode", "zero")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["scenario"] == WALL
+    assert req["walls"]["x_max"] == 0.19
+    assert req["path"]["waypoints"] == [[0.1, 1], [0.15, 2]]
+    assert "reference" not in req
+    assert req["measurement"]["update"] == "intersect" and req["measurement"]["seed"] == 7
+    assert req["failure"] == {"at_step": 12, "mode": "zero"}
+
+    run_and_wait(page, WALL_SETS)
+    with page.expect_download() as d:
+        page.click("#download-session")
+    session = json.loads(Path(d.value.path()).read_text())
+    assert len(session["steps"]) == WALL_SETS - 1
+    assert session["metrics"]["steps"] == WALL_SETS - 1
+    assert session["steps"][-1]["applied"] == "failure"
+    assert "true_state" in session["steps"][0]
+    assert metric(page, "min_position_error") == f"{session['metrics']['min_position_error']:.5f}"
+
+    with page.expect_download() as d:
+        page.click("#download-svg")
+    figure = Path(d.value.path()).read_text()
+    assert figure.lstrip().startswith("<svg") or figure.lstrip().startswith("<?xml")
+    assert "</svg>" in figure
+    page.requests.assert_same_origin()
+
+
+def test_keyboard_and_a_narrow_window(page: Page):
+    canvas = page.locator("#canvas")
+    before = canvas.get_attribute("viewBox")
+    canvas.focus()
+    canvas.press("+")
+    assert canvas.get_attribute("viewBox") != before
+    # Every control can be reached with Tab: focus lands on the run button from the form.
+    page.focus("#duration-input")
+    for _ in range(12):
+        if page.evaluate("document.activeElement.id") == "run-button":
+            break
+        page.keyboard.press("Tab")
+    assert page.evaluate("document.activeElement.id") == "run-button"
+    page.keyboard.press("Enter")
+    # The first preset, `default`, also runs 3 s at h = 0.1 s.
+    expect(page.locator("#layer-sets polygon.set")).to_have_count(WALL_SETS, timeout=RUN_TIMEOUT_MS)
+    page.set_viewport_size({"width": 600, "height": 900})
+    # Nothing wider than the window: one column.
+    assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
+    shot(page, "narrow", full_page=True)
+    page.requests.assert_same_origin()
+
+
+def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
+    page.select_option("#scenario-select", WALL)
+    page.fill("#duration-input", LONG_DURATION)
+    sets = page.locator("#layer-sets polygon.set")
+    started = time.monotonic()
+    page.click("#run-button")
+    expect(sets.first).to_be_attached(timeout=RUN_TIMEOUT_MS)
+    first = time.monotonic() - started
+    # While the stream runs the page answers: a script evaluates and a click is handled (the
+    # view zooms), before the last set has arrived.
+    canvas = page.locator("#canvas")
+    before = canvas.get_attribute("viewBox")
+    page.click("#zoom-out")
+    drawn_meanwhile = page.evaluate("document.querySelectorAll('#layer-sets polygon.set').length")
+    assert canvas.get_attribute("viewBox") != before
+    assert 0 < drawn_meanwhile < LONG_SETS, drawn_meanwhile
+    assert page.is_disabled("#run-button"), "the run was over before the page was asked"
+    expect(sets).to_have_count(LONG_SETS, timeout=LONG_TIMEOUT_MS)
+    last = time.monotonic() - started
+    expect(page.locator("#run-button")).to_be_enabled(timeout=LONG_TIMEOUT_MS)
+    assert metric(page, "steps") == str(LONG_SETS - 1)
+    print(
+        f"\n10,000-step session: first set after {first:.2f} s, last (10,001st) set after "
+        f"{last:.2f} s; {drawn_meanwhile} sets drawn when the page answered mid-stream; "
+        f"page status: {page.inner_text('#run-status')}"
+    )
+    shot(page, "ten-thousand-steps")
+    page.requests.assert_same_origin()
