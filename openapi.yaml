@@ -82,6 +82,8 @@ tags:
     description: The thesis's Chapter 6 presets (scenarios.json).
   - name: operations
     description: Health, readiness, metrics and this document.
+  - name: console
+    description: The browser console, a single page that drives this API from the server's own origin (docs/console.md).
 paths:
   /v1/plan:
     post:
@@ -844,8 +846,101 @@ paths:
               schema:
                 type: object
                 required: [openapi, info, paths]
+  /:
+    get:
+      tags: [console]
+      operationId: console
+      summary: The browser console (HTML), compiled into the binary.
+      description: |
+        A single page that runs sessions over this API and draws them (docs/console.md). It
+        loads only the files under `/console/` and contacts only this origin; the headers
+        below come with it and with every console file.
+      responses:
+        "200":
+          description: The console's page.
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/ConsoleCsp"
+            X-Content-Type-Options:
+              $ref: "#/components/headers/NoSniff"
+            Referrer-Policy:
+              $ref: "#/components/headers/NoReferrer"
+            X-Frame-Options:
+              $ref: "#/components/headers/FrameDeny"
+            Cache-Control:
+              $ref: "#/components/headers/NoCache"
+          content:
+            text/html:
+              schema:
+                type: string
+  /console/{asset}:
+    get:
+      tags: [console]
+      operationId: consoleAsset
+      summary: One of the console's style sheet and JavaScript modules.
+      parameters:
+        - name: asset
+          in: path
+          required: true
+          description: The file's name (any other name gets 404).
+          schema:
+            type: string
+            enum: [console.js, console.css, api.js, geometry.js, view.js, world.js, run.js]
+          example: console.js
+      responses:
+        "200":
+          description: The file (`text/javascript` for a module, `text/css` for the style sheet).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/ConsoleCsp"
+            X-Content-Type-Options:
+              $ref: "#/components/headers/NoSniff"
+            Referrer-Policy:
+              $ref: "#/components/headers/NoReferrer"
+            X-Frame-Options:
+              $ref: "#/components/headers/FrameDeny"
+            Cache-Control:
+              $ref: "#/components/headers/NoCache"
+          content:
+            text/javascript:
+              schema:
+                type: string
+            text/css:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
 components:
   headers:
+    ConsoleCsp:
+      description: "Same origin only, no inline script or style: `default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'`."
+      required: true
+      schema:
+        type: string
+    NoSniff:
+      description: "`nosniff`: the browser keeps to the content type."
+      required: true
+      schema:
+        type: string
+        const: nosniff
+    NoReferrer:
+      description: "`no-referrer`."
+      required: true
+      schema:
+        type: string
+        const: no-referrer
+    FrameDeny:
+      description: "`DENY`: the console is never framed."
+      required: true
+      schema:
+        type: string
+        const: DENY
+    NoCache:
+      description: "`no-cache`: the files change with the binary, so a browser revalidates them."
+      required: true
+      schema:
+        type: string
+        const: no-cache
     RetryAfter:
       description: Seconds to wait before retrying.
       required: true

@@ -12,6 +12,7 @@ mod ccg;
 mod cli;
 mod closed_loop_options;
 mod connections;
+mod console;
 mod error_bound;
 mod figures_api;
 mod interval;

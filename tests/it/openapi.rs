@@ -552,9 +552,11 @@ async fn every_documented_operation_is_routed_and_others_get_405() {
 async fn unrouted_paths_get_a_problem_404() {
     let spec = spec();
     for uri in [
-        "/",
         "/v1",
         "/v1/plans",
+        "/console/",
+        "/console/nope.js",
+        "/console/console.js/extra",
         "/v1/scenarios/default/extra",
         "/v2/plan",
     ] {
