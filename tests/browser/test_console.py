@@ -125,6 +125,17 @@ def move_slider(page: Page, k: int):
         slider.press("ArrowRight")
 
 
+def zoom_at_tube(page: Page, clicks: int = 6):
+    """Wheel-zooms around the drawn plan tube (the wheel zooms about the pointer)."""
+    canvas = page.locator("#canvas")
+    before = canvas.get_attribute("viewBox")
+    box = page.locator("#layer-tube polyline.tube-centres").bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    for _ in range(clicks):
+        page.mouse.wheel(0, -100)
+    expect(canvas).not_to_have_attribute("viewBox", before)
+
+
 def test_wall_run_matches_the_cli_and_shows_a_plan_tube(page: Page):
     page.select_option("#scenario-select", WALL)
     assert page.input_value("#horizon-input") == str(HORIZON)
@@ -142,6 +153,9 @@ def test_wall_run_matches_the_cli_and_shows_a_plan_tube(page: Page):
     expect(page.locator("#layer-tube polygon.model-error")).to_have_count(HORIZON + 1)
     expect(page.locator("#inputs-table tbody tr")).to_have_count(HORIZON)
     expect(page.locator("#layer-sets polygon.set.current")).to_have_attribute("data-k", "12")
+    zoom_at_tube(page)
+    # "Fit step" frames the step's set and its predicted sets.
+    page.click("#zoom-step")
     shot(page, "plan-tube")
 
     # A second run in another mode keeps the first one drawn faintly, and both metrics show.
@@ -151,6 +165,7 @@ def test_wall_run_matches_the_cli_and_shows_a_plan_tube(page: Page):
     assert metric(page, "min_position_error", "previous") == cli_e_p(WALL)
     assert metric(page, "min_position_error") == cli_e_p(WALL, "--error-bound", "sound")
     move_slider(page, 12)
+    page.click("#zoom-step")
     shot(page, "compare-tight-sound")
     page.requests.assert_same_origin()
 

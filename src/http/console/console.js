@@ -3,7 +3,7 @@
 // request with Accept: image/svg+xml. Everything is same-origin.
 
 import { ApiError, figure, getJson, streamSession } from "./api.js";
-import { bounds } from "./geometry.js";
+import { bounds, zonotopePolygon } from "./geometry.js";
 import { drawInputs, drawTube, Run } from "./run.js";
 import { View } from "./view.js";
 import { World } from "./world.js";
@@ -33,6 +33,7 @@ let preset = null;
 let current = null; // the Run drawn now
 let previous = null; // the Run kept faintly for comparison
 let controller = null; // aborts the run in flight
+let inspected = null; // the step the slider shows
 
 function numberOr(input, fallback) {
   return input.value.trim() === "" ? fallback : Number(input.value);
@@ -206,8 +207,11 @@ async function run() {
 function inspect(k) {
   const step = current?.steps[k];
   if (!step) return;
+  inspected = step;
+  $("zoom-step").disabled = false;
   current.mark(k);
   const drawn = drawTube(layers.tube, step);
+  world.drawMovingAt(current.request.obstacles || [], step.time, layers.tube);
   $("step-label").textContent = `k = ${k}, t = ${step.time.toFixed(2)} s`;
   const info = $("step-info");
   info.replaceChildren();
@@ -261,7 +265,7 @@ function showMetrics() {
   for (const [which, r] of runs) {
     const th = document.createElement("th");
     th.scope = "col";
-    th.textContent = `${which} (${r.mode})`;
+    th.textContent = `${which} (${r.label})`;
     head.appendChild(th);
   }
   const body = table.createTBody();
@@ -290,6 +294,14 @@ function fitAll() {
   for (const r of [current, previous]) if (r && r.box) box = bounds([[r.box[0], r.box[1]], [r.box[2], r.box[3]]], box);
   view.fit(box);
   world.drawPath(); // handles are sized in pixels
+}
+
+/** Shows the inspected step: its set and its plan's predicted sets. */
+function fitStep() {
+  if (!inspected) return;
+  const sets = [inspected.state, ...(inspected.plan?.predicted || [])];
+  view.fit(bounds(sets.flatMap(zonotopePolygon)));
+  world.drawPath();
 }
 
 // ---- downloads ----
@@ -326,6 +338,7 @@ $("step-slider").addEventListener("input", (e) => inspect(Number(e.target.value)
 $("zoom-in").addEventListener("click", () => view.zoom(1.25));
 $("zoom-out").addEventListener("click", () => view.zoom(1 / 1.25));
 $("zoom-fit").addEventListener("click", fitAll);
+$("zoom-step").addEventListener("click", fitStep);
 $("reset-world").addEventListener("click", () => choosePreset(preset.name));
 $("duration-input").addEventListener("input", () => world.setDuration(numberOr($("duration-input"), 0)));
 $("download-request").addEventListener("click", () => download(`${preset.name}-request.json`, jsonBlob(request())));

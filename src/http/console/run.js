@@ -11,6 +11,7 @@ export class Run {
     this.request = request;
     this.config = config;
     this.mode = config.error_bound;
+    this.label = `${request.scenario}, ${this.mode}`;
     this.steps = [];
     this.summary = null;
     this.box = null;

@@ -140,6 +140,16 @@ export class World {
     });
   }
 
+  /** Each moving obstacle of `obstacles` (a run's) where it is at time t, dashed, into
+   * `layer` (the inspected step's). */
+  drawMovingAt(obstacles, t, layer) {
+    for (const o of obstacles) {
+      if (!o.velocity) continue;
+      const s = this.shape(o, t, layer);
+      if (s) s.setAttribute("class", "obstacle ghost at-step");
+    }
+  }
+
   /** The SVG shape of an obstacle at time t (null when its numbers cannot be drawn). */
   shape(o, t, parent) {
     if (o.kind === "polygon") {
