@@ -291,3 +291,22 @@ def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
     )
     shot(page, "ten-thousand-steps")
     page.requests.assert_same_origin()
+
+
+def test_stop_ends_a_streaming_run(page: Page):
+    page.select_option("#scenario-select", WALL)
+    page.fill("#duration-input", LONG_DURATION)
+    page.click("#run-button")
+    sets = page.locator("#layer-sets polygon.set")
+    expect(sets.first).to_be_attached(timeout=RUN_TIMEOUT_MS)
+    page.click("#stop-button")
+    expect(page.locator("#run-button")).to_be_enabled(timeout=RUN_TIMEOUT_MS)
+    expect(page.locator("#run-status")).to_contain_text("stopped after")
+    kept = sets.count()
+    assert 0 < kept < LONG_SETS
+    # The sets drawn so far stay and can be inspected; no metrics without a summary.
+    move_slider(page, 1)
+    expect(page.locator("#step-label")).to_contain_text("k = 1")
+    assert page.locator("#metrics [data-run='current']").count() == 0
+    expect(page.locator("#error")).to_be_hidden()
+    page.requests.assert_same_origin()
