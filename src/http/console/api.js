@@ -43,6 +43,14 @@ function post(path, body, accept, signal) {
   });
 }
 
+// How long the stream reader may hold the page before it lets input and drawing through.
+const SLICE_MS = 25;
+
+/** A task boundary: clicks, keys and frames queued meanwhile run before this resolves. When
+ * the server is faster than the page, `reader.read()` resolves at once every time, and a
+ * loop of resolved promises alone would never give them a turn. */
+const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
+
 /** POST /v1/sessions as NDJSON: `onStep(step)` for each step line as soon as it is read,
  * then resolves with the summary line `{final_state, metrics}`. A last `{"error": problem}`
  * line, or a problem response before the stream, rejects with ApiError. */
@@ -59,6 +67,9 @@ export async function streamSession(body, onStep, signal) {
     if ("k" in value) onStep(value);
     else summary = value;
   };
+  // One chunk can hold thousands of lines when the server is ahead, so the page is let
+  // through between lines, not only between chunks.
+  let sliceStart = performance.now();
   for (;;) {
     const { value, done } = await reader.read();
     if (done) break;
@@ -67,6 +78,10 @@ export async function streamSession(body, onStep, signal) {
     for (let nl = pending.indexOf("\n"); nl >= 0; nl = pending.indexOf("\n", start)) {
       take(pending.slice(start, nl));
       start = nl + 1;
+      if (performance.now() - sliceStart > SLICE_MS) {
+        await nextTask();
+        sliceStart = performance.now();
+      }
     }
     pending = pending.slice(start);
   }

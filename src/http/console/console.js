@@ -192,6 +192,7 @@ async function run() {
     }
   } finally {
     controller = null;
+    run.flush();
     cancelAnimationFrame(pending);
     if (current === run) progress();
     $("run-status").textContent = status;

@@ -1,10 +1,15 @@
-// One session run on the canvas: each X_k is appended as one `<polygon class="set">` when
-// its NDJSON line arrives (nothing already drawn is touched, so a 10,000-step stream stays
-// cheap), the centres as one polyline grown point by point. A step can then be inspected:
-// its plan's predicted sets and model-error sets (the tube) and its inputs against U.
+// One session run on the canvas: each X_k becomes one `<polygon class="set">` when its NDJSON
+// line arrives and is appended to the canvas with the others that arrived in the same
+// FLUSH_MS (nothing already drawn is touched), the centres as one polyline grown point by
+// point. Every change to the canvas repaints all of it, so appending at most a few times a
+// second, not once per line, keeps a 10,000-step stream from filling every frame with paint.
+// A step can then be inspected: its plan's predicted sets and model-error sets (the tube)
+// and its inputs against U.
 
 import { svgEl } from "./view.js";
 import { bounds, pointsAttr, zonotopePolygon } from "./geometry.js";
+
+const FLUSH_MS = 200;
 
 export class Run {
   constructor(layer, request, config) {
@@ -18,6 +23,9 @@ export class Run {
     this.group = svgEl("g", { class: "run", "data-mode": this.mode }, layer);
     this.centres = svgEl("polyline", { class: "centres", points: "" }, this.group);
     this.current = null;
+    this.pendingSets = document.createDocumentFragment();
+    this.pendingCentres = [];
+    this.flushTimer = 0;
   }
 
   /** Draws X_k of one step line (and keeps the step for inspection and the download). */
@@ -31,17 +39,33 @@ export class Run {
   finish(summary) {
     this.summary = summary;
     this.drawSet(summary.final_state, this.steps.length);
+    this.flush();
   }
 
+  /** X_k as a polygon, on the canvas with the next flush. */
   drawSet(z, k) {
     const pts = zonotopePolygon(z);
-    const poly = svgEl("polygon", { class: "set", points: pointsAttr(pts), "data-k": k }, this.group);
-    const p = this.group.ownerSVGElement.createSVGPoint();
-    p.x = z.center[0];
-    p.y = z.center[1];
-    this.centres.points.appendItem(p);
+    const poly = svgEl("polygon", { class: "set", points: pointsAttr(pts), "data-k": k }, this.pendingSets);
+    this.pendingCentres.push(z.center);
     this.box = bounds(pts, this.box);
+    if (!this.flushTimer) this.flushTimer = setTimeout(() => this.flush(), FLUSH_MS);
     return poly;
+  }
+
+  /** Appends the sets and centres drawn since the last flush (a run ended early keeps them). */
+  flush() {
+    clearTimeout(this.flushTimer);
+    this.flushTimer = 0;
+    const svg = this.group.ownerSVGElement;
+    if (!svg) return; // not on the canvas (yet): kept for the next flush
+    for (const [x, y] of this.pendingCentres) {
+      const p = svg.createSVGPoint();
+      p.x = x;
+      p.y = y;
+      this.centres.points.appendItem(p);
+    }
+    this.pendingCentres = [];
+    this.group.appendChild(this.pendingSets);
   }
 
   /** The session reply as the whole-JSON endpoint gives it. */
