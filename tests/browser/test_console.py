@@ -287,7 +287,8 @@ def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
     print(
         f"\n10,000-step session: first set after {first:.2f} s, last (10,001st) set after "
         f"{last:.2f} s; {drawn_meanwhile} sets drawn when the page answered mid-stream; "
-        f"page status: {page.inner_text('#run-status')}"
+        f"page status: {page.inner_text('#run-status')}; server elapsed_ms "
+        f"{metric(page, 'elapsed_ms')}"
     )
     shot(page, "ten-thousand-steps")
     page.requests.assert_same_origin()
