@@ -35,45 +35,12 @@ fi
 export ZONOPLAN_BIN
 log "setup took $(( $(date +%s) - started )) s"
 
-WORK=$(mktemp -d)
-SERVER_PID=""
-# shellcheck disable=SC2317  # invoked by the EXIT trap
-cleanup() {
-    if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
-        kill "$SERVER_PID" 2>/dev/null || true
-        wait "$SERVER_PID" 2>/dev/null || true
-    fi
-    rm -rf "$WORK"
-}
-trap cleanup EXIT
-
-free_port() {
-    python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1]); s.close()'
-}
-HTTP_PORT=$(free_port)
-GRPC_PORT=$(free_port)
-while [ "$GRPC_PORT" = "$HTTP_PORT" ]; do GRPC_PORT=$(free_port); done
-BASE="http://127.0.0.1:$HTTP_PORT"
+# shellcheck source=.ci/serve_lib.sh
+. "$ROOT/.ci/serve_lib.sh"
 
 # The default limits, as a user's `zonoplan serve` has them (the 10,000-step stream must fit
 # the default 30 s compute budget).
-RUST_LOG=${RUST_LOG:-warn} "$ZONOPLAN_BIN" serve --http "127.0.0.1:$HTTP_PORT" --grpc "127.0.0.1:$GRPC_PORT" \
-    >"$WORK/server.log" 2>&1 &
-SERVER_PID=$!
-
-for _ in $(seq 1 100); do
-    if curl -fsS "$BASE/readyz" >/dev/null 2>&1; then
-        break
-    fi
-    if ! kill -0 "$SERVER_PID" 2>/dev/null; then
-        log "the server exited before it was ready:"
-        cat "$WORK/server.log" >&2
-        exit 1
-    fi
-    sleep 0.2
-done
-curl -fsS "$BASE/readyz" >/dev/null || { log "no /readyz from $BASE"; exit 1; }
-log "server $SERVER_PID on $BASE"
+start_server /readyz
 
 mkdir -p "$ROOT/target/browser"
 export ZONOPLAN_URL="$BASE"

@@ -36,48 +36,15 @@ if [ -z "${ZONOPLAN_BIN:-}" ]; then
     ZONOPLAN_BIN="$ROOT/target/debug/zonoplan"
 fi
 
-WORK=$(mktemp -d)
-SERVER_PID=""
-# shellcheck disable=SC2317  # invoked by the EXIT trap
-cleanup() {
-    if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
-        kill "$SERVER_PID" 2>/dev/null || true
-        wait "$SERVER_PID" 2>/dev/null || true
-    fi
-    rm -rf "$WORK"
-}
-trap cleanup EXIT
-
-free_port() {
-    python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1]); s.close()'
-}
-HTTP_PORT=$(free_port)
-GRPC_PORT=$(free_port)
-while [ "$GRPC_PORT" = "$HTTP_PORT" ]; do GRPC_PORT=$(free_port); done
-BASE="http://127.0.0.1:$HTTP_PORT"
+# shellcheck source=.ci/serve_lib.sh
+. "$ROOT/.ci/serve_lib.sh"
 
 # A 10 s compute budget (default 30 s) bounds the cost of any request that slips past the
 # work cap in the hooks below. `--checks all` turns on max_response_time (10 s by default);
 # it is set to 25 s instead: the server must answer within its budget (a 504 when the work
 # does not fit), and 10 s would flag a documented 504 that took 10.02 s on a loaded
 # 2-core machine. Requests time out after 30 s.
-RUST_LOG=${RUST_LOG:-warn} "$ZONOPLAN_BIN" serve --http "127.0.0.1:$HTTP_PORT" --grpc "127.0.0.1:$GRPC_PORT" \
-    --budget-ms 10000 >"$WORK/server.log" 2>&1 &
-SERVER_PID=$!
-
-for _ in $(seq 1 100); do
-    if curl -fsS "$BASE/healthz" >/dev/null 2>&1; then
-        break
-    fi
-    if ! kill -0 "$SERVER_PID" 2>/dev/null; then
-        log "the server exited before it was healthy:"
-        cat "$WORK/server.log" >&2
-        exit 1
-    fi
-    sleep 0.2
-done
-curl -fsS "$BASE/healthz" >/dev/null || { log "no /healthz from $BASE"; exit 1; }
-log "server $SERVER_PID on $BASE"
+start_server /healthz --budget-ms 10000
 
 # Hooks: two rules of the API cannot be written in JSON Schema, so a schema-valid body can
 # still (rightly) get 422: walls.x_min < walls.x_max (and y), and 1 <= round(duration / step)

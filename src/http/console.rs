@@ -25,44 +25,25 @@ pub struct Asset {
 }
 
 const JS: &str = "text/javascript; charset=utf-8";
+const CSS: &str = "text/css; charset=utf-8";
+
+const fn file(name: &'static str, content_type: &'static str, body: &'static str) -> Asset {
+    Asset {
+        name,
+        content_type,
+        body,
+    }
+}
 
 /// The files under `/console/` (the names openapi.yaml lists for `{asset}`).
 pub const ASSETS: &[Asset] = &[
-    Asset {
-        name: "console.css",
-        content_type: "text/css; charset=utf-8",
-        body: include_str!("console/console.css"),
-    },
-    Asset {
-        name: "console.js",
-        content_type: JS,
-        body: include_str!("console/console.js"),
-    },
-    Asset {
-        name: "api.js",
-        content_type: JS,
-        body: include_str!("console/api.js"),
-    },
-    Asset {
-        name: "geometry.js",
-        content_type: JS,
-        body: include_str!("console/geometry.js"),
-    },
-    Asset {
-        name: "view.js",
-        content_type: JS,
-        body: include_str!("console/view.js"),
-    },
-    Asset {
-        name: "world.js",
-        content_type: JS,
-        body: include_str!("console/world.js"),
-    },
-    Asset {
-        name: "run.js",
-        content_type: JS,
-        body: include_str!("console/run.js"),
-    },
+    file("console.css", CSS, include_str!("console/console.css")),
+    file("console.js", JS, include_str!("console/console.js")),
+    file("api.js", JS, include_str!("console/api.js")),
+    file("geometry.js", JS, include_str!("console/geometry.js")),
+    file("view.js", JS, include_str!("console/view.js")),
+    file("world.js", JS, include_str!("console/world.js")),
+    file("run.js", JS, include_str!("console/run.js")),
 ];
 
 /// `body` with its content type and the security headers every console file gets. The files

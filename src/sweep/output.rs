@@ -126,14 +126,18 @@ fn median(mut xs: Vec<f64>) -> Option<f64> {
     }
 }
 
+/// The names of the axes that are (`true`) or are not pooled, in grid order.
+fn axis_names(spec: &Spec, pooled: bool) -> Vec<&str> {
+    spec.axes
+        .iter()
+        .filter(|a| a.pooled() == pooled)
+        .map(Axis::name)
+        .collect()
+}
+
 /// Runs grouped by the values of the axes not pooled, in grid order.
 fn groups<'r, 'a>(spec: &Spec, rows: &'r [Row<'a>]) -> Vec<(Vec<String>, Vec<&'r Row<'a>>)> {
-    let keys: Vec<&str> = spec
-        .axes
-        .iter()
-        .filter(|a| !a.pooled())
-        .map(Axis::name)
-        .collect();
+    let keys = axis_names(spec, false);
     let mut out: Vec<(Vec<String>, Vec<&Row>)> = Vec::new();
     for r in rows {
         let key: Vec<String> = keys
@@ -149,18 +153,7 @@ fn groups<'r, 'a>(spec: &Spec, rows: &'r [Row<'a>]) -> Vec<(Vec<String>, Vec<&'r
 }
 
 fn summary(spec: &Spec, rows: &[Row]) -> String {
-    let keys: Vec<&str> = spec
-        .axes
-        .iter()
-        .filter(|a| !a.pooled())
-        .map(Axis::name)
-        .collect();
-    let pooled: Vec<&str> = spec
-        .axes
-        .iter()
-        .filter(|a| a.pooled())
-        .map(Axis::name)
-        .collect();
+    let (keys, pooled) = (axis_names(spec, false), axis_names(spec, true));
     let errors = rows.iter().filter(|r| r.record.status != "ok").count();
     let mut out = format!(
         "# Sweep summary\n\nSpec hash {}; {} runs, {} with an error. Grouped by {}{}.\n\n",
