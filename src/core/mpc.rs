@@ -308,6 +308,35 @@ impl QpLayout {
         walls.chain(separators[j * m..(j + 1) * m].iter().map(|(a, _)| *a))
     }
 
+    /// The least room (m) a wall or obstacle row of steps 1..N leaves at the plan of `qp`:
+    /// the bound less the predicted set's support and the margin (0 when the row is active,
+    /// +∞ without rows or without a plan). Row j = 0 is X_k itself, which no plan moves.
+    pub fn least_row_slack(&self, qp: &QpResult) -> f64 {
+        let Some(predicted) = &qp.predicted else {
+            return f64::INFINITY;
+        };
+        let m = self.obstacles.len();
+        let mut least = f64::INFINITY;
+        for (j, set) in predicted.iter().enumerate().skip(1) {
+            let c = set.center();
+            let bounds = self.rows.iter().map(|w| {
+                let sign = if w.upper { 1.0 } else { -1.0 };
+                sign * w.bound
+            });
+            let offsets = qp.separators[j * m..(j + 1) * m]
+                .iter()
+                .map(|(_, beta)| *beta);
+            for (a, b) in self
+                .state_row_normals(&qp.separators, j)
+                .zip(bounds.chain(offsets))
+            {
+                let support = a[0] * c[0] + a[1] * c[1] + position_support(set.generators(), a);
+                least = least.min(b - support - self.wall_margin);
+            }
+        }
+        least
+    }
+
     pub fn horizon(&self) -> usize {
         self.horizon
     }

@@ -10,9 +10,9 @@ use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
 use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
-    boxes, covers, enlarge, fit_warm_start, hull_boxes, linearise, Linearisation, FIRST_SCHEDULE,
-    GUESS_BOX_FRACTION, GUESS_QPS, GUESS_SEED_FRACTION, REFINE_GUESS_RATIO, REFINE_SCHEDULE,
-    WARM_SCHEDULE,
+    boxes, covers, enlarge, fit_warm_start, hull_boxes, linearise, presses_trust_region,
+    Linearisation, ACTIVE_TOL, FIRST_SCHEDULE, GUESS_BOX_FRACTION, GUESS_QPS, GUESS_SEED_FRACTION,
+    REFINE_GUESS_RATIO, REFINE_SCHEDULE, WARM_SCHEDULE,
 };
 use super::unicycle::{discretize, flow, Input, State};
 use super::world::{Obstacle, World};
@@ -152,6 +152,9 @@ pub struct TightIterate {
     /// Whether its plan is certified: its QP was solved to optimality and, for a guess,
     /// the guess covers `needed` (then its plan became the next nominal).
     pub certified: bool,
+    /// Certified, and no smaller bound or trust region can change its plan (no wall or
+    /// obstacle row active, no input on a face of its trust region): refinement stops here.
+    pub settled: bool,
 }
 
 impl TightIterate {
@@ -504,6 +507,9 @@ impl Planner {
             run.trace.iterates.push(TightIterate {
                 kind: IterateKind::TrustRegion(fraction),
                 nominal: nominal.clone(),
+                settled: controls
+                    .as_ref()
+                    .is_some_and(|c| self.settled(&qp, c, &abs_boxes)),
                 abs_boxes,
                 linearisation: lin,
                 certified: controls.is_some(),
@@ -542,6 +548,9 @@ impl Planner {
     /// that guess misses, the trust-region iterate f (certified by construction).
     fn refine(&mut self, step: &TightStep<'_>, nominal: &mut Vec<Input>, run: &mut TightRun) {
         for &fraction in &REFINE_SCHEDULE {
+            if run.trace.accepted().is_some_and(|it| it.settled) {
+                return;
+            }
             let guess = self.seed_guess(step, nominal, fraction * REFINE_GUESS_RATIO);
             if self.guess_iterate(step, nominal, fraction, &guess, run) != Guessed::Covered {
                 self.trust_region(step, nominal, &[fraction], run);
@@ -591,6 +600,7 @@ impl Planner {
                     ..lin
                 },
                 certified: false,
+                settled: false,
             });
             return Guessed::Infeasible;
         };
@@ -600,6 +610,7 @@ impl Planner {
         run.estimation_us += t1.elapsed().as_secs_f64() * 1e6;
         let needed = check.model_error.clone();
         let covered = self.config.zero_model_error || covers(guess, &needed);
+        let settled = covered && self.settled(&qp, &controls, &qp_boxes);
         run.trace.iterates.push(TightIterate {
             kind: IterateKind::Guess {
                 box_fraction,
@@ -612,6 +623,7 @@ impl Planner {
                 ..check
             },
             certified: covered,
+            settled,
         });
         if covered {
             *nominal = controls;
@@ -620,6 +632,21 @@ impl Planner {
         } else {
             Guessed::Missed(needed)
         }
+    }
+
+    /// Whether no smaller bound or trust region can change the plan of `qp`: no wall or
+    /// obstacle row is active and no input presses its trust region (a QP whose tightened
+    /// rows are all slack keeps its optimum when they are tightened less).
+    fn settled(&self, qp: &QpResult, controls: &[Input], qp_boxes: &[(Input, Input)]) -> bool {
+        let cfg = &self.config;
+        self.mpc.layout().least_row_slack(qp) > ACTIVE_TOL
+            && !presses_trust_region(
+                controls,
+                qp_boxes,
+                &cfg.operating_input,
+                &cfg.input_limits,
+                ACTIVE_TOL,
+            )
     }
 
     /// `tight::linearise` along `nominal` from this step's X_k over `abs_boxes`.

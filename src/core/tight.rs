@@ -34,6 +34,11 @@ pub const GUESS_BOX_FRACTION: f64 = 0.5;
 pub const GUESS_SEED_FRACTION: f64 = 0.05;
 pub const GUESS_GROWTH: f64 = 1.5;
 
+/// Within this (m, or units of the inputs) a row or a trust-region face counts as active:
+/// far above rounding, and above Clarabel's interior-point answers too (about 1e-6 in u),
+/// so that both solvers take the same refinement decisions.
+pub const ACTIVE_TOL: f64 = 1e-5;
+
 /// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)
 /// over θ ∈ Θ, v ∈ V, ω ∈ Ω (docs/error-bounds.md: Lagrange form, interval bounds on the second
 /// derivatives; the box is hulled with z̄). φ is affine in x and y, so they do not enter.
@@ -192,6 +197,25 @@ pub fn hull_boxes(nominal: &[Input], controls: &[Input]) -> Vec<(Input, Input)> 
         .zip(controls)
         .map(|(a, b)| (a.inf(b), a.sup(b)))
         .collect()
+}
+
+/// Whether a planned input lies on a face of its trust-region box that is not a face of
+/// u* + U: a larger box could let the plan move further (within `tol`).
+pub fn presses_trust_region(
+    controls: &[Input],
+    abs_boxes: &[(Input, Input)],
+    u_op: &Input,
+    limits: &InputLimits,
+    tol: f64,
+) -> bool {
+    let lo_u = [u_op[0], u_op[1] - limits.dw_max];
+    let hi_u = [u_op[0] + limits.dv_max, u_op[1] + limits.dw_max];
+    controls.iter().zip(abs_boxes).any(|(u, (lo, hi))| {
+        (0..2).any(|i| {
+            (u[i] - lo[i] <= tol && lo[i] > lo_u[i] + tol)
+                || (hi[i] - u[i] <= tol && hi[i] < hi_u[i] - tol)
+        })
+    })
 }
 
 /// Whether the guessed bounds cover the sound ones componentwise at every step the MPC

@@ -10,6 +10,7 @@ use crate::support::{plan_request, TestServer};
 use serde_json::Value;
 use tonic::Code;
 use tonic_types::StatusExt;
+use zonoplan::core::tight::FIRST_SCHEDULE;
 use zonoplan::grpc::pb;
 use zonoplan::service::runner::RunnerLimits;
 
@@ -24,7 +25,8 @@ async fn plan_session_and_scenarios() {
     assert_eq!(plan.model_error.len(), 5);
     assert_eq!(plan.error_bound, "tight");
     assert_eq!(plan.rule, "tight");
-    assert_eq!(plan.qp_solves, 6);
+    // No warm start: the first-step schedule, then one guess that no refinement can change.
+    assert_eq!(plan.qp_solves as usize, FIRST_SCHEDULE.len() + 1);
 
     let (steps, summary) = collect_session(
         &mut client,

@@ -98,7 +98,9 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
 /// release before obstacles were added (`tests/it/golden/thesis_metrics.json`: `zonoplan
 /// simulate --json` at commit ceb5014, each f64 as its bits): obstacles, paths and
 /// per-step references change nothing for a run without them, to the last bit. Pinned to
-/// Clarabel; the QP counts (added after the golden file) are left out.
+/// Clarabel; the QP counts (added after the golden file) are left out. The `tight` entries
+/// were re-recorded once, on purpose, when guess and check changed what `tight` plans
+/// (only e_p and the least clearance moved; RESULTS.md has the new figures).
 #[test]
 fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let golden: serde_json::Value =

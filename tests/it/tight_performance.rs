@@ -31,6 +31,12 @@ const QP_TARGET: f64 = 5.0;
 const PERTURBATIONS: usize = 4;
 const PERTURB_XY: f64 = 0.003;
 const PERTURB_THETA: f64 = 0.02;
+/// The price of soundness e_p(tight) − e_p(L = 0) from perturbed states: the 1 mm
+/// holds in the nominal presets (price_of_soundness.rs); from perturbed states the largest
+/// measured is 1.35 mm (step-0.2, RESULTS.md), so this guards against regressions only.
+const MAX_PERTURBED_GAP: f64 = 2e-3;
+/// The goal for the worst e_p(tight)/e_p(thesis).
+const WORST_RATIO_GOAL: f64 = 0.75;
 
 /// The result of one session.
 #[derive(Debug, Clone)]
@@ -61,7 +67,18 @@ impl Outcome {
 }
 
 fn run(scenario: &str, mode: &str, initial_state: Option<ZonotopeJson>) -> Outcome {
-    let req = scenario_request(scenario, Some(mode), initial_state);
+    run_with(scenario, mode, initial_state, false)
+}
+
+/// `run`, optionally as the L = 0 floor (`PlannerConfig::zero_model_error`).
+fn run_with(
+    scenario: &str,
+    mode: &str,
+    initial_state: Option<ZonotopeJson>,
+    floor: bool,
+) -> Outcome {
+    let mut req = scenario_request(scenario, Some(mode), initial_state);
+    req.spec.config.zero_model_error = floor;
     let mut rules = [0; 3];
     let (mut qps_first, mut qps_rest) = (0, 0);
     let mut max_qps_warm = 0;
@@ -138,6 +155,8 @@ struct PerturbedRun {
     offset: [f64; 3],
     thesis: Outcome,
     tight: Outcome,
+    /// `tight` with L = 0: what the planner reaches with no linearisation error at all.
+    floor: Outcome,
 }
 
 fn perturbed_runs() -> &'static [PerturbedRun] {
@@ -164,7 +183,8 @@ fn perturbed_runs() -> &'static [PerturbedRun] {
                     name,
                     offset,
                     thesis: run(name, "thesis", Some(initial.clone())),
-                    tight: run(name, "tight", Some(initial)),
+                    tight: run(name, "tight", Some(initial.clone())),
+                    floor: run_with(name, "tight", Some(initial), true),
                 });
             }
         }
@@ -245,6 +265,7 @@ fn tight_beats_thesis_from_perturbed_initial_states() {
     let mut failures = Vec::new();
     let mut ratios = Vec::new();
     let mut worst = (0.0f64, String::new());
+    let mut largest_gap = f64::NEG_INFINITY;
     for r in nominal_runs() {
         check(
             &format!("{} nominal", r.name),
@@ -265,11 +286,35 @@ fn tight_beats_thesis_from_perturbed_initial_states() {
             worst = (
                 ratio,
                 format!(
-                    "{label}: e_p tight {:.6}, thesis {:.6}",
+                    "{label}: e_p tight {:.6}, thesis {:.6}, L = 0 floor {:.6}",
                     r.tight.e_p(),
-                    r.thesis.e_p()
+                    r.thesis.e_p(),
+                    r.floor.e_p()
                 ),
             );
+        }
+        // The worst-ratio goal (0.75) is not the error bound's to meet where the
+        // planner with no linearisation error at all stays above it: there the bound must
+        // cost nothing.
+        let gap = r.tight.e_p() - r.floor.e_p();
+        largest_gap = largest_gap.max(gap);
+        if gap > MAX_PERTURBED_GAP {
+            failures.push(format!(
+                "{label}: e_p(tight) − e_p(L = 0) = {:.3} mm",
+                gap * 1e3
+            ));
+        }
+        if ratio > WORST_RATIO_GOAL {
+            let floor_ratio = r.floor.e_p() / r.thesis.e_p();
+            println!(
+                "[perturbed] {label}: tight/thesis {ratio:.3}, the L = 0 floor's {floor_ratio:.3}"
+            );
+            if gap > 1e-6 {
+                failures.push(format!(
+                    "{label}: ratio {ratio:.3} above {WORST_RATIO_GOAL} and {:.4} mm above the floor",
+                    gap * 1e3
+                ));
+            }
         }
         ratios.push((r.name, ratio));
     }
@@ -308,6 +353,11 @@ fn tight_beats_thesis_from_perturbed_initial_states() {
         median(&mut all),
         worst.0,
         worst.1
+    );
+    println!(
+        "[perturbed] largest e_p(tight) − e_p(L = 0) over the {} perturbed runs: {:.3} mm",
+        n - 16,
+        largest_gap * 1e3
     );
     assert_eq!(n, 16 * (PERTURBATIONS + 1));
     assert!(

@@ -95,8 +95,8 @@ fn label(it: &TightIterate) -> (f64, bool) {
 /// without a warm start the first-step schedule; then, with a warm start or a certified
 /// plan, 1..=GUESS_QPS guesses in the trust region GUESS_BOX_FRACTION, only the last one
 /// possibly certified; after a certified guess each refinement fraction as a guess,
-/// followed by its trust-region iterate when the guess was not certified; after none, with
-/// a warm start, the warm schedule.
+/// followed by its trust-region iterate when the guess was not certified, until the
+/// accepted plan is settled; after none, with a warm start, the warm schedule.
 fn check_sequence(rec: &TightTrace, warm: bool, at: &str) {
     let its = &rec.iterates;
     let mut pos = 0;
@@ -124,7 +124,16 @@ fn check_sequence(rec: &TightTrace, warm: bool, at: &str) {
         }
         assert!(guesses <= GUESS_QPS, "{at}: {guesses} guesses");
         if covered {
+            // Each stage runs until an accepted plan is settled.
             for &f in &REFINE_SCHEDULE {
+                if rec.iterates[..pos]
+                    .iter()
+                    .rev()
+                    .find(|it| it.certified)
+                    .is_some_and(|it| it.settled)
+                {
+                    break;
+                }
                 if !take(&mut pos, (f, true)) {
                     take(&mut pos, (f, false));
                 }
