@@ -1010,7 +1010,8 @@ async fn grpc_session(
 async fn intersect_and_failure_sessions_stream_the_same_over_rest_and_grpc() {
     let server = TestServer::default().await;
     let mut client = planner(&server).await;
-    let (at_step, steps) = (8usize, 20usize);
+    // A failure step whose stuck input drives the vehicle across x_min within the run.
+    let (at_step, steps) = (7usize, 20usize);
     let request = json!({
         "scenario": "default",
         "walls": {"x_min": -0.02, "x_max": 0.22},
