@@ -79,7 +79,7 @@ tags:
   - name: sets
     description: The thesis's §5.2 set propagation with constrained convex generators.
   - name: scenarios
-    description: The thesis's Chapter 6 presets (scenarios.json).
+    description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios and five with obstacles.
   - name: operations
     description: Health, readiness, metrics and this document.
   - name: console
