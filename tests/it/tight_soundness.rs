@@ -23,6 +23,7 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use zonoplan::core::config::Walls;
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::interval::Interval;
 use zonoplan::core::mpc::QpSettings;
@@ -147,6 +148,27 @@ fn check_sequence(rec: &TightTrace, warm: bool, at: &str) {
     assert_eq!(pos, its.len(), "{at}: iterates left over");
 }
 
+/// The least room the walls leave a set: bound less the set's support, over the walls set.
+fn wall_room(walls: &Walls, set: &Zonotope) -> f64 {
+    let c = set.center();
+    let radius = |axis: usize| {
+        set.generators()
+            .row(axis)
+            .iter()
+            .map(|g| g.abs())
+            .sum::<f64>()
+    };
+    [
+        walls.x_max.map(|b| b - (c[0] + radius(0))),
+        walls.x_min.map(|b| (c[0] - radius(0)) - b),
+        walls.y_max.map(|b| b - (c[1] + radius(1))),
+        walls.y_min.map(|b| (c[1] - radius(1)) - b),
+    ]
+    .into_iter()
+    .flatten()
+    .fold(f64::INFINITY, f64::min)
+}
+
 /// Checks that each step's record is the plan it reports (the accepted iterate is the last
 /// certified one, its fraction and L are the plan's, the trust-region fractions are the
 /// ones the warm start and the guesses call for, each iterate's boxes and linearisation are
@@ -158,6 +180,7 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
     let u_op = cfg.operating_input;
     let mut warm: Option<Vec<Input>> = None;
     let mut fresh_diff = 0.0f64;
+    let mut settled_steps = 0;
     for step in steps {
         let plan = &step.plan;
         let rec = trace(step);
@@ -202,6 +225,20 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
                     let controls = plan.qp.controls.as_ref().expect("a plan");
                     assert_eq!(a.abs_boxes, tight::hull_boxes(&a.nominal, controls), "{at}");
                 }
+                // A settled plan (refinement stopped) leaves every wall more than
+                // ACTIVE_TOL of room at j ≥ 1, measured here on its own predicted sets.
+                if a.settled {
+                    settled_steps += 1;
+                    let margin = QpSettings::default().wall_margin;
+                    let sets = plan.qp.predicted.as_ref().expect("a plan");
+                    for set in &sets[1..] {
+                        let room = wall_room(&spec.walls, set) - margin;
+                        assert!(
+                            room > tight::ACTIVE_TOL,
+                            "{at}: settled with {room:e} m of room"
+                        );
+                    }
+                }
                 // The plan's L_j are the accepted iterate's half-widths.
                 for (z, l) in plan.qp.model_error.iter().zip(&a.linearisation.model_error) {
                     let g = z.generators();
@@ -242,6 +279,10 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
             _ => None,
         };
     }
+    assert!(
+        settled_steps > 0,
+        "{name}: no settled step, so that check never ran"
+    );
     fresh_diff
 }
 
