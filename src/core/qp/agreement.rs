@@ -4,6 +4,7 @@
 //! error is (feasible at a higher cost, or cheaper by violating a row beyond its
 //! tolerance). Shared by the unit tests and the integration tests (preset QPs).
 
+use super::interior_point::{InteriorPoint, IpmSettings};
 use super::random::InstanceKind;
 use super::reference::{max_violation, objective, solve_with_clarabel};
 use super::MpcQpData;
@@ -55,23 +56,84 @@ pub fn expected_status(data: &MpcQpData, kind: InstanceKind) -> Option<QpStatus>
 
 /// Solves `data` both ways and records (in `acc.failures`) every way the agreement
 /// required of the solver is missed.
+/// The solver under test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// The condensed dual active-set method ([`QpWorkspace`]).
+    ActiveSet,
+    /// The Riccati interior-point method with its polish ([`InteriorPoint`]).
+    Riccati,
+}
+
+/// What the solver under test returned, whichever it is.
+struct Ours {
+    status: QpStatus,
+    objective: f64,
+    u: Vec<f64>,
+    max_violation: f64,
+    state_rows_active: bool,
+}
+
+fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
+    let qp = data.view();
+    let m = data.horizon * data.rows_per_step;
+    match solver {
+        Solver::ActiveSet => {
+            let mut ws = QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default());
+            let s = ws.solve(&qp, WarmStart::Cold);
+            Ours {
+                status: s.status,
+                objective: s.objective,
+                u: ws.u().to_vec(),
+                max_violation: s.max_violation,
+                state_rows_active: ws.active_set().iter().any(|&k| k < m),
+            }
+        }
+        Solver::Riccati => {
+            let mut ws =
+                InteriorPoint::new(data.horizon, data.rows_per_step, IpmSettings::default());
+            let s = ws.solve(&qp);
+            let u = if s.status == QpStatus::Optimal {
+                (0..data.horizon).flat_map(|j| ws.du(j)).collect()
+            } else {
+                Vec::new()
+            };
+            Ours {
+                status: s.status,
+                objective: s.objective,
+                u,
+                max_violation: s.max_violation,
+                state_rows_active: (0..m).any(|k| ws.is_active(k)),
+            }
+        }
+    }
+}
+
 pub fn check_against_clarabel(
     seed: u64,
     data: &MpcQpData,
     kind: InstanceKind,
     acc: &mut Agreement,
 ) {
-    check_expecting(seed, data, kind, expected_status(data, kind), acc);
+    check_expecting(
+        Solver::ActiveSet,
+        seed,
+        data,
+        kind,
+        expected_status(data, kind),
+        acc,
+    );
 }
 
 pub fn check_expecting(
+    solver: Solver,
     seed: u64,
     data: &MpcQpData,
     kind: InstanceKind,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) {
-    if let Err(e) = check_one(data, expected, acc) {
+    if let Err(e) = check_one_with(solver, data, expected, acc) {
         acc.failures.push(format!(
             "seed {seed} kind {kind:?} N {} rows {}: {e}",
             data.horizon, data.rows_per_step
@@ -79,16 +141,28 @@ pub fn check_expecting(
     }
 }
 
+/// [`check_one_with`] the active-set solver.
 pub fn check_one(
     data: &MpcQpData,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) -> Result<(), String> {
+    check_one_with(Solver::ActiveSet, data, expected, acc)
+}
+
+pub fn check_one_with(
+    solver: Solver,
+    data: &MpcQpData,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) -> Result<(), String> {
     let qp = data.view();
-    let mut ws = QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default());
-    let ours = ws.solve(&qp, WarmStart::Cold);
+    let ours = solve_ours(solver, data);
     let reference = solve_with_clarabel(&qp);
-    let ctx = format!("ours {ours:?}, clarabel {:?}", reference.outcome);
+    let ctx = format!(
+        "ours {:?} objective {} violation {:e}, clarabel {:?}",
+        ours.status, ours.objective, ours.max_violation, reference.outcome
+    );
     if let Some(expected) = expected {
         if ours.status != expected {
             return Err(format!("expected {expected:?}; {ctx}"));
@@ -112,7 +186,7 @@ pub fn check_one(
         return Ok(());
     }
     acc.optimal += 1;
-    let u = ws.u();
+    let u = &ours.u[..];
     let viol = max_violation(&qp, u);
     if viol > 1e-9 {
         return Err(format!("violation {viol:e}; {ctx}"));
@@ -122,8 +196,7 @@ pub fn check_one(
     if rel_diff(ours.objective, f_sim) > 1e-10 {
         return Err(format!("objective {} vs simulated {f_sim}", ours.objective));
     }
-    let m = ws.numbering().n_state_rows();
-    if ws.active_set().iter().any(|&k| k < m) {
+    if ours.state_rows_active {
         acc.with_state_rows_active += 1;
     }
     if reference.outcome != SolveOutcome::Optimal {

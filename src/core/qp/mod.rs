@@ -25,11 +25,17 @@
 
 pub mod active_set;
 pub mod agreement;
+pub mod banded;
 pub mod condense;
+pub mod interior_point;
 pub mod linalg;
+pub mod polish;
 pub mod random;
 pub mod reference;
+pub mod riccati;
 
+#[cfg(test)]
+mod ipm_tests;
 #[cfg(test)]
 mod tests;
 
@@ -127,7 +133,7 @@ impl MpcQpData {
 
 impl MpcQp<'_> {
     /// Panics on inconsistent lengths: a caller bug, not a property of the data.
-    fn check_lengths(&self) {
+    pub(crate) fn check_lengths(&self) {
         let n = self.horizon;
         assert!(n >= 1, "horizon must be at least 1");
         assert_eq!(self.a.len(), n, "a: N models");

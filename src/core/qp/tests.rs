@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::agreement::{
     assert_agreement, check_against_clarabel, check_expecting, max_abs_diff, rel_diff, Agreement,
+    Solver,
 };
 use super::random::{random_instance, random_mixed, InstanceKind, ALL_KINDS};
 use super::reference::solve_with_clarabel;
@@ -187,7 +188,14 @@ fn edge_cases_match_clarabel() {
             let fixed: Vec<f64> = data.input_lo.iter().flatten().copied().collect();
             assert!(max_abs_diff(ws.u(), &fixed) <= 1e-12, "seed {seed}");
         }
-        check_expecting(seed, &data, InstanceKind::DegenerateBox, None, &mut acc);
+        check_expecting(
+            Solver::ActiveSet,
+            seed,
+            &data,
+            InstanceKind::DegenerateBox,
+            None,
+            &mut acc,
+        );
     }
     assert_agreement("edge cases", &acc);
 }

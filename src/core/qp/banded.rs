@@ -1,0 +1,153 @@
+//! The MPC QP in its uncondensed, banded form, stage by stage: states dx_j and inputs du_j
+//! as variables, the dynamics as equalities, and each inequality one row of one stage —
+//! a·p_j ≤ β on the position of step j, or a bound on one input component. Shared by the
+//! Riccati interior-point method ([`super::interior_point`]) and the exact active-set
+//! polish ([`super::polish`]). Inequality ids are those of [`ConstraintNumbering`]; the
+//! rows of step 0 do not depend on u and are only checked ([`StageRows::fill`]).
+
+use nalgebra::{Vector2, Vector3};
+
+use super::{Constraint, ConstraintNumbering, MpcQp};
+
+/// Where inequality `id` acts and how: C_id z ≤ d_id with C_id a unit normal on p_j or ±1
+/// on one component of du_j.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Row {
+    /// n·p_step ≤ d (n of unit length).
+    Position { step: usize, normal: [f64; 2] },
+    /// sign·du_step[component] ≤ d (sign +1: upper bound, −1: lower bound).
+    Input {
+        step: usize,
+        component: usize,
+        sign: f64,
+    },
+}
+
+/// The inequalities of one QP, normalised, sized once for (N, rows per step).
+#[derive(Debug, Clone)]
+pub struct StageRows {
+    pub numbering: ConstraintNumbering,
+    rows: Vec<Row>,
+    d: Vec<f64>,
+}
+
+impl StageRows {
+    pub fn new(numbering: ConstraintNumbering) -> Self {
+        let m = numbering.n_constraints();
+        Self {
+            numbering,
+            rows: Vec::with_capacity(m),
+            d: Vec::with_capacity(m),
+        }
+    }
+
+    pub fn capacities(&self) -> [usize; 2] {
+        [self.rows.capacity(), self.d.capacity()]
+    }
+
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    pub fn row(&self, id: usize) -> Row {
+        self.rows[id]
+    }
+
+    pub fn d(&self, id: usize) -> f64 {
+        self.d[id]
+    }
+
+    /// Loads the rows of `qp` (normalised to |a| = 1, as the condensed solver does). False
+    /// if a row of step 0 is violated by more than `feas_tol`: then no u is feasible.
+    pub fn fill(&mut self, qp: &MpcQp<'_>, feas_tol: f64) -> bool {
+        let rps = qp.rows_per_step;
+        let unit = |k: usize| {
+            let a = qp.rows[k];
+            let s = a[0].hypot(a[1]);
+            let s = if s > 0.0 { s } else { 1.0 };
+            ([a[0] / s, a[1] / s], qp.bounds[k] / s)
+        };
+        for r in 0..rps {
+            let (n, beta) = unit(r);
+            if n[0] * qp.dx0[0] + n[1] * qp.dx0[1] - beta > feas_tol {
+                return false;
+            }
+        }
+        self.rows.clear();
+        self.d.clear();
+        for id in 0..self.numbering.n_constraints() {
+            let c = self.numbering.decode(id).expect("id below n_constraints");
+            let (row, d) = match c {
+                Constraint::State { step, row } => {
+                    let (normal, beta) = unit(step * rps + row);
+                    (Row::Position { step, normal }, beta)
+                }
+                Constraint::InputUpper { step, component } => (
+                    Row::Input {
+                        step,
+                        component,
+                        sign: 1.0,
+                    },
+                    qp.input_hi[step][component],
+                ),
+                Constraint::InputLower { step, component } => (
+                    Row::Input {
+                        step,
+                        component,
+                        sign: -1.0,
+                    },
+                    -qp.input_lo[step][component],
+                ),
+            };
+            self.rows.push(row);
+            self.d.push(d);
+        }
+        true
+    }
+
+    /// C_id z at states `x` (dx_0..dx_N) and inputs `u` (du_0..du_{N−1}).
+    pub fn eval(&self, id: usize, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+        match self.rows[id] {
+            Row::Position { step, normal } => normal[0] * x[step][0] + normal[1] * x[step][1],
+            Row::Input {
+                step,
+                component,
+                sign,
+            } => sign * u[step][component],
+        }
+    }
+
+    /// Largest C_id z − d_id over every inequality (≤ 0 when feasible).
+    pub fn max_violation(&self, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+        (0..self.rows.len()).fold(f64::NEG_INFINITY, |m, id| {
+            m.max(self.eval(id, x, u) - self.d[id])
+        })
+    }
+}
+
+/// dx_0..dx_N under `u` from the dynamics of `qp`, into `x` (no allocation once sized).
+pub fn simulate_into(qp: &MpcQp<'_>, u: &[Vector2<f64>], x: &mut Vec<Vector3<f64>>) {
+    x.clear();
+    x.push(qp.dx0);
+    for j in 0..qp.horizon {
+        let next = qp.a[j] * x[j] + qp.b[j] * u[j] + qp.c[j];
+        x.push(next);
+    }
+}
+
+/// The objective of the module docs of [`super`] at (x, u), constant included.
+pub fn objective(qp: &MpcQp<'_>, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+    let mut f = 0.0;
+    for (j, xj) in x.iter().enumerate() {
+        let (w, q) = (qp.w[j], qp.q[j]);
+        f += w[0] * xj[0] * xj[0] + w[1] * xj[1] * xj[1] + q[0] * xj[0] + q[1] * xj[1];
+    }
+    for uj in u {
+        f += qp.r[0] * uj[0] * uj[0] + qp.r[1] * uj[1] * uj[1];
+    }
+    f
+}
