@@ -66,6 +66,7 @@ enum QpSolverArg {
     // The wire name, so that the flag and `config.qp_solver` are spelt alike.
     #[value(name = "active_set")]
     ActiveSet,
+    Riccati,
 }
 
 impl QpSolverArg {
@@ -74,6 +75,7 @@ impl QpSolverArg {
             Self::Auto => QpSolverKind::Auto,
             Self::Clarabel => QpSolverKind::Clarabel,
             Self::ActiveSet => QpSolverKind::ActiveSet,
+            Self::Riccati => QpSolverKind::Riccati,
         }
     }
 }

@@ -144,7 +144,7 @@ impl Metrics {
         }
         let qp_fallbacks = counter(
             "zonoplan_qp_fallbacks_total",
-            "Active-set QP solves that failed numerically and were solved by Clarabel instead.",
+            "Active-set or Riccati QP solves that failed numerically and were solved by Clarabel instead.",
             &[],
         )
         .with_label_values(&[] as &[&str]);
@@ -266,15 +266,19 @@ mod tests {
         // Present at 0 before any plan, so a dashboard sees 0 rather than nothing.
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 0"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 0"));
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 0"));
         assert!(text.contains("zonoplan_qp_fallbacks_total 0"));
         m.observe_qp_counts(&QpCounts {
             clarabel: 2,
             active_set: 5,
+            riccati: 3,
             fallbacks: 1,
+            polish_refused: 0,
         });
         let text = m.encode();
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 2"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 5"));
+        assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 3"));
         assert!(text.contains("zonoplan_qp_fallbacks_total 1"));
     }
 }

@@ -393,6 +393,8 @@ pub struct MetricsJson {
 pub struct QpSolvesJson {
     pub clarabel: u64,
     pub active_set: u64,
+    #[serde(default)]
+    pub riccati: u64,
 }
 
 /// POST /v1/sessions response 200.

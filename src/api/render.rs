@@ -103,6 +103,7 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
         qp_solves_by_solver: QpSolvesJson {
             clarabel: m.qp_counts.clarabel,
             active_set: m.qp_counts.active_set,
+            riccati: m.qp_counts.riccati,
         },
         qp_fallbacks: m.qp_counts.fallbacks,
         failure_first_crossing_step: m.failure.as_ref().map(|f| f.first_crossing_step),

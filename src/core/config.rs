@@ -180,6 +180,9 @@ pub enum QpSolverKind {
     /// The condensed dual active-set method (`core::qp`), Clarabel when it reports a
     /// numerical failure.
     ActiveSet,
+    /// The Riccati-recursion interior-point method on the banded QP with an exact polish
+    /// (`core::qp::interior_point`), Clarabel when it reports a numerical failure.
+    Riccati,
 }
 
 /// `Auto` picks the active-set method up to this horizon and Clarabel beyond. Measured side
@@ -192,15 +195,16 @@ pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 32;
 
 impl QpSolverKind {
     /// The wire names (`config.qp_solver`, `solver.name`), in the order the docs list them.
-    pub const ALL: [Self; 3] = [Self::Auto, Self::Clarabel, Self::ActiveSet];
+    pub const ALL: [Self; 4] = [Self::Auto, Self::Clarabel, Self::ActiveSet, Self::Riccati];
     /// The solvers that can run (and so appear in results and metrics).
-    pub const CONCRETE: [Self; 2] = [Self::Clarabel, Self::ActiveSet];
+    pub const CONCRETE: [Self; 3] = [Self::Clarabel, Self::ActiveSet, Self::Riccati];
 
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Auto => "auto",
             Self::Clarabel => "clarabel",
             Self::ActiveSet => "active_set",
+            Self::Riccati => "riccati",
         }
     }
 

@@ -23,7 +23,10 @@ use super::config::{InputLimits, QpSolverKind, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
 use super::geometry::Point;
-use super::qp::{MpcQpData, QpStatus, QpWorkspace, WarmStart};
+use super::qp::banded::StageRows;
+use super::qp::interior_point::{InteriorPoint, IpmSettings};
+use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
+use super::qp::{ConstraintNumbering, MpcQpData, QpStatus, QpWorkspace, WarmStart};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -164,8 +167,12 @@ pub struct QpResult {
     pub cost: Option<f64>,
     /// The solver that produced the outcome.
     pub solver: QpSolverKind,
-    /// The active-set solver reported a numerical failure and Clarabel solved instead.
+    /// The active-set or Riccati solver reported a numerical failure and Clarabel solved
+    /// instead.
     pub fell_back: bool,
+    /// Clarabel solved, and its point could not be polished on its active set (not primal
+    /// feasible to 1e-12 or a wrong-signed multiplier): Clarabel's own point is returned.
+    pub polish_refused: bool,
     pub iterations: u32,
     pub solve_time_us: f64,
     /// Wall time of QP data assembly and update (µs).
@@ -584,7 +591,8 @@ pub struct Mpc {
     layout: QpLayout,
     settings: QpSettings,
     kind: QpSolverKind,
-    active: Option<ActiveSetPath>,
+    fast: Option<FastPath>,
+    polish: Option<ClarabelPolish>,
     solver: Option<DefaultSolver<f64>>,
     /// For each triplet of A (in generation order), its index in the CSC value array.
     a_permutation: Vec<usize>,
@@ -603,7 +611,8 @@ impl Mpc {
             layout: QpLayout::new(horizon, world, weights, limits, settings.wall_margin),
             settings,
             kind: QpSolverKind::Clarabel,
-            active: None,
+            fast: None,
+            polish: None,
             solver: None,
             a_permutation: Vec::new(),
             a_values: Vec::new(),
@@ -636,12 +645,17 @@ impl Mpc {
         let x_op = step.x_op;
         let problem = self.layout.assemble(step, reference);
         let mut solved = None;
-        if self.kind == QpSolverKind::ActiveSet {
-            let layout = &self.layout;
-            let path = self
-                .active
-                .get_or_insert_with(|| ActiveSetPath::new(layout));
+        let layout = &self.layout;
+        if matches!(self.kind, QpSolverKind::ActiveSet | QpSolverKind::Riccati) {
+            let kind = self.kind;
+            let path = self.fast.get_or_insert_with(|| FastPath::new(layout, kind));
             solved = path.solve(layout, step, &problem);
+        }
+        if solved.is_none() {
+            let polish = self
+                .polish
+                .get_or_insert_with(|| ClarabelPolish::new(layout));
+            layout.fill_mpc_qp(step, &problem, &mut polish.data);
         }
         let QpProblem {
             q,
@@ -658,10 +672,11 @@ impl Mpc {
             self.layout.input_index(0),
         );
         let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
-        let fell_back = self.kind == QpSolverKind::ActiveSet && solved.is_none();
+        let fell_back = self.kind != QpSolverKind::Clarabel && solved.is_none();
+        let mut polish_refused = false;
         let (solver, outcome, iterations, solve_time_us, solution, assembly_us) = match solved {
             Some((outcome, iterations, solve_time_us, du)) => (
-                QpSolverKind::ActiveSet,
+                self.kind,
                 outcome,
                 iterations,
                 solve_time_us,
@@ -671,7 +686,13 @@ impl Mpc {
             None => {
                 let built = self.load(a, q, b);
                 let assembly_us = started.elapsed().as_secs_f64() * 1e6;
-                let (outcome, iterations, solve_time_us, du) = clarabel_solve(built, n, u_offset);
+                let (outcome, iterations, solve_time_us, mut du) =
+                    clarabel_solve(built, n, u_offset);
+                if let (Some(d), Some(solver), Some(polish)) =
+                    (du.as_mut(), self.solver.as_ref(), self.polish.as_mut())
+                {
+                    polish_refused = !polish.polish(solver, d);
+                }
                 (
                     QpSolverKind::Clarabel,
                     outcome,
@@ -717,6 +738,7 @@ impl Mpc {
             cost,
             solver,
             fell_back,
+            polish_refused,
             iterations,
             solve_time_us,
             assembly_us,
@@ -784,19 +806,30 @@ fn clarabel_solve(
     (outcome, sol.iterations, sol.solve_time * 1e6, du)
 }
 
-/// The active-set path of one session: the workspace and the problem's buffers, sized once
-/// for the layout (so a session's solves allocate nothing in the solver), and the previous
-/// solve's active set as the next one's warm start.
-struct ActiveSetPath {
-    workspace: QpWorkspace,
+/// The structure-exploiting path of one session (the active-set or the Riccati method):
+/// the solver's workspace and the problem's buffers, sized once for the layout (so a
+/// session's solves allocate nothing in the solver). The active-set method warm-starts
+/// from the previous solve's active set.
+struct FastPath {
+    solver: FastSolver,
     data: MpcQpData,
 }
 
-impl ActiveSetPath {
-    fn new(layout: &QpLayout) -> Self {
+enum FastSolver {
+    ActiveSet(QpWorkspace),
+    Riccati(Box<InteriorPoint>),
+}
+
+impl FastPath {
+    fn new(layout: &QpLayout, kind: QpSolverKind) -> Self {
         let (n, rps) = (layout.horizon, layout.rows_per_step());
+        let solver = if kind == QpSolverKind::Riccati {
+            FastSolver::Riccati(Box::new(InteriorPoint::new(n, rps, IpmSettings::default())))
+        } else {
+            FastSolver::ActiveSet(QpWorkspace::new(n, rps, Default::default()))
+        };
         Self {
-            workspace: QpWorkspace::new(n, rps, Default::default()),
+            solver,
             data: MpcQpData::with_capacity(n, rps),
         }
     }
@@ -813,14 +846,27 @@ impl ActiveSetPath {
     ) -> Option<(SolveOutcome, u32, f64, Option<Vec<Input>>)> {
         layout.fill_mpc_qp(step, problem, &mut self.data);
         let started = Instant::now();
-        let summary = self.workspace.solve(&self.data.view(), WarmStart::Previous);
+        let qp = self.data.view();
+        let (status, iterations) = match &mut self.solver {
+            FastSolver::ActiveSet(ws) => {
+                let s = ws.solve(&qp, WarmStart::Previous);
+                (s.status, s.iterations)
+            }
+            FastSolver::Riccati(ipm) => {
+                let s = ipm.solve(&qp);
+                (s.status, s.iterations)
+            }
+        };
         let solve_us = started.elapsed().as_secs_f64() * 1e6;
-        let iterations = u32::try_from(summary.iterations).unwrap_or(u32::MAX);
-        match summary.status {
+        let iterations = u32::try_from(iterations).unwrap_or(u32::MAX);
+        match status {
             QpStatus::Optimal => {
                 let du = (0..layout.horizon)
                     .map(|j| {
-                        let d = self.workspace.du(j);
+                        let d = match &self.solver {
+                            FastSolver::ActiveSet(ws) => ws.du(j),
+                            FastSolver::Riccati(ipm) => ipm.du(j),
+                        };
                         Input::new(d[0], d[1])
                     })
                     .collect();
@@ -829,6 +875,57 @@ impl ActiveSetPath {
             QpStatus::Infeasible => Some((SolveOutcome::Infeasible, iterations, solve_us, None)),
             QpStatus::NumericalFailure => None,
         }
+    }
+}
+
+/// Clarabel's answer made exact (the polish of [`crate::core::qp::polish`]): the rows
+/// whose multiplier exceeds their slack in Clarabel's solution are taken as active and the
+/// QP is solved with them as equalities by a direct factorisation; the polished inputs
+/// replace Clarabel's only if they form a verified KKT point. Clarabel stops at its
+/// tolerance (about 1e-9 in the inputs), which a closed loop amplifies; the polished point
+/// is the optimum to rounding, so the solvers' sessions agree.
+struct ClarabelPolish {
+    data: MpcQpData,
+    rows: StageRows,
+    polisher: Polisher,
+}
+
+impl ClarabelPolish {
+    fn new(layout: &QpLayout) -> Self {
+        let (n, rps) = (layout.horizon, layout.rows_per_step());
+        let numbering = ConstraintNumbering {
+            horizon: n,
+            rows_per_step: rps,
+        };
+        Self {
+            data: MpcQpData::with_capacity(n, rps),
+            rows: StageRows::new(numbering),
+            polisher: Polisher::new(numbering),
+        }
+    }
+
+    /// Replaces `du` (Clarabel's) by the polished inputs; false if the polish was refused.
+    fn polish(&mut self, solver: &DefaultSolver<f64>, du: &mut [Input]) -> bool {
+        let qp = self.data.view();
+        if !self.rows.fill(&qp, f64::INFINITY) {
+            return false;
+        }
+        // Clarabel's inequality rows are the step-0 rows, then exactly the constraint ids
+        // of `ConstraintNumbering` (state rows of steps 1..N, then the box, hi before lo).
+        let first = 3 * (qp.horizon + 1) + qp.rows_per_step;
+        let (z, s) = (&solver.solution.z, &solver.solution.s);
+        let out = self
+            .polisher
+            .polish(&qp, &self.rows, &PolishSettings::default(), |id| {
+                z[first + id] > s[first + id]
+            });
+        if !matches!(out, PolishOutcome::Accepted { .. }) {
+            return false;
+        }
+        for (d, u) in du.iter_mut().zip(self.polisher.u()) {
+            *d = Input::new(u[0], u[1]);
+        }
+        true
     }
 }
 

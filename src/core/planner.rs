@@ -54,9 +54,12 @@ impl PlanRule {
 pub struct QpCounts {
     pub clarabel: u64,
     pub active_set: u64,
+    pub riccati: u64,
     /// Active-set solves that reported a numerical failure and were solved by Clarabel
     /// instead (so also counted in `clarabel`).
     pub fallbacks: u64,
+    /// Clarabel solves whose polish was refused (Clarabel's own point returned).
+    pub polish_refused: u64,
 }
 
 impl QpCounts {
@@ -64,21 +67,25 @@ impl QpCounts {
     pub fn record(&mut self, qp: &QpResult) {
         match qp.solver {
             QpSolverKind::ActiveSet => self.active_set += 1,
+            QpSolverKind::Riccati => self.riccati += 1,
             // `Auto` never names a result (Mpc resolves it); count it where it would run.
             QpSolverKind::Clarabel | QpSolverKind::Auto => self.clarabel += 1,
         }
         self.fallbacks += u64::from(qp.fell_back);
+        self.polish_refused += u64::from(qp.polish_refused);
     }
 
     /// Every QP counted (a fallback is one QP, counted under `clarabel`).
     pub fn total(&self) -> u64 {
-        self.clarabel + self.active_set
+        self.clarabel + self.active_set + self.riccati
     }
 
     pub fn add(&mut self, other: &QpCounts) {
         self.clarabel += other.clarabel;
         self.active_set += other.active_set;
+        self.riccati += other.riccati;
         self.fallbacks += other.fallbacks;
+        self.polish_refused += other.polish_refused;
     }
 
     /// The QPs solved by `kind` (0 for `Auto`).
@@ -86,6 +93,7 @@ impl QpCounts {
         match kind {
             QpSolverKind::Clarabel => self.clarabel,
             QpSolverKind::ActiveSet => self.active_set,
+            QpSolverKind::Riccati => self.riccati,
             QpSolverKind::Auto => 0,
         }
     }

@@ -268,6 +268,7 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
         qp_solves_by_solver: Some(pb::QpSolves {
             clarabel: m.qp_solves_by_solver.clarabel,
             active_set: m.qp_solves_by_solver.active_set,
+            riccati: m.qp_solves_by_solver.riccati,
         }),
         qp_fallbacks: m.qp_fallbacks,
         failure: m

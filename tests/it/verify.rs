@@ -446,6 +446,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
             separators: Vec::new(),
             solver: zonoplan::core::config::QpSolverKind::Clarabel,
             fell_back: false,
+            polish_refused: false,
             cost: Some(0.0),
             iterations: 0,
             solve_time_us: 0.0,
