@@ -402,7 +402,7 @@ paths:
                       estimate_misses: 0
                       estimate_resets: 0
                       qp_solves: 8
-                      qp_solves_by_solver: {clarabel: 8, active_set: 0}
+                      qp_solves_by_solver: {clarabel: 8, active_set: 0, riccati: 0}
                       qp_fallbacks: 0
             application/x-ndjson:
               schema:
@@ -410,7 +410,7 @@ paths:
               example: |
                 {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.21}
                 {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.18150607761684875}
-                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0},"qp_fallbacks":0}}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0,"riccati":0},"qp_fallbacks":0}}
             image/svg+xml:
               schema:
                 type: string
@@ -1302,12 +1302,14 @@ components:
           description: |
             Which solver plans the step's QPs: `auto` (default) picks by the problem's size
             (the active-set method up to N = 32, Clarabel beyond; BENCHMARKS.md, "QP solvers
-            side by side"); `clarabel` is the conic interior-point solver; `active_set` the
-            condensed dual active-set method, which hands a QP it fails on numerically to
+            side by side"); `clarabel` is the conic interior-point solver (its answer polished
+            exactly on its active set); `active_set` the condensed dual active-set method;
+            `riccati` an interior-point method on the banded QP with Riccati-recursion Newton
+            steps and the same polish; the last two hand a QP they fail on numerically to
             Clarabel (counted in `zonoplan_qp_fallbacks_total`). Every solver keeps the same
             wall margin semantics: no set may cross a wall by solver tolerance.
           type: [string, "null"]
-          enum: [auto, clarabel, active_set, null]
+          enum: [auto, clarabel, active_set, riccati, null]
     PlanRequest:
       type: object
       additionalProperties: false
@@ -1957,11 +1959,11 @@ components:
           properties:
             name:
               description: |
-                The solver that produced the accepted (or last) QP: `clarabel` or
-                `active_set`; `clarabel` when the active-set method failed numerically and
-                Clarabel solved instead. Never `auto`.
+                The solver that produced the accepted (or last) QP: `clarabel`,
+                `active_set` or `riccati`; `clarabel` when the chosen method failed
+                numerically and Clarabel solved instead. Never `auto`.
               type: string
-              enum: [clarabel, active_set]
+              enum: [clarabel, active_set, riccati]
             iterations:
               description: Solver iterations (Clarabel's interior-point or the active-set method's), over all the QPs of this plan.
               type: integer
@@ -2111,7 +2113,7 @@ components:
           description: The same QPs by the solver that produced each outcome (`config.qp_solver`); every name is present, 0 when it did not run.
           type: object
           additionalProperties: false
-          required: [clarabel, active_set]
+          required: [clarabel, active_set, riccati]
           properties:
             clarabel:
               type: integer
@@ -2119,8 +2121,11 @@ components:
             active_set:
               type: integer
               minimum: 0
+            riccati:
+              type: integer
+              minimum: 0
         qp_fallbacks:
-          description: Active-set solves that failed numerically and were solved by Clarabel instead (counted under `clarabel` above).
+          description: Active-set or Riccati solves that failed numerically and were solved by Clarabel instead (counted under `clarabel` above).
           type: integer
           minimum: 0
         failure_first_crossing_step:

@@ -49,7 +49,11 @@ use zonoplan::service::PlannerService;
 mod squares;
 use squares::squares;
 
-const SOLVERS: [QpSolverKind; 2] = [QpSolverKind::Clarabel, QpSolverKind::ActiveSet];
+const SOLVERS: [QpSolverKind; 3] = [
+    QpSolverKind::Clarabel,
+    QpSolverKind::ActiveSet,
+    QpSolverKind::Riccati,
+];
 const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
 /// The no-wall step also between 32 and 64, where the solvers cross over (`auto`'s rule).
 const NOWALL_HORIZONS: [usize; 8] = [4, 8, 16, 32, 40, 48, 56, 64];
@@ -106,19 +110,22 @@ fn assert_ran(what: &str, step: &PlanStep, kind: QpSolverKind) {
     );
 }
 
-/// The first plans of the two solvers (`SOLVERS` order) agree, and each ran on its own
-/// solver only; prints what they were.
+/// The first plans of the solvers (`SOLVERS` order) agree with Clarabel's, and each ran on
+/// its own solver only; prints what they were.
 fn assert_pair(what: &str, first: &[PlanStep]) {
-    assert_same(what, &first[0], &first[1]);
+    for other in &first[1..] {
+        assert_same(what, &first[0], other);
+    }
     for (step, kind) in first.iter().zip(SOLVERS) {
         assert_ran(what, step, kind);
     }
     eprintln!(
-        "{what}: {:?}, {} QPs; iterations clarabel {}, active_set {}",
+        "{what}: {:?}, {} QPs; iterations clarabel {}, active_set {}, riccati {}",
         first[0].qp.outcome,
         first[0].qp_solves,
         first[0].total_iterations,
-        first[1].total_iterations
+        first[1].total_iterations,
+        first[2].total_iterations
     );
 }
 
@@ -186,7 +193,9 @@ fn bench_obstacles(c: &mut Criterion) {
             let what = format!("obstacles N = {n}, M = {count}");
             let first: Vec<PlanStep> = planners.iter_mut().map(|p| p.plan(&state, &x_op)).collect();
             assert_eq!(first[0].outcome(), SolveOutcome::Optimal, "{what}");
-            assert_same(&what, &first[0], &first[1]);
+            for other in &first[1..] {
+                assert_same(&what, &first[0], other);
+            }
             let warm = shift_plan(first[0].qp.controls.as_deref().expect("a plan"));
             for (planner, kind) in planners.iter_mut().zip(SOLVERS) {
                 planner.set_warm_start(Some(warm.clone()));
@@ -299,9 +308,11 @@ fn bench_session(c: &mut Criterion) {
             m.min_error_step
         );
     }
-    let (a, b) = (&runs[0].final_state, &runs[1].final_state);
-    let d = (a.center() - b.center()).amax();
-    assert!(d <= 1e-6, "sessions end {d:e} m apart");
+    for run in &runs[1..] {
+        let (a, b) = (&runs[0].final_state, &run.final_state);
+        let d = (a.center() - b.center()).amax();
+        assert!(d <= 1e-6, "sessions end {d:e} m apart");
+    }
     for (spec, kind) in specs.iter().zip(SOLVERS) {
         group.bench_function(kind.as_str(), |b| {
             b.iter(|| {

@@ -17,7 +17,8 @@
 use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
 use zonoplan::core::qp::agreement::{
-    assert_agreement, check_against_clarabel, check_one, Agreement,
+    assert_agreement, check_against_clarabel, check_expecting, check_one, check_one_with,
+    expected_status, Agreement, Solver,
 };
 use zonoplan::core::qp::random::random_mixed;
 use zonoplan::core::qp::MpcQpData;
@@ -226,4 +227,43 @@ fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
         presets.with_state_rows_active,
         presets.optimal
     );
+}
+
+/// The same agreement for the Riccati interior-point method: the planner QPs of every
+/// preset and mode, and at least 20,000 in all with random instances, 3,000 of them with
+/// long horizons (N up to 64).
+#[test]
+fn riccati_agrees_with_clarabel_on_planner_and_random_qps() {
+    let mut presets = Agreement::default();
+    let mut n_preset = 0;
+    for s in scenarios::all() {
+        for mode in ["tight", "sound", "thesis"] {
+            let spec = scenario_request(&s.name, Some(mode), None).spec;
+            let (steps, _) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));
+            for (i, data) in planner_qps(&spec, &steps).iter().enumerate() {
+                n_preset += 1;
+                if let Err(e) = check_one_with(Solver::Riccati, data, None, &mut presets) {
+                    presets
+                        .failures
+                        .push(format!("{} {mode} QP {i}: {e}", s.name));
+                }
+            }
+        }
+    }
+    assert_agreement("riccati: planner QPs of every preset and mode", &presets);
+    let n_long = 3_000u64;
+    let n_random = (20_000usize.saturating_sub(n_preset).max(10_000)) as u64;
+    let mut random = Agreement::default();
+    for seed in 0..n_random {
+        let (data, kind) = if seed < n_long {
+            random_mixed(0x51ca_0000 + seed, 64, 4)
+        } else {
+            random_mixed(0x9e37_0000 + seed, 12, 6)
+        };
+        let want = expected_status(&data, kind);
+        check_expecting(Solver::Riccati, seed, &data, kind, want, &mut random);
+    }
+    assert_agreement("riccati: random instances", &random);
+    println!("riccati: {n_preset} planner QPs and {n_random} random instances agree");
+    assert!(n_preset as u64 + n_random >= 20_000);
 }
