@@ -816,7 +816,7 @@ struct FastPath {
 }
 
 enum FastSolver {
-    ActiveSet(QpWorkspace),
+    ActiveSet(Box<QpWorkspace>),
     Riccati(Box<InteriorPoint>),
 }
 
@@ -826,7 +826,7 @@ impl FastPath {
         let solver = if kind == QpSolverKind::Riccati {
             FastSolver::Riccati(Box::new(InteriorPoint::new(n, rps, IpmSettings::default())))
         } else {
-            FastSolver::ActiveSet(QpWorkspace::new(n, rps, Default::default()))
+            FastSolver::ActiveSet(Box::new(QpWorkspace::new(n, rps, Default::default())))
         };
         Self {
             solver,

@@ -531,7 +531,8 @@ pub fn farkas_certificate(
     let rps = qp.rows_per_step;
     let n_state = n * rps;
     let weight: f64 = y[..n_state].iter().sum();
-    if !(weight > 0.0) || !weight.is_finite() {
+    // NaN fails both tests.
+    if weight.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !weight.is_finite() {
         return false;
     }
     let mut next = Vector3::zeros();

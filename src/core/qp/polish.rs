@@ -234,7 +234,8 @@ impl Polisher {
         }
         simulate_into(qp, &self.u, &mut self.x);
         let max_violation = rows.max_violation(&self.x, &self.u);
-        if !(max_violation <= settings.feas_tol) {
+        // A NaN violation is refused too.
+        if max_violation.is_nan() || max_violation > settings.feas_tol {
             return PolishOutcome::Infeasible { max_violation };
         }
         let (mut min_l, mut max_l) = (f64::INFINITY, 0.0f64);

@@ -28,13 +28,14 @@ pub struct Riccati {
 /// 2 × 2 Cholesky, `None` unless positive definite.
 fn chol2(g: &Matrix2<f64>) -> Option<Matrix2<f64>> {
     let l00 = g[(0, 0)];
-    if !(l00 > 0.0) {
+    // NaN is not positive definite.
+    if l00.is_nan() || l00 <= 0.0 {
         return None;
     }
     let l00 = l00.sqrt();
     let l10 = g[(1, 0)] / l00;
     let d = g[(1, 1)] - l10 * l10;
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return None;
     }
     Some(Matrix2::new(l00, 0.0, l10, d.sqrt()))
