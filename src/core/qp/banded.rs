@@ -151,3 +151,20 @@ pub fn objective(qp: &MpcQp<'_>, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 
     }
     f
 }
+
+/// The objective's scale for the interior-point iterations and the polish: 2·min(r), the
+/// smallest input curvature (at least 1e-300). Both work on the objective divided by it,
+/// so that the input curvature is 1, like the rows (unit normals in metres, input bounds of
+/// order 1), and the multipliers start (y = 1) within a few orders of their values.
+/// Unscaled, the planner's weights (1e3 on inputs, 1e4 on positions, 1e6 terminal) need
+/// multipliers of order 1e5: the iterates lose centrality on the way (a box row with
+/// s = 1.5 holding y = 2e3) and stall at μ ≈ 1e2 until the iteration cap. Scaled by the
+/// largest curvature instead, the steering input's curvature is 1e-3 against the barrier's
+/// push μ/s, and the iterates swing it from one bound to the other with period 3. The
+/// optimum, the active set and every multiplier's sign are unchanged; y is scaled by
+/// 1 / scale. In the polish the KKT blocks are then of one order, the static
+/// regularisation is small against all of them, and the refinement's residual test is
+/// relative to a right-hand side of moderate size.
+pub fn cost_scale(qp: &MpcQp<'_>) -> f64 {
+    (2.0 * qp.r[0].min(qp.r[1])).max(1e-300)
+}

@@ -22,7 +22,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::banded::{Row, StageRows};
+use super::banded::{cost_scale, Row, StageRows};
 use super::polish::{PolishOutcome, PolishSettings, Polisher};
 use super::riccati::Riccati;
 use super::{ConstraintNumbering, MpcQp, QpSettings, QpStatus, QpWorkspace, WarmStart};
@@ -107,6 +107,8 @@ pub struct InteriorPoint {
     finish_ids: Vec<usize>,
     /// The last optimal solve's du_j.
     du: Vec<[f64; 2]>,
+    /// The objective is divided by this inside the iterations (see [`cost_scale`]).
+    cost_scale: f64,
 }
 
 impl InteriorPoint {
@@ -146,6 +148,7 @@ impl InteriorPoint {
             finish: QpWorkspace::new(n, rows_per_step, QpSettings::default()),
             finish_ids: Vec::with_capacity(m),
             du: vec![[0.0; 2]; n],
+            cost_scale: 1.0,
         }
     }
 
@@ -208,7 +211,16 @@ impl InteriorPoint {
                     *d = [u[0], u[1]];
                 }
             }
-            QpStatus::NumericalFailure if summary.polish_attempts > 0 => {
+            QpStatus::NumericalFailure => {
+                if summary.polish_attempts == 0 {
+                    // No guess polished yet (an infeasible QP whose multipliers overflowed
+                    // the Newton matrix before the certificate showed, or the cap): the
+                    // rows the iterate holds tightest start the dual method, which
+                    // certifies infeasibility exactly.
+                    for i in 0..self.rows.len() {
+                        self.guess[i] = self.y[i] > self.s[i];
+                    }
+                }
                 self.finish_ids.clear();
                 self.finish_ids
                     .extend((0..self.rows.len()).filter(|&id| self.guess[id]));
@@ -253,6 +265,7 @@ impl InteriorPoint {
             return summary;
         }
         let m = self.rows.len();
+        self.cost_scale = cost_scale(qp);
         self.tried.fill(false);
         let mut tried_any = false;
 
@@ -344,7 +357,19 @@ impl InteriorPoint {
                 self.rc[i] = self.s[i] * self.y[i] + self.ds_aff[i] * self.dy_aff[i] - sigma * mu;
             }
             self.direction(qp);
-            let alpha = (st.step_fraction * self.max_step(1.0 / st.step_fraction)).min(1.0);
+            let mut alpha = (st.step_fraction * self.max_step(1.0 / st.step_fraction)).min(1.0);
+            if self.complementarity_after(alpha) > (1.0 - 0.1 * alpha) * mu {
+                // Mehrotra's second-order term assumes the affine step can be taken nearly in
+                // full; after a short one (α_aff ≪ 1) it is large and wrong and the
+                // combined step can raise μ — on the planner's QPs the iterates then cycle
+                // with period 3 at constant μ. The safeguard: without the corrector, the
+                // centred Newton step, whose μ decreases for every short enough step.
+                for i in 0..m {
+                    self.rc[i] = self.s[i] * self.y[i] - sigma.max(0.1) * mu;
+                }
+                self.direction(qp);
+                alpha = (st.step_fraction * self.max_step(1.0 / st.step_fraction)).min(1.0);
+            }
             for (x, xn) in self.x.iter_mut().zip(&self.x_new) {
                 *x += alpha * (xn - *x);
             }
@@ -423,12 +448,13 @@ impl InteriorPoint {
 
     /// H + C'ΣC stage by stage (Σ_i = y_i / s_i), factorised by the Riccati recursion.
     fn newton_matrix(&mut self, qp: &MpcQp<'_>) -> bool {
+        let k = 2.0 / self.cost_scale;
         for j in 0..=qp.horizon {
             self.q_mat[j] =
-                Matrix3::from_diagonal(&Vector3::new(2.0 * qp.w[j][0], 2.0 * qp.w[j][1], 0.0));
+                Matrix3::from_diagonal(&Vector3::new(k * qp.w[j][0], k * qp.w[j][1], 0.0));
         }
         for r in self.r_diag.iter_mut() {
-            *r = Vector2::new(2.0 * qp.r[0], 2.0 * qp.r[1]);
+            *r = Vector2::new(k * qp.r[0], k * qp.r[1]);
         }
         for i in 0..self.rows.len() {
             let w = self.y[i] / self.s[i];
@@ -452,7 +478,7 @@ impl InteriorPoint {
     /// matrix, γ from `gamma`), into x_new, u_new.
     fn newton_point(&mut self, qp: &MpcQp<'_>) {
         for j in 0..=qp.horizon {
-            self.q_lin[j] = Vector3::new(qp.q[j][0], qp.q[j][1], 0.0);
+            self.q_lin[j] = Vector3::new(qp.q[j][0], qp.q[j][1], 0.0) / self.cost_scale;
         }
         self.r_lin.fill(Vector2::zeros());
         for i in 0..self.rows.len() {
@@ -493,6 +519,15 @@ impl InteriorPoint {
             self.ds[i] = -self.rp[i] - dcz;
             self.dy[i] = -(self.rc[i] + self.y[i] * self.ds[i]) / self.s[i];
         }
+    }
+
+    /// μ at the point a step of `alpha` along (ds, dy) reaches.
+    fn complementarity_after(&self, alpha: f64) -> f64 {
+        let m = self.rows.len();
+        (0..m)
+            .map(|i| (self.s[i] + alpha * self.ds[i]) * (self.y[i] + alpha * self.dy[i]))
+            .sum::<f64>()
+            / m as f64
     }
 
     /// The largest α ≤ `cap` with s + α ds ≥ 0 and y + α dy ≥ 0.

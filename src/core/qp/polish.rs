@@ -20,7 +20,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 use nalgebra::{Vector2, Vector3};
 
-use super::banded::{objective, simulate_into, Row, StageRows};
+use super::banded::{cost_scale, objective, simulate_into, Row, StageRows};
 use super::{ConstraintNumbering, MpcQp};
 
 /// Why a polished point was refused.
@@ -307,14 +307,17 @@ impl Polisher {
             vals[t] = v;
             t += 1;
         };
+        // The objective divided by `cost_scale` (see there); λ is scaled by 1 / scale.
+        let scale = cost_scale(qp);
+        let k = 2.0 / scale;
         let vals = &mut self.values;
         for j in 0..=n {
             for i in 0..3 {
-                put(vals, if i < 2 { 2.0 * qp.w[j][i] } else { 0.0 });
+                put(vals, if i < 2 { k * qp.w[j][i] } else { 0.0 });
             }
             if j < n {
-                put(vals, 2.0 * qp.r[0]);
-                put(vals, 2.0 * qp.r[1]);
+                put(vals, k * qp.r[0]);
+                put(vals, k * qp.r[1]);
             }
         }
         for _ in 0..n_eq {
@@ -358,8 +361,8 @@ impl Polisher {
         }
         self.rhs.fill(0.0);
         for j in 0..=n {
-            self.rhs[5 * j] = -qp.q[j][0];
-            self.rhs[5 * j + 1] = -qp.q[j][1];
+            self.rhs[5 * j] = -qp.q[j][0] / scale;
+            self.rhs[5 * j + 1] = -qp.q[j][1] / scale;
         }
         for i in 0..3 {
             self.rhs[n_z + i] = qp.dx0[i];
