@@ -888,7 +888,12 @@ struct ClarabelPolish {
     data: MpcQpData,
     rows: StageRows,
     polisher: Polisher,
+    /// The active guess, repaired between polishes.
+    guess: Vec<bool>,
 }
+
+/// Repairs of a refused guess before Clarabel's own point is kept.
+const CLARABEL_POLISH_REPAIRS: usize = 8;
 
 impl ClarabelPolish {
     fn new(layout: &QpLayout) -> Self {
@@ -901,6 +906,7 @@ impl ClarabelPolish {
             data: MpcQpData::with_capacity(n, rps),
             rows: StageRows::new(numbering),
             polisher: Polisher::new(numbering),
+            guess: vec![false; numbering.n_constraints()],
         }
     }
 
@@ -914,12 +920,53 @@ impl ClarabelPolish {
         // of `ConstraintNumbering` (state rows of steps 1..N, then the box, hi before lo).
         let first = 3 * (qp.horizon + 1) + qp.rows_per_step;
         let (z, s) = (&solver.solution.z, &solver.solution.s);
-        let out = self
-            .polisher
-            .polish(&qp, &self.rows, &PolishSettings::default(), |id| {
-                z[first + id] > s[first + id]
-            });
-        if !matches!(out, PolishOutcome::Accepted { .. }) {
+        for (id, g) in self.guess.iter_mut().enumerate() {
+            *g = z[first + id] > s[first + id];
+        }
+        // A row weakly active at Clarabel's point (z and s both near 0: a degenerate
+        // vertex) can be guessed wrong either way; as in the interior-point method's
+        // polish, violated rows join and wrong-signed ones leave, a few times.
+        let settings = PolishSettings::default();
+        let mut accepted = false;
+        for _ in 0..CLARABEL_POLISH_REPAIRS {
+            let guess = &self.guess;
+            match self
+                .polisher
+                .polish(&qp, &self.rows, &settings, |id| guess[id])
+            {
+                PolishOutcome::Accepted { .. } => {
+                    accepted = true;
+                    break;
+                }
+                PolishOutcome::Infeasible { .. } => {
+                    let mut added = false;
+                    for id in 0..self.guess.len() {
+                        if !self.guess[id]
+                            && self.polisher.violation(&self.rows, id) > settings.feas_tol
+                        {
+                            self.guess[id] = true;
+                            added = true;
+                        }
+                    }
+                    if !added {
+                        break;
+                    }
+                }
+                PolishOutcome::WrongSign { min_multiplier } => {
+                    let cut = min_multiplier.min(0.0) * 0.5;
+                    for id in 0..self.guess.len() {
+                        if self.guess[id]
+                            && !self.polisher.is_pinned(id)
+                            && self.polisher.multiplier(id) <= cut
+                        {
+                            self.guess[id] = false;
+                        }
+                    }
+                }
+                PolishOutcome::Singular => break,
+            }
+        }
+        if !accepted {
             return false;
         }
         for (d, u) in du.iter_mut().zip(self.polisher.u()) {
