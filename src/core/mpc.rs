@@ -1236,12 +1236,11 @@ mod tests {
             let i = layout.input_index(0);
             let du = InputBox::full(&cfg.input_limits)
                 .clamp(&Input::new(solver.solution.x[i], solver.solution.x[i + 1]));
-            // A fresh solver on the same data takes the same interior-point path: the first
-            // step agrees exactly. The updated solver keeps its first equilibration, so the
-            // second agrees to the solver's tolerance.
+            // A fresh solver on the same data takes the same interior-point path (the same
+            // iterations on the first step); the session's answer is that point polished
+            // exactly on its active set, so both steps agree to the solver's tolerance.
             let d = (u0 - du - cfg.operating_input).amax();
             if k == 0 {
-                assert_eq!(u0, du + cfg.operating_input);
                 assert_eq!(planned.iterations, solver.solution.iterations);
             }
             assert!(d < 1e-8, "{d}");

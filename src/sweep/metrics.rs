@@ -25,6 +25,7 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "qp_solves",
     "qp_solves_by_solver/clarabel",
     "qp_solves_by_solver/active_set",
+    "qp_solves_by_solver/riccati",
     "qp_fallbacks",
     "failure_first_crossing_step",
     "failure_set_first_crossing_step",
