@@ -332,6 +332,7 @@ fn metrics_json(m: &pb::Metrics) -> Value {
         "qp_solves_by_solver": m.qp_solves_by_solver.as_ref().map(|q| json!({
             "clarabel": q.clarabel,
             "active_set": q.active_set,
+            "riccati": q.riccati,
         })),
         "qp_fallbacks": m.qp_fallbacks,
     });

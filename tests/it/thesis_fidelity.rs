@@ -100,7 +100,13 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
 /// per-step references change nothing for a run without them, to the last bit. Pinned to
 /// Clarabel; the QP counts (added after the golden file) are left out. The `tight` entries
 /// were re-recorded once, on purpose, when guess and check changed what `tight` plans
-/// (only e_p and the least clearance moved; RESULTS.md has the new figures).
+/// (only e_p and the least clearance moved; RESULTS.md has the new figures). All entries
+/// were re-recorded again, on purpose, when Clarabel's answers began to be polished on
+/// their active set (issue 11, branch `riccati`): again only e_p and the least clearance
+/// moved (83 of their 87 values), by 4e-14 to 3e-5, and every moved value is closer to the
+/// dual active-set method's exact answer to the same QPs than the unpolished one was: 63
+/// of them within 1e-12 of it, all within 4e-7 (the five beyond 1e-9: `sound` of
+/// `default`, `uncertainty-0.005` and `actuation-wall-0.15`, `thesis` of the last).
 #[test]
 fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let golden: serde_json::Value =
