@@ -1,6 +1,7 @@
-//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) against Clarabel.
+//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) and the Riccati
+//! interior-point path (`riccati`) against Clarabel.
 //!
-//! One QP at a time: the QPs of every step of every preset in every mode (4,462, each
+//! One QP at a time: the QPs of every step of every preset in every mode (4,453, each
 //! `tight` iterate included) and seeded random ones, 20,000 in all, judged by
 //! `core::qp::agreement` (same status, cost within 1e-8, u within 1e-6, rows to 1e-9, or
 //! Clarabel's own point shows the difference is its inaccuracy; 4 planner QPs are cost ties,
@@ -12,11 +13,15 @@
 //! its tolerances (up to about 1e-6 in u on the planner's QPs, whose objective carries a
 //! constant of order 1e6), and the closed loop carries such differences on — in `tight`
 //! through the nominal plans it linearises about: over the 2,985 steps of the 63 sessions,
-//! 5.2e-4 m at most outside `DRIFTING`. Closing that to the 1e-6 m the QP issue asks for
-//! needs an exact Clarabel answer (polishing on its active set), which is open work.
+//! 5.2e-4 m at most outside `DRIFTING` with Clarabel's own answers. With Clarabel's answers
+//! polished on their active set (`core::mpc`, branch `riccati`), 2.11e-5 m at most, and only
+//! two sessions apart by more than 1e-6 m (default sound 1.3e-6, actuation-wall-0.15 sound
+//! 2.1e-5, where polishes are refused); `doorway tight` then agrees within 1e-6 m too, and
+//! `DRIFTING` is kept as an allowance only. The Riccati method is compared the same ways.
 
 use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
+use zonoplan::core::planner::QpCounts;
 use zonoplan::core::qp::agreement::{
     assert_agreement, check_against_clarabel, check_expecting, check_one, check_one_with,
     expected_status, Agreement, Solver,
@@ -110,6 +115,7 @@ fn sessions_with_every_solver_match_the_default() {
         let mut worst = (0.0f64, String::new());
         let mut fast_steps = 0;
         let mut steps_compared = 0;
+        let mut counts = QpCounts::default();
         for s in scenarios::all() {
             for mode in ["tight", "sound", "thesis"] {
                 let spec = scenario_request(&s.name, Some(mode), None).spec;
@@ -124,6 +130,7 @@ fn sessions_with_every_solver_match_the_default() {
                     fast_steps += usize::from(a.plan.qp.solver == kind);
                     steps_compared += 1;
                 }
+                counts.add(&out.metrics.qp_counts);
                 assert_eq!(out.metrics.violations, ref_out.metrics.violations, "{what}");
                 assert_eq!(
                     out.metrics.infeasible_steps, ref_out.metrics.infeasible_steps,
@@ -137,14 +144,18 @@ fn sessions_with_every_solver_match_the_default() {
         }
         println!(
             "{kind:?} vs default: {steps_compared} steps, {fast_steps} planned by {kind:?}, \
-             largest centre difference {:.2e} m ({})",
-            worst.0, worst.1
+             largest centre difference {:.2e} m ({}); {} QPs, {} fell back to Clarabel, \
+             {} Clarabel polishes refused",
+            worst.0,
+            worst.1,
+            counts.total(),
+            counts.fallbacks,
+            counts.polish_refused
         );
         // The issue asks for 1e-6. Riccati (every answer polished exactly, or the dual
-        // method's): measured 8.9e-7. Clarabel: its polish (with repairs) is still refused
-        // on a few QPs per session (1–3 in the sessions inspected, answers up to 3.6e-7 apart
-        // in u),
-        // measured 2.1e-5 (actuation-wall-0.15 sound), so its bound is 1e-4 until that
+        // method's): measured 8.86e-7 (step-0.05 sound). Clarabel: its polish (with
+        // repairs) is still refused on 374 of the 4,453 QPs (Clarabel's own point kept),
+        // measured 2.11e-5 (actuation-wall-0.15 sound), so its bound is 1e-4 until that
         // is closed.
         let bound = if kind == QpSolverKind::Riccati {
             1e-6

@@ -43,6 +43,11 @@ pub struct Agreement {
     pub cost_ties: usize,
     pub max_tie_u: f64,
     pub with_state_rows_active: usize,
+    /// Answers of the Riccati method that its interior point did not deliver: no guess
+    /// polished to a KKT point (or the iterations failed), and the dual active-set method
+    /// finished from the last guess. (A numerical failure of that too would be a failure
+    /// here: the agreement has no Clarabel fallback.)
+    pub active_set_finishes: usize,
     pub max_cost_rel: f64,
     pub max_u: f64,
     pub max_violation: f64,
@@ -83,6 +88,8 @@ struct Ours {
     u: Vec<f64>,
     max_violation: f64,
     state_rows_active: bool,
+    /// The Riccati method's answer came from its active-set finish.
+    active_set_finish: bool,
 }
 
 fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
@@ -98,6 +105,7 @@ fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
                 u: ws.u().to_vec(),
                 max_violation: s.max_violation,
                 state_rows_active: ws.active_set().iter().any(|&k| k < m),
+                active_set_finish: false,
             }
         }
         Solver::Riccati => {
@@ -115,6 +123,7 @@ fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
                 u,
                 max_violation: s.max_violation,
                 state_rows_active: (0..m).any(|k| ws.is_active(k)),
+                active_set_finish: s.active_set_finish,
             }
         }
     }
@@ -169,6 +178,9 @@ pub fn check_one_with(
 ) -> Result<(), String> {
     let qp = data.view();
     let ours = solve_ours(solver, data);
+    if ours.active_set_finish {
+        acc.active_set_finishes += 1;
+    }
     let reference = solve_with_clarabel(&qp);
     let ctx = format!(
         "ours {:?} objective {} violation {:e}, clarabel {:?}",
@@ -259,7 +271,7 @@ pub fn assert_agreement(label: &str, acc: &Agreement) {
     eprintln!(
         "{label}: optimal {}, infeasible {}, clarabel failures {}, clarabel reduced accuracy {}, \
          clarabel less accurate {}, cost ties {} (inputs up to {:e} apart), state rows active {}, \
-         max cost rel diff {:e}, max |u| diff {:e}, max violation {:e}, {} failures",
+         finished by the active-set method {}, max cost rel diff {:e}, max |u| diff {:e}, max violation {:e}, {} failures",
         acc.optimal,
         acc.infeasible,
         acc.clarabel_failures,
@@ -268,6 +280,7 @@ pub fn assert_agreement(label: &str, acc: &Agreement) {
         acc.cost_ties,
         acc.max_tie_u,
         acc.with_state_rows_active,
+        acc.active_set_finishes,
         acc.max_cost_rel,
         acc.max_u,
         acc.max_violation,
