@@ -1396,8 +1396,8 @@ components:
         qp_solver:
           description: |
             Which solver plans the step's QPs: `auto` (default) picks by the problem's size
-            (the active-set method up to N = 32, Clarabel beyond; BENCHMARKS.md, "QP solvers
-            side by side"); `clarabel` is the conic interior-point solver (its answer polished
+            (the active-set method up to N = 24, the Riccati method beyond; BENCHMARKS.md, "QP
+            solvers side by side"); `clarabel` is the conic interior-point solver (its answer polished
             exactly on its active set); `active_set` the condensed dual active-set method;
             `riccati` an interior-point method on the banded QP with Riccati-recursion Newton
             steps and the same polish; the last two hand a QP they fail on numerically to

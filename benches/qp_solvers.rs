@@ -1,6 +1,6 @@
 //! The QP solvers side by side in one run (issue 11; BENCHMARKS.md, "QP solvers side by
-//! side"): every benchmark is timed once with `clarabel` and once with `active_set`, each
-//! pair within seconds of the other, so that a shared machine's load hits both alike.
+//! side"): every benchmark is timed with `clarabel`, `active_set` and `riccati`, one after
+//! the other within seconds, so that a shared machine's load hits them alike.
 //!
 //! Scenario (as `benches/plan_step.rs`, thesis Table 6.1): X_0 = (0.01·I3, [0, 0, 2π/5]),
 //! x* = its centre, p_ref = [0.15, 2], wall x ≤ 0.22, `PlannerConfig::default()`.
@@ -9,7 +9,7 @@
 //!   wall. The QP is infeasible from N = 7 on (the tightening outgrows the room), so these
 //!   time infeasibility detection at N ≥ 8.
 //! - `warm_nowall/{solver}/N`: the same without the wall: feasible at every N, the cost of
-//!   a long horizon; also at N = 40, 48, 56, where the solvers cross over.
+//!   a long horizon; also at N = 24, 40, 48, 56, where the solvers cross over.
 //! - `tight_step/{solver}/4`: one warm-started `tight` plan step of the default session at
 //!   k = 10 (two QPs), as `benches/modes.rs` times it.
 //! - `obstacles/{solver}/N{n}/M`: a warm `tight` plan step among M = 0, 8, 32 squares beside
@@ -54,9 +54,10 @@ const SOLVERS: [QpSolverKind; 3] = [
     QpSolverKind::ActiveSet,
     QpSolverKind::Riccati,
 ];
-const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
-/// The no-wall step also between 32 and 64, where the solvers cross over (`auto`'s rule).
-const NOWALL_HORIZONS: [usize; 8] = [4, 8, 16, 32, 40, 48, 56, 64];
+const HORIZONS: [usize; 6] = [4, 8, 16, 24, 32, 64];
+/// The no-wall step also at 24 and between 32 and 64, where the solvers cross over
+/// (`auto`'s rule).
+const NOWALL_HORIZONS: [usize; 9] = [4, 8, 16, 24, 32, 40, 48, 56, 64];
 const REFERENCE: [f64; 2] = [0.15, 2.0];
 const WALL_X_MAX: f64 = 0.22;
 

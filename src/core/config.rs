@@ -185,13 +185,25 @@ pub enum QpSolverKind {
     Riccati,
 }
 
-/// `Auto` picks the active-set method up to this horizon and Clarabel beyond. Measured side
-/// by side (`benches/qp_solvers.rs`, BENCHMARKS.md "QP solvers side by side"): at N <= 16 the
-/// active-set method is 2.5-14x faster in every case; at N = 32 faster (up to 2x) or within
-/// 13 %; at N = 64 Clarabel is faster in every case (1.4-3x), its cost growing about linearly
-/// in N against the condensed method's cubic. More obstacle rows per step (0-32) favour the
-/// active-set method, but only between N = 32 and 56, not enough to be worth a second input.
-pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 32;
+/// `Auto` picks the active-set method up to this horizon. Measured side by side with the
+/// other two (`benches/qp_solvers.rs`, BENCHMARKS.md "QP solvers side by side"): at N <= 16
+/// it is the fastest on every feasible step measured, with 0-32 obstacles too (1.4-5.4x
+/// ahead of `riccati`, 2.9-13x ahead of Clarabel); at N = 24 without obstacles `riccati` is
+/// 1.2x ahead (7x on the infeasible wall step), but more obstacle rows per step favour the
+/// active-set method, so it keeps N = 24. Its condensed Hessian (2N x 2N) costs it
+/// cubically in N beyond.
+pub const AUTO_ACTIVE_SET_MAX_HORIZON: usize = 24;
+
+/// `Auto` picks the Riccati interior-point method from this horizon on (Clarabel between the
+/// two thresholds: an empty band, as Clarabel was the fastest in no case measured). At
+/// N = 32 `riccati` is ahead of the active set without obstacles (1.7x; 11x on the
+/// infeasible wall step, which its Farkas test certifies at once) and in the `tight` step
+/// among 0 obstacles (1.6x), level among 8 and 1.8x behind among 32; at N = 48-64 it is
+/// ahead without obstacles (3.0-8.7x the next solver), at N = 48 among 0 or 8 obstacles
+/// (1.7x, 2.2x), and 1.3x behind the active set among 32 (each obstacle adds a row per
+/// stage to its Newton matrices). The rule reads N alone: the losses with many obstacles
+/// are smaller than the gains elsewhere.
+pub const AUTO_RICCATI_MIN_HORIZON: usize = AUTO_ACTIVE_SET_MAX_HORIZON + 1;
 
 impl QpSolverKind {
     /// The wire names (`config.qp_solver`, `solver.name`), in the order the docs list them.
@@ -209,10 +221,12 @@ impl QpSolverKind {
     }
 
     /// The solver that plans a problem of `horizon` steps: a named solver is itself; `Auto`
-    /// is the active-set method up to [`AUTO_ACTIVE_SET_MAX_HORIZON`], else Clarabel.
+    /// is the active-set method up to [`AUTO_ACTIVE_SET_MAX_HORIZON`], the Riccati method
+    /// from [`AUTO_RICCATI_MIN_HORIZON`] on, Clarabel between.
     pub fn resolve(self, horizon: usize) -> Self {
         match self {
             Self::Auto if horizon <= AUTO_ACTIVE_SET_MAX_HORIZON => Self::ActiveSet,
+            Self::Auto if horizon >= AUTO_RICCATI_MIN_HORIZON => Self::Riccati,
             Self::Auto => Self::Clarabel,
             named => named,
         }
@@ -263,6 +277,43 @@ impl Default for PlannerConfig {
             linearization: Linearization::Current,
             qp_solver: QpSolverKind::Auto,
             zero_model_error: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_picks_by_horizon_as_measured() {
+        const { assert!(AUTO_ACTIVE_SET_MAX_HORIZON < AUTO_RICCATI_MIN_HORIZON) };
+        for n in 1..=AUTO_ACTIVE_SET_MAX_HORIZON {
+            assert_eq!(
+                QpSolverKind::Auto.resolve(n),
+                QpSolverKind::ActiveSet,
+                "N = {n}"
+            );
+        }
+        // Clarabel's band, between the two thresholds, is empty as measured.
+        const { assert!(AUTO_RICCATI_MIN_HORIZON == AUTO_ACTIVE_SET_MAX_HORIZON + 1) };
+        for n in AUTO_RICCATI_MIN_HORIZON..=256 {
+            assert_eq!(
+                QpSolverKind::Auto.resolve(n),
+                QpSolverKind::Riccati,
+                "N = {n}"
+            );
+        }
+        // The measured points: the thesis's N = 4 and the long horizons of the issue.
+        assert_eq!(QpSolverKind::Auto.resolve(4), QpSolverKind::ActiveSet);
+        assert_eq!(QpSolverKind::Auto.resolve(24), QpSolverKind::ActiveSet);
+        assert_eq!(QpSolverKind::Auto.resolve(25), QpSolverKind::Riccati);
+        assert_eq!(QpSolverKind::Auto.resolve(32), QpSolverKind::Riccati);
+        assert_eq!(QpSolverKind::Auto.resolve(64), QpSolverKind::Riccati);
+        for named in QpSolverKind::CONCRETE {
+            for n in [1, 4, 24, 25, 32, 64] {
+                assert_eq!(named.resolve(n), named);
+            }
         }
     }
 }
