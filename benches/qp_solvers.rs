@@ -1,6 +1,6 @@
 //! The QP solvers side by side in one run (issue 11; BENCHMARKS.md, "QP solvers side by
-//! side"): every benchmark is timed once with `clarabel` and once with `active_set`, each
-//! pair within seconds of the other, so that a shared machine's load hits both alike.
+//! side"): every benchmark is timed with `clarabel`, `active_set` and `riccati`, one after
+//! the other within seconds, so that a shared machine's load hits them alike.
 //!
 //! Scenario (as `benches/plan_step.rs`, thesis Table 6.1): X_0 = (0.01·I3, [0, 0, 2π/5]),
 //! x* = its centre, p_ref = [0.15, 2], wall x ≤ 0.22, `PlannerConfig::default()`.
@@ -9,7 +9,7 @@
 //!   wall. The QP is infeasible from N = 7 on (the tightening outgrows the room), so these
 //!   time infeasibility detection at N ≥ 8.
 //! - `warm_nowall/{solver}/N`: the same without the wall: feasible at every N, the cost of
-//!   a long horizon; also at N = 40, 48, 56, where the solvers cross over.
+//!   a long horizon; also at N = 24, 40, 48, 56, where the solvers cross over.
 //! - `tight_step/{solver}/4`: one warm-started `tight` plan step of the default session at
 //!   k = 10 (two QPs), as `benches/modes.rs` times it.
 //! - `obstacles/{solver}/N{n}/M`: a warm `tight` plan step among M = 0, 8, 32 squares beside
@@ -49,10 +49,15 @@ use zonoplan::service::PlannerService;
 mod squares;
 use squares::squares;
 
-const SOLVERS: [QpSolverKind; 2] = [QpSolverKind::Clarabel, QpSolverKind::ActiveSet];
-const HORIZONS: [usize; 5] = [4, 8, 16, 32, 64];
-/// The no-wall step also between 32 and 64, where the solvers cross over (`auto`'s rule).
-const NOWALL_HORIZONS: [usize; 8] = [4, 8, 16, 32, 40, 48, 56, 64];
+const SOLVERS: [QpSolverKind; 3] = [
+    QpSolverKind::Clarabel,
+    QpSolverKind::ActiveSet,
+    QpSolverKind::Riccati,
+];
+const HORIZONS: [usize; 6] = [4, 8, 16, 24, 32, 64];
+/// The no-wall step also at 24 and between 32 and 64, where the solvers cross over
+/// (`auto`'s rule).
+const NOWALL_HORIZONS: [usize; 9] = [4, 8, 16, 24, 32, 40, 48, 56, 64];
 const REFERENCE: [f64; 2] = [0.15, 2.0];
 const WALL_X_MAX: f64 = 0.22;
 
@@ -106,19 +111,22 @@ fn assert_ran(what: &str, step: &PlanStep, kind: QpSolverKind) {
     );
 }
 
-/// The first plans of the two solvers (`SOLVERS` order) agree, and each ran on its own
-/// solver only; prints what they were.
+/// The first plans of the solvers (`SOLVERS` order) agree with Clarabel's, and each ran on
+/// its own solver only; prints what they were.
 fn assert_pair(what: &str, first: &[PlanStep]) {
-    assert_same(what, &first[0], &first[1]);
+    for other in &first[1..] {
+        assert_same(what, &first[0], other);
+    }
     for (step, kind) in first.iter().zip(SOLVERS) {
         assert_ran(what, step, kind);
     }
     eprintln!(
-        "{what}: {:?}, {} QPs; iterations clarabel {}, active_set {}",
+        "{what}: {:?}, {} QPs; iterations clarabel {}, active_set {}, riccati {}",
         first[0].qp.outcome,
         first[0].qp_solves,
         first[0].total_iterations,
-        first[1].total_iterations
+        first[1].total_iterations,
+        first[2].total_iterations
     );
 }
 
@@ -186,7 +194,9 @@ fn bench_obstacles(c: &mut Criterion) {
             let what = format!("obstacles N = {n}, M = {count}");
             let first: Vec<PlanStep> = planners.iter_mut().map(|p| p.plan(&state, &x_op)).collect();
             assert_eq!(first[0].outcome(), SolveOutcome::Optimal, "{what}");
-            assert_same(&what, &first[0], &first[1]);
+            for other in &first[1..] {
+                assert_same(&what, &first[0], other);
+            }
             let warm = shift_plan(first[0].qp.controls.as_deref().expect("a plan"));
             for (planner, kind) in planners.iter_mut().zip(SOLVERS) {
                 planner.set_warm_start(Some(warm.clone()));
@@ -299,9 +309,11 @@ fn bench_session(c: &mut Criterion) {
             m.min_error_step
         );
     }
-    let (a, b) = (&runs[0].final_state, &runs[1].final_state);
-    let d = (a.center() - b.center()).amax();
-    assert!(d <= 1e-6, "sessions end {d:e} m apart");
+    for run in &runs[1..] {
+        let (a, b) = (&runs[0].final_state, &run.final_state);
+        let d = (a.center() - b.center()).amax();
+        assert!(d <= 1e-6, "sessions end {d:e} m apart");
+    }
     for (spec, kind) in specs.iter().zip(SOLVERS) {
         group.bench_function(kind.as_str(), |b| {
             b.iter(|| {

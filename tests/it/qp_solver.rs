@@ -1,6 +1,7 @@
-//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) against Clarabel.
+//! The active-set QP path (`core::qp`, `config.qp_solver = active_set`) and the Riccati
+//! interior-point path (`riccati`) against Clarabel.
 //!
-//! One QP at a time: the QPs of every step of every preset in every mode (4,462, each
+//! One QP at a time: the QPs of every step of every preset in every mode (4,453, each
 //! `tight` iterate included) and seeded random ones, 20,000 in all, judged by
 //! `core::qp::agreement` (same status, cost within 1e-8, u within 1e-6, rows to 1e-9, or
 //! Clarabel's own point shows the difference is its inaccuracy; 4 planner QPs are cost ties,
@@ -12,13 +13,18 @@
 //! its tolerances (up to about 1e-6 in u on the planner's QPs, whose objective carries a
 //! constant of order 1e6), and the closed loop carries such differences on — in `tight`
 //! through the nominal plans it linearises about: over the 2,985 steps of the 63 sessions,
-//! 5.2e-4 m at most outside `DRIFTING`. Closing that to the 1e-6 m the QP issue asks for
-//! needs an exact Clarabel answer (polishing on its active set), which is open work.
+//! 5.2e-4 m at most outside `DRIFTING` with Clarabel's own answers. With Clarabel's answers
+//! polished on their active set (`core::mpc`, branch `riccati`), 2.11e-5 m at most, and only
+//! two sessions apart by more than 1e-6 m (default sound 1.3e-6, actuation-wall-0.15 sound
+//! 2.1e-5, where polishes are refused); `doorway tight` then agrees within 1e-6 m too, and
+//! `DRIFTING` is kept as an allowance only. The Riccati method is compared the same ways.
 
 use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
+use zonoplan::core::planner::QpCounts;
 use zonoplan::core::qp::agreement::{
-    assert_agreement, check_against_clarabel, check_one, Agreement,
+    assert_agreement, check_against_clarabel, check_expecting, check_one, check_one_with,
+    expected_status, Agreement, Solver,
 };
 use zonoplan::core::qp::random::random_mixed;
 use zonoplan::core::qp::MpcQpData;
@@ -98,6 +104,66 @@ fn sessions_with_the_active_set_solver_match_clarabel_in_every_preset_and_mode()
         active_steps * 10 >= steps_compared * 9,
         "too many fallbacks"
     );
+}
+
+/// The sessions issue: every preset in every mode, `clarabel` (polished) against the
+/// default and against `riccati`: the same statuses, applied inputs and violation counts,
+/// and the centres' largest difference printed and bounded.
+#[test]
+fn sessions_with_every_solver_match_the_default() {
+    for kind in [QpSolverKind::Clarabel, QpSolverKind::Riccati] {
+        let mut worst = (0.0f64, String::new());
+        let mut fast_steps = 0;
+        let mut steps_compared = 0;
+        let mut counts = QpCounts::default();
+        for s in scenarios::all() {
+            for mode in ["tight", "sound", "thesis"] {
+                let spec = scenario_request(&s.name, Some(mode), None).spec;
+                let (ref_steps, ref_out) = core_session(&spec);
+                let (steps, out) = core_session(&with_solver(&spec, kind));
+                let what = format!("{} {mode}", s.name);
+                assert_eq!(steps.len(), ref_steps.len(), "{what}");
+                let mut here = 0.0f64;
+                for (a, r) in steps.iter().zip(&ref_steps) {
+                    assert_eq!(a.status, r.status, "{what} k = {}", a.k);
+                    here = here.max((a.state.center() - r.state.center()).amax());
+                    fast_steps += usize::from(a.plan.qp.solver == kind);
+                    steps_compared += 1;
+                }
+                counts.add(&out.metrics.qp_counts);
+                assert_eq!(out.metrics.violations, ref_out.metrics.violations, "{what}");
+                assert_eq!(
+                    out.metrics.infeasible_steps, ref_out.metrics.infeasible_steps,
+                    "{what}"
+                );
+                println!("{kind:?} vs default, {what}: largest centre difference {here:.2e} m");
+                if here > worst.0 {
+                    worst = (here, what);
+                }
+            }
+        }
+        println!(
+            "{kind:?} vs default: {steps_compared} steps, {fast_steps} planned by {kind:?}, \
+             largest centre difference {:.2e} m ({}); {} QPs, {} fell back to Clarabel, \
+             {} Clarabel polishes refused",
+            worst.0,
+            worst.1,
+            counts.total(),
+            counts.fallbacks,
+            counts.polish_refused
+        );
+        // The issue asks for 1e-6. Riccati (every answer polished exactly, or the dual
+        // method's): measured 8.86e-7 (step-0.05 sound). Clarabel: its polish (with
+        // repairs) is still refused on 374 of the 4,453 QPs (Clarabel's own point kept),
+        // measured 2.11e-5 (actuation-wall-0.15 sound), so its bound is 1e-4 until that
+        // is closed.
+        let bound = if kind == QpSolverKind::Riccati {
+            1e-6
+        } else {
+            1e-4
+        };
+        assert!(worst.0 <= bound, "{kind:?}: {:e} m in {}", worst.0, worst.1);
+    }
 }
 
 /// Every QP the planner solved in `steps` (each `tight` trust-region iterate, the one QP of
@@ -203,4 +269,43 @@ fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
         presets.with_state_rows_active,
         presets.optimal
     );
+}
+
+/// The same agreement for the Riccati interior-point method: the planner QPs of every
+/// preset and mode, and at least 20,000 in all with random instances, 3,000 of them with
+/// long horizons (N up to 64).
+#[test]
+fn riccati_agrees_with_clarabel_on_planner_and_random_qps() {
+    let mut presets = Agreement::default();
+    let mut n_preset = 0;
+    for s in scenarios::all() {
+        for mode in ["tight", "sound", "thesis"] {
+            let spec = scenario_request(&s.name, Some(mode), None).spec;
+            let (steps, _) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));
+            for (i, data) in planner_qps(&spec, &steps).iter().enumerate() {
+                n_preset += 1;
+                if let Err(e) = check_one_with(Solver::Riccati, data, None, &mut presets) {
+                    presets
+                        .failures
+                        .push(format!("{} {mode} QP {i}: {e}", s.name));
+                }
+            }
+        }
+    }
+    assert_agreement("riccati: planner QPs of every preset and mode", &presets);
+    let n_long = 3_000u64;
+    let n_random = (20_000usize.saturating_sub(n_preset).max(10_000)) as u64;
+    let mut random = Agreement::default();
+    for seed in 0..n_random {
+        let (data, kind) = if seed < n_long {
+            random_mixed(0x51ca_0000 + seed, 64, 4)
+        } else {
+            random_mixed(0x9e37_0000 + seed, 12, 6)
+        };
+        let want = expected_status(&data, kind);
+        check_expecting(Solver::Riccati, seed, &data, kind, want, &mut random);
+    }
+    assert_agreement("riccati: random instances", &random);
+    println!("riccati: {n_preset} planner QPs and {n_random} random instances agree");
+    assert!(n_preset as u64 + n_random >= 20_000);
 }

@@ -4,6 +4,7 @@
 //! error is (feasible at a higher cost, or cheaper by violating a row beyond its
 //! tolerance). Shared by the unit tests and the integration tests (preset QPs).
 
+use super::interior_point::{InteriorPoint, IpmSettings};
 use super::random::InstanceKind;
 use super::reference::{max_violation, objective, solve_with_clarabel};
 use super::MpcQpData;
@@ -42,6 +43,11 @@ pub struct Agreement {
     pub cost_ties: usize,
     pub max_tie_u: f64,
     pub with_state_rows_active: usize,
+    /// Answers of the Riccati method that its interior point did not deliver: no guess
+    /// polished to a KKT point (or the iterations failed), and the dual active-set method
+    /// finished from the last guess. (A numerical failure of that too would be a failure
+    /// here: the agreement has no Clarabel fallback.)
+    pub active_set_finishes: usize,
     pub max_cost_rel: f64,
     pub max_u: f64,
     pub max_violation: f64,
@@ -66,23 +72,88 @@ pub fn expected_status(data: &MpcQpData, kind: InstanceKind) -> Option<QpStatus>
 
 /// Solves `data` both ways and records (in `acc.failures`) every way the agreement
 /// required of the solver is missed.
+/// The solver under test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// The condensed dual active-set method ([`QpWorkspace`]).
+    ActiveSet,
+    /// The Riccati interior-point method with its polish ([`InteriorPoint`]).
+    Riccati,
+}
+
+/// What the solver under test returned, whichever it is.
+struct Ours {
+    status: QpStatus,
+    objective: f64,
+    u: Vec<f64>,
+    max_violation: f64,
+    state_rows_active: bool,
+    /// The Riccati method's answer came from its active-set finish.
+    active_set_finish: bool,
+}
+
+fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
+    let qp = data.view();
+    let m = data.horizon * data.rows_per_step;
+    match solver {
+        Solver::ActiveSet => {
+            let mut ws = QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default());
+            let s = ws.solve(&qp, WarmStart::Cold);
+            Ours {
+                status: s.status,
+                objective: s.objective,
+                u: ws.u().to_vec(),
+                max_violation: s.max_violation,
+                state_rows_active: ws.active_set().iter().any(|&k| k < m),
+                active_set_finish: false,
+            }
+        }
+        Solver::Riccati => {
+            let mut ws =
+                InteriorPoint::new(data.horizon, data.rows_per_step, IpmSettings::default());
+            let s = ws.solve(&qp);
+            let u = if s.status == QpStatus::Optimal {
+                (0..data.horizon).flat_map(|j| ws.du(j)).collect()
+            } else {
+                Vec::new()
+            };
+            Ours {
+                status: s.status,
+                objective: s.objective,
+                u,
+                max_violation: s.max_violation,
+                state_rows_active: (0..m).any(|k| ws.is_active(k)),
+                active_set_finish: s.active_set_finish,
+            }
+        }
+    }
+}
+
 pub fn check_against_clarabel(
     seed: u64,
     data: &MpcQpData,
     kind: InstanceKind,
     acc: &mut Agreement,
 ) {
-    check_expecting(seed, data, kind, expected_status(data, kind), acc);
+    check_expecting(
+        Solver::ActiveSet,
+        seed,
+        data,
+        kind,
+        expected_status(data, kind),
+        acc,
+    );
 }
 
 pub fn check_expecting(
+    solver: Solver,
     seed: u64,
     data: &MpcQpData,
     kind: InstanceKind,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) {
-    if let Err(e) = check_one(data, expected, acc) {
+    if let Err(e) = check_one_with(solver, data, expected, acc) {
         acc.failures.push(format!(
             "seed {seed} kind {kind:?} N {} rows {}: {e}",
             data.horizon, data.rows_per_step
@@ -90,16 +161,31 @@ pub fn check_expecting(
     }
 }
 
+/// [`check_one_with`] the active-set solver.
 pub fn check_one(
     data: &MpcQpData,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) -> Result<(), String> {
+    check_one_with(Solver::ActiveSet, data, expected, acc)
+}
+
+pub fn check_one_with(
+    solver: Solver,
+    data: &MpcQpData,
+    expected: Option<QpStatus>,
+    acc: &mut Agreement,
+) -> Result<(), String> {
     let qp = data.view();
-    let mut ws = QpWorkspace::new(data.horizon, data.rows_per_step, QpSettings::default());
-    let ours = ws.solve(&qp, WarmStart::Cold);
+    let ours = solve_ours(solver, data);
+    if ours.active_set_finish {
+        acc.active_set_finishes += 1;
+    }
     let reference = solve_with_clarabel(&qp);
-    let ctx = format!("ours {ours:?}, clarabel {:?}", reference.outcome);
+    let ctx = format!(
+        "ours {:?} objective {} violation {:e}, clarabel {:?}",
+        ours.status, ours.objective, ours.max_violation, reference.outcome
+    );
     if let Some(expected) = expected {
         if ours.status != expected {
             return Err(format!("expected {expected:?}; {ctx}"));
@@ -123,7 +209,7 @@ pub fn check_one(
         return Ok(());
     }
     acc.optimal += 1;
-    let u = ws.u();
+    let u = &ours.u[..];
     let viol = max_violation(&qp, u);
     if viol > 1e-9 {
         return Err(format!("violation {viol:e}; {ctx}"));
@@ -133,8 +219,7 @@ pub fn check_one(
     if rel_diff(ours.objective, f_sim) > 1e-10 {
         return Err(format!("objective {} vs simulated {f_sim}", ours.objective));
     }
-    let m = ws.numbering().n_state_rows();
-    if ws.active_set().iter().any(|&k| k < m) {
+    if ours.state_rows_active {
         acc.with_state_rows_active += 1;
     }
     if reference.outcome != SolveOutcome::Optimal {
@@ -186,7 +271,7 @@ pub fn assert_agreement(label: &str, acc: &Agreement) {
     eprintln!(
         "{label}: optimal {}, infeasible {}, clarabel failures {}, clarabel reduced accuracy {}, \
          clarabel less accurate {}, cost ties {} (inputs up to {:e} apart), state rows active {}, \
-         max cost rel diff {:e}, max |u| diff {:e}, max violation {:e}, {} failures",
+         finished by the active-set method {}, max cost rel diff {:e}, max |u| diff {:e}, max violation {:e}, {} failures",
         acc.optimal,
         acc.infeasible,
         acc.clarabel_failures,
@@ -195,6 +280,7 @@ pub fn assert_agreement(label: &str, acc: &Agreement) {
         acc.cost_ties,
         acc.max_tie_u,
         acc.with_state_rows_active,
+        acc.active_set_finishes,
         acc.max_cost_rel,
         acc.max_u,
         acc.max_violation,
