@@ -8,16 +8,15 @@
 //! the same cost to 1e-10 with inputs up to 3.1e-5 apart, counted and bounded).
 //!
 //! In the closed loop: every preset in every mode gives the same statuses and rules, the
-//! same violation and infeasible-step counts, and trajectories within 1 mm but for the one
-//! session in `DRIFTING`. The active-set answers are exact to rounding, Clarabel's only to
-//! its tolerances (up to about 1e-6 in u on the planner's QPs, whose objective carries a
-//! constant of order 1e6), and the closed loop carries such differences on — in `tight`
-//! through the nominal plans it linearises about: over the 2,985 steps of the 63 sessions,
-//! 5.2e-4 m at most outside `DRIFTING` with Clarabel's own answers. With Clarabel's answers
-//! polished on their active set (`core::mpc`, branch `riccati`), 2.11e-5 m at most, and only
-//! two sessions apart by more than 1e-6 m (default sound 1.3e-6, actuation-wall-0.15 sound
-//! 2.1e-5, where polishes are refused); `doorway tight` then agrees within 1e-6 m too, and
-//! `DRIFTING` is kept as an allowance only. The Riccati method is compared the same ways.
+//! same violation and infeasible-step counts, and trajectories within `CENTRE_TOL`. The
+//! active-set and Riccati answers are exact to rounding; Clarabel's are polished on their
+//! active set (`core::mpc`) into the same exact answer, except where the polish is refused
+//! and Clarabel's tolerance-level point (up to about 1e-6 in u on the planner's QPs, whose
+//! objective carries a constant of order 1e6) is kept. Over the 2,985 steps of the 63
+//! sessions, 2.11e-5 m at most, and only two sessions apart by more than 1e-6 m (default
+//! sound 1.3e-6, actuation-wall-0.15 sound 2.1e-5, where polishes are refused). Before the
+//! polish, `doorway tight` drifted 5 cm apart (1e-6 differences growing 1.3-fold a step
+//! until the two solvers took different refinement decisions at k = 17).
 
 use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
@@ -34,13 +33,9 @@ use zonoplan::service::scenarios;
 
 use crate::support::requests::{core_session, scenario_request};
 
-/// Closed-loop centres and e_p of the two solvers agree to this (m); see the module note.
-const CENTRE_TOL: f64 = 1e-3;
-/// Sessions whose centres drift further apart (statuses, rules, violations and e_p still
-/// compared): `doorway` in `tight` threads a gap where 1e-6 differences grow about 1.3-fold
-/// a step (3e-3 m by k = 16 with the same iterates), until at k = 17 one solver's plan
-/// settles where the other's is refined; the two trajectories then stay 5 cm apart.
-const DRIFTING: &[&str] = &["doorway tight"];
+/// Closed-loop centres and e_p of the active set and polished Clarabel agree to this (m);
+/// see the module note.
+const CENTRE_TOL: f64 = 1e-4;
 
 fn with_solver(spec: &SessionSpec, kind: QpSolverKind) -> SessionSpec {
     let mut s = spec.clone();
@@ -68,11 +63,7 @@ fn sessions_with_the_active_set_solver_match_clarabel_in_every_preset_and_mode()
                 let d = (a.state.center() - r.state.center()).amax();
                 worst = worst.max(d);
                 session_worst = session_worst.max(d);
-                assert!(
-                    d <= CENTRE_TOL || DRIFTING.contains(&what.as_str()),
-                    "{what} k = {}: centres {d:e} apart",
-                    a.k
-                );
+                assert!(d <= CENTRE_TOL, "{what} k = {}: centres {d:e} apart", a.k);
                 active_steps += usize::from(a.plan.qp.solver == QpSolverKind::ActiveSet);
                 steps_compared += 1;
             }
