@@ -170,8 +170,9 @@ pub struct QpResult {
     /// The active-set or Riccati solver reported a numerical failure and Clarabel solved
     /// instead.
     pub fell_back: bool,
-    /// Clarabel solved, and its point could not be polished on its active set (not primal
-    /// feasible to 1e-12 or a wrong-signed multiplier): Clarabel's own point is returned.
+    /// Clarabel solved, its point could not be polished on its active set (not primal
+    /// feasible to 1e-12 or a wrong-signed multiplier), and the dual active-set method
+    /// from that guess failed too: Clarabel's own point is returned.
     pub polish_refused: bool,
     pub iterations: u32,
     pub solve_time_us: f64,
@@ -913,12 +914,20 @@ impl FastPath {
 /// replace Clarabel's only if they form a verified KKT point. Clarabel stops at its
 /// tolerance (about 1e-9 in the inputs), which a closed loop amplifies; the polished point
 /// is the optimum to rounding, so the solvers' sessions agree.
+///
+/// Where no repaired guess polishes (a degenerate vertex: dependent active rows, or rows
+/// active only at Clarabel's tolerance), the dual active-set method finishes from the
+/// guess, as the Riccati path does: a few dual steps from a nearly right active set, and
+/// again the optimum to rounding. Only when that fails too is Clarabel's point kept.
 struct ClarabelPolish {
     data: MpcQpData,
     rows: StageRows,
     polisher: Polisher,
     /// The active guess, repaired between polishes.
     guess: Vec<bool>,
+    finish: QpWorkspace,
+    /// The guess as constraint ids, the finish's warm start.
+    guess_ids: Vec<usize>,
 }
 
 /// Repairs of a refused guess before Clarabel's own point is kept.
@@ -936,6 +945,8 @@ impl ClarabelPolish {
             rows: StageRows::new(numbering),
             polisher: Polisher::new(numbering),
             guess: vec![false; numbering.n_constraints()],
+            finish: QpWorkspace::new(n, rps, Default::default()),
+            guess_ids: Vec::with_capacity(numbering.n_constraints()),
         }
     }
 
@@ -995,10 +1006,21 @@ impl ClarabelPolish {
                 PolishOutcome::Singular => break,
             }
         }
-        if !accepted {
+        if accepted {
+            for (d, u) in du.iter_mut().zip(self.polisher.u()) {
+                *d = Input::new(u[0], u[1]);
+            }
+            return true;
+        }
+        self.guess_ids.clear();
+        self.guess_ids
+            .extend((0..self.guess.len()).filter(|&id| self.guess[id]));
+        let summary = self.finish.solve(&qp, WarmStart::Given(&self.guess_ids));
+        if summary.status != QpStatus::Optimal {
             return false;
         }
-        for (d, u) in du.iter_mut().zip(self.polisher.u()) {
+        for (j, d) in du.iter_mut().enumerate() {
+            let u = self.finish.du(j);
             *d = Input::new(u[0], u[1]);
         }
         true

@@ -10,13 +10,14 @@
 //! In the closed loop: every preset in every mode gives the same statuses and rules, the
 //! same violation and infeasible-step counts, and trajectories within `CENTRE_TOL`. The
 //! active-set and Riccati answers are exact to rounding; Clarabel's are polished on their
-//! active set (`core::mpc`) into the same exact answer, except where the polish is refused
-//! and Clarabel's tolerance-level point (up to about 1e-6 in u on the planner's QPs, whose
-//! objective carries a constant of order 1e6) is kept. Over the 2,985 steps of the 63
-//! sessions, 2.11e-5 m at most, and only two sessions apart by more than 1e-6 m (default
-//! sound 1.3e-6, actuation-wall-0.15 sound 2.1e-5, where polishes are refused). Before the
-//! polish, `doorway tight` drifted 5 cm apart (1e-6 differences growing 1.3-fold a step
-//! until the two solvers took different refinement decisions at k = 17).
+//! active set (`core::mpc`), and where no repaired guess polishes (373 of the 4,453 QPs,
+//! degenerate vertices) the dual active-set method finishes from the guess, so they are
+//! exact too. Over the 2,985 steps of the 63 sessions: 8.86e-7 m at most (step-0.05
+//! sound), 0 polishes refused. Before the finish, Clarabel's tolerance-level points (about
+//! 1e-6 in u) were kept there and sessions drifted up to 2.11e-5 m apart
+//! (actuation-wall-0.15 sound); before the polish, `doorway tight` drifted 5 cm apart
+//! (1e-6 differences growing 1.3-fold a step until the two solvers took different
+//! refinement decisions at k = 17).
 
 use zonoplan::core::config::{ErrorBoundMode, QpSolverKind, Reference};
 use zonoplan::core::mpc::{QpLayout, QpSettings, StepData, StepModel};
@@ -33,9 +34,8 @@ use zonoplan::service::scenarios;
 
 use crate::support::requests::{core_session, scenario_request};
 
-/// Closed-loop centres and e_p of the active set and polished Clarabel agree to this (m);
-/// see the module note.
-const CENTRE_TOL: f64 = 1e-4;
+/// Closed-loop centres and e_p of every solver agree to this (m): the issue's bound.
+const CENTRE_TOL: f64 = 1e-6;
 
 fn with_solver(spec: &SessionSpec, kind: QpSolverKind) -> SessionSpec {
     let mut s = spec.clone();
@@ -143,17 +143,13 @@ fn sessions_with_every_solver_match_the_default() {
             counts.fallbacks,
             counts.polish_refused
         );
-        // The issue asks for 1e-6. Riccati (every answer polished exactly, or the dual
-        // method's): measured 8.86e-7 (step-0.05 sound). Clarabel: its polish (with
-        // repairs) is still refused on 374 of the 4,453 QPs (Clarabel's own point kept),
-        // measured 2.11e-5 (actuation-wall-0.15 sound), so its bound is 1e-4 until that
-        // is closed.
-        let bound = if kind == QpSolverKind::Riccati {
-            1e-6
-        } else {
-            1e-4
-        };
-        assert!(worst.0 <= bound, "{kind:?}: {:e} m in {}", worst.0, worst.1);
+        assert!(
+            worst.0 <= CENTRE_TOL,
+            "{kind:?}: {:e} m in {}",
+            worst.0,
+            worst.1
+        );
+        assert_eq!(counts.polish_refused, 0, "{kind:?}");
     }
 }
 

@@ -106,7 +106,11 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
 /// moved (83 of their 87 values), by 4e-14 to 3e-5, and every moved value is closer to the
 /// dual active-set method's exact answer to the same QPs than the unpolished one was: 63
 /// of them within 1e-12 of it, all within 4e-7 (the five beyond 1e-9: `sound` of
-/// `default`, `uncertainty-0.005` and `actuation-wall-0.15`, `thesis` of the last).
+/// `default`, `uncertainty-0.005` and `actuation-wall-0.15`, `thesis` of the last). And
+/// once more when the polishes Clarabel refused began to be finished by the dual method
+/// from Clarabel's active set (issue 11): 30 of the 231 values moved, by 3.9e-7 at most,
+/// 24 of them towards the dual method's answer, 21 to within 1e-12 of it, all within
+/// 1.9e-9 of it.
 #[test]
 fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let golden: serde_json::Value =
