@@ -22,4 +22,8 @@ if [ ! -d "$db/.git" ]; then
   git clone -q "$bundle" "$db"
 fi
 echo "RustSec advisory database: snapshot of $snapshot (offline)"
+# `cargo deny --offline` reads `cargo metadata`, which needs every package of Cargo.lock, also
+# those only other platforms build (anstyle-wincon, windows-sys): a fresh machine's builds
+# never downloaded them.
+cargo fetch --locked >/dev/null
 cargo deny --offline check advisories bans licenses sources
