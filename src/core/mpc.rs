@@ -979,29 +979,16 @@ impl ClarabelPolish {
                     break;
                 }
                 PolishOutcome::Infeasible { .. } => {
-                    let mut added = false;
-                    for id in 0..self.guess.len() {
-                        if !self.guess[id]
-                            && self.polisher.violation(&self.rows, id) > settings.feas_tol
-                        {
-                            self.guess[id] = true;
-                            added = true;
-                        }
-                    }
-                    if !added {
+                    if !self
+                        .polisher
+                        .join_violated(&self.rows, &mut self.guess, settings.feas_tol)
+                    {
                         break;
                     }
                 }
                 PolishOutcome::WrongSign { min_multiplier } => {
-                    let cut = min_multiplier.min(0.0) * 0.5;
-                    for id in 0..self.guess.len() {
-                        if self.guess[id]
-                            && !self.polisher.is_pinned(id)
-                            && self.polisher.multiplier(id) <= cut
-                        {
-                            self.guess[id] = false;
-                        }
-                    }
+                    self.polisher
+                        .drop_wrong_signed(&mut self.guess, min_multiplier);
                 }
                 PolishOutcome::Singular => break,
             }

@@ -407,15 +407,11 @@ impl InteriorPoint {
                     max_violation,
                 } => return Some((objective, max_violation)),
                 PolishOutcome::Infeasible { .. } => {
-                    let mut added = false;
-                    for id in 0..self.rows.len() {
-                        if self.polisher.violation(&self.rows, id) > st.polish.feas_tol
-                            && !self.guess[id]
-                        {
-                            self.guess[id] = true;
-                            added = true;
-                        }
-                    }
+                    let added = self.polisher.join_violated(
+                        &self.rows,
+                        &mut self.guess,
+                        st.polish.feas_tol,
+                    );
                     if !added {
                         // The violated rows were guessed: the guess is inconsistent (more
                         // rows than the point can meet, as at a vertex of a barely
@@ -430,15 +426,8 @@ impl InteriorPoint {
                     }
                 }
                 PolishOutcome::WrongSign { min_multiplier } => {
-                    let cut = min_multiplier.min(0.0) * 0.5;
-                    for id in 0..self.rows.len() {
-                        if self.guess[id]
-                            && !self.polisher.is_pinned(id)
-                            && self.polisher.multiplier(id) <= cut
-                        {
-                            self.guess[id] = false;
-                        }
-                    }
+                    self.polisher
+                        .drop_wrong_signed(&mut self.guess, min_multiplier);
                 }
                 PolishOutcome::Singular => return None,
             }

@@ -206,6 +206,30 @@ impl Polisher {
         self.sol[self.n_z + 3 * (self.numbering.horizon + 1) + id]
     }
 
+    /// Repair of an [`PolishOutcome::Infeasible`] guess: every row violated by more than
+    /// `feas_tol` at the polished point joins. False if none was outside the guess.
+    pub fn join_violated(&self, rows: &StageRows, guess: &mut [bool], feas_tol: f64) -> bool {
+        let mut added = false;
+        for (id, g) in guess.iter_mut().enumerate() {
+            if !*g && self.violation(rows, id) > feas_tol {
+                *g = true;
+                added = true;
+            }
+        }
+        added
+    }
+
+    /// Repair of a [`PolishOutcome::WrongSign`] guess: the sign-constrained rows whose
+    /// multiplier is at most half the most negative one leave.
+    pub fn drop_wrong_signed(&self, guess: &mut [bool], min_multiplier: f64) {
+        let cut = min_multiplier.min(0.0) * 0.5;
+        for (id, g) in guess.iter_mut().enumerate() {
+            if *g && !self.is_pinned(id) && self.multiplier(id) <= cut {
+                *g = false;
+            }
+        }
+    }
+
     /// Polishes on the inequalities `is_active(id)` says are active. Active rows that
     /// repeat another active row of their step (the same normal and bound) are dropped, and
     /// a pair that pins a row from both sides (opposite normals and bounds: a slab of width
