@@ -157,11 +157,15 @@ impl QpReplica {
         };
         let problem = layout.assemble(&step, &REFERENCE.into());
         let solver = layout
-            .solver(&problem, settings.clarabel().expect("valid settings"))
+            .solver(
+                &step,
+                &problem,
+                settings.clarabel().expect("valid settings"),
+            )
             .expect("valid QP data");
         Self {
             solver,
-            a_nzval: problem.a_matrix().nzval,
+            a_nzval: layout.a_matrix(&step, &problem).nzval,
             q: problem.q,
             b: problem.b,
             u_offset: layout.input_index(0),

@@ -158,7 +158,9 @@ fn solve_step(
         settings.iterative_refinement_enable = v.refine;
         settings
     };
-    let mut solver = layout.solver(&problem, settings).expect("valid QP data");
+    let mut solver = layout
+        .solver(&step, &problem, settings)
+        .expect("valid QP data");
     solver.solve();
     let x = &solver.solution.x;
     let iu = |j: usize| layout.input_index(j);

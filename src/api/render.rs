@@ -46,7 +46,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
             .predicted
             .as_ref()
             .map(|p| p.iter().map(zonotope).collect()),
-        model_error: qp.model_error.iter().map(zonotope).collect(),
+        model_error: qp.model_error_sets().iter().map(zonotope).collect(),
         tightening: qp.tightening.clone(),
         cost: qp.cost,
         solver: SolverJson {

@@ -16,7 +16,7 @@ use super::ccg::{Ccg, CcgError};
 
 use super::interval::Interval;
 use super::tight::remainder_bound;
-use super::unicycle::{flow, flow_jacobians, Input, State};
+use super::unicycle::{flow_and_jacobians, Input, State};
 use super::zonotope::Zonotope;
 
 /// X̂_{k+1} = φ(c_k, u_k) + Φ_x (X_k − c_k) ⊕ L_k (5.72), with Φ_x = ∂φ/∂x the exact
@@ -25,8 +25,7 @@ use super::zonotope::Zonotope;
 pub fn predict(set: &Zonotope, u: &Input, h: f64) -> Zonotope {
     let c = set.center();
     let centre = State::new(c[0], c[1], c[2]);
-    let (a, _) = flow_jacobians(&centre, u, h);
-    let next = flow(&centre, u, h);
+    let (next, a, _) = flow_and_jacobians(&centre, u, h);
     let theta = Interval::centered(c[2], set.radius()[2]);
     let l = remainder_bound(
         theta,

@@ -157,8 +157,9 @@ pub struct QpResult {
     pub controls: Option<Vec<Input>>,
     /// X_{k+j}, j = 0..N (5.70) (only when optimal).
     pub predicted: Option<Vec<Zonotope>>,
-    /// L_{k+j}, j = 0..N.
-    pub model_error: Vec<Zonotope>,
+    /// Half-widths [ℓ_x, ℓ_y, 0] of the boxes L_{k+j}, j = 0..N ([`Self::model_error_sets`]
+    /// as zonotopes).
+    pub model_error: Vec<State>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71, absolute values).
     pub tightening: Vec<[f64; 2]>,
     /// The obstacle half-planes (a, β), free side a·p ≤ β, per j = 0..N then per obstacle.
@@ -208,8 +209,8 @@ const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 
 /// What a session fixes of the planning QP: horizon N, walls, weights, U and the wall
 /// margin, hence the variables, the rows, P and the cones. [`QpLayout::assemble`] fills in
-/// one step's q, A and b; A's sparsity pattern is the same at every step, so a solver built
-/// from one step's data can be updated with another's.
+/// one step's q and b, [`QpLayout::a_matrix`] its A; A's sparsity pattern is the same at
+/// every step, so a solver built from one step's data can be updated with another's.
 ///
 /// Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}]; rows: dx_0 = x_k − x* and the N model
 /// equations (zero cone, 3(N + 1) rows), then per j = 0..N the wall rows and one row per
@@ -228,13 +229,11 @@ pub struct QpLayout {
 
 /// One step's data of the QP (4.5) with (5.68)–(5.71) in Clarabel's form
 /// min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^m; P and the cones are the
-/// [`QpLayout`]'s.
+/// [`QpLayout`]'s, A is [`QpLayout::a_matrix`] (built only when Clarabel solves).
 #[derive(Debug, Clone)]
 pub struct QpProblem {
     /// q: 2 W_j (x* − p_ref) on the position of dx_j (the cost's constant aside).
     pub q: Vec<f64>,
-    /// A as triplets in a fixed order (every structural entry of A_j, B_j, zeros included).
-    pub a: Triplets,
     /// b: dx_0, the drift of each step (5.68), the walls tightened by r_j (5.71) and the
     /// margin, the obstacle half-planes tightened the same way, the input bounds.
     pub b: Vec<f64>,
@@ -248,10 +247,10 @@ pub struct QpProblem {
     pub dx0: State,
 }
 
-impl QpProblem {
-    /// A as a Clarabel matrix (rows × variables: the lengths of b and q).
-    pub fn a_matrix(&self) -> CscMatrix<f64> {
-        self.a.clone().into_csc(self.b.len(), self.q.len())
+impl QpResult {
+    /// L_{k+j}, j = 0..N, as zonotopes (centred boxes).
+    pub fn model_error_sets(&self) -> Vec<Zonotope> {
+        self.model_error.iter().map(model_error_set).collect()
     }
 }
 
@@ -385,6 +384,13 @@ impl QpLayout {
         &self.limits
     }
 
+    /// A of `problem` (assembled from `step`) as a Clarabel matrix. Only Clarabel reads A:
+    /// the active-set and Riccati paths take the models and row normals directly.
+    pub fn a_matrix(&self, step: &StepData<'_>, problem: &QpProblem) -> CscMatrix<f64> {
+        self.constraint_triplets(step.models, &problem.separators)
+            .into_csc(self.n_rows(), self.n_vars())
+    }
+
     /// The constraint matrix as triplets, always in the same order and pattern: the model
     /// equations dx_{j+1} − A_j dx_j − B_j du_j = offset_j of (5.68), the wall rows, the
     /// input bounds. Each obstacle row stores both entries of its normal, zeros included.
@@ -502,7 +508,6 @@ impl QpLayout {
 
         QpProblem {
             q,
-            a: self.constraint_triplets(step.models, &separators),
             b,
             generators,
             tightening,
@@ -530,16 +535,18 @@ impl QpLayout {
         out
     }
 
-    /// A fresh Clarabel solver for `problem`; `None` if Clarabel rejects the data.
+    /// A fresh Clarabel solver for `problem` (assembled from `step`); `None` if Clarabel
+    /// rejects the data.
     pub fn solver(
         &self,
+        step: &StepData<'_>,
         problem: &QpProblem,
         settings: DefaultSettings<f64>,
     ) -> Option<DefaultSolver<f64>> {
         DefaultSolver::new(
             &self.p,
             &problem.q,
-            &problem.a_matrix(),
+            &self.a_matrix(step, problem),
             &problem.b,
             &self.cones,
             settings,
@@ -689,7 +696,6 @@ impl Mpc {
         }
         let QpProblem {
             q,
-            a,
             b,
             generators,
             tightening,
@@ -701,7 +707,7 @@ impl Mpc {
             self.layout.limits,
             self.layout.input_index(0),
         );
-        let model_error: Vec<Zonotope> = step.model_error.iter().map(model_error_set).collect();
+        let model_error = step.model_error.to_vec();
         let fell_back = self.kind != QpSolverKind::Clarabel && solved.is_none();
         let mut polish_refused = false;
         let (solver, outcome, iterations, solve_time_us, solution, assembly_us) = match solved {
@@ -714,6 +720,7 @@ impl Mpc {
                 started.elapsed().as_secs_f64() * 1e6 - solve_time_us,
             ),
             None => {
+                let a = self.layout.constraint_triplets(step.models, &separators);
                 let built = self.load(a, q, b);
                 let assembly_us = started.elapsed().as_secs_f64() * 1e6;
                 let (outcome, iterations, solve_time_us, mut du) =
@@ -1041,13 +1048,14 @@ pub fn predicted_generators_varying(
     // column, and L's columns have no θ entry, so A_j leaves the L columns exactly as they
     // are: only the block of the initial set is multiplied.
     let (m0, n) = (g_x.ncols(), half_widths.len());
-    let mut out = Vec::with_capacity(n);
-    let mut head = g_x.clone();
-    out.push(head.clone());
+    let mut out: Vec<DMatrix<f64>> = Vec::with_capacity(n);
+    out.push(g_x.clone());
     for (j, m) in models.iter().enumerate().take(n.saturating_sub(1)) {
-        head = DMatrix::from_column_slice(3, 3, m.a.as_slice()) * &head;
+        // The head A_j G_head written straight into G_{j+1} (one allocation per step).
+        let a = DMatrix::from_column_slice(3, 3, m.a.as_slice());
         let mut g = DMatrix::zeros(3, m0 + 2 * (j + 1));
-        g.columns_mut(0, m0).copy_from(&head);
+        g.columns_mut(0, m0)
+            .gemm(1.0, &a, &out[j].columns(0, m0), 0.0);
         for (i, l) in half_widths.iter().take(j + 1).enumerate() {
             g[(0, m0 + 2 * i)] = l[0];
             g[(1, m0 + 2 * i + 1)] = l[1];
@@ -1171,12 +1179,13 @@ mod tests {
         let qp = layout.assemble(&step, &[0.15, 2.0].into());
         assert_eq!(qp.q.len(), layout.n_vars());
         assert_eq!(qp.b.len(), layout.n_rows());
-        let a = qp.a_matrix();
+        let a = layout.a_matrix(&step, &qp);
         assert_eq!((a.m, a.n), (layout.n_rows(), layout.n_vars()));
         // Every structural entry is stored, zeros included: 3 for dx_0, 3 + 5 + 5 per model
         // step, one per wall row, two per input bound pair.
         assert_eq!(a.nnz(), 3 + 13 * n + 3 * (n + 1) + 4 * n);
-        assert_eq!(qp.a.values().len(), a.nnz());
+        let triplets = layout.constraint_triplets(step.models, &qp.separators);
+        assert_eq!(triplets.values().len(), a.nnz());
     }
 
     #[test]
@@ -1265,7 +1274,11 @@ mod tests {
             let problem = layout.assemble(&step, &[0.15, 2.0].into());
             assert_eq!(planned.tightening, problem.tightening);
             let mut solver = layout
-                .solver(&problem, settings.clarabel().expect("valid settings"))
+                .solver(
+                    &step,
+                    &problem,
+                    settings.clarabel().expect("valid settings"),
+                )
                 .expect("valid QP data");
             solver.solve();
             assert_eq!(planned.outcome, classify(solver.solution.status));

@@ -9,7 +9,7 @@
 use super::config::InputLimits;
 use super::interval::{max_abs_cos, max_abs_sin, Interval};
 use super::mpc::{InputBox, StepModel};
-use super::unicycle::{flow, flow_jacobians, Input, State};
+use super::unicycle::{flow_and_jacobians, Input, State};
 
 /// Relative and absolute inflation of every bound, to absorb floating-point rounding.
 const INFLATION_REL: f64 = 1e-9;
@@ -137,8 +137,7 @@ pub fn linearise(
             nominal[j][0].clamp(lo[0], hi[0]),
             nominal[j][1].clamp(lo[1], hi[1]),
         );
-        let (a, b) = flow_jacobians(&xbar, &ubar, h);
-        let next = flow(&xbar, &ubar, h);
+        let (next, a, b) = flow_and_jacobians(&xbar, &ubar, h);
         let e = next - a * xbar - b * ubar;
         // In delta coordinates about (x*, u*): c_j = A_j x* + B_j u* + e_j − x*.
         models.push(StepModel {

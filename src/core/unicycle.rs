@@ -49,11 +49,19 @@ pub fn flow(x: &State, u: &Input, h: f64) -> State {
 
 /// Jacobians of the exact flow, ∂φ/∂x (3×3) and ∂φ/∂u (3×2), at (x, u).
 pub fn flow_jacobians(x: &State, u: &Input, h: f64) -> (Matrix3<f64>, Matrix3x2<f64>) {
+    let (_, a, b) = flow_and_jacobians(x, u, h);
+    (a, b)
+}
+
+/// φ(x, u) with its Jacobians, from one evaluation of the sines and cosines they share
+/// (the same numbers, bit for bit, as [`flow`] and [`flow_jacobians`]).
+pub fn flow_and_jacobians(x: &State, u: &Input, h: f64) -> (State, Matrix3<f64>, Matrix3x2<f64>) {
     let (v, w) = (u[0], u[1]);
     let half = 0.5 * w * h;
     let psi = x[2] + half;
-    let (s, ds) = (sinc(half), sinc_derivative(half));
-    let (c, sn) = (psi.cos(), psi.sin());
+    let (s, ds) = sinc_and_derivative(half);
+    let (sn, c) = psi.sin_cos();
+    let next = Vector3::new(x[0] + v * h * s * c, x[1] + v * h * s * sn, x[2] + w * h);
     let a = Matrix3::new(
         1.0,
         0.0,
@@ -74,7 +82,17 @@ pub fn flow_jacobians(x: &State, u: &Input, h: f64) -> (Matrix3<f64>, Matrix3x2<
         0.0,
         h,
     );
-    (a, b)
+    (next, a, b)
+}
+
+/// ([`sinc`], [`sinc_derivative`]) of a, sharing sin a.
+fn sinc_and_derivative(a: f64) -> (f64, f64) {
+    if a.abs() < 1e-3 {
+        (sinc(a), sinc_derivative(a))
+    } else {
+        let (s, c) = a.sin_cos();
+        (s / a, (a * c - s) / (a * a))
+    }
 }
 
 /// Eq. (5.38): the continuous-time Jacobians A(x*, u*) = ∂f/∂x and B(x*) = ∂f/∂u.

@@ -94,7 +94,7 @@ pub fn plan_svg(
         .collect();
     // L_{k+j} is centred at the origin; it is drawn where it is added, at the centre of X_{k+j}.
     let l_polys = qp
-        .model_error
+        .model_error_sets()
         .iter()
         .enumerate()
         .map(|(j, l)| {

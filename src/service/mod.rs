@@ -207,8 +207,8 @@ fn ensure_finite_plan(step: &PlanStep) -> Result<(), ServiceError> {
             .predicted
             .iter()
             .flatten()
-            .chain(qp.model_error.iter())
             .all(|z| all_finite(z.center().iter()) && all_finite(z.generators().iter()))
+        && qp.model_error.iter().all(|l| all_finite(l.iter()))
         && qp.tightening.iter().all(|r| all_finite(r.iter()))
         && qp.cost.is_none_or(f64::is_finite);
     if ok {

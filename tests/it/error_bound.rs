@@ -390,7 +390,7 @@ fn table_6_5_model_error_of_the_second_iteration() {
     // Table 6.5 (generator diagonal of L_{k+j}, j = 0..4).
     let lx = [9.759e-04, 0.00888, 0.0172, 0.0260, 0.0352];
     let ly = [2.480e-04, 0.00321, 0.00794, 0.0144, 0.0225];
-    let l = &step.plan.qp.model_error;
+    let l = &step.plan.qp.model_error_sets();
     assert_eq!(l.len(), 5);
     for j in 0..5 {
         let g = l[j].generators();

@@ -562,7 +562,7 @@ fn plan_scene<'a>(
         .collect();
     let mut strokes: Vec<(Vec<Point>, bool)> = plan
         .qp
-        .model_error
+        .model_error_sets()
         .iter()
         .enumerate()
         .map(|(j, l)| {
@@ -630,7 +630,7 @@ fn plan_figure_draws_the_predicted_tube_and_the_l_sets() {
             assert_colour(&pm, p, scene.expected(d, below), &what);
         }
         // L_k+N is outlined around the last predicted centre: its top-right corner.
-        let r = plan.qp.model_error.last().unwrap().radius();
+        let r = plan.qp.model_error_sets().last().unwrap().radius();
         let c = xy(&tube[tube.len() - 1]);
         let corner = map.to_pixel([c[0] + r[0], c[1] + r[1]]);
         let centre = map.to_pixel(c);

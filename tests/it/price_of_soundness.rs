@@ -51,11 +51,7 @@ fn the_gap_to_the_zero_error_floor_in_every_preset() {
         // sets stayed off the walls and obstacles as the QP requires.
         for step in &floor_steps {
             assert!(
-                step.plan
-                    .qp
-                    .model_error
-                    .iter()
-                    .all(|l| l.radius().amax() == 0.0),
+                step.plan.qp.model_error.iter().all(|l| l.amax() == 0.0),
                 "{} k = {}: L ≠ 0",
                 s.name,
                 step.k

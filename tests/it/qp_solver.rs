@@ -202,7 +202,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 let half_widths: Vec<State> = s
                     .plan
                     .qp
-                    .model_error
+                    .model_error_sets()
                     .iter()
                     .map(|l| {
                         let r = l.radius();

@@ -187,7 +187,7 @@ fn step_model(run: &Run, step: &SessionStep) -> StepModel {
     let bounds: Vec<State> = step
         .plan
         .qp
-        .model_error
+        .model_error_sets()
         .iter()
         .map(|l| {
             let g = l.generators();

@@ -240,11 +240,10 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
                     }
                 }
                 // The plan's L_j are the accepted iterate's half-widths.
-                for (z, l) in plan.qp.model_error.iter().zip(&a.linearisation.model_error) {
-                    let g = z.generators();
-                    let diag = State::new(g[(0, 0)], g[(1, 1)], g[(2, 2)]);
-                    assert_eq!(diag, *l, "{at}: L differs from the record");
-                }
+                assert_eq!(
+                    plan.qp.model_error, a.linearisation.model_error,
+                    "{at}: L differs from the record"
+                );
             }
             (None, PlanRule::SoundFallback | PlanRule::None) => {
                 assert_eq!(plan.qp_solves as usize, rec.iterates.len() + 1);

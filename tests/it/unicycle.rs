@@ -10,8 +10,8 @@
 use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector3};
 use proptest::prelude::*;
 use zonoplan::core::unicycle::{
-    augmented_matrix, continuous_jacobians, discretize, dynamics, flow, flow_jacobians, sinc,
-    sinc_derivative, Input, State,
+    augmented_matrix, continuous_jacobians, discretize, dynamics, flow, flow_and_jacobians,
+    flow_jacobians, sinc, sinc_derivative, Input, State,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -391,6 +391,30 @@ fn drift_by_quadrature(x: &State, u: &Input, h: f64) -> State {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The shared-trigonometry evaluation that `tight` linearises with is `flow` to the last
+    /// bit, and its Jacobians are those of the formula (checked against finite differences
+    /// above): the sinc pair from one sine, on both sides of the series threshold.
+    #[test]
+    fn flow_and_jacobians_is_flow_bit_for_bit(
+        theta in -4.0f64..4.0,
+        v in 0.0f64..2.0,
+        w in prop_oneof![-1.5f64..1.5, -3e-3f64..3e-3],
+        h in 0.01f64..=0.5,
+    ) {
+        let x = State::new(0.3, -1.2, theta);
+        let u = Input::new(v, w);
+        let (next, a, b) = flow_and_jacobians(&x, &u, h);
+        prop_assert_eq!(next, flow(&x, &u, h));
+        let half = 0.5 * w * h;
+        let (s, ds) = (sinc(half), sinc_derivative(half));
+        let (sn, c) = (x[2] + half).sin_cos();
+        prop_assert_eq!(a[(0, 2)], -v * h * s * sn);
+        prop_assert_eq!(a[(1, 2)], v * h * s * c);
+        prop_assert_eq!(b[(0, 1)], v * h * 0.5 * h * (ds * c - s * sn));
+        prop_assert_eq!(b[(1, 1)], v * h * 0.5 * h * (ds * sn + s * c));
+        prop_assert_eq!((b[(0, 0)], b[(1, 0)]), (h * s * c, h * s * sn));
+    }
 
     /// (5.46): e^{M h} = [[A_k, B_k], [0, I]] with M of (5.43); A_k, B_k of (5.47).
     #[test]
