@@ -223,7 +223,6 @@ pub struct QpLayout {
     wall_margin: f64,
     rows: Vec<WallRow>,
     obstacles: Vec<Obstacle>,
-    p: CscMatrix<f64>,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -278,7 +277,6 @@ impl QpLayout {
             SupportedConeT::ZeroConeT(n_zero),
             SupportedConeT::NonnegativeConeT(n_ineq),
         ];
-        let p = cost_matrix(horizon, &weights);
         Self {
             horizon,
             weights,
@@ -286,7 +284,6 @@ impl QpLayout {
             wall_margin,
             rows,
             obstacles,
-            p,
             cones,
         }
     }
@@ -367,9 +364,9 @@ impl QpLayout {
         3 * (self.horizon + 1) + 2 * j
     }
 
-    /// P of ½ z'Pz.
-    pub fn p(&self) -> &CscMatrix<f64> {
-        &self.p
+    /// P of ½ z'Pz (built on each call: only Clarabel reads it, once per solver).
+    pub fn p(&self) -> CscMatrix<f64> {
+        cost_matrix(self.horizon, &self.weights)
     }
 
     pub fn cones(&self) -> &[SupportedConeT<f64>] {
@@ -544,7 +541,7 @@ impl QpLayout {
         settings: DefaultSettings<f64>,
     ) -> Option<DefaultSolver<f64>> {
         DefaultSolver::new(
-            &self.p,
+            &self.p(),
             &problem.q,
             &self.a_matrix(step, problem),
             &problem.b,
@@ -758,12 +755,15 @@ impl Mpc {
             }
             cost = Some(plan_cost(&centres, &du, reference, &weights));
             controls = Some(du.iter().map(|d| d + step.u_op).collect());
-            predicted = centres
-                .iter()
-                .zip(generators)
-                .map(|(c, g)| Zonotope::new(DVector::from_column_slice(c.as_slice()), g))
-                .collect::<Result<Vec<_>, _>>()
-                .ok();
+            // Sized up front: collecting into a `Result` would grow the vector.
+            let mut sets = Vec::with_capacity(centres.len());
+            for (c, g) in centres.iter().zip(generators) {
+                match Zonotope::new(DVector::from_column_slice(c.as_slice()), g) {
+                    Ok(z) => sets.push(z),
+                    Err(_) => break,
+                }
+            }
+            predicted = (sets.len() == centres.len()).then_some(sets);
         }
         QpResult {
             outcome,
@@ -804,7 +804,7 @@ impl Mpc {
             let a = triplets.into_csc(m, nv);
             let settings = self.settings.clarabel()?;
             let solver =
-                DefaultSolver::new(&self.layout.p, &q, &a, &b, &self.layout.cones, settings)
+                DefaultSolver::new(&self.layout.p(), &q, &a, &b, &self.layout.cones, settings)
                     .ok()?;
             self.solver = Some(solver);
             return self.solver.as_mut();
@@ -1052,10 +1052,9 @@ pub fn predicted_generators_varying(
     out.push(g_x.clone());
     for (j, m) in models.iter().enumerate().take(n.saturating_sub(1)) {
         // The head A_j G_head written straight into G_{j+1} (one allocation per step).
-        let a = DMatrix::from_column_slice(3, 3, m.a.as_slice());
         let mut g = DMatrix::zeros(3, m0 + 2 * (j + 1));
         g.columns_mut(0, m0)
-            .gemm(1.0, &a, &out[j].columns(0, m0), 0.0);
+            .gemm(1.0, &m.a, &out[j].columns(0, m0), 0.0);
         for (i, l) in half_widths.iter().take(j + 1).enumerate() {
             g[(0, m0 + 2 * i)] = l[0];
             g[(1, m0 + 2 * i + 1)] = l[1];

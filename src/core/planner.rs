@@ -684,9 +684,9 @@ impl Planner {
         model_error: &[State],
         run: &mut TightRun,
     ) -> QpResult {
-        let t0 = Instant::now();
+        // The expected centres (empty without obstacles) count as QP set-up.
+        let t1 = Instant::now();
         let expected = self.expected_centres(&step.x_k, Some(nominal));
-        run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
         let data = StepData {
             state: step.state,
             x_op: step.x_op,
@@ -698,7 +698,6 @@ impl Planner {
             step: self.config.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
         };
-        let t1 = Instant::now();
         let qp = self.mpc.solve(&data, &self.reference);
         run.solve_us += t1.elapsed().as_secs_f64() * 1e6;
         run.iterations += qp.iterations;

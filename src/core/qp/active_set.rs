@@ -335,10 +335,11 @@ impl ActiveSetSolver {
         let q = self.q();
         for i in 0..q {
             let mut s = qp.residual(self.active[i], &self.x0);
-            for l in 0..i {
-                s -= self.r[at(n, l, i)] * self.y[l];
+            let r_col = &self.r[i * n..i * n + i + 1];
+            for (r, y) in r_col[..i].iter().zip(&self.y[..i]) {
+                s -= r * y;
             }
-            self.y[i] = s / self.r[at(n, i, i)];
+            self.y[i] = s / r_col[i];
         }
         self.r_solve(true);
         self.x.copy_from_slice(&self.x0);
@@ -372,8 +373,10 @@ impl ActiveSetSolver {
                 }
             }
         }
-        for k in m..qp.n_constraints() {
-            self.slacks[k] = qp.slack(k, &self.x);
+        // The bounds, in the order of `DenseQp::slack`: u_i ≤ hi_i, then u_i ≥ lo_i.
+        for (i, pair) in self.slacks[m..].chunks_exact_mut(2).enumerate() {
+            pair[0] = qp.hi[i] - self.x[i];
+            pair[1] = self.x[i] - qp.lo[i];
         }
     }
 

@@ -12,26 +12,27 @@ pub fn at(n: usize, i: usize, j: usize) -> usize {
 pub fn cholesky_in_place(h: &mut [f64], n: usize) -> bool {
     // Column-oriented (left-looking) so the inner loops run down contiguous columns.
     for j in 0..n {
+        let (done, rest) = h.split_at_mut(j * n);
+        let col = &mut rest[..n];
         for k in 0..j {
-            let ljk = h[at(n, j, k)];
+            let ljk = done[at(n, j, k)];
             if ljk != 0.0 {
-                for i in j..n {
-                    h[at(n, i, j)] -= h[at(n, i, k)] * ljk;
+                let from = &done[k * n + j..(k + 1) * n];
+                for (x, l) in col[j..].iter_mut().zip(from) {
+                    *x -= l * ljk;
                 }
             }
         }
-        let d = h[at(n, j, j)];
+        let d = col[j];
         // H ⪰ 2R with R > 0 in exact arithmetic; a tiny or negative pivot means bad data.
         if d.is_nan() || d <= 0.0 {
             return false;
         }
         let s = d.sqrt();
-        for i in j..n {
-            h[at(n, i, j)] /= s;
+        for x in &mut col[j..] {
+            *x /= s;
         }
-        for i in 0..j {
-            h[at(n, i, j)] = 0.0;
-        }
+        col[..j].fill(0.0);
     }
     true
 }
@@ -40,14 +41,17 @@ pub fn cholesky_in_place(h: &mut [f64], n: usize) -> bool {
 /// J = L⁻ᵀ (the QR of L⁻¹N with no active constraints).
 pub fn inverse_transpose_lower(l: &[f64], j: &mut [f64], n: usize) {
     j.fill(0.0);
-    // Column k of J solves L' x = e_k; x is zero below k.
+    // Column k of J solves L' x = e_k; x is zero below k. Entry i is
+    // (δ_ik − Σ_{m=i+1..=k} L_mi x_m) / L_ii: column i of L against x, both contiguous.
     for k in 0..n {
+        let x = &mut j[k * n..(k + 1) * n];
         for i in (0..=k).rev() {
             let mut s = if i == k { 1.0 } else { 0.0 };
-            for m in i + 1..=k {
-                s -= l[at(n, m, i)] * j[at(n, m, k)];
+            let l_col = &l[i * n..(i + 1) * n];
+            for (a, b) in l_col[i + 1..=k].iter().zip(&x[i + 1..=k]) {
+                s -= a * b;
             }
-            j[at(n, i, k)] = s / l[at(n, i, i)];
+            x[i] = s / l_col[i];
         }
     }
 }
