@@ -738,14 +738,12 @@ impl Mpc {
             }
         };
         let (mut controls, mut predicted, mut cost) = (None, None, None);
-        if let Some(raw) = solution {
+        if let Some(mut du) = solution {
             // Clamp to U (the solver is feasible only to its tolerance), then rebuild the
             // centres from the model so that the returned sets are exactly (5.70).
-            let du: Vec<Input> = raw
-                .iter()
-                .enumerate()
-                .map(|(j, d)| step.input_box(j, &limits).clamp(d))
-                .collect();
+            for (j, d) in du.iter_mut().enumerate() {
+                *d = step.input_box(j, &limits).clamp(d);
+            }
             let mut centres = Vec::with_capacity(n + 1);
             let mut dx = dx0;
             centres.push(dx + x_op);

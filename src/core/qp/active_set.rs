@@ -383,6 +383,11 @@ impl ActiveSetSolver {
     /// Largest violation −s_k(x) over all constraints.
     fn max_violation(&mut self, qp: &DenseQp<'_>) -> f64 {
         self.fill_slacks(qp);
+        self.worst_slack_violation()
+    }
+
+    /// Largest −s_k in `self.slacks` as they stand.
+    fn worst_slack_violation(&self) -> f64 {
         self.slacks.iter().fold(f64::NEG_INFINITY, |v, s| v.max(-s))
     }
 
@@ -556,7 +561,8 @@ impl ActiveSetSolver {
     fn finish(&mut self, qp: &DenseQp<'_>, st: &QpSettings) -> DualOutcome {
         let n = self.n;
         let q = self.q();
-        let mut violation = self.max_violation(qp);
+        // `dual_iterations` returns `Optimal` right after filling the slacks of this x.
+        let mut violation = self.worst_slack_violation();
         if st.polish && q > 0 {
             self.x_keep.copy_from_slice(&self.x);
             self.lam_scratch[..q].copy_from_slice(&self.lambda);

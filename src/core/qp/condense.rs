@@ -230,7 +230,14 @@ impl Condensed {
 
 /// a·p ≤ β scaled to |a| = 1 (a zero normal is left as is: 0 ≤ β).
 fn normalised(a: [f64; 2], beta: f64) -> ([f64; 2], f64) {
-    let s = a[0].hypot(a[1]);
+    // hypot(x, 0) = |x| exactly: the walls' axis normals need no libm call.
+    let s = if a[1] == 0.0 {
+        a[0].abs()
+    } else if a[0] == 0.0 {
+        a[1].abs()
+    } else {
+        a[0].hypot(a[1])
+    };
     if s > 0.0 {
         ([a[0] / s, a[1] / s], beta / s)
     } else {
