@@ -177,8 +177,6 @@ pub struct QpResult {
     pub polish_refused: bool,
     pub iterations: u32,
     pub solve_time_us: f64,
-    /// Wall time of QP data assembly and update (µs).
-    pub assembly_us: f64,
 }
 
 /// One wall constraint row per horizon step: p_axis ≤ bound (upper) or p_axis ≥ bound.
@@ -674,7 +672,6 @@ impl Mpc {
 
     /// Solves (4.5) for one step.
     pub fn solve(&mut self, step: &StepData<'_>, reference: &Reference) -> QpResult {
-        let started = Instant::now();
         let n = self.layout.horizon;
         let x_op = step.x_op;
         let problem = self.layout.assemble(step, reference);
@@ -707,19 +704,13 @@ impl Mpc {
         let model_error = step.model_error.to_vec();
         let fell_back = self.kind != QpSolverKind::Clarabel && solved.is_none();
         let mut polish_refused = false;
-        let (solver, outcome, iterations, solve_time_us, solution, assembly_us) = match solved {
-            Some((outcome, iterations, solve_time_us, du)) => (
-                self.kind,
-                outcome,
-                iterations,
-                solve_time_us,
-                du,
-                started.elapsed().as_secs_f64() * 1e6 - solve_time_us,
-            ),
+        let (solver, outcome, iterations, solve_time_us, solution) = match solved {
+            Some((outcome, iterations, solve_time_us, du)) => {
+                (self.kind, outcome, iterations, solve_time_us, du)
+            }
             None => {
                 let a = self.layout.constraint_triplets(step.models, &separators);
                 let built = self.load(a, q, b);
-                let assembly_us = started.elapsed().as_secs_f64() * 1e6;
                 let (outcome, iterations, solve_time_us, mut du) =
                     clarabel_solve(built, n, u_offset);
                 if let (Some(d), Some(solver), Some(polish)) =
@@ -733,7 +724,6 @@ impl Mpc {
                     iterations,
                     solve_time_us,
                     du,
-                    assembly_us,
                 )
             }
         };
@@ -776,7 +766,6 @@ impl Mpc {
             polish_refused,
             iterations,
             solve_time_us,
-            assembly_us,
         }
     }
 

@@ -450,7 +450,6 @@ fn hand_made_plan(n: usize) -> PlanStep {
             cost: Some(0.0),
             iterations: 0,
             solve_time_us: 0.0,
-            assembly_us: 0.0,
         },
         x_op: State::zeros(),
         timing: StepTiming::default(),
