@@ -25,11 +25,17 @@ pub fn sinc(a: f64) -> f64 {
 
 /// d sinc(a) / da = (a cos a − sin a) / a², by its series near 0.
 pub fn sinc_derivative(a: f64) -> f64 {
+    sinc_and_derivative(a).1
+}
+
+/// ([`sinc`], [`sinc_derivative`]) of a, from one sine.
+fn sinc_and_derivative(a: f64) -> (f64, f64) {
     if a.abs() < 1e-3 {
         let a2 = a * a;
-        -a / 3.0 * (1.0 - a2 / 10.0 * (1.0 - a2 / 28.0))
+        (sinc(a), -a / 3.0 * (1.0 - a2 / 10.0 * (1.0 - a2 / 28.0)))
     } else {
-        (a * a.cos() - a.sin()) / (a * a)
+        let (s, c) = a.sin_cos();
+        (s / a, (a * c - s) / (a * a))
     }
 }
 
@@ -83,16 +89,6 @@ pub fn flow_and_jacobians(x: &State, u: &Input, h: f64) -> (State, Matrix3<f64>,
         h,
     );
     (next, a, b)
-}
-
-/// ([`sinc`], [`sinc_derivative`]) of a, sharing sin a.
-fn sinc_and_derivative(a: f64) -> (f64, f64) {
-    if a.abs() < 1e-3 {
-        (sinc(a), sinc_derivative(a))
-    } else {
-        let (s, c) = a.sin_cos();
-        (s / a, (a * c - s) / (a * a))
-    }
 }
 
 /// Eq. (5.38): the continuous-time Jacobians A(x*, u*) = ∂f/∂x and B(x*) = ∂f/∂u.

@@ -199,17 +199,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 let model = discretize(&s.plan.x_op, &u_op, cfg.step);
                 let keeps_drift = cfg.error_bound.keeps_drift();
                 let models = vec![StepModel::constant(&model, keeps_drift); n];
-                let half_widths: Vec<State> = s
-                    .plan
-                    .qp
-                    .model_error_sets()
-                    .iter()
-                    .map(|l| {
-                        let r = l.radius();
-                        State::new(r[0], r[1], r[2])
-                    })
-                    .collect();
-                add(&models, &half_widths, None);
+                add(&models, &s.plan.qp.model_error, None);
             }
         }
     }
