@@ -27,3 +27,12 @@ pub mod server;
 pub mod service;
 pub mod sweep;
 pub mod telemetry;
+
+/// The process allocator of every binary built on the library (the server, the benches, the
+/// tests): mimalloc. A stateless plan allocates a few hundred small blocks (predicted sets,
+/// per-iterate vectors) and frees them at once; mimalloc's per-thread free lists serve them
+/// faster than glibc's malloc, and a long-lived heap keeps that speed (BENCHMARKS.md, "The
+/// allocator"). `--no-default-features` keeps the system allocator.
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
