@@ -101,6 +101,19 @@ pub fn max_abs_sin(iv: &Interval) -> f64 {
     }
 }
 
+/// (max |cos θ|, max |sin θ|) over the interval, as [`max_abs_cos`] and [`max_abs_sin`]
+/// give them, from one sine-cosine pair per endpoint (half the calls of the two apart).
+pub fn max_abs_cos_sin(iv: &Interval) -> (f64, f64) {
+    let cos_peak = contains_shifted_multiple_of_pi(iv, 0.0);
+    let sin_peak = contains_shifted_multiple_of_pi(iv, FRAC_PI_2);
+    if cos_peak && sin_peak {
+        return (1.0, 1.0);
+    }
+    let ((s_lo, c_lo), (s_hi, c_hi)) = (iv.lo.sin_cos(), iv.hi.sin_cos());
+    let peak_or = |peak: bool, lo: f64, hi: f64| if peak { 1.0 } else { lo.abs().max(hi.abs()) };
+    (peak_or(cos_peak, c_lo, c_hi), peak_or(sin_peak, s_lo, s_hi))
+}
+
 /// max |v cos θ| over the box v ∈ V, θ ∈ Θ: the variables are independent, so the
 /// maximum of the product of absolute values is the product of the maxima.
 pub fn max_abs_v_cos(v: &Interval, theta: &Interval) -> f64 {

@@ -7,7 +7,7 @@
 //! φ(x_j, u_j) ∈ A_j X_{k+j} + B_j u_j + e_j ⊕ L_j = X_{k+j+1}.
 
 use super::config::InputLimits;
-use super::interval::{max_abs_cos, max_abs_sin, Interval};
+use super::interval::{max_abs_cos_sin, Interval};
 use super::mpc::{InputBox, StepModel};
 use super::unicycle::{flow_and_jacobians, Input, State};
 
@@ -64,7 +64,7 @@ pub fn remainder_bound(
         ww.max_distance_from(w0),
     );
     let psi = th.add(&Interval::new(0.5 * h * ww.lo, 0.5 * h * ww.hi));
-    let (mc, ms) = (max_abs_cos(&psi), max_abs_sin(&psi));
+    let (mc, ms) = max_abs_cos_sin(&psi);
     let (vm, wm) = (vv.mag(), ww.mag());
     let q = 0.25 * h * h;
     let (s1, s2) = (q * wm / 3.0, q / 3.0);

@@ -11,7 +11,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use zonoplan::core::interval::{max_abs_cos, max_abs_sin, max_abs_v_cos, max_abs_v_sin, Interval};
+use zonoplan::core::interval::{
+    max_abs_cos, max_abs_cos_sin, max_abs_sin, max_abs_v_cos, max_abs_v_sin, Interval,
+};
 
 const SAMPLES: usize = 100_001;
 const ABOVE_TOL: f64 = 1e-15;
@@ -106,6 +108,24 @@ fn max_abs_cos_matches_dense_sampling() {
 fn max_abs_sin_matches_dense_sampling() {
     for iv in theta_intervals() {
         check_against_samples("max|sin|", &iv, max_abs_sin(&iv), f64::sin);
+    }
+}
+
+/// The pair from shared sine-cosine calls is the two maxima apart, bit for bit: the `tight`
+/// remainder takes the pair, and its bounds must not move by a rounding.
+#[test]
+fn cos_sin_pair_is_the_two_maxima_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut intervals = theta_intervals();
+    for _ in 0..20_000 {
+        let lo: f64 = rng.random_range(-20.0..20.0);
+        let width = [0.0, 1e-9, 1e-3, 0.3, 2.0, 4.0][rng.random_range(0..6)];
+        intervals.push(Interval::new(lo, lo + width * rng.random::<f64>()));
+    }
+    for iv in intervals {
+        let (c, s) = max_abs_cos_sin(&iv);
+        assert_eq!(c.to_bits(), max_abs_cos(&iv).to_bits(), "{iv:?}");
+        assert_eq!(s.to_bits(), max_abs_sin(&iv).to_bits(), "{iv:?}");
     }
 }
 
