@@ -85,20 +85,14 @@ fn contains_shifted_multiple_of_pi(iv: &Interval, offset: f64) -> bool {
 /// max |cos θ| for θ in the interval: 1 if it contains a multiple of π, else the larger
 /// endpoint value (|cos| is monotone between its critical points).
 pub fn max_abs_cos(iv: &Interval) -> f64 {
-    if contains_shifted_multiple_of_pi(iv, 0.0) {
-        1.0
-    } else {
-        iv.lo.cos().abs().max(iv.hi.cos().abs())
-    }
+    let peak = contains_shifted_multiple_of_pi(iv, 0.0);
+    peak_or_endpoints(peak, || (iv.lo.cos(), iv.hi.cos()))
 }
 
 /// max |sin θ| for θ in the interval: 1 if it contains π/2 + kπ, else the larger endpoint.
 pub fn max_abs_sin(iv: &Interval) -> f64 {
-    if contains_shifted_multiple_of_pi(iv, FRAC_PI_2) {
-        1.0
-    } else {
-        iv.lo.sin().abs().max(iv.hi.sin().abs())
-    }
+    let peak = contains_shifted_multiple_of_pi(iv, FRAC_PI_2);
+    peak_or_endpoints(peak, || (iv.lo.sin(), iv.hi.sin()))
 }
 
 /// (max |cos θ|, max |sin θ|) over the interval, as [`max_abs_cos`] and [`max_abs_sin`]
@@ -110,8 +104,21 @@ pub fn max_abs_cos_sin(iv: &Interval) -> (f64, f64) {
         return (1.0, 1.0);
     }
     let ((s_lo, c_lo), (s_hi, c_hi)) = (iv.lo.sin_cos(), iv.hi.sin_cos());
-    let peak_or = |peak: bool, lo: f64, hi: f64| if peak { 1.0 } else { lo.abs().max(hi.abs()) };
-    (peak_or(cos_peak, c_lo, c_hi), peak_or(sin_peak, s_lo, s_hi))
+    (
+        peak_or_endpoints(cos_peak, || (c_lo, c_hi)),
+        peak_or_endpoints(sin_peak, || (s_lo, s_hi)),
+    )
+}
+
+/// 1 at a peak of |f| inside the interval, else the larger |f| of the two endpoints
+/// (`at_ends`, evaluated only then): |sin| and |cos| are monotone between their peaks.
+fn peak_or_endpoints(peak: bool, at_ends: impl FnOnce() -> (f64, f64)) -> f64 {
+    if peak {
+        1.0
+    } else {
+        let (lo, hi) = at_ends();
+        lo.abs().max(hi.abs())
+    }
 }
 
 /// max |v cos θ| over the box v ∈ V, θ ∈ Θ: the variables are independent, so the
