@@ -157,6 +157,9 @@ pub struct ActiveSetSolver {
     is_active: Vec<bool>,
     /// s_k(x) of every constraint.
     slacks: Vec<f64>,
+    /// Weights y_k > 0 on rows k < m proving the last solve infeasible (empty otherwise):
+    /// see [`Self::certificate_holds`].
+    certificate: Vec<(usize, f64)>,
     stats: SolveStats,
 }
 
@@ -180,6 +183,7 @@ impl ActiveSetSolver {
             lambda: Vec::with_capacity(n),
             is_active: vec![false; m + 2 * n],
             slacks: vec![0.0; m + 2 * n],
+            certificate: Vec::with_capacity(n + 1),
             stats: SolveStats::default(),
         }
     }
@@ -202,7 +206,11 @@ impl ActiveSetSolver {
         ]
         .iter()
         .map(|v| v.capacity())
-        .chain([self.active.capacity(), self.is_active.capacity()])
+        .chain([
+            self.active.capacity(),
+            self.is_active.capacity(),
+            self.certificate.capacity(),
+        ])
         .collect()
     }
 
@@ -229,7 +237,55 @@ impl ActiveSetSolver {
         }
         self.active.clear();
         self.lambda.clear();
+        self.certificate.clear();
         self.stats = SolveStats::default();
+    }
+
+    /// Whether the weights the last solve proved its QP infeasible with also prove `qp`
+    /// infeasible (Farkas's lemma, as [`super::interior_point::farkas_certificate`] on the
+    /// banded form): if min over the box of Σ y_k (c_k'u − d_k) exceeds `tol`·Σ y_k, every
+    /// u in the box violates some row by more than `tol`, the tolerance within which the
+    /// dual method calls a row satisfied. The minimum is read off the signs of C'y. The
+    /// test is exact up to rounding whatever the weights are, so a certificate carried
+    /// over to a changed problem (the next control step) is a proof or is refused, never
+    /// a guess. O(|y|·n); the box rows of the certificate are left out, the minimum over
+    /// the box taking their place.
+    pub fn certificate_holds(&mut self, qp: &DenseQp<'_>, tol: f64) -> bool {
+        if self.certificate.is_empty() || qp.n != self.n || qp.n_rows() != self.m {
+            return false;
+        }
+        self.z.fill(0.0);
+        let (mut value, mut weight) = (0.0, 0.0);
+        for &(k, y) in &self.certificate {
+            qp.add_row(k, y, &mut self.z);
+            value -= y * qp.d[k];
+            weight += y;
+        }
+        for ((&grad, &lo), &hi) in self.z.iter().zip(qp.lo).zip(qp.hi) {
+            if grad > 0.0 {
+                value += grad * lo;
+            } else if grad < 0.0 {
+                value += grad * hi;
+            }
+        }
+        // NaN and an infinite bound (value −∞) fail.
+        weight > 0.0 && value.is_finite() && value > tol * weight
+    }
+
+    /// At step 2(c)(i) n_p = Σ r_i n_i with every r_i ≤ 0, and x lies on the active rows, so
+    /// with y_p = 1, y_i = −r_i ≥ 0 the sum Σ y_k (n_k'u − b_k) is the constant s_p(x) < 0
+    /// for every u. The weights on rows k < m are kept (see `certificate_holds`).
+    fn record_certificate(&mut self, p: usize) {
+        self.certificate.clear();
+        if p < self.m {
+            self.certificate.push((p, 1.0));
+        }
+        for i in 0..self.q() {
+            let (k, y) = (self.active[i], -self.rstep[i]);
+            if k < self.m && y > 0.0 {
+                self.certificate.push((k, y));
+            }
+        }
     }
 
     fn q(&self) -> usize {
@@ -528,6 +584,7 @@ impl ActiveSetSolver {
                 };
                 if t1 == f64::INFINITY && t2 == f64::INFINITY {
                     // n_p is a nonpositive combination of active normals: infeasible.
+                    self.record_certificate(p);
                     return DualOutcome::Infeasible;
                 }
                 if t2 == f64::INFINITY {

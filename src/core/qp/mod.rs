@@ -373,6 +373,16 @@ impl QpWorkspace {
             return fail(QpStatus::Infeasible);
         }
         let problem = self.condensed.problem();
+        // The previous step's infeasibility proof, if it still holds, answers at once (as
+        // the Riccati method's warm multipliers do); the active set is kept for the next.
+        if matches!(warm, WarmStart::Previous)
+            && self.solver.certificate_holds(&problem, st.feas_tol)
+        {
+            return QpSummary {
+                iterations: 0,
+                ..fail(QpStatus::Infeasible)
+            };
+        }
         let outcome = self.solver.solve(&problem, &self.warm, st);
         let stats = self.solver.stats();
         let status = match outcome {

@@ -133,6 +133,83 @@ fn warm_start_on_a_perturbed_problem() {
     assert!(warm_total < cold_total);
 }
 
+/// An infeasibility proof carries over to the next solve from `Previous`: the same
+/// problem is answered with no dual step, and the instance 2e-7 looser (feasible) is not
+/// refused by it but solved exactly as from cold.
+#[test]
+fn infeasibility_certificate_answers_the_same_problem_and_not_a_feasible_one() {
+    let (mut iterated, mut certified) = (0, 0);
+    for seed in 0..300 {
+        let horizon = 1 + (seed as usize % 8);
+        let bad = random_instance(seed, horizon, 3, InstanceKind::BarelyInfeasible);
+        let good = random_instance(seed, horizon, 3, InstanceKind::BarelyFeasible);
+        let mut ws = workspace_for(&bad);
+        let first = ws.solve(&bad.view(), WarmStart::Cold);
+        assert_eq!(first.status, QpStatus::Infeasible, "seed {seed}");
+        let again = ws.solve(&bad.view(), WarmStart::Previous);
+        assert_eq!(again.status, QpStatus::Infeasible, "seed {seed}");
+        if first.iterations > 0 {
+            // Not the step-0 rows, which condensing rejects before any dual step.
+            iterated += 1;
+            if again.iterations == 0 {
+                certified += 1;
+            }
+        }
+        let warm = ws.solve(&good.view(), WarmStart::Previous);
+        let mut fresh = workspace_for(&good);
+        let cold = fresh.solve(&good.view(), WarmStart::Cold);
+        assert_eq!(cold.status, QpStatus::Optimal, "seed {seed}");
+        assert_eq!(
+            warm.status,
+            QpStatus::Optimal,
+            "seed {seed}: the proof held on a feasible QP"
+        );
+        assert!(max_abs_diff(ws.u(), fresh.u()) <= 1e-9, "seed {seed}");
+    }
+    eprintln!("{certified} of {iterated} proofs answered the same problem again");
+    assert!(
+        iterated >= 200 && certified == iterated,
+        "{certified} of {iterated}"
+    );
+}
+
+/// The next MPC step after an infeasible one: data perturbed both ways, so some become
+/// feasible. From `Previous` (the proof tried first) every status and answer is the cold
+/// solve's.
+#[test]
+fn after_an_infeasible_step_warm_answers_are_the_cold_ones() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut steps, mut certified, mut became_feasible) = (0, 0, 0);
+    for seed in 0..1500 {
+        let (data, _) = random_mixed(seed, 8, 10);
+        let mut ws = workspace_for(&data);
+        if ws.solve(&data.view(), WarmStart::Cold).status != QpStatus::Infeasible {
+            continue;
+        }
+        let mut next = data.clone();
+        let scale = [1e-6, 1e-3, 2e-2][seed as usize % 3];
+        next.dx0 += nalgebra::Vector3::from_fn(|_, _| rng.random_range(-scale..scale));
+        for b in &mut next.bounds {
+            *b += rng.random_range(-scale..scale);
+        }
+        let warm = ws.solve(&next.view(), WarmStart::Previous);
+        let mut fresh = workspace_for(&next);
+        let cold = fresh.solve(&next.view(), WarmStart::Cold);
+        assert_eq!(warm.status, cold.status, "seed {seed}");
+        steps += 1;
+        match cold.status {
+            QpStatus::Optimal => {
+                became_feasible += 1;
+                assert!(max_abs_diff(ws.u(), fresh.u()) <= 1e-8, "seed {seed}");
+            }
+            QpStatus::Infeasible if warm.iterations == 0 && cold.iterations > 0 => certified += 1,
+            _ => {}
+        }
+    }
+    eprintln!("{steps} steps after an infeasible one: {certified} answered by the proof, {became_feasible} feasible");
+    assert!(steps >= 100 && certified >= steps / 3 && became_feasible >= 10);
+}
+
 #[test]
 fn contradictory_rows_are_infeasible_well_under_the_cap() {
     for seed in 0..50 {
