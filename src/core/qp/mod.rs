@@ -378,10 +378,7 @@ impl QpWorkspace {
         if matches!(warm, WarmStart::Previous)
             && self.solver.certificate_holds(&problem, st.feas_tol)
         {
-            return QpSummary {
-                iterations: 0,
-                ..fail(QpStatus::Infeasible)
-            };
+            return fail(QpStatus::Infeasible);
         }
         let outcome = self.solver.solve(&problem, &self.warm, st);
         let stats = self.solver.stats();
