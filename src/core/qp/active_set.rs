@@ -251,7 +251,8 @@ impl ActiveSetSolver {
     /// a guess. O(|y|·n); the box rows of the certificate are left out, the minimum over
     /// the box taking their place.
     pub fn certificate_holds(&mut self, qp: &DenseQp<'_>, tol: f64) -> bool {
-        if self.certificate.is_empty() || qp.n != self.n || qp.n_rows() != self.m {
+        debug_assert_eq!((qp.n, qp.n_rows()), (self.n, self.m));
+        if self.certificate.is_empty() {
             return false;
         }
         self.z.fill(0.0);
@@ -280,10 +281,9 @@ impl ActiveSetSolver {
         if p < self.m {
             self.certificate.push((p, 1.0));
         }
-        for i in 0..self.q() {
-            let (k, y) = (self.active[i], -self.rstep[i]);
-            if k < self.m && y > 0.0 {
-                self.certificate.push((k, y));
+        for (&k, &r) in self.active.iter().zip(&self.rstep) {
+            if k < self.m && r < 0.0 {
+                self.certificate.push((k, -r));
             }
         }
     }
