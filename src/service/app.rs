@@ -5,10 +5,12 @@
 
 use std::future::Future;
 use std::ops::ControlFlow;
-use std::time::Duration;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use tokio::sync::watch;
 
+use super::gate::StepGate;
 use super::runner::{Admission, Runner, RunnerLimits, Slot};
 use super::stream::{self, SessionSink, StreamLimits};
 use super::{PlanRequest, PlannerService, ServiceError, SessionRequest};
@@ -65,6 +67,9 @@ pub struct AppState {
     streams: StreamLimits,
     conn: ConnLimits,
     shutdown: watch::Sender<bool>,
+    /// A test's holds (none in service): on session steps, and on any work's start.
+    step_gate: Option<Arc<StepGate>>,
+    work_gate: Option<Arc<StepGate>>,
 }
 
 impl AppState {
@@ -80,7 +85,24 @@ impl AppState {
             },
             conn: ConnLimits::default(),
             shutdown,
+            step_gate: None,
+            work_gate: None,
         }
+    }
+
+    /// Session steps wait at `gate` while it is closed (tests that need work in flight).
+    #[must_use]
+    pub fn with_step_gate(mut self, gate: Arc<StepGate>) -> Self {
+        self.step_gate = Some(gate);
+        self
+    }
+
+    /// Every admitted computation waits at `gate` before it starts while the gate is
+    /// closed, until its deadline (tests of budgets that must not bet on the work's length).
+    #[must_use]
+    pub fn with_work_gate(mut self, gate: Arc<StepGate>) -> Self {
+        self.work_gate = Some(gate);
+        self
     }
 
     /// The connection defences of both listeners; a session stream waits for a reader
@@ -130,9 +152,13 @@ impl AppState {
         work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let service = self.service;
+        let gate = self.work_gate.clone();
         self.runner
             .compute(admission, move |slot| {
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
+                if let Some(gate) = gate {
+                    gate.pass(|| Instant::now() >= deadline);
+                }
                 let out = budget::with_deadline(deadline, || work(service, slot));
                 match out {
                     // Whatever failed once the deadline had passed failed because of it; the
@@ -202,11 +228,15 @@ impl AppState {
         mut consumer: C,
     ) -> Result<C::Output, ServiceError> {
         let metrics = self.metrics.clone();
+        let gate = self.step_gate.clone();
         self.run(admission, move |service, slot| {
             let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
             let mut failed = None;
             let outcome =
-                service.run_session_until(&req, deadline, budget_ms, cancelled, |step| {
+                service.run_session_until(&req, deadline, budget_ms, &cancelled, |step| {
+                    if let Some(gate) = &gate {
+                        gate.pass(|| cancelled() || Instant::now() >= deadline);
+                    }
                     metrics.observe_qp(
                         step.plan.qp.iterations,
                         render::status(step.plan.qp.outcome),

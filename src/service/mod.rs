@@ -4,6 +4,7 @@
 pub mod app;
 pub mod error;
 pub mod figures;
+pub mod gate;
 pub mod propagate;
 pub mod request;
 pub mod runner;
@@ -180,7 +181,11 @@ impl PlannerService {
         mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
     ) -> Result<SessionOutcome, ServiceError> {
         let mut failure = None;
+        let fifo_gate = gate::FifoGate::from_env();
         let outcome = run_session(&req.spec, self.settings, |step| {
+            if let Some(gate) = fifo_gate {
+                gate.pass();
+            }
             if let Err(e) = ensure_finite_step(&step) {
                 failure = Some(e);
                 return ControlFlow::Break(());

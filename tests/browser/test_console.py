@@ -22,6 +22,8 @@ from urllib.parse import urlsplit
 import pytest
 from playwright.sync_api import Page, expect, sync_playwright
 
+from holding_proxy import HoldingProxy
+
 REPO = Path(__file__).resolve().parents[2]
 SHOTS = REPO / "target" / "browser"
 BASE = os.environ.get("ZONOPLAN_URL", "http://127.0.0.1:8080")
@@ -53,12 +55,13 @@ def browser():
 class Requests:
     """Every URL the page asked for."""
 
-    def __init__(self, page: Page):
+    def __init__(self, page: Page, base: str):
+        self.base = base
         self.urls: list[str] = []
         page.on("request", lambda r: self.urls.append(r.url))
 
     def assert_same_origin(self):
-        origin = urlsplit(BASE)
+        origin = urlsplit(self.base)
         foreign = []
         for url in self.urls:
             u = urlsplit(url)
@@ -69,21 +72,43 @@ class Requests:
             if (inner.scheme, inner.netloc) != (origin.scheme, origin.netloc):
                 foreign.append(url)
         assert self.urls, "the page made no request at all"
-        assert not foreign, f"requests outside {BASE}: {foreign}"
+        assert not foreign, f"requests outside {self.base}: {foreign}"
 
 
-@pytest.fixture
-def page(browser):
+def open_console(browser, base: str):
+    """A fresh page on the console at `base`; yields it, then checks it threw nothing."""
     context = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
-    page.requests = Requests(page)
-    page.goto(BASE + "/")
+    page.requests = Requests(page, base)
+    page.goto(base + "/")
     expect(page.locator(f"#scenario-select option[value='{WALL}']")).to_have_count(1)
     yield page
     context.close()
     assert not errors, f"uncaught errors in the page: {errors}"
+
+
+@pytest.fixture
+def page(browser):
+    yield from open_console(browser, BASE)
+
+
+@pytest.fixture
+def proxy():
+    """A proxy in front of the server that can hold a session's stream mid-way."""
+    u = urlsplit(BASE)
+    p = HoldingProxy((u.hostname, u.port))
+    yield p
+    p.close()
+
+
+@pytest.fixture
+def held_page(browser, proxy):
+    """A console page served through `proxy`: its session replies stop after 256 KiB (a
+    few hundred steps of the 10,000) until the test releases them."""
+    proxy.hold_sessions_after(256 * 1024)
+    yield from open_console(browser, proxy.url)
 
 
 def shot(page: Page, name: str, **kw) -> Path:
@@ -263,7 +288,8 @@ def test_keyboard_and_a_narrow_window(page: Page):
     page.requests.assert_same_origin()
 
 
-def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
+def test_a_ten_thousand_step_stream_draws_incrementally(held_page: Page, proxy: HoldingProxy):
+    page = held_page
     page.select_option("#scenario-select", WALL)
     page.fill("#duration-input", LONG_DURATION)
     sets = page.locator("#layer-sets polygon.set")
@@ -271,6 +297,8 @@ def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
     page.click("#run-button")
     expect(sets.first).to_be_attached(timeout=RUN_TIMEOUT_MS)
     first = time.monotonic() - started
+    # The proxy keeps the rest of the stream back: the page has what came before.
+    assert proxy.holding.wait(RUN_TIMEOUT_MS / 1000), "the stream never reached the hold"
     # While the stream runs the page answers: a script evaluates and a click is handled (the
     # view zooms), before the last set has arrived.
     canvas = page.locator("#canvas")
@@ -279,7 +307,8 @@ def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
     drawn_meanwhile = page.evaluate("document.querySelectorAll('#layer-sets polygon.set').length")
     assert canvas.get_attribute("viewBox") != before
     assert 0 < drawn_meanwhile < LONG_SETS, drawn_meanwhile
-    assert page.is_disabled("#run-button"), "the run was over before the page was asked"
+    assert page.is_disabled("#run-button"), "the run is still streaming"
+    proxy.release()
     expect(sets).to_have_count(LONG_SETS, timeout=LONG_TIMEOUT_MS)
     last = time.monotonic() - started
     expect(page.locator("#run-button")).to_be_enabled(timeout=LONG_TIMEOUT_MS)
@@ -294,12 +323,14 @@ def test_a_ten_thousand_step_stream_draws_incrementally(page: Page):
     page.requests.assert_same_origin()
 
 
-def test_stop_ends_a_streaming_run(page: Page):
+def test_stop_ends_a_streaming_run(held_page: Page, proxy: HoldingProxy):
+    page = held_page
     page.select_option("#scenario-select", WALL)
     page.fill("#duration-input", LONG_DURATION)
     page.click("#run-button")
     sets = page.locator("#layer-sets polygon.set")
     expect(sets.first).to_be_attached(timeout=RUN_TIMEOUT_MS)
+    assert proxy.holding.wait(RUN_TIMEOUT_MS / 1000), "the stream never reached the hold"
     page.click("#stop-button")
     expect(page.locator("#run-button")).to_be_enabled(timeout=RUN_TIMEOUT_MS)
     expect(page.locator("#run-status")).to_contain_text("stopped after")

@@ -1,6 +1,7 @@
 //! Every endpoint stops at its deadline (504, its compute slot freed), and metric labels
 //! stay within fixed sets whatever a client sends.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use axum::body::Body;
@@ -8,12 +9,21 @@ use axum::http::{Method, Request, StatusCode};
 use http_body_util::BodyExt;
 use serde_json::{json, Value};
 use tower::ServiceExt;
+use zonoplan::service::gate::StepGate;
 use zonoplan::service::runner::RunnerLimits;
 use zonoplan::service::{AppState, PlannerService};
 
 use crate::support::requests::plan_request;
 
-fn state(budget: Duration) -> AppState {
+/// One compute slot with `budget`, and a gate that holds every computation at its start
+/// until its deadline has passed (so the deadline is met whatever the machine's speed).
+fn state(budget: Duration) -> (AppState, Arc<StepGate>) {
+    let gate = StepGate::closed();
+    (open_state(budget).with_work_gate(gate.clone()), gate)
+}
+
+/// The same limits with nothing held.
+fn open_state(budget: Duration) -> AppState {
     AppState::new(
         PlannerService::default(),
         RunnerLimits {
@@ -81,9 +91,11 @@ fn heavy_propagate() -> Value {
     })
 }
 
-/// After a deadline: nothing in flight, and the one compute slot serves the next request.
-async fn slot_freed(state: &AppState) {
+/// After a deadline: nothing in flight, and the one compute slot serves the next request
+/// (with the gate open, so the plan runs within the same short budget).
+async fn slot_freed(state: &AppState, gate: &StepGate) {
     assert_eq!(state.runner.in_flight(), 0);
+    gate.release();
     let (status, v, _) = call(
         state,
         Method::POST,
@@ -98,14 +110,16 @@ async fn slot_freed(state: &AppState) {
 fn assert_deadline(status: StatusCode, v: &Value, elapsed: Duration, budget: Duration) {
     assert_eq!(status, StatusCode::GATEWAY_TIMEOUT, "{v}");
     assert_eq!(v["type"], "urn:zonoplan:problem:deadline-exceeded", "{v}");
-    // Stopped at the deadline, not at the end of the work (which takes seconds).
+    // Stopped at the deadline, not at the end of the work (which takes seconds): the work
+    // was held at its start until the deadline had passed, so a reply that is not a 504
+    // means the work ignored its deadline.
     assert!(elapsed < budget + Duration::from_millis(900), "{elapsed:?}");
 }
 
 #[tokio::test]
 async fn plan_stops_at_the_deadline() {
     let budget = Duration::from_nanos(1);
-    let s = state(budget);
+    let (s, _held) = state(budget);
     for accept in ["application/json", "image/svg+xml"] {
         let (status, v, elapsed) = call(&s, Method::POST, "/v1/plan", &plan_body(64), accept).await;
         assert_deadline(status, &v, elapsed, budget);
@@ -116,7 +130,7 @@ async fn plan_stops_at_the_deadline() {
 #[tokio::test]
 async fn propagate_stops_at_the_deadline_and_frees_its_slot() {
     let budget = Duration::from_millis(40);
-    let s = state(budget);
+    let (s, gate) = state(budget);
     for accept in ["application/json", "image/svg+xml"] {
         let (status, v, elapsed) = call(
             &s,
@@ -128,9 +142,9 @@ async fn propagate_stops_at_the_deadline_and_frees_its_slot() {
         .await;
         assert_deadline(status, &v, elapsed, budget);
     }
-    slot_freed(&s).await;
+    slot_freed(&s, &gate).await;
     // With time enough, the same request succeeds: the 504 was the budget, not the input.
-    let roomy = state(Duration::from_secs(120));
+    let roomy = open_state(Duration::from_secs(120));
     let (status, v, _) = call(
         &roomy,
         Method::POST,
@@ -145,7 +159,7 @@ async fn propagate_stops_at_the_deadline_and_frees_its_slot() {
 #[tokio::test]
 async fn verify_stops_at_the_deadline_and_frees_its_slot() {
     let budget = Duration::from_millis(20);
-    let s = state(budget);
+    let (s, gate) = state(budget);
     let mut body = json!({ "samples": 100_000, "seed": 1 });
     for (k, v) in plan_body(16).as_object().unwrap() {
         body[k] = v.clone();
@@ -153,24 +167,24 @@ async fn verify_stops_at_the_deadline_and_frees_its_slot() {
     let (status, v, elapsed) =
         call(&s, Method::POST, "/v1/verify", &body, "application/json").await;
     assert_deadline(status, &v, elapsed, budget);
-    slot_freed(&s).await;
+    slot_freed(&s, &gate).await;
 }
 
 #[tokio::test]
 async fn sessions_stop_at_the_deadline_and_free_their_slot() {
     let budget = Duration::from_millis(30);
-    let s = state(budget);
+    let (s, gate) = state(budget);
     let body = json!({"duration": 1000});
     for accept in ["application/json", "image/svg+xml"] {
         let (status, v, elapsed) = call(&s, Method::POST, "/v1/sessions", &body, accept).await;
         assert_deadline(status, &v, elapsed, budget);
     }
-    slot_freed(&s).await;
+    slot_freed(&s, &gate).await;
 }
 
 #[tokio::test]
 async fn made_up_methods_do_not_mint_metric_series() {
-    let s = state(Duration::from_secs(5));
+    let s = open_state(Duration::from_secs(5));
     for i in 0..20 {
         let method = Method::from_bytes(format!("BOGUS{i}").as_bytes()).unwrap();
         let (status, _, _) = call(&s, method, "/v1/plan", &json!({}), "application/json").await;

@@ -186,6 +186,8 @@ async fn nan_and_other_bad_input_is_invalid_argument_with_field_violations() {
 #[tokio::test]
 async fn an_expiring_deadline_is_deadline_exceeded() {
     let server = TestServer::default().await;
+    // Held at its first step: the deadline, not the run's length, ends it.
+    server.gate.allow(0);
     let mut client = planner(&server).await;
     let mut req = tonic::Request::new(pb::SessionRequest {
         scenario: Some("step-0.05".into()),
@@ -211,6 +213,8 @@ async fn an_expiring_deadline_is_deadline_exceeded() {
 #[tokio::test]
 async fn excess_load_is_resource_exhausted() {
     let server = TestServer::one_slot().await;
+    // One step reaches the client, then the run is held: it stays in flight.
+    server.gate.allow(1);
     let mut client = planner(&server).await;
     let mut stream = client
         .run_session(pb::SessionRequest {
@@ -222,6 +226,7 @@ async fn excess_load_is_resource_exhausted() {
         .unwrap()
         .into_inner();
     stream.message().await.unwrap();
+    assert!(server.steps_held(1).await);
     let status = planner(&server)
         .await
         .plan(default_plan())

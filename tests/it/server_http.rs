@@ -340,7 +340,8 @@ async fn size_limits_hold_at_and_beyond_the_boundary() {
 #[tokio::test]
 async fn excess_load_is_shed_at_once_with_503() {
     let server = TestServer::one_slot().await;
-    // Hold the only slot with a long streamed session.
+    // Hold the only slot with a streamed session held at its second step.
+    server.gate.allow(1);
     let res = client()
         .post(server.url("/v1/sessions"))
         .header("accept", "application/x-ndjson")
@@ -349,6 +350,7 @@ async fn excess_load_is_shed_at_once_with_503() {
         .await
         .unwrap();
     assert_eq!(res.status(), 200);
+    assert!(server.steps_held(1).await);
     let started = std::time::Instant::now();
     let shed = client()
         .post(server.url("/v1/plan"))
@@ -395,6 +397,8 @@ async fn the_compute_budget_ends_long_work_with_504() {
         ..RunnerLimits::default()
     };
     let server = TestServer::start(limits, Duration::ZERO).await;
+    // The run is held at its first step, so its budget ends it whatever the machine's speed.
+    server.gate.allow(0);
     let started = std::time::Instant::now();
     let (s, ct, v) = post(
         &server,
@@ -425,23 +429,28 @@ async fn the_compute_budget_ends_long_work_with_504() {
 #[tokio::test]
 async fn a_disconnected_whole_json_session_stops() {
     let server = TestServer::default().await;
-    let c = reqwest::Client::builder()
-        .timeout(Duration::from_millis(200))
-        .build()
-        .unwrap();
-    let r = c
-        .post(server.url("/v1/sessions"))
-        .json(&json!({"scenario": "step-0.05", "duration": 500}))
-        .send()
-        .await;
-    assert!(r.is_err(), "the client gave up");
+    server.gate.allow(0);
+    let url = server.url("/v1/sessions");
+    let request = tokio::spawn(async move {
+        client()
+            .post(url)
+            .json(&json!({"scenario": "step-0.05", "duration": 500}))
+            .send()
+            .await
+    });
+    // The run is in flight, held at its first step until its client leaves.
+    assert!(server.steps_held(1).await);
+    request.abort();
+    assert!(request.await.unwrap_err().is_cancelled());
     assert!(server.in_flight_reaches(0).await);
+    assert_eq!(server.gate.held(), 0, "the held run has stopped");
     server.stop().await;
 }
 
 #[tokio::test]
 async fn shutdown_flips_readiness_and_drains_in_flight_work() {
     let server = TestServer::start(RunnerLimits::default(), Duration::from_millis(400)).await;
+    server.gate.allow(0);
     let url = server.url("/v1/sessions");
     let in_flight = tokio::spawn(async move {
         client()
@@ -451,7 +460,7 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
             .await
             .unwrap()
     });
-    assert!(server.in_flight_reaches(1).await);
+    assert!(server.steps_held(1).await);
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_problem(&ready, 503);
@@ -462,6 +471,7 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
         .await
         .unwrap();
     assert_eq!(refused.status(), 503);
+    server.gate.release();
     let res = in_flight.await.unwrap();
     assert_eq!(res.status(), 200, "in-flight work finishes");
     let v: Value = res.json().await.unwrap();

@@ -136,28 +136,49 @@ fn a_killed_sweep_resumes_to_the_same_result() {
     let reference = d.join("reference");
     sweep_ok(&["--spec", &spec, "--out", &s(&reference), "--jobs", "1"]);
 
+    // The sweep reads one byte of this FIFO before each session step: it runs exactly the
+    // steps written, so it is mid-way when killed whatever the machine's speed.
+    let gate = d.join("gate");
+    let made = Command::new("mkfifo")
+        .arg(&gate)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo {}", gate.display());
     let out = d.join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_zonoplan"))
         .args(["sweep", "--spec", &spec, "--out", &s(&out), "--jobs", "1"])
+        .env(zonoplan::service::gate::FIFO_GATE_ENV, &gate)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("sweep starts");
+    // Opening the write end waits for the sweep's first step to open the read end.
+    let mut steps = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&gate)
+        .expect("the gate opens");
     let journal = out.join("journal.jsonl");
-    while journaled_runs(&journal) < 5 {
-        assert!(
-            child.try_wait().expect("child status").is_none(),
-            "the sweep finished before it could be killed"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
+    // The default scenario: 3 s at h = 0.1 s.
+    let per_run = 30;
+    for run in 1..=5 {
+        std::io::Write::write_all(&mut steps, &[0; 30]).expect("steps fed");
+        let fed = std::time::Instant::now();
+        while journaled_runs(&journal) < run {
+            assert!(child.try_wait().expect("child status").is_none());
+            assert!(
+                fed.elapsed() < std::time::Duration::from_secs(120),
+                "run {run} was not journaled after its {per_run} steps"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
     }
+    // Held at the first step of run 6.
+    assert!(child.try_wait().expect("child status").is_none());
     child.kill().expect("SIGKILL");
     child.wait().expect("reaped");
+    drop(steps);
     let kept = journaled_runs(&journal);
-    assert!(
-        (5..200).contains(&kept),
-        "{kept} runs journaled at the kill"
-    );
+    assert_eq!(kept, 5, "{kept} runs journaled at the kill");
     assert!(!out.join("runs.csv").exists());
 
     let (_, err) = sweep_ok(&["--spec", &spec, "--out", &s(&out), "--jobs", "2"]);

@@ -2,11 +2,13 @@
 //! tests that talk to it with real HTTP and gRPC clients.
 
 use std::net::SocketAddr;
+use std::sync::Arc;
 use std::time::Duration;
 
 use tokio::net::TcpListener;
 use tokio::task::JoinHandle;
 use zonoplan::server;
+use zonoplan::service::gate::StepGate;
 use zonoplan::service::runner::RunnerLimits;
 use zonoplan::service::AppState;
 use zonoplan::service::PlannerService;
@@ -15,6 +17,8 @@ pub struct TestServer {
     pub http: SocketAddr,
     pub grpc: SocketAddr,
     pub state: AppState,
+    /// Open unless a test closes it: session steps wait here while it is closed.
+    pub gate: Arc<StepGate>,
     pub task: JoinHandle<Result<(), Box<dyn std::error::Error + Send + Sync>>>,
 }
 
@@ -26,7 +30,8 @@ impl TestServer {
             http_listener.local_addr().unwrap(),
             grpc_listener.local_addr().unwrap(),
         );
-        let state = AppState::new(PlannerService::default(), limits);
+        let gate = StepGate::open();
+        let state = AppState::new(PlannerService::default(), limits).with_step_gate(gate.clone());
         let task = tokio::spawn(server::run(
             state.clone(),
             http_listener,
@@ -37,6 +42,7 @@ impl TestServer {
             http,
             grpc,
             state,
+            gate,
             task,
         }
     }
@@ -70,6 +76,11 @@ impl TestServer {
             self.state.runner.in_flight() == n
         })
         .await
+    }
+
+    /// Whether `n` session steps are waiting at the gate within 5 s.
+    pub async fn steps_held(&self, n: usize) -> bool {
+        eventually(Duration::from_secs(5), || self.gate.held() == n).await
     }
 
     /// Begins shutdown and waits for both transports to finish.
