@@ -1079,6 +1079,18 @@ components:
       items: false
       minItems: 3
       maxItems: 3
+    ReplyState3:
+      description: |
+        A state of a reply [x (m), y (m), θ (rad)]: finite numbers, not held to the bounds of
+        a request's `State3`. Over a session the heading accumulates the vehicle's rotation
+        and a measurement adds its noise, so |θ_k| ≤ |θ_0| + k·h·max|ω| + (the measurement's
+        heading half-width, Σ|G_θ|): a valid request (|θ_0| ≤ 1000, generators ≤ 1000 each)
+        can be answered with headings beyond ±1000 rad; likewise |x|, |y| can pass 1e6 m.
+      type: array
+      items:
+        type: number
+      minItems: 3
+      maxItems: 3
     Position2:
       description: A position [x (m), y (m)].
       type: array
@@ -2137,10 +2149,10 @@ components:
           $ref: "#/components/schemas/PlanResponse"
           description: "This step's plan (only with `include_plans: true`)."
         true_state:
-          $ref: "#/components/schemas/State3"
+          $ref: "#/components/schemas/ReplyState3"
           description: With `intersect`, the simulated vehicle x_k [x, y, θ].
         measurement:
-          $ref: "#/components/schemas/State3"
+          $ref: "#/components/schemas/ReplyState3"
           description: With `intersect`, the measurement y_k behind X_k.
         target:
           description: The target [x, y] (m) this step's plan aimed at (with a `path`, its current waypoint).

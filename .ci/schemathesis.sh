@@ -9,7 +9,7 @@
 # Environment (all optional):
 #   ZONOPLAN_BIN       the binary to serve (default: build target/debug/zonoplan)
 #   ST_SEED            hypothesis seed (default 42)
-#   ST_MAX_EXAMPLES    examples per operation and phase (default 50)
+#   ST_MAX_EXAMPLES    examples per operation and phase (default 150)
 #   ST_EXTRA_ARGS      more `st run` flags, e.g. "--continue-on-failure" to list every
 #                      failure rather than the first of each kind
 set -euo pipefail
@@ -17,7 +17,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 SEED=${ST_SEED:-42}
-MAX_EXAMPLES=${ST_MAX_EXAMPLES:-50}
+MAX_EXAMPLES=${ST_MAX_EXAMPLES:-150}
 
 log() { printf 'schemathesis.sh: %s\n' "$*" >&2; }
 

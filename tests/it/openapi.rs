@@ -3,10 +3,11 @@
 //! match the documented schemas; the request schemas name exactly the wire types' fields and
 //! state the validator's limits; every error the router gives is a documented problem+json.
 //!
-//! The schemas are checked with a small JSON Schema (2020-12) validator below that covers the
-//! keywords openapi.yaml uses; an unknown keyword fails the test rather than pass silently.
+//! The schemas are checked with the `jsonschema` crate as JSON Schema 2020-12 (OpenAPI 3.1's
+//! dialect) defines them.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use axum::body::Body;
 use axum::Router;
@@ -205,203 +206,39 @@ fn response_schema<'a>(
 }
 
 // ---------------------------------------------------------------------------------------
-// A JSON Schema validator for the subset of 2020-12 that openapi.yaml uses.
+// Replies and requests checked against the spec with the `jsonschema` crate: OpenAPI 3.1's
+// schema dialect is JSON Schema 2020-12, and every keyword the document uses is checked as
+// that draft defines it.
 
-const KNOWN_KEYWORDS: &[&str] = &[
-    "$ref",
-    "type",
-    "enum",
-    "const",
-    "properties",
-    "required",
-    "additionalProperties",
-    "items",
-    "prefixItems",
-    "minItems",
-    "maxItems",
-    "minimum",
-    "maximum",
-    "exclusiveMinimum",
-    "exclusiveMaximum",
-    "oneOf",
-    "anyOf",
-    "pattern",
-    // annotations
-    "description",
-    "discriminator",
-    "title",
-    "default",
-    "example",
-    "examples",
-];
-
-fn type_matches(t: &str, v: &Value) -> bool {
-    match t {
-        "null" => v.is_null(),
-        "boolean" => v.is_boolean(),
-        "string" => v.is_string(),
-        "object" => v.is_object(),
-        "array" => v.is_array(),
-        "number" => v.is_number(),
-        "integer" => v.is_i64() || v.is_u64() || v.as_f64().is_some_and(|x| x.fract() == 0.0),
-        other => panic!("unknown type {other}"),
+/// A validator for `schema`, a node of the spec: the node, with the spec's `components`
+/// beside it so that its local `$ref`s (`#/components/schemas/...`) resolve. Compiled once
+/// per distinct node.
+fn validator(spec: &Value, schema: &Value) -> Arc<jsonschema::Validator> {
+    static CACHE: OnceLock<Mutex<HashMap<String, Arc<jsonschema::Validator>>>> = OnceLock::new();
+    let key = schema.to_string();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(v) = cache.lock().unwrap().get(&key) {
+        return v.clone();
     }
-}
-
-fn validate(spec: &Value, schema: &Value, v: &Value, at: &str, errors: &mut Vec<String>) {
-    if let Some(b) = schema.as_bool() {
-        if !b {
-            errors.push(format!("{at}: no value is allowed here"));
-        }
-        return;
-    }
-    let s = schema
-        .as_object()
-        .expect("a schema is an object or a boolean");
-    for k in s.keys() {
-        assert!(
-            KNOWN_KEYWORDS.contains(&k.as_str()) || k.starts_with("x-"),
-            "openapi.yaml uses the keyword {k:?}, which this test's validator does not know"
-        );
-    }
-    if s.contains_key("$ref") {
-        validate(spec, deref(spec, schema), v, at, errors);
-    }
-    if let Some(t) = s.get("type") {
-        let ok = match t {
-            Value::String(t) => type_matches(t, v),
-            Value::Array(ts) => ts.iter().any(|t| type_matches(t.as_str().unwrap(), v)),
-            _ => panic!("bad type {t}"),
-        };
-        if !ok {
-            errors.push(format!("{at}: {v} is not of type {t}"));
-            return;
-        }
-    }
-    if let Some(e) = s.get("enum") {
-        if !e.as_array().unwrap().contains(v) {
-            errors.push(format!("{at}: {v} is not one of {e}"));
-        }
-    }
-    if let Some(c) = s.get("const") {
-        if c != v {
-            errors.push(format!("{at}: {v} is not {c}"));
-        }
-    }
-    if let Some(x) = v.as_f64() {
-        let bound = |k: &str| s.get(k).and_then(Value::as_f64);
-        if bound("minimum").is_some_and(|m| x < m) {
-            errors.push(format!("{at}: {x} < minimum {}", s["minimum"]));
-        }
-        if bound("maximum").is_some_and(|m| x > m) {
-            errors.push(format!("{at}: {x} > maximum {}", s["maximum"]));
-        }
-        if bound("exclusiveMinimum").is_some_and(|m| x <= m) {
-            errors.push(format!("{at}: {x} <= exclusiveMinimum"));
-        }
-        if bound("exclusiveMaximum").is_some_and(|m| x >= m) {
-            errors.push(format!("{at}: {x} >= exclusiveMaximum"));
-        }
-    }
-    if let Some(p) = s.get("pattern") {
-        // Only the prefix form `^literal[class]+$` is used (Problem.type).
-        let p = p.as_str().unwrap();
-        if let (Some(text), Some(prefix)) = (v.as_str(), p.strip_prefix('^')) {
-            let literal: String = prefix.chars().take_while(|c| *c != '[').collect();
-            if !text.starts_with(&literal) || text.len() == literal.len() {
-                errors.push(format!("{at}: {text:?} does not match {p}"));
-            }
-        }
-    }
-    if let Some(a) = v.as_array() {
-        let count = |k: &str| s.get(k).and_then(Value::as_u64);
-        if count("minItems").is_some_and(|m| (a.len() as u64) < m) {
-            errors.push(format!(
-                "{at}: {} items < minItems {}",
-                a.len(),
-                s["minItems"]
-            ));
-        }
-        if count("maxItems").is_some_and(|m| (a.len() as u64) > m) {
-            errors.push(format!(
-                "{at}: {} items > maxItems {}",
-                a.len(),
-                s["maxItems"]
-            ));
-        }
-        let prefix = s
-            .get("prefixItems")
-            .and_then(Value::as_array)
-            .map_or(&[][..], Vec::as_slice);
-        for (i, item) in a.iter().enumerate() {
-            let sub = match prefix.get(i) {
-                Some(p) => Some(p),
-                None => s.get("items"),
-            };
-            if let Some(sub) = sub {
-                validate(spec, sub, item, &format!("{at}/{i}"), errors);
-            }
-        }
-    }
-    if let Some(o) = v.as_object() {
-        let props = s.get("properties").and_then(Value::as_object);
-        for r in s
-            .get("required")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
-            let r = r.as_str().unwrap();
-            if !o.contains_key(r) {
-                errors.push(format!("{at}: the required field {r:?} is missing"));
-            }
-        }
-        for (k, item) in o {
-            match props.and_then(|p| p.get(k)) {
-                Some(sub) => validate(spec, sub, item, &format!("{at}/{k}"), errors),
-                None => match s.get("additionalProperties") {
-                    Some(Value::Bool(false)) => {
-                        errors.push(format!("{at}: the field {k:?} is not allowed"))
-                    }
-                    Some(sub @ Value::Object(_)) => {
-                        validate(spec, sub, item, &format!("{at}/{k}"), errors)
-                    }
-                    _ => {}
-                },
-            }
-        }
-    }
-    if let Some(alts) = s.get("oneOf").and_then(Value::as_array) {
-        let passing = alts
-            .iter()
-            .filter(|alt| {
-                let mut e = Vec::new();
-                validate(spec, alt, v, at, &mut e);
-                e.is_empty()
-            })
-            .count();
-        if passing != 1 {
-            errors.push(format!(
-                "{at}: {passing} of the oneOf alternatives match (need exactly 1)"
-            ));
-        }
-    }
-    if let Some(alts) = s.get("anyOf").and_then(Value::as_array) {
-        let any = alts.iter().any(|alt| {
-            let mut e = Vec::new();
-            validate(spec, alt, v, at, &mut e);
-            e.is_empty()
-        });
-        if !any {
-            errors.push(format!("{at}: none of the anyOf alternatives match"));
-        }
-    }
+    let mut root = match schema {
+        Value::Bool(b) => json!({ "allOf": [b] }),
+        other => other.clone(),
+    };
+    root["components"] = spec["components"].clone();
+    let compiled = Arc::new(
+        jsonschema::draft202012::new(&root)
+            .unwrap_or_else(|e| panic!("openapi.yaml has a schema that does not compile: {e}")),
+    );
+    cache.lock().unwrap().insert(key, compiled.clone());
+    compiled
 }
 
 #[track_caller]
 fn assert_valid(spec: &Value, schema: &Value, v: &Value, what: &str) {
-    let mut errors = Vec::new();
-    validate(spec, schema, v, "", &mut errors);
+    let errors: Vec<String> = validator(spec, schema)
+        .iter_errors(v)
+        .map(|e| format!("{}: {e}", e.instance_path()))
+        .collect();
     assert!(
         errors.is_empty(),
         "{what} does not match its schema:\n  {}\nvalue: {v}",
@@ -410,9 +247,7 @@ fn assert_valid(spec: &Value, schema: &Value, v: &Value, what: &str) {
 }
 
 fn is_valid(spec: &Value, schema: &Value, v: &Value) -> bool {
-    let mut errors = Vec::new();
-    validate(spec, schema, v, "", &mut errors);
-    errors.is_empty()
+    validator(spec, schema).is_valid(v)
 }
 
 /// Every field of a reply is documented: response schemas stay open (clients must ignore
@@ -2287,4 +2122,40 @@ async fn verify_boundary_values_agree_with_the_server() {
         with(&base, &[("/walls", json!({"x_min": 0.3, "x_max": 0.2}))]),
     )];
     check_boundaries(&spec, "/v1/verify", base, cases, rules).await;
+}
+
+/// The case schemathesis found: a valid request (initial heading 488 rad, `intersect`
+/// measurements with a heading generator of 999 rad) whose reply carries measured headings
+/// beyond the ±1000 rad a request may give. A reply's states are `ReplyState3` (finite,
+/// unbounded), so the reply matches its schema.
+#[tokio::test]
+async fn a_reply_whose_headings_pass_the_request_bound_matches_its_schema() {
+    let spec = spec();
+    let body = json!({
+        "initial_state": {"center": [0, 0, 488],
+                          "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 400]]},
+        "measurement": {"update": "intersect", "seed": 7,
+                        "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 999]]},
+        "duration": 3
+    });
+    assert_valid(
+        &spec,
+        request_schema(&spec, "/v1/sessions"),
+        &body,
+        "the request",
+    );
+    let reply = post_ok("/v1/sessions", &body).await;
+    let largest = reply["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["measurement"][2].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert!(
+        largest > 1000.0,
+        "the case needs a heading past 1000 rad: {largest}"
+    );
+    let ok = response_schema(&spec, "/v1/sessions", "post", 200, "application/json");
+    assert_valid(&spec, ok, &reply, "the session reply");
+    assert_documented(&spec, ok, &reply, "");
 }
