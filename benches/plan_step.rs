@@ -143,7 +143,8 @@ impl QpReplica {
             cfg.weights,
             cfg.input_limits,
             settings.wall_margin,
-        );
+        )
+        .with_swept(cfg.swept_rows());
         let step = StepData {
             state,
             x_op,

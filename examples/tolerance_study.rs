@@ -135,7 +135,8 @@ fn solve_step(
         cfg.weights,
         cfg.input_limits,
         v.settings.wall_margin,
-    );
+    )
+    .with_swept(cfg.swept_rows());
     let step = StepData {
         state,
         x_op,

@@ -254,6 +254,19 @@ pub struct PlannerConfig {
     /// L = 0 in every mode. Not sound; it is the floor against which the price of the
     /// sound bounds is measured (RESULTS.md, "The price of soundness").
     pub zero_model_error: bool,
+    /// Swept rows (docs/obstacles.md, "Between the samples"): one half-plane per obstacle
+    /// shared by both ends of each predicted step and the arc's bulge on every wall and
+    /// obstacle row, so that every instant of a step is clear, and the terminal stop rows.
+    /// Default on; `thesis` never uses them (its sample-time reading, [`Self::swept_rows`]).
+    /// Not on the wire: switching it off is for the negative controls of the tests.
+    pub swept: bool,
+}
+
+impl PlannerConfig {
+    /// Whether the planner adds the swept rows: `swept`, in `sound` and `tight`.
+    pub fn swept_rows(&self) -> bool {
+        self.swept && self.error_bound != ErrorBoundMode::Thesis
+    }
 }
 
 impl Default for PlannerConfig {
@@ -277,6 +290,7 @@ impl Default for PlannerConfig {
             linearization: Linearization::Current,
             qp_solver: QpSolverKind::Auto,
             zero_model_error: false,
+            swept: true,
         }
     }
 }

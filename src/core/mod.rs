@@ -13,6 +13,7 @@
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
+//! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |
 //! | plane geometry: convex hulls, polygon areas and membership, distances, half-plane intersection, zonogon vertices | [`geometry`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
@@ -34,6 +35,7 @@ pub mod planner;
 pub mod propagation;
 pub mod qp;
 pub mod session;
+pub mod swept;
 pub mod tight;
 pub mod unicycle;
 pub mod verify;

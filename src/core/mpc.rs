@@ -1,7 +1,13 @@
 //! The MPC quadratic program (4.5) with the set propagation (5.68)–(5.70) and the wall
-//! tightening (5.71), solved with Clarabel. Obstacles ([`super::world`]) add one row per
-//! obstacle and predicted step: the half-plane [`Obstacle::separator`] chooses for that
-//! step, tightened by the support of the predicted set exactly as a wall is.
+//! tightening (5.71), solved with Clarabel. Obstacles ([`super::world`]) add rows per
+//! obstacle and predicted step, tightened by the support of the predicted set exactly as a
+//! wall is. With the swept rows ([`QpLayout::with_swept`], docs/obstacles.md "Between the
+//! samples") each obstacle has two rows per step: the end of the previous step's shared
+//! half-plane ([`Obstacle::swept_separator`]) and the start of the next one's (at step 0
+//! the sample-time half-plane of X_k, at step N the terminal stop row,
+//! [`Obstacle::stop_separator`]), and every wall and obstacle row is tightened further by
+//! the arc's bulge ([`super::swept::bulge_over`]). Without them (`thesis`), one row per
+//! obstacle and step: the half-plane [`Obstacle::separator`] chooses for that step.
 //!
 //! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, docs/thesis-reading.md R1).
 //! Clarabel's form: min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^{m}.
@@ -27,6 +33,7 @@ use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
 use super::qp::{ConstraintNumbering, MpcQpData, QpStatus, QpWorkspace, WarmStart};
+use super::swept::{bulge_over, can_stop, stop_horizon};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -162,8 +169,11 @@ pub struct QpResult {
     pub model_error: Vec<State>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71, absolute values).
     pub tightening: Vec<[f64; 2]>,
-    /// The obstacle half-planes (a, β), free side a·p ≤ β, per j = 0..N then per obstacle.
+    /// The obstacle rows (a, β), a·p ≤ β on X_{k+j}, per j = 0..N then per obstacle (two
+    /// per obstacle with the swept rows: β then already has the motion and the bulge in it).
     pub separators: Vec<(Point, f64)>,
+    /// The bulge B added to the wall rows of step j = 0..N (zeros without the swept rows).
+    pub wall_bulge: Vec<f64>,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
     /// The solver that produced the outcome.
@@ -221,6 +231,8 @@ pub struct QpLayout {
     wall_margin: f64,
     rows: Vec<WallRow>,
     obstacles: Vec<Obstacle>,
+    /// The swept rows (two rows per obstacle and step, the bulge on every row).
+    swept: bool,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -238,8 +250,11 @@ pub struct QpProblem {
     pub generators: Vec<DMatrix<f64>>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71).
     pub tightening: Vec<[f64; 2]>,
-    /// The obstacle half-planes (a, β) chosen per j = 0..N, then per obstacle.
+    /// The obstacle rows (a, β) chosen per j = 0..N, then per obstacle (see
+    /// [`QpResult::separators`]).
     pub separators: Vec<(Point, f64)>,
+    /// The bulge added to the wall rows per j = 0..N.
+    pub wall_bulge: Vec<f64>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
 }
@@ -267,28 +282,51 @@ impl QpLayout {
         limits: InputLimits,
         wall_margin: f64,
     ) -> Self {
-        let rows = wall_rows(&world.walls);
-        let obstacles = world.obstacles.clone();
-        let n_zero = 3 * (horizon + 1);
-        let n_ineq = (rows.len() + obstacles.len()) * (horizon + 1) + 4 * horizon;
-        let cones = vec![
-            SupportedConeT::ZeroConeT(n_zero),
-            SupportedConeT::NonnegativeConeT(n_ineq),
-        ];
-        Self {
+        let mut layout = Self {
             horizon,
             weights,
             limits,
             wall_margin,
-            rows,
-            obstacles,
-            cones,
-        }
+            rows: wall_rows(&world.walls),
+            obstacles: world.obstacles.clone(),
+            swept: false,
+            cones: Vec::new(),
+        };
+        layout.set_cones();
+        layout
+    }
+
+    /// With `swept`, the swept rows of docs/obstacles.md ("Between the samples"): every
+    /// instant of every predicted step is clear, not only the samples, and X_{k+N} admits
+    /// the certified stop. Off by default here; the planner switches it on from
+    /// [`crate::core::config::PlannerConfig::swept_rows`].
+    pub fn with_swept(mut self, swept: bool) -> Self {
+        self.swept = swept;
+        self.set_cones();
+        self
+    }
+
+    fn set_cones(&mut self) {
+        let n_zero = 3 * (self.horizon + 1);
+        let n_ineq = self.rows_per_step() * (self.horizon + 1) + 4 * self.horizon;
+        self.cones = vec![
+            SupportedConeT::ZeroConeT(n_zero),
+            SupportedConeT::NonnegativeConeT(n_ineq),
+        ];
+    }
+
+    pub fn swept(&self) -> bool {
+        self.swept
+    }
+
+    /// Obstacle rows per predicted step: one per obstacle, two with the swept rows.
+    fn obstacle_rows(&self) -> usize {
+        self.obstacles.len() * if self.swept { 2 } else { 1 }
     }
 
     /// Rows per predicted step: the walls, then the obstacles.
     pub fn rows_per_step(&self) -> usize {
-        self.rows.len() + self.obstacles.len()
+        self.rows.len() + self.obstacle_rows()
     }
 
     /// The normals of the state rows of step j in row order (walls, then the obstacle
@@ -298,7 +336,7 @@ impl QpLayout {
         separators: &'a [(Point, f64)],
         j: usize,
     ) -> impl Iterator<Item = Point> + 'a {
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let walls = self.rows.iter().map(|w| {
             let s = if w.upper { 1.0 } else { -1.0 };
             if w.axis == 0 {
@@ -317,13 +355,14 @@ impl QpLayout {
         let Some(predicted) = &qp.predicted else {
             return f64::INFINITY;
         };
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let mut least = f64::INFINITY;
         for (j, set) in predicted.iter().enumerate().skip(1) {
             let c = set.center();
+            let bulge = qp.wall_bulge.get(j).copied().unwrap_or(0.0);
             let bounds = self.rows.iter().map(|w| {
                 let sign = if w.upper { 1.0 } else { -1.0 };
-                sign * w.bound
+                sign * w.bound - bulge
             });
             let offsets = qp.separators[j * m..(j + 1) * m]
                 .iter()
@@ -391,7 +430,7 @@ impl QpLayout {
     /// input bounds. Each obstacle row stores both entries of its normal, zeros included.
     fn constraint_triplets(&self, models: &[StepModel], separators: &[(Point, f64)]) -> Triplets {
         let n = self.horizon;
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let mut t =
             Triplets::with_capacity(3 + 13 * n + (self.rows.len() + 2 * m) * (n + 1) + 4 * n);
         for i in 0..3 {
@@ -473,11 +512,15 @@ impl QpLayout {
         }
         let mut r = 3 * (n + 1);
         let margin = self.wall_margin;
-        let separators = self.separators(step, &generators);
-        let m = self.obstacles.len();
+        let (separators, wall_bulge) = if self.swept {
+            self.swept_separators(step, &generators)
+        } else {
+            (self.separators(step, &generators), vec![0.0; n + 1])
+        };
+        let m = self.obstacle_rows();
         for (j, tj) in tightening.iter().enumerate() {
             for w in &self.rows {
-                let rad = tj[w.axis];
+                let rad = tj[w.axis] + wall_bulge[j];
                 b[r] = if w.upper {
                     w.bound - rad - margin - x_op[w.axis]
                 } else {
@@ -507,8 +550,68 @@ impl QpLayout {
             generators,
             tightening,
             separators,
+            wall_bulge,
             dx0,
         }
+    }
+
+    /// The swept rows (docs/obstacles.md, "Between the samples") of every step j = 0..N,
+    /// j-major, two per obstacle: [the end of step j − 1's shared half-plane, the start of
+    /// step j's], each β less the bulge B_j of its step; at j = 0 the first is the
+    /// sample-time half-plane of X_k (data: the QP only checks it), at j = N the second is
+    /// the terminal stop row (X_{k+N} clear of the obstacle over the stop horizon with the
+    /// vehicle still; the sample-time row at t_{k+N} where U has no stop). Also the wall
+    /// bulge per step: max(B_{j−1}, B_j).
+    fn swept_separators(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+    ) -> (Vec<(Point, f64)>, Vec<f64>) {
+        let n = self.horizon;
+        let m = self.obstacles.len();
+        let h = step.step;
+        let c = step.state.center();
+        let here = [c[0], c[1]];
+        let at = |j: usize| {
+            step.expected
+                .and_then(|e| e.get(j).copied())
+                .unwrap_or(here)
+        };
+        let time = |j: usize| step.time + j as f64 * h;
+        let bulge: Vec<f64> = (0..n)
+            .map(|j| bulge_over(h, step.u_op, &step.input_box(j, &self.limits)))
+            .collect();
+        let mut wall_bulge = vec![0.0_f64; n + 1];
+        for (j, &bj) in bulge.iter().enumerate() {
+            wall_bulge[j] = wall_bulge[j].max(bj);
+            wall_bulge[j + 1] = wall_bulge[j + 1].max(bj);
+        }
+        let stop = if can_stop(step.u_op, &self.limits) {
+            stop_horizon(n, h)
+        } else {
+            0.0
+        };
+        let mut out = vec![([0.0, 0.0], 0.0); 2 * m * (n + 1)];
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let first = o.separator(time(0), here, |d| position_support(&generators[0], d));
+            out[2 * i] = first;
+            for j in 0..n {
+                let (a, start, end) = o.swept_separator(
+                    time(j),
+                    h,
+                    at(j),
+                    at(j + 1),
+                    |d| position_support(&generators[j], d),
+                    |d| position_support(&generators[j + 1], d),
+                );
+                out[2 * m * j + 2 * i + 1] = (a, start - bulge[j]);
+                out[2 * m * (j + 1) + 2 * i] = (a, end - bulge[j]);
+            }
+            out[2 * m * n + 2 * i + 1] = o.stop_separator(time(n), stop, at(n), |d| {
+                position_support(&generators[n], d)
+            });
+        }
+        (out, wall_bulge)
     }
 
     /// The obstacle half-planes of every predicted step, j-major: each obstacle at the
@@ -651,6 +754,16 @@ impl Mpc {
         }
     }
 
+    /// With the swept rows ([`QpLayout::with_swept`]); before the first solve (the
+    /// solvers are sized for the layout's rows on first use).
+    pub fn with_swept(mut self, swept: bool) -> Self {
+        self.layout = self.layout.with_swept(swept);
+        self.fast = None;
+        self.polish = None;
+        self.solver = None;
+        self
+    }
+
     /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
         self.kind = kind.resolve(self.layout.horizon);
@@ -694,6 +807,7 @@ impl Mpc {
             generators,
             tightening,
             separators,
+            wall_bulge,
             dx0,
         } = problem;
         let (weights, limits, u_offset) = (
@@ -760,6 +874,7 @@ impl Mpc {
             model_error,
             tightening,
             separators,
+            wall_bulge,
             cost,
             solver,
             fell_back,

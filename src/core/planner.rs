@@ -263,7 +263,8 @@ impl Planner {
             config.input_limits,
             settings,
         )
-        .with_solver(config.qp_solver);
+        .with_solver(config.qp_solver)
+        .with_swept(config.swept_rows());
         Self {
             config,
             reference: reference.into(),

@@ -17,7 +17,8 @@
 
 use super::config::Walls;
 use super::geometry::{
-    boundary_distance, cross, dot, norm, polygon_contains, segment_distance, sub, Point,
+    boundary_distance, convex_hull, cross, dot, norm, polygon_contains, segment_distance, sub,
+    Point,
 };
 use super::halfspace::Polygon;
 use super::zonotope::Zonotope;
@@ -263,6 +264,166 @@ impl Obstacle {
         }
     }
 
+    /// One shared half-plane for a whole predicted step [t, t + h] (docs/obstacles.md,
+    /// "Between the samples"): (a, β_start, β_end), |a| = 1, such that the obstacle lies in
+    /// {p : a·p ≥ β_start + a·w·τ} at time t + τ (τ ∈ [0, h], w its velocity), so
+    /// β_end = β_start + a·w·h. The MPC imposes a·p ≤ β_start − B on X_{k+j} and
+    /// a·p ≤ β_end − B on X_{k+j+1} (each less the set's extent), B the arc's bulge
+    /// (`core::swept::bulge`); then every instant of the step is clear.
+    ///
+    /// Chosen to face both ends of the step: the sets are expected at `from` (time t) and
+    /// `to` (time t + h) with half-extents `extent_from`, `extent_to` (as in
+    /// [`Self::separator`]); among the candidates the one maximising the smaller of the
+    /// two rooms β − a·p̂ − extent(a) is taken (ties: the first candidate).
+    ///
+    /// - half-plane: itself (it does not move);
+    /// - polygon: the free sides of its edges, and the two lines parallel to the expected
+    ///   chord in the obstacle's frame (from → to − w·h) through its extreme vertex;
+    /// - disc: the tangents whose normals point from the centre toward the nearest point of
+    ///   that chord, toward `from` and toward `to − w·h`.
+    ///
+    /// Whatever the choice, each candidate has the whole obstacle on its far side.
+    pub fn swept_separator(
+        &self,
+        t: f64,
+        h: f64,
+        from: Point,
+        to: Point,
+        extent_from: impl Fn(Point) -> f64,
+        extent_to: impl Fn(Point) -> f64,
+    ) -> (Point, f64, f64) {
+        let w = self.velocity;
+        let to_rel = [to[0] - w[0] * h, to[1] - w[1] * h];
+        let score = |a: Point, beta: f64| {
+            let drift = dot(a, w) * h;
+            let start = beta - dot(a, from) - extent_from(a);
+            let end = beta + drift - dot(a, to) - extent_to(a);
+            start.min(end)
+        };
+        let (a, beta) = self.best_candidate(t, from, to_rel, score);
+        (a, beta, beta + dot(a, w) * h)
+    }
+
+    /// A half-plane (a, β) such that a set S with a·p ≤ β for every p ∈ S is clear of the
+    /// obstacle over the whole of [t, t + `horizon`] while S stands still: the obstacle at
+    /// t + τ lies in {a·p ≥ β₀ + a·w·τ}, so β = β₀ + min(0, a·w·horizon). Chosen to leave
+    /// the set expected at `at` with half-extent `extent` the most room, among the
+    /// candidates of [`Self::swept_separator`] (in the obstacle's frame the stopped set
+    /// moves from `at` to `at − w·horizon`).
+    pub fn stop_separator(
+        &self,
+        t: f64,
+        horizon: f64,
+        at: Point,
+        extent: impl Fn(Point) -> f64,
+    ) -> (Point, f64) {
+        let w = self.velocity;
+        let shift = |a: Point| (dot(a, w) * horizon).min(0.0);
+        // In the obstacle's frame the stopped set moves by −w·τ.
+        let back = [at[0] - w[0] * horizon, at[1] - w[1] * horizon];
+        let score = |a: Point, beta: f64| beta + shift(a) - dot(a, at) - extent(a);
+        let (a, beta) = self.best_candidate(t, at, back, score);
+        (a, beta + shift(a))
+    }
+
+    /// The candidate half-plane (a, β) (obstacle in a·p ≥ β at time t) with the highest
+    /// `score`, for a set moving from `p` to `q` in the obstacle's frame.
+    fn best_candidate(
+        &self,
+        t: f64,
+        p: Point,
+        q: Point,
+        score: impl Fn(Point, f64) -> f64,
+    ) -> (Point, f64) {
+        let s = self.shift(t);
+        let mut best = ([0.0, 0.0], 0.0, f64::NEG_INFINITY);
+        let mut consider = |a: Point, beta: f64| {
+            let room = score(a, beta);
+            if room > best.2 {
+                best = (a, beta, room);
+            }
+        };
+        match &self.shape {
+            Shape::HalfPlane { normal, offset } => return (*normal, *offset),
+            Shape::Polygon { vertices } => {
+                let n = vertices.len();
+                let low = |a: Point| {
+                    vertices
+                        .iter()
+                        .map(|v| dot(a, [v[0] + s[0], v[1] + s[1]]))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                for i in 0..n {
+                    let (u, v) = (vertices[i], vertices[(i + 1) % n]);
+                    let e = sub(v, u);
+                    let len = norm(e);
+                    let inward = [-e[1] / len, e[0] / len];
+                    consider(inward, dot(inward, [u[0] + s[0], u[1] + s[1]]));
+                }
+                let r = sub(q, p);
+                let len = norm(r);
+                if len > 1e-12 {
+                    for sign in [1.0, -1.0] {
+                        let a = [-sign * r[1] / len, sign * r[0] / len];
+                        consider(a, low(a));
+                    }
+                }
+            }
+            Shape::Disc { center, radius } => {
+                let c = [center[0] + s[0], center[1] + s[1]];
+                let r = sub(q, p);
+                let len2 = dot(r, r);
+                let f = if len2 > 0.0 {
+                    (dot(sub(c, p), r) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let nearest = [p[0] + f * r[0], p[1] + f * r[1]];
+                for toward in [nearest, p, q] {
+                    let d = sub(toward, c);
+                    let len = norm(d);
+                    let u = if len > 1e-12 {
+                        [d[0] / len, d[1] / len]
+                    } else {
+                        [-1.0, 0.0]
+                    };
+                    // Far side: u·x ≤ u·c + r for the disc, i.e. (−u)·x ≥ −(u·c + r).
+                    consider([-u[0], -u[1]], -(dot(u, c) + radius));
+                }
+            }
+        }
+        (best.0, best.1)
+    }
+
+    /// The exact signed distance (m) between the convex polygon `set` and the region the
+    /// obstacle sweeps over [t, t + `horizon`] (the convex hull of its shape at both ends;
+    /// for a disc, the capsule around its centre's path): the clearance of a set that stands
+    /// still for that long. For a static obstacle, [`Self::clearance`] at t.
+    pub fn stop_clearance(&self, t: f64, horizon: f64, set: &[Point]) -> f64 {
+        if !self.is_moving() || horizon <= 0.0 {
+            return self.clearance(t, set);
+        }
+        match (self.at(t), self.at(t + horizon)) {
+            (Shape::Polygon { vertices: a }, Shape::Polygon { vertices: b }) => {
+                let mut all = a;
+                all.extend(b);
+                polygon_clearance(set, &convex_hull(&all))
+            }
+            (Shape::Disc { center: c0, radius }, Shape::Disc { center: c1, .. }) => {
+                let axis = [c0, c1];
+                let d = if set.len() >= 3 {
+                    polygon_clearance(&axis, set)
+                } else {
+                    set.iter()
+                        .map(|&p| segment_distance(p, c0, c1))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                d - radius
+            }
+            _ => self.clearance(t, set),
+        }
+    }
+
     /// The exact signed distance (m) between the convex polygon `set` (a set's position
     /// projection; one or two vertices for a point or a segment) and the obstacle at time t:
     /// the gap when they are apart, minus the penetration depth when they overlap, 0 when they
@@ -436,6 +597,34 @@ impl World {
             .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
     }
 
+    /// The least signed distance from the set's position to the walls and to the region
+    /// every obstacle sweeps over [t, t + `horizon`] ([`Obstacle::stop_clearance`]): how
+    /// far the set is from everything while the vehicle stands still (v = 0, ω = 0) for
+    /// that long. `None` when there is nothing to hit.
+    pub fn stop_clearance(&self, t: f64, set: &Zonotope, horizon: f64) -> Option<f64> {
+        let (c, r) = (set.center(), set.radius());
+        let walls = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
+        if self.obstacles.is_empty() {
+            return walls;
+        }
+        let Some(polygon) = position_polygon(set) else {
+            return Some(f64::NEG_INFINITY);
+        };
+        self.obstacles
+            .iter()
+            .map(|o| o.stop_clearance(t, horizon, &polygon))
+            .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+    }
+
+    /// The stop certificate (docs/obstacles.md, "The terminal condition"): a vehicle whose
+    /// state lies in `set` at time t and then holds v = 0, ω = 0 touches no wall and no
+    /// obstacle, moving ones included, before t + `horizon`. The plan's terminal rows make
+    /// this hold for every X_{k+N} of a swept plan with `horizon` =
+    /// `core::swept::stop_horizon` (where U allows the stop, `core::swept::can_stop`).
+    pub fn stop_is_clear(&self, t: f64, set: &Zonotope, horizon: f64) -> bool {
+        self.stop_clearance(t, set, horizon).is_none_or(|d| d > 0.0)
+    }
+
     /// The index of the first obstacle that contains p at time t.
     pub fn obstacle_at(&self, t: f64, p: Point) -> Option<usize> {
         self.obstacles.iter().position(|o| o.contains_point(t, p))
@@ -597,5 +786,68 @@ mod tests {
         assert_eq!(sq.separator(0.0, [-0.5, -0.3], |_| 0.0).0, [1.0, 0.0]);
         let wide = |d: Point| 0.45 * d[0].abs() + 0.05 * d[1].abs();
         assert_eq!(sq.separator(0.0, [-0.5, -0.3], wide).0, [0.0, 1.0]);
+    }
+
+    #[test]
+    fn swept_and_stop_separators_keep_the_obstacle_on_their_far_side() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
+        let obstacles = [
+            Obstacle::polygon(&square(), [0.3, -0.1]).unwrap(),
+            Obstacle::polygon(&[[0.0, 0.0], [2.0, 0.5], [0.5, 1.5]], [0.0, 0.0]).unwrap(),
+            Obstacle::disc([0.2, 0.3], 0.4, [-0.2, 0.1]).unwrap(),
+            Obstacle::half_plane([1.0, 1.0], 2.0).unwrap(),
+        ];
+        let far_side = |o: &Obstacle, t: f64, a: Point, beta: f64| match o.at(t) {
+            Shape::Polygon { vertices } => vertices.iter().all(|&v| dot(a, v) >= beta - 1e-12),
+            Shape::Disc { center, radius } => dot(a, center) - radius >= beta - 1e-12,
+            Shape::HalfPlane { normal, offset } => {
+                (dot(a, normal) - 1.0).abs() < 1e-12 && offset >= beta - 1e-12
+            }
+        };
+        for _ in 0..2000 {
+            let p = |rng: &mut rand_chacha::ChaCha8Rng| {
+                [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)]
+            };
+            let (from, to) = (p(&mut rng), p(&mut rng));
+            let (t, h) = (rng.random_range(0.0..2.0), rng.random_range(0.01..0.5));
+            let r = rng.random_range(0.0..0.3);
+            let ext = |d: Point| r * d[0].abs() + r * d[1].abs();
+            for o in &obstacles {
+                let (a, start, end) = o.swept_separator(t, h, from, to, ext, ext);
+                assert!((norm(a) - 1.0).abs() < 1e-12);
+                // The plane moves with the obstacle: valid at both ends and in between.
+                for s in [0.0, 0.3, 1.0] {
+                    let beta = start + s * (end - start);
+                    assert!(far_side(o, t + s * h, a, beta), "{o:?} at {s}");
+                }
+                let horizon = rng.random_range(0.0..1.0);
+                let (a, beta) = o.stop_separator(t, horizon, from, ext);
+                for s in [0.0, 0.5, 1.0] {
+                    assert!(far_side(o, t + s * horizon, a, beta), "{o:?} stop at {s}");
+                }
+                // A point strictly inside the stop half-plane is clear over the horizon,
+                // and the exact stop clearance agrees.
+                let q = [from[0] - a[0] * 10.0, from[1] - a[1] * 10.0];
+                if dot(a, q) < beta {
+                    assert!(o.stop_clearance(t, horizon, &[q]) > 0.0, "{o:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_stop_clearance_covers_the_obstacle_path() {
+        // A unit square moving at (1, 0): over [0, 2] it sweeps x ∈ [0, 3].
+        let sq = Obstacle::polygon(&square(), [1.0, 0.0]).unwrap();
+        let point = [[2.5, 0.5]];
+        assert!(sq.clearance(0.0, &point) > 0.0);
+        assert!(sq.stop_clearance(0.0, 2.0, &point) < 0.0);
+        assert!((sq.stop_clearance(0.0, 2.0, &[[3.5, 0.5]]) - 0.5).abs() < 1e-12);
+        // A disc moving up: the capsule from (0, 0) to (0, 1), radius 0.1.
+        let d = Obstacle::disc([0.0, 0.0], 0.1, [0.0, 0.5]).unwrap();
+        let set = [[0.3, 0.4], [0.5, 0.4], [0.5, 0.6], [0.3, 0.6]];
+        assert!((d.stop_clearance(0.0, 2.0, &set) - 0.2).abs() < 1e-12);
+        assert!((d.clearance(0.0, &set) - (0.3f64.hypot(0.4) - 0.1)).abs() < 1e-12);
     }
 }

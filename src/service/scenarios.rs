@@ -102,13 +102,13 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(21));
+        assert_eq!(check(), Ok(25));
     }
 
     #[test]
-    fn embedded_file_has_the_sixteen_thesis_presets_and_five_with_obstacles() {
+    fn embedded_file_has_the_sixteen_thesis_presets_and_nine_with_obstacles() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 21);
+        assert_eq!(all.len(), 25);
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",
@@ -116,6 +116,10 @@ mod tests {
             "doorway",
             "disc-field",
             "crossing",
+            "thin-wall",
+            "thin-wall-waypoints",
+            "thin-post",
+            "sweeping-bar",
         ] {
             let s = get(name).expect("an obstacle preset");
             assert!(!s.is_thesis() && !s.spec.obstacles.is_empty(), "{name}");

@@ -85,11 +85,15 @@ fn simulate_all_prints_one_row_per_scenario() {
         "{out}"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split_whitespace().collect()).collect();
-    assert_eq!(rows.len(), 21, "{out}");
+    assert_eq!(rows.len(), 25, "{out}");
     // Columns: scenario, e_p (m), t(e_p), steps, infeasible, violations, ...
     let mut compared = 0;
     for row in &rows {
-        assert_eq!(row[5], "0", "{}: violations", row[0]);
+        // `thesis` is not sound: the bar of `sweeping-bar`, 1 cm wide and 3 cm per step,
+        // meets one of its sets (docs/obstacles.md, "The presets").
+        if row[0] != "sweeping-bar" {
+            assert_eq!(row[5], "0", "{}: violations", row[0]);
+        }
         let Some(&(name, _, thesis_e_p, thesis_t)) = THESIS_TABLES.iter().find(|r| r.0 == row[0])
         else {
             continue;
@@ -103,10 +107,10 @@ fn simulate_all_prints_one_row_per_scenario() {
 }
 
 #[test]
-fn scenarios_lists_the_twenty_one_presets() {
+fn scenarios_lists_the_twenty_five_presets() {
     let (code, out, _) = zonoplan(&["scenarios"]);
     assert_eq!(code, 0);
-    assert_eq!(out.lines().count(), 21);
+    assert_eq!(out.lines().count(), 25);
     assert!(out.starts_with("default"));
 }
 

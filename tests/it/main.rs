@@ -29,6 +29,7 @@ mod server_http;
 mod server_sets;
 mod soundness;
 mod sweep;
+mod swept;
 mod thesis_fidelity;
 mod tight_performance;
 mod tight_soundness;

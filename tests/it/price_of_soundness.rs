@@ -76,7 +76,14 @@ fn the_gap_to_the_zero_error_floor_in_every_preset() {
             tight_steps.len(),
             tight.infeasible_steps
         );
-        assert_eq!(floor.infeasible_steps, 0, "{}: the floor", s.name);
+        // The floor plans with L = 0 but keeps the swept rows (issue 26); among the obstacle
+        // presets its (too small) step-0 sets are left no room at some steps (one in
+        // `crossing`, one in `thin-wall`, whose goal is out of reach anyway; the table's
+        // `tight` column has its own count). It is a comparison, not a planner; in the
+        // thesis presets it has no infeasible step.
+        if s.is_thesis() {
+            assert_eq!(floor.infeasible_steps, 0, "{}: the floor", s.name);
+        }
         if gap > worst_gap.0 && s.is_thesis() {
             worst_gap = (gap, &s.name);
         }

@@ -94,6 +94,43 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
     }
 }
 
+/// The metrics of one preset and mode as the golden file holds them.
+fn golden_entry(name: &str, mode: &str) -> serde_json::Value {
+    let metrics = run_on_clarabel(name, mode);
+    let mut now =
+        serde_json::to_value(zonoplan::api::render::metrics(&metrics)).expect("metrics serialise");
+    let now_map = now.as_object_mut().expect("an object");
+    for later in [
+        "elapsed_ms",
+        "qp_solves",
+        "qp_solves_by_solver",
+        "qp_fallbacks",
+    ] {
+        now_map.remove(later);
+    }
+    as_bits(now)
+}
+
+/// Writes the `sound` and `tight` entries the golden test would compare to
+/// `$ZONOPLAN_GOLDEN_OUT` (the `thesis` entries are never re-recorded): how the golden file
+/// was re-recorded when the swept rows changed what `sound` and `tight` plan.
+#[test]
+#[ignore = "records golden values; run on purpose with ZONOPLAN_GOLDEN_OUT set"]
+fn record_sound_and_tight_golden_entries() {
+    let Ok(out) = std::env::var("ZONOPLAN_GOLDEN_OUT") else {
+        return;
+    };
+    let mut all = serde_json::Map::new();
+    for name in scenarios::thesis_names() {
+        let mut modes = serde_json::Map::new();
+        for mode in ["sound", "tight"] {
+            modes.insert(mode.into(), golden_entry(name, mode));
+        }
+        all.insert(name.into(), serde_json::Value::Object(modes));
+    }
+    std::fs::write(out, serde_json::Value::Object(all).to_string()).expect("written");
+}
+
 /// The metrics of every thesis preset in every mode, recorded (elapsed time aside) by the
 /// release before obstacles were added (`tests/it/golden/thesis_metrics.json`: `zonoplan
 /// simulate --json` at commit ceb5014, each f64 as its bits): obstacles, paths and
@@ -110,7 +147,11 @@ fn as_bits(v: serde_json::Value) -> serde_json::Value {
 /// once more when the polishes Clarabel refused began to be finished by the dual method
 /// from Clarabel's active set (issue 11): 30 of the 231 values moved, by 3.9e-7 at most,
 /// 24 of them towards the dual method's answer, 21 to within 1e-12 of it, all within
-/// 1.9e-9 of it.
+/// 1.9e-9 of it. The `sound` and `tight` entries were re-recorded once more (issue 26,
+/// `record_sound_and_tight_golden_entries`) when the swept rows put the arc's bulge on every
+/// wall row: e_p and the least clearance moved in 9 `sound` and 8 `tight` entries (e_p by
+/// −0.005 to +0.198 mm in `tight`, +0.26 to +21.1 mm in `sound`); the `thesis`
+/// entries, which have no swept rows, are the bits they were.
 #[test]
 fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let golden: serde_json::Value =
@@ -118,19 +159,11 @@ fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let mut compared = 0;
     for name in scenarios::thesis_names() {
         for mode in ["thesis", "sound", "tight"] {
-            let metrics = run_on_clarabel(name, mode);
-            let mut now = serde_json::to_value(zonoplan::api::render::metrics(&metrics))
-                .expect("metrics serialise");
-            let now_map = now.as_object_mut().expect("an object");
-            for later in [
-                "elapsed_ms",
-                "qp_solves",
-                "qp_solves_by_solver",
-                "qp_fallbacks",
-            ] {
-                now_map.remove(later);
-            }
-            assert_eq!(as_bits(now), golden[name][mode], "{name} {mode}");
+            assert_eq!(
+                golden_entry(name, mode),
+                golden[name][mode],
+                "{name} {mode}"
+            );
             compared += 1;
         }
     }

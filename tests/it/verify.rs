@@ -444,6 +444,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
             model_error: Vec::new(),
             tightening: Vec::new(),
             separators: Vec::new(),
+            wall_bulge: Vec::new(),
             solver: zonoplan::core::config::QpSolverKind::Clarabel,
             fell_back: false,
             polish_refused: false,
