@@ -1852,7 +1852,7 @@ components:
             total:
               type: number
     ScenarioName:
-      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios and the five with obstacles (docs/obstacles.md).
+      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios and the nine with obstacles (docs/obstacles.md).
       type: string
       enum:
         - default
@@ -1876,6 +1876,10 @@ components:
         - doorway
         - disc-field
         - crossing
+        - thin-wall
+        - thin-wall-waypoints
+        - thin-post
+        - sweeping-bar
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object

@@ -373,3 +373,97 @@ fn every_swept_plan_of_the_moving_presets_ends_in_a_certified_stop() {
         }
     }
 }
+
+/// A thin wall (1–2 cm thick, 20–80 cm long, any angle) somewhere on the way from the start
+/// to the goal (0.15, 2.0).
+fn random_thin_wall(rng: &mut ChaCha8Rng) -> Option<Obstacle> {
+    let c = [rng.random_range(-0.3..0.4), rng.random_range(0.3..1.8)];
+    let a: f64 = rng.random_range(0.0..std::f64::consts::PI);
+    let (len, thick) = (rng.random_range(0.2..0.8), rng.random_range(0.01..0.02));
+    let (d, n) = (
+        [a.cos() * len / 2.0, a.sin() * len / 2.0],
+        [-a.sin() * thick / 2.0, a.cos() * thick / 2.0],
+    );
+    let v = [
+        [c[0] - d[0] - n[0], c[1] - d[1] - n[1]],
+        [c[0] + d[0] - n[0], c[1] + d[1] - n[1]],
+        [c[0] + d[0] + n[0], c[1] + d[1] + n[1]],
+        [c[0] - d[0] + n[0], c[1] - d[1] + n[1]],
+    ];
+    Obstacle::polygon(&v, [0.0, 0.0]).ok()
+}
+
+/// The issue's 30 random worlds of 2–5 thin walls, `tight` sessions of the `thin-wall`
+/// vehicle (up to 10 cm per step): with the swept rows no sampled state is inside a wall at
+/// any instant of a planned step; without them some sessions cross walls between samples.
+#[test]
+fn random_worlds_of_thin_walls_are_never_crossed_between_samples() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x3026);
+    let base = scenario_request("thin-wall", Some("tight"), None);
+    let (mut worlds, mut on_points, mut on_fallback, mut off_sessions, mut off_points) =
+        (0, 0, 0, 0, 0);
+    while worlds < 30 {
+        let count = rng.random_range(2..=5);
+        let walls: Vec<Obstacle> = (0..count)
+            .filter_map(|_| random_thin_wall(&mut rng))
+            .collect();
+        let world = World::new(Walls::default(), walls.clone());
+        if world
+            .clearance(0.0, &base.spec.initial_state)
+            .is_none_or(|d| d < 0.05)
+        {
+            continue;
+        }
+        worlds += 1;
+        let mut req = base.clone();
+        req.spec.obstacles = walls;
+        req.spec.duration = 6.0;
+        let (steps, _) = serve_session(&req);
+        let on = sweep_session(&req.spec, &steps, 4);
+        assert_eq!(on.hits, 0, "world {worlds}: {:?}", req.spec.obstacles);
+        on_points += on.points;
+        on_fallback += on.fallback_hits;
+        req.spec.config.swept = false;
+        let (steps, _) = serve_session(&req);
+        let off = sweep_session(&req.spec, &steps, 4);
+        off_points += off.hits;
+        off_sessions += usize::from(off.hits > 0);
+    }
+    println!(
+        "30 worlds: swept rows on, {on_points} points checked, 0 inside at planned steps \
+         ({on_fallback} at fallback steps); off, {off_sessions} sessions with {off_points} \
+         points inside a wall"
+    );
+    assert!(off_sessions > 0, "the negative control does not bite");
+}
+
+/// What the swept rows cost per step, in-process (printed, not asserted: timings on a
+/// shared machine are for reading): the same `tight` session with and without them.
+#[test]
+fn what_the_swept_rows_cost_per_step() {
+    for name in [
+        "default",
+        "wall-0.15",
+        "slalom",
+        "disc-field",
+        "crossing",
+        "thin-wall-waypoints",
+    ] {
+        let mut best = [f64::INFINITY; 2];
+        for _ in 0..3 {
+            for (i, swept) in [false, true].into_iter().enumerate() {
+                let mut req = scenario_request(name, Some("tight"), None);
+                req.spec.config.swept = swept;
+                let (steps, outcome) = serve_session(&req);
+                let per_step = outcome.metrics.elapsed_ms * 1e3 / steps.len().max(1) as f64;
+                best[i] = best[i].min(per_step);
+            }
+        }
+        println!(
+            "{name:<20} tight: {:.1} µs per step without the swept rows, {:.1} µs with ({:+.0} %)",
+            best[0],
+            best[1],
+            100.0 * (best[1] / best[0] - 1.0)
+        );
+    }
+}
