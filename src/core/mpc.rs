@@ -222,7 +222,8 @@ const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 ///
 /// Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}]; rows: dx_0 = x_k − x* and the N model
 /// equations (zero cone, 3(N + 1) rows), then per j = 0..N the wall rows and one row per
-/// obstacle, then the four input bounds per j = 0..N−1 (nonnegative cone).
+/// obstacle (two with the swept rows, [`QpLayout::with_swept`]), then the four input bounds
+/// per j = 0..N−1 (nonnegative cone).
 #[derive(Debug, Clone)]
 pub struct QpLayout {
     horizon: usize,
@@ -1343,6 +1344,62 @@ mod tests {
         // Input bounds: dv ≤ hi, −dv ≤ −lo, dω ≤ hi, −dω ≤ −lo; the second step's are U.
         assert_eq!(qp.b[15..19], [0.3, -0.1, 0.4, 0.2]);
         assert_eq!(qp.b[19..23], [1.0, -0.0, PI / 4.0, PI / 4.0]);
+    }
+
+    #[test]
+    fn swept_rows_share_one_half_plane_per_step_and_carry_the_bulge() {
+        let cfg = PlannerConfig {
+            horizon: 4,
+            operating_input: Input::new(0.0, 0.0),
+            ..PlannerConfig::default()
+        };
+        let n = cfg.horizon;
+        let walls = Walls::new(None, Some(0.22), None, None);
+        let bar = Obstacle::polygon(
+            &[[-0.3, 0.3], [0.3, 0.3], [0.3, 0.31], [-0.3, 0.31]],
+            [0.1, 0.0],
+        )
+        .expect("a polygon");
+        let world = World::new(walls, vec![bar]);
+        let margin = 1e-6;
+        let layout =
+            QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin).with_swept(true);
+        assert_eq!(layout.rows_per_step(), 1 + 2);
+        assert_eq!(layout.n_rows(), 3 * (n + 1) + 3 * (n + 1) + 4 * n);
+        let x = state();
+        let x_op = State::new(0.01, -0.02, 2.0 * PI / 5.0);
+        let (models, errors) = models_and_errors(&cfg, &x_op);
+        let step = step_data(&x, &x_op, &cfg, &models, &errors);
+        let qp = layout.assemble(&step, &[0.15, 2.0].into());
+        let a = layout.a_matrix(&step, &qp);
+        assert_eq!(a.nnz(), 3 + 13 * n + 5 * (n + 1) + 4 * n);
+        // Step j's second row and step j + 1's first are one half-plane: the same normal,
+        // the bound moved by the obstacle's motion over the step.
+        let bulge = bulge_over(
+            cfg.step,
+            &cfg.operating_input,
+            &InputBox::full(&cfg.input_limits),
+        );
+        for j in 0..n {
+            let (a0, b0) = qp.separators[2 * j + 1];
+            let (a1, b1) = qp.separators[2 * (j + 1)];
+            assert_eq!(a0, a1, "step {j}");
+            assert!((b1 - b0 - a0[0] * 0.1 * cfg.step).abs() < 1e-15, "step {j}");
+        }
+        // The wall rows carry the bulge of the steps that meet there (all equal under U).
+        for (j, t) in qp.tightening.iter().enumerate() {
+            assert_eq!(qp.wall_bulge[j], bulge);
+            let row = 3 * (n + 1) + 3 * j;
+            assert_eq!(qp.b[row], 0.22 - (t[0] + bulge) - margin - x_op[0]);
+        }
+        // Off, the layout is the sample-time one: one row per obstacle, no bulge.
+        let off = QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin);
+        assert_eq!(off.rows_per_step(), 2);
+        assert!(off
+            .assemble(&step, &[0.15, 2.0].into())
+            .wall_bulge
+            .iter()
+            .all(|&b| b == 0.0));
     }
 
     #[test]
