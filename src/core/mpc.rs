@@ -33,7 +33,7 @@ use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
 use super::qp::{ConstraintNumbering, MpcQpData, QpStatus, QpWorkspace, WarmStart};
-use super::swept::{bulge_over, can_stop, stop_horizon};
+use super::swept::{bulge_over, can_stop, first_step_margin, stop_horizon};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -172,7 +172,8 @@ pub struct QpResult {
     /// The obstacle rows (a, β), a·p ≤ β on X_{k+j}, per j = 0..N then per obstacle (two
     /// per obstacle with the swept rows: β then already has the motion and the bulge in it).
     pub separators: Vec<(Point, f64)>,
-    /// The bulge B added to the wall rows of step j = 0..N (zeros without the swept rows).
+    /// The bulge added to each wall row, per j = 0..N then per wall (zeros without the swept
+    /// rows).
     pub wall_bulge: Vec<f64>,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
@@ -254,7 +255,7 @@ pub struct QpProblem {
     /// The obstacle rows (a, β) chosen per j = 0..N, then per obstacle (see
     /// [`QpResult::separators`]).
     pub separators: Vec<(Point, f64)>,
-    /// The bulge added to the wall rows per j = 0..N.
+    /// The bulge added to each wall row, per j = 0..N then per wall.
     pub wall_bulge: Vec<f64>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
@@ -360,10 +361,10 @@ impl QpLayout {
         let mut least = f64::INFINITY;
         for (j, set) in predicted.iter().enumerate().skip(1) {
             let c = set.center();
-            let bulge = qp.wall_bulge.get(j).copied().unwrap_or(0.0);
-            let bounds = self.rows.iter().map(|w| {
+            let nw = self.rows.len();
+            let bounds = self.rows.iter().enumerate().map(|(i, w)| {
                 let sign = if w.upper { 1.0 } else { -1.0 };
-                sign * w.bound - bulge
+                sign * w.bound - qp.wall_bulge.get(j * nw + i).copied().unwrap_or(0.0)
             });
             let offsets = qp.separators[j * m..(j + 1) * m]
                 .iter()
@@ -516,12 +517,15 @@ impl QpLayout {
         let (separators, wall_bulge) = if self.swept {
             self.swept_separators(step, &generators)
         } else {
-            (self.separators(step, &generators), vec![0.0; n + 1])
+            (
+                self.separators(step, &generators),
+                vec![0.0; (n + 1) * self.rows.len()],
+            )
         };
         let m = self.obstacle_rows();
         for (j, tj) in tightening.iter().enumerate() {
-            for w in &self.rows {
-                let rad = tj[w.axis] + wall_bulge[j];
+            for (i, w) in self.rows.iter().enumerate() {
+                let rad = tj[w.axis] + wall_bulge[j * self.rows.len() + i];
                 b[r] = if w.upper {
                     w.bound - rad - margin - x_op[w.axis]
                 } else {
@@ -561,8 +565,10 @@ impl QpLayout {
     /// step j's], each β less the bulge B_j of its step; at j = 0 the first is the
     /// sample-time half-plane of X_k (data: the QP only checks it), at j = N the second is
     /// the terminal stop row (X_{k+N} clear of the obstacle over the stop horizon with the
-    /// vehicle still; the sample-time row at t_{k+N} where U has no stop). Also the wall
-    /// bulge per step: max(B_{j−1}, B_j).
+    /// vehicle still; the sample-time row at t_{k+N} where U has no stop). Also the bulge of
+    /// each wall row per step: max(B_{j−1}, B_j). The start of step 0 is X_k, data: its rows
+    /// carry no bulge and the end of step 0 carries `first_step_margin` of X_k's own room
+    /// instead of B_0 (docs/obstacles.md, "The first step").
     fn swept_separators(
         &self,
         step: &StepData<'_>,
@@ -582,10 +588,24 @@ impl QpLayout {
         let bulge: Vec<f64> = (0..n)
             .map(|j| bulge_over(h, step.u_op, &step.input_box(j, &self.limits)))
             .collect();
-        let mut wall_bulge = vec![0.0_f64; n + 1];
-        for (j, &bj) in bulge.iter().enumerate() {
-            wall_bulge[j] = wall_bulge[j].max(bj);
-            wall_bulge[j + 1] = wall_bulge[j + 1].max(bj);
+        let nw = self.rows.len();
+        let mut wall_bulge = vec![0.0_f64; (n + 1) * nw];
+        for (i, w) in self.rows.iter().enumerate() {
+            let extent: f64 = generators[0].row(w.axis).iter().map(|g| g.abs()).sum();
+            let room = if w.upper {
+                w.bound - c[w.axis] - extent
+            } else {
+                c[w.axis] - extent - w.bound
+            };
+            for (j, &bj) in bulge.iter().enumerate() {
+                let end = if j == 0 {
+                    first_step_margin(room, bj)
+                } else {
+                    wall_bulge[j * nw + i] = wall_bulge[j * nw + i].max(bj);
+                    bj
+                };
+                wall_bulge[(j + 1) * nw + i] = wall_bulge[(j + 1) * nw + i].max(end);
+            }
         }
         let stop = if can_stop(step.u_op, &self.limits) {
             stop_horizon(n, h)
@@ -605,8 +625,16 @@ impl QpLayout {
                     |d| position_support(&generators[j], d),
                     |d| position_support(&generators[j + 1], d),
                 );
-                out[2 * m * j + 2 * i + 1] = (a, start - bulge[j]);
-                out[2 * m * (j + 1) + 2 * i] = (a, end - bulge[j]);
+                let margin = if j == 0 {
+                    let room =
+                        start - (a[0] * c[0] + a[1] * c[1]) - position_support(&generators[0], a);
+                    out[2 * i + 1] = (a, start);
+                    first_step_margin(room, bulge[0])
+                } else {
+                    out[2 * m * j + 2 * i + 1] = (a, start - bulge[j]);
+                    bulge[j]
+                };
+                out[2 * m * (j + 1) + 2 * i] = (a, end - margin);
             }
             out[2 * m * n + 2 * i + 1] = o.stop_separator(time(n), stop, at(n), |d| {
                 position_support(&generators[n], d)
@@ -1380,17 +1408,37 @@ mod tests {
             &cfg.operating_input,
             &InputBox::full(&cfg.input_limits),
         );
+        // Step 0's start is X_k, data: no bulge there, and the end carries the margin of
+        // X_k's own room instead.
         for j in 0..n {
             let (a0, b0) = qp.separators[2 * j + 1];
             let (a1, b1) = qp.separators[2 * (j + 1)];
             assert_eq!(a0, a1, "step {j}");
-            assert!((b1 - b0 - a0[0] * 0.1 * cfg.step).abs() < 1e-15, "step {j}");
+            let room = b0
+                - (a0[0] * x.center()[0] + a0[1] * x.center()[1])
+                - position_support(&qp.generators[0], a0);
+            let at_end = if j == 0 {
+                first_step_margin(room, bulge)
+            } else {
+                0.0
+            };
+            assert!(
+                (b1 - b0 - a0[0] * 0.1 * cfg.step + at_end).abs() < 1e-15,
+                "step {j}"
+            );
         }
-        // The wall rows carry the bulge of the steps that meet there (all equal under U).
+        // The wall rows carry the bulge of the steps that meet there (all equal under U),
+        // step 0 none and step 1 at least the first step's margin.
+        let room = 0.22 - x.center()[0] - qp.tightening[0][0];
         for (j, t) in qp.tightening.iter().enumerate() {
-            assert_eq!(qp.wall_bulge[j], bulge);
+            let expected = match j {
+                0 => 0.0,
+                1 => bulge.max(first_step_margin(room, bulge)),
+                _ => bulge,
+            };
+            assert_eq!(qp.wall_bulge[j], expected, "step {j}");
             let row = 3 * (n + 1) + 3 * j;
-            assert_eq!(qp.b[row], 0.22 - (t[0] + bulge) - margin - x_op[0]);
+            assert_eq!(qp.b[row], 0.22 - (t[0] + expected) - margin - x_op[0]);
         }
         // Off, the layout is the sample-time one: one row per obstacle, no bulge.
         let off = QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin);

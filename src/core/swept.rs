@@ -40,6 +40,23 @@ pub fn bulge_over(h: f64, u_op: &Input, du_box: &InputBox) -> f64 {
     bulge(h, v, w)
 }
 
+/// The margin the end of the first step needs when its start is data (docs/obstacles.md,
+/// "The first step"): with X_k's own room r₀ ≥ 0 to a half-plane and the end's room r₁, the
+/// chord bound n·g(s) ≤ M s(1 − s)/2 (M = 8·`bulge`) keeps the step on the free side iff
+/// φ(s) = (1 − s) r₀ + s r₁ − M s(1 − s)/2 ≥ 0 on [0, 1]; the least such r₁ is
+/// (√(M/2) − √r₀)² for r₀ < M/2 and 0 beyond. It equals `bulge` at r₀ = `bulge` (the
+/// symmetric rule), is smaller for a start further away and larger (up to M/2) for a start
+/// nearer, so a set that has come close to a wall or an obstacle can still plan a step.
+pub fn first_step_margin(room: f64, bulge: f64) -> f64 {
+    let half_m = 4.0 * bulge;
+    let r0 = room.max(0.0);
+    if r0 >= half_m {
+        return 0.0;
+    }
+    let d = half_m.sqrt() - r0.sqrt();
+    d * d * (1.0 + 1e-9) + 1e-15
+}
+
 /// Whether the stop (v = 0, ω = 0) is an input of u* + U: v ∈ [v*, v* + dv_max] and
 /// ω ∈ [ω* − dω_max, ω* + dω_max] both contain 0.
 pub fn can_stop(u_op: &Input, limits: &InputLimits) -> bool {
@@ -69,6 +86,26 @@ mod tests {
         assert!(!can_stop(&Input::new(0.05, 0.0), &limits));
         assert!(!can_stop(&Input::new(0.0, 0.6), &limits));
         assert_eq!(stop_horizon(6, 0.1), 6.0 * 0.1);
+    }
+
+    #[test]
+    fn the_first_step_margin_keeps_the_parabola_above_zero() {
+        let b = 1e-3;
+        assert!((first_step_margin(b, b) - b).abs() < 1e-11);
+        assert!((first_step_margin(0.0, b) - 4.0 * b).abs() < 1e-11);
+        assert_eq!(first_step_margin(4.0 * b, b), 0.0);
+        for i in 0..=100 {
+            let r0 = 5.0 * b * f64::from(i) / 100.0;
+            let r1 = first_step_margin(r0, b);
+            let m = 8.0 * b;
+            let least = (0..=1000)
+                .map(|k| {
+                    let s = f64::from(k) / 1000.0;
+                    (1.0 - s) * r0 + s * r1 - m * s * (1.0 - s) / 2.0
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(least >= -1e-15, "r0 {r0}: {least}");
+        }
     }
 
     #[test]
