@@ -1,7 +1,13 @@
 //! The MPC quadratic program (4.5) with the set propagation (5.68)–(5.70) and the wall
-//! tightening (5.71), solved with Clarabel. Obstacles ([`super::world`]) add one row per
-//! obstacle and predicted step: the half-plane [`Obstacle::separator`] chooses for that
-//! step, tightened by the support of the predicted set exactly as a wall is.
+//! tightening (5.71), solved with Clarabel. Obstacles ([`super::world`]) add rows per
+//! obstacle and predicted step, tightened by the support of the predicted set exactly as a
+//! wall is. With the swept rows ([`QpLayout::with_swept`], docs/obstacles.md "Between the
+//! samples") each obstacle has two rows per step: the end of the previous step's shared
+//! half-plane ([`Obstacle::swept_separator`]) and the start of the next one's (at step 0
+//! the sample-time half-plane of X_k, at step N the terminal stop row,
+//! [`Obstacle::stop_separator`]), and every wall and obstacle row is tightened further by
+//! the arc's bulge ([`super::swept::bulge_over`]). Without them (`thesis`), one row per
+//! obstacle and step: the half-plane [`Obstacle::separator`] chooses for that step.
 //!
 //! Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}] (delta coordinates, docs/thesis-reading.md R1).
 //! Clarabel's form: min ½ z'Pz + q'z s.t. A z + s = b, s ∈ {0}^{3(N+1)} × R_+^{m}.
@@ -27,6 +33,7 @@ use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
 use super::qp::{ConstraintNumbering, MpcQpData, QpStatus, QpWorkspace, WarmStart};
+use super::swept::{bulge_over, can_stop, first_step_margin, stop_horizon};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
 use super::zonotope::Zonotope;
@@ -162,8 +169,12 @@ pub struct QpResult {
     pub model_error: Vec<State>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71, absolute values).
     pub tightening: Vec<[f64; 2]>,
-    /// The obstacle half-planes (a, β), free side a·p ≤ β, per j = 0..N then per obstacle.
+    /// The obstacle rows (a, β), a·p ≤ β on X_{k+j}, per j = 0..N then per obstacle (two
+    /// per obstacle with the swept rows: β then already has the motion and the bulge in it).
     pub separators: Vec<(Point, f64)>,
+    /// The bulge added to each wall row, per j = 0..N then per wall (zeros without the swept
+    /// rows).
+    pub wall_bulge: Vec<f64>,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
     /// The solver that produced the outcome.
@@ -212,7 +223,8 @@ const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 ///
 /// Variables z = [dx_0, …, dx_N, du_0, …, du_{N−1}]; rows: dx_0 = x_k − x* and the N model
 /// equations (zero cone, 3(N + 1) rows), then per j = 0..N the wall rows and one row per
-/// obstacle, then the four input bounds per j = 0..N−1 (nonnegative cone).
+/// obstacle (two with the swept rows, [`QpLayout::with_swept`]), then the four input bounds
+/// per j = 0..N−1 (nonnegative cone).
 #[derive(Debug, Clone)]
 pub struct QpLayout {
     horizon: usize,
@@ -221,6 +233,8 @@ pub struct QpLayout {
     wall_margin: f64,
     rows: Vec<WallRow>,
     obstacles: Vec<Obstacle>,
+    /// The swept rows (two rows per obstacle and step, the bulge on every row).
+    swept: bool,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -238,8 +252,11 @@ pub struct QpProblem {
     pub generators: Vec<DMatrix<f64>>,
     /// [r_x, r_y] per j: the row sums of |G_{X_{k+j}}| (5.71).
     pub tightening: Vec<[f64; 2]>,
-    /// The obstacle half-planes (a, β) chosen per j = 0..N, then per obstacle.
+    /// The obstacle rows (a, β) chosen per j = 0..N, then per obstacle (see
+    /// [`QpResult::separators`]).
     pub separators: Vec<(Point, f64)>,
+    /// The bulge added to each wall row, per j = 0..N then per wall.
+    pub wall_bulge: Vec<f64>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
 }
@@ -267,28 +284,51 @@ impl QpLayout {
         limits: InputLimits,
         wall_margin: f64,
     ) -> Self {
-        let rows = wall_rows(&world.walls);
-        let obstacles = world.obstacles.clone();
-        let n_zero = 3 * (horizon + 1);
-        let n_ineq = (rows.len() + obstacles.len()) * (horizon + 1) + 4 * horizon;
-        let cones = vec![
-            SupportedConeT::ZeroConeT(n_zero),
-            SupportedConeT::NonnegativeConeT(n_ineq),
-        ];
-        Self {
+        let mut layout = Self {
             horizon,
             weights,
             limits,
             wall_margin,
-            rows,
-            obstacles,
-            cones,
-        }
+            rows: wall_rows(&world.walls),
+            obstacles: world.obstacles.clone(),
+            swept: false,
+            cones: Vec::new(),
+        };
+        layout.set_cones();
+        layout
+    }
+
+    /// With `swept`, the swept rows of docs/obstacles.md ("Between the samples"): every
+    /// instant of every predicted step is clear, not only the samples, and X_{k+N} admits
+    /// the certified stop. Off by default here; the planner switches it on from
+    /// [`crate::core::config::PlannerConfig::swept_rows`].
+    pub fn with_swept(mut self, swept: bool) -> Self {
+        self.swept = swept;
+        self.set_cones();
+        self
+    }
+
+    fn set_cones(&mut self) {
+        let n_zero = 3 * (self.horizon + 1);
+        let n_ineq = self.rows_per_step() * (self.horizon + 1) + 4 * self.horizon;
+        self.cones = vec![
+            SupportedConeT::ZeroConeT(n_zero),
+            SupportedConeT::NonnegativeConeT(n_ineq),
+        ];
+    }
+
+    pub fn swept(&self) -> bool {
+        self.swept
+    }
+
+    /// Obstacle rows per predicted step: one per obstacle, two with the swept rows.
+    fn obstacle_rows(&self) -> usize {
+        self.obstacles.len() * if self.swept { 2 } else { 1 }
     }
 
     /// Rows per predicted step: the walls, then the obstacles.
     pub fn rows_per_step(&self) -> usize {
-        self.rows.len() + self.obstacles.len()
+        self.rows.len() + self.obstacle_rows()
     }
 
     /// The normals of the state rows of step j in row order (walls, then the obstacle
@@ -298,7 +338,7 @@ impl QpLayout {
         separators: &'a [(Point, f64)],
         j: usize,
     ) -> impl Iterator<Item = Point> + 'a {
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let walls = self.rows.iter().map(|w| {
             let s = if w.upper { 1.0 } else { -1.0 };
             if w.axis == 0 {
@@ -317,13 +357,14 @@ impl QpLayout {
         let Some(predicted) = &qp.predicted else {
             return f64::INFINITY;
         };
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let mut least = f64::INFINITY;
         for (j, set) in predicted.iter().enumerate().skip(1) {
             let c = set.center();
-            let bounds = self.rows.iter().map(|w| {
+            let nw = self.rows.len();
+            let bounds = self.rows.iter().enumerate().map(|(i, w)| {
                 let sign = if w.upper { 1.0 } else { -1.0 };
-                sign * w.bound
+                sign * w.bound - qp.wall_bulge.get(j * nw + i).copied().unwrap_or(0.0)
             });
             let offsets = qp.separators[j * m..(j + 1) * m]
                 .iter()
@@ -391,7 +432,7 @@ impl QpLayout {
     /// input bounds. Each obstacle row stores both entries of its normal, zeros included.
     fn constraint_triplets(&self, models: &[StepModel], separators: &[(Point, f64)]) -> Triplets {
         let n = self.horizon;
-        let m = self.obstacles.len();
+        let m = self.obstacle_rows();
         let mut t =
             Triplets::with_capacity(3 + 13 * n + (self.rows.len() + 2 * m) * (n + 1) + 4 * n);
         for i in 0..3 {
@@ -473,11 +514,18 @@ impl QpLayout {
         }
         let mut r = 3 * (n + 1);
         let margin = self.wall_margin;
-        let separators = self.separators(step, &generators);
-        let m = self.obstacles.len();
+        let (separators, wall_bulge) = if self.swept {
+            self.swept_separators(step, &generators)
+        } else {
+            (
+                self.separators(step, &generators),
+                vec![0.0; (n + 1) * self.rows.len()],
+            )
+        };
+        let m = self.obstacle_rows();
         for (j, tj) in tightening.iter().enumerate() {
-            for w in &self.rows {
-                let rad = tj[w.axis];
+            for (i, w) in self.rows.iter().enumerate() {
+                let rad = tj[w.axis] + wall_bulge[j * self.rows.len() + i];
                 b[r] = if w.upper {
                     w.bound - rad - margin - x_op[w.axis]
                 } else {
@@ -507,8 +555,92 @@ impl QpLayout {
             generators,
             tightening,
             separators,
+            wall_bulge,
             dx0,
         }
+    }
+
+    /// The swept rows (docs/obstacles.md, "Between the samples") of every step j = 0..N,
+    /// j-major, two per obstacle: [the end of step j − 1's shared half-plane, the start of
+    /// step j's], each β less the bulge B_j of its step; at j = 0 the first is the
+    /// sample-time half-plane of X_k (data: the QP only checks it), at j = N the second is
+    /// the terminal stop row (X_{k+N} clear of the obstacle over the stop horizon with the
+    /// vehicle still; the sample-time row at t_{k+N} where U has no stop). Also the bulge of
+    /// each wall row per step: max(B_{j−1}, B_j). The start of step 0 is X_k, data: its rows
+    /// carry no bulge and the end of step 0 carries `first_step_margin` of X_k's own room
+    /// instead of B_0 (docs/obstacles.md, "The first step").
+    fn swept_separators(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+    ) -> (Vec<(Point, f64)>, Vec<f64>) {
+        let n = self.horizon;
+        let m = self.obstacles.len();
+        let h = step.step;
+        let c = step.state.center();
+        let here = [c[0], c[1]];
+        let at = |j: usize| {
+            step.expected
+                .and_then(|e| e.get(j).copied())
+                .unwrap_or(here)
+        };
+        let time = |j: usize| step.time + j as f64 * h;
+        let bulge: Vec<f64> = (0..n)
+            .map(|j| bulge_over(h, step.u_op, &step.input_box(j, &self.limits)))
+            .collect();
+        let nw = self.rows.len();
+        let mut wall_bulge = vec![0.0_f64; (n + 1) * nw];
+        for (i, w) in self.rows.iter().enumerate() {
+            let extent: f64 = generators[0].row(w.axis).iter().map(|g| g.abs()).sum();
+            let room = if w.upper {
+                w.bound - c[w.axis] - extent
+            } else {
+                c[w.axis] - extent - w.bound
+            };
+            for (j, &bj) in bulge.iter().enumerate() {
+                let end = if j == 0 {
+                    first_step_margin(room, bj)
+                } else {
+                    wall_bulge[j * nw + i] = wall_bulge[j * nw + i].max(bj);
+                    bj
+                };
+                wall_bulge[(j + 1) * nw + i] = wall_bulge[(j + 1) * nw + i].max(end);
+            }
+        }
+        let stop = if can_stop(step.u_op, &self.limits) {
+            stop_horizon(n, h)
+        } else {
+            0.0
+        };
+        let mut out = vec![([0.0, 0.0], 0.0); 2 * m * (n + 1)];
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let first = o.separator(time(0), here, |d| position_support(&generators[0], d));
+            out[2 * i] = first;
+            for j in 0..n {
+                let (a, start, end) = o.swept_separator(
+                    time(j),
+                    h,
+                    at(j),
+                    at(j + 1),
+                    |d| position_support(&generators[j], d),
+                    |d| position_support(&generators[j + 1], d),
+                );
+                let margin = if j == 0 {
+                    let room =
+                        start - (a[0] * c[0] + a[1] * c[1]) - position_support(&generators[0], a);
+                    out[2 * i + 1] = (a, start);
+                    first_step_margin(room, bulge[0])
+                } else {
+                    out[2 * m * j + 2 * i + 1] = (a, start - bulge[j]);
+                    bulge[j]
+                };
+                out[2 * m * (j + 1) + 2 * i] = (a, end - margin);
+            }
+            out[2 * m * n + 2 * i + 1] = o.stop_separator(time(n), stop, at(n), |d| {
+                position_support(&generators[n], d)
+            });
+        }
+        (out, wall_bulge)
     }
 
     /// The obstacle half-planes of every predicted step, j-major: each obstacle at the
@@ -651,6 +783,16 @@ impl Mpc {
         }
     }
 
+    /// With the swept rows ([`QpLayout::with_swept`]); before the first solve (the
+    /// solvers are sized for the layout's rows on first use).
+    pub fn with_swept(mut self, swept: bool) -> Self {
+        self.layout = self.layout.with_swept(swept);
+        self.fast = None;
+        self.polish = None;
+        self.solver = None;
+        self
+    }
+
     /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
         self.kind = kind.resolve(self.layout.horizon);
@@ -694,6 +836,7 @@ impl Mpc {
             generators,
             tightening,
             separators,
+            wall_bulge,
             dx0,
         } = problem;
         let (weights, limits, u_offset) = (
@@ -760,6 +903,7 @@ impl Mpc {
             model_error,
             tightening,
             separators,
+            wall_bulge,
             cost,
             solver,
             fell_back,
@@ -1228,6 +1372,82 @@ mod tests {
         // Input bounds: dv ≤ hi, −dv ≤ −lo, dω ≤ hi, −dω ≤ −lo; the second step's are U.
         assert_eq!(qp.b[15..19], [0.3, -0.1, 0.4, 0.2]);
         assert_eq!(qp.b[19..23], [1.0, -0.0, PI / 4.0, PI / 4.0]);
+    }
+
+    #[test]
+    fn swept_rows_share_one_half_plane_per_step_and_carry_the_bulge() {
+        let cfg = PlannerConfig {
+            horizon: 4,
+            operating_input: Input::new(0.0, 0.0),
+            ..PlannerConfig::default()
+        };
+        let n = cfg.horizon;
+        let walls = Walls::new(None, Some(0.22), None, None);
+        let bar = Obstacle::polygon(
+            &[[-0.3, 0.3], [0.3, 0.3], [0.3, 0.31], [-0.3, 0.31]],
+            [0.1, 0.0],
+        )
+        .expect("a polygon");
+        let world = World::new(walls, vec![bar]);
+        let margin = 1e-6;
+        let layout =
+            QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin).with_swept(true);
+        assert_eq!(layout.rows_per_step(), 1 + 2);
+        assert_eq!(layout.n_rows(), 3 * (n + 1) + 3 * (n + 1) + 4 * n);
+        let x = state();
+        let x_op = State::new(0.01, -0.02, 2.0 * PI / 5.0);
+        let (models, errors) = models_and_errors(&cfg, &x_op);
+        let step = step_data(&x, &x_op, &cfg, &models, &errors);
+        let qp = layout.assemble(&step, &[0.15, 2.0].into());
+        let a = layout.a_matrix(&step, &qp);
+        assert_eq!(a.nnz(), 3 + 13 * n + 5 * (n + 1) + 4 * n);
+        // Step j's second row and step j + 1's first are one half-plane: the same normal,
+        // the bound moved by the obstacle's motion over the step.
+        let bulge = bulge_over(
+            cfg.step,
+            &cfg.operating_input,
+            &InputBox::full(&cfg.input_limits),
+        );
+        // Step 0's start is X_k, data: no bulge there, and the end carries the margin of
+        // X_k's own room instead.
+        for j in 0..n {
+            let (a0, b0) = qp.separators[2 * j + 1];
+            let (a1, b1) = qp.separators[2 * (j + 1)];
+            assert_eq!(a0, a1, "step {j}");
+            let room = b0
+                - (a0[0] * x.center()[0] + a0[1] * x.center()[1])
+                - position_support(&qp.generators[0], a0);
+            let at_end = if j == 0 {
+                first_step_margin(room, bulge)
+            } else {
+                0.0
+            };
+            assert!(
+                (b1 - b0 - a0[0] * 0.1 * cfg.step + at_end).abs() < 1e-15,
+                "step {j}"
+            );
+        }
+        // The wall rows carry the bulge of the steps that meet there (all equal under U),
+        // step 0 none and step 1 at least the first step's margin.
+        let room = 0.22 - x.center()[0] - qp.tightening[0][0];
+        for (j, t) in qp.tightening.iter().enumerate() {
+            let expected = match j {
+                0 => 0.0,
+                1 => bulge.max(first_step_margin(room, bulge)),
+                _ => bulge,
+            };
+            assert_eq!(qp.wall_bulge[j], expected, "step {j}");
+            let row = 3 * (n + 1) + 3 * j;
+            assert_eq!(qp.b[row], 0.22 - (t[0] + expected) - margin - x_op[0]);
+        }
+        // Off, the layout is the sample-time one: one row per obstacle, no bulge.
+        let off = QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin);
+        assert_eq!(off.rows_per_step(), 2);
+        assert!(off
+            .assemble(&step, &[0.15, 2.0].into())
+            .wall_bulge
+            .iter()
+            .all(|&b| b == 0.0));
     }
 
     #[test]
