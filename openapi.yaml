@@ -377,8 +377,10 @@ paths:
                         control: [1.05, 0.7853981633805621]
                         status: optimal
                         applied: plan
+                        certified: true
+                        certificate: plan
                         target: [0.15, 2.0]
-                        clearance: 0.21
+                        clearance: 0.18047524252747524
                       - k: 1
                         time: 0.1
                         state:
@@ -387,8 +389,10 @@ paths:
                         control: [1.05, 0.7853981620921893]
                         status: optimal
                         applied: plan
+                        certified: true
+                        certificate: plan
                         target: [0.15, 2.0]
-                        clearance: 0.18150607761684875
+                        clearance: 0.15999602325128404
                     final_state:
                       center: [0.048973141666252995, 0.20398781569260177, 1.4137166939831924]
                       generators: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
@@ -397,8 +401,9 @@ paths:
                       min_error_step: 2
                       steps: 2
                       violations: 0
-                      min_clearance: 0.161026858333747
+                      min_clearance: 0.15999602325128404
                       infeasible_steps: 0
+                      uncertified_steps: 0
                       elapsed_ms: 7.66
                       mean_width: [0.02, 0.02, 0.02]
                       estimate_misses: 0
@@ -410,9 +415,9 @@ paths:
               schema:
                 $ref: "#/components/schemas/SessionStreamLine"
               example: |
-                {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.21}
-                {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","target":[0.15,2.0],"clearance":0.18150607761684875}
-                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.161026858333747,"infeasible_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0,"riccati":0},"qp_fallbacks":0}}
+                {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","certified":true,"certificate":"plan","target":[0.15,2.0],"clearance":0.18047524252747524}
+                {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","certified":true,"certificate":"plan","target":[0.15,2.0],"clearance":0.15999602325128404}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.15999602325128404,"infeasible_steps":0,"uncertified_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0,"riccati":0},"qp_fallbacks":0}}
             image/svg+xml:
               schema:
                 type: string
@@ -613,8 +618,13 @@ paths:
         inside; the `thesis` reading of Algorithm 1 (docs/error-bounds.md) is not a valid
         bound, and this check shows it.
 
-        The work is bounded (422 at `/samples` otherwise): samples × the half-spaces of the
-        sets checked, summed over both kinds, is at most 1e9; ask for fewer samples, a
+        Between the samples, every trajectory is also checked against the walls and
+        obstacles at `instants` instants per step (default 20) by the exact flow, so
+        `wall_crossings` counts crossings in continuous time (a jump through a thin
+        obstacle included).
+
+        The work is bounded (422 at `/samples` otherwise): samples × (the half-spaces of the
+        sets checked, summed over both kinds, plus (instants − 1) N per kind) is at most 1e9; ask for fewer samples, a
         shorter horizon or fewer generators. The walls rule of POST /v1/plan applies.
       requestBody:
         required: true
@@ -696,6 +706,7 @@ paths:
                       trust_region: null
                     samples: 1000
                     seed: 1
+                    instants: 20
                     tube_error_bound: thesis
                     per_step:
                       - j: 0
@@ -729,10 +740,10 @@ paths:
                 type: "urn:zonoplan:problem:invalid-request"
                 title: Invalid request
                 status: 422
-                detail: "/samples: the check would evaluate 5271200000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
+                detail: "/samples: the check would evaluate 5514400000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
                 errors:
                   - pointer: /samples
-                    detail: "the check would evaluate 5271200000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
+                    detail: "the check would evaluate 5514400000 half-spaces, more than the limit 1000000000: ask for fewer samples, a shorter horizon or fewer generators"
         "500":
           $ref: "#/components/responses/Internal"
         "503":
@@ -1486,6 +1497,12 @@ components:
           type: [integer, "null"]
           minimum: 0
           maximum: 18446744073709551615
+        instants:
+          description: Instants per step, in 1..1000 (default 20), at which every trajectory is checked against the walls and obstacles between the samples, by the exact flow from the step's start under its constant input (the obstacles where they are at that instant); 1 checks the sample times only.
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 1000
+          default: 20
     HorizonCheck:
       description: The check at horizon index j.
       type: object
@@ -1519,7 +1536,7 @@ components:
           minimum: 0
     VerifyResponse:
       type: object
-      required: [plan, samples, seed, tube_error_bound, per_step, wall_crossings, wall_crossings_planned, wall_crossings_tube]
+      required: [plan, samples, seed, instants, tube_error_bound, per_step, wall_crossings, wall_crossings_planned, wall_crossings_tube]
       properties:
         plan:
           $ref: "#/components/schemas/PlanResponse"
@@ -1532,6 +1549,11 @@ components:
         seed:
           type: integer
           minimum: 0
+        instants:
+          description: Instants per step at which the walls and obstacles were checked (the request's `instants`).
+          type: integer
+          minimum: 1
+          maximum: 1000
         tube_error_bound:
           description: The error-bound mode whose Algorithm 1 bound builds the all-input tube (`sound` for a `tight` plan).
           type: string
@@ -1544,7 +1566,7 @@ components:
           items:
             $ref: "#/components/schemas/HorizonCheck"
         wall_crossings:
-          description: Samples (of both kinds, each counted once) whose position crosses a wall or lies in an obstacle (at that step's time) at some j.
+          description: Samples (of both kinds, each counted once) whose position crosses a wall or lies in an obstacle (at that instant's time) at some instant of some step (`instants` per step, the sample times included).
           type: integer
           minimum: 0
         wall_crossings_planned:
@@ -2108,7 +2130,7 @@ components:
     SessionStep:
       description: Control step k of a session.
       type: object
-      required: [k, time, state, control, status, applied, target]
+      required: [k, time, state, control, status, applied, certified, certificate, target]
       properties:
         k:
           type: integer
@@ -2128,11 +2150,28 @@ components:
         applied:
           description: |
             Which rule produced `control`: `plan` (the first input of this step's optimal
-            plan), `previous_plan` (the next input of the last feasible plan),
-            `operating_input` (u*, when no plan is left), `failure` (the failed actuator's
-            input; the plan was computed but not obeyed).
+            plan), `previous_plan` (the next input of the last optimal plan, its tail
+            certified), `stop` (the braking input, certified), `operating_input` (u*, when
+            no fallback had a certificate), `failure` (the failed actuator's input; the plan
+            was computed but not obeyed).
           type: string
-          enum: [plan, previous_plan, operating_input, failure]
+          enum: [plan, previous_plan, stop, operating_input, failure]
+        certified:
+          description: Whether `control` carries a certificate (`certificate` is `plan`, `previous_plan` or `stop`).
+          type: boolean
+        certificate:
+          description: |
+            What certifies `control` (docs/api.md, "Certified fallbacks"): `plan` (this
+            step's optimal plan), `previous_plan` (the tail of the last optimal plan, whose
+            inputs have been applied since: its predicted sets contain the true state and
+            its swept set over this step is clear), `stop` (the braking input: v = 0, ω = 0
+            when U contains them, else the input of U nearest to them; X_k held at it stays
+            clear of every wall and obstacle, moving ones included, for N h), `none` (no
+            certificate existed: u* applied, counted in `uncertified_steps` and in
+            Prometheus `zonoplan_uncertified_steps_total`), `failure` (a failed actuator's
+            input: not the planner's choice, neither certified nor counted).
+          type: string
+          enum: [plan, previous_plan, stop, none, failure]
         plan:
           $ref: "#/components/schemas/PlanResponse"
           description: "This step's plan (only with `include_plans: true`)."
@@ -2151,12 +2190,15 @@ components:
           maxItems: 2
         clearance:
           description: |
-            The least signed distance (m) from X_k's (x, y) projection to the walls and the
-            obstacles at time k h (negative = overlapping); absent without walls and obstacles.
+            A sound lower bound on the least signed distance (m) from the step's swept set to
+            the walls and the obstacles: every position of X_k driven by u_k over
+            [k h, (k+1) h], measured as the hull of the (x, y) projections of X_k and X_{k+1}
+            (in each moving obstacle's frame) minus the arc's bulge h²|v||ω|/8 (negative =
+            may overlap); absent without walls and obstacles.
           type: number
     Metrics:
       type: object
-      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets, qp_solves, qp_solves_by_solver, qp_fallbacks]
+      required: [min_position_error, min_error_step, steps, violations, min_clearance, infeasible_steps, uncertified_steps, elapsed_ms, mean_width, estimate_misses, estimate_resets, qp_solves, qp_solves_by_solver, qp_fallbacks]
       properties:
         min_position_error:
           description: e_p = min over k = 0..K of ||C x_k - p_ref|| (m).
@@ -2171,14 +2213,18 @@ components:
           type: integer
           minimum: 0
         violations:
-          description: The number of states k whose set X_k crosses a wall or touches an obstacle at time k h.
+          description: The number of steps k < K whose swept set (X_k driven by u_k over [k h, (k+1) h], see SessionStep `clearance`) may cross a wall or touch an obstacle, plus 1 when X_K itself does at time K h.
           type: integer
           minimum: 0
         min_clearance:
-          description: The least signed distance (m), over k, walls and obstacles, from the set X_k to a wall or an obstacle at time k h (exact, from X_k's polygon; negative = crossing); null without walls and obstacles.
+          description: The least step `clearance` (a sound lower bound over each step's swept set, in continuous time) and X_K's clearance at time K h (m; negative = crossing); null without walls and obstacles.
           type: [number, "null"]
         infeasible_steps:
           description: Steps whose QP had no optimal solution.
+          type: integer
+          minimum: 0
+        uncertified_steps:
+          description: Steps whose applied input had no certificate (`certificate` `none`); failure steps are not counted.
           type: integer
           minimum: 0
         elapsed_ms:

@@ -294,12 +294,17 @@ enum VerifyCommand {
         #[command(flatten)]
         solver: SolverArgs,
     },
-    /// Plan a request (POST /v1/verify JSON: a plan request plus `samples` and `seed`) and check
-    /// the plan by Monte-Carlo sampling of the exact unicycle; prints the verify response.
+    /// Plan a request (POST /v1/verify JSON: a plan request plus `samples`, `seed` and
+    /// `instants`) and check the plan by Monte-Carlo sampling of the exact unicycle; prints the
+    /// verify response.
     Plan {
         /// The request file (`-` for standard input).
         #[arg(long)]
         request: PathBuf,
+        /// Instants per step at which every trajectory is checked against the walls and
+        /// obstacles between the samples (overrides the request's `instants`; default 20).
+        #[arg(long)]
+        instants: Option<u64>,
         #[command(flatten)]
         solver: SolverArgs,
     },
@@ -457,9 +462,16 @@ fn run(cli: Cli) -> Result<(), String> {
                 measure,
                 solver,
             } => verify_passive(&scenario, &error_bound, &modes, &measure, &solver),
-            VerifyCommand::Plan { request, solver } => {
+            VerifyCommand::Plan {
+                request,
+                instants,
+                solver,
+            } => {
                 let req: VerifyRequest = read_request::<VerifyRequestJson, _>(&request, |w| {
-                    solver.apply(&mut w.config)
+                    solver.apply(&mut w.config);
+                    if instants.is_some() {
+                        w.instants = instants;
+                    }
                 })?;
                 let (step, report) = service.verify(&req).map_err(describe)?;
                 let json = render::verify(&step, &report);

@@ -63,6 +63,7 @@ pub struct Metrics {
     pub shed: IntCounterVec,
     pub in_flight: IntGauge,
     pub session_steps: IntCounterVec,
+    pub uncertified_steps: IntCounterVec,
     pub stream_write_timeouts: IntCounterVec,
     pub connections_open: IntGaugeVec,
     pub connections_refused: IntCounterVec,
@@ -158,6 +159,11 @@ impl Metrics {
             "Closed-loop steps simulated.",
             &["transport"],
         );
+        let uncertified_steps = counter(
+            "zonoplan_uncertified_steps_total",
+            "Closed-loop steps whose applied input had no certificate (u* applied after an infeasible step, no certified plan tail or stop).",
+            &["transport"],
+        );
         let stream_write_timeouts = counter(
             "zonoplan_stream_write_timeouts_total",
             "Session streams ended because the reader took no data within the write timeout.",
@@ -188,6 +194,8 @@ impl Metrics {
             // Present from the start, so a dashboard sees 0 rather than nothing.
             connections_open.with_label_values(&[listener]).set(0);
             connections_refused.with_label_values(&[listener]);
+            // A dashboard alerting on uncertified steps sees 0 rather than nothing.
+            uncertified_steps.with_label_values(&[listener]);
         }
         let in_flight = IntGauge::new(
             "zonoplan_requests_in_flight",
@@ -217,6 +225,7 @@ impl Metrics {
             shed,
             in_flight,
             session_steps,
+            uncertified_steps,
             stream_write_timeouts,
             connections_open,
             connections_refused,

@@ -321,8 +321,12 @@ pub struct SessionStepJson {
     pub state: ZonotopeJson,
     pub control: [f64; 2],
     pub status: String,
-    /// Which rule produced `control`: plan | previous_plan | operating_input.
+    /// Which rule produced `control`: plan | previous_plan | stop | operating_input | failure.
     pub applied: String,
+    /// Whether `control` carries a certificate (`certificate` is plan, previous_plan or stop).
+    pub certified: bool,
+    /// What certifies `control`: plan | previous_plan | stop | none | failure.
+    pub certificate: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<PlanResponseJson>,
     /// With `intersect`: the simulated vehicle [x, y, θ] and the measured point.
@@ -332,7 +336,8 @@ pub struct SessionStepJson {
     pub measurement: Option<[f64; 3]>,
     /// The target this step's plan aimed at (a path's current waypoint).
     pub target: [f64; 2],
-    /// The least signed distance (m) from X_k to the walls and obstacles at its time.
+    /// A sound lower bound on the least signed distance (m) from the step's swept set (X_k
+    /// to X_{k+1} under the applied input, in continuous time) to the walls and obstacles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance: Option<f64>,
 }
@@ -345,6 +350,8 @@ pub struct MetricsJson {
     pub violations: usize,
     pub min_clearance: Option<f64>,
     pub infeasible_steps: usize,
+    /// Steps whose applied input had no certificate (`certificate: none`).
+    pub uncertified_steps: usize,
     pub elapsed_ms: f64,
     /// Mean full widths of the interval hulls of X_0..X_K: [x, y, θ].
     pub mean_width: [f64; 3],
@@ -591,6 +598,14 @@ pub struct VerifyRequestJson {
         deserialize_with = "whole_number"
     )]
     pub seed: Option<u64>,
+    /// Instants per step at which every trajectory is checked against the walls and
+    /// obstacles, by the exact flow between the samples (default 20; 1: sample times only).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_number"
+    )]
+    pub instants: Option<u64>,
 }
 
 /// The check at one horizon index j.
@@ -614,10 +629,13 @@ pub struct VerifyResponseJson {
     pub plan: PlanResponseJson,
     pub samples: usize,
     pub seed: u64,
+    /// Instants per step at which the walls and obstacles were checked.
+    pub instants: usize,
     /// The error-bound mode whose L builds the all-input tube (`sound` for `tight` plans).
     pub tube_error_bound: String,
     pub per_step: Vec<HorizonCheckJson>,
-    /// Samples (of both kinds) whose position crossed a wall at some j.
+    /// Samples (of both kinds) whose position crossed a wall or entered an obstacle at some
+    /// instant (`instants` per step, the sample times included).
     pub wall_crossings: usize,
     pub wall_crossings_planned: Option<usize>,
     pub wall_crossings_tube: usize,

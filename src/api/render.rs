@@ -79,6 +79,8 @@ pub fn session_step(
         control: [step.control[0], step.control[1]],
         status: status(step.status).into(),
         applied: step.applied.as_str().into(),
+        certified: step.certificate.certified(),
+        certificate: step.certificate.as_str().into(),
         plan: include_plan.then(|| plan(&step.plan, mode)),
         true_state: step.true_state.map(|x| [x[0], x[1], x[2]]),
         measurement: step.measurement.map(|y| [y[0], y[1], y[2]]),
@@ -95,6 +97,7 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
         violations: m.violations,
         min_clearance: m.min_clearance,
         infeasible_steps: m.infeasible_steps,
+        uncertified_steps: m.uncertified_steps,
         elapsed_ms: m.elapsed_ms,
         mean_width: m.mean_width,
         estimate_misses: m.estimate_misses,
@@ -220,6 +223,7 @@ pub fn verify(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
         plan: plan(step, report.mode),
         samples: report.samples,
         seed: report.seed,
+        instants: report.instants,
         tube_error_bound: report.tube_mode.as_str().into(),
         per_step: report
             .by_j

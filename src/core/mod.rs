@@ -17,10 +17,12 @@
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
 //! | obstacles (half-planes, convex polygons, discs, moving), their separating half-planes and exact clearances | [`world`] |
+//! | clearance in continuous time (the arc's bulge), the stop certificate of the fallbacks | [`certificate`] |
 //! | the deadline of the work a thread runs (a request's compute budget) | [`budget`] |
 
 pub mod budget;
 pub mod ccg;
+pub mod certificate;
 pub mod config;
 pub mod conic;
 pub mod error_bound;

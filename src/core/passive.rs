@@ -3,7 +3,9 @@
 //! unwanted actuation", measured. The session is run once per failure step k_f = 0..K−1 and
 //! failure mode; each run says whether the vehicle stayed clear of the walls and obstacles over
 //! the N steps after the failure (the horizon the last plan claimed safety for) and for the
-//! rest of the run.
+//! rest of the run. Clearances are the session's, in continuous time: the true position's
+//! path between two samples (the chord less the arc's bulge, in each moving obstacle's
+//! frame) counts, not only the samples ([`super::certificate`]).
 //!
 //! Among moving obstacles a plan promises less than passivity: its sets are clear of every
 //! obstacle at every predicted time *under the planned inputs*. A vehicle whose actuator fails

@@ -12,6 +12,33 @@
 //!
 //! Step k is at time k·h: the obstacles are where they are at that time, both for the plan
 //! made at step k (its predicted step j at (k + j)·h) and for the metrics of X_k.
+//!
+//! **Clearance in continuous time.** A step's `clearance` (and with it `violations` and
+//! `min_clearance`) is measured on the step's swept set, not only on X_k: the hull of X_k and
+//! X_{k+1} minus the arc's bulge, in each moving obstacle's frame
+//! ([`super::certificate::step_clearance`]). A jump through a thin obstacle is a violation.
+//!
+//! **Certified fallbacks.** Every applied input carries a [`Certificate`]. When the step's QP
+//! has no answer the loop applies, in this order:
+//! 1. `previous_plan`: the next input u_{k0+j} of the last optimal plan (made at k0), while
+//!    its tail lasts and every input applied since k0 was that plan's own. The plan's
+//!    predicted sets X̂_{k0+j} contain every exact successor of X_{k0} under exactly these
+//!    inputs (5.70): the model error L_j was bounded over boxes (U_j in `tight`, U in
+//!    `sound`) that contain them. The measurement update never moves the true state: with
+//!    `replace`, X_{k+1} = M_{k+1} is re-centred but the vehicle is x_{k+1} = flow(x_k, u_k),
+//!    the exact successor; with `intersect` the simulated truth evolves on its own. So the
+//!    truth at k0 + j is in X̂_{k0+j} (when it was in X_{k0}), and the tail is certified when
+//!    the swept set from X̂_{k0+j} to X̂_{k0+j+1} under u_{k0+j} is clear, which is checked
+//!    here, not taken from the QP. A step off the plan (a stop, u*, a failure) ends the tail.
+//! 2. `stop`: the braking input ([`super::certificate::braking_input`]: v = 0, ω = 0 when U contains
+//!    them, else the input of U nearest to it), when X_k held at it stays clear of every wall
+//!    and obstacle, moving ones included, for the plan's horizon N·h
+//!    ([`super::certificate::stop_is_certified`]).
+//! 3. `none`: no certificate exists; u* is applied as before, and the step is counted in
+//!    `uncertified_steps` (the service logs it and counts it in Prometheus).
+//!
+//! A failed actuator's steps carry the certificate `failure`: their input is not the
+//! planner's choice, so they are neither certified nor counted as uncertified.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -20,7 +47,8 @@ use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ErrorBoundMode, Path, PlannerConfig, Walls};
+use super::certificate::{braking_input, segment_clearance, step_clearance, stop_is_certified};
+use super::config::{Path, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
@@ -118,7 +146,10 @@ pub enum AppliedRule {
     Plan,
     /// The QP had no answer; the next input of the last feasible plan.
     PreviousPlan,
-    /// No plan input left: u = u* (du = 0, "no actuation").
+    /// No certified plan input left; the braking input, certified to stay clear
+    /// ([`super::certificate::braking_input`]).
+    Stop,
+    /// No certificate for any fallback: u = u* (du = 0, "no actuation").
     OperatingInput,
     /// The actuator has failed; its input, not the planner's, was applied.
     Failure,
@@ -129,8 +160,44 @@ impl AppliedRule {
         match self {
             Self::Plan => "plan",
             Self::PreviousPlan => "previous_plan",
+            Self::Stop => "stop",
             Self::OperatingInput => "operating_input",
             Self::Failure => "failure",
+        }
+    }
+}
+
+/// What certifies the applied input of a step (module docs, "Certified fallbacks").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Certificate {
+    /// This step's optimal plan: its QP constrained its sets.
+    Plan,
+    /// The tail of the last optimal plan, its swept sets checked clear.
+    PreviousPlan,
+    /// The braking input, X_k held at it checked clear over N·h.
+    Stop,
+    /// No certificate existed; u* was applied (counted in `uncertified_steps`).
+    None,
+    /// A failed actuator chose the input, not the planner: no certificate, not counted.
+    Failure,
+}
+
+impl Certificate {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Plan => "plan",
+            Self::PreviousPlan => "previous_plan",
+            Self::Stop => "stop",
+            Self::None => "none",
+            Self::Failure => "failure",
+        }
+    }
+
+    /// Whether the applied input is certified.
+    pub fn certified(self) -> bool {
+        match self {
+            Self::Plan | Self::PreviousPlan | Self::Stop => true,
+            Self::None | Self::Failure => false,
         }
     }
 }
@@ -147,13 +214,17 @@ pub struct SessionStep {
     pub control: Input,
     pub status: SolveOutcome,
     pub applied: AppliedRule,
+    /// What certifies `control`.
+    pub certificate: Certificate,
     pub plan: PlanStep,
     /// With `intersect`: the simulated vehicle x_k and the measurement y_k behind X_k.
     pub true_state: Option<State>,
     pub measurement: Option<State>,
     /// The target the plan of this step aimed at (a path's current waypoint).
     pub target: [f64; 2],
-    /// The least signed distance from X_k to the walls and obstacles at time k·h.
+    /// A sound lower bound on the least signed distance from the step's swept set (every
+    /// position of X_k driven by u_k over [k·h, (k+1)·h]) to the walls and obstacles
+    /// ([`super::certificate::step_clearance`]).
     pub clearance: Option<f64>,
 }
 
@@ -166,11 +237,15 @@ pub struct SessionMetrics {
     pub min_error_step: usize,
     /// K.
     pub steps: usize,
-    /// States k whose set X_k crosses a wall or touches an obstacle at time k·h.
+    /// Steps k < K whose swept set may cross a wall or touch an obstacle, plus X_K itself
+    /// when it does.
     pub violations: usize,
-    /// Least signed distance from any X_k to any wall or obstacle (None without either).
+    /// Least signed distance from any step's swept set (and X_K) to any wall or obstacle
+    /// (None without either).
     pub min_clearance: Option<f64>,
     pub infeasible_steps: usize,
+    /// Steps whose applied input had no certificate ([`Certificate::None`]).
+    pub uncertified_steps: usize,
     pub elapsed_ms: f64,
     /// Total QPs solved over the run.
     pub qp_solves: usize,
@@ -201,12 +276,14 @@ pub struct FailureMetrics {
     /// Whether that obstacle was moving: a vehicle that stopped where its plan was safe can
     /// still be run into (docs/api.md, "what a plan guarantees").
     pub struck_by_moving_obstacle: bool,
-    /// Least clearance of the sets X_k, k = k_f+1..k_f+N (the plan's horizon), None without
-    /// walls or steps.
+    /// Least clearance of the sets X_k, k = k_f+1..k_f+N (the plan's horizon), and of the
+    /// swept sets of the steps between k_f and k_f+N, in continuous time; None without walls
+    /// or steps.
     pub min_clearance_horizon: Option<f64>,
-    /// Least clearance of the true position over the same steps.
+    /// Least clearance of the true position over the same steps and between them.
     pub min_true_clearance_horizon: Option<f64>,
-    /// Least clearance of the true position over k_f+1..K (the rest of the run).
+    /// Least clearance of the true position over k_f+1..K (the rest of the run), between
+    /// the samples too.
     pub min_true_clearance_rest: Option<f64>,
 }
 
@@ -254,11 +331,14 @@ pub fn run_session(
         });
         measured = Some(y);
     }
-    let mut tracker = MetricsTracker::new(spec, world);
+    let mut tracker = MetricsTracker::new(spec, world.clone());
     tracker.observe(0, &set, &truth);
-    let mut fallback: Option<(Vec<Input>, usize)> = None;
+    let mut tail: Option<Tail> = None;
     let mut last_applied = cfg.operating_input;
     let mut infeasible = 0;
+    let mut uncertified = 0;
+    let stop = braking_input(cfg);
+    let stop_horizon = cfg.horizon as f64 * cfg.step;
     let mut qp_counts = QpCounts::default();
     let mut completed = true;
     for k in 0..k_total {
@@ -284,26 +364,39 @@ pub fn run_session(
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
         qp_counts.add(&plan.qp_counts);
-        let tight = cfg.error_bound == ErrorBoundMode::Tight;
-        let (control, applied) = match (&plan.qp.controls, status) {
-            (Some(controls), SolveOutcome::Optimal) => {
-                fallback = Some((controls.clone(), 1));
-                (controls[0], AppliedRule::Plan)
+        let t_k = k as f64 * cfg.step;
+        let (control, applied, certificate) = match (&plan.qp.controls, &plan.qp.predicted, status)
+        {
+            (Some(controls), Some(predicted), SolveOutcome::Optimal) => {
+                tail = Some(Tail {
+                    controls: controls.clone(),
+                    predicted: predicted.clone(),
+                    next: 1,
+                });
+                (controls[0], AppliedRule::Plan, Certificate::Plan)
             }
             _ => {
                 infeasible += 1;
-                match fallback.as_mut() {
-                    // `tight`: with no certified plan, apply u* (the previous plan's
-                    // boxes were certified for another state set).
-                    Some((controls, next)) if !tight && *next < controls.len() => {
-                        *next += 1;
-                        (controls[*next - 1], AppliedRule::PreviousPlan)
+                match tail
+                    .as_mut()
+                    .and_then(|t| t.certified_next(&world, t_k, cfg.step))
+                {
+                    Some(u) => (u, AppliedRule::PreviousPlan, Certificate::PreviousPlan),
+                    None if stop_is_certified(&world, t_k, &set, stop_horizon, stop[0]) => {
+                        (stop, AppliedRule::Stop, Certificate::Stop)
                     }
-                    _ => (cfg.operating_input, AppliedRule::OperatingInput),
+                    None => {
+                        uncertified += 1;
+                        (
+                            cfg.operating_input,
+                            AppliedRule::OperatingInput,
+                            Certificate::None,
+                        )
+                    }
                 }
             }
         };
-        let (control, applied) = match spec.failure {
+        let (control, applied, certificate) = match spec.failure {
             Some(f) if k >= f.at_step => (
                 match f.mode {
                     FailureMode::Nominal => cfg.operating_input,
@@ -311,9 +404,14 @@ pub fn run_session(
                     FailureMode::Stuck => last_applied,
                 },
                 AppliedRule::Failure,
+                Certificate::Failure,
             ),
-            _ => (control, applied),
+            _ => (control, applied, certificate),
         };
+        // Only the plan's own inputs keep its tail valid.
+        if !matches!(applied, AppliedRule::Plan | AppliedRule::PreviousPlan) {
+            tail = None;
+        }
         last_applied = control;
         // The next `tight` step starts from this plan, shifted by one.
         planner.set_warm_start(match (applied, &plan.qp.controls) {
@@ -336,15 +434,17 @@ pub fn run_session(
             truth = flow(&x_k, &control, cfg.step);
             estimator::measurement_set(&truth, &spec.measurement_generators)
         };
+        let clearance = tracker.observe_step(k, (&set, &next_set), (&step_truth, &truth), &control);
         let step = SessionStep {
             k,
-            time: k as f64 * cfg.step,
-            clearance: tracker.last_clearance,
+            time: t_k,
+            clearance,
             target,
             state: set,
             control,
             status,
             applied,
+            certificate,
             plan,
             true_state: intersect.then_some(step_truth),
             measurement: step_measured,
@@ -359,6 +459,7 @@ pub fn run_session(
     let metrics = tracker.finish(RunCounts {
         steps: k_total,
         infeasible_steps: infeasible,
+        uncertified_steps: uncertified,
         qp_counts,
         estimate_resets: resets,
         elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
@@ -371,10 +472,38 @@ pub fn run_session(
     }
 }
 
+/// The last optimal plan whose inputs the loop has applied since, and the next of them.
+struct Tail {
+    controls: Vec<Input>,
+    /// X̂_{k0+j}, j = 0..N.
+    predicted: Vec<Zonotope>,
+    next: usize,
+}
+
+impl Tail {
+    /// The next input u_{k0+j} when the tail has one and the swept set of its step, from
+    /// X̂_{k0+j} to X̂_{k0+j+1} at time t (= (k0 + j)·h), is clear (module docs); it is then
+    /// taken.
+    fn certified_next(&mut self, world: &World, t: f64, h: f64) -> Option<Input> {
+        let j = self.next;
+        let (u, from, to) = (
+            *self.controls.get(j)?,
+            self.predicted.get(j)?,
+            self.predicted.get(j + 1)?,
+        );
+        if step_clearance(world, t, from, to, &u, h).is_some_and(|d| d < 0.0) {
+            return None;
+        }
+        self.next += 1;
+        Some(u)
+    }
+}
+
 /// Counts the loop keeps itself.
 struct RunCounts {
     steps: usize,
     infeasible_steps: usize,
+    uncertified_steps: usize,
     qp_counts: QpCounts,
     estimate_resets: usize,
     elapsed_ms: f64,
@@ -389,7 +518,7 @@ struct MetricsTracker {
     reference: [f64; 2],
     world: World,
     step: f64,
-    /// The clearance of the last observed set.
+    /// The clearance of the last observed set at its own time.
     last_clearance: Option<f64>,
     check_truth: bool,
     failure: Option<(Failure, usize)>,
@@ -467,12 +596,6 @@ impl MetricsTracker {
         let t = k as f64 * self.step;
         let set_clearance = self.world.clearance(t, set);
         self.last_clearance = set_clearance;
-        if let Some(d) = set_clearance {
-            if d < 0.0 {
-                self.violations += 1;
-            }
-            self.min_clearance = min_opt(self.min_clearance, Some(d));
-        }
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
             if k > f.at_step {
                 let position = [truth[0], truth[1]];
@@ -502,7 +625,53 @@ impl MetricsTracker {
         }
     }
 
-    fn finish(self, counts: RunCounts) -> SessionMetrics {
+    /// Observes step k, from X_k to X_{k+1} under u_k: its swept clearance
+    /// ([`super::certificate::step_clearance`]) counts in `violations` and `min_clearance`.
+    /// After a failure at k_f, the steps k ≥ k_f (ending at k + 1 > k_f) also count, set and
+    /// true state alike, in the failure's least clearances over the horizon and the rest.
+    fn observe_step(
+        &mut self,
+        k: usize,
+        (from, to): (&Zonotope, &Zonotope),
+        (truth_from, truth_to): (&State, &State),
+        u: &Input,
+    ) -> Option<f64> {
+        let t = k as f64 * self.step;
+        let d = step_clearance(&self.world, t, from, to, u, self.step);
+        self.count_clearance(d);
+        if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
+            if k >= f.at_step {
+                let truth_d = segment_clearance(
+                    &self.world,
+                    t,
+                    [truth_from[0], truth_from[1]],
+                    [truth_to[0], truth_to[1]],
+                    u,
+                    self.step,
+                );
+                if k < f.at_step + horizon {
+                    after.min_clearance_horizon = min_opt(after.min_clearance_horizon, d);
+                    after.min_true_clearance_horizon =
+                        min_opt(after.min_true_clearance_horizon, truth_d);
+                }
+                after.min_true_clearance_rest = min_opt(after.min_true_clearance_rest, truth_d);
+            }
+        }
+        d
+    }
+
+    fn count_clearance(&mut self, d: Option<f64>) {
+        if let Some(d) = d {
+            if d < 0.0 {
+                self.violations += 1;
+            }
+            self.min_clearance = min_opt(self.min_clearance, Some(d));
+        }
+    }
+
+    /// The metrics; the last set observed (X_K) counts by its own clearance at its time.
+    fn finish(mut self, counts: RunCounts) -> SessionMetrics {
+        self.count_clearance(self.last_clearance);
         let n = self.observed.max(1) as f64;
         SessionMetrics {
             min_position_error: self.best.0,
@@ -511,6 +680,7 @@ impl MetricsTracker {
             violations: self.violations,
             min_clearance: self.min_clearance,
             infeasible_steps: counts.infeasible_steps,
+            uncertified_steps: counts.uncertified_steps,
             elapsed_ms: counts.elapsed_ms,
             qp_solves: counts.qp_counts.total() as usize,
             qp_counts: counts.qp_counts,

@@ -28,6 +28,12 @@
 //!   and with a random du whose coordinates are each at their lower or upper end with
 //!   probability 1/4 and uniform otherwise.
 //!
+//! Between the samples: every trajectory is also checked against the walls and obstacles at
+//! `instants` instants per step (τ = i·h/n, i = 1..n−1, by the exact flow (4.1) from the
+//! step's start under its constant input, the obstacles where they are at that time), so
+//! `wall_crossings` counts trajectories that cross at any of them. n = 1 checks the sample
+//! times only.
+//!
 //! Membership is the exact half-space test of [`Halfspaces`] (no LP): a sample is inside when
 //! its gauge is at most 1 + [`MEMBERSHIP_TOL`]. The excursion of a sample outside its set is
 //! the exact Euclidean distance (m) of its position (x, y) from the set's (x, y) projection,
@@ -55,11 +61,16 @@ pub const MEMBERSHIP_TOL: f64 = 1e-9;
 /// of both kinds): about a second of work, so that no request can hang a worker.
 pub const MAX_WORK: u64 = 1_000_000_000;
 
-/// How many trajectories of each kind, and the seed of the one random stream.
+/// The most instants per step one check may ask for.
+pub const MAX_INSTANTS: usize = 1000;
+
+/// How many trajectories of each kind, the seed of the one random stream, and how many
+/// instants per step the walls and obstacles are checked at (1: the sample times only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sampling {
     pub samples: usize,
     pub seed: u64,
+    pub instants: usize,
 }
 
 /// Why a verification could not be run.
@@ -67,6 +78,8 @@ pub struct Sampling {
 pub enum VerifyError {
     #[error("samples must be between 1 and {max}, got {requested}")]
     Samples { requested: usize, max: usize },
+    #[error("instants must be between 1 and {max}, got {requested}")]
+    Instants { requested: usize, max: usize },
     #[error("the state set must be 3-dimensional, got dimension {0}")]
     StateDimension(usize),
     #[error("{0} has a non-finite entry")]
@@ -123,6 +136,8 @@ pub struct HorizonCheck {
 pub struct VerifyReport {
     pub samples: usize,
     pub seed: u64,
+    /// Instants per step at which the walls and obstacles were checked.
+    pub instants: usize,
     /// The plan's error-bound mode.
     pub mode: ErrorBoundMode,
     /// The mode whose Algorithm 1 bound the all-input tube uses.
@@ -132,7 +147,7 @@ pub struct VerifyReport {
     /// j = 0..N.
     pub by_j: Vec<HorizonCheck>,
     /// Samples of both kinds whose position crosses a wall or enters an obstacle (at that
-    /// step's time) at some j, each counted once.
+    /// instant's time) at some instant of some step, each counted once.
     pub wall_crossings: usize,
     /// Planned samples that cross a wall or enter an obstacle (a failure of the plan);
     /// `None` without a plan.
@@ -366,11 +381,13 @@ fn crosses(world: &World, t: f64, x: &State) -> bool {
         || world.obstacle_at(t, [x[0], x[1]]).is_some()
 }
 
-/// Where the samples are checked: the walls and obstacles, from time t0 in steps of h.
+/// Where the samples are checked: the walls and obstacles, from time t0 in steps of h, at
+/// `instants` instants per step.
 struct Surroundings<'a> {
     world: &'a World,
     t0: f64,
     h: f64,
+    instants: usize,
 }
 
 /// Drives x_0 through the exact flow with `input(j)` and records x_j against `targets[j]`.
@@ -385,9 +402,19 @@ fn trajectory(
     let mut crossed = false;
     for (j, target) in targets.iter().enumerate() {
         tally.observe(j, target, &x);
-        crossed |= crosses(around.world, around.t0 + j as f64 * around.h, &x);
+        let t = around.t0 + j as f64 * around.h;
+        crossed |= crosses(around.world, t, &x);
         if j + 1 < targets.len() {
-            x = flow(&x, &input(j), around.h);
+            let u = input(j);
+            // The instants inside the step, once a crossing is found no more are needed.
+            for i in 1..around.instants {
+                if crossed {
+                    break;
+                }
+                let tau = around.h * i as f64 / around.instants as f64;
+                crossed |= crosses(around.world, t + tau, &flow(&x, &u, tau));
+            }
+            x = flow(&x, &u, around.h);
         }
     }
     if crossed {
@@ -400,6 +427,12 @@ fn check_sampling(s: Sampling) -> Result<(), VerifyError> {
         return Err(VerifyError::Samples {
             requested: s.samples,
             max: MAX_SAMPLES,
+        });
+    }
+    if s.instants == 0 || s.instants > MAX_INSTANTS {
+        return Err(VerifyError::Instants {
+            requested: s.instants,
+            max: MAX_INSTANTS,
         });
     }
     Ok(())
@@ -495,8 +528,11 @@ pub fn verify_plan(
             .map(|t| t.halfspaces.num_facets() as u64 / 2 + 1)
             .sum()
     };
+    // An instant's flow and check weigh about one half-space evaluation.
+    let instants = (sampling.instants as u64 - 1) * config.horizon as u64;
+    let kinds = 1 + u64::from(planned_targets.is_some());
     let work = sampling.samples as u64
-        * (facets(&tube_targets) + planned_targets.as_deref().map_or(0, facets));
+        * (facets(&tube_targets) + planned_targets.as_deref().map_or(0, facets) + kinds * instants);
     if work > MAX_WORK {
         return Err(VerifyError::TooMuchWork {
             work,
@@ -507,7 +543,12 @@ pub fn verify_plan(
     let (s, m, h) = (sampling.samples, sampler.num_generators(), config.step);
     let (limits, u_op) = (config.input_limits, config.operating_input);
     let mut rng = ChaCha8Rng::seed_from_u64(sampling.seed);
-    let around = Surroundings { world, t0: time, h };
+    let around = Surroundings {
+        world,
+        t0: time,
+        h,
+        instants: sampling.instants,
+    };
     let planned_tally = match (planned, &planned_targets) {
         (Some((controls, _)), Some(targets)) => {
             let mut tally = Tally::new(targets.len());
@@ -586,6 +627,7 @@ pub fn verify_plan(
     Ok(VerifyReport {
         samples: s,
         seed: sampling.seed,
+        instants: sampling.instants,
         mode: config.error_bound,
         tube_mode: tube_mode(config.error_bound),
         tube,

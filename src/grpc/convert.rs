@@ -244,6 +244,8 @@ pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
         control: Some(vector(&s.control)),
         status: s.status.clone(),
         applied: s.applied.clone(),
+        certified: s.certified,
+        certificate: s.certificate.clone(),
         plan: s.plan.as_ref().map(plan_response),
         true_state: s.true_state.map(|x| vector(&x)),
         measurement: s.measurement.map(|y| vector(&y)),
@@ -260,6 +262,7 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
         violations: m.violations as u64,
         min_clearance: m.min_clearance,
         infeasible_steps: m.infeasible_steps as u64,
+        uncertified_steps: m.uncertified_steps as u64,
         elapsed_ms: m.elapsed_ms,
         mean_width: m.mean_width.to_vec(),
         estimate_misses: m.estimate_misses as u64,
@@ -577,6 +580,7 @@ pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldV
         warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
         samples: r.samples,
         seed: r.seed,
+        instants: r.instants,
     })
 }
 
@@ -594,6 +598,7 @@ pub fn verify_request_out(r: &VerifyRequestJson) -> pb::VerifyRequest {
         warm_start: r.warm_start.iter().flatten().map(|u| vector(u)).collect(),
         samples: r.samples,
         seed: r.seed,
+        instants: r.instants,
     }
 }
 
@@ -602,6 +607,7 @@ pub fn verify_response(v: &VerifyResponseJson) -> pb::VerifyResponse {
         plan: Some(plan_response(&v.plan)),
         samples: v.samples as u64,
         seed: v.seed,
+        instants: v.instants as u64,
         tube_error_bound: v.tube_error_bound.clone(),
         per_step: v
             .per_step

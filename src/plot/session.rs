@@ -7,7 +7,7 @@ use plotters::prelude::*;
 
 use crate::core::config::{Path, PlannerConfig, Walls};
 use crate::core::geometry::is_finite;
-use crate::core::session::{AppliedRule, SessionSpec, SessionStep};
+use crate::core::session::{AppliedRule, Certificate, SessionSpec, SessionStep};
 use crate::core::unicycle::State;
 use crate::core::world::Obstacle;
 use crate::core::zonotope::Zonotope;
@@ -206,6 +206,14 @@ fn default_title(data: &SessionFigureData<'_>) -> String {
     );
     if no_plan > 0 {
         t.push_str(&format!(", {no_plan} steps without a plan"));
+    }
+    let uncertified = data
+        .steps
+        .iter()
+        .filter(|s| s.certificate == Certificate::None)
+        .count();
+    if uncertified > 0 {
+        t.push_str(&format!(", {uncertified} uncertified"));
     }
     t
 }
@@ -534,14 +542,18 @@ impl Ctx<'_, '_> {
             path.push([s.time, s.control[i]]);
             path.push([s.time + h, s.control[i]]);
         }
-        let fallback: Vec<Point> = self
-            .data
-            .steps
-            .iter()
-            // A failed actuator's steps are marked by the failure line instead.
-            .filter(|s| !matches!(s.applied, AppliedRule::Plan | AppliedRule::Failure))
-            .map(|s| [s.time + 0.5 * h, s.control[i]])
-            .collect();
+        // A failed actuator's steps are marked by the failure line instead; the fallbacks
+        // with a certificate (plan tail, stop) apart from those without (u*, red).
+        let marks = |uncertified: bool| -> Vec<Point> {
+            self.data
+                .steps
+                .iter()
+                .filter(|s| !matches!(s.applied, AppliedRule::Plan | AppliedRule::Failure))
+                .filter(|s| (s.certificate == Certificate::None) == uncertified)
+                .map(|s| [s.time + 0.5 * h, s.control[i]])
+                .collect()
+        };
+        let (fallback, uncertified) = (marks(false), marks(true));
         let (lo, hi) = path
             .iter()
             .map(|p| p[1])
@@ -562,8 +574,14 @@ impl Ctx<'_, '_> {
         ];
         if !fallback.is_empty() {
             legend.push(LegendEntry::new(
-                "no plan: fallback input",
+                "no plan: certified fallback",
                 Swatch::Cross(Rgb::ORANGE),
+            ));
+        }
+        if !uncertified.is_empty() {
+            legend.push(LegendEntry::new(
+                "no plan: uncertified (u*)",
+                Swatch::Cross(Rgb::RED),
             ));
         }
         let (chart, map) = self.time_chart(&area, legend, name, label, y)?;
@@ -572,12 +590,10 @@ impl Ctx<'_, '_> {
         }
         panel::line(&chart, &path, style::INPUT_COLOUR, 2)?;
         let area = chart.plotting_area();
-        for p in &fallback {
-            area.draw(&Cross::new(
-                (p[0], p[1]),
-                5,
-                Rgb::ORANGE.rgb().stroke_width(2),
-            ))?;
+        for (points, colour) in [(&fallback, Rgb::ORANGE), (&uncertified, Rgb::RED)] {
+            for p in points {
+                area.draw(&Cross::new((p[0], p[1]), 5, colour.rgb().stroke_width(2)))?;
+            }
         }
         self.end_time_chart(&chart, map)
     }

@@ -15,7 +15,7 @@ use super::{PlanRequest, PlannerService, ServiceError, SessionRequest};
 use crate::api::render;
 use crate::core::budget;
 use crate::core::planner::PlanStep;
-use crate::core::session::{SessionOutcome, SessionStep};
+use crate::core::session::{Certificate, SessionOutcome, SessionStep};
 use crate::net::ConnLimits;
 use crate::telemetry::Metrics;
 
@@ -216,6 +216,17 @@ impl AppState {
                         .session_steps
                         .with_label_values(&[transport.label()])
                         .inc();
+                    if step.certificate == Certificate::None {
+                        metrics
+                            .uncertified_steps
+                            .with_label_values(&[transport.label()])
+                            .inc();
+                        tracing::warn!(
+                            k = step.k,
+                            time = step.time,
+                            "uncertified step: no plan, certified plan tail or certified stop; u* applied"
+                        );
+                    }
                     let stepped = consumer.step(step, slot);
                     match stepped.and_then(|flow| slot.share().map(|()| flow)) {
                         Ok(flow) => flow,

@@ -101,6 +101,12 @@ impl PlannerService {
                         message: e.to_string(),
                     }])
                 }
+                VerifyError::Instants { .. } => {
+                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
+                        field: "/instants".into(),
+                        message: e.to_string(),
+                    }])
+                }
                 other => ServiceError::Internal(other.to_string()),
             })?;
         Ok((step, report))

@@ -4,9 +4,11 @@
 use super::request::{finish, InvalidRequest, PlanRequest};
 use super::validate::Violations;
 use crate::api::json::{PlanRequestJson, VerifyRequestJson};
-use crate::core::verify::{Sampling, MAX_SAMPLES};
+use crate::core::verify::{Sampling, MAX_INSTANTS, MAX_SAMPLES};
 
 pub const DEFAULT_SAMPLES: u64 = 10_000;
+/// Instants per step of the check between the samples (issue 26: at least 20).
+pub const DEFAULT_INSTANTS: u64 = 20;
 
 /// A checked verify request.
 #[derive(Debug, Clone)]
@@ -25,6 +27,13 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             v.push(
                 "/samples",
                 format!("must be between 1 and {MAX_SAMPLES}, got {samples}"),
+            );
+        }
+        let instants = r.instants.unwrap_or(DEFAULT_INSTANTS);
+        if instants == 0 || instants > MAX_INSTANTS as u64 {
+            v.push(
+                "/instants",
+                format!("must be between 1 and {MAX_INSTANTS}, got {instants}"),
             );
         }
         let plan = PlanRequest::try_from(PlanRequestJson {
@@ -50,6 +59,7 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             sampling: Sampling {
                 samples: samples as usize,
                 seed: r.seed.unwrap_or(0),
+                instants: instants as usize,
             },
         });
         finish(v, value)

@@ -17,6 +17,7 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "violations",
     "min_clearance",
     "infeasible_steps",
+    "uncertified_steps",
     "mean_width/0",
     "mean_width/1",
     "mean_width/2",

@@ -14,6 +14,7 @@ mod closed_loop_options;
 mod connections;
 mod console;
 mod error_bound;
+mod fallback;
 mod figures_api;
 mod interval;
 mod loadtest;

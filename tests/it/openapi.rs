@@ -1374,6 +1374,7 @@ async fn request_schemas_name_the_wire_fields() {
         warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
         samples: Some(200),
         seed: Some(3),
+        instants: Some(10),
     })
     .unwrap();
     // `reference` and `path` are both in the schema but a session takes one of them: the

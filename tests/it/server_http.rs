@@ -512,3 +512,51 @@ async fn a_panicking_handler_answers_problem_json_500() {
         "no internals leak: {v}"
     );
 }
+
+/// A session whose vehicle starts across the wall has no plan and nothing certified at any
+/// step: each is answered `certificate: none` and counted in
+/// `zonoplan_uncertified_steps_total`, which starts at 0.
+#[tokio::test]
+async fn uncertified_session_steps_are_counted_in_prometheus() {
+    let server = TestServer::default().await;
+    let c = client();
+    let read = || async {
+        c.get(server.url("/metrics"))
+            .send()
+            .await
+            .unwrap()
+            .text()
+            .await
+            .unwrap()
+    };
+    let before = read().await;
+    assert!(
+        before.contains("zonoplan_uncertified_steps_total{transport=\"http\"} 0"),
+        "{before}"
+    );
+    let (status, _, v) = post(
+        &server,
+        "/v1/sessions",
+        &json!({
+            "scenario": "default",
+            "duration": 0.3,
+            "initial_state": {"center": [0.25, 0.0, 1.2566370614359172],
+                              "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+        }),
+    )
+    .await
+    .parts();
+    assert_eq!(status, 200, "{v}");
+    for step in v["steps"].as_array().unwrap() {
+        assert_eq!(step["certificate"], "none", "{step}");
+        assert_eq!(step["certified"], false, "{step}");
+        assert_eq!(step["applied"], "operating_input", "{step}");
+    }
+    assert_eq!(v["metrics"]["uncertified_steps"], 3);
+    let after = read().await;
+    assert!(
+        after.contains("zonoplan_uncertified_steps_total{transport=\"http\"} 3"),
+        "{after}"
+    );
+    server.stop().await;
+}

@@ -278,6 +278,7 @@ fn verify_json(v: &pb::VerifyResponse) -> Value {
         "plan": plan_json(v.plan.as_ref().unwrap()),
         "samples": v.samples,
         "seed": v.seed,
+        "instants": v.instants,
         "tube_error_bound": v.tube_error_bound,
         "per_step": v.per_step.iter().map(|c| json!({
             "j": c.j,
@@ -301,6 +302,8 @@ fn step_json(s: &pb::SessionStep) -> Value {
         "control": vec_json(s.control.as_ref().unwrap()),
         "status": s.status,
         "applied": s.applied,
+        "certified": s.certified,
+        "certificate": s.certificate,
     });
     if let Some(x) = &s.true_state {
         v["true_state"] = vec_json(x);
@@ -325,6 +328,7 @@ fn metrics_json(m: &pb::Metrics) -> Value {
         "violations": m.violations,
         "min_clearance": m.min_clearance,
         "infeasible_steps": m.infeasible_steps,
+        "uncertified_steps": m.uncertified_steps,
         "mean_width": nums(&m.mean_width),
         "estimate_misses": m.estimate_misses,
         "estimate_resets": m.estimate_resets,

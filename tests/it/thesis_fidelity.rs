@@ -123,6 +123,7 @@ fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
                 .expect("metrics serialise");
             let now_map = now.as_object_mut().expect("an object");
             for later in [
+                "uncertified_steps",
                 "elapsed_ms",
                 "qp_solves",
                 "qp_solves_by_solver",
@@ -130,9 +131,28 @@ fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
             ] {
                 now_map.remove(later);
             }
-            assert_eq!(as_bits(now), golden[name][mode], "{name} {mode}");
+            // Since issue 26 the least clearance and the violations are measured on each
+            // step's swept set (continuous time): a lower bound of the sample-time figures
+            // the golden file holds, and at least as many violations.
+            let swept = now_map.remove("min_clearance").and_then(|v| v.as_f64());
+            let violations = now_map.remove("violations").and_then(|v| v.as_u64());
+            let mut then = golden[name][mode].clone();
+            let then_map = then.as_object_mut().expect("an object");
+            let sampled = then_map.remove("min_clearance").map(from_bits);
+            let then_violations = then_map.remove("violations").and_then(|v| v.as_u64());
+            if let (Some(swept), Some(Some(sampled))) = (swept, sampled) {
+                assert!(swept <= sampled, "{name} {mode}: {swept} > {sampled}");
+            }
+            assert!(violations >= then_violations, "{name} {mode}");
+            assert_eq!(as_bits(now), then, "{name} {mode}");
             compared += 1;
         }
     }
     assert_eq!(compared, 48);
+}
+
+/// The f64 a recorded "f64:<16 hex digits>" stands for (None for null).
+fn from_bits(v: serde_json::Value) -> Option<f64> {
+    let hex = v.as_str()?.strip_prefix("f64:")?;
+    Some(f64::from_bits(u64::from_str_radix(hex, 16).ok()?))
 }

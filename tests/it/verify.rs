@@ -20,7 +20,8 @@ use zonoplan::core::planner::{PlanInput, PlanRule, PlanStep, QpCounts, StepTimin
 use zonoplan::core::session::SessionStep;
 use zonoplan::core::unicycle::{Input, State};
 use zonoplan::core::verify::{
-    plan_and_verify, verify_plan, Sampling, VerifyError, VerifyReport, VerifyRequest, MAX_SAMPLES,
+    plan_and_verify, verify_plan, Sampling, VerifyError, VerifyReport, VerifyRequest, MAX_INSTANTS,
+    MAX_SAMPLES,
 };
 use zonoplan::core::zonotope::Zonotope;
 use zonoplan::service::request::SessionRequest;
@@ -475,7 +476,11 @@ fn excursion_is_measured_in_metres() {
     let state = Zonotope::point(DVector::zeros(3));
     let walls = Walls::new(None, Some(0.25), None, None);
     let samples = 400;
-    let sampling = Sampling { samples, seed: 3 };
+    let sampling = Sampling {
+        samples,
+        seed: 3,
+        instants: 20,
+    };
     let rep = verify_plan(
         &state,
         &walls.into(),
@@ -523,6 +528,7 @@ fn verify_session(mode: &str, samples: usize) -> Vec<(usize, VerifyReport)> {
             let sampling = Sampling {
                 samples,
                 seed: 1000 + s.k as u64,
+                instants: 20,
             };
             let rep = verify_plan(
                 &s.state,
@@ -676,6 +682,7 @@ fn same_seed_same_report_other_seed_other_report() {
                     Sampling {
                         samples: 3_000,
                         seed,
+                        instants: 20,
                     },
                 ),
                 QpSettings::default(),
@@ -696,11 +703,19 @@ fn bad_requests_are_errors() {
     let ok = Sampling {
         samples: 10,
         seed: 0,
+        instants: 20,
     };
     let s = QpSettings::default();
     for samples in [0, MAX_SAMPLES + 1] {
         let err = plan_and_verify(
-            &default_request(ErrorBoundMode::Sound, Sampling { samples, seed: 0 }),
+            &default_request(
+                ErrorBoundMode::Sound,
+                Sampling {
+                    samples,
+                    seed: 0,
+                    instants: 20,
+                },
+            ),
             s,
         )
         .unwrap_err();
@@ -770,6 +785,7 @@ fn infeasible_plan_still_gets_its_tube_checked() {
         Sampling {
             samples: 2_000,
             seed: 5,
+            instants: 20,
         },
     );
     req.plan.state = box3([0.25, 0.0, 0.4 * std::f64::consts::PI], [0.01; 3]);
@@ -785,4 +801,53 @@ fn infeasible_plan_still_gets_its_tube_checked() {
     // Every sample starts at x ≥ 0.24, beyond the wall.
     assert_eq!(v.report.wall_crossings_tube, 2_000);
     assert_eq!(v.report.wall_crossings, v.report.wall_crossings_tube);
+}
+
+/// A 1 cm bar sweeping down across the vehicle at 1 m/s: clear of every sample at the
+/// sample times (it is above the vehicle at t = 0 and below it from t = h on), so the plan is
+/// feasible and the sample-time check finds nothing; checked at 20 instants per step, every
+/// trajectory meets it inside the first step.
+#[test]
+fn the_check_between_the_samples_finds_a_bar_that_the_sample_times_miss() {
+    let bar = zonoplan::core::world::Obstacle::polygon(
+        &[[-1.0, 0.05], [1.0, 0.05], [1.0, 0.06], [-1.0, 0.06]],
+        [0.0, -1.0],
+    )
+    .unwrap();
+    let check = |instants| {
+        let mut req = default_request(
+            ErrorBoundMode::Sound,
+            Sampling {
+                samples: 400,
+                seed: 2,
+                instants,
+            },
+        );
+        req.plan.walls = Walls::default();
+        req.plan.obstacles = vec![bar.clone()];
+        plan_and_verify(&req, QpSettings::default()).unwrap()
+    };
+    let at_samples = check(1);
+    assert_eq!(at_samples.plan.qp.outcome, SolveOutcome::Optimal);
+    assert_eq!(at_samples.report.wall_crossings, 0);
+    let between = check(20);
+    assert_eq!(between.report.instants, 20);
+    assert_eq!(between.report.wall_crossings_planned, Some(400));
+    assert_eq!(between.report.wall_crossings_tube, 400);
+    // Out of range.
+    for instants in [0, MAX_INSTANTS + 1] {
+        let mut req = default_request(
+            ErrorBoundMode::Sound,
+            Sampling {
+                samples: 10,
+                seed: 0,
+                instants,
+            },
+        );
+        req.plan.walls = Walls::default();
+        assert!(matches!(
+            plan_and_verify(&req, QpSettings::default()),
+            Err(VerifyError::Instants { .. })
+        ));
+    }
 }
