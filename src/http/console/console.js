@@ -166,6 +166,7 @@ async function run() {
     pending = 0;
     slider.max = Math.max(0, run.steps.length - 1);
     slider.disabled = run.steps.length === 0;
+    drawTicks(run);
     $("run-status").textContent = `streaming: ${run.steps.length} sets`;
   };
   const onStep = (step) => {
@@ -203,6 +204,29 @@ async function run() {
   }
 }
 
+// ---- uncertified steps on the slider ----
+
+/** A red tick under the slider at every step whose input had no certificate. */
+function drawTicks(run) {
+  const svg = $("step-ticks");
+  svg.replaceChildren();
+  const last = Math.max(1, run.steps.length - 1);
+  for (const step of run.steps) {
+    if (step.certificate !== "none") continue;
+    const tick = document.createElementNS("http://www.w3.org/2000/svg", "rect");
+    tick.setAttribute("x", String((step.k / last) * 1000 - 2));
+    tick.setAttribute("y", "0");
+    tick.setAttribute("width", "4");
+    tick.setAttribute("height", "8");
+    tick.setAttribute("class", "uncertified");
+    tick.dataset.k = String(step.k);
+    const title = document.createElementNS("http://www.w3.org/2000/svg", "title");
+    title.textContent = `k = ${step.k}: uncertified (u* applied)`;
+    tick.appendChild(title);
+    svg.appendChild(tick);
+  }
+}
+
 // ---- inspecting a step ----
 
 function inspect(k) {
@@ -226,6 +250,7 @@ function inspect(k) {
   const c = step.state.center;
   item("centre of X_k", `${c[0].toFixed(4)}, ${c[1].toFixed(4)}, θ ${c[2].toFixed(4)}`);
   item("applied", `${step.applied}: v ${step.control[0].toFixed(4)}, ω ${step.control[1].toFixed(4)}`);
+  item("certificate", step.certified ? step.certificate : `${step.certificate} (uncertified)`);
   item("status", step.status);
   if (step.target) item("target", step.target.map((v) => v.toFixed(3)).join(", "));
   if (typeof step.clearance === "number") item("clearance", `${step.clearance.toFixed(4)} m`);
@@ -242,6 +267,7 @@ const METRICS = [
   ["violations", "violations", String],
   ["min_clearance", "min clearance (m)", (v) => (v === null ? "—" : v.toFixed(4))],
   ["infeasible_steps", "infeasible steps", String],
+  ["uncertified_steps", "uncertified steps", String],
   ["estimate_misses", "true state outside X_k", String],
   ["estimate_resets", "estimate resets", String],
   ["qp_solves", "QPs", String],
