@@ -385,14 +385,11 @@ pub fn run_session(
                     None if stop_is_certified(&world, t_k, &set, stop_horizon, stop[0]) => {
                         (stop, AppliedRule::Stop, Certificate::Stop)
                     }
-                    None => {
-                        uncertified += 1;
-                        (
-                            cfg.operating_input,
-                            AppliedRule::OperatingInput,
-                            Certificate::None,
-                        )
-                    }
+                    None => (
+                        cfg.operating_input,
+                        AppliedRule::OperatingInput,
+                        Certificate::None,
+                    ),
                 }
             }
         };
@@ -408,6 +405,10 @@ pub fn run_session(
             ),
             _ => (control, applied, certificate),
         };
+        // Counted after the failure rule: a failed actuator's steps are not the planner's.
+        if certificate == Certificate::None {
+            uncertified += 1;
+        }
         // Only the plan's own inputs keep its tail valid.
         if !matches!(applied, AppliedRule::Plan | AppliedRule::PreviousPlan) {
             tail = None;

@@ -196,6 +196,19 @@ fn failure_steps_are_neither_certified_nor_counted() {
         assert!(!s.certificate.certified());
     }
     assert_eq!(outcome.metrics.uncertified_steps, 0);
+    // Where nothing would have been certified either (the disc bearing down), a failed
+    // actuator's steps are still not counted.
+    let req = request(
+        json!([{"kind": "disc", "center": [0.15, 0.8], "radius": 0.3, "velocity": [-0.25, -1.0]}]),
+        "tight",
+        json!({"duration": 0.3, "failure": {"at_step": 1, "mode": "zero"}}),
+    );
+    let (steps, outcome) = serve_session(&req);
+    assert_eq!(steps[0].certificate, Certificate::None);
+    assert!(steps[1..]
+        .iter()
+        .all(|s| s.certificate == Certificate::Failure));
+    assert_eq!(outcome.metrics.uncertified_steps, 1);
 }
 
 /// The thesis's configuration (u* = (0.05, 0), dv ≥ 0: U has no stop, the braking input

@@ -58,7 +58,18 @@ fn the_gap_to_the_zero_error_floor_in_every_preset() {
             );
         }
         assert!(floor_outcome.completed, "{}", s.name);
-        assert_eq!(floor.violations, 0, "{}: the floor's sets", s.name);
+        // At their sample times (the metrics' `violations` measure the swept sets between
+        // them, which the floor's plans, held at the samples only, need not clear).
+        let world = floor_spec.world();
+        for step in &floor_steps {
+            let d = world.clearance(step.time, &step.state);
+            assert!(
+                d.is_none_or(|d| d >= 0.0),
+                "{} k = {}: the floor's set at {d:?}",
+                s.name,
+                step.k
+            );
+        }
         let (tight_steps, tight_outcome) = core_session(&spec);
         let tight = tight_outcome.metrics;
         let (qp_mean, qp_max, guessed) = qp_use(&tight_steps);
