@@ -395,35 +395,6 @@ impl Obstacle {
         (best.0, best.1)
     }
 
-    /// The exact signed distance (m) between the convex polygon `set` and the region the
-    /// obstacle sweeps over [t, t + `horizon`] (the convex hull of its shape at both ends;
-    /// for a disc, the capsule around its centre's path): the clearance of a set that stands
-    /// still for that long. For a static obstacle, [`Self::clearance`] at t.
-    pub fn stop_clearance(&self, t: f64, horizon: f64, set: &[Point]) -> f64 {
-        if !self.is_moving() || horizon <= 0.0 {
-            return self.clearance(t, set);
-        }
-        match (self.at(t), self.at(t + horizon)) {
-            (Shape::Polygon { vertices: a }, Shape::Polygon { vertices: b }) => {
-                let mut all = a;
-                all.extend(b);
-                polygon_clearance(set, &convex_hull(&all))
-            }
-            (Shape::Disc { center: c0, radius }, Shape::Disc { center: c1, .. }) => {
-                let axis = [c0, c1];
-                let d = if set.len() >= 3 {
-                    polygon_clearance(&axis, set)
-                } else {
-                    set.iter()
-                        .map(|&p| segment_distance(p, c0, c1))
-                        .fold(f64::INFINITY, f64::min)
-                };
-                d - radius
-            }
-            _ => self.clearance(t, set),
-        }
-    }
-
     /// The exact signed distance (m) between the convex polygon `set` (a set's position
     /// projection; one or two vertices for a point or a segment) and the obstacle at time t:
     /// the gap when they are apart, minus the penetration depth when they overlap, 0 when they
@@ -597,32 +568,14 @@ impl World {
             .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
     }
 
-    /// The least signed distance from the set's position to the walls and to the region
-    /// every obstacle sweeps over [t, t + `horizon`] ([`Obstacle::stop_clearance`]): how
-    /// far the set is from everything while the vehicle stands still (v = 0, ω = 0) for
-    /// that long. `None` when there is nothing to hit.
-    pub fn stop_clearance(&self, t: f64, set: &Zonotope, horizon: f64) -> Option<f64> {
-        let (c, r) = (set.center(), set.radius());
-        let walls = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
-        if self.obstacles.is_empty() {
-            return walls;
-        }
-        let Some(polygon) = position_polygon(set) else {
-            return Some(f64::NEG_INFINITY);
-        };
-        self.obstacles
-            .iter()
-            .map(|o| o.stop_clearance(t, horizon, &polygon))
-            .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
-    }
-
     /// The stop certificate (docs/obstacles.md, "The terminal condition"): a vehicle whose
     /// state lies in `set` at time t and then holds v = 0, ω = 0 touches no wall and no
-    /// obstacle, moving ones included, before t + `horizon`. The plan's terminal rows make
-    /// this hold for every X_{k+N} of a swept plan with `horizon` =
+    /// obstacle, moving ones included, before t + `horizon`. The one rule of
+    /// [`super::certificate::stop_is_certified`] at speed 0; the plan's terminal rows make
+    /// it hold for every X_{k+N} of a swept plan with `horizon` =
     /// `core::swept::stop_horizon` (where U allows the stop, `core::swept::can_stop`).
     pub fn stop_is_clear(&self, t: f64, set: &Zonotope, horizon: f64) -> bool {
-        self.stop_clearance(t, set, horizon).is_none_or(|d| d > 0.0)
+        super::certificate::stop_is_certified(self, t, set, horizon, 0.0)
     }
 
     /// The index of the first obstacle that contains p at time t.
@@ -788,6 +741,35 @@ mod tests {
         assert_eq!(sq.separator(0.0, [-0.5, -0.3], wide).0, [0.0, 1.0]);
     }
 
+    /// The exact signed distance (m) between the convex polygon `set` and the region the
+    /// obstacle sweeps over [t, t + `horizon`] (the convex hull of its shape at both ends;
+    /// for a disc, the capsule around its centre's path): the clearance of a set that stands
+    /// still for that long. For a static obstacle, its clearance at t.
+    fn stop_clearance(o: &Obstacle, t: f64, horizon: f64, set: &[Point]) -> f64 {
+        if !o.is_moving() || horizon <= 0.0 {
+            return o.clearance(t, set);
+        }
+        match (o.at(t), o.at(t + horizon)) {
+            (Shape::Polygon { vertices: a }, Shape::Polygon { vertices: b }) => {
+                let mut all = a;
+                all.extend(b);
+                polygon_clearance(set, &convex_hull(&all))
+            }
+            (Shape::Disc { center: c0, radius }, Shape::Disc { center: c1, .. }) => {
+                let axis = [c0, c1];
+                let d = if set.len() >= 3 {
+                    polygon_clearance(&axis, set)
+                } else {
+                    set.iter()
+                        .map(|&p| segment_distance(p, c0, c1))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                d - radius
+            }
+            _ => o.clearance(t, set),
+        }
+    }
+
     #[test]
     fn swept_and_stop_separators_keep_the_obstacle_on_their_far_side() {
         use rand::{Rng, SeedableRng};
@@ -830,7 +812,7 @@ mod tests {
                 // and the exact stop clearance agrees.
                 let q = [from[0] - a[0] * 10.0, from[1] - a[1] * 10.0];
                 if dot(a, q) < beta {
-                    assert!(o.stop_clearance(t, horizon, &[q]) > 0.0, "{o:?}");
+                    assert!(stop_clearance(o, t, horizon, &[q]) > 0.0, "{o:?}");
                 }
             }
         }
@@ -842,12 +824,12 @@ mod tests {
         let sq = Obstacle::polygon(&square(), [1.0, 0.0]).unwrap();
         let point = [[2.5, 0.5]];
         assert!(sq.clearance(0.0, &point) > 0.0);
-        assert!(sq.stop_clearance(0.0, 2.0, &point) < 0.0);
-        assert!((sq.stop_clearance(0.0, 2.0, &[[3.5, 0.5]]) - 0.5).abs() < 1e-12);
+        assert!(stop_clearance(&sq, 0.0, 2.0, &point) < 0.0);
+        assert!((stop_clearance(&sq, 0.0, 2.0, &[[3.5, 0.5]]) - 0.5).abs() < 1e-12);
         // A disc moving up: the capsule from (0, 0) to (0, 1), radius 0.1.
         let d = Obstacle::disc([0.0, 0.0], 0.1, [0.0, 0.5]).unwrap();
         let set = [[0.3, 0.4], [0.5, 0.4], [0.5, 0.6], [0.3, 0.6]];
-        assert!((d.stop_clearance(0.0, 2.0, &set) - 0.2).abs() < 1e-12);
+        assert!((stop_clearance(&d, 0.0, 2.0, &set) - 0.2).abs() < 1e-12);
         assert!((d.clearance(0.0, &set) - (0.3f64.hypot(0.4) - 0.1)).abs() < 1e-12);
     }
 }

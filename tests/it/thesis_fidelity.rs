@@ -101,6 +101,7 @@ fn golden_entry(name: &str, mode: &str) -> serde_json::Value {
         serde_json::to_value(zonoplan::api::render::metrics(&metrics)).expect("metrics serialise");
     let now_map = now.as_object_mut().expect("an object");
     for later in [
+        "uncertified_steps",
         "elapsed_ms",
         "qp_solves",
         "qp_solves_by_solver",
@@ -159,13 +160,35 @@ fn thesis_presets_give_exactly_the_metrics_they_gave_before_obstacles() {
     let mut compared = 0;
     for name in scenarios::thesis_names() {
         for mode in ["thesis", "sound", "tight"] {
-            assert_eq!(
-                golden_entry(name, mode),
-                golden[name][mode],
-                "{name} {mode}"
-            );
+            let mut now = golden_entry(name, mode);
+            let now_map = now.as_object_mut().expect("an object");
+            // Since issue 26 the least clearance and the violations are measured on each
+            // step's swept set (continuous time): a lower bound of the sample-time figures
+            // the golden file holds. `sound` and `tight` plan with the swept rows, so they
+            // still have no violation; `thesis` checks the samples only and may have more.
+            let swept = now_map.remove("min_clearance").and_then(from_bits);
+            let violations = now_map.remove("violations").and_then(|v| v.as_u64());
+            let mut then = golden[name][mode].clone();
+            let then_map = then.as_object_mut().expect("an object");
+            let sampled = then_map.remove("min_clearance").and_then(from_bits);
+            let then_violations = then_map.remove("violations").and_then(|v| v.as_u64());
+            if let (Some(swept), Some(sampled)) = (swept, sampled) {
+                assert!(swept <= sampled, "{name} {mode}: {swept} > {sampled}");
+            }
+            if mode == "thesis" {
+                assert!(violations >= then_violations, "{name} {mode}");
+            } else {
+                assert_eq!(violations, Some(0), "{name} {mode}");
+            }
+            assert_eq!(now, then, "{name} {mode}");
             compared += 1;
         }
     }
     assert_eq!(compared, 48);
+}
+
+/// The f64 a recorded "f64:<16 hex digits>" stands for (None for null).
+fn from_bits(v: serde_json::Value) -> Option<f64> {
+    let hex = v.as_str()?.strip_prefix("f64:")?;
+    Some(f64::from_bits(u64::from_str_radix(hex, 16).ok()?))
 }

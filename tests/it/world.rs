@@ -86,25 +86,36 @@ fn every_obstacle_preset_is_collision_free_in_sound_and_tight_and_reaches_its_go
                 m.qp_solves as f64 / m.steps as f64,
                 found.len()
             );
-            // The metrics' own count agrees with the independent check in every mode.
-            assert_eq!(
-                m.violations,
-                {
-                    let mut ks: Vec<usize> = found.iter().map(|f| f.0).collect();
-                    ks.dedup();
-                    ks.len()
-                },
-                "{name} {mode}"
-            );
+            // The metrics measure each step's swept set (X_k to X_{k+1} in continuous time),
+            // which contains both samples: they count at least every state the independent
+            // sample-time check finds touching, and the sample-time clearance bounds theirs.
+            let touching = {
+                let mut ks: Vec<usize> = found.iter().map(|f| f.0).collect();
+                ks.dedup();
+                ks.len()
+            };
+            assert!(m.violations >= touching, "{name} {mode}");
+            let at_samples = steps
+                .iter()
+                .filter_map(|s| spec.world().clearance(s.time, &s.state))
+                .fold(f64::INFINITY, f64::min);
+            assert!(clearance <= at_samples, "{name} {mode}");
+            println!("  swept violations {}", m.violations);
             if mode == "thesis" {
                 continue;
             }
+            // Every set is clear at its sample, and every swept set between two samples
+            // (the swept rows of `sound` and `tight`): no violation in continuous time.
             assert!(
                 found.is_empty(),
                 "{name} {mode}: sets touch obstacles at {found:?}"
             );
+            assert!(at_samples >= 0.0, "{name} {mode}: clearance {at_samples}");
             assert_eq!(m.violations, 0, "{name} {mode}");
-            assert!(clearance >= 0.0, "{name} {mode}: clearance {clearance}");
+            assert!(
+                clearance >= 0.0,
+                "{name} {mode}: swept clearance {clearance}"
+            );
             if mode == "tight" {
                 assert!(
                     m.min_position_error <= 0.05,
@@ -576,8 +587,15 @@ fn the_passive_report_counts_runs_a_moving_obstacle_runs_into() {
         "scenario": "crossing",
         "obstacles": [{"kind": "disc", "center": [0.08, 2.2], "radius": 0.06, "velocity": [0, -0.15]}]
     }));
-    let (_, outcome) = serve_session(&head_on);
+    let (steps, outcome) = serve_session(&head_on);
     assert_eq!(outcome.metrics.violations, 0, "the plans pass the disc");
+    let found = contacts(
+        &steps,
+        &outcome,
+        &head_on.spec.obstacles,
+        head_on.spec.config.step,
+    );
+    assert!(found.is_empty(), "the plans pass the disc: {found:?}");
     let report = passive_safety(&head_on.spec, Settings::default(), &[FailureMode::Zero]);
     let summary = &report.summary()[0];
     let struck: Vec<usize> = report
