@@ -88,7 +88,7 @@ USER 65532:65532
 # so a draining container is not reported unhealthy), on the port of ZONOPLAN_HTTP_ADDR, and
 # exits 0 (healthy) or 1. This needs the `zonoplan healthcheck` subcommand; a binary without
 # it exits 2 and the container shows as unhealthy. Kubernetes ignores HEALTHCHECK and uses
-# the probes in deploy/deployment.yaml.
+# the probes in deploy/base/deployment.yaml.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
     CMD ["/usr/local/bin/zonoplan", "healthcheck"]
 

@@ -61,6 +61,7 @@ pub struct Metrics {
     pub qp_solves: IntCounterVec,
     pub qp_fallbacks: IntCounter,
     pub shed: IntCounterVec,
+    pub deadline_exceeded: IntCounterVec,
     pub in_flight: IntGauge,
     pub session_steps: IntCounterVec,
     pub stream_write_timeouts: IntCounterVec,
@@ -99,8 +100,8 @@ impl Metrics {
         );
         let http_duration = histogram(
             "zonoplan_http_request_duration_seconds",
-            "HTTP request latency by matched route.",
-            &["route"],
+            "HTTP request latency by matched route and method.",
+            &["route", "method"],
             LATENCY_BUCKETS,
         );
         let grpc_requests = counter(
@@ -153,6 +154,11 @@ impl Metrics {
             "Requests refused at the concurrency limit.",
             &["transport"],
         );
+        let deadline_exceeded = counter(
+            "zonoplan_requests_deadline_exceeded_total",
+            "Requests whose compute budget or client deadline ran out (waiting for a slot or computing).",
+            &["transport"],
+        );
         let session_steps = counter(
             "zonoplan_session_steps_total",
             "Closed-loop steps simulated.",
@@ -184,10 +190,18 @@ impl Metrics {
         registry
             .register(Box::new(connections_open.clone()))
             .expect("unique metric");
+        // Present from the start, so a dashboard (and an alert's ratio) sees 0 rather than
+        // nothing. The listener and transport names are the same two words.
         for listener in ["http", "grpc"] {
-            // Present from the start, so a dashboard sees 0 rather than nothing.
             connections_open.with_label_values(&[listener]).set(0);
             connections_refused.with_label_values(&[listener]);
+            for reason in crate::net::CLOSE_REASONS {
+                connections_closed.with_label_values(&[listener, reason]);
+            }
+            shed.with_label_values(&[listener]);
+            deadline_exceeded.with_label_values(&[listener]);
+            session_steps.with_label_values(&[listener]);
+            stream_write_timeouts.with_label_values(&[listener]);
         }
         let in_flight = IntGauge::new(
             "zonoplan_requests_in_flight",
@@ -215,6 +229,7 @@ impl Metrics {
             qp_solves,
             qp_fallbacks,
             shed,
+            deadline_exceeded,
             in_flight,
             session_steps,
             stream_write_timeouts,
@@ -268,6 +283,16 @@ mod tests {
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 0"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 0"));
         assert!(text.contains("zonoplan_qp_fallbacks_total 0"));
+        // So are the labelled counters the dashboard and the alerts read.
+        for sample in [
+            "zonoplan_requests_shed_total{transport=\"grpc\"} 0",
+            "zonoplan_requests_deadline_exceeded_total{transport=\"http\"} 0",
+            "zonoplan_session_steps_total{transport=\"grpc\"} 0",
+            "zonoplan_stream_write_timeouts_total{transport=\"http\"} 0",
+            "zonoplan_connections_closed_total{listener=\"grpc\",reason=\"write_timeout\"} 0",
+        ] {
+            assert!(text.contains(sample), "missing {sample}");
+        }
         m.observe_qp_counts(&QpCounts {
             clarabel: 2,
             active_set: 5,

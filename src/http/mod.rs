@@ -173,7 +173,7 @@ async fn track(State(state): State<AppState>, req: Request, next: Next) -> Respo
     state
         .metrics
         .http_duration
-        .with_label_values(&[route.as_str()])
+        .with_label_values(&[route.as_str(), method])
         .observe(elapsed.as_secs_f64());
     res
 }

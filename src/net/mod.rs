@@ -74,8 +74,15 @@ enum Closed {
     Write,
 }
 
+/// Every `reason` label of `zonoplan_connections_closed_total`.
+pub const CLOSE_REASONS: [&str; 3] = [
+    Closed::Read.label(),
+    Closed::Idle.label(),
+    Closed::Write.label(),
+];
+
 impl Closed {
-    fn label(self) -> &'static str {
+    const fn label(self) -> &'static str {
         match self {
             Self::Read => "read_timeout",
             Self::Idle => "idle_timeout",

@@ -160,7 +160,19 @@ impl AppState {
         work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let admission = self.admit(transport, client_deadline)?;
-        self.run(&admission, work).await
+        let out = self.run(&admission, work).await;
+        self.count_deadline(transport, &out);
+        out
+    }
+
+    /// Counts a request that ran out of its budget or deadline.
+    fn count_deadline<T>(&self, transport: Transport, out: &Result<T, ServiceError>) {
+        if let Err(ServiceError::DeadlineExceeded { .. }) = out {
+            self.metrics
+                .deadline_exceeded
+                .with_label_values(&[transport.label()])
+                .inc();
+        }
     }
 
     /// One plan step, then `finish` (the transport's rendering of it), both on the slot,
@@ -202,35 +214,38 @@ impl AppState {
         mut consumer: C,
     ) -> Result<C::Output, ServiceError> {
         let metrics = self.metrics.clone();
-        self.run(admission, move |service, slot| {
-            let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
-            let mut failed = None;
-            let outcome =
-                service.run_session_until(&req, deadline, budget_ms, cancelled, |step| {
-                    metrics.observe_qp(
-                        step.plan.qp.iterations,
-                        render::status(step.plan.qp.outcome),
-                    );
-                    metrics.observe_qp_counts(&step.plan.qp_counts);
-                    metrics
-                        .session_steps
-                        .with_label_values(&[transport.label()])
-                        .inc();
-                    let stepped = consumer.step(step, slot);
-                    match stepped.and_then(|flow| slot.share().map(|()| flow)) {
-                        Ok(flow) => flow,
-                        Err(e) => {
-                            failed = Some(e);
-                            ControlFlow::Break(())
+        let out = self
+            .run(admission, move |service, slot| {
+                let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
+                let mut failed = None;
+                let outcome =
+                    service.run_session_until(&req, deadline, budget_ms, cancelled, |step| {
+                        metrics.observe_qp(
+                            step.plan.qp.iterations,
+                            render::status(step.plan.qp.outcome),
+                        );
+                        metrics.observe_qp_counts(&step.plan.qp_counts);
+                        metrics
+                            .session_steps
+                            .with_label_values(&[transport.label()])
+                            .inc();
+                        let stepped = consumer.step(step, slot);
+                        match stepped.and_then(|flow| slot.share().map(|()| flow)) {
+                            Ok(flow) => flow,
+                            Err(e) => {
+                                failed = Some(e);
+                                ControlFlow::Break(())
+                            }
                         }
-                    }
-                })?;
-            match failed {
-                Some(e) => Err(e),
-                None => consumer.finish(&req, outcome, slot),
-            }
-        })
-        .await
+                    })?;
+                match failed {
+                    Some(e) => Err(e),
+                    None => consumer.finish(&req, outcome, slot),
+                }
+            })
+            .await;
+        self.count_deadline(transport, &out);
+        out
     }
 
     /// A session streamed to a reader, one item per step from `sink`, then its last item

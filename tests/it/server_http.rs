@@ -67,7 +67,7 @@ async fn health_readiness_metrics_openapi_and_scenarios() {
     let text = metrics.text().await.unwrap();
     for name in [
         "zonoplan_http_requests_total{method=\"POST\",route=\"/v1/plan\",status=\"200\"} 1",
-        "zonoplan_http_request_duration_seconds_bucket{route=\"/v1/plan\",le=\"0.001\"}",
+        "zonoplan_http_request_duration_seconds_bucket{method=\"POST\",route=\"/v1/plan\",le=\"0.001\"}",
         "zonoplan_solver_iterations_bucket",
         "zonoplan_solver_outcomes_total{status=\"optimal\"} 1",
         "zonoplan_requests_in_flight",
