@@ -23,6 +23,11 @@ info:
     `errors` list of `{pointer, detail}` naming each offending field by JSON pointer
     (RFC 6901).
 
+    Request IDs: send `X-Request-Id` (1 to 128 visible ASCII characters, 0x21 to 0x7E) to
+    have it used for the request; any other value, or none, gets one made by the server (32
+    hex digits). Every reply carries it in its `X-Request-Id` header, a problem+json body as
+    `request_id`, and every log line the request causes as the span field `request_id`.
+
     Limits: horizon N in 1..64; step h in [1e-4, 1] s; at most 64 generators per state or
     measurement zonotope; |x|, |y| of positions, references, walls and operating points at
     most 1e6 m; |θ| at most 1e3 rad; |generator entry| at most 1e3; input limits in (0, 100]
@@ -202,6 +207,9 @@ paths:
             The plan (also when the problem is infeasible); with `Accept: image/svg+xml`,
             its figure (the predicted tube X_{k+j} with the L_{k+j} boxes and the walls,
             as the thesis's Figs. 6.7 and 6.8).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/RequestId"
           content:
             application/json:
               schema:
@@ -360,6 +368,9 @@ paths:
             (X_k in the plane, x, y and θ against time, v and ω against time, as the
             thesis's Figs. 6.1-6.3; with `intersect` also the vehicle's true states, with a
             `failure` its step marked).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/RequestId"
           content:
             application/json:
               schema:
@@ -524,6 +535,9 @@ paths:
             The propagated sets; with `Accept: image/svg+xml`, their figure (Z, the sets T
             and the envelope in the plane, with exact end positions sampled from the
             unicycle, as the thesis's Fig. 5.4).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/RequestId"
           content:
             application/json:
               schema:
@@ -653,6 +667,9 @@ paths:
       responses:
         "200":
           description: The plan and its check (also when the plan is infeasible; then only the tube is checked).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/RequestId"
           content:
             application/json:
               schema:
@@ -941,6 +958,16 @@ components:
       schema:
         type: string
         const: no-cache
+    RequestId:
+      description: |
+        The request's ID: the caller's `X-Request-Id` when it was 1 to 128 visible ASCII
+        characters (0x21 to 0x7E), else one the server made (32 hex digits). Every reply
+        carries it, and every log line the request caused; a problem+json body repeats it
+        as `request_id`.
+      required: true
+      schema:
+        type: string
+        pattern: "^[!-~]{1,128}$"
     RetryAfter:
       description: Seconds to wait before retrying.
       required: true
@@ -954,6 +981,9 @@ components:
         required field or an unknown field (problem type
         `urn:zonoplan:problem:malformed-request`; `errors` names the field, `""` for the
         whole body).
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -968,6 +998,9 @@ components:
                 detail: "unknown field `bogus`, expected one of `state`, `reference`, `walls`, `config` at line 1 column 71"
     TooLarge:
       description: The body is over 1 MiB (1 048 576 bytes) (problem type `urn:zonoplan:problem:too-large`).
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -976,6 +1009,9 @@ components:
       description: |
         Well-formed JSON whose values break the limits (problem type
         `urn:zonoplan:problem:invalid-request`); `errors` lists every offending field.
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -994,6 +1030,9 @@ components:
                 detail: "must be between 1 and 64, got 0"
     NotFound:
       description: No such resource (problem type `urn:zonoplan:problem:not-found`). Unrouted paths get the same 404.
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -1004,6 +1043,8 @@ components:
         `urn:zonoplan:problem:overloaded`), or it is shutting down
         (`urn:zonoplan:problem:shutting-down`). Retry after `Retry-After` seconds.
       headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
         Retry-After:
           $ref: "#/components/headers/RetryAfter"
       content:
@@ -1014,6 +1055,9 @@ components:
       description: |
         The compute budget (default 30 s, `--budget-ms`) ran out before the work finished
         (problem type `urn:zonoplan:problem:deadline-exceeded`).
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -1022,6 +1066,9 @@ components:
       description: |
         Something that must not happen (a non-finite result, a panic); no internals are
         sent (problem type `urn:zonoplan:problem:internal`).
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/RequestId"
       content:
         application/problem+json:
           schema:
@@ -1050,6 +1097,10 @@ components:
           description: Each offending field (absent when no field is to blame).
           items:
             $ref: "#/components/schemas/ProblemField"
+        request_id:
+          type: string
+          pattern: "^[!-~]{1,128}$"
+          description: The request's ID, as in the `X-Request-Id` response header (the caller's when valid, else made by the server). Present in every problem+json reply; absent in a `SessionStreamError` line of a stream, whose reply header carries it.
     ProblemField:
       type: object
       required: [pointer, detail]

@@ -37,6 +37,32 @@ pub fn init_tracing(format: LogFormat) {
     };
 }
 
+/// The REST header and gRPC metadata key of a request's ID.
+pub const REQUEST_ID_HEADER: &str = "x-request-id";
+/// The longest incoming request ID that is honoured.
+pub const MAX_REQUEST_ID_LEN: usize = 128;
+
+/// Whether a caller's request ID is honoured: 1 to 128 visible ASCII characters (0x21 to
+/// 0x7E), so it is safe in a header, a log line and a JSON string as it stands.
+pub fn is_valid_request_id(id: &[u8]) -> bool {
+    (1..=MAX_REQUEST_ID_LEN).contains(&id.len()) && id.iter().all(|b| (0x21..=0x7e).contains(b))
+}
+
+/// A fresh request ID: 128 random bits as 32 lowercase hex digits.
+pub fn new_request_id() -> String {
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// The request's ID: the caller's `x-request-id` when there is exactly one and it is valid
+/// ([`is_valid_request_id`]), else a fresh one. A bad ID is replaced, never echoed.
+pub fn request_id(headers: &http::HeaderMap) -> http::HeaderValue {
+    let mut given = headers.get_all(REQUEST_ID_HEADER).iter();
+    match (given.next(), given.next()) {
+        (Some(v), None) if is_valid_request_id(v.as_bytes()) => v.clone(),
+        _ => http::HeaderValue::try_from(new_request_id()).expect("hex digits are a header value"),
+    }
+}
+
 /// Request latency buckets (s): 50 µs .. 30 s, dense where plan requests fall.
 const LATENCY_BUCKETS: &[f64] = &[
     0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0,
@@ -273,6 +299,40 @@ impl Default for Metrics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn request_ids_are_honoured_only_when_visible_ascii_and_short() {
+        let with = |values: &[&[u8]]| {
+            let mut h = http::HeaderMap::new();
+            for v in values {
+                h.append(REQUEST_ID_HEADER, http::HeaderValue::from_bytes(v).unwrap());
+            }
+            request_id(&h)
+        };
+        assert_eq!(with(&[b"abc-123_XYZ.~!"]), "abc-123_XYZ.~!");
+        let max = "a".repeat(MAX_REQUEST_ID_LEN);
+        assert_eq!(with(&[max.as_bytes()]), max.as_str());
+        let fresh = |v: http::HeaderValue| {
+            let s = v.to_str().unwrap().to_string();
+            assert_eq!(s.len(), 32, "{s}");
+            assert!(s.bytes().all(|b| b.is_ascii_hexdigit()), "{s}");
+            s
+        };
+        let long = "a".repeat(MAX_REQUEST_ID_LEN + 1);
+        for bad in [
+            &b""[..],
+            b"has space",
+            b"tab\there",
+            b"caf\xc3\xa9",
+            long.as_bytes(),
+        ] {
+            assert_ne!(fresh(with(&[bad])).as_bytes(), bad);
+        }
+        // Two IDs: neither is trusted.
+        fresh(with(&[b"one", b"two"]));
+        fresh(with(&[]));
+        assert_ne!(new_request_id(), new_request_id());
+    }
 
     #[test]
     fn qp_counts_land_in_their_counters() {

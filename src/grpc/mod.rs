@@ -9,9 +9,11 @@ use std::future::Future;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 
+use http_body_util::BodyExt;
 use tokio::net::TcpListener;
 use tokio_stream::Stream;
 use tonic::{Request, Response, Status};
+use tracing::Instrument;
 
 use crate::api::{render, FieldViolation};
 use crate::core::config::ErrorBoundMode;
@@ -25,6 +27,7 @@ use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
 use crate::service::{PlannerService, PropagateRequest, VerifyRequest};
+use crate::telemetry;
 
 pub use self::status::to_status;
 
@@ -323,6 +326,36 @@ impl Planner for GrpcPlanner {
     }
 }
 
+/// The request ID of every call ([`telemetry::request_id`]: the caller's `x-request-id`
+/// metadata when valid, else a fresh one): it replaces the caller's value for the handlers,
+/// is a field of every log line the call causes (the `grpc` span's, which a session's task
+/// inherits), and is echoed in the response metadata and in the trailers.
+async fn request_id(
+    mut req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    let id = telemetry::request_id(req.headers());
+    req.headers_mut()
+        .insert(telemetry::REQUEST_ID_HEADER, id.clone());
+    let request_id = id.to_str().unwrap_or_default().to_string();
+    let span = tracing::info_span!("grpc", %request_id, path = %req.uri().path());
+    let res = next.run(req).instrument(span).await;
+    let (mut parts, body) = res.into_parts();
+    parts
+        .headers
+        .insert(telemetry::REQUEST_ID_HEADER, id.clone());
+    // A trailers-only reply (an error before any message) has its status in the headers,
+    // which now carry the ID; any other has a trailers frame, which gets it too.
+    let body = body.map_frame(move |frame| match frame.into_trailers() {
+        Ok(mut trailers) => {
+            trailers.insert(telemetry::REQUEST_ID_HEADER, id.clone());
+            http_body::Frame::trailers(trailers)
+        }
+        Err(frame) => frame,
+    });
+    axum::response::Response::from_parts(parts, axum::body::Body::new(body))
+}
+
 /// Serves gRPC on a bound listener until `shutdown` resolves; health turns NOT_SERVING as
 /// soon as the state's shutdown begins (before the listener closes).
 ///
@@ -366,7 +399,8 @@ pub async fn serve(
         .add_service(reflection_v1alpha)
         .add_service(planner)
         .prepare()
-        .into_axum_router();
+        .into_axum_router()
+        .layer(axum::middleware::from_fn(request_id));
     crate::net::serve("grpc", listener, routes, conn, metrics, true, shutdown).await?;
     Ok(())
 }

@@ -36,6 +36,7 @@ use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
 use crate::service::{figures, scenarios};
+use crate::telemetry;
 
 /// The contract, served as written.
 pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
@@ -93,17 +94,18 @@ pub fn router(state: AppState) -> Router {
 }
 
 /// The middleware every route gets: problem+json fallbacks (404, 405), the body limit,
-/// request spans and metrics, and panics turned into a problem+json 500.
+/// panics turned into a problem+json 500, and, around all of them, the request ID, the
+/// request span and the metrics.
 pub fn with_middleware(routes: Router<AppState>, state: AppState) -> Router {
     routes
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(limits::MAX_BODY_BYTES))
-        .layer(middleware::from_fn_with_state(state.clone(), track))
         .layer(CatchPanicLayer::custom(|_| {
             tracing::error!("handler panicked");
             Problem::from(&ServiceError::Internal("panic".into())).into_response()
         }))
+        .layer(middleware::from_fn_with_state(state.clone(), track))
         .with_state(state)
 }
 
@@ -150,16 +152,24 @@ fn method_label(method: &Method) -> &'static str {
     }
 }
 
-/// One span per request (route, method, status, latency) and the request metrics.
-async fn track(State(state): State<AppState>, req: Request, next: Next) -> Response {
+/// One span per request (request ID, route, method, status, latency) and the request
+/// metrics. The request ID ([`telemetry::request_id`]) replaces the caller's header for the
+/// handlers, is a field of every log line the request causes (the span's), and is echoed
+/// in the `x-request-id` response header and as `request_id` in a problem+json body.
+async fn track(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
     let route = req
         .extensions()
         .get::<MatchedPath>()
         .map_or_else(|| "unmatched".to_string(), |m| m.as_str().to_string());
     let method = method_label(req.method());
-    let span = tracing::info_span!("http", %route, %method, status = tracing::field::Empty, latency_us = tracing::field::Empty);
+    let id = telemetry::request_id(req.headers());
+    req.headers_mut()
+        .insert(telemetry::REQUEST_ID_HEADER, id.clone());
+    let request_id = id.to_str().unwrap_or_default().to_string();
+    let span = tracing::info_span!("http", %request_id, %route, %method, status = tracing::field::Empty, latency_us = tracing::field::Empty);
     let started = Instant::now();
     let res = next.run(req).instrument(span.clone()).await;
+    let res = with_request_id(res, id, &request_id).await;
     let elapsed = started.elapsed();
     let status = res.status().as_u16();
     span.record("status", status);
@@ -176,6 +186,41 @@ async fn track(State(state): State<AppState>, req: Request, next: Next) -> Respo
         .with_label_values(&[route.as_str(), method])
         .observe(elapsed.as_secs_f64());
     res
+}
+
+/// Largest problem+json body that gets its `request_id` added (problems are a few hundred
+/// bytes; a bigger one is passed on as it is).
+const MAX_PROBLEM_BYTES: usize = 1 << 20;
+
+/// The reply with the request ID in its `x-request-id` header and, for a problem+json body,
+/// as its `request_id` member.
+async fn with_request_id(res: Response, id: HeaderValue, request_id: &str) -> Response {
+    let (mut parts, body) = res.into_parts();
+    parts.headers.insert(telemetry::REQUEST_ID_HEADER, id);
+    let is_problem = parts
+        .headers
+        .get(header::CONTENT_TYPE)
+        .is_some_and(|ct| ct.as_bytes().starts_with(problem::PROBLEM_JSON.as_bytes()));
+    if !is_problem {
+        return Response::from_parts(parts, body);
+    }
+    let bytes = match axum::body::to_bytes(body, MAX_PROBLEM_BYTES).await {
+        Ok(bytes) => bytes,
+        Err(e) => {
+            tracing::error!(error = %e, "problem body unreadable");
+            parts.headers.remove(header::CONTENT_LENGTH);
+            return Response::from_parts(parts, axum::body::Body::empty());
+        }
+    };
+    let body = match serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(&bytes) {
+        Ok(mut problem) => {
+            problem.insert("request_id".into(), request_id.into());
+            serde_json::to_vec(&problem).map_or(bytes, Bytes::from)
+        }
+        Err(_) => bytes,
+    };
+    parts.headers.remove(header::CONTENT_LENGTH);
+    Response::from_parts(parts, axum::body::Body::from(body))
 }
 
 /// The body, or the problem its rejection deserves (413 over the limit).

@@ -130,8 +130,12 @@ impl AppState {
         work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let service = self.service;
+        // The request's span (its request ID) goes along to the blocking pool, so the
+        // computation's log lines carry it.
+        let span = tracing::Span::current();
         self.runner
             .compute(admission, move |slot| {
+                let _span = span.enter();
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
                 let out = budget::with_deadline(deadline, || work(service, slot));
                 match out {

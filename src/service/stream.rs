@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use futures_util::Stream;
 use tokio::sync::{mpsc, oneshot};
+use tracing::Instrument;
 
 use std::sync::Arc;
 
@@ -161,7 +162,8 @@ pub(super) fn spawn<S: SessionSink>(
     let limits = state.stream_limits();
     let (tx, rx) = mpsc::channel::<S::Item>(limits.capacity.max(1));
     let (last_tx, last_rx) = oneshot::channel();
-    tokio::spawn(async move {
+    tokio::spawn(
+        async move {
         let sink = Arc::new(sink);
         let gone = tx.clone();
         let producer = Producer {
@@ -207,7 +209,9 @@ pub(super) fn spawn<S: SessionSink>(
         if let Some(item) = last {
             let _ = last_tx.send(item);
         }
-    });
+    }
+    // The request's span (its request ID) follows the session into its task.
+    .instrument(tracing::Span::current()));
     SessionStream {
         steps: rx,
         last: Some(last_rx),

@@ -23,6 +23,7 @@ mod price_of_soundness;
 mod propagation;
 mod qp_solver;
 mod qp_solver_api;
+mod request_id;
 mod serve_binary;
 mod server_grpc;
 mod server_http;

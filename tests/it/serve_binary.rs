@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn spawn(args: &[&str], env: &[(&str, &str)]) -> Child {
+pub(crate) fn spawn(args: &[&str], env: &[(&str, &str)]) -> Child {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_zonoplan"));
     cmd.args(args).stdout(Stdio::null()).stderr(Stdio::piped());
     for (k, v) in env {
@@ -17,7 +17,7 @@ fn spawn(args: &[&str], env: &[(&str, &str)]) -> Child {
 }
 
 /// Reads JSON log lines until the "serving" event, returning it and the remaining reader.
-fn serving_event(child: &mut Child) -> (Value, BufReader<std::process::ChildStderr>) {
+pub(crate) fn serving_event(child: &mut Child) -> (Value, BufReader<std::process::ChildStderr>) {
     let mut reader = BufReader::new(child.stderr.take().unwrap());
     let mut line = String::new();
     loop {
@@ -34,7 +34,7 @@ fn serving_event(child: &mut Child) -> (Value, BufReader<std::process::ChildStde
     }
 }
 
-fn sigterm(child: &Child) {
+pub(crate) fn sigterm(child: &Child) {
     let ok = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -43,7 +43,7 @@ fn sigterm(child: &Child) {
     assert!(ok);
 }
 
-fn wait_exit(child: &mut Child, timeout: Duration) -> std::process::ExitStatus {
+pub(crate) fn wait_exit(child: &mut Child, timeout: Duration) -> std::process::ExitStatus {
     let end = Instant::now() + timeout;
     loop {
         if let Some(status) = child.try_wait().unwrap() {
