@@ -337,6 +337,10 @@ struct ServeArgs {
     /// A reader that takes no data for this long has its stream or connection ended (ms).
     #[arg(long, env = "ZONOPLAN_WRITE_TIMEOUT_MS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     write_timeout_ms: u64,
+    /// Bound on the whole shutdown after SIGTERM/SIGINT (ms): the drain pause, then the
+    /// connections' drain; the connections left after it are closed and the process exits 0.
+    #[arg(long, env = "ZONOPLAN_SHUTDOWN_TIMEOUT_MS", default_value_t = 20_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    shutdown_timeout_ms: u64,
     /// Open connections per listener; more are closed at once.
     #[arg(long, env = "ZONOPLAN_MAX_CONNECTIONS", default_value_t = 2048, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     max_connections: u32,
@@ -370,7 +374,7 @@ fn serve(args: ServeArgs) -> Result<(), String> {
         .thread_keep_alive(std::time::Duration::from_secs(3600))
         .build()
         .map_err(|e| format!("starting the runtime: {e}"))?;
-    runtime.block_on(async move {
+    let served = runtime.block_on(async move {
         let cfg = ServeConfig {
             http: args.http,
             grpc: args.grpc,
@@ -381,6 +385,7 @@ fn serve(args: ServeArgs) -> Result<(), String> {
             idle_timeout: ms(args.idle_timeout_ms),
             write_timeout: ms(args.write_timeout_ms),
             max_connections: args.max_connections as usize,
+            shutdown_timeout: ms(args.shutdown_timeout_ms),
             ..crate::net::ConnLimits::default()
         };
         let (http, grpc) = server::bind(&cfg)
@@ -391,7 +396,12 @@ fn serve(args: ServeArgs) -> Result<(), String> {
         server::run(state, http, grpc, cfg.drain_delay)
             .await
             .map_err(|e| format!("serving: {e}"))
-    })
+    });
+    // Work still on the blocking pool belongs to connections closed at the shutdown
+    // timeout (a plan within its budget, a session within one step of its cancel): it is
+    // not waited for.
+    runtime.shutdown_timeout(std::time::Duration::from_millis(100));
+    served
 }
 
 /// Parses the arguments and runs the command.

@@ -1,5 +1,7 @@
-//! The listeners of the running service and its graceful shutdown (readiness flips first,
-//! in-flight requests finish, then exit). The state both transports share is
+//! The listeners of the running service and its graceful shutdown: readiness flips first
+//! while work is still served (the drain pause), then the listeners close, connections
+//! drain (HTTP/1 `Connection: close`, HTTP/2 GOAWAY) and in-flight requests finish, all
+//! within the shutdown timeout; then exit. The state both transports share is
 //! [`crate::service::AppState`].
 
 use std::net::SocketAddr;
@@ -16,7 +18,7 @@ pub struct ServeConfig {
     pub http: SocketAddr,
     pub grpc: SocketAddr,
     /// Pause between readiness flipping and the listeners closing, so load balancers see
-    /// the 503 before connections are refused.
+    /// the 503 before connections are refused; requests are served as usual meanwhile.
     pub drain_delay: Duration,
 }
 
@@ -31,7 +33,14 @@ pub async fn run(
     grpc: TcpListener,
     drain_delay: Duration,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    // The whole shutdown, from the signal to the last connection closed, is bounded by the
+    // shutdown timeout: the drain pause takes its part of it first.
     let conn = state.conn_limits();
+    let pause = drain_delay.min(conn.shutdown_timeout);
+    let conn = crate::net::ConnLimits {
+        shutdown_timeout: conn.shutdown_timeout.saturating_sub(pause),
+        ..conn
+    };
     let http_addr = http.local_addr()?;
     let grpc_addr = grpc.local_addr()?;
     tracing::info!(%http_addr, %grpc_addr, "zonoplan serving");
@@ -39,7 +48,10 @@ pub async fn run(
         let signal = state.shutdown_signal();
         async move {
             signal.await;
-            tokio::time::sleep(drain_delay).await;
+            // Readiness already says no; work is still served as before, so that balancers
+            // that go by readiness see it before the listeners close.
+            tokio::time::sleep(pause).await;
+            tracing::info!("drain pause over: closing the listeners");
         }
     };
     let (tx, _) = tokio::sync::broadcast::channel::<()>(1);

@@ -4,11 +4,15 @@
 #   1. the pod turns Terminating and its endpoints leave the Services; kube-proxy and load
 #      balancers take a few seconds to notice, so
 #   2. the preStop hook sleeps 5 s while traffic that already picked this pod still arrives;
-#   3. SIGTERM: /readyz answers 503 and the server waits ZONOPLAN_DRAIN_MS (5 s) before
-#      closing its listeners, for balancers that go by readiness rather than endpoints;
-#   4. in-flight requests finish (each is bounded by ZONOPLAN_BUDGET_MS, 30 s), then exit 0.
-# terminationGracePeriodSeconds covers all of it: 5 + 5 + 30 + 5 s of margin = 45 s. Raise it
-# together with ZONOPLAN_BUDGET_MS.
+#   3. SIGTERM: /readyz answers 503 (gRPC health NOT_SERVING) and the server keeps serving
+#      for ZONOPLAN_DRAIN_MS (5 s) before closing its listeners, for balancers that go by
+#      readiness rather than endpoints; nothing is refused meanwhile;
+#   4. the listeners close: HTTP/1 replies carry Connection: close, HTTP/2 gets GOAWAY, and
+#      in-flight requests finish (each is bounded by ZONOPLAN_BUDGET_MS, 30 s); then exit 0.
+#      ZONOPLAN_SHUTDOWN_TIMEOUT_MS (35 s = the 5 s pause + one budget) bounds 3 and 4: the
+#      connections left then are closed and counted in the log.
+# terminationGracePeriodSeconds covers all of it: 5 + 35 + 5 s of margin = 45 s. Raise it
+# together with ZONOPLAN_BUDGET_MS and ZONOPLAN_SHUTDOWN_TIMEOUT_MS.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -90,6 +94,8 @@ spec:
               value: json
             - name: ZONOPLAN_DRAIN_MS
               value: "5000"
+            - name: ZONOPLAN_SHUTDOWN_TIMEOUT_MS
+              value: "35000"
             - name: ZONOPLAN_BUDGET_MS
               value: "30000"
             - name: ZONOPLAN_MAX_IN_FLIGHT

@@ -11,7 +11,9 @@ use axum::body::Body;
 use bytes::Bytes;
 use http_body::{Body as HttpBody, Frame, SizeHint};
 
-use super::io::RequestGuard;
+use std::sync::Arc;
+
+use super::io::{Activity, RequestGuard};
 
 /// The error a request body reports when its time is up; the REST layer answers 408.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,15 +93,38 @@ impl HttpBody for DeadlineBody {
 use std::future::Future;
 
 /// A response body that ends its request's [`RequestGuard`] with its last frame.
+/// It also tells the connection's [`Activity`] while hyper holds a frame of it that it has
+/// not sent yet (between handing one out and being polled for the next), so a peer that
+/// stops reading is seen on HTTP/2 too, where flow control keeps the socket unblocked.
 pub struct TrackedBody {
     inner: Body,
     guard: Option<RequestGuard>,
+    activity: Arc<Activity>,
+    waiting: bool,
 }
 
 impl TrackedBody {
     pub fn new(inner: Body, guard: RequestGuard) -> Self {
+        let activity = guard.activity().clone();
         let guard = (!inner.is_end_stream()).then_some(guard);
-        Self { inner, guard }
+        Self {
+            inner,
+            guard,
+            activity,
+            waiting: false,
+        }
+    }
+
+    fn taken(&mut self) {
+        if std::mem::take(&mut self.waiting) {
+            self.activity.body_taken();
+        }
+    }
+}
+
+impl Drop for TrackedBody {
+    fn drop(&mut self) {
+        self.taken();
     }
 }
 
@@ -111,6 +136,7 @@ impl HttpBody for TrackedBody {
         mut self: Pin<&mut Self>,
         cx: &mut Context<'_>,
     ) -> Poll<Option<Result<Frame<Bytes>, axum::Error>>> {
+        self.taken();
         let polled = Pin::new(&mut self.inner).poll_frame(cx);
         let done = match &polled {
             Poll::Ready(None | Some(Err(_))) => true,
@@ -119,6 +145,9 @@ impl HttpBody for TrackedBody {
         };
         if done {
             self.guard = None;
+        } else if matches!(polled, Poll::Ready(Some(Ok(_)))) {
+            self.waiting = true;
+            self.activity.body_waiting();
         }
         polled
     }

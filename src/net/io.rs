@@ -29,6 +29,12 @@ pub struct Activity {
     in_flight: AtomicUsize,
     preface_seen: AtomicUsize,
     http2: AtomicBool,
+    /// When bytes were last written to the peer.
+    last_write: AtomicU64,
+    /// Response bodies whose last frame hyper has taken but not asked past: it waits to send
+    /// it (HTTP/2 flow control, or a full socket). Since when the first of them has waited.
+    waiting_bodies: AtomicUsize,
+    waiting_since: AtomicU64,
 }
 
 impl Activity {
@@ -41,7 +47,37 @@ impl Activity {
             in_flight: AtomicUsize::new(0),
             preface_seen: AtomicUsize::new(0),
             http2: AtomicBool::new(false),
+            last_write: AtomicU64::new(0),
+            waiting_bodies: AtomicUsize::new(0),
+            waiting_since: AtomicU64::new(NONE),
         })
+    }
+
+    /// Whether the connection speaks HTTP/2 (its preface arrived).
+    pub fn is_http2(&self) -> bool {
+        self.http2.load(Ordering::Relaxed)
+    }
+
+    /// A response body handed a frame to hyper, which has not polled it again yet.
+    pub fn body_waiting(&self) {
+        if self.waiting_bodies.fetch_add(1, Ordering::Relaxed) == 0 {
+            mark(&self.waiting_since, self.now_ms());
+        }
+    }
+
+    /// Hyper polled that body again (or dropped it): its frame went out.
+    pub fn body_taken(&self) {
+        if self.waiting_bodies.fetch_sub(1, Ordering::Relaxed) == 1 {
+            self.waiting_since.store(NONE, Ordering::Relaxed);
+        }
+    }
+
+    /// How long response data has waited to be sent with no byte written meanwhile: a peer
+    /// that stopped reading, seen where the socket is not blocked (HTTP/2 flow control
+    /// holds the data back before it reaches the socket).
+    pub fn unsent_ms(&self, now: u64) -> Option<u64> {
+        let since = self.since(&self.waiting_since, now)?;
+        Some(since.min(now.saturating_sub(self.last_write.load(Ordering::Relaxed))))
     }
 
     pub fn now_ms(&self) -> u64 {
@@ -117,6 +153,7 @@ impl Activity {
                 self.write_blocked_since.store(NONE, Ordering::Relaxed);
                 if n > 0 {
                     self.last_io.store(now, Ordering::Relaxed);
+                    self.last_write.store(now, Ordering::Relaxed);
                 }
             }
         }
@@ -131,6 +168,12 @@ fn mark(stamp: &AtomicU64, now: u64) {
 /// One request in flight on a connection, until dropped.
 #[derive(Debug)]
 pub struct RequestGuard(Arc<Activity>);
+
+impl RequestGuard {
+    pub fn activity(&self) -> &Arc<Activity> {
+        &self.0
+    }
+}
 
 impl Drop for RequestGuard {
     fn drop(&mut self) {

@@ -11,6 +11,7 @@ mod body;
 mod io;
 
 use std::future::Future;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -49,6 +50,9 @@ pub struct ConnLimits {
     /// its answer takes longer than `keepalive_timeout` (a dead peer).
     pub keepalive_interval: Duration,
     pub keepalive_timeout: Duration,
+    /// Once the listener closes, how long its connections have to finish; the ones left
+    /// are then closed (and counted in the log).
+    pub shutdown_timeout: Duration,
 }
 
 impl Default for ConnLimits {
@@ -62,9 +66,15 @@ impl Default for ConnLimits {
             max_header_list_bytes: 16 << 10,
             keepalive_interval: Duration::from_secs(30),
             keepalive_timeout: Duration::from_secs(10),
+            shutdown_timeout: Duration::from_secs(20),
         }
     }
 }
+
+// A write timeout closes a connection whose socket write has been blocked that long. Data
+// held back before the socket (HTTP/2 flow control: the peer's window is full) closes it
+// after half as long again with no byte written, so that a session stream waiting on the
+// same reader ends itself first, at the write timeout, and is counted as such.
 
 /// Why the watchdog closed a connection (a metric label from a fixed set).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,7 +108,9 @@ fn verdict(activity: &Activity, limits: &ConnLimits) -> Option<Closed> {
     };
     if over(activity.head_pending_ms(now), limits.read_timeout) {
         Some(Closed::Read)
-    } else if over(activity.write_blocked_ms(now), limits.write_timeout) {
+    } else if over(activity.write_blocked_ms(now), limits.write_timeout)
+        || over(activity.unsent_ms(now), limits.write_timeout * 3 / 2)
+    {
         Some(Closed::Write)
     } else if over(activity.idle_ms(now), limits.idle_timeout) {
         Some(Closed::Idle)
@@ -107,9 +119,12 @@ fn verdict(activity: &Activity, limits: &ConnLimits) -> Option<Closed> {
     }
 }
 
-/// Serves `router` on `listener` until `shutdown` resolves; then stops accepting, lets
-/// every connection finish its requests (HTTP/1 closes when idle, HTTP/2 sends GOAWAY) and
-/// returns when all are closed. `name` labels the metrics (`http`, `grpc`).
+/// Serves `router` on `listener` until `shutdown` resolves; then closes the listener and
+/// drains every connection: HTTP/2 gets GOAWAY and finishes its streams; HTTP/1 answers
+/// each request that still comes with `Connection: close` and closes after it, or once idle
+/// for [`DRAIN_IDLE`]. Returns when all are closed, or after `limits.shutdown_timeout`,
+/// when the ones left are closed (their number logged). `name` labels the metrics (`http`,
+/// `grpc`).
 ///
 /// # Errors
 /// Never today: accept errors (e.g. out of file descriptors) are logged and retried.
@@ -123,6 +138,7 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let slots = Arc::new(Semaphore::new(limits.max_connections.max(1)));
+    // false: serving; true: draining. Dropped (closed): close now.
     let (stop_tx, stop_rx) = watch::channel(false);
     let builder = Arc::new(builder(&limits, http2_only));
     let open = metrics.connections_open.with_label_values(&[name]);
@@ -163,12 +179,32 @@ pub async fn serve(
     }
     drop(listener);
     stop_tx.send_replace(true);
+    let open_at_close = open.get();
+    tracing::info!(
+        listener = name,
+        connections = open_at_close,
+        "listener closed, draining connections"
+    );
     // Every connection holds a slot: all back means all closed.
-    let _ = slots
-        .acquire_many(limits.max_connections.max(1) as u32)
-        .await;
+    let all = limits.max_connections.max(1) as u32;
+    if tokio::time::timeout(limits.shutdown_timeout, slots.acquire_many(all))
+        .await
+        .is_err()
+    {
+        tracing::warn!(
+            listener = name,
+            connections = open.get(),
+            timeout_ms = limits.shutdown_timeout.as_millis() as u64,
+            "shutdown timeout: closing the connections left"
+        );
+        drop(stop_tx);
+        let _ = slots.acquire_many(all).await;
+    }
     Ok(())
 }
+
+/// A draining HTTP/1 connection with no request for this long is closed.
+pub const DRAIN_IDLE: Duration = Duration::from_millis(500);
 
 fn builder(limits: &ConnLimits, http2_only: bool) -> auto::Builder<TokioExecutor> {
     let mut b = auto::Builder::new(TokioExecutor::new());
@@ -208,14 +244,25 @@ async fn connection(
     let io = TokioIo::new(WatchedIo::new(tcp, activity.clone()));
     let tracked = activity.clone();
     let read_timeout = limits.read_timeout;
+    let draining_flag = Arc::new(AtomicBool::new(*stop.borrow()));
+    let closing = draining_flag.clone();
     let service = hyper::service::service_fn(move |req: Request<Incoming>| {
         // The request counts as in flight until its response's last frame; its body must
         // arrive within the read timeout of its head.
         let guard = tracked.begin_request();
         let router = router.clone();
+        let closing = closing.clone();
         async move {
+            let http1 = req.version() < http::Version::HTTP_2;
             let req = req.map(|body| Body::new(DeadlineBody::new(Body::new(body), read_timeout)));
-            let res = router.oneshot(req).await?;
+            let mut res = router.oneshot(req).await?;
+            // Draining: this HTTP/1 reply is the connection's last (hyper closes after it).
+            if http1 && closing.load(Ordering::Relaxed) {
+                res.headers_mut().insert(
+                    http::header::CONNECTION,
+                    http::HeaderValue::from_static("close"),
+                );
+            }
             Ok::<_, std::convert::Infallible>(res.map(|body| TrackedBody::new(body, guard)))
         }
     });
@@ -225,10 +272,19 @@ async fn connection(
     let mut ticker = tokio::time::interval(tick(&limits));
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut draining = *stop.borrow();
-    if draining {
-        conn.as_mut().graceful_shutdown();
-    }
+    // Whether hyper has been told to finish (GOAWAY, or close an idle HTTP/1 connection).
+    let mut finishing = false;
     loop {
+        if draining
+            && !finishing
+            && (activity.is_http2()
+                || activity
+                    .idle_ms(activity.now_ms())
+                    .is_some_and(|ms| u128::from(ms) >= DRAIN_IDLE.as_millis()))
+        {
+            finishing = true;
+            conn.as_mut().graceful_shutdown();
+        }
         tokio::select! {
             result = conn.as_mut() => {
                 if let Err(e) = result {
@@ -247,11 +303,13 @@ async fn connection(
                     return;
                 }
             }
-            changed = stop.changed(), if !draining => {
-                draining = true;
-                if changed.is_ok() {
-                    conn.as_mut().graceful_shutdown();
+            changed = stop.changed() => {
+                if changed.is_err() {
+                    // The shutdown timeout: dropping the connection closes the socket.
+                    return;
                 }
+                draining = true;
+                draining_flag.store(true, Ordering::Relaxed);
             }
         }
     }

@@ -103,7 +103,7 @@ impl AppState {
     /// Admission for one request of `transport`, counted when shed.
     ///
     /// # Errors
-    /// `Overloaded` or `ShuttingDown`.
+    /// `Overloaded`.
     pub fn admit(
         &self,
         transport: Transport,

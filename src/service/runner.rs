@@ -113,14 +113,13 @@ impl Runner {
     }
 
     /// Admits a request or sheds it at once. `client_deadline` (a gRPC timeout) shortens
-    /// the default budget, never lengthens it.
+    /// the default budget, never lengthens it. Shutdown does not refuse work: readiness says
+    /// no during the drain pause while requests are served as usual, and once the listeners
+    /// close, no new connection or HTTP/2 stream reaches admission.
     ///
     /// # Errors
-    /// `Overloaded` at the limit, `ShuttingDown` after shutdown began.
+    /// `Overloaded` at the limit.
     pub fn admit(&self, client_deadline: Option<Duration>) -> Result<Admission, ServiceError> {
-        if self.is_shutting_down() {
-            return Err(ServiceError::ShuttingDown);
-        }
         let permit =
             self.admission
                 .clone()

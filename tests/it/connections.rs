@@ -438,7 +438,8 @@ async fn stalled_stream_readers_never_hold_the_compute_slots() {
     assert_eq!(rest_closed, 3.0);
     assert_eq!(grpc_ended, 3.0);
     assert!(worst < Duration::from_secs(2), "a plan took {worst:?}");
-    // A stalled gRPC reader that reads again gets what was buffered, then the status.
+    // A stalled gRPC reader that reads again gets what was buffered, then an error: the
+    // write timeout closed its HTTP/2 connection, as it closes a stalled REST one.
     let (_client, mut stream) = grpc.pop().unwrap();
     let mut steps = 0;
     let status = loop {
@@ -448,7 +449,15 @@ async fn stalled_stream_readers_never_hold_the_compute_slots() {
             Err(status) => break status,
         }
     };
-    assert_eq!(status.code(), tonic::Code::DeadlineExceeded, "{status:?}");
+    assert_ne!(status.code(), tonic::Code::Ok, "{status:?}");
     assert!(steps < 10_000, "{steps}");
+    let text = metrics(&server).await;
+    assert_eq!(
+        metric(
+            &text,
+            "zonoplan_connections_closed_total{listener=\"grpc\",reason=\"write_timeout\"}"
+        ),
+        3.0
+    );
     drop(rest);
 }

@@ -455,13 +455,14 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_problem(&ready, 503);
-    let refused = client()
+    // During the drain pause only readiness says no: work is served as before.
+    let served = client()
         .post(server.url("/v1/plan"))
         .json(&plan_request())
         .send()
         .await
         .unwrap();
-    assert_eq!(refused.status(), 503);
+    assert_eq!(served.status(), 200);
     let res = in_flight.await.unwrap();
     assert_eq!(res.status(), 200, "in-flight work finishes");
     let v: Value = res.json().await.unwrap();
