@@ -37,6 +37,32 @@ pub fn init_tracing(format: LogFormat) {
     };
 }
 
+/// The REST header and gRPC metadata key of a request's ID.
+pub const REQUEST_ID_HEADER: &str = "x-request-id";
+/// The longest incoming request ID that is honoured.
+pub const MAX_REQUEST_ID_LEN: usize = 128;
+
+/// Whether a caller's request ID is honoured: 1 to 128 visible ASCII characters (0x21 to
+/// 0x7E), so it is safe in a header, a log line and a JSON string as it stands.
+pub fn is_valid_request_id(id: &[u8]) -> bool {
+    (1..=MAX_REQUEST_ID_LEN).contains(&id.len()) && id.iter().all(|b| (0x21..=0x7e).contains(b))
+}
+
+/// A fresh request ID: 128 random bits as 32 lowercase hex digits.
+pub fn new_request_id() -> String {
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// The request's ID: the caller's `x-request-id` when there is exactly one and it is valid
+/// ([`is_valid_request_id`]), else a fresh one. A bad ID is replaced, never echoed.
+pub fn request_id(headers: &http::HeaderMap) -> http::HeaderValue {
+    let mut given = headers.get_all(REQUEST_ID_HEADER).iter();
+    match (given.next(), given.next()) {
+        (Some(v), None) if is_valid_request_id(v.as_bytes()) => v.clone(),
+        _ => http::HeaderValue::try_from(new_request_id()).expect("hex digits are a header value"),
+    }
+}
+
 /// Request latency buckets (s): 50 µs .. 30 s, dense where plan requests fall.
 const LATENCY_BUCKETS: &[f64] = &[
     0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0,
@@ -61,6 +87,7 @@ pub struct Metrics {
     pub qp_solves: IntCounterVec,
     pub qp_fallbacks: IntCounter,
     pub shed: IntCounterVec,
+    pub deadline_exceeded: IntCounterVec,
     pub in_flight: IntGauge,
     pub session_steps: IntCounterVec,
     pub uncertified_steps: IntCounterVec,
@@ -100,8 +127,8 @@ impl Metrics {
         );
         let http_duration = histogram(
             "zonoplan_http_request_duration_seconds",
-            "HTTP request latency by matched route.",
-            &["route"],
+            "HTTP request latency by matched route and method.",
+            &["route", "method"],
             LATENCY_BUCKETS,
         );
         let grpc_requests = counter(
@@ -154,6 +181,11 @@ impl Metrics {
             "Requests refused at the concurrency limit.",
             &["transport"],
         );
+        let deadline_exceeded = counter(
+            "zonoplan_requests_deadline_exceeded_total",
+            "Requests whose compute budget or client deadline ran out (waiting for a slot or computing).",
+            &["transport"],
+        );
         let session_steps = counter(
             "zonoplan_session_steps_total",
             "Closed-loop steps simulated.",
@@ -190,12 +222,20 @@ impl Metrics {
         registry
             .register(Box::new(connections_open.clone()))
             .expect("unique metric");
+        // Present from the start, so a dashboard (and an alert's ratio) sees 0 rather than
+        // nothing. The listener and transport names are the same two words.
         for listener in ["http", "grpc"] {
-            // Present from the start, so a dashboard sees 0 rather than nothing.
             connections_open.with_label_values(&[listener]).set(0);
             connections_refused.with_label_values(&[listener]);
             // A dashboard alerting on uncertified steps sees 0 rather than nothing.
             uncertified_steps.with_label_values(&[listener]);
+            for reason in crate::net::CLOSE_REASONS {
+                connections_closed.with_label_values(&[listener, reason]);
+            }
+            shed.with_label_values(&[listener]);
+            deadline_exceeded.with_label_values(&[listener]);
+            session_steps.with_label_values(&[listener]);
+            stream_write_timeouts.with_label_values(&[listener]);
         }
         let in_flight = IntGauge::new(
             "zonoplan_requests_in_flight",
@@ -223,6 +263,7 @@ impl Metrics {
             qp_solves,
             qp_fallbacks,
             shed,
+            deadline_exceeded,
             in_flight,
             session_steps,
             uncertified_steps,
@@ -269,6 +310,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn request_ids_are_honoured_only_when_visible_ascii_and_short() {
+        let with = |values: &[&[u8]]| {
+            let mut h = http::HeaderMap::new();
+            for v in values {
+                h.append(REQUEST_ID_HEADER, http::HeaderValue::from_bytes(v).unwrap());
+            }
+            request_id(&h)
+        };
+        assert_eq!(with(&[b"abc-123_XYZ.~!"]), "abc-123_XYZ.~!");
+        let max = "a".repeat(MAX_REQUEST_ID_LEN);
+        assert_eq!(with(&[max.as_bytes()]), max.as_str());
+        let fresh = |v: http::HeaderValue| {
+            let s = v.to_str().unwrap().to_string();
+            assert_eq!(s.len(), 32, "{s}");
+            assert!(s.bytes().all(|b| b.is_ascii_hexdigit()), "{s}");
+            s
+        };
+        let long = "a".repeat(MAX_REQUEST_ID_LEN + 1);
+        for bad in [
+            &b""[..],
+            b"has space",
+            b"tab\there",
+            b"caf\xc3\xa9",
+            long.as_bytes(),
+        ] {
+            assert_ne!(fresh(with(&[bad])).as_bytes(), bad);
+        }
+        // Two IDs: neither is trusted.
+        fresh(with(&[b"one", b"two"]));
+        fresh(with(&[]));
+        assert_ne!(new_request_id(), new_request_id());
+    }
+
+    #[test]
     fn qp_counts_land_in_their_counters() {
         let m = Metrics::new();
         let text = m.encode();
@@ -277,6 +352,16 @@ mod tests {
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 0"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 0"));
         assert!(text.contains("zonoplan_qp_fallbacks_total 0"));
+        // So are the labelled counters the dashboard and the alerts read.
+        for sample in [
+            "zonoplan_requests_shed_total{transport=\"grpc\"} 0",
+            "zonoplan_requests_deadline_exceeded_total{transport=\"http\"} 0",
+            "zonoplan_session_steps_total{transport=\"grpc\"} 0",
+            "zonoplan_stream_write_timeouts_total{transport=\"http\"} 0",
+            "zonoplan_connections_closed_total{listener=\"grpc\",reason=\"write_timeout\"} 0",
+        ] {
+            assert!(text.contains(sample), "missing {sample}");
+        }
         m.observe_qp_counts(&QpCounts {
             clarabel: 2,
             active_set: 5,

@@ -125,7 +125,7 @@ impl AppState {
     /// Admission for one request of `transport`, counted when shed.
     ///
     /// # Errors
-    /// `Overloaded` or `ShuttingDown`.
+    /// `Overloaded`.
     pub fn admit(
         &self,
         transport: Transport,
@@ -153,8 +153,12 @@ impl AppState {
     ) -> Result<T, ServiceError> {
         let service = self.service;
         let gate = self.work_gate.clone();
+        // The request's span (its request ID) goes along to the blocking pool, so the
+        // computation's log lines carry it.
+        let span = tracing::Span::current();
         self.runner
             .compute(admission, move |slot| {
+                let _span = span.enter();
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
                 if let Some(gate) = gate {
                     gate.pass(|| Instant::now() >= deadline);
@@ -186,7 +190,19 @@ impl AppState {
         work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let admission = self.admit(transport, client_deadline)?;
-        self.run(&admission, work).await
+        let out = self.run(&admission, work).await;
+        self.count_deadline(transport, &out);
+        out
+    }
+
+    /// Counts a request that ran out of its budget or deadline.
+    fn count_deadline<T>(&self, transport: Transport, out: &Result<T, ServiceError>) {
+        if let Err(ServiceError::DeadlineExceeded { .. }) = out {
+            self.metrics
+                .deadline_exceeded
+                .with_label_values(&[transport.label()])
+                .inc();
+        }
     }
 
     /// One plan step, then `finish` (the transport's rendering of it), both on the slot,
@@ -229,49 +245,52 @@ impl AppState {
     ) -> Result<C::Output, ServiceError> {
         let metrics = self.metrics.clone();
         let gate = self.step_gate.clone();
-        self.run(admission, move |service, slot| {
-            let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
-            let mut failed = None;
-            let outcome =
-                service.run_session_until(&req, deadline, budget_ms, &cancelled, |step| {
-                    if let Some(gate) = &gate {
-                        gate.pass(|| cancelled() || Instant::now() >= deadline);
-                    }
-                    metrics.observe_qp(
-                        step.plan.qp.iterations,
-                        render::status(step.plan.qp.outcome),
-                    );
-                    metrics.observe_qp_counts(&step.plan.qp_counts);
-                    metrics
-                        .session_steps
-                        .with_label_values(&[transport.label()])
-                        .inc();
-                    if step.certificate == Certificate::None {
+        let out = self
+            .run(admission, move |service, slot| {
+                let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
+                let mut failed = None;
+                let outcome =
+                    service.run_session_until(&req, deadline, budget_ms, &cancelled, |step| {
+                        if let Some(gate) = &gate {
+                            gate.pass(|| cancelled() || Instant::now() >= deadline);
+                        }
+                        metrics.observe_qp(
+                            step.plan.qp.iterations,
+                            render::status(step.plan.qp.outcome),
+                        );
+                        metrics.observe_qp_counts(&step.plan.qp_counts);
                         metrics
-                            .uncertified_steps
+                            .session_steps
                             .with_label_values(&[transport.label()])
                             .inc();
-                        tracing::warn!(
-                            k = step.k,
-                            time = step.time,
-                            "uncertified step: no plan, certified plan tail or certified stop; u* applied"
-                        );
-                    }
-                    let stepped = consumer.step(step, slot);
-                    match stepped.and_then(|flow| slot.share().map(|()| flow)) {
-                        Ok(flow) => flow,
-                        Err(e) => {
-                            failed = Some(e);
-                            ControlFlow::Break(())
+                        if step.certificate == Certificate::None {
+                            metrics
+                                .uncertified_steps
+                                .with_label_values(&[transport.label()])
+                                .inc();
+                            tracing::warn!(
+                                k = step.k,
+                                time = step.time,
+                                "uncertified step: no plan, certified plan tail or certified stop; u* applied"
+                            );
                         }
-                    }
-                })?;
-            match failed {
-                Some(e) => Err(e),
-                None => consumer.finish(&req, outcome, slot),
-            }
-        })
-        .await
+                        let stepped = consumer.step(step, slot);
+                        match stepped.and_then(|flow| slot.share().map(|()| flow)) {
+                            Ok(flow) => flow,
+                            Err(e) => {
+                                failed = Some(e);
+                                ControlFlow::Break(())
+                            }
+                        }
+                    })?;
+                match failed {
+                    Some(e) => Err(e),
+                    None => consumer.finish(&req, outcome, slot),
+                }
+            })
+            .await;
+        self.count_deadline(transport, &out);
+        out
     }
 
     /// A session streamed to a reader, one item per step from `sink`, then its last item

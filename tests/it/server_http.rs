@@ -67,7 +67,7 @@ async fn health_readiness_metrics_openapi_and_scenarios() {
     let text = metrics.text().await.unwrap();
     for name in [
         "zonoplan_http_requests_total{method=\"POST\",route=\"/v1/plan\",status=\"200\"} 1",
-        "zonoplan_http_request_duration_seconds_bucket{route=\"/v1/plan\",le=\"0.001\"}",
+        "zonoplan_http_request_duration_seconds_bucket{method=\"POST\",route=\"/v1/plan\",le=\"0.001\"}",
         "zonoplan_solver_iterations_bucket",
         "zonoplan_solver_outcomes_total{status=\"optimal\"} 1",
         "zonoplan_requests_in_flight",
@@ -464,13 +464,14 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_problem(&ready, 503);
-    let refused = client()
+    // During the drain pause only readiness says no: work is served as before.
+    let served = client()
         .post(server.url("/v1/plan"))
         .json(&plan_request())
         .send()
         .await
         .unwrap();
-    assert_eq!(refused.status(), 503);
+    assert_eq!(served.status(), 200);
     server.gate.release();
     let res = in_flight.await.unwrap();
     assert_eq!(res.status(), 200, "in-flight work finishes");
