@@ -17,14 +17,13 @@
 #        least one series;
 #      - every metric name either file uses has a series in Prometheus;
 #      - Prometheus loaded every rule of alerts.yaml, with health "ok".
-#   A metric listed in PENDING_METRICS that this binary does not export at all is reported as
-#   PENDING instead of failing (zonoplan_uncertified_steps_total, which another change adds);
-#   once the binary exports it, its queries are checked like every other.
+#   A metric listed in PENDING_METRICS (none by default) that the binary does not export at
+#   all is reported as PENDING instead of failing, for a dashboard ahead of its binary.
 # Uses $ZONOPLAN_BIN when set; otherwise builds target/debug/zonoplan.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
-PENDING_METRICS=${PENDING_METRICS-zonoplan_uncertified_steps_total}
+PENDING_METRICS=${PENDING_METRICS-}
 
 log() { printf 'prometheus.sh: %s\n' "$*" >&2; }
 

@@ -17,8 +17,7 @@
 
 use super::config::Walls;
 use super::geometry::{
-    boundary_distance, convex_hull, cross, dot, norm, polygon_contains, segment_distance, sub,
-    Point,
+    boundary_distance, cross, dot, norm, polygon_contains, segment_distance, sub, Point,
 };
 use super::halfspace::Polygon;
 use super::zonotope::Zonotope;
@@ -746,6 +745,7 @@ mod tests {
     /// for a disc, the capsule around its centre's path): the clearance of a set that stands
     /// still for that long. For a static obstacle, its clearance at t.
     fn stop_clearance(o: &Obstacle, t: f64, horizon: f64, set: &[Point]) -> f64 {
+        use crate::core::geometry::convex_hull;
         if !o.is_moving() || horizon <= 0.0 {
             return o.clearance(t, set);
         }

@@ -805,9 +805,10 @@ fn infeasible_plan_still_gets_its_tube_checked() {
 }
 
 /// A 1 cm bar sweeping down across the vehicle at 1 m/s: clear of every sample at the
-/// sample times (it is above the vehicle at t = 0 and below it from t = h on), so the plan is
-/// feasible and the sample-time check finds nothing; checked at 20 instants per step, every
-/// trajectory meets it inside the first step.
+/// sample times (it is above the vehicle at t = 0 and below it from t = h on). Planned at the
+/// sample times only (the swept rows off, as `thesis` plans), the plan is feasible and the
+/// sample-time check finds nothing; checked at 20 instants per step, every trajectory meets
+/// it inside the first step. With the swept rows (the default) the same plan is infeasible.
 #[test]
 fn the_check_between_the_samples_finds_a_bar_that_the_sample_times_miss() {
     let bar = zonoplan::core::world::Obstacle::polygon(
@@ -826,8 +827,24 @@ fn the_check_between_the_samples_finds_a_bar_that_the_sample_times_miss() {
         );
         req.plan.walls = Walls::default();
         req.plan.obstacles = vec![bar.clone()];
+        req.plan.config.swept = false;
         plan_and_verify(&req, QpSettings::default()).unwrap()
     };
+    let mut swept = default_request(
+        ErrorBoundMode::Sound,
+        Sampling {
+            samples: 10,
+            seed: 0,
+            instants: 1,
+        },
+    );
+    swept.plan.walls = Walls::default();
+    swept.plan.obstacles = vec![bar.clone()];
+    assert_eq!(
+        swept.plan.plan(QpSettings::default()).qp.outcome,
+        SolveOutcome::Infeasible,
+        "the swept rows see the bar"
+    );
     let at_samples = check(1);
     assert_eq!(at_samples.plan.qp.outcome, SolveOutcome::Optimal);
     assert_eq!(at_samples.report.wall_crossings, 0);
