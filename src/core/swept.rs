@@ -7,7 +7,9 @@
 //! |(n·g)″| ≤ M = h² |v| |ω| and, by the linear-interpolation error bound,
 //! n·g(s) ≤ M s (1 − s) / 2 ≤ M / 8. Every instant of the step therefore satisfies
 //!
-//!     n·p(τ) ≤ (1 − s) n·p(0) + s n·p(h) + h² |v| |ω| / 8,
+//! ```text
+//! n·p(τ) ≤ (1 − s) n·p(0) + s n·p(h) + h² |v| |ω| / 8,
+//! ```
 //!
 //! so a half-plane n·p ≤ b − B imposed on both ends of the step, with
 //! B = h² v̄ ω̄ / 8 ([`bulge`]), keeps the whole arc in n·p ≤ b. Subtracting a term linear
