@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use crate::support::http::{assert_problem, client, pointers, post, PROBLEM};
+use crate::support::server::eventually;
 use crate::support::{plan_request, TestServer};
 use serde_json::{json, Value};
 use zonoplan::service::runner::RunnerLimits;
@@ -447,9 +448,17 @@ async fn a_disconnected_whole_json_session_stops() {
     server.stop().await;
 }
 
+/// During the drain pause only readiness says no: work is still admitted and served. The
+/// pause is far longer than the test (so no request of the test can outlast it, however
+/// slow the machine); the test leaves before it ends.
 #[tokio::test]
-async fn shutdown_flips_readiness_and_drains_in_flight_work() {
-    let server = TestServer::start(RunnerLimits::default(), Duration::from_millis(400)).await;
+async fn during_the_drain_pause_readiness_says_no_and_work_is_served() {
+    // Two compute slots whatever the cores: the held session keeps one, the plan takes the other.
+    let limits = RunnerLimits {
+        compute_threads: 2,
+        ..RunnerLimits::default()
+    };
+    let server = TestServer::start(limits, Duration::from_secs(15)).await;
     server.gate.allow(0);
     let url = server.url("/v1/sessions");
     let in_flight = tokio::spawn(async move {
@@ -464,7 +473,6 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_problem(&ready, 503);
-    // During the drain pause only readiness says no: work is served as before.
     let served = client()
         .post(server.url("/v1/plan"))
         .json(&plan_request())
@@ -472,6 +480,41 @@ async fn shutdown_flips_readiness_and_drains_in_flight_work() {
         .await
         .unwrap();
     assert_eq!(served.status(), 200);
+    server.gate.release();
+    let res = in_flight.await.unwrap();
+    assert_eq!(res.status(), 200, "in-flight work finishes");
+    let v: Value = res.json().await.unwrap();
+    assert_eq!(v["metrics"]["steps"], 1200);
+    server.task.abort();
+}
+
+/// Once the listeners close, work in flight still finishes and is answered, then the server
+/// exits cleanly: the session is held on the gate across the close and let go after it.
+#[tokio::test]
+async fn shutdown_drains_in_flight_work_and_exits() {
+    let server = TestServer::start(RunnerLimits::default(), Duration::ZERO).await;
+    server.gate.allow(0);
+    let url = server.url("/v1/sessions");
+    let in_flight = tokio::spawn(async move {
+        client()
+            .post(url)
+            .json(&json!({"scenario": "step-0.05", "duration": 60}))
+            .send()
+            .await
+            .unwrap()
+    });
+    assert!(server.steps_held(1).await);
+    server.state.begin_shutdown();
+    // The listeners close at once (no pause): a new connection is refused.
+    let http = server.http;
+    assert!(
+        eventually(Duration::from_secs(20), || std::net::TcpStream::connect(
+            http
+        )
+        .is_err())
+        .await,
+        "the REST listener closed"
+    );
     server.gate.release();
     let res = in_flight.await.unwrap();
     assert_eq!(res.status(), 200, "in-flight work finishes");
