@@ -51,8 +51,9 @@ start_server /healthz --budget-ms 10000
 # <= 10000 for a session, where step and duration may come from the named scenario. The
 # hook repairs just those in *positive* cases, so positive_data_acceptance stays meaningful
 # (every other schema-valid body must be accepted). It also caps a positive session at 100
-# steps (5 with include_plans, whose whole-JSON reply is limited to 8 MiB) so that the run
-# stays bounded. Obstacles, per-step references and paths have rules of their own (a convex,
+# steps and at 1000 steps times horizon (5 with include_plans, whose whole-JSON reply is
+# limited to 8 MiB) so that the run stays bounded. Obstacles, per-step references and paths
+# have rules of their own (a convex,
 # non-degenerate polygon, a non-zero normal, a start set clear of every obstacle, a reference
 # list of exactly N points, not both `reference` and `path`): positive cases get each
 # obstacle moved far from the start set (keeping its kind and vertex count) and the rest
@@ -94,6 +95,15 @@ SCENARIOS = {
     "actuation-wall-0.19": (0.1, 5.0),
     "actuation-wall-0.22": (0.1, 5.0),
     "actuation-no-wall": (0.1, 5.0),
+    "diagonal-wall": (0.1, 8.0),
+    "slalom": (0.1, 10.0),
+    "doorway": (0.1, 8.0),
+    "disc-field": (0.1, 8.0),
+    "crossing": (0.1, 8.0),
+    "thin-wall": (0.1, 8.0),
+    "thin-wall-waypoints": (0.1, 14.0),
+    "thin-post": (0.1, 8.0),
+    "sweeping-bar": (0.1, 10.0),
 }
 NO_WALL = 1e20
 
@@ -127,7 +137,12 @@ def _bound_steps(body):
         duration = body["duration"]
     if not (_is_number(step) and 1e-4 <= step <= 1 and _is_number(duration) and duration > 0):
         return
-    cap = 5 if body.get("include_plans") is True else 100
+    # The work of a session grows with K * N: cap it so that a debug-built server on a
+    # shared 2-core machine answers well within its 10 s budget (a 504 past the budget is
+    # documented and right, but schemathesis counts every 5xx as a server error).
+    n = config.get("horizon") if isinstance(config, dict) else None
+    n = int(n) if _is_number(n) and 1 <= n <= 64 else DEFAULT_HORIZON
+    cap = 5 if body.get("include_plans") is True else min(100, max(5, SESSION_WORK // n))
     k = math.floor(duration / step + 0.5)
     if not 1 <= k <= cap:
         k = min(max(k, 1), cap)
@@ -144,6 +159,8 @@ def _bound_steps(body):
 # (more than 64 generators of at most 1e3 m can reach, and more than 100 steps of at most
 # 1 s at 100 m/s can move an obstacle), still within the 1e6 m coordinate limit.
 FAR = 5e5
+# Steps times horizon of a positive session case (see _bound_steps).
+SESSION_WORK = 1000
 OBSTACLE_SIZE = 10.0
 DEFAULT_HORIZON = 4
 
