@@ -448,17 +448,8 @@ async fn a_disconnected_whole_json_session_stops() {
     server.stop().await;
 }
 
-/// During the drain pause only readiness says no: work is still admitted and served. The
-/// pause is far longer than the test (so no request of the test can outlast it, however
-/// slow the machine); the test leaves before it ends.
-#[tokio::test]
-async fn during_the_drain_pause_readiness_says_no_and_work_is_served() {
-    // Two compute slots whatever the cores: the held session keeps one, the plan takes the other.
-    let limits = RunnerLimits {
-        compute_threads: 2,
-        ..RunnerLimits::default()
-    };
-    let server = TestServer::start(limits, Duration::from_secs(15)).await;
+/// A 1,200-step whole-JSON session, held at its first step on the server's gate.
+async fn held_session(server: &TestServer) -> tokio::task::JoinHandle<reqwest::Response> {
     server.gate.allow(0);
     let url = server.url("/v1/sessions");
     let in_flight = tokio::spawn(async move {
@@ -470,6 +461,21 @@ async fn during_the_drain_pause_readiness_says_no_and_work_is_served() {
             .unwrap()
     });
     assert!(server.steps_held(1).await);
+    in_flight
+}
+
+/// During the drain pause only readiness says no: work is still admitted and served. The
+/// pause is far longer than the test (so no request of the test can outlast it, however
+/// slow the machine); the test leaves before it ends.
+#[tokio::test]
+async fn during_the_drain_pause_readiness_says_no_and_work_is_served() {
+    // Two compute slots whatever the cores: the held session keeps one, the plan takes the other.
+    let limits = RunnerLimits {
+        compute_threads: 2,
+        ..RunnerLimits::default()
+    };
+    let server = TestServer::start(limits, Duration::from_secs(15)).await;
+    let in_flight = held_session(&server).await;
     server.state.begin_shutdown();
     let ready = client().get(server.url("/readyz")).send().await.unwrap();
     assert_problem(&ready, 503);
@@ -493,17 +499,7 @@ async fn during_the_drain_pause_readiness_says_no_and_work_is_served() {
 #[tokio::test]
 async fn shutdown_drains_in_flight_work_and_exits() {
     let server = TestServer::start(RunnerLimits::default(), Duration::ZERO).await;
-    server.gate.allow(0);
-    let url = server.url("/v1/sessions");
-    let in_flight = tokio::spawn(async move {
-        client()
-            .post(url)
-            .json(&json!({"scenario": "step-0.05", "duration": 60}))
-            .send()
-            .await
-            .unwrap()
-    });
-    assert!(server.steps_held(1).await);
+    let in_flight = held_session(&server).await;
     server.state.begin_shutdown();
     // The listeners close at once (no pause): a new connection is refused.
     let http = server.http;
