@@ -250,6 +250,7 @@ paths:
                     rule: direct
                     qp_solves: 1
                     trust_region: null
+                    passive_safety: null
                 infeasible:
                   summary: The infeasible request example (computed with `qp_solver` clarabel)
                   value:
@@ -276,6 +277,7 @@ paths:
                     rule: none
                     qp_solves: 7
                     trust_region: null
+                    passive_safety: null
             image/svg+xml:
               schema:
                 type: string
@@ -721,6 +723,7 @@ paths:
                       rule: direct
                       qp_solves: 1
                       trust_region: null
+                      passive_safety: null
                     samples: 1000
                     seed: 1
                     instants: 20
@@ -741,6 +744,7 @@ paths:
                     wall_crossings: 0
                     wall_crossings_planned: 0
                     wall_crossings_tube: 0
+                    passive: null
         "400":
           $ref: "#/components/responses/Malformed"
         "413":
@@ -1479,6 +1483,47 @@ components:
             wall margin semantics: no set may cross a wall by solver tolerance.
           type: [string, "null"]
           enum: [auto, clarabel, active_set, riccati, null]
+        passive_safety:
+          oneOf:
+            - $ref: "#/components/schemas/PassiveSafety"
+            - type: "null"
+    PassiveSafety:
+      description: |
+        Passive safety as a constraint (docs/error-bounds.md, "Passive safety"): for every
+        predicted step j and every listed failure, the continuation of X_{k+j} under the
+        failure stays clear of every wall and obstacle (moving ones at their positions) at
+        every instant of `horizon` seconds. `stuck` holds the plan's input u_{k+j} (from any
+        instant of step j, so to t_{k+j+1} + T), `zero` is v = w = 0, `nominal` is u*. Off when
+        absent. Needs `error_bound` `sound` or `tight` and a solver other than `riccati`
+        (400 otherwise); its QP rows (N x ceil(T/h) x (walls + 2 obstacles)) are limited to
+        20000 (400 beyond).
+      type: object
+      additionalProperties: false
+      properties:
+        failures:
+          description: The failures to survive (default all three; at least one).
+          type: [array, "null"]
+          minItems: 1
+          items:
+            type: string
+            enum: [stuck, zero, nominal]
+        horizon:
+          description: The failure horizon T (s), > 0 and at most 64 steps of h (default N h).
+          type: [number, "null"]
+          exclusiveMinimum: 0
+    PassiveSafetyEcho:
+      description: The passive-safety constraint a reply was planned under, resolved (null when off).
+      type: [object, "null"]
+      required: [failures, horizon]
+      properties:
+        failures:
+          type: array
+          items:
+            type: string
+            enum: [stuck, zero, nominal]
+        horizon:
+          description: T (s).
+          type: number
     PlanRequest:
       type: object
       additionalProperties: false
@@ -1566,6 +1611,42 @@ components:
           minimum: 1
           maximum: 1000
           default: 20
+        passive:
+          description: |
+            Also run every failure of passive safety (docs/error-bounds.md, "Passive safety")
+            from every predicted set of the plan: `samples` starts per set (vertices first),
+            the failure's input held through the exact unicycle, checked at `instants`
+            instants per step over the failure horizon. The failures and T are the plan's
+            `config.passive_safety`, else all three over N h. At most 5e7 exact flows (400
+            at `/passive` beyond).
+          type: [boolean, "null"]
+    ContinuationCheck:
+      description: One failure's continuations from every predicted set of the verified plan.
+      type: object
+      required: [failure, horizon, trajectories, crossings, least_clearance, first_crossing_step, first_crossing_after]
+      properties:
+        failure:
+          type: string
+          enum: [stuck, zero, nominal]
+        horizon:
+          description: T (s).
+          type: number
+        trajectories:
+          type: integer
+          minimum: 0
+        crossings:
+          description: Trajectories that touched a wall or an obstacle at some instant (0 is the claim of a plan made with passive safety).
+          type: integer
+          minimum: 0
+        least_clearance:
+          type: [number, "null"]
+        first_crossing_step:
+          description: The predicted step j the first crossing started from.
+          type: [integer, "null"]
+          minimum: 0
+        first_crossing_after:
+          description: Seconds after t_{k+j} at which it touched.
+          type: [number, "null"]
     HorizonCheck:
       description: The check at horizon index j.
       type: object
@@ -1599,7 +1680,7 @@ components:
           minimum: 0
     VerifyResponse:
       type: object
-      required: [plan, samples, seed, instants, tube_error_bound, per_step, wall_crossings, wall_crossings_planned, wall_crossings_tube]
+      required: [plan, samples, seed, instants, tube_error_bound, per_step, wall_crossings, wall_crossings_planned, wall_crossings_tube, passive]
       properties:
         plan:
           $ref: "#/components/schemas/PlanResponse"
@@ -1640,6 +1721,13 @@ components:
           description: Tube samples that cross a wall or enter an obstacle.
           type: integer
           minimum: 0
+        passive:
+          description: With `passive`, one entry per failure; null otherwise.
+          oneOf:
+            - type: array
+              items:
+                $ref: "#/components/schemas/ContinuationCheck"
+            - type: "null"
     Generator2:
       description: One generator (a column of G) [x (m), y (m)].
       type: array
@@ -2094,7 +2182,7 @@ components:
     PlanResponse:
       description: One MPC step.
       type: object
-      required: [status, controls, predicted, model_error, tightening, cost, solver, timing_us, operating_point, error_bound, rule, qp_solves, trust_region]
+      required: [status, controls, predicted, model_error, tightening, cost, solver, timing_us, operating_point, error_bound, rule, qp_solves, trust_region, passive_safety]
       properties:
         status:
           $ref: "#/components/schemas/SolveStatus"
@@ -2194,6 +2282,8 @@ components:
           type: [number, "null"]
           exclusiveMinimum: 0
           maximum: 1
+        passive_safety:
+          $ref: "#/components/schemas/PassiveSafetyEcho"
     SessionStep:
       description: Control step k of a session.
       type: object
@@ -2358,7 +2448,7 @@ components:
           type: boolean
     SessionResponse:
       type: object
-      required: [steps, final_state, metrics]
+      required: [steps, final_state, metrics, passive_safety]
       properties:
         steps:
           description: The K control steps, k = 0..K-1.
@@ -2370,15 +2460,19 @@ components:
           description: X_K.
         metrics:
           $ref: "#/components/schemas/Metrics"
+        passive_safety:
+          $ref: "#/components/schemas/PassiveSafetyEcho"
     SessionSummary:
       description: The last line of a streamed session.
       type: object
-      required: [final_state, metrics]
+      required: [final_state, metrics, passive_safety]
       properties:
         final_state:
           $ref: "#/components/schemas/Zonotope"
         metrics:
           $ref: "#/components/schemas/Metrics"
+        passive_safety:
+          $ref: "#/components/schemas/PassiveSafetyEcho"
     SessionStreamError:
       description: The last line of a streamed session that failed after it started.
       type: object
@@ -2439,6 +2533,8 @@ components:
           type: string
         qp_solver:
           type: string
+        passive_safety:
+          $ref: "#/components/schemas/PassiveSafety"
     Scenario:
       description: A thesis preset with its full parameters; a session request with `scenario` set to its name starts from these.
       type: object

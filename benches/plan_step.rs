@@ -155,6 +155,7 @@ impl QpReplica {
             time: 0.0,
             step: cfg.step,
             expected: None,
+            nominal: None,
         };
         let problem = layout.assemble(&step, &REFERENCE.into());
         let solver = layout

@@ -10,8 +10,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::api::json::{
-    ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, PropagateRequestJson,
-    SessionRequestJson, VerifyRequestJson,
+    ConfigJson, FailureJson, MeasurementJson, PassiveSafetyJson, PlanRequestJson,
+    PropagateRequestJson, SessionRequestJson, VerifyRequestJson,
 };
 use crate::api::render;
 use crate::core::config::QpSolverKind;
@@ -80,20 +80,55 @@ impl QpSolverArg {
     }
 }
 
-/// `--qp-solver`, on every command that plans.
+/// `--qp-solver` and the passive-safety flags, on every command that plans.
 #[derive(Debug, Clone, clap::Args)]
 struct SolverArgs {
     /// Which QP solver plans [default: the request's, else auto].
     #[arg(long, value_enum)]
     qp_solver: Option<QpSolverArg>,
+    /// Plan for passive safety: every predicted set's continuation under these failures
+    /// (comma-separated) stays clear for the failure horizon (`config.passive_safety`).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    passive_safety: Vec<FailureModeArg>,
+    /// The failure horizon T (s) of passive safety [default: N·h]; alone, it plans for
+    /// all three failures.
+    #[arg(long)]
+    passive_horizon: Option<f64>,
 }
 
 impl SolverArgs {
-    /// Overlays the flag, when given, onto a request's config.
+    /// Overlays the flags, when given, onto a request's config.
     fn apply(&self, config: &mut Option<ConfigJson>) {
         if let Some(kind) = self.qp_solver {
             config.get_or_insert_with(ConfigJson::default).qp_solver =
                 Some(kind.kind().as_str().into());
+        }
+        if self.plans_passive() {
+            let failures = (!self.passive_safety.is_empty()).then(|| {
+                self.passive_safety
+                    .iter()
+                    .map(|m| m.as_str().into())
+                    .collect()
+            });
+            config
+                .get_or_insert_with(ConfigJson::default)
+                .passive_safety = Some(PassiveSafetyJson {
+                failures,
+                horizon: self.passive_horizon,
+            });
+        }
+    }
+
+    fn plans_passive(&self) -> bool {
+        !self.passive_safety.is_empty() || self.passive_horizon.is_some()
+    }
+
+    /// The same flags without passive safety.
+    fn without_passive(&self) -> Self {
+        Self {
+            passive_safety: Vec::new(),
+            passive_horizon: None,
+            ..self.clone()
         }
     }
 }
@@ -858,7 +893,8 @@ fn simulate_all(
     Ok(())
 }
 
-/// `verify passive`: one markdown table, the error-bound modes side by side.
+/// `verify passive`: one markdown table, the error-bound modes side by side; with the
+/// passive-safety flags, each mode without and with the constraint.
 fn verify_passive(
     name: &str,
     bounds: &[ErrorBoundArg],
@@ -871,41 +907,60 @@ fn verify_passive(
     } else {
         modes.iter().map(|m| m.mode()).collect()
     };
-    let mut reports: Vec<(ErrorBoundArg, PassiveReport)> = Vec::new();
+    let mut variants = vec![(false, solver.without_passive())];
+    if solver.plans_passive() {
+        variants.push((true, solver.clone()));
+    }
+    let mut reports: Vec<(String, PassiveReport)> = Vec::new();
     let mut spec_line = String::new();
     for &bound in bounds {
-        let mut req = SessionRequestJson {
-            scenario: Some(name.to_string()),
-            config: Some(ConfigJson {
-                error_bound: Some(bound.as_str().into()),
-                ..ConfigJson::default()
-            }),
-            ..SessionRequestJson::default()
-        };
-        measure.apply(&mut req);
-        solver.apply(&mut req.config);
-        let req = SessionRequest::from_json(req).map_err(|e| e.to_string())?;
-        spec_line = format!(
-            "scenario {name}: N = {}, h = {} s, K = {}, measurement {}",
-            req.spec.config.horizon,
-            req.spec.config.step,
-            req.spec.steps(),
-            req.spec.update.as_str()
-        );
-        let report = passive_safety(&req.spec, Default::default(), &modes);
-        reports.push((bound, report));
+        for (passive, args) in &variants {
+            let mut req = SessionRequestJson {
+                scenario: Some(name.to_string()),
+                config: Some(ConfigJson {
+                    error_bound: Some(bound.as_str().into()),
+                    ..ConfigJson::default()
+                }),
+                ..SessionRequestJson::default()
+            };
+            measure.apply(&mut req);
+            args.apply(&mut req.config);
+            let req = SessionRequest::from_json(req).map_err(|e| e.to_string())?;
+            spec_line = format!(
+                "scenario {name}: N = {}, h = {} s, K = {}, measurement {}",
+                req.spec.config.horizon,
+                req.spec.config.step,
+                req.spec.steps(),
+                req.spec.update.as_str()
+            );
+            let label = match &req.spec.config.passive_safety {
+                Some(p) if *passive => format!(
+                    "{} + passive ({}; T = {} s)",
+                    bound.as_str(),
+                    p.failures
+                        .iter()
+                        .map(|m| m.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    p.horizon
+                ),
+                _ => bound.as_str().to_owned(),
+            };
+            let report = passive_safety(&req.spec, Default::default(), &modes);
+            reports.push((label, report));
+        }
     }
     outln!("passive safety, {spec_line}");
     outln!();
     let mut header = String::from("| failure | k_f |");
     let mut rule = String::from("|---|---:|");
-    for (bound, r) in &reports {
+    for (label, r) in &reports {
         header.push_str(&format!(
-            " {b}: safe {n} steps | {b}: least clearance {n} steps (m) | {b}: safe to the end | {b}: first crossing |",
-            b = bound.as_str(),
+            " {b}: safe {n} steps | {b}: least clearance {n} steps (m) | {b}: safe to the end | {b}: first crossing | {b}: covered by |",
+            b = label,
             n = r.horizon
         ));
-        rule.push_str("---|---:|---|---:|");
+        rule.push_str("---|---:|---|---:|---|");
     }
     outln!("{header}");
     outln!("{rule}");
@@ -917,7 +972,7 @@ fn verify_passive(
         for (_, r) in &reports {
             let x = &r.rows[i];
             line.push_str(&format!(
-                " {} | {} | {} | {} |",
+                " {} | {} | {} | {} | {} |",
                 yes_no(x.safe_horizon),
                 x.min_true_clearance_horizon
                     .map_or("-".into(), |c| format!("{c:.4}")),
@@ -928,17 +983,18 @@ fn verify_passive(
                     } else {
                         k.to_string()
                     }
-                })
+                }),
+                x.cover.as_str()
             ));
         }
         outln!("{line}");
     }
     outln!();
-    for (bound, r) in &reports {
+    for (label, r) in &reports {
         for s in r.summary() {
             outln!(
-                "{} / {}: safe for the N = {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}; run into by a moving obstacle in {}",
-                bound.as_str(),
+                "{} / {}: safe for the {} steps after the failure in {} of {} runs (least clearance {}), safe to the end in {} of {}; run into by a moving obstacle in {}; covered by a plan or a stop in {}, of which unsafe: {}",
+                label,
                 s.mode.as_str(),
                 r.horizon,
                 s.safe_horizon,
@@ -947,7 +1003,9 @@ fn verify_passive(
                     .map_or("- (no wall)".into(), |c| format!("{c:.4} m")),
                 s.safe_rest,
                 s.runs,
-                s.struck_by_moving_obstacle
+                s.struck_by_moving_obstacle,
+                s.covered,
+                s.covered_unsafe
             );
         }
     }

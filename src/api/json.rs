@@ -142,6 +142,30 @@ pub struct ConfigJson {
     /// `auto` (default), `clarabel` or `active_set`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub qp_solver: Option<String>,
+    /// Passive safety as a constraint (docs/error-bounds.md, "Passive safety"); off when
+    /// absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub passive_safety: Option<PassiveSafetyJson>,
+}
+
+/// `config.passive_safety`: the failures every predicted set must survive, for T seconds.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassiveSafetyJson {
+    /// Any of `stuck`, `zero`, `nominal` (default: all three).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failures: Option<Vec<String>>,
+    /// T (s); default N·h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<f64>,
+}
+
+/// The passive-safety constraint a reply was planned under, resolved: the failures and T.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PassiveSafetyEchoJson {
+    pub failures: Vec<String>,
+    /// T (s).
+    pub horizon: f64,
 }
 
 impl ConfigJson {
@@ -181,6 +205,13 @@ impl ConfigJson {
             error_bound: pick(self.error_bound, &base.error_bound),
             linearization: pick(self.linearization, &base.linearization),
             qp_solver: pick(self.qp_solver, &base.qp_solver),
+            passive_safety: match (self.passive_safety, &base.passive_safety) {
+                (Some(a), Some(b)) => Some(PassiveSafetyJson {
+                    failures: pick(a.failures, &b.failures),
+                    horizon: a.horizon.or(b.horizon),
+                }),
+                (a, b) => a.or_else(|| b.clone()),
+            },
         }
     }
 }
@@ -312,6 +343,9 @@ pub struct PlanResponseJson {
     pub qp_solves: u32,
     /// The trust-region fraction of the accepted `tight` plan.
     pub trust_region: Option<f64>,
+    /// The passive-safety constraint the plan was made under (null: off).
+    #[serde(default)]
+    pub passive_safety: Option<PassiveSafetyEchoJson>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -410,6 +444,9 @@ pub struct SessionResponseJson {
     pub steps: Vec<SessionStepJson>,
     pub final_state: ZonotopeJson,
     pub metrics: MetricsJson,
+    /// The passive-safety constraint the run planned under (null: off).
+    #[serde(default)]
+    pub passive_safety: Option<PassiveSafetyEchoJson>,
 }
 
 /// A key that is present (possibly `null`) deserialises to `Some(value)`; an absent key
@@ -606,6 +643,27 @@ pub struct VerifyRequestJson {
         deserialize_with = "whole_number"
     )]
     pub instants: Option<u64>,
+    /// Also run every failure of passive safety from every predicted set of the plan (the
+    /// plan's `config.passive_safety`, else all three over N·h): `passive` in the reply.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub passive: Option<bool>,
+}
+
+/// One failure's continuations from every predicted set of a verified plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContinuationCheckJson {
+    pub failure: String,
+    /// T (s).
+    pub horizon: f64,
+    /// Trajectories drawn (starts per set × predicted sets).
+    pub trajectories: usize,
+    /// Trajectories that touched a wall or an obstacle at some instant.
+    pub crossings: usize,
+    pub least_clearance: Option<f64>,
+    /// The first crossing: the predicted step j it started from.
+    pub first_crossing_step: Option<usize>,
+    /// ... and the seconds after t_{k+j} at which it touched.
+    pub first_crossing_after: Option<f64>,
 }
 
 /// The check at one horizon index j.
@@ -639,4 +697,7 @@ pub struct VerifyResponseJson {
     pub wall_crossings: usize,
     pub wall_crossings_planned: Option<usize>,
     pub wall_crossings_tube: usize,
+    /// With `passive`: one entry per failure (null otherwise).
+    #[serde(default)]
+    pub passive: Option<Vec<ContinuationCheckJson>>,
 }

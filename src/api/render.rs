@@ -1,13 +1,13 @@
 //! Domain results to the JSON wire model.
 
 use super::json::{
-    BlockJson, BoxJson, CcgJson, ConstraintsJson, EnvelopeJson, HeadingJson, HorizonCheckJson,
-    MetricsJson, PlanResponseJson, PropagateResponseJson, PropagateTimingJson, PropagatedSetJson,
-    QpSolvesJson, SessionResponseJson, SessionStepJson, SolverJson, TimingJson, VerifyResponseJson,
-    ZonotopeJson,
+    BlockJson, BoxJson, CcgJson, ConstraintsJson, ContinuationCheckJson, EnvelopeJson, HeadingJson,
+    HorizonCheckJson, MetricsJson, PassiveSafetyEchoJson, PlanResponseJson, PropagateResponseJson,
+    PropagateTimingJson, PropagatedSetJson, QpSolvesJson, SessionResponseJson, SessionStepJson,
+    SolverJson, TimingJson, VerifyResponseJson, ZonotopeJson,
 };
 use crate::core::ccg::{Ccg, Norm};
-use crate::core::config::ErrorBoundMode;
+use crate::core::config::{ErrorBoundMode, PassiveSafety};
 use crate::core::conic::SolveOutcome;
 use crate::core::planner::PlanStep;
 use crate::core::propagation::{Model, PropagatedSet, Propagation};
@@ -64,6 +64,15 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
         rule: step.rule.as_str().into(),
         qp_solves: step.qp_solves,
         trust_region: step.trust_region,
+        passive_safety: step.passive_safety.as_ref().map(passive_safety),
+    }
+}
+
+/// The passive-safety constraint as replies echo it.
+pub fn passive_safety(p: &PassiveSafety) -> PassiveSafetyEchoJson {
+    PassiveSafetyEchoJson {
+        failures: p.failures.iter().map(|m| m.as_str().to_owned()).collect(),
+        horizon: p.horizon,
     }
 }
 
@@ -129,6 +138,7 @@ pub fn session(
         steps,
         final_state: zonotope(final_state),
         metrics: metrics(m),
+        passive_safety: m.passive_safety.as_ref().map(passive_safety),
     }
 }
 
@@ -240,5 +250,19 @@ pub fn verify(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
         wall_crossings: report.wall_crossings,
         wall_crossings_planned: report.wall_crossings_planned,
         wall_crossings_tube: report.wall_crossings_tube,
+        passive: report.continuations.as_ref().map(|(t, checks)| {
+            checks
+                .iter()
+                .map(|c| ContinuationCheckJson {
+                    failure: c.mode.as_str().into(),
+                    horizon: *t,
+                    trajectories: c.trajectories,
+                    crossings: c.crossings,
+                    least_clearance: c.least_clearance,
+                    first_crossing_step: c.first_crossing.map(|(j, _)| j),
+                    first_crossing_after: c.first_crossing.map(|(_, tau)| tau),
+                })
+                .collect()
+        }),
     }
 }

@@ -233,6 +233,66 @@ impl QpSolverKind {
     }
 }
 
+/// What a failed actuator does from the failure step on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureMode {
+    /// u = u*, the operating input.
+    Nominal,
+    /// v = 0, ω = 0.
+    Zero,
+    /// The last applied input is held (u* if the failure is at step 0).
+    Stuck,
+}
+
+impl FailureMode {
+    pub const ALL: [Self; 3] = [Self::Nominal, Self::Zero, Self::Stuck];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Nominal => "nominal",
+            Self::Zero => "zero",
+            Self::Stuck => "stuck",
+        }
+    }
+}
+
+/// Passive safety as a constraint (docs/error-bounds.md, "Passive safety"): every predicted
+/// set's continuation under each listed failure stays clear of every wall and obstacle for
+/// `horizon` seconds, at every instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassiveSafety {
+    /// Distinct, in [`FailureMode::ALL`] order.
+    pub failures: Vec<FailureMode>,
+    /// T (s), > 0.
+    pub horizon: f64,
+}
+
+impl PassiveSafety {
+    /// The failures in canonical order, each once, over T seconds.
+    pub fn new(failures: &[FailureMode], horizon: f64) -> Self {
+        let failures = FailureMode::ALL
+            .into_iter()
+            .filter(|m| failures.contains(m))
+            .collect();
+        Self { failures, horizon }
+    }
+
+    pub fn has(&self, mode: FailureMode) -> bool {
+        self.failures.contains(&mode)
+    }
+
+    /// Steps of h that cover T: M = ⌈T/h⌉ (a T that is not a multiple of h is covered
+    /// to the next step, which is sound and a little more).
+    pub fn steps(&self, h: f64) -> usize {
+        let m = (self.horizon / h - 1e-9).ceil();
+        if m.is_finite() && m >= 1.0 {
+            m as usize
+        } else {
+            1
+        }
+    }
+}
+
 /// Everything one MPC step needs besides the state set and the reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerConfig {
@@ -260,6 +320,8 @@ pub struct PlannerConfig {
     /// Default on; `thesis` never uses them (its sample-time reading, [`Self::swept_rows`]).
     /// Not on the wire: switching it off is for the negative controls of the tests.
     pub swept: bool,
+    /// Passive safety as a constraint; `None` (the default) plans without it.
+    pub passive_safety: Option<PassiveSafety>,
 }
 
 impl PlannerConfig {
@@ -291,6 +353,7 @@ impl Default for PlannerConfig {
             qp_solver: QpSolverKind::Auto,
             zero_model_error: false,
             swept: true,
+            passive_safety: None,
         }
     }
 }

@@ -12,6 +12,8 @@
 //! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
+//! | passive safety as a constraint: the failures' continuations as QP rows (docs/error-bounds.md) | [`fail_safe`] |
+//! | Monte-Carlo check of the failures' continuations of a plan (`POST /v1/verify` `passive`) | [`continuation`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |
 //! | plane geometry: convex hulls, polygon areas and membership, distances, half-plane intersection, zonogon vertices | [`geometry`] |
@@ -26,8 +28,10 @@ pub mod ccg;
 pub mod certificate;
 pub mod config;
 pub mod conic;
+pub mod continuation;
 pub mod error_bound;
 pub mod estimator;
+pub mod fail_safe;
 pub mod geometry;
 pub mod halfspace;
 pub mod interval;

@@ -25,14 +25,16 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
+use super::config::PassiveSafety;
 use super::config::{InputLimits, QpSolverKind, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
+use super::fail_safe::{row_count, FailSafe};
 use super::geometry::Point;
 use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
-use super::qp::{ConstraintNumbering, MpcQpData, QpStatus, QpWorkspace, WarmStart};
+use super::qp::{ConstraintNumbering, ExtraRow, MpcQpData, QpStatus, QpWorkspace, WarmStart};
 use super::swept::{bulge_over, can_stop, first_step_margin, stop_horizon};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
@@ -154,6 +156,10 @@ pub struct StepData<'a> {
     /// Where the sets X_{k+j}, j = 0..N, are expected to be (their centres' positions under
     /// a nominal plan): what the obstacle half-planes face. `None`: the centre of X_k.
     pub expected: Option<&'a [Point]>,
+    /// The nominal plan (absolute inputs) the expected centres follow, along which the
+    /// passive-safety rows expand the failures' continuations ([`super::fail_safe`]);
+    /// `None`: u*.
+    pub nominal: Option<&'a [Input]>,
 }
 
 /// The result of one MPC solve.
@@ -175,6 +181,9 @@ pub struct QpResult {
     /// The bulge added to each wall row, per j = 0..N then per wall (zeros without the swept
     /// rows).
     pub wall_bulge: Vec<f64>,
+    /// The least room (m) the passive-safety rows leave at the returned plan (+∞ without
+    /// them or without a plan): 0 when one is active.
+    pub passive_slack: f64,
     /// The objective of (4.5) at the returned plan, constant terms included.
     pub cost: Option<f64>,
     /// The solver that produced the outcome.
@@ -235,6 +244,10 @@ pub struct QpLayout {
     obstacles: Vec<Obstacle>,
     /// The swept rows (two rows per obstacle and step, the bulge on every row).
     swept: bool,
+    /// Passive safety as a constraint ([`super::fail_safe`]) with h and u*, and how many
+    /// rows it adds (after the state rows, before the input bounds).
+    passive: Option<(PassiveSafety, f64, Input)>,
+    passive_rows: usize,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -257,6 +270,9 @@ pub struct QpProblem {
     pub separators: Vec<(Point, f64)>,
     /// The bulge added to each wall row, per j = 0..N then per wall.
     pub wall_bulge: Vec<f64>,
+    /// The passive-safety rows over (dx_j, du_j) ([`super::fail_safe`]); their bounds are
+    /// also in `b`, after the state rows.
+    pub passive: Vec<ExtraRow>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
 }
@@ -292,6 +308,8 @@ impl QpLayout {
             rows: wall_rows(&world.walls),
             obstacles: world.obstacles.clone(),
             swept: false,
+            passive: None,
+            passive_rows: 0,
             cones: Vec::new(),
         };
         layout.set_cones();
@@ -308,9 +326,38 @@ impl QpLayout {
         self
     }
 
+    /// With passive safety as a constraint for steps of `h` s about u* = `u_op`
+    /// ([`super::fail_safe`]): its rows follow the state rows. `None` removes them.
+    pub fn with_passive(mut self, passive: Option<PassiveSafety>, h: f64, u_op: Input) -> Self {
+        self.passive_rows = passive.as_ref().map_or(0, |p| {
+            row_count(p, self.horizon, h, &u_op, self.rows.len(), &self.obstacles)
+        });
+        self.passive = passive.map(|p| (p, h, u_op));
+        self.set_cones();
+        self
+    }
+
+    /// Rows of passive safety (0 without it).
+    pub fn passive_rows(&self) -> usize {
+        self.passive_rows
+    }
+
+    /// The walls as unit half-planes a·p ≤ b, in row order.
+    fn wall_half_planes(&self) -> Vec<(Point, f64)> {
+        self.rows
+            .iter()
+            .map(|w| {
+                let s = if w.upper { 1.0 } else { -1.0 };
+                let a = if w.axis == 0 { [s, 0.0] } else { [0.0, s] };
+                (a, s * w.bound)
+            })
+            .collect()
+    }
+
     fn set_cones(&mut self) {
         let n_zero = 3 * (self.horizon + 1);
-        let n_ineq = self.rows_per_step() * (self.horizon + 1) + 4 * self.horizon;
+        let n_ineq =
+            self.rows_per_step() * (self.horizon + 1) + self.passive_rows + 4 * self.horizon;
         self.cones = vec![
             SupportedConeT::ZeroConeT(n_zero),
             SupportedConeT::NonnegativeConeT(n_ineq),
@@ -391,7 +438,10 @@ impl QpLayout {
 
     /// Rows of A (length of b).
     pub fn n_rows(&self) -> usize {
-        3 * (self.horizon + 1) + self.rows_per_step() * (self.horizon + 1) + 4 * self.horizon
+        3 * (self.horizon + 1)
+            + self.rows_per_step() * (self.horizon + 1)
+            + self.passive_rows
+            + 4 * self.horizon
     }
 
     fn ix(j: usize) -> usize {
@@ -423,14 +473,20 @@ impl QpLayout {
     /// A of `problem` (assembled from `step`) as a Clarabel matrix. Only Clarabel reads A:
     /// the active-set and Riccati paths take the models and row normals directly.
     pub fn a_matrix(&self, step: &StepData<'_>, problem: &QpProblem) -> CscMatrix<f64> {
-        self.constraint_triplets(step.models, &problem.separators)
+        self.constraint_triplets(step.models, &problem.separators, &problem.passive)
             .into_csc(self.n_rows(), self.n_vars())
     }
 
     /// The constraint matrix as triplets, always in the same order and pattern: the model
     /// equations dx_{j+1} − A_j dx_j − B_j du_j = offset_j of (5.68), the wall rows, the
-    /// input bounds. Each obstacle row stores both entries of its normal, zeros included.
-    fn constraint_triplets(&self, models: &[StepModel], separators: &[(Point, f64)]) -> Triplets {
+    /// passive-safety rows, the input bounds. Each obstacle row stores both entries of its
+    /// normal, zeros included, and each passive row all five of (dx_j, du_j) (three at N).
+    fn constraint_triplets(
+        &self,
+        models: &[StepModel],
+        separators: &[(Point, f64)],
+        passive: &[ExtraRow],
+    ) -> Triplets {
         let n = self.horizon;
         let m = self.obstacle_rows();
         let mut t =
@@ -461,6 +517,17 @@ impl QpLayout {
                 t.push(r, Self::ix(j) + 1, a[1]);
                 r += 1;
             }
+        }
+        for row in passive {
+            for (i, &v) in row.state.iter().enumerate() {
+                t.push(r, Self::ix(row.step) + i, v);
+            }
+            if row.step < n {
+                for (i, &v) in row.input.iter().enumerate() {
+                    t.push(r, self.input_index(row.step) + i, v);
+                }
+            }
+            r += 1;
         }
         for j in 0..n {
             for k in 0..2 {
@@ -540,6 +607,23 @@ impl QpLayout {
                 r += 1;
             }
         }
+        let mut passive = Vec::with_capacity(self.passive_rows);
+        if let Some((config, _, _)) = &self.passive {
+            let walls = self.wall_half_planes();
+            let boxes: Vec<InputBox> = (0..n).map(|j| step.input_box(j, &self.limits)).collect();
+            FailSafe {
+                passive: config,
+                walls: &walls,
+                obstacles: &self.obstacles,
+                margin,
+            }
+            .rows(step, &boxes, &generators, &mut passive);
+            debug_assert_eq!(passive.len(), self.passive_rows);
+            for row in &passive {
+                b[r] = row.bound;
+                r += 1;
+            }
+        }
         for j in 0..n {
             let bj = step.input_box(j, &self.limits);
             b[r] = bj.hi[0];
@@ -556,6 +640,7 @@ impl QpLayout {
             tightening,
             separators,
             wall_bulge,
+            passive,
             dx0,
         }
     }
@@ -723,6 +808,8 @@ impl QpLayout {
             out.input_lo.push([bx.lo[0], bx.lo[1]]);
             out.input_hi.push([bx.hi[0], bx.hi[1]]);
         }
+        out.extra.clear();
+        out.extra.extend_from_slice(&problem.passive);
     }
 }
 
@@ -793,9 +880,24 @@ impl Mpc {
         self
     }
 
-    /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N).
+    /// With passive safety as a constraint ([`QpLayout::with_passive`]); before the first
+    /// solve, and before [`Self::with_solver`].
+    pub fn with_passive(mut self, passive: Option<PassiveSafety>, h: f64, u_op: Input) -> Self {
+        self.layout = self.layout.with_passive(passive, h, u_op);
+        self.fast = None;
+        self.polish = None;
+        self.solver = None;
+        self
+    }
+
+    /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N). The
+    /// Riccati method takes stage rows only: with passive-safety rows `Auto` is the
+    /// active-set method at every N (the service refuses a named `riccati` with them).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
         self.kind = kind.resolve(self.layout.horizon);
+        if self.layout.passive_rows > 0 && self.kind == QpSolverKind::Riccati {
+            self.kind = QpSolverKind::ActiveSet;
+        }
         self
     }
 
@@ -837,6 +939,7 @@ impl Mpc {
             tightening,
             separators,
             wall_bulge,
+            passive,
             dx0,
         } = problem;
         let (weights, limits, u_offset) = (
@@ -852,7 +955,9 @@ impl Mpc {
                 (self.kind, outcome, iterations, solve_time_us, du)
             }
             None => {
-                let a = self.layout.constraint_triplets(step.models, &separators);
+                let a = self
+                    .layout
+                    .constraint_triplets(step.models, &separators, &passive);
                 let built = self.load(a, q, b);
                 let (outcome, iterations, solve_time_us, mut du) =
                     clarabel_solve(built, n, u_offset);
@@ -871,6 +976,7 @@ impl Mpc {
             }
         };
         let (mut controls, mut predicted, mut cost) = (None, None, None);
+        let mut passive_slack = f64::INFINITY;
         if let Some(mut du) = solution {
             // Clamp to U (the solver is feasible only to its tolerance), then rebuild the
             // centres from the model so that the returned sets are exactly (5.70).
@@ -885,6 +991,13 @@ impl Mpc {
                 centres.push(dx + x_op);
             }
             cost = Some(plan_cost(&centres, &du, reference, &weights));
+            for row in &passive {
+                let dx = centres[row.step] - x_op;
+                let du = du.get(row.step).copied().unwrap_or_else(Input::zeros);
+                let lhs = row.state[0] * dx[0] + row.state[1] * dx[1] + row.state[2] * dx[2];
+                let lhs = lhs + row.input[0] * du[0] + row.input[1] * du[1];
+                passive_slack = passive_slack.min(row.bound - lhs);
+            }
             controls = Some(du.iter().map(|d| d + step.u_op).collect());
             // Sized up front: collecting into a `Result` would grow the vector.
             let mut sets = Vec::with_capacity(centres.len());
@@ -904,6 +1017,7 @@ impl Mpc {
             tightening,
             separators,
             wall_bulge,
+            passive_slack,
             cost,
             solver,
             fell_back,
@@ -990,15 +1104,24 @@ enum FastSolver {
 
 impl FastPath {
     fn new(layout: &QpLayout, kind: QpSolverKind) -> Self {
-        let (n, rps) = (layout.horizon, layout.rows_per_step());
-        let solver = if kind == QpSolverKind::Riccati {
+        let (n, rps, extra) = (
+            layout.horizon,
+            layout.rows_per_step(),
+            layout.passive_rows(),
+        );
+        let solver = if kind == QpSolverKind::Riccati && extra == 0 {
             FastSolver::Riccati(Box::new(InteriorPoint::new(n, rps, IpmSettings::default())))
         } else {
-            FastSolver::ActiveSet(Box::new(QpWorkspace::new(n, rps, Default::default())))
+            FastSolver::ActiveSet(Box::new(QpWorkspace::with_extra(
+                n,
+                rps,
+                extra,
+                Default::default(),
+            )))
         };
         Self {
             solver,
-            data: MpcQpData::with_capacity(n, rps),
+            data: MpcQpData::with_extra_capacity(n, rps, extra),
         }
     }
 
@@ -1073,33 +1196,44 @@ const CLARABEL_POLISH_REPAIRS: usize = 8;
 
 impl ClarabelPolish {
     fn new(layout: &QpLayout) -> Self {
-        let (n, rps) = (layout.horizon, layout.rows_per_step());
+        let (n, rps, extra) = (
+            layout.horizon,
+            layout.rows_per_step(),
+            layout.passive_rows(),
+        );
         let numbering = ConstraintNumbering {
             horizon: n,
             rows_per_step: rps,
         };
+        let ids = numbering.n_constraints() + extra;
         Self {
-            data: MpcQpData::with_capacity(n, rps),
+            data: MpcQpData::with_extra_capacity(n, rps, extra),
             rows: StageRows::new(numbering),
             polisher: Polisher::new(numbering),
-            guess: vec![false; numbering.n_constraints()],
-            finish: QpWorkspace::new(n, rps, Default::default()),
-            guess_ids: Vec::with_capacity(numbering.n_constraints()),
+            guess: vec![false; ids],
+            finish: QpWorkspace::with_extra(n, rps, extra, Default::default()),
+            guess_ids: Vec::with_capacity(ids),
         }
     }
 
     /// Replaces `du` (Clarabel's) by the polished inputs; false if the polish was refused.
     fn polish(&mut self, solver: &DefaultSolver<f64>, du: &mut [Input]) -> bool {
         let qp = self.data.view();
-        if !self.rows.fill(&qp, f64::INFINITY) {
-            return false;
-        }
         // Clarabel's inequality rows are the step-0 rows, then exactly the constraint ids
-        // of `ConstraintNumbering` (state rows of steps 1..N, then the box, hi before lo).
+        // of the finishing workspace (state rows of steps 1..N, the passive rows, then the
+        // box, hi before lo).
         let first = 3 * (qp.horizon + 1) + qp.rows_per_step;
         let (z, s) = (&solver.solution.z, &solver.solution.s);
         for (id, g) in self.guess.iter_mut().enumerate() {
             *g = z[first + id] > s[first + id];
+        }
+        // The direct polish takes stage rows only; with passive rows the dual active-set
+        // method finishes from Clarabel's active set.
+        if !qp.extra.is_empty() {
+            return finish_from_guess(&mut self.finish, &mut self.guess_ids, &self.guess, &qp, du);
+        }
+        if !self.rows.fill(&qp, f64::INFINITY) {
+            return false;
         }
         // A row weakly active at Clarabel's point (z and s both near 0: a degenerate
         // vertex) can be guessed wrong either way; as in the interior-point method's
@@ -1137,19 +1271,30 @@ impl ClarabelPolish {
             }
             return true;
         }
-        self.guess_ids.clear();
-        self.guess_ids
-            .extend((0..self.guess.len()).filter(|&id| self.guess[id]));
-        let summary = self.finish.solve(&qp, WarmStart::Given(&self.guess_ids));
-        if summary.status != QpStatus::Optimal {
-            return false;
-        }
-        for (j, d) in du.iter_mut().enumerate() {
-            let u = self.finish.du(j);
-            *d = Input::new(u[0], u[1]);
-        }
-        true
+        finish_from_guess(&mut self.finish, &mut self.guess_ids, &self.guess, &qp, du)
     }
+}
+
+/// The dual active-set method from the active guess of Clarabel's point into `du`; false if
+/// it does not reach the optimum.
+fn finish_from_guess(
+    finish: &mut QpWorkspace,
+    guess_ids: &mut Vec<usize>,
+    guess: &[bool],
+    qp: &super::qp::MpcQp<'_>,
+    du: &mut [Input],
+) -> bool {
+    guess_ids.clear();
+    guess_ids.extend((0..guess.len()).filter(|&id| guess[id]));
+    let summary = finish.solve(qp, WarmStart::Given(guess_ids));
+    if summary.status != QpStatus::Optimal {
+        return false;
+    }
+    for (j, d) in du.iter_mut().enumerate() {
+        let u = finish.du(j);
+        *d = Input::new(u[0], u[1]);
+    }
+    true
 }
 
 /// G_{X_{k+j}} = [A^j G_X, A^{j−1} G_{L_k}, …, G_{L_{k+j−1}}], j = 0..N (5.70).
@@ -1255,6 +1400,7 @@ mod tests {
             time: 0.0,
             step: cfg.step,
             expected: None,
+            nominal: None,
         }
     }
 
@@ -1314,7 +1460,7 @@ mod tests {
         // Every structural entry is stored, zeros included: 3 for dx_0, 3 + 5 + 5 per model
         // step, one per wall row, two per input bound pair.
         assert_eq!(a.nnz(), 3 + 13 * n + 3 * (n + 1) + 4 * n);
-        let triplets = layout.constraint_triplets(step.models, &qp.separators);
+        let triplets = layout.constraint_triplets(step.models, &qp.separators, &qp.passive);
         assert_eq!(triplets.values().len(), a.nnz());
     }
 

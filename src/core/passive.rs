@@ -7,6 +7,11 @@
 //! path between two samples (the chord less the arc's bulge, in each moving obstacle's
 //! frame) counts, not only the samples ([`super::certificate`]).
 //!
+//! With passive safety as a constraint (`config.passive_safety`, [`super::fail_safe`]) the
+//! window is the failure horizon T (⌈T/h⌉ steps), and each run says what covers its
+//! failure ([`Cover`]): the rows of an applied plan, the stop certificate, or nothing (and
+//! why). Every covered run must be safe for T; the report counts the ones that are not.
+//!
 //! Among moving obstacles a plan promises less than passivity: its sets are clear of every
 //! obstacle at every predicted time *under the planned inputs*. A vehicle whose actuator fails
 //! and stops can still be run into by an obstacle that keeps moving; the report counts those
@@ -15,8 +20,74 @@
 
 use std::ops::ControlFlow;
 
+use super::conic::SolveOutcome;
 use super::mpc::QpSettings;
-use super::session::{min_opt, run_session, Failure, FailureMode, SessionSpec};
+use super::session::{min_opt, run_session, Certificate, Failure, FailureMode, SessionSpec};
+
+/// What claims a failure run safe for the window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cover {
+    /// An applied plan's passive-safety rows: for `stuck`, the plan (or the tail) whose
+    /// input the actuator holds; for `zero` and `nominal`, the plan of the failure step
+    /// (its X_k rows) or the one whose predicted set contains X_{k_f}.
+    Plan,
+    /// The stop certificate of the step before (the braking input held, or standing).
+    Stop,
+    /// Nothing does, and why.
+    Uncovered(&'static str),
+}
+
+impl Cover {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Plan => "plan",
+            Self::Stop => "stop",
+            Self::Uncovered(why) => why,
+        }
+    }
+
+    pub fn is_covered(self) -> bool {
+        !matches!(self, Self::Uncovered(_))
+    }
+}
+
+/// What covers a failure of `mode` at `at_step`, from the certificates and plan outcomes of
+/// the steps before it (and the failure step's plan).
+fn cover(
+    spec: &SessionSpec,
+    mode: FailureMode,
+    at_step: usize,
+    certificates: &[Certificate],
+    outcomes: &[SolveOutcome],
+) -> Cover {
+    let Some(passive) = &spec.config.passive_safety else {
+        return Cover::Uncovered("none: planned without passive safety");
+    };
+    if !passive.has(mode) {
+        return Cover::Uncovered("none: not among the planned failures");
+    }
+    let before = at_step
+        .checked_sub(1)
+        .and_then(|k| certificates.get(k).copied());
+    let planned_before = matches!(before, Some(Certificate::Plan | Certificate::PreviousPlan));
+    match mode {
+        FailureMode::Stuck => match before {
+            None => Cover::Uncovered("none: at step 0 the actuator holds u*, which no plan chose"),
+            Some(Certificate::Plan | Certificate::PreviousPlan) => Cover::Plan,
+            Some(Certificate::Stop) => Cover::Stop,
+            Some(_) => Cover::Uncovered("none: the held input was uncertified"),
+        },
+        FailureMode::Zero | FailureMode::Nominal => {
+            if outcomes.get(at_step) == Some(&SolveOutcome::Optimal) || planned_before {
+                Cover::Plan
+            } else if mode == FailureMode::Zero && before == Some(Certificate::Stop) {
+                Cover::Stop
+            } else {
+                Cover::Uncovered("none: no feasible plan covers the failure step")
+            }
+        }
+    }
+}
 
 /// One failure run.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +106,8 @@ pub struct PassiveRow {
     pub first_crossing_step: Option<usize>,
     /// The first obstacle the vehicle touched after the failure was a moving one.
     pub struck_by_moving_obstacle: bool,
+    /// What claims the run safe for the window.
+    pub cover: Cover,
 }
 
 /// Per failure mode: how many failure steps were safe.
@@ -48,12 +121,19 @@ pub struct PassiveSummary {
     pub struck_by_moving_obstacle: usize,
     /// Least true clearance over every run's horizon.
     pub min_true_clearance_horizon: Option<f64>,
+    /// Runs a plan or the stop certificate covers, and how many of them were not safe for
+    /// the window (0 is the claim of passive safety).
+    pub covered: usize,
+    pub covered_unsafe: usize,
 }
 
 /// The whole report for one session spec (its own `failure` is ignored).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveReport {
+    /// The window watched after each failure (steps): N, or ⌈T/h⌉ with passive safety.
     pub horizon: usize,
+    /// The failure horizon T (s) the plans were made to survive (`None`: off).
+    pub failure_horizon: Option<f64>,
     pub steps: usize,
     pub rows: Vec<PassiveRow>,
 }
@@ -70,7 +150,13 @@ pub fn passive_safety(
         for at_step in 0..steps {
             let mut run = spec.clone();
             run.failure = Some(Failure { at_step, mode });
-            let outcome = run_session(&run, settings, |_| ControlFlow::Continue(()));
+            let (mut certificates, mut outcomes) = (Vec::new(), Vec::new());
+            let outcome = run_session(&run, settings, |step| {
+                certificates.push(step.certificate);
+                outcomes.push(step.status);
+                ControlFlow::Continue(())
+            });
+            let cover = cover(spec, mode, at_step, &certificates, &outcomes);
             let Some(f) = outcome.metrics.failure else {
                 continue;
             };
@@ -85,11 +171,15 @@ pub fn passive_safety(
                 min_true_clearance_rest: f.min_true_clearance_rest,
                 first_crossing_step: f.first_crossing_step,
                 struck_by_moving_obstacle: f.struck_by_moving_obstacle,
+                cover,
             });
         }
     }
+    let cfg = &spec.config;
+    let passive = cfg.passive_safety.as_ref();
     PassiveReport {
-        horizon: spec.config.horizon,
+        horizon: passive.map_or(cfg.horizon, |p| p.steps(cfg.step)),
+        failure_horizon: passive.map(|p| p.horizon),
         steps,
         rows,
     }
@@ -109,6 +199,8 @@ impl PassiveReport {
                         safe_rest: 0,
                         struck_by_moving_obstacle: 0,
                         min_true_clearance_horizon: None,
+                        covered: 0,
+                        covered_unsafe: 0,
                     });
                     out.last_mut().expect("just pushed")
                 }
@@ -117,6 +209,10 @@ impl PassiveReport {
             entry.safe_horizon += usize::from(row.safe_horizon);
             entry.safe_rest += usize::from(row.safe_rest);
             entry.struck_by_moving_obstacle += usize::from(row.struck_by_moving_obstacle);
+            if row.cover.is_covered() {
+                entry.covered += 1;
+                entry.covered_unsafe += usize::from(!row.safe_horizon);
+            }
             entry.min_true_clearance_horizon = min_opt(
                 entry.min_true_clearance_horizon,
                 row.min_true_clearance_horizon,

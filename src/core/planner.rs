@@ -4,7 +4,9 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::config::{ErrorBoundMode, Linearization, PlannerConfig, QpSolverKind, Reference, Walls};
+use super::config::{
+    ErrorBoundMode, Linearization, PassiveSafety, PlannerConfig, QpSolverKind, Reference, Walls,
+};
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
@@ -128,6 +130,8 @@ pub struct PlanStep {
     /// the `sound` and `thesis` modes). Not part of any reply: it is what a caller needs to
     /// check a `tight` plan against the bounds it was accepted under.
     pub tight: Option<TightTrace>,
+    /// The passive-safety constraint the plan was made under (echoed in replies).
+    pub passive_safety: Option<PassiveSafety>,
 }
 
 /// How a `tight` iterate's boxes and bounds were chosen.
@@ -263,8 +267,13 @@ impl Planner {
             config.input_limits,
             settings,
         )
-        .with_solver(config.qp_solver)
-        .with_swept(config.swept_rows());
+        .with_swept(config.swept_rows())
+        .with_passive(
+            config.passive_safety.clone(),
+            config.step,
+            config.operating_input,
+        )
+        .with_solver(config.qp_solver);
         Self {
             config,
             reference: reference.into(),
@@ -391,6 +400,7 @@ impl Planner {
             time: self.time,
             step: cfg.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
+            nominal,
         };
         let solve_started = Instant::now();
         let qp = self.mpc.solve(&step, &self.reference);
@@ -416,6 +426,7 @@ impl Planner {
             qp_solves: 1,
             trust_region: None,
             tight: None,
+            passive_safety: self.config.passive_safety.clone(),
         }
     }
 
@@ -463,6 +474,7 @@ impl Planner {
                 qp_counts: run.qp_counts,
                 trust_region,
                 tight: Some(run.trace),
+                passive_safety: self.config.passive_safety.clone(),
             };
         }
         let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound, Some(&nominal));
@@ -648,7 +660,7 @@ impl Planner {
     /// rows are all slack keeps its optimum when they are tightened less).
     fn settled(&self, qp: &QpResult, controls: &[Input], qp_boxes: &[(Input, Input)]) -> bool {
         let cfg = &self.config;
-        self.mpc.layout().least_row_slack(qp) > ACTIVE_TOL
+        self.mpc.layout().least_row_slack(qp).min(qp.passive_slack) > ACTIVE_TOL
             && !presses_trust_region(
                 controls,
                 qp_boxes,
@@ -698,6 +710,7 @@ impl Planner {
             time: self.time,
             step: self.config.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
+            nominal: Some(nominal),
         };
         let qp = self.mpc.solve(&data, &self.reference);
         run.solve_us += t1.elapsed().as_secs_f64() * 1e6;

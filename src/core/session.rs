@@ -48,7 +48,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::certificate::{braking_input, segment_clearance, step_clearance, stop_is_certified};
-use super::config::{Path, PlannerConfig, Walls};
+pub use super::config::FailureMode;
+use super::config::{PassiveSafety, Path, PlannerConfig, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
@@ -72,29 +73,6 @@ impl MeasurementUpdate {
         match self {
             Self::Replace => "replace",
             Self::Intersect => "intersect",
-        }
-    }
-}
-
-/// What a failed actuator does from the failure step on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FailureMode {
-    /// u = u*, the operating input.
-    Nominal,
-    /// v = 0, ω = 0.
-    Zero,
-    /// The last applied input is held (u* if the failure is at step 0).
-    Stuck,
-}
-
-impl FailureMode {
-    pub const ALL: [Self; 3] = [Self::Nominal, Self::Zero, Self::Stuck];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Nominal => "nominal",
-            Self::Zero => "zero",
-            Self::Stuck => "stuck",
         }
     }
 }
@@ -259,6 +237,8 @@ pub struct SessionMetrics {
     pub estimate_resets: usize,
     /// Present when the spec has a failure.
     pub failure: Option<FailureMetrics>,
+    /// The passive-safety constraint the run planned under (echoed in replies).
+    pub passive_safety: Option<PassiveSafety>,
 }
 
 /// What happened after an actuation failure at step k_f (the request's `failure`).
@@ -338,7 +318,13 @@ pub fn run_session(
     let mut infeasible = 0;
     let mut uncertified = 0;
     let stop = braking_input(cfg);
-    let stop_horizon = cfg.horizon as f64 * cfg.step;
+    // The stop certifies the plan's horizon, and the failure horizon of passive safety
+    // when that is longer (a stuck actuator holds the braking input that long).
+    let stop_horizon = cfg
+        .passive_safety
+        .as_ref()
+        .map_or(0.0, |p| p.horizon)
+        .max(cfg.horizon as f64 * cfg.step);
     let mut qp_counts = QpCounts::default();
     let mut completed = true;
     for k in 0..k_total {
@@ -530,6 +516,7 @@ struct MetricsTracker {
     observed: usize,
     misses: usize,
     after: Option<FailureMetrics>,
+    passive_safety: Option<PassiveSafety>,
 }
 
 /// The smaller of two optional values (None: no wall, no value).
@@ -549,13 +536,23 @@ impl MetricsTracker {
             step: spec.config.step,
             last_clearance: None,
             check_truth: spec.update == MeasurementUpdate::Intersect,
-            failure: spec.failure.map(|f| (f, spec.config.horizon)),
+            // The window the failure metrics watch: the plan's horizon N·h, or the failure
+            // horizon T of passive safety when the plan was made to survive it.
+            failure: spec.failure.map(|f| {
+                let cfg = &spec.config;
+                let window = cfg
+                    .passive_safety
+                    .as_ref()
+                    .map_or(cfg.horizon, |p| p.steps(cfg.step));
+                (f, window)
+            }),
             best: (f64::INFINITY, 0),
             violations: 0,
             min_clearance: None,
             width_sum: [0.0; 3],
             observed: 0,
             misses: 0,
+            passive_safety: spec.config.passive_safety.clone(),
             after: spec.failure.map(|f| FailureMetrics {
                 at_step: f.at_step,
                 mode: f.mode,
@@ -689,6 +686,7 @@ impl MetricsTracker {
             estimate_misses: self.misses,
             estimate_resets: counts.estimate_resets,
             failure: self.after,
+            passive_safety: self.passive_safety,
         }
     }
 }

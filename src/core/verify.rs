@@ -45,6 +45,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::{ErrorBoundMode, InputLimits, PlannerConfig};
 use super::conic::SolveOutcome;
+use super::continuation::ContinuationCheck;
 use super::error_bound::{estimate, reachable_estimates, ErrorBoundInput};
 use super::halfspace::{HalfspaceError, Halfspaces, Polygon};
 use super::mpc::QpSettings;
@@ -93,6 +94,11 @@ pub enum VerifyError {
          samples, a shorter horizon or fewer generators"
     )]
     TooMuchWork { work: u64, max: u64 },
+    #[error(
+        "the passive check would evaluate {work} exact flows, more than the limit {max}: ask \
+         for fewer samples or instants, or a shorter failure horizon"
+    )]
+    TooManyFlows { work: u64, max: u64 },
     #[error(transparent)]
     Halfspace(#[from] HalfspaceError),
     /// The deadline of the thread's work ([`super::budget`]) passed mid-check.
@@ -103,7 +109,7 @@ pub enum VerifyError {
 /// Trajectories between two looks at the deadline: a few ms of work at the largest sets.
 const DEADLINE_STRIDE: usize = 64;
 
-fn check_deadline(done: usize, total: usize) -> Result<(), VerifyError> {
+pub(crate) fn check_deadline(done: usize, total: usize) -> Result<(), VerifyError> {
     if done.is_multiple_of(DEADLINE_STRIDE) && super::budget::expired() {
         return Err(VerifyError::DeadlineExceeded { done, total });
     }
@@ -155,6 +161,9 @@ pub struct VerifyReport {
     /// Tube samples that do (arbitrary inputs in U are not constrained by the walls or
     /// obstacles, so these are expected near one).
     pub wall_crossings_tube: usize,
+    /// The failures' continuations from every predicted set, when asked for
+    /// ([`super::continuation`]), with the failure horizon T they ran over.
+    pub continuations: Option<(f64, Vec<ContinuationCheck>)>,
 }
 
 /// A plan request plus the sampling of the check.
@@ -635,6 +644,7 @@ pub fn verify_plan(
         wall_crossings: tube_tally.crossings + wall_crossings_planned.unwrap_or(0),
         wall_crossings_planned,
         wall_crossings_tube: tube_tally.crossings,
+        continuations: None,
     })
 }
 

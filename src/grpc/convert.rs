@@ -5,11 +5,11 @@
 use super::pb;
 use crate::api::json::{
     BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson,
-    InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson, OperatingPointJson, PathJson,
-    PlanRequestJson, PlanResponseJson, PropagateRequestJson, PropagateResponseJson,
-    PropagationInputJson, ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson,
-    UncertainInputJson, VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson,
-    ZonotopeJson,
+    InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson, OperatingPointJson,
+    PassiveSafetyEchoJson, PassiveSafetyJson, PathJson, PlanRequestJson, PlanResponseJson,
+    PropagateRequestJson, PropagateResponseJson, PropagationInputJson, ReferenceJson, ScenarioJson,
+    SessionRequestJson, SessionStepJson, UncertainInputJson, VerifyRequestJson, VerifyResponseJson,
+    WallsJson, WeightsJson, ZonotopeJson,
 };
 use crate::api::FieldViolation;
 
@@ -57,6 +57,18 @@ fn config_in(c: &pb::Config) -> ConfigJson {
         error_bound: c.error_bound.clone(),
         linearization: c.linearization.clone(),
         qp_solver: c.qp_solver.clone(),
+        passive_safety: c.passive_safety.as_ref().map(|p| PassiveSafetyJson {
+            failures: (!p.failures.is_empty()).then(|| p.failures.clone()),
+            horizon: p.horizon,
+        }),
+    }
+}
+
+/// The resolved constraint of a reply.
+pub fn passive_echo_out(p: &PassiveSafetyEchoJson) -> pb::PassiveSafety {
+    pb::PassiveSafety {
+        failures: p.failures.clone(),
+        horizon: Some(p.horizon),
     }
 }
 
@@ -233,6 +245,7 @@ pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
         rule: p.rule.clone(),
         qp_solves: p.qp_solves,
         trust_region: p.trust_region,
+        passive_safety: p.passive_safety.as_ref().map(passive_echo_out),
     }
 }
 
@@ -318,6 +331,10 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
         error_bound: c.error_bound.clone(),
         linearization: c.linearization.clone(),
         qp_solver: c.qp_solver.clone(),
+        passive_safety: c.passive_safety.as_ref().map(|p| pb::PassiveSafety {
+            failures: p.failures.clone().unwrap_or_default(),
+            horizon: p.horizon,
+        }),
     }
 }
 
@@ -581,6 +598,7 @@ pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldV
         samples: r.samples,
         seed: r.seed,
         instants: r.instants,
+        passive: r.passive,
     })
 }
 
@@ -599,6 +617,7 @@ pub fn verify_request_out(r: &VerifyRequestJson) -> pb::VerifyRequest {
         samples: r.samples,
         seed: r.seed,
         instants: r.instants,
+        passive: r.passive,
     }
 }
 
@@ -624,6 +643,20 @@ pub fn verify_response(v: &VerifyResponseJson) -> pb::VerifyResponse {
         wall_crossings: v.wall_crossings as u64,
         wall_crossings_planned: v.wall_crossings_planned.map(|n| n as u64),
         wall_crossings_tube: v.wall_crossings_tube as u64,
+        passive: v
+            .passive
+            .iter()
+            .flatten()
+            .map(|c| pb::ContinuationCheck {
+                failure: c.failure.clone(),
+                horizon: c.horizon,
+                trajectories: c.trajectories as u64,
+                crossings: c.crossings as u64,
+                least_clearance: c.least_clearance,
+                first_crossing_step: c.first_crossing_step.map(|j| j as u64),
+                first_crossing_after: c.first_crossing_after,
+            })
+            .collect(),
     }
 }
 

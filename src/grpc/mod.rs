@@ -240,6 +240,11 @@ impl SessionSink for SessionEvents {
                             &outcome.final_state,
                         ))),
                         metrics: Some(convert::metrics(&render::metrics(&outcome.metrics))),
+                        passive_safety: outcome
+                            .metrics
+                            .passive_safety
+                            .as_ref()
+                            .map(|p| convert::passive_echo_out(&render::passive_safety(p))),
                     })),
                 })),
             ),

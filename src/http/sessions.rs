@@ -148,6 +148,9 @@ impl SessionConsumer for WholeJson {
         write_json(&mut self.body, &render::zonotope(&outcome.final_state))?;
         self.body.extend_from_slice(b",\"metrics\":");
         write_json(&mut self.body, &render::metrics(&outcome.metrics))?;
+        self.body.extend_from_slice(b",\"passive_safety\":");
+        let passive = outcome.metrics.passive_safety.as_ref();
+        write_json(&mut self.body, &passive.map(render::passive_safety))?;
         self.body.push(b'}');
         Ok(Reply::Json(self.body))
     }
@@ -230,6 +233,7 @@ impl SessionSink for NdjsonLines {
             SessionEnd::Completed(outcome) => ndjson_line(&serde_json::json!({
                 "final_state": render::zonotope(&outcome.final_state),
                 "metrics": render::metrics(&outcome.metrics),
+                "passive_safety": outcome.metrics.passive_safety.as_ref().map(render::passive_safety),
             })),
             SessionEnd::Failed(e) => ndjson_line(&serde_json::json!({ "error": Problem::from(e) })),
         };

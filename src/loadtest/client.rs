@@ -316,6 +316,10 @@ mod tests {
             error_bound: Some("thesis".into()),
             linearization: Some("fixed".into()),
             qp_solver: Some("active_set".into()),
+            passive_safety: Some(crate::api::json::PassiveSafetyJson {
+                failures: Some(vec!["stuck".into(), "zero".into()]),
+                horizon: Some(0.4),
+            }),
         });
         wire.warm_start = Some(vec![vec![0.05, 0.1], vec![0.06, -0.1]]);
         let back = crate::grpc::convert::plan_request(&plan_request_pb(&wire)).unwrap();

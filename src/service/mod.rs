@@ -18,6 +18,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use crate::core::conic::SolveOutcome;
+use crate::core::continuation::check_continuations;
 
 use crate::core::ccg::CcgError;
 use crate::core::mpc::QpSettings;
@@ -110,6 +111,31 @@ impl PlannerService {
                 }
                 other => ServiceError::Internal(other.to_string()),
             })?;
+        let mut report = report;
+        if let (Some(passive), Some(_)) = (&req.passive, &step.qp.predicted) {
+            let s = req.sampling;
+            let checks = check_continuations(
+                &step,
+                &p.world(),
+                &p.config,
+                p.time,
+                passive,
+                (s.samples, s.instants, s.seed),
+            )
+            .map_err(|e| match e {
+                VerifyError::DeadlineExceeded { .. } => {
+                    ServiceError::DeadlineExceeded { budget_ms: 0 }
+                }
+                VerifyError::TooManyFlows { .. } => {
+                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
+                        field: "/passive".into(),
+                        message: e.to_string(),
+                    }])
+                }
+                other => ServiceError::Internal(other.to_string()),
+            })?;
+            report.continuations = Some((passive.horizon, checks));
+        }
         Ok((step, report))
     }
 

@@ -8,13 +8,15 @@ use super::scenarios::{self, Scenario};
 use super::validate::{limits, Violations};
 use super::world;
 use crate::api::json::{
-    ConfigJson, FailureJson, MeasurementJson, PlanRequestJson, SessionRequestJson, WallsJson,
-    ZonotopeJson,
+    ConfigJson, FailureJson, MeasurementJson, PassiveSafetyJson, PlanRequestJson,
+    SessionRequestJson, WallsJson, ZonotopeJson,
 };
 use crate::api::FieldViolation;
 use crate::core::config::{
-    ErrorBoundMode, InputLimits, Linearization, PlannerConfig, QpSolverKind, Walls, Weights,
+    ErrorBoundMode, InputLimits, Linearization, PassiveSafety, PlannerConfig, QpSolverKind, Walls,
+    Weights,
 };
+use crate::core::fail_safe::row_count;
 use crate::core::session::{Failure, FailureMode, MeasurementUpdate, SessionSpec};
 use crate::core::unicycle::{Input, State};
 use crate::core::world::World;
@@ -300,7 +302,113 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         &solvers,
         &mut cfg.qp_solver,
     );
+    if let Some(p) = &c.passive_safety {
+        match passive_safety(v, &field_of("passive_safety"), p, &cfg) {
+            Some(p) => cfg.passive_safety = Some(p),
+            None => ok = false,
+        }
+    }
     ok.then_some(cfg)
+}
+
+/// `config.passive_safety` under the rest of `cfg`: known failures (default all three),
+/// 0 < T with ⌈T/h⌉ ≤ [`limits::MAX_PASSIVE_STEPS`] (default N·h), a sound error bound,
+/// and a solver that takes its rows.
+fn passive_safety(
+    v: &mut Violations,
+    field: &str,
+    p: &PassiveSafetyJson,
+    cfg: &PlannerConfig,
+) -> Option<PassiveSafety> {
+    let mut ok = true;
+    let mut modes = Vec::new();
+    match &p.failures {
+        Some(list) if list.is_empty() => {
+            v.push(
+                format!("{field}/failures"),
+                "must list at least one of stuck, zero, nominal",
+            );
+            ok = false;
+        }
+        Some(list) => {
+            for (i, name) in list.iter().enumerate() {
+                match FailureMode::ALL.into_iter().find(|m| m.as_str() == name) {
+                    Some(m) => modes.push(m),
+                    None => {
+                        v.push(
+                            format!("{field}/failures/{i}"),
+                            format!("must be stuck, zero or nominal; got {name:?}"),
+                        );
+                        ok = false;
+                    }
+                }
+            }
+        }
+        None => modes.extend(FailureMode::ALL),
+    }
+    let default_t = cfg.horizon as f64 * cfg.step;
+    let most = limits::MAX_PASSIVE_STEPS as f64 * cfg.step;
+    let horizon = match p.horizon {
+        Some(t) => {
+            let t = v.positive(&format!("{field}/horizon"), t, most);
+            ok &= t.is_some();
+            t.unwrap_or(default_t)
+        }
+        None if default_t <= most => default_t,
+        None => most,
+    };
+    if cfg.error_bound == ErrorBoundMode::Thesis {
+        v.push(
+            field,
+            "needs error_bound sound or tight: the thesis bound is not a valid bound",
+        );
+        ok = false;
+    }
+    if cfg.qp_solver == QpSolverKind::Riccati {
+        v.push(
+            field,
+            "the riccati solver takes stage rows only; use auto, active_set or clarabel",
+        );
+        ok = false;
+    }
+    ok.then(|| PassiveSafety::new(&modes, horizon))
+}
+
+/// The passive-safety rows of a plan in `world` under `cfg` stay within
+/// [`limits::MAX_PASSIVE_ROWS`] (they grow as N·⌈T/h⌉·(walls + 2·obstacles)).
+pub(crate) fn passive_rows_within_limit(v: &mut Violations, cfg: &PlannerConfig, world: &World) {
+    let Some(p) = &cfg.passive_safety else {
+        return;
+    };
+    let walls = [
+        world.walls.x_min,
+        world.walls.x_max,
+        world.walls.y_min,
+        world.walls.y_max,
+    ]
+    .iter()
+    .filter(|w| w.is_some())
+    .count();
+    let rows = row_count(
+        p,
+        cfg.horizon,
+        cfg.step,
+        &cfg.operating_input,
+        walls,
+        &world.obstacles,
+    );
+    if rows > limits::MAX_PASSIVE_ROWS {
+        v.push(
+            "/config/passive_safety",
+            format!(
+                "needs {rows} QP rows for N = {}, T = {} s and {walls} walls and {} obstacles; at most {} (shorten T or N)",
+                cfg.horizon,
+                p.horizon,
+                world.obstacles.len(),
+                limits::MAX_PASSIVE_ROWS
+            ),
+        );
+    }
 }
 
 impl TryFrom<PlanRequestJson> for PlanRequest {
@@ -319,6 +427,7 @@ impl TryFrom<PlanRequestJson> for PlanRequest {
             (Some(state), Some(reference), Some(config), Some(obstacles), Some(time)) => {
                 let world = World::new(walls, obstacles);
                 world::start_clear(&mut v, &world, time, &state);
+                passive_rows_within_limit(&mut v, &config, &world);
                 Some(PlanRequest {
                     state,
                     reference,
@@ -499,6 +608,9 @@ impl SessionRequest {
         if let (Some(start), Some(obstacles)) = (&initial_state, &obstacles) {
             let world = World::new(walls, obstacles.clone());
             world::start_clear(&mut v, &world, 0.0, start);
+            if let Some(cfg) = &config {
+                passive_rows_within_limit(&mut v, cfg, &world);
+            }
         }
         let value = match (
             initial_state,

@@ -7,6 +7,10 @@ use crate::api::FieldViolation;
 pub mod limits {
     /// Largest MPC horizon N.
     pub const MAX_HORIZON: u64 = 64;
+    /// Steps of h in the passive-safety failure horizon T.
+    pub const MAX_PASSIVE_STEPS: u64 = 64;
+    /// QP rows of passive safety (each is dense over the inputs of its step and before).
+    pub const MAX_PASSIVE_ROWS: usize = 20_000;
     /// Largest number of generators of a state or measurement zonotope.
     pub const MAX_GENERATORS: usize = 64;
     /// Largest number of closed-loop steps K = round(duration / step).

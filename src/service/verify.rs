@@ -4,6 +4,7 @@
 use super::request::{finish, InvalidRequest, PlanRequest};
 use super::validate::Violations;
 use crate::api::json::{PlanRequestJson, VerifyRequestJson};
+use crate::core::config::{FailureMode, PassiveSafety};
 use crate::core::verify::{Sampling, MAX_INSTANTS, MAX_SAMPLES};
 
 pub const DEFAULT_SAMPLES: u64 = 10_000;
@@ -15,6 +16,9 @@ pub const DEFAULT_INSTANTS: u64 = 20;
 pub struct VerifyRequest {
     pub plan: PlanRequest,
     pub sampling: Sampling,
+    /// The failures to run from every predicted set (`passive`): the plan's passive-safety
+    /// constraint, else all three over N·h.
+    pub passive: Option<PassiveSafety>,
 }
 
 impl TryFrom<VerifyRequestJson> for VerifyRequest {
@@ -55,6 +59,12 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             }
         };
         let value = plan.map(|plan| VerifyRequest {
+            passive: r.passive.unwrap_or(false).then(|| {
+                let cfg = &plan.config;
+                cfg.passive_safety.clone().unwrap_or_else(|| {
+                    PassiveSafety::new(&FailureMode::ALL, cfg.horizon as f64 * cfg.step)
+                })
+            }),
             plan,
             sampling: Sampling {
                 samples: samples as usize,

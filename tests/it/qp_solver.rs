@@ -209,6 +209,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 time: s.time,
                 step: cfg.step,
                 expected: None,
+                nominal: None,
             };
             let problem = layout.assemble(&step, &reference);
             let mut data = MpcQpData::with_capacity(n, layout.rows_per_step());

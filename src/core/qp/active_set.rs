@@ -422,6 +422,10 @@ impl ActiveSetSolver {
                         self.slacks[k] = qp.d[k] - (a[0] * dx[0] + a[1] * dx[1]);
                     }
                 }
+                // Rows beyond the state rows (over whole states and inputs) are dense.
+                for k in steps.normals.len()..m {
+                    self.slacks[k] = qp.slack(k, &self.x);
+                }
             }
             _ => {
                 for k in 0..m {

@@ -20,6 +20,8 @@ use super::MpcQp;
 pub struct Condensed {
     horizon: usize,
     rows_per_step: usize,
+    /// Rows over (dx_j, du_j) after the state rows (`super::ExtraRow`).
+    extra_rows: usize,
     /// x̄_j, j = 0..N.
     free: Vec<Vector3<f64>>,
     /// G_{j,i}, j = 1..N, i < j, at `tri(j, i)`.
@@ -33,7 +35,8 @@ pub struct Condensed {
     /// H, column-major 2N × 2N.
     h: Vec<f64>,
     g: Vec<f64>,
-    /// State rows of j = 1..N over u, row-major (2N wide); row of step j uses 2j entries.
+    /// State rows of j = 1..N over u, row-major (2N wide); row of step j uses 2j entries;
+    /// then the extra rows (one of step j uses 2(j + 1) entries, 2N at j = N).
     c: Vec<f64>,
     row_len: Vec<usize>,
     d: Vec<f64>,
@@ -53,11 +56,18 @@ fn tri(j: usize, i: usize) -> usize {
 
 impl Condensed {
     pub fn new(horizon: usize, rows_per_step: usize) -> Self {
+        Self::with_extra(horizon, rows_per_step, 0)
+    }
+
+    /// Buffers for the state rows and `extra_rows` rows over (dx_j, du_j).
+    pub fn with_extra(horizon: usize, rows_per_step: usize, extra_rows: usize) -> Self {
         let n = 2 * horizon;
-        let m = horizon * rows_per_step;
+        let steps = horizon * rows_per_step;
+        let m = steps + extra_rows;
         Self {
             horizon,
             rows_per_step,
+            extra_rows,
             free: vec![Vector3::zeros(); horizon + 1],
             sens: vec![Matrix3x2::zeros(); horizon * (horizon + 1) / 2],
             cost_to_go: vec![Matrix3::zeros(); horizon + 1],
@@ -72,7 +82,7 @@ impl Condensed {
             hi: vec![0.0; n],
             a: vec![Matrix3::zeros(); horizon],
             b: vec![Matrix3x2::zeros(); horizon],
-            normals: vec![[0.0; 2]; m],
+            normals: vec![[0.0; 2]; steps],
             constant: 0.0,
         }
     }
@@ -222,6 +232,43 @@ impl Condensed {
                 self.row_len[dst] = 2 * j;
                 self.normals[dst] = a;
                 self.d[dst] = beta - (a[0] * p[0] + a[1] * p[1]);
+            }
+        }
+
+        // Extra rows: e·dx_j + f·du_j ≤ β with dx_j = x̄_j + Σ_{i<j} G_{j,i} du_i. A row
+        // with no u in it (j = 0 without an input part) is checked like a row of step 0.
+        debug_assert_eq!(qp.extra.len(), self.extra_rows);
+        let first = nh * rps;
+        for (e, row) in qp.extra.iter().enumerate() {
+            let (j, dst) = (row.step.min(nh), first + e);
+            if row.state == [0.0; 3] && row.input == [0.0; 2] {
+                // A row out of reach (0 ≤ β): nothing to condense.
+                self.row_len[dst] = 0;
+                self.d[dst] = row.bound;
+                if -row.bound > feas_tol {
+                    return false;
+                }
+                continue;
+            }
+            let coeff = Vector3::from(row.state);
+            let c = &mut self.c[dst * n..(dst + 1) * n];
+            for i in 0..j {
+                let v = self.sens[tri(j, i)].transpose() * coeff;
+                c[2 * i] = v[0];
+                c[2 * i + 1] = v[1];
+            }
+            let mut len = 2 * j;
+            if j < nh {
+                c[2 * j] = row.input[0];
+                c[2 * j + 1] = row.input[1];
+                if row.input != [0.0, 0.0] {
+                    len = 2 * (j + 1);
+                }
+            }
+            self.row_len[dst] = len;
+            self.d[dst] = row.bound - coeff.dot(&self.free[j]);
+            if len == 0 && -self.d[dst] > feas_tol {
+                return false;
             }
         }
         true

@@ -44,6 +44,19 @@ use nalgebra::{Matrix3, Matrix3x2, Vector3};
 use active_set::{ActiveSetSolver, DualOutcome};
 use condense::Condensed;
 
+/// A row over one step's whole delta state and input, state·dx_j + input·du_j ≤ bound:
+/// the passive-safety rows (docs/error-bounds.md, "Passive safety"), whose sets are images
+/// of X_{k+j} under a failure's continuation and so depend on θ_j and u_j, not only on
+/// the position. `input` is ignored at j = N (there is no du_N). Not normalised inside:
+/// the planner builds them from unit position normals, so their slack is in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtraRow {
+    pub step: usize,
+    pub state: [f64; 3],
+    pub input: [f64; 2],
+    pub bound: f64,
+}
+
 /// One step's MPC QP as borrowed plain data (the planner fills its own buffers).
 ///
 /// Lengths: `a`, `b`, `c`, `input_lo`, `input_hi`: N; `w`, `q`: N + 1;
@@ -70,6 +83,8 @@ pub struct MpcQp<'a> {
     pub bounds: &'a [f64],
     pub input_lo: &'a [[f64; 2]],
     pub input_hi: &'a [[f64; 2]],
+    /// Rows over (dx_j, du_j), after the state rows (see [`ExtraRow`]).
+    pub extra: &'a [ExtraRow],
 }
 
 /// An owned [`MpcQp`]: what the planner fills once per solve, and what tests and benches
@@ -89,6 +104,7 @@ pub struct MpcQpData {
     pub bounds: Vec<f64>,
     pub input_lo: Vec<[f64; 2]>,
     pub input_hi: Vec<[f64; 2]>,
+    pub extra: Vec<ExtraRow>,
 }
 
 impl MpcQpData {
@@ -109,6 +125,15 @@ impl MpcQpData {
             bounds: Vec::with_capacity(rows),
             input_lo: Vec::with_capacity(n),
             input_hi: Vec::with_capacity(n),
+            extra: Vec::new(),
+        }
+    }
+
+    /// [`Self::with_capacity`] with room for `extra` rows over (dx_j, du_j).
+    pub fn with_extra_capacity(horizon: usize, rows_per_step: usize, extra: usize) -> Self {
+        Self {
+            extra: Vec::with_capacity(extra),
+            ..Self::with_capacity(horizon, rows_per_step)
         }
     }
 
@@ -127,6 +152,7 @@ impl MpcQpData {
             bounds: &self.bounds,
             input_lo: &self.input_lo,
             input_hi: &self.input_hi,
+            extra: &self.extra,
         }
     }
 }
@@ -145,6 +171,10 @@ impl MpcQp<'_> {
         assert_eq!(self.bounds.len(), (n + 1) * self.rows_per_step, "bounds");
         assert_eq!(self.input_lo.len(), n, "input_lo: N boxes");
         assert_eq!(self.input_hi.len(), n, "input_hi: N boxes");
+        assert!(
+            self.extra.iter().all(|r| r.step <= n),
+            "extra rows: steps 0..=N"
+        );
     }
 }
 
@@ -280,6 +310,9 @@ pub struct QpSummary {
 #[derive(Debug, Clone)]
 pub struct QpWorkspace {
     numbering: ConstraintNumbering,
+    /// Rows over (dx_j, du_j) after the state rows ([`ExtraRow`]): their ids follow the
+    /// state rows', and the box's follow theirs.
+    extra_rows: usize,
     settings: QpSettings,
     condensed: Condensed,
     solver: ActiveSetSolver,
@@ -288,6 +321,18 @@ pub struct QpWorkspace {
 
 impl QpWorkspace {
     pub fn new(horizon: usize, rows_per_step: usize, settings: QpSettings) -> Self {
+        Self::with_extra(horizon, rows_per_step, 0, settings)
+    }
+
+    /// A workspace for QPs with `extra_rows` rows over (dx_j, du_j) besides the state rows.
+    /// Constraint ids: the state rows of [`ConstraintNumbering`], then the extra rows, then
+    /// the box (hi before lo per input component).
+    pub fn with_extra(
+        horizon: usize,
+        rows_per_step: usize,
+        extra_rows: usize,
+        settings: QpSettings,
+    ) -> Self {
         let numbering = ConstraintNumbering {
             horizon,
             rows_per_step,
@@ -295,11 +340,17 @@ impl QpWorkspace {
         let n = 2 * horizon;
         Self {
             numbering,
+            extra_rows,
             settings,
-            condensed: Condensed::new(horizon, rows_per_step),
-            solver: ActiveSetSolver::new(n, numbering.n_state_rows()),
+            condensed: Condensed::with_extra(horizon, rows_per_step, extra_rows),
+            solver: ActiveSetSolver::new(n, numbering.n_state_rows() + extra_rows),
             warm: Vec::with_capacity(n),
         }
+    }
+
+    /// Every constraint id of this workspace: state rows, extra rows, the box.
+    pub fn n_constraints(&self) -> usize {
+        self.numbering.n_constraints() + self.extra_rows
     }
 
     pub fn numbering(&self) -> ConstraintNumbering {
@@ -347,6 +398,7 @@ impl QpWorkspace {
             qp.rows_per_step, self.numbering.rows_per_step,
             "workspace rows per step"
         );
+        assert_eq!(qp.extra.len(), self.extra_rows, "workspace extra rows");
         let fail = |status| QpSummary {
             status,
             objective: f64::NAN,

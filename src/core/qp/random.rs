@@ -125,6 +125,7 @@ pub fn random_instance(
         bounds: Vec::with_capacity((nh + 1) * rows_per_step),
         input_lo,
         input_hi,
+        extra: Vec::new(),
     };
     let x_nom = simulate(&data.view(), &u_nom);
     let axes = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];

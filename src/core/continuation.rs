@@ -1,0 +1,131 @@
+//! Monte-Carlo check of passive safety (docs/error-bounds.md, "Passive safety"): for every
+//! predicted set X_{k+j} of a plan and every failure, states drawn in X_{k+j} (its vertices
+//! first, then uniform points) are driven by the failure's input through the exact unicycle
+//! (4.1) and checked against the walls and obstacles, moving ones where they are, at
+//! `instants` instants per step of h over the failure's window:
+//!
+//! - `stuck`: u_{k+j} held over [t_{k+j}, t_{k+j+1} + T] (j < N);
+//! - `nominal`: u* over [t_{k+j}, t_{k+j} + T];
+//! - `zero`: standing still over [t_{k+j}, t_{k+j} + T].
+//!
+//! It uses nothing of the planner's bounds: the exact flow [`flow`] from the drawn start,
+//! and the exact clearance of the point ([`World::point_clearance`]).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::config::{FailureMode, PassiveSafety, PlannerConfig};
+use super::planner::PlanStep;
+use super::unicycle::{flow, Input};
+use super::verify::{
+    check_deadline, random_vertex, uniform_coefficients, vertex, vertex_count_within, StateSampler,
+    VerifyError,
+};
+use super::world::World;
+
+/// The most exact flows one check may evaluate (about a second of work).
+pub const MAX_FLOWS: u64 = 50_000_000;
+
+/// What one failure's continuations came to over every predicted step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuationCheck {
+    pub mode: FailureMode,
+    /// Trajectories drawn (starts × predicted steps).
+    pub trajectories: usize,
+    /// Trajectories that touched a wall or an obstacle at some instant.
+    pub crossings: usize,
+    /// The least clearance (m) of any trajectory at any instant (`None` with nothing to hit).
+    pub least_clearance: Option<f64>,
+    /// The first crossing found: (predicted step j, seconds after t_{k+j}).
+    pub first_crossing: Option<(usize, f64)>,
+}
+
+/// The checks of `passive` (its failures, its T) on the plan `plan` made at time `time` in
+/// `world`, with `samples` starts per predicted set and `instants` instants per step of h.
+///
+/// # Errors
+/// A predicted set with non-finite entries, or no plan to check.
+pub fn check_continuations(
+    plan: &PlanStep,
+    world: &World,
+    config: &PlannerConfig,
+    time: f64,
+    passive: &PassiveSafety,
+    (samples, instants, seed): (usize, usize, u64),
+) -> Result<Vec<ContinuationCheck>, VerifyError> {
+    let (Some(predicted), Some(controls)) = (&plan.qp.predicted, &plan.qp.controls) else {
+        return Err(VerifyError::PlanMismatch(
+            "the plan has no predicted sets".into(),
+        ));
+    };
+    let h = config.step;
+    let m = passive.steps(h);
+    let instants = instants.max(1);
+    // Exact flows evaluated: bounded like the plan check's half-space evaluations.
+    let per_set = (samples as u64).saturating_mul(((m + 1) * instants + 1) as u64);
+    let work = per_set
+        .saturating_mul(predicted.len() as u64)
+        .saturating_mul(passive.failures.len() as u64);
+    if work > MAX_FLOWS {
+        return Err(VerifyError::TooManyFlows {
+            work,
+            max: MAX_FLOWS,
+        });
+    }
+    let total = samples * predicted.len() * passive.failures.len();
+    let mut done = 0;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(passive.failures.len());
+    for &mode in &passive.failures {
+        let mut check = ContinuationCheck {
+            mode,
+            trajectories: 0,
+            crossings: 0,
+            least_clearance: None,
+            first_crossing: None,
+        };
+        for (j, set) in predicted.iter().enumerate() {
+            let (u, steps) = match mode {
+                FailureMode::Stuck => match controls.get(j) {
+                    Some(u) => (*u, m + 1),
+                    None => continue,
+                },
+                FailureMode::Nominal => (config.operating_input, m),
+                FailureMode::Zero => (Input::zeros(), m),
+            };
+            let sampler = StateSampler::new(set)?;
+            let g = sampler.num_generators();
+            let vertices = vertex_count_within(g, samples / 2).unwrap_or(0);
+            let t0 = time + j as f64 * h;
+            for s in 0..samples {
+                let xi = if s < vertices {
+                    vertex(g, s)
+                } else if s < samples / 2 {
+                    random_vertex(g, &mut rng)
+                } else {
+                    uniform_coefficients(g, &mut rng)
+                };
+                let x0 = sampler.at(&xi);
+                check.trajectories += 1;
+                done += 1;
+                check_deadline(done, total)?;
+                let mut crossed = false;
+                for i in 0..=steps * instants {
+                    let tau = i as f64 * h / instants as f64;
+                    let x = flow(&x0, &u, tau);
+                    let d = world.point_clearance(t0 + tau, [x[0], x[1]]);
+                    if let Some(d) = d {
+                        check.least_clearance = Some(check.least_clearance.map_or(d, |b| b.min(d)));
+                        if d < 0.0 && !crossed {
+                            crossed = true;
+                            check.crossings += 1;
+                            check.first_crossing.get_or_insert((j, tau));
+                        }
+                    }
+                }
+            }
+        }
+        out.push(check);
+    }
+    Ok(out)
+}

@@ -1,0 +1,449 @@
+//! Passive safety as a constraint (docs/error-bounds.md, "Passive safety"): the rows that
+//! keep every predicted set's continuation under an actuation failure clear of the walls
+//! and obstacles, at every instant of the failure horizon T.
+//!
+//! For predicted step j the set is X_{k+j} = {x* + dx_j + G_j ξ}. Under a constant input u
+//! the exact flow for τ seconds, F_τ(x, u) = φ_τ(x, u) ((4.1) under zero-order hold, the
+//! [`flow`] of step τ), is expanded at (x̄_j, ū):
+//!
+//! ```text
+//! F_τ(x, u) ∈ F_τ(x̄_j, ū) + A_τ (x − x̄_j) + B_τ (u − ū) ⊕ L_τ,
+//! ```
+//!
+//! L_τ the Lagrange remainder of `tight::remainder_bound` with step τ over θ ∈ Θ_j (the
+//! tube's heading range) and u in its box ([`remainder_up_to`]: one heading range for
+//! every τ of the continuation). So the continuation at τ lies in the zonotope
+//! S_τ = {d_τ + A_τ dx_j + B_τ du_j} ⊕ A_τ G_j ⊕ L_τ, affine in the QP's variables:
+//! its rows are a·(A_τ dx_j + B_τ du_j) ≤ β − a·d_τ − h_{A_τ G_j}(a) − h_{L_τ}(a).
+//!
+//! - `stuck` holds u_{k+j}: the actuator may stick at any instant of step j, so S_τ for
+//!   τ = 2h, …, (M + 1)h covers [t_{k+j}, t_{k+j+1} + T] (M = ⌈T/h⌉); its first step is
+//!   the plan's own, which the swept rows keep clear.
+//! - `nominal` holds u* from t_{k+j}: S_τ for τ = h, …, Mh, with B_τ du_j absent. With
+//!   ω* = 0 every trajectory is a straight segment, p(τ) = p + v*·τ·(cos θ, sin θ), affine
+//!   in τ: the two ends τ = 0 and τ = Mh alone bound every instant (the bulge is 0), and
+//!   so one segment replaces the M.
+//! - `zero` (v = ω = 0) stays in X_{k+j}: the plan's own rows keep it clear of the walls
+//!   and the static obstacles; a moving obstacle must not run into it within T (the stop
+//!   row of [`Obstacle::stop_separator`] at every j).
+//!
+//! Between two samples of a continuation the input is constant, so the swept-set rule of
+//! [`super::swept`] applies unchanged: both ends of each step of h tightened by the arc's
+//! bulge, each obstacle's two rows sharing one half-plane in its moving frame.
+//!
+//! **Out of reach.** The vehicle's speed is at most v̄ (the largest |v| of the boxes and of
+//! u*), so from X_k it stays within P_k ⊕ disc(v̄·t) (P_k the positions of X_k). A wall or
+//! obstacle farther than that from P_k over the whole window of a continuation (a moving
+//! one swept along its velocity, as in [`super::certificate::stop_clearance`]) cannot be
+//! touched by it: its rows would be redundant, and are written as the row 0 ≤ 1 instead, so
+//! that the QP's pattern stays fixed while the solvers skip them.
+
+use nalgebra::{DMatrix, Matrix3, Matrix3x2};
+
+use super::config::{FailureMode, PassiveSafety};
+use super::geometry::{convex_hull, Point};
+use super::interval::Interval;
+use super::mpc::{InputBox, StepData};
+use super::qp::ExtraRow;
+use super::swept::{bulge, bulge_over};
+use super::tight::{remainder_up_to, Remainder};
+use super::unicycle::{flow, flow_and_jacobians, Input, State};
+use super::world::{position_polygon, Obstacle};
+
+/// The row written for a wall or obstacle out of reach: 0 ≤ 1.
+fn redundant(step: usize) -> ExtraRow {
+    ExtraRow {
+        step,
+        state: [0.0; 3],
+        input: [0.0; 2],
+        bound: 1.0,
+    }
+}
+
+/// Which walls and obstacles a continuation can reach (module docs, "Out of reach").
+struct Reach {
+    walls: Vec<bool>,
+    obstacles: Vec<bool>,
+}
+
+/// Where the vehicle can be: P_k, the time t_k and the speed bound v̄.
+struct Start {
+    positions: Option<Vec<Point>>,
+    time: f64,
+    speed: f64,
+}
+
+impl Start {
+    /// What a vehicle from X_k that drives `drive` s and then stands until `window` s can
+    /// touch.
+    fn reach(&self, fs: &FailSafe<'_>, drive: f64, window: f64) -> Reach {
+        let Some(p) = &self.positions else {
+            return Reach {
+                walls: vec![true; fs.walls.len()],
+                obstacles: vec![true; fs.obstacles.len()],
+            };
+        };
+        let r = self.speed * drive;
+        let walls = fs
+            .walls
+            .iter()
+            .map(|&(a, b)| {
+                let most = p.iter().map(|q| a[0] * q[0] + a[1] * q[1]);
+                b - most.fold(f64::NEG_INFINITY, f64::max) <= r
+            })
+            .collect();
+        let obstacles = fs
+            .obstacles
+            .iter()
+            .map(|o| {
+                let w = o.velocity();
+                let swept = if o.is_moving() {
+                    let back = p
+                        .iter()
+                        .map(|q| [q[0] - w[0] * window, q[1] - w[1] * window]);
+                    convex_hull(&p.iter().copied().chain(back).collect::<Vec<_>>())
+                } else {
+                    p.clone()
+                };
+                o.clearance(self.time, &swept) <= r
+            })
+            .collect();
+        Reach { walls, obstacles }
+    }
+}
+
+/// What the rows of one layout are made of: the failures and T, the walls as unit
+/// half-planes a·p ≤ b, the obstacles, the wall margin of every row.
+#[derive(Debug, Clone, Copy)]
+pub struct FailSafe<'a> {
+    pub passive: &'a PassiveSafety,
+    pub walls: &'a [(Point, f64)],
+    pub obstacles: &'a [Obstacle],
+    pub margin: f64,
+}
+
+/// The nominal tube along which the continuations are expanded: the expected states x̄_j
+/// (the exact flow of the nominal plan, clamped into the boxes, from the centre of X_k),
+/// the inputs ū_j and the heading ranges Θ_j, j = 0..N.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tube {
+    pub states: Vec<State>,
+    pub inputs: Vec<Input>,
+    pub theta: Vec<Interval>,
+}
+
+impl Tube {
+    /// Along `step.nominal` (u* where absent) inside the step's boxes. Θ_{j+1} = Θ_j + h·Ω_j:
+    /// θ has no model error, so this holds for every state of X_{k+j} under every input of
+    /// the boxes (the recursion of `tight::linearise` and of Algorithm 1's θ interval).
+    pub fn along(step: &StepData<'_>, boxes: &[InputBox]) -> Self {
+        let n = boxes.len();
+        let c = step.state.center();
+        let radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
+        let mut x = State::new(c[0], c[1], c[2]);
+        let mut th = Interval::centered(c[2], radius);
+        let (mut states, mut inputs, mut theta) = (
+            Vec::with_capacity(n + 1),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n + 1),
+        );
+        for (j, bx) in boxes.iter().enumerate() {
+            let (lo, hi) = (step.u_op + bx.lo, step.u_op + bx.hi);
+            let u = step
+                .nominal
+                .and_then(|n| n.get(j))
+                .copied()
+                .unwrap_or(*step.u_op);
+            let u = Input::new(u[0].clamp(lo[0], hi[0]), u[1].clamp(lo[1], hi[1]));
+            states.push(x);
+            inputs.push(u);
+            theta.push(th);
+            x = flow(&x, &u, step.step);
+            th = th.add(&Interval::new(step.step * lo[1], step.step * hi[1]));
+        }
+        states.push(x);
+        theta.push(th);
+        Self {
+            states,
+            inputs,
+            theta,
+        }
+    }
+}
+
+/// One continuation sample S_τ as the QP sees it (module docs).
+struct Sample<'g> {
+    /// d_τ: the constant part (absolute coordinates).
+    offset: State,
+    /// ∂/∂dx_j and ∂/∂du_j (zero for `nominal`).
+    a: Matrix3<f64>,
+    b: Matrix3x2<f64>,
+    /// G_j (the generators of S_τ are A_τ G_j: their support along a is that of G_j along
+    /// A_τ'a, so the product is never formed).
+    generators: &'g DMatrix<f64>,
+    /// Half-widths of L_τ in x and y.
+    remainder: [f64; 2],
+    /// Where the set is expected: F_τ(x̄_j, ū).
+    expected: Point,
+}
+
+impl<'g> Sample<'g> {
+    /// X_{k+j} itself (τ = 0): no map, no remainder.
+    fn identity(x_op: &State, g: &'g DMatrix<f64>, expected: &State) -> Self {
+        Self {
+            offset: *x_op,
+            a: Matrix3::identity(),
+            b: Matrix3x2::zeros(),
+            generators: g,
+            remainder: [0.0, 0.0],
+            expected: [expected[0], expected[1]],
+        }
+    }
+
+    /// A_τ'(a, 0): the row's coefficients on dx_j.
+    fn pulled_back(&self, a: Point) -> [f64; 3] {
+        [
+            a[0] * self.a[(0, 0)] + a[1] * self.a[(1, 0)],
+            a[0] * self.a[(0, 1)] + a[1] * self.a[(1, 1)],
+            a[0] * self.a[(0, 2)] + a[1] * self.a[(1, 2)],
+        ]
+    }
+
+    /// h_S(a) less the centre: Σ_i |(A_τ'a)·g_i| over the columns of G_j, and L_τ's.
+    fn extent(&self, a: Point) -> f64 {
+        let c = self.pulled_back(a);
+        let g = self.generators;
+        let generators: f64 = (0..g.ncols())
+            .map(|i| (c[0] * g[(0, i)] + c[1] * g[(1, i)] + c[2] * g[(2, i)]).abs())
+            .sum();
+        generators + a[0].abs() * self.remainder[0] + a[1].abs() * self.remainder[1]
+    }
+
+    /// The row a·p ≤ β on every point of S_τ, with the wall margin.
+    fn row(&self, step: usize, a: Point, beta: f64, margin: f64) -> ExtraRow {
+        let state = self.pulled_back(a);
+        let input = [
+            a[0] * self.b[(0, 0)] + a[1] * self.b[(1, 0)],
+            a[0] * self.b[(0, 1)] + a[1] * self.b[(1, 1)],
+        ];
+        let centre = a[0] * self.offset[0] + a[1] * self.offset[1];
+        ExtraRow {
+            step,
+            state,
+            input,
+            bound: beta - centre - self.extent(a) - margin,
+        }
+    }
+}
+
+/// How many rows [`FailSafe::rows`] writes for horizon N, step h and u*: fixed per layout,
+/// so that the QP's pattern never changes.
+pub fn row_count(
+    passive: &PassiveSafety,
+    horizon: usize,
+    h: f64,
+    u_op: &Input,
+    walls: usize,
+    obstacles: &[Obstacle],
+) -> usize {
+    let m = passive.steps(h);
+    let (nw, no) = (walls, obstacles.len());
+    let moving = obstacles.iter().filter(|o| o.is_moving()).count();
+    let mut rows = 0;
+    if passive.has(FailureMode::Zero) {
+        rows += moving * (horizon + 1);
+    }
+    if passive.has(FailureMode::Nominal) {
+        rows += (horizon + 1)
+            * match nominal_segments(m, u_op) {
+                1 => nw + 2 * no,
+                _ => nw * (m + 1) + 2 * no * m,
+            };
+    }
+    if passive.has(FailureMode::Stuck) {
+        rows += horizon * (nw * m + 2 * no * m);
+    }
+    rows
+}
+
+/// The arc's bulge of a step of h under u*.
+fn nominal_bulge(h: f64, u_op: &Input) -> f64 {
+    bulge(h, u_op[0], u_op[1])
+}
+
+/// The segments the `nominal` continuation is cut into: one when ω* = 0 (a straight
+/// line, module docs), else the M steps of h.
+fn nominal_segments(m: usize, u_op: &Input) -> usize {
+    if u_op[1] == 0.0 {
+        1
+    } else {
+        m
+    }
+}
+
+impl FailSafe<'_> {
+    /// Every row, in the order of [`row_count`]: `zero`, `nominal`, `stuck`, each by step j.
+    /// `generators` are G_{X_{k+j}}, j = 0..N; `boxes` the bounds on du_j.
+    pub fn rows(
+        &self,
+        step: &StepData<'_>,
+        boxes: &[InputBox],
+        generators: &[DMatrix<f64>],
+        out: &mut Vec<ExtraRow>,
+    ) {
+        let tube = Tube::along(step, boxes);
+        let n = boxes.len();
+        let h = step.step;
+        let speed = boxes
+            .iter()
+            .map(|b| {
+                (step.u_op[0] + b.lo[0])
+                    .abs()
+                    .max((step.u_op[0] + b.hi[0]).abs())
+            })
+            .fold(step.u_op[0].abs(), f64::max);
+        let start = Start {
+            positions: position_polygon(step.state),
+            time: step.time,
+            speed: speed * (1.0 + 1e-9),
+        };
+        let time = |j: usize| step.time + j as f64 * h;
+        let t_fail = self.passive.horizon;
+        let m = self.passive.steps(h);
+        if self.passive.has(FailureMode::Zero) {
+            for (j, g) in generators.iter().enumerate() {
+                let at = [tube.states[j][0], tube.states[j][1]];
+                let x = Sample::identity(step.x_op, g, &tube.states[j]);
+                let jh = j as f64 * h;
+                let reach = start.reach(self, jh, jh + t_fail);
+                for (o, near) in self.obstacles.iter().zip(&reach.obstacles) {
+                    if !o.is_moving() {
+                        continue;
+                    }
+                    out.push(if *near {
+                        let (a, beta) = o.stop_separator(time(j), t_fail, at, |d| x.extent(d));
+                        x.row(j, a, beta, self.margin)
+                    } else {
+                        redundant(j)
+                    });
+                }
+            }
+        }
+        if self.passive.has(FailureMode::Nominal) {
+            let b = nominal_bulge(h, step.u_op);
+            let (v, w) = (step.u_op[0], step.u_op[1]);
+            let segments = nominal_segments(m, step.u_op);
+            let sigma = (m / segments) as f64 * h;
+            for (j, g) in generators.iter().enumerate() {
+                let xbar = &tube.states[j];
+                let (vi, wi) = (Interval::point(v), Interval::point(w));
+                let l = remainder_up_to(tube.theta[j], vi, wi, (xbar[2], v, w), m as f64 * h);
+                let mut samples = vec![Sample::identity(step.x_op, g, xbar)];
+                for i in 1..=segments {
+                    let tau = i as f64 * sigma;
+                    samples.push(self.sample(step, xbar, g, (step.u_op, false), &l, tau));
+                }
+                // X_{k+j}'s own wall rows bound it at τ = 0 unless u* turns (then its arc's
+                // bulge, larger than none, is on rows of its own).
+                let first_wall = usize::from(segments == 1);
+                let end = (j + m) as f64 * h;
+                let reach = start.reach(self, end, end);
+                self.chain(j, &samples, first_wall, (time(j), sigma, b), &reach, out);
+            }
+        }
+        if self.passive.has(FailureMode::Stuck) {
+            for j in 0..n {
+                let g = &generators[j];
+                let (lo, hi) = (step.u_op + boxes[j].lo, step.u_op + boxes[j].hi);
+                let (v, w) = (Interval::new(lo[0], hi[0]), Interval::new(lo[1], hi[1]));
+                let b = bulge_over(h, step.u_op, &boxes[j]);
+                let (xbar, held) = (&tube.states[j], tube.inputs[j]);
+                let at = (xbar[2], held[0], held[1]);
+                let l = remainder_up_to(tube.theta[j], v, w, at, (m + 1) as f64 * h);
+                let samples: Vec<Sample> = (1..=m + 1)
+                    .map(|i| self.sample(step, xbar, g, (&held, true), &l, i as f64 * h))
+                    .collect();
+                // samples[0] is τ = h (X_{k+j+1}, whose wall rows the plan has): the walls
+                // from τ = 2h, the obstacles on every step from h to (M + 1)h.
+                let end = (j + m + 1) as f64 * h;
+                let reach = start.reach(self, end, end);
+                self.chain(j, &samples, 1, (time(j + 1), h, b), &reach, out);
+            }
+        }
+    }
+
+    /// S_τ for the continuation of X_{k+j} (generators `g`) expanded at (`xbar`, `held`),
+    /// the input a decision variable when `free` (else data), L_τ from `remainder`.
+    fn sample<'g>(
+        &self,
+        step: &StepData<'_>,
+        xbar: &State,
+        g: &'g DMatrix<f64>,
+        (held, free): (&Input, bool),
+        remainder: &Remainder,
+        tau: f64,
+    ) -> Sample<'g> {
+        let (next, a, b) = flow_and_jacobians(xbar, held, tau);
+        let l = remainder.at(tau);
+        // d_τ = F(x̄, ū) + A (x* − x̄) + B (u* − ū); the u part only when u is free.
+        let mut offset = next + a * (step.x_op - xbar);
+        let b = if free {
+            offset += b * (step.u_op - held);
+            b
+        } else {
+            Matrix3x2::zeros()
+        };
+        Sample {
+            offset,
+            a,
+            b,
+            generators: g,
+            remainder: l,
+            expected: [next[0], next[1]],
+        }
+    }
+
+    /// The rows of one continuation: every wall on samples[`first_wall`..], every obstacle
+    /// on both ends of every step between consecutive samples, each less the bulge `b`;
+    /// samples[0] is at time `t0`, one step of h apart. A wall or obstacle out of `reach`
+    /// gets its rows as [`redundant`].
+    fn chain(
+        &self,
+        j: usize,
+        samples: &[Sample],
+        first_wall: usize,
+        (t0, h, b): (f64, f64, f64),
+        reach: &Reach,
+        out: &mut Vec<ExtraRow>,
+    ) {
+        for s in &samples[first_wall..] {
+            for (&(a, bound), near) in self.walls.iter().zip(&reach.walls) {
+                out.push(if *near {
+                    s.row(j, a, bound - b, self.margin)
+                } else {
+                    redundant(j)
+                });
+            }
+        }
+        for (i, pair) in samples.windows(2).enumerate() {
+            let (from, to) = (&pair[0], &pair[1]);
+            let t = t0 + i as f64 * h;
+            for (o, near) in self.obstacles.iter().zip(&reach.obstacles) {
+                if !near {
+                    out.extend([redundant(j), redundant(j)]);
+                    continue;
+                }
+                let (a, start, end) = o.swept_separator(
+                    t,
+                    h,
+                    from.expected,
+                    to.expected,
+                    |d| from.extent(d),
+                    |d| to.extent(d),
+                );
+                out.push(from.row(j, a, start - b, self.margin));
+                out.push(to.row(j, a, end - b, self.margin));
+            }
+        }
+    }
+}
