@@ -1511,6 +1511,9 @@ components:
           description: The failure horizon T (s), > 0 and at most 64 steps of h (default N h).
           type: [number, "null"]
           exclusiveMinimum: 0
+        enabled:
+          description: false plans without it (turns a preset's off); default true.
+          type: [boolean, "null"]
     PassiveSafetyEcho:
       description: The passive-safety constraint a reply was planned under, resolved (null when off).
       type: [object, "null"]

@@ -147,6 +147,7 @@ fn solve_step(
         time: 0.0,
         step: cfg.step,
         expected: None,
+        nominal: None,
     };
     let problem = layout.assemble(&step, &REFERENCE.into());
     let settings = if v.clarabel_defaults {

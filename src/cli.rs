@@ -115,6 +115,7 @@ impl SolverArgs {
                 .passive_safety = Some(PassiveSafetyJson {
                 failures,
                 horizon: self.passive_horizon,
+                enabled: None,
             });
         }
     }

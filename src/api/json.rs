@@ -158,6 +158,9 @@ pub struct PassiveSafetyJson {
     /// T (s); default N·h.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub horizon: Option<f64>,
+    /// `false` plans without it (turns a preset's off); default true.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
 }
 
 /// The passive-safety constraint a reply was planned under, resolved: the failures and T.
@@ -209,6 +212,7 @@ impl ConfigJson {
                 (Some(a), Some(b)) => Some(PassiveSafetyJson {
                     failures: pick(a.failures, &b.failures),
                     horizon: a.horizon.or(b.horizon),
+                    enabled: a.enabled.or(b.enabled),
                 }),
                 (a, b) => a.or_else(|| b.clone()),
             },

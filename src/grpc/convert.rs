@@ -60,6 +60,7 @@ fn config_in(c: &pb::Config) -> ConfigJson {
         passive_safety: c.passive_safety.as_ref().map(|p| PassiveSafetyJson {
             failures: (!p.failures.is_empty()).then(|| p.failures.clone()),
             horizon: p.horizon,
+            enabled: p.enabled,
         }),
     }
 }
@@ -69,6 +70,7 @@ pub fn passive_echo_out(p: &PassiveSafetyEchoJson) -> pb::PassiveSafety {
     pb::PassiveSafety {
         failures: p.failures.clone(),
         horizon: Some(p.horizon),
+        enabled: None,
     }
 }
 
@@ -334,6 +336,7 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
         passive_safety: c.passive_safety.as_ref().map(|p| pb::PassiveSafety {
             failures: p.failures.clone().unwrap_or_default(),
             horizon: p.horizon,
+            enabled: p.enabled,
         }),
     }
 }

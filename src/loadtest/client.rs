@@ -319,6 +319,7 @@ mod tests {
             passive_safety: Some(crate::api::json::PassiveSafetyJson {
                 failures: Some(vec!["stuck".into(), "zero".into()]),
                 horizon: Some(0.4),
+                enabled: Some(true),
             }),
         });
         wire.warm_start = Some(vec![vec![0.05, 0.1], vec![0.06, -0.1]]);

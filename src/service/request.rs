@@ -302,7 +302,11 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         &solvers,
         &mut cfg.qp_solver,
     );
-    if let Some(p) = &c.passive_safety {
+    if let Some(p) = c
+        .passive_safety
+        .as_ref()
+        .filter(|p| p.enabled != Some(false))
+    {
         match passive_safety(v, &field_of("passive_safety"), p, &cfg) {
             Some(p) => cfg.passive_safety = Some(p),
             None => ok = false,

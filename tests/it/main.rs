@@ -19,6 +19,7 @@ mod figures_api;
 mod interval;
 mod loadtest;
 mod openapi;
+mod passive_safety;
 mod plot;
 mod price_of_soundness;
 mod propagation;

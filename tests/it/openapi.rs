@@ -1066,6 +1066,11 @@ fn full_config() -> ConfigJson {
         error_bound: Some("sound".into()),
         linearization: Some("current".into()),
         qp_solver: Some("active_set".into()),
+        passive_safety: Some(zonoplan::api::json::PassiveSafetyJson {
+            failures: Some(vec!["stuck".into(), "zero".into(), "nominal".into()]),
+            horizon: Some(0.4),
+            enabled: Some(true),
+        }),
     }
 }
 
@@ -1210,6 +1215,7 @@ async fn request_schemas_name_the_wire_fields() {
         samples: Some(200),
         seed: Some(3),
         instants: Some(10),
+        passive: Some(true),
     })
     .unwrap();
     // `reference` and `path` are both in the schema but a session takes one of them: the

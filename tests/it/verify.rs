@@ -449,6 +449,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
             solver: zonoplan::core::config::QpSolverKind::Clarabel,
             fell_back: false,
             polish_refused: false,
+            passive_slack: f64::INFINITY,
             cost: Some(0.0),
             iterations: 0,
             solve_time_us: 0.0,
@@ -464,6 +465,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
         },
         trust_region: None,
         tight: None,
+        passive_safety: None,
     }
 }
 

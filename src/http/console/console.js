@@ -89,6 +89,8 @@ function choosePreset(name) {
   if (!preset) return;
   $("scenario-description").textContent = `${preset.description} (${preset.source})`;
   $("mode-select").value = preset.config.error_bound || "tight";
+  $("passive-toggle").checked = Boolean(preset.config.passive_safety);
+  $("passive-horizon").value = preset.config.passive_safety?.horizon ?? "";
   $("horizon-input").value = preset.config.horizon;
   $("step-input").value = preset.config.step;
   $("duration-input").value = preset.duration;
@@ -110,13 +112,31 @@ function config() {
   };
 }
 
+/** `config.passive_safety`: the preset's failures (all three if it has none) over the page's
+ * T (N·h when blank); off turns a preset's constraint off. */
+function passiveSafety() {
+  const own = preset.config.passive_safety;
+  if (!$("passive-toggle").checked) return own ? { enabled: false } : undefined;
+  const t = Number($("passive-horizon").value);
+  return {
+    failures: own?.failures || ["stuck", "zero", "nominal"],
+    horizon: $("passive-horizon").value !== "" && t > 0 ? t : undefined,
+    enabled: true,
+  };
+}
+
 function request() {
   const c = config();
   const update = $("measurement-select").value;
   const body = {
     scenario: preset.name,
     duration: numberOr($("duration-input"), preset.duration),
-    config: { horizon: c.horizon, step: c.step, error_bound: c.error_bound },
+    config: {
+      horizon: c.horizon,
+      step: c.step,
+      error_bound: c.error_bound,
+      passive_safety: passiveSafety(),
+    },
     ...world.requestPart(),
     measurement: { ...preset.measurement, update },
     include_plans: $("plans-toggle").checked,

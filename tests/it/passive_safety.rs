@@ -1,0 +1,420 @@
+//! Passive safety as a constraint (issue 27, docs/error-bounds.md "Passive safety"): every
+//! predicted set's continuation under a stuck, zero or nominal actuator stays clear for T.
+//!
+//! Monte-Carlo over the continuations, independent of the planner's bounds: states drawn in
+//! each predicted set X_{k+j} of every applied plan (extremal vertices along x, y and θ,
+//! random vertices, uniform points), driven through the exact unicycle by the failure's
+//! input, checked by the independent point test of `support::collide` (and the walls) at
+//! `INSTANTS` + 1 instants of every step of h of the failure's window. With the constraint
+//! on: no point inside. With it off (the negative controls): the crossings of
+//! horizon6-wall-0.15 (a stuck actuator at k = 8) and of crossing (the moving box) are found.
+//! The session report (`verify passive`): every covered run safe. proptest: random worlds and
+//! failure steps. And the wire: validation (422 naming the field), echo, `/v1/verify` `passive`.
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::{json, Value};
+
+use zonoplan::core::config::{FailureMode, PassiveSafety, Walls};
+use zonoplan::core::conic::SolveOutcome;
+use zonoplan::core::passive::passive_safety;
+use zonoplan::core::session::{Certificate, Failure, SessionSpec, SessionStep};
+use zonoplan::core::unicycle::{flow, Input, State};
+use zonoplan::core::world::Obstacle;
+use zonoplan::core::zonotope::Zonotope;
+
+use crate::support::collide::point_in;
+use crate::support::http::client;
+use crate::support::requests::{core_session, scenario_request, serve_session};
+use crate::support::sample::{dv, uniform_coefficients, Sampler};
+use crate::support::TestServer;
+
+/// Sub-intervals per step of h: 21 instants, both ends included.
+const INSTANTS: usize = 20;
+
+/// Whether p is inside an obstacle or across a wall at time t (the independent check).
+fn violates(p: [f64; 2], walls: &Walls, obstacles: &[Obstacle], t: f64) -> bool {
+    walls.x_max.is_some_and(|q| p[0] > q)
+        || walls.x_min.is_some_and(|o| p[0] < o)
+        || walls.y_max.is_some_and(|q| p[1] > q)
+        || walls.y_min.is_some_and(|o| p[1] < o)
+        || obstacles.iter().any(|o| point_in(p, o, t))
+}
+
+/// Starts in a set: its extremal vertices along ±x, ±y, ±θ, 16 random vertices and 8
+/// uniform points.
+fn starts(set: &Zonotope, rng: &mut ChaCha8Rng) -> Vec<State> {
+    let sampler = Sampler::new(set);
+    let m = sampler.columns.len();
+    let mut xis: Vec<Vec<f64>> = Vec::new();
+    for axis in 0..3 {
+        for s in [-1.0, 1.0] {
+            xis.push(
+                sampler
+                    .columns
+                    .iter()
+                    .map(|g| if g[axis] < 0.0 { -s } else { s })
+                    .collect(),
+            );
+        }
+    }
+    for _ in 0..16 {
+        xis.push(
+            (0..m)
+                .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
+                .collect(),
+        );
+    }
+    for _ in 0..8 {
+        xis.push(uniform_coefficients(m, rng));
+    }
+    xis.iter().map(|xi| sampler.at(xi)).collect()
+}
+
+/// What the continuations of one session's plans came to.
+#[derive(Debug, Default, Clone)]
+struct Continuations {
+    trajectories: usize,
+    points: usize,
+    /// Trajectories that touched something: (session step k, predicted step j, failure).
+    crossings: Vec<(usize, usize, FailureMode)>,
+}
+
+/// For every step whose plan was applied, every predicted set X_{k+j} and every failure of
+/// `passive`, the continuation of `starts` through the exact unicycle, every instant.
+fn continuations(
+    spec: &SessionSpec,
+    steps: &[SessionStep],
+    passive: &PassiveSafety,
+) -> Continuations {
+    let h = spec.config.step;
+    let m = passive.steps(h);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x27);
+    let mut out = Continuations::default();
+    for s in steps.iter().filter(|s| s.certificate == Certificate::Plan) {
+        let (Some(predicted), Some(controls)) = (&s.plan.qp.predicted, &s.plan.qp.controls) else {
+            continue;
+        };
+        for (j, set) in predicted.iter().enumerate() {
+            let t0 = s.time + j as f64 * h;
+            for &mode in &passive.failures {
+                let (u, window) = match mode {
+                    FailureMode::Stuck => match controls.get(j) {
+                        Some(u) => (*u, m + 1),
+                        None => continue,
+                    },
+                    FailureMode::Nominal => (spec.config.operating_input, m),
+                    FailureMode::Zero => (Input::zeros(), m),
+                };
+                for x0 in starts(set, &mut rng) {
+                    out.trajectories += 1;
+                    let hit = (0..=window * INSTANTS).any(|i| {
+                        let tau = h * i as f64 / INSTANTS as f64;
+                        let x = flow(&x0, &u, tau);
+                        out.points += 1;
+                        violates([x[0], x[1]], &spec.walls, &spec.obstacles, t0 + tau)
+                    });
+                    if hit {
+                        out.crossings.push((s.k, j, mode));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The preset with its own passive-safety constraint, or `tight` with all three failures
+/// over N·h (`on`), or without it.
+fn run(name: &str, on: bool) -> (SessionSpec, Vec<SessionStep>, PassiveSafety) {
+    let mut req = scenario_request(name, Some("tight"), None);
+    let cfg = &mut req.spec.config;
+    let all = PassiveSafety::new(&FailureMode::ALL, cfg.horizon as f64 * cfg.step);
+    if on {
+        cfg.passive_safety.get_or_insert(all.clone());
+    } else {
+        cfg.passive_safety = None;
+    }
+    let passive = cfg.passive_safety.clone().unwrap_or(all);
+    let (steps, _) = serve_session(&req);
+    (req.spec, steps, passive)
+}
+
+#[test]
+fn every_continuation_of_every_plan_stays_clear_with_the_constraint_on() {
+    for name in [
+        "passive-wall",
+        "passive-crossing",
+        "horizon6-wall-0.15",
+        "disc-field",
+        "slalom",
+    ] {
+        let (spec, steps, passive) = run(name, true);
+        let planned = steps
+            .iter()
+            .filter(|s| s.certificate == Certificate::Plan)
+            .count();
+        let c = continuations(&spec, &steps, &passive);
+        println!(
+            "{name}: {planned} of {} steps planned, {} continuations, {} points, {} crossings",
+            steps.len(),
+            c.trajectories,
+            c.points,
+            c.crossings.len()
+        );
+        assert!(planned * 2 > steps.len(), "{name}: {planned} planned");
+        assert!(c.trajectories > 1000, "{name}");
+        assert!(
+            c.crossings.is_empty(),
+            "{name}: {:?}",
+            &c.crossings[..5.min(c.crossings.len())]
+        );
+    }
+}
+
+#[test]
+fn without_the_constraint_the_same_check_finds_the_crossings() {
+    let (spec, steps, passive) = run("horizon6-wall-0.15", false);
+    let c = continuations(&spec, &steps, &passive);
+    println!("horizon6-wall-0.15 off: {} crossings", c.crossings.len());
+    // A stuck actuator at k_f = 8 holds u_7: the continuation of plan 7 from its X_{k+0}.
+    assert!(
+        c.crossings
+            .iter()
+            .any(|&(k, j, m)| k == 8 - 1 && j == 0 && m == FailureMode::Stuck),
+        "{:?}",
+        &c.crossings[..20.min(c.crossings.len())]
+    );
+    let (spec, steps, passive) = run("crossing", false);
+    let c = continuations(&spec, &steps, &passive);
+    println!("crossing off: {} crossings", c.crossings.len());
+    assert!(!c.crossings.is_empty());
+}
+
+#[test]
+fn the_report_finds_every_covered_failure_safe_with_the_constraint_on() {
+    for name in ["passive-wall", "horizon6-wall-0.15"] {
+        for on in [false, true] {
+            let mut req = scenario_request(name, Some("tight"), None);
+            let cfg = &mut req.spec.config;
+            cfg.passive_safety =
+                on.then(|| PassiveSafety::new(&FailureMode::ALL, cfg.horizon as f64 * cfg.step));
+            let report = passive_safety(&req.spec, Default::default(), &FailureMode::ALL);
+            for s in report.summary() {
+                println!(
+                    "{name} passive {on} {}: safe {} of {}, covered {}, covered unsafe {}",
+                    s.mode.as_str(),
+                    s.safe_horizon,
+                    s.runs,
+                    s.covered,
+                    s.covered_unsafe
+                );
+                if on {
+                    assert_eq!(s.covered_unsafe, 0, "{name} {:?}", s.mode);
+                    // Only the stuck run at k_f = 0 (u* held) is left uncovered.
+                    let expected = s.runs - usize::from(s.mode == FailureMode::Stuck);
+                    assert_eq!(s.covered, expected, "{name} {:?}", s.mode);
+                } else {
+                    assert_eq!(s.covered, 0);
+                }
+            }
+            let stuck = report.summary()[2].clone();
+            assert_eq!(stuck.mode, FailureMode::Stuck);
+            if name == "horizon6-wall-0.15" && !on {
+                // The measured failure of the issue: a stuck actuator leaves the wall behind.
+                assert!(stuck.safe_horizon < stuck.runs, "{stuck:?}");
+            }
+            if on {
+                assert_eq!(stuck.safe_horizon, stuck.runs, "{name}: {stuck:?}");
+            }
+        }
+    }
+}
+
+/// A random world: a wall on one side, a few discs and boxes (one of them moving) around
+/// the way to the goal.
+fn random_world(seed: u64) -> (Walls, Vec<Obstacle>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let walls = Walls::new(None, Some(rng.random_range(0.15..0.35)), None, None);
+    let mut obstacles = Vec::new();
+    for i in 0..3 {
+        let (x, y) = (rng.random_range(-0.6..-0.15), rng.random_range(0.4..1.6));
+        let v = if i == 0 {
+            [rng.random_range(-0.15..0.15), 0.0]
+        } else {
+            [0.0, 0.0]
+        };
+        let o = if rng.random_bool(0.5) {
+            Obstacle::disc([x, y], rng.random_range(0.03..0.08), v)
+        } else {
+            let r = rng.random_range(0.03..0.08);
+            Obstacle::polygon(
+                &[
+                    [x - r, y - r],
+                    [x + r, y - r],
+                    [x + r, y + r],
+                    [x - r, y + r],
+                ],
+                v,
+            )
+        };
+        obstacles.push(o.expect("a valid obstacle"));
+    }
+    (walls, obstacles)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Random worlds and failure steps: a failure a plan covers is survived for T.
+    #[test]
+    fn a_covered_failure_is_survived_in_random_worlds(
+        seed in 0u64..1_000_000,
+        at_step in 1usize..20,
+        mode in 0usize..3,
+    ) {
+        let mut req = scenario_request("horizon6-wall-0.15", Some("tight"), None);
+        let (walls, obstacles) = random_world(seed);
+        let spec = &mut req.spec;
+        spec.walls = walls;
+        spec.obstacles = obstacles;
+        spec.reference = [0.0, 2.0];
+        spec.initial_state = Zonotope::new(
+            dv(&[0.0, 0.0, std::f64::consts::FRAC_PI_2]),
+            nalgebra::DMatrix::from_diagonal(&dv(&[0.01, 0.01, 0.01])),
+        )
+        .expect("a box");
+        spec.duration = 2.0;
+        let cfg = &mut spec.config;
+        cfg.passive_safety = Some(PassiveSafety::new(&FailureMode::ALL, 0.6));
+        let mode = FailureMode::ALL[mode];
+        spec.failure = Some(Failure { at_step, mode });
+        // Skip starts already against an obstacle (the request would be refused).
+        let world = zonoplan::core::world::World::new(spec.walls, spec.obstacles.clone());
+        prop_assume!(world.clearance(0.0, &spec.initial_state).is_some_and(|d| d > 0.02));
+        let (steps, outcome) = core_session(spec);
+        let before = steps.get(at_step - 1).map(|s| s.certificate);
+        let covered = match mode {
+            FailureMode::Stuck => matches!(before, Some(Certificate::Plan | Certificate::PreviousPlan)),
+            _ => steps.get(at_step).is_some_and(|s| s.status == SolveOutcome::Optimal)
+                || matches!(before, Some(Certificate::Plan | Certificate::PreviousPlan)),
+        };
+        let f = outcome.metrics.failure.expect("failure metrics");
+        if covered {
+            prop_assert!(
+                f.min_true_clearance_horizon.is_none_or(|d| d >= 0.0),
+                "seed {seed} k_f {at_step} {mode:?}: {:?}", f.min_true_clearance_horizon
+            );
+        }
+    }
+}
+
+#[tokio::test]
+async fn the_wire_validates_and_echoes_passive_safety() {
+    let server = TestServer::default().await;
+    let http = client();
+    let plan = |config: Value| {
+        json!({
+            "state": {"center": [0.0, 0.0, 1.2566370614359172],
+                      "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+            "reference": [0.15, 2.0],
+            "walls": {"x_max": 0.15},
+            "config": config,
+        })
+    };
+    let post = |path: &'static str, body: Value| {
+        let http = http.clone();
+        let url = server.url(path);
+        async move {
+            let res = http.post(url).json(&body).send().await.unwrap();
+            let status = res.status().as_u16();
+            (status, res.json::<Value>().await.unwrap())
+        }
+    };
+    // Echoed, resolved (the default T is N·h).
+    let (status, body) = post(
+        "/v1/plan",
+        plan(json!({"horizon": 6, "passive_safety": {"failures": ["zero", "stuck"]}})),
+    )
+    .await;
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["status"], "optimal");
+    assert_eq!(body["passive_safety"]["failures"], json!(["zero", "stuck"]));
+    assert!((body["passive_safety"]["horizon"].as_f64().unwrap() - 0.6).abs() < 1e-12);
+    // Off: null.
+    let (_, body) = post("/v1/plan", plan(json!({}))).await;
+    assert_eq!(body["passive_safety"], Value::Null);
+    // Bad values name their field.
+    for (config, field) in [
+        (
+            json!({"passive_safety": {"failures": []}}),
+            "/config/passive_safety/failures",
+        ),
+        (
+            json!({"passive_safety": {"failures": ["stuck", "jammed"]}}),
+            "/config/passive_safety/failures/1",
+        ),
+        (
+            json!({"passive_safety": {"horizon": -1.0}}),
+            "/config/passive_safety/horizon",
+        ),
+        (
+            json!({"passive_safety": {"horizon": 100.0}}),
+            "/config/passive_safety/horizon",
+        ),
+        (
+            json!({"error_bound": "thesis", "passive_safety": {}}),
+            "/config/passive_safety",
+        ),
+        (
+            json!({"qp_solver": "riccati", "passive_safety": {}}),
+            "/config/passive_safety",
+        ),
+        (
+            json!({"horizon": 64, "step": 0.01, "passive_safety": {"horizon": 0.64}}),
+            "/config/passive_safety",
+        ),
+    ] {
+        let mut body = plan(config.clone());
+        if field == "/config/passive_safety" && config.get("horizon") == Some(&json!(64)) {
+            // Enough obstacles to pass the row limit.
+            body["obstacles"] = json!((0..8)
+                .map(|i| json!({"kind": "disc", "center": [-1.0, 0.3 * i as f64], "radius": 0.05}))
+                .collect::<Vec<_>>());
+        }
+        let (status, problem) = post("/v1/plan", body).await;
+        assert_eq!(status, 422, "{config}: {problem}");
+        let fields: Vec<&str> = problem["errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|e| e["pointer"].as_str())
+            .collect();
+        assert!(fields.contains(&field), "{config}: {problem}");
+    }
+    // A session echoes it; the preset has it on.
+    let (status, body) = post(
+        "/v1/sessions",
+        json!({"scenario": "passive-wall", "duration": 0.5}),
+    )
+    .await;
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(
+        body["passive_safety"]["failures"],
+        json!(["nominal", "zero", "stuck"])
+    );
+    // /v1/verify runs the continuations.
+    let mut verify = plan(json!({"horizon": 6, "passive_safety": {}}));
+    verify["samples"] = json!(200);
+    verify["passive"] = json!(true);
+    let (status, body) = post("/v1/verify", verify).await;
+    assert_eq!(status, 200, "{body}");
+    let checks = body["passive"].as_array().unwrap();
+    assert_eq!(checks.len(), 3);
+    for c in checks {
+        assert_eq!(c["crossings"], 0, "{c}");
+        assert!(c["trajectories"].as_u64().unwrap() >= 6 * 200, "{c}");
+    }
+    server.stop().await;
+}
