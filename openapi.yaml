@@ -424,13 +424,14 @@ paths:
                       qp_solves: 8
                       qp_solves_by_solver: {clarabel: 8, active_set: 0, riccati: 0}
                       qp_fallbacks: 0
+                    passive_safety: null
             application/x-ndjson:
               schema:
                 $ref: "#/components/schemas/SessionStreamLine"
               example: |
                 {"k":0,"time":0.0,"state":{"center":[0.0,0.0,1.2566370614359172],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981633805621],"status":"optimal","applied":"plan","certified":true,"certificate":"plan","target":[0.15,2.0],"clearance":0.18047524252747524}
                 {"k":1,"time":0.1,"state":{"center":[0.028493922383151238,0.101031827858784,1.3351768777739734],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"control":[1.05,0.7853981620921893],"status":"optimal","applied":"plan","certified":true,"certificate":"plan","target":[0.15,2.0],"clearance":0.15999602325128404}
-                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.15999602325128404,"infeasible_steps":0,"uncertified_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0,"riccati":0},"qp_fallbacks":0}}
+                {"final_state":{"center":[0.048973141666252995,0.20398781569260177,1.4137166939831924],"generators":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.01]]},"metrics":{"min_position_error":1.7988513535824517,"min_error_step":2,"steps":2,"violations":0,"min_clearance":0.15999602325128404,"infeasible_steps":0,"uncertified_steps":0,"elapsed_ms":7.65497,"mean_width":[0.02,0.02,0.02],"estimate_misses":0,"estimate_resets":0,"qp_solves":8,"qp_solves_by_solver":{"clarabel":8,"active_set":0,"riccati":0},"qp_fallbacks":0},"passive_safety":null}
             image/svg+xml:
               schema:
                 type: string
@@ -1496,7 +1497,7 @@ components:
         instant of step j, so to t_{k+j+1} + T), `zero` is v = w = 0, `nominal` is u*. Off when
         absent. Needs `error_bound` `sound` or `tight` and a solver other than `riccati`
         (400 otherwise); its QP rows (N x ceil(T/h) x (walls + 2 obstacles)) are limited to
-        20000 (400 beyond).
+        5000 (422 beyond).
       type: object
       additionalProperties: false
       properties:
@@ -2028,7 +2029,7 @@ components:
             total:
               type: number
     ScenarioName:
-      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios and the nine with obstacles (docs/obstacles.md).
+      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios, the nine with obstacles (docs/obstacles.md) and the two with passive safety on (docs/error-bounds.md).
       type: string
       enum:
         - default
@@ -2056,6 +2057,8 @@ components:
         - thin-wall-waypoints
         - thin-post
         - sweeping-bar
+        - passive-wall
+        - passive-crossing
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object

@@ -104,7 +104,15 @@ SCENARIOS = {
     "thin-wall-waypoints": (0.1, 14.0),
     "thin-post": (0.1, 8.0),
     "sweeping-bar": (0.1, 10.0),
+    "passive-wall": (0.1, 3.0),
+    "passive-crossing": (0.1, 8.0),
 }
+# The presets planned with passive safety (its rows refuse `thesis` and `riccati`).
+PASSIVE_PRESETS = {"passive-wall", "passive-crossing"}
+# Positive cases with passive safety: at most this many QP rows of it (the server's limit
+# is 5000), and a session of at most this many steps (its steps cost more).
+PASSIVE_ROWS = 400
+PASSIVE_SESSION_STEPS = 5
 NO_WALL = 1e20
 
 
@@ -287,6 +295,41 @@ def _repair_verify(body):
     body["samples"] = min(s, VERIFY_SAMPLES) if isinstance(s, int) else VERIFY_SAMPLES
 
 
+def _repair_passive(body, path):
+    """Passive safety in a positive case: only where the spec allows it (`sound` or `tight`,
+    a solver other than `riccati`), with few enough rows for a debug build's budget; a
+    session with it on is kept short."""
+    config = body.get("config")
+    config = config if isinstance(config, dict) else None
+    passive = config.get("passive_safety") if config else None
+    preset = path == "/v1/sessions" and (body.get("scenario") or "default") in PASSIVE_PRESETS
+    on = (isinstance(passive, dict) and passive.get("enabled") is not False) or (
+        preset and not (isinstance(passive, dict) and passive.get("enabled") is False))
+    if not on:
+        return
+    refused = config is not None and (
+        config.get("error_bound") == "thesis" or config.get("qp_solver") == "riccati")
+    n = config.get("horizon") if config else None
+    n = int(n) if _is_number(n) and 1 <= n <= 64 else (6 if preset else DEFAULT_HORIZON)
+    step = config.get("step") if config else None
+    step = step if _is_number(step) and 1e-4 <= step <= 1 else 0.1
+    t = passive.get("horizon") if isinstance(passive, dict) else None
+    m = math.ceil(t / step - 1e-9) if _is_number(t) and t > 0 else n
+    obstacles = body.get("obstacles")
+    k = len(obstacles) if isinstance(obstacles, list) else (1 if preset else 0)
+    rows = (n + 1) * (4 * (m + 1) + 2 * k * m) + n * (4 * m + 2 * k * m) + k * (n + 1)
+    if refused or rows > PASSIVE_ROWS or m > 64:
+        if config is None:
+            body["config"] = config = {}
+        config["passive_safety"] = {"enabled": False}
+        return
+    if path == "/v1/sessions":
+        duration = body.get("duration")
+        if not _is_number(duration) or duration <= 0 or duration / step > PASSIVE_SESSION_STEPS:
+            body["duration"] = step * PASSIVE_SESSION_STEPS
+        body["include_plans"] = False
+
+
 @schemathesis.hook
 def map_case(ctx, case):
     meta = case.meta
@@ -304,6 +347,8 @@ def map_case(ctx, case):
         _repair_propagate(case.body)
     if path == "/v1/verify":
         _repair_verify(case.body)
+    if path in ("/v1/plan", "/v1/sessions", "/v1/verify"):
+        _repair_passive(case.body, path)
     if path == "/v1/sessions":
         _bound_steps(case.body)
         if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:

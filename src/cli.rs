@@ -853,11 +853,16 @@ fn simulate_all(
             scenario: Some(s.name.clone()),
             ..SessionRequestJson::default()
         };
-        let req = session_request(base, config.clone(), session, false)?;
-        let outcome = service
-            .run_session(&req, |_| ControlFlow::Continue(()))
-            .map_err(describe)?;
-        rows.push((s.name.clone(), outcome.metrics));
+        // A preset that refuses the flags (passive safety under `thesis`) gets a row that
+        // says why; the others still run.
+        let row = match session_request(base, config.clone(), session, false) {
+            Ok(req) => Ok(service
+                .run_session(&req, |_| ControlFlow::Continue(()))
+                .map_err(describe)?
+                .metrics),
+            Err(why) => Err(why),
+        };
+        rows.push((s.name.clone(), row));
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -875,7 +880,14 @@ fn simulate_all(
         "misses",
         "time (ms)"
     );
-    for (name, m) in rows {
+    for (name, row) in rows {
+        let m = match row {
+            Ok(m) => m,
+            Err(why) => {
+                outln!("{name:<22} refused: {}", why.replace('\n', "; "));
+                continue;
+            }
+        };
         outln!(
             "{:<22} {:>9.5} {:>7} {:>6} {:>10} {:>10} {:>13} {:>11.5} {:>11.5} {:>7} {:>10.2}",
             name,

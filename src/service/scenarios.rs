@@ -1,6 +1,7 @@
 //! The presets, compiled into the binary from `scenarios/scenarios.json` (so nothing is read
 //! from disk at run time): the thesis's sixteen Chapter 6 scenarios (their `source` names
-//! the thesis table) and the obstacle presets (docs/api.md, "Presets with obstacles").
+//! the thesis table), the obstacle presets (docs/api.md, "Presets with obstacles") and the
+//! passive-safety presets (docs/error-bounds.md, "Passive safety").
 
 use std::sync::OnceLock;
 
@@ -97,18 +98,19 @@ pub fn names() -> impl Iterator<Item = &'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::api::json::ObstacleJson;
 
     #[test]
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(25));
+        assert_eq!(check(), Ok(27));
     }
 
     #[test]
-    fn embedded_file_has_the_sixteen_thesis_presets_and_nine_with_obstacles() {
+    fn embedded_file_has_the_sixteen_thesis_presets_nine_with_obstacles_and_two_passive() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 25);
+        assert_eq!(all.len(), 27);
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",
@@ -123,6 +125,21 @@ mod tests {
         ] {
             let s = get(name).expect("an obstacle preset");
             assert!(!s.is_thesis() && !s.spec.obstacles.is_empty(), "{name}");
+        }
+        // Passive safety on: one walls-only, one with a moving obstacle.
+        for (name, moving) in [("passive-wall", false), ("passive-crossing", true)] {
+            let s = get(name).expect("a passive-safety preset");
+            let passive = s.spec.config.passive_safety.as_ref().expect("on");
+            assert_eq!(passive.failures.as_ref().map(Vec::len), Some(3), "{name}");
+            let moves = |o: &ObstacleJson| match o {
+                ObstacleJson::Polygon { velocity, .. } | ObstacleJson::Disc { velocity, .. } => {
+                    velocity
+                        .as_ref()
+                        .is_some_and(|v| v.iter().any(|&x| x != 0.0))
+                }
+                ObstacleJson::HalfPlane { .. } => false,
+            };
+            assert_eq!(s.spec.obstacles.iter().any(moves), moving, "{name}");
         }
         assert_eq!(all[0].name, DEFAULT);
         assert!(get("wall-0.15").is_some());

@@ -10,7 +10,7 @@ pub mod limits {
     /// Steps of h in the passive-safety failure horizon T.
     pub const MAX_PASSIVE_STEPS: u64 = 64;
     /// QP rows of passive safety (each is dense over the inputs of its step and before).
-    pub const MAX_PASSIVE_ROWS: usize = 20_000;
+    pub const MAX_PASSIVE_ROWS: usize = 5_000;
     /// Largest number of generators of a state or measurement zonotope.
     pub const MAX_GENERATORS: usize = 64;
     /// Largest number of closed-loop steps K = round(duration / step).

@@ -418,3 +418,46 @@ async fn the_wire_validates_and_echoes_passive_safety() {
     }
     server.stop().await;
 }
+
+/// The passive rows are rows over the whole state and the input (`qp::ExtraRow`): the
+/// condensed active-set method and Clarabel (polished, or finished by the dual method from
+/// its active set) plan the same closed loops with them, in `tight` and `sound`.
+#[test]
+fn the_active_set_method_and_clarabel_agree_on_the_passive_rows() {
+    use zonoplan::core::config::QpSolverKind;
+    for name in ["passive-wall", "passive-crossing"] {
+        for mode in ["tight", "sound"] {
+            let spec = scenario_request(name, Some(mode), None).spec;
+            let solve = |kind| {
+                let mut spec = spec.clone();
+                spec.config.qp_solver = kind;
+                core_session(&spec)
+            };
+            let (a_steps, a_out) = solve(QpSolverKind::ActiveSet);
+            let (c_steps, c_out) = solve(QpSolverKind::Clarabel);
+            let mut worst = 0.0f64;
+            let mut active = 0;
+            for (a, c) in a_steps.iter().zip(&c_steps) {
+                assert_eq!(a.status, c.status, "{name} {mode} k = {}", a.k);
+                assert_eq!(a.applied, c.applied, "{name} {mode} k = {}", a.k);
+                worst = worst.max((a.state.center() - c.state.center()).amax());
+                active += usize::from(a.plan.qp.solver == QpSolverKind::ActiveSet);
+                // The rows held at the plan, whichever solver found it.
+                assert!(
+                    a.plan.qp.passive_slack >= -1e-9,
+                    "{name} {mode} k = {}",
+                    a.k
+                );
+                assert!(
+                    c.plan.qp.passive_slack >= -1e-9,
+                    "{name} {mode} k = {}",
+                    c.k
+                );
+            }
+            println!("{name} {mode}: centres at most {worst:.1e} m apart, {active} of {} steps by the active-set method", a_steps.len());
+            assert!(worst <= 1e-6, "{name} {mode}: {worst:e}");
+            assert_eq!(a_out.metrics.violations, c_out.metrics.violations);
+            assert!(active * 10 >= a_steps.len() * 9, "{name} {mode}: fallbacks");
+        }
+    }
+}

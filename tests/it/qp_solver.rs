@@ -30,9 +30,19 @@ use zonoplan::core::qp::random::random_mixed;
 use zonoplan::core::qp::MpcQpData;
 use zonoplan::core::session::{SessionSpec, SessionStep};
 use zonoplan::core::unicycle::{discretize, State};
-use zonoplan::service::scenarios;
+use zonoplan::service::scenarios::{self, Scenario};
 
 use crate::support::requests::{core_session, scenario_request};
+
+/// The presets without passive safety: every mode (`thesis` included) and every solver
+/// plans them. The passive-safety presets refuse `thesis` and `riccati`; their rows over
+/// (dx_j, du_j) are compared between the active-set method and Clarabel in
+/// `passive_safety::the_active_set_method_and_clarabel_agree_on_the_passive_rows`.
+fn every_solvers_presets() -> impl Iterator<Item = &'static Scenario> {
+    scenarios::all()
+        .iter()
+        .filter(|s| s.spec.config.passive_safety.is_none())
+}
 
 /// Closed-loop centres and e_p of every solver agree to this (m): the bound.
 const CENTRE_TOL: f64 = 1e-6;
@@ -64,7 +74,7 @@ fn sessions_with_the_active_set_solver_match_clarabel_in_every_preset_and_mode()
     let mut steps_compared = 0;
     let mut active_steps = 0;
     let mut apart = Vec::new();
-    for s in scenarios::all() {
+    for s in every_solvers_presets() {
         for mode in ["tight", "sound", "thesis"] {
             let spec = scenario_request(&s.name, Some(mode), None).spec;
             let (ref_steps, ref_out) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));
@@ -126,7 +136,7 @@ fn sessions_with_every_solver_match_the_default() {
         let mut fast_steps = 0;
         let mut steps_compared = 0;
         let mut counts = QpCounts::default();
-        for s in scenarios::all() {
+        for s in every_solvers_presets() {
             for mode in ["tight", "sound", "thesis"] {
                 let spec = scenario_request(&s.name, Some(mode), None).spec;
                 let (ref_steps, ref_out) = core_session(&spec);
@@ -243,7 +253,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
 fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
     let mut presets = Agreement::default();
     let mut n_preset = 0;
-    for s in scenarios::all() {
+    for s in every_solvers_presets() {
         for mode in ["tight", "sound", "thesis"] {
             let spec = scenario_request(&s.name, Some(mode), None).spec;
             let (steps, _) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));
@@ -283,7 +293,7 @@ fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
 fn riccati_agrees_with_clarabel_on_planner_and_random_qps() {
     let mut presets = Agreement::default();
     let mut n_preset = 0;
-    for s in scenarios::all() {
+    for s in every_solvers_presets() {
         for mode in ["tight", "sound", "thesis"] {
             let spec = scenario_request(&s.name, Some(mode), None).spec;
             let (steps, _) = core_session(&with_solver(&spec, QpSolverKind::Clarabel));

@@ -270,6 +270,10 @@ fn plan_json(p: &pb::PlanResponse) -> Value {
         "rule": p.rule,
         "qp_solves": p.qp_solves,
         "trust_region": p.trust_region,
+        "passive_safety": p.passive_safety.as_ref().map(|e| json!({
+            "failures": e.failures,
+            "horizon": e.horizon,
+        })),
     })
 }
 
@@ -291,6 +295,16 @@ fn verify_json(v: &pb::VerifyResponse) -> Value {
         "wall_crossings": v.wall_crossings,
         "wall_crossings_planned": v.wall_crossings_planned,
         "wall_crossings_tube": v.wall_crossings_tube,
+        // gRPC has no null list: a check always runs at least one failure.
+        "passive": (!v.passive.is_empty()).then(|| v.passive.iter().map(|c| json!({
+            "failure": c.failure,
+            "horizon": c.horizon,
+            "trajectories": c.trajectories,
+            "crossings": c.crossings,
+            "least_clearance": c.least_clearance,
+            "first_crossing_step": c.first_crossing_step,
+            "first_crossing_after": c.first_crossing_after,
+        })).collect::<Vec<_>>()),
     })
 }
 
