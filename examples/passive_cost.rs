@@ -68,8 +68,8 @@ fn main() {
     if names.is_empty() {
         names = PRESETS.iter().map(|s| s.to_string()).collect();
     }
-    println!("| preset | e_p off (m) | e_p on (m) | infeasible off / on | uncertified off / on | QPs per step off / on | ms per step off | ms per step on | ratio |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| preset | e_p off (m) | e_p on (m) | infeasible off / on | uncertified off / on | QPs per step off / on | Clarabel fallbacks on | ms per step off | ms per step on | ratio |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut reports = Vec::new();
     for name in &names {
         let reqs = [request(name, false), request(name, true)];
@@ -89,7 +89,7 @@ fn main() {
         let (t_off, t_on) = (median(times[0].clone()), median(times[1].clone()));
         let qps = |m: &SessionMetrics| m.qp_solves as f64 / m.steps as f64;
         println!(
-            "| {name} | {:.4} | {:.4} | {} / {} | {} / {} | {:.2} / {:.2} | {t_off:.3} | {t_on:.3} | {:.2} |",
+            "| {name} | {:.4} | {:.4} | {} / {} | {} / {} | {:.2} / {:.2} | {} | {t_off:.3} | {t_on:.3} | {:.2} |",
             off.min_position_error,
             on.min_position_error,
             off.infeasible_steps,
@@ -98,6 +98,7 @@ fn main() {
             on.uncertified_steps,
             qps(&off),
             qps(&on),
+            on.qp_counts.fallbacks,
             t_on / t_off
         );
         if report {

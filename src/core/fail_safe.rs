@@ -66,36 +66,49 @@ struct Reach {
     obstacles: Vec<bool>,
 }
 
-/// Where the vehicle can be: P_k, the time t_k and the speed bound v̄.
+/// How far each wall and obstacle is from X_k's positions P_k (an obstacle swept along its
+/// velocity over the longest window of any continuation, so that one distance per obstacle
+/// serves every continuation: a shorter window only brings it nearer to being out of reach),
+/// and the speed bound v̄.
 struct Start {
-    positions: Option<Vec<Point>>,
-    time: f64,
+    wall_room: Vec<f64>,
+    obstacle_room: Vec<f64>,
     speed: f64,
 }
 
 impl Start {
-    /// What a vehicle from X_k that drives `drive` s and then stands until `window` s can
-    /// touch.
-    fn reach(&self, fs: &FailSafe<'_>, drive: f64, window: f64) -> Reach {
-        let Some(p) = &self.positions else {
-            return Reach {
-                walls: vec![true; fs.walls.len()],
-                obstacles: vec![true; fs.obstacles.len()],
-            };
-        };
-        let r = self.speed * drive;
-        let walls = fs
+    fn new(fs: &FailSafe<'_>, step: &StepData<'_>, speed: f64, window: f64) -> Self {
+        // The walls need only the support of X_k along their normals; the obstacles its
+        // position polygon (computed only when there are obstacles).
+        let (c, g) = (step.state.center(), step.state.generators());
+        let wall_room = fs
             .walls
             .iter()
             .map(|&(a, b)| {
-                let most = p.iter().map(|q| a[0] * q[0] + a[1] * q[1]);
-                b - most.fold(f64::NEG_INFINITY, f64::max) <= r
+                let extent: f64 = (0..g.ncols())
+                    .map(|i| (a[0] * g[(0, i)] + a[1] * g[(1, i)]).abs())
+                    .sum();
+                let room = b - (a[0] * c[0] + a[1] * c[1]) - extent;
+                if room.is_finite() {
+                    room
+                } else {
+                    f64::NEG_INFINITY
+                }
             })
             .collect();
-        let obstacles = fs
+        let polygon = if fs.obstacles.is_empty() {
+            None
+        } else {
+            position_polygon(step.state)
+        };
+        let obstacle_room = fs
             .obstacles
             .iter()
             .map(|o| {
+                // A set with non-finite entries: everything is in reach.
+                let Some(p) = &polygon else {
+                    return f64::NEG_INFINITY;
+                };
                 let w = o.velocity();
                 let swept = if o.is_moving() {
                     let back = p
@@ -105,10 +118,24 @@ impl Start {
                 } else {
                     p.clone()
                 };
-                o.clearance(self.time, &swept) <= r
+                o.clearance(step.time, &swept)
             })
             .collect();
-        Reach { walls, obstacles }
+        Self {
+            wall_room,
+            obstacle_room,
+            speed,
+        }
+    }
+
+    /// What a vehicle from X_k that drives at most `drive` s (within the longest window)
+    /// can touch.
+    fn reach(&self, drive: f64) -> Reach {
+        let r = self.speed * drive;
+        Reach {
+            walls: self.wall_room.iter().map(|&d| d <= r).collect(),
+            obstacles: self.obstacle_room.iter().map(|&d| d <= r).collect(),
+        }
     }
 }
 
@@ -302,20 +329,19 @@ impl FailSafe<'_> {
                     .max((step.u_op[0] + b.hi[0]).abs())
             })
             .fold(step.u_op[0].abs(), f64::max);
-        let start = Start {
-            positions: position_polygon(step.state),
-            time: step.time,
-            speed: speed * (1.0 + 1e-9),
-        };
+        let m = self.passive.steps(h);
+        // The longest window: a stuck continuation from X_{k+N−1} ends at t_k + (N + M)h; a
+        // nominal or zero one from X_{k+N} at t_k + N h + T.
+        let window = (n + m) as f64 * h + self.passive.horizon;
+        let start = Start::new(self, step, speed * (1.0 + 1e-9), window);
         let time = |j: usize| step.time + j as f64 * h;
         let t_fail = self.passive.horizon;
-        let m = self.passive.steps(h);
         if self.passive.has(FailureMode::Zero) {
             for (j, g) in generators.iter().enumerate() {
                 let at = [tube.states[j][0], tube.states[j][1]];
                 let x = Sample::identity(step.x_op, g, &tube.states[j]);
                 let jh = j as f64 * h;
-                let reach = start.reach(self, jh, jh + t_fail);
+                let reach = start.reach(jh);
                 for (o, near) in self.obstacles.iter().zip(&reach.obstacles) {
                     if !o.is_moving() {
                         continue;
@@ -346,8 +372,7 @@ impl FailSafe<'_> {
                 // X_{k+j}'s own wall rows bound it at τ = 0 unless u* turns (then its arc's
                 // bulge, larger than none, is on rows of its own).
                 let first_wall = usize::from(segments == 1);
-                let end = (j + m) as f64 * h;
-                let reach = start.reach(self, end, end);
+                let reach = start.reach((j + m) as f64 * h);
                 self.chain(j, &samples, first_wall, (time(j), sigma, b), &reach, out);
             }
         }
@@ -365,8 +390,7 @@ impl FailSafe<'_> {
                     .collect();
                 // samples[0] is τ = h (X_{k+j+1}, whose wall rows the plan has): the walls
                 // from τ = 2h, the obstacles on every step from h to (M + 1)h.
-                let end = (j + m + 1) as f64 * h;
-                let reach = start.reach(self, end, end);
+                let reach = start.reach((j + m + 1) as f64 * h);
                 self.chain(j, &samples, 1, (time(j + 1), h, b), &reach, out);
             }
         }

@@ -265,6 +265,37 @@ def test_downloads_carry_the_edited_request(page: Page, tmp_path: Path):
     page.requests.assert_same_origin()
 
 
+def test_passive_safety_is_a_preset_toggle_and_reaches_the_request(page: Page, tmp_path: Path):
+    # The passive-safety preset opens with the toggle on; its request and its session reply
+    # carry the constraint, and switching it off sends `enabled: false`.
+    page.select_option("#scenario-select", "passive-wall")
+    expect(page.locator("#passive-toggle")).to_be_checked()
+    page.fill("#passive-horizon", "0.4")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["config"]["passive_safety"]["failures"] == ["stuck", "zero", "nominal"]
+    assert req["config"]["passive_safety"]["horizon"] == 0.4
+    run_and_wait(page, 31)
+    with page.expect_download() as d:
+        page.click("#download-session")
+    session = json.loads(Path(d.value.path()).read_text())
+    assert session["passive_safety"] == {"failures": ["nominal", "zero", "stuck"], "horizon": 0.4}
+    assert session["metrics"]["violations"] == 0
+    page.uncheck("#passive-toggle")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["config"]["passive_safety"] == {"enabled": False}
+    # A preset without it sends nothing.
+    page.select_option("#scenario-select", WALL)
+    expect(page.locator("#passive-toggle")).not_to_be_checked()
+    with page.expect_download() as d:
+        page.click("#download-request")
+    assert "passive_safety" not in json.loads(Path(d.value.path()).read_text())["config"]
+    page.requests.assert_same_origin()
+
+
 def test_keyboard_and_a_narrow_window(page: Page):
     canvas = page.locator("#canvas")
     before = canvas.get_attribute("viewBox")
