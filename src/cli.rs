@@ -955,7 +955,10 @@ fn verify_passive(
                         .map(|m| m.as_str())
                         .collect::<Vec<_>>()
                         .join(", "),
-                    p.horizon
+                    // N·h in binary is 0.6000000000000001 s for N = 6, h = 0.1.
+                    format!("{:.6}", p.horizon)
+                        .trim_end_matches('0')
+                        .trim_end_matches('.')
                 ),
                 _ => bound.as_str().to_owned(),
             };
