@@ -416,6 +416,29 @@ async fn the_wire_validates_and_echoes_passive_safety() {
         assert_eq!(c["crossings"], 0, "{c}");
         assert!(c["trajectories"].as_u64().unwrap() >= 6 * 200, "{c}");
     }
+    // gRPC: the same config in, the same echo out, INVALID_ARGUMENT naming the field.
+    let mut grpc = crate::support::grpc::planner(&server).await;
+    let mut req = crate::support::grpc::default_plan();
+    let config = req.config.get_or_insert_with(Default::default);
+    config.passive_safety = Some(zonoplan::grpc::pb::PassiveSafety {
+        failures: vec!["stuck".into()],
+        horizon: Some(0.3),
+        enabled: None,
+    });
+    let reply = grpc.plan(req.clone()).await.expect("a plan").into_inner();
+    assert_eq!(reply.status, "optimal");
+    let echo = reply.passive_safety.expect("echoed");
+    assert_eq!(
+        (echo.failures, echo.horizon),
+        (vec!["stuck".to_string()], Some(0.3))
+    );
+    req.config.as_mut().unwrap().error_bound = Some("thesis".into());
+    let status = grpc.plan(req).await.expect_err("refused");
+    assert_eq!(status.code(), tonic::Code::InvalidArgument);
+    assert!(
+        status.message().contains("/config/passive_safety"),
+        "{status:?}"
+    );
     server.stop().await;
 }
 
