@@ -392,10 +392,6 @@ fn serve(args: ServeArgs) -> Result<(), String> {
     use crate::service::runner::RunnerLimits;
     use crate::service::AppState;
     let ms = std::time::Duration::from_millis;
-    crate::telemetry::init_tracing(args.log_format);
-    // Presets that do not parse refuse the start-up, loudly, rather than serve none.
-    let presets = scenarios::check()?;
-    tracing::debug!(presets, "embedded scenarios parsed");
     let defaults = RunnerLimits::default();
     let limits = RunnerLimits {
         max_in_flight: args.max_in_flight as usize,
@@ -415,6 +411,18 @@ fn serve(args: ServeArgs) -> Result<(), String> {
         .thread_keep_alive(std::time::Duration::from_secs(3600))
         .build()
         .map_err(|e| format!("starting the runtime: {e}"))?;
+    // Logs, and traces when OTEL_EXPORTER_OTLP_ENDPOINT is set: the exporter's channel
+    // lives on the runtime, so it is made inside it.
+    let traces = {
+        let _runtime = runtime.enter();
+        crate::telemetry::init_tracing_from_env(args.log_format)?
+    };
+    // Presets that do not parse refuse the start-up, loudly, rather than serve none.
+    let presets = scenarios::check()?;
+    tracing::debug!(presets, "embedded scenarios parsed");
+    let shutdown_timeout = ms(args.shutdown_timeout_ms);
+    let signalled = std::sync::Arc::new(std::sync::OnceLock::new());
+    let signal_seen = signalled.clone();
     let served = runtime.block_on(async move {
         let cfg = ServeConfig {
             http: args.http,
@@ -434,10 +442,23 @@ fn serve(args: ServeArgs) -> Result<(), String> {
             .map_err(|e| format!("binding {} / {}: {e}", cfg.http, cfg.grpc))?;
         let state = AppState::new(PlannerService::default(), limits).with_conn_limits(conn);
         tokio::spawn(server::shutdown_on_signal(state.clone()));
+        let signal = state.shutdown_signal();
+        tokio::spawn(async move {
+            signal.await;
+            let _ = signal_seen.set(std::time::Instant::now());
+        });
         server::run(state, http, grpc, cfg.drain_delay)
             .await
             .map_err(|e| format!("serving: {e}"))
     });
+    // The spans still queued get what is left of the shutdown timeout, while the runtime
+    // that carries their export still runs.
+    let left = signalled
+        .get()
+        .map_or(shutdown_timeout, |at: &std::time::Instant| {
+            shutdown_timeout.saturating_sub(at.elapsed())
+        });
+    traces.shutdown(left);
     // Work still on the blocking pool belongs to connections closed at the shutdown
     // timeout (a plan within its budget, a session within one step of its cancel): it is
     // not waited for.

@@ -96,6 +96,23 @@ pub fn code_name(code: tonic::Code) -> &'static str {
 
 impl GrpcPlanner {
     fn record(&self, method: &str, started: Instant, code: tonic::Code) {
+        if telemetry::exporting() {
+            // The `grpc` span of this call (a session's task carries it to the end).
+            let span = tracing::Span::current();
+            span.record("rpc.grpc.status_code", code as i32);
+            if matches!(
+                code,
+                tonic::Code::Unknown
+                    | tonic::Code::DeadlineExceeded
+                    | tonic::Code::Unimplemented
+                    | tonic::Code::Internal
+                    | tonic::Code::Unavailable
+                    | tonic::Code::DataLoss
+            ) {
+                // The server-side error codes of gRPC's semantic conventions.
+                span.record("otel.status_code", "error");
+            }
+        }
         let code = code_name(code);
         self.state
             .metrics
@@ -343,7 +360,39 @@ async fn request_id(
     req.headers_mut()
         .insert(telemetry::REQUEST_ID_HEADER, id.clone());
     let request_id = id.to_str().unwrap_or_default().to_string();
-    let span = tracing::info_span!("grpc", %request_id, path = %req.uri().path());
+    use tracing::field::Empty;
+    // The `otel.*` and `rpc.*` fields are for a tracing backend, recorded only when traces
+    // are exported, so the log lines stay as they were.
+    macro_rules! call_span {
+        ($target:expr) => {
+            tracing::info_span!(
+                target: $target,
+                "grpc",
+                %request_id,
+                path = %req.uri().path(),
+                otel.name = Empty,
+                otel.kind = Empty,
+                otel.status_code = Empty,
+                rpc.system = Empty,
+                rpc.grpc.status_code = Empty,
+            )
+        };
+    }
+    // Health checks come every few seconds from every kubelet: logged, never traced.
+    let probe = req.uri().path().starts_with("/grpc.health.v1.Health/");
+    let span = if probe {
+        call_span!(telemetry::UNTRACED_TARGET)
+    } else {
+        call_span!("zonoplan::grpc")
+    };
+    if !probe && telemetry::exporting() {
+        // A child of the caller's span (W3C `traceparent` metadata), before it is entered.
+        telemetry::adopt_remote_parent(&span, req.headers());
+        // `zonoplan.v1.Planner/Plan`, as gRPC's semantic conventions name a call.
+        span.record("otel.name", req.uri().path().trim_start_matches('/'));
+        span.record("otel.kind", "server");
+        span.record("rpc.system", "grpc");
+    }
     let res = next.run(req).instrument(span).await;
     let (mut parts, body) = res.into_parts();
     parts

@@ -166,14 +166,51 @@ async fn track(State(state): State<AppState>, mut req: Request, next: Next) -> R
     req.headers_mut()
         .insert(telemetry::REQUEST_ID_HEADER, id.clone());
     let request_id = id.to_str().unwrap_or_default().to_string();
-    let span = tracing::info_span!("http", %request_id, %route, %method, status = tracing::field::Empty, latency_us = tracing::field::Empty);
+    use tracing::field::Empty;
+    // The `otel.*` fields name the span for a tracing backend; they are recorded only when
+    // traces are exported, so the log lines stay as they were.
+    macro_rules! request_span {
+        ($target:expr) => {
+            tracing::info_span!(
+                target: $target,
+                "http",
+                %request_id,
+                %route,
+                %method,
+                status = Empty,
+                latency_us = Empty,
+                otel.name = Empty,
+                otel.kind = Empty,
+                otel.status_code = Empty,
+            )
+        };
+    }
+    // Probes and scrapes come every few seconds from every kubelet and Prometheus: their
+    // spans are logged as any other but never traced ([`telemetry::UNTRACED_TARGET`]).
+    let probe = matches!(route.as_str(), "/healthz" | "/readyz" | "/metrics");
+    let span = if probe {
+        request_span!(telemetry::UNTRACED_TARGET)
+    } else {
+        request_span!("zonoplan::http")
+    };
+    let traced = !probe && telemetry::exporting();
+    if traced {
+        // A child of the caller's span (W3C `traceparent`), before the span is entered.
+        telemetry::adopt_remote_parent(&span, req.headers());
+        span.record("otel.name", format!("{method} {route}"));
+        span.record("otel.kind", "server");
+    }
     let started = Instant::now();
     let res = next.run(req).instrument(span.clone()).await;
     let res = with_request_id(res, id, &request_id).await;
     let elapsed = started.elapsed();
     let status = res.status().as_u16();
-    span.record("status", status);
-    span.record("latency_us", elapsed.as_micros() as u64);
+    // As i64: the OpenTelemetry layer would turn unsigned values into strings.
+    span.record("status", i64::from(status));
+    span.record("latency_us", elapsed.as_micros() as i64);
+    if traced && res.status().is_server_error() {
+        span.record("otel.status_code", "error");
+    }
     span.in_scope(|| tracing::info!(status, latency_us = elapsed.as_micros() as u64, "request"));
     state
         .metrics

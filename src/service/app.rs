@@ -19,7 +19,7 @@ use crate::core::budget;
 use crate::core::planner::PlanStep;
 use crate::core::session::{Certificate, SessionOutcome, SessionStep};
 use crate::net::ConnLimits;
-use crate::telemetry::Metrics;
+use crate::telemetry::{Metrics, TRACE_TARGET};
 
 /// What a transport does with a session's steps, on the compute slot.
 pub trait SessionConsumer: Send + 'static {
@@ -132,11 +132,22 @@ impl AppState {
         client_deadline: Option<Duration>,
     ) -> Result<Admission, ServiceError> {
         let admitted = self.runner.admit(client_deadline);
-        if let Err(ServiceError::Overloaded { .. }) = &admitted {
-            self.metrics
-                .shed
-                .with_label_values(&[transport.label()])
-                .inc();
+        match &admitted {
+            Ok(admission) => tracing::info!(
+                target: TRACE_TARGET,
+                outcome = "admitted",
+                in_flight = self.runner.in_flight() as i64,
+                budget_ms = admission.budget.as_millis() as i64,
+                "admission"
+            ),
+            Err(ServiceError::Overloaded { limit }) => {
+                self.metrics
+                    .shed
+                    .with_label_values(&[transport.label()])
+                    .inc();
+                tracing::info!(target: TRACE_TARGET, outcome = "shed", limit = *limit as i64, "admission");
+            }
+            Err(_) => {}
         }
         admitted
     }
@@ -151,6 +162,16 @@ impl AppState {
         admission: &Admission,
         work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
+        self.run_as("compute", admission, work).await
+    }
+
+    /// [`Self::run`], its span on the slot named `name` for a tracing backend.
+    async fn run_as<T: Send + 'static>(
+        &self,
+        name: &'static str,
+        admission: &Admission,
+        work: impl FnOnce(PlannerService, &mut Slot) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
         let service = self.service;
         let gate = self.work_gate.clone();
         // The request's span (its request ID) goes along to the blocking pool, so the
@@ -159,12 +180,31 @@ impl AppState {
         self.runner
             .compute(admission, move |slot| {
                 let _span = span.enter();
+                use tracing::field::Empty;
+                // The work on its slot, for traces only (the work records what it did).
+                let compute = tracing::info_span!(
+                    target: TRACE_TARGET,
+                    "compute",
+                    otel.name = name,
+                    budget_ms = slot.budget_ms() as i64,
+                    error_bound = Empty,
+                    rule = Empty,
+                    qp_outcome = Empty,
+                    qp_solves = Empty,
+                    qp_iterations = Empty,
+                    steps = Empty,
+                    uncertified_steps = Empty,
+                    completed = Empty,
+                    error = Empty,
+                    otel.status_code = Empty,
+                );
+                let _compute = compute.enter();
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
                 if let Some(gate) = gate {
                     gate.pass(|| Instant::now() >= deadline);
                 }
                 let out = budget::with_deadline(deadline, || work(service, slot));
-                match out {
+                let out = match out {
                     // Whatever failed once the deadline had passed failed because of it; the
                     // error names this request's budget.
                     Err(ServiceError::Internal(_) | ServiceError::DeadlineExceeded { .. })
@@ -173,7 +213,12 @@ impl AppState {
                         Err(ServiceError::DeadlineExceeded { budget_ms })
                     }
                     other => other,
+                };
+                if let Err(e) = &out {
+                    compute.record("error", tracing::field::display(e));
+                    compute.record("otel.status_code", "error");
                 }
+                out
             })
             .await
     }
@@ -218,14 +263,21 @@ impl AppState {
         finish: impl FnOnce(&PlanRequest, &PlanStep) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
         let metrics = self.metrics.clone();
-        self.compute(transport, client_deadline, move |service, slot| {
-            let step = service.plan_until(&req, slot.deadline(), slot.budget_ms())?;
-            metrics.plan_compute.observe(step.timing.total_us * 1e-6);
-            metrics.observe_qp(step.total_iterations, render::status(step.qp.outcome));
-            metrics.observe_qp_counts(&step.qp_counts);
-            finish(&req, &step)
-        })
-        .await
+        let admission = self.admit(transport, client_deadline)?;
+        let out = self
+            .run_as("plan", &admission, move |service, slot| {
+                let step = service.plan_until(&req, slot.deadline(), slot.budget_ms())?;
+                metrics.plan_compute.observe(step.timing.total_us * 1e-6);
+                metrics.observe_qp(step.total_iterations, render::status(step.qp.outcome));
+                metrics.observe_qp_counts(&step.qp_counts);
+                trace_plan(req.config.error_bound.as_str(), &step);
+                // Rendering is work on the slot too (JSON, protobuf or SVG).
+                let _reply = tracing::info_span!(target: TRACE_TARGET, "reply").entered();
+                finish(&req, &step)
+            })
+            .await;
+        self.count_deadline(transport, &out);
+        out
     }
 
     /// A whole session on the slot: every step to `consumer` as it is made (counted in the
@@ -246,14 +298,19 @@ impl AppState {
         let metrics = self.metrics.clone();
         let gate = self.step_gate.clone();
         let out = self
-            .run(admission, move |service, slot| {
+            .run_as("session", admission, move |service, slot| {
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
                 let mut failed = None;
+                // The run's totals, attributes of its one span (not a span per step).
+                let (mut steps, mut qp_solves, mut uncertified) = (0i64, 0i64, 0i64);
                 let outcome =
                     service.run_session_until(&req, deadline, budget_ms, &cancelled, |step| {
                         if let Some(gate) = &gate {
                             gate.pass(|| cancelled() || Instant::now() >= deadline);
                         }
+                        steps += 1;
+                        qp_solves += i64::from(step.plan.qp_solves);
+                        uncertified += i64::from(step.certificate == Certificate::None);
                         metrics.observe_qp(
                             step.plan.qp.iterations,
                             render::status(step.plan.qp.outcome),
@@ -282,7 +339,14 @@ impl AppState {
                                 ControlFlow::Break(())
                             }
                         }
-                    })?;
+                    });
+                let span = tracing::Span::current();
+                span.record("error_bound", req.spec.config.error_bound.as_str());
+                span.record("steps", steps);
+                span.record("qp_solves", qp_solves);
+                span.record("uncertified_steps", uncertified);
+                let outcome = outcome?;
+                span.record("completed", outcome.completed);
                 match failed {
                     Some(e) => Err(e),
                     None => consumer.finish(&req, outcome, slot),
@@ -330,4 +394,38 @@ impl AppState {
             let _ = rx.wait_for(|down| *down).await;
         }
     }
+}
+
+/// What one plan step did, on the current (`compute`) span and as its events: Algorithm 1's
+/// error estimation and the QP solves, with their times. The core times them; a span of
+/// their own would need the core to know about tracing. Counts go as i64: the OpenTelemetry
+/// layer turns unsigned values into strings.
+fn trace_plan(error_bound: &'static str, step: &PlanStep) {
+    let span = tracing::Span::current();
+    if span.is_disabled() {
+        return;
+    }
+    span.record("error_bound", error_bound);
+    span.record("rule", step.rule.as_str());
+    span.record("qp_outcome", render::status(step.qp.outcome));
+    span.record("qp_solves", i64::from(step.qp_solves));
+    span.record("qp_iterations", i64::from(step.total_iterations));
+    tracing::info!(
+        target: TRACE_TARGET,
+        duration_us = step.timing.error_estimation_us,
+        "error_estimation"
+    );
+    let counts = &step.qp_counts;
+    tracing::info!(
+        target: TRACE_TARGET,
+        duration_us = step.timing.solve_us,
+        solves = i64::from(step.qp_solves),
+        iterations = i64::from(step.total_iterations),
+        clarabel = counts.clarabel as i64,
+        active_set = counts.active_set as i64,
+        riccati = counts.riccati as i64,
+        fallbacks = counts.fallbacks as i64,
+        outcome = render::status(step.qp.outcome),
+        "qp_solves"
+    );
 }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+use tracing::Instrument;
 
 use super::error::ServiceError;
 
@@ -152,7 +153,25 @@ impl Runner {
             deadline: admission.deadline,
             budget: admission.budget,
         };
-        slot.permit = Some(acquire(&slot.compute, slot.deadline, slot.budget).await?);
+        // Waiting for a compute slot, for traces only (a disabled span otherwise).
+        let queue = tracing::info_span!(
+            target: crate::telemetry::TRACE_TARGET,
+            "queue",
+            outcome = tracing::field::Empty
+        );
+        let permit = acquire(&slot.compute, slot.deadline, slot.budget)
+            .instrument(queue.clone())
+            .await;
+        queue.record(
+            "outcome",
+            match &permit {
+                Ok(_) => "slot",
+                Err(ServiceError::DeadlineExceeded { .. }) => "deadline_exceeded",
+                Err(_) => "shutting_down",
+            },
+        );
+        drop(queue);
+        slot.permit = Some(permit?);
         let handle = tokio::task::spawn_blocking(move || work(&mut slot));
         match handle.await {
             Ok(result) => result,
