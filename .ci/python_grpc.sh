@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The Python gRPC client test (tests/python): generates stubs from proto/ at test time and
-# drives a real `zonoplan serve`. Uses $ZONOPLAN_BIN when set; otherwise builds and uses
+# The Python tests (tests/python): the gRPC client (stubs generated from proto/ at test time)
+# and the OTLP trace export to a real receiver (grpcio serving opentelemetry-proto's
+# TraceService), each driving a real `zonoplan serve`. Uses $ZONOPLAN_BIN when set; otherwise builds and uses
 # target/debug/zonoplan. Exits with pytest's status; "no tests collected" (5) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
