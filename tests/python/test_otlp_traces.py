@@ -23,19 +23,15 @@ import secrets
 import signal
 import socket
 import subprocess
-import threading
 import time
 import urllib.request
-from concurrent import futures
 from pathlib import Path
 
 import grpc
 import pytest
-from opentelemetry.proto.collector.trace.v1 import (
-    trace_service_pb2,
-    trace_service_pb2_grpc,
-)
 from opentelemetry.proto.trace.v1 import trace_pb2
+
+from otlp_receiver import serve_receiver
 
 # The server helpers and the generated stubs are the gRPC client test's.
 from test_grpc_client import (  # noqa: F401  (stubs is a fixture)
@@ -65,42 +61,9 @@ PLAN_JSON = {
 }
 
 
-class Receiver(trace_service_pb2_grpc.TraceServiceServicer):
-    """Keeps every exported span, with the resource it came with."""
-
-    def __init__(self):
-        self.spans: list[tuple[dict, trace_pb2.Span]] = []
-        self.changed = threading.Condition()
-
-    def Export(self, request, context):
-        with self.changed:
-            for rs in request.resource_spans:
-                resource = {a.key: a.value.string_value for a in rs.resource.attributes}
-                for ss in rs.scope_spans:
-                    for span in ss.spans:
-                        self.spans.append((resource, span))
-            self.changed.notify_all()
-        return trace_service_pb2.ExportTraceServiceResponse()
-
-    def wait_for(self, pick, timeout: float):
-        """Waits until ``pick(spans)`` is truthy; returns it (None at the timeout)."""
-        deadline = time.monotonic() + timeout
-        with self.changed:
-            while True:
-                found = pick([s for _, s in self.spans])
-                if found or time.monotonic() >= deadline:
-                    return found
-                self.changed.wait(timeout=0.2)
-
-
 @pytest.fixture(scope="module")
 def receiver():
-    recv = Receiver()
-    server = grpc.server(futures.ThreadPoolExecutor(max_workers=4))
-    trace_service_pb2_grpc.add_TraceServiceServicer_to_server(recv, server)
-    port = server.add_insecure_port("127.0.0.1:0")
-    server.start()
-    recv.port = port
+    recv, server = serve_receiver("127.0.0.1:0")
     yield recv
     server.stop(grace=None)
 
