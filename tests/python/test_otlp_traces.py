@@ -241,6 +241,28 @@ def test_rest_and_grpc_plans_arrive_as_children_of_the_callers_span(
         assert attrs.get("rpc.system") == "grpc", attrs
         assert attrs.get("rpc.grpc.status_code") == 0, attrs
 
+        # A session: one span for the whole run, with its step and QP counts.
+        session_trace, _, session_tp = _traceparent()
+        req = urllib.request.Request(
+            srv.url("/v1/sessions"),
+            data=json.dumps({"scenario": "wall-0.15", "duration": 1.0}).encode(),
+            headers={"content-type": "application/json", "traceparent": session_tp},
+            method="POST",
+        )
+        with urllib.request.urlopen(req, timeout=RPC_TIMEOUT_S) as res:
+            assert res.status == 200
+            res.read()
+
+        def session_span(spans):
+            return [s for s in _trace(spans, session_trace) if s.name == "session"]
+
+        found = receiver.wait_for(session_span, ARRIVAL_TIMEOUT_S)
+        assert found and len(found) == 1, _log_tail(srv.log)
+        attrs = _attrs(found[0])
+        assert attrs.get("steps", 0) >= 1, attrs
+        assert attrs.get("qp_solves", 0) >= attrs["steps"], attrs
+        assert attrs.get("completed") is True, attrs
+
         with receiver.changed:
             resources = {r.get("service.name") for r, _ in receiver.spans}
             names = {s.name for _, s in receiver.spans}
