@@ -75,8 +75,13 @@ pub fn init_tracing_from_env(format: LogFormat) -> Result<Tracing, String> {
     let provider = settings.provider()?;
     // Only the service's own spans and events: the exporter's HTTP/2 stack (tonic, hyper,
     // h2) must not trace itself into the queue it drains.
+    // No busy/idle times (two clock reads on every poll of a request's future), thread or
+    // source-location attributes: the spans carry what the service records, nothing per poll.
     let otel = tracing_opentelemetry::layer()
         .with_tracer(provider.tracer("zonoplan"))
+        .with_tracked_inactivity(false)
+        .with_threads(false)
+        .with_location(false)
         .with_filter(
             Targets::new()
                 .with_target("zonoplan", LevelFilter::INFO)
@@ -275,9 +280,15 @@ impl Tracing {
         };
         EXPORTING.store(false, Ordering::Relaxed);
         match provider.shutdown_with_timeout(timeout) {
-            Ok(()) => tracing::info!("traces flushed"),
+            // The SDK's Ok says the exporter stopped in time, not that every span arrived:
+            // the drops are the counter's.
+            Ok(()) => tracing::info!(
+                spans_dropped = SPANS_DROPPED.get(),
+                "trace export stopped, queue flushed"
+            ),
             Err(e) => {
-                tracing::warn!(error = %e, timeout_ms = timeout.as_millis() as u64, "traces not flushed")
+                let timeout_ms = timeout.as_millis() as u64;
+                tracing::warn!(error = %e, timeout_ms, "traces not flushed");
             }
         }
     }

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use tokio::sync::watch;
+use tracing::field;
 
 use super::gate::StepGate;
 use super::runner::{Admission, Runner, RunnerLimits, Slot};
@@ -145,7 +146,12 @@ impl AppState {
                     .shed
                     .with_label_values(&[transport.label()])
                     .inc();
-                tracing::info!(target: TRACE_TARGET, outcome = "shed", limit = *limit as i64, "admission");
+                tracing::info!(
+                    target: TRACE_TARGET,
+                    outcome = "shed",
+                    limit = *limit as i64,
+                    "admission"
+                );
             }
             Err(_) => {}
         }
@@ -180,23 +186,22 @@ impl AppState {
         self.runner
             .compute(admission, move |slot| {
                 let _span = span.enter();
-                use tracing::field::Empty;
                 // The work on its slot, for traces only (the work records what it did).
                 let compute = tracing::info_span!(
                     target: TRACE_TARGET,
                     "compute",
                     otel.name = name,
                     budget_ms = slot.budget_ms() as i64,
-                    error_bound = Empty,
-                    rule = Empty,
-                    qp_outcome = Empty,
-                    qp_solves = Empty,
-                    qp_iterations = Empty,
-                    steps = Empty,
-                    uncertified_steps = Empty,
-                    completed = Empty,
-                    error = Empty,
-                    otel.status_code = Empty,
+                    error_bound = field::Empty,
+                    rule = field::Empty,
+                    qp_outcome = field::Empty,
+                    qp_solves = field::Empty,
+                    qp_iterations = field::Empty,
+                    steps = field::Empty,
+                    uncertified_steps = field::Empty,
+                    completed = field::Empty,
+                    error = field::Empty,
+                    otel.status_code = field::Empty,
                 );
                 let _compute = compute.enter();
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
@@ -215,7 +220,7 @@ impl AppState {
                     other => other,
                 };
                 if let Err(e) = &out {
-                    compute.record("error", tracing::field::display(e));
+                    compute.record("error", field::display(e));
                     compute.record("otel.status_code", "error");
                 }
                 out
