@@ -153,6 +153,24 @@ pub fn exporting() -> bool {
     EXPORTING.load(Ordering::Relaxed)
 }
 
+/// Whether `span` is exported: traces are on and the sampler kept its trace. The spans that
+/// only traces carry ([`TRACE_TARGET`]) are made only then ([`traced_span`]), so a request
+/// the sampler dropped (`OTEL_TRACES_SAMPLER_ARG=0.01`) costs its request span alone.
+pub fn sampled(span: &tracing::Span) -> bool {
+    use opentelemetry::trace::TraceContextExt;
+    exporting() && span.context().span().span_context().is_sampled()
+}
+
+/// A span beneath the current one, made by `make` only when the current one is sampled
+/// ([`sampled`]); `Span::none()` otherwise, for which entering and recording cost nothing.
+pub fn traced_span(make: impl FnOnce() -> tracing::Span) -> tracing::Span {
+    if sampled(&tracing::Span::current()) {
+        make()
+    } else {
+        tracing::Span::none()
+    }
+}
+
 /// Spans that never reached the collector: refused at a full queue, or in a batch whose
 /// export failed (collector down, slow past its timeout). One per process, like the
 /// exporter; every [`Metrics`] registry carries it, at 0 from the start.

@@ -133,19 +133,25 @@ impl AppState {
         client_deadline: Option<Duration>,
     ) -> Result<Admission, ServiceError> {
         let admitted = self.runner.admit(client_deadline);
+        // An event on the request's span, when that is exported.
+        let traced = crate::telemetry::sampled(&tracing::Span::current());
         match &admitted {
-            Ok(admission) => tracing::info!(
+            Ok(admission) if traced => tracing::info!(
                 target: TRACE_TARGET,
                 outcome = "admitted",
                 in_flight = self.runner.in_flight() as i64,
                 budget_ms = admission.budget.as_millis() as i64,
                 "admission"
             ),
+            Ok(_) => {}
             Err(ServiceError::Overloaded { limit }) => {
                 self.metrics
                     .shed
                     .with_label_values(&[transport.label()])
                     .inc();
+                if !traced {
+                    return admitted;
+                }
                 tracing::info!(
                     target: TRACE_TARGET,
                     outcome = "shed",
@@ -187,22 +193,24 @@ impl AppState {
             .compute(admission, move |slot| {
                 let _span = span.enter();
                 // The work on its slot, for traces only (the work records what it did).
-                let compute = tracing::info_span!(
-                    target: TRACE_TARGET,
-                    "compute",
-                    otel.name = name,
-                    budget_ms = slot.budget_ms() as i64,
-                    error_bound = field::Empty,
-                    rule = field::Empty,
-                    qp_outcome = field::Empty,
-                    qp_solves = field::Empty,
-                    qp_iterations = field::Empty,
-                    steps = field::Empty,
-                    uncertified_steps = field::Empty,
-                    completed = field::Empty,
-                    error = field::Empty,
-                    otel.status_code = field::Empty,
-                );
+                let compute = crate::telemetry::traced_span(|| {
+                    tracing::info_span!(
+                        target: TRACE_TARGET,
+                        "compute",
+                        otel.name = name,
+                        budget_ms = slot.budget_ms() as i64,
+                        error_bound = field::Empty,
+                        rule = field::Empty,
+                        qp_outcome = field::Empty,
+                        qp_solves = field::Empty,
+                        qp_iterations = field::Empty,
+                        steps = field::Empty,
+                        uncertified_steps = field::Empty,
+                        completed = field::Empty,
+                        error = field::Empty,
+                        otel.status_code = field::Empty,
+                    )
+                });
                 let _compute = compute.enter();
                 let (deadline, budget_ms) = (slot.deadline(), slot.budget_ms());
                 if let Some(gate) = gate {
@@ -277,7 +285,10 @@ impl AppState {
                 metrics.observe_qp_counts(&step.qp_counts);
                 trace_plan(req.config.error_bound.as_str(), &step);
                 // Rendering is work on the slot too (JSON, protobuf or SVG).
-                let _reply = tracing::info_span!(target: TRACE_TARGET, "reply").entered();
+                let _reply = crate::telemetry::traced_span(
+                    || tracing::info_span!(target: TRACE_TARGET, "reply"),
+                )
+                .entered();
                 finish(&req, &step)
             })
             .await;
@@ -407,7 +418,7 @@ impl AppState {
 /// layer turns unsigned values into strings.
 fn trace_plan(error_bound: &'static str, step: &PlanStep) {
     let span = tracing::Span::current();
-    if span.is_disabled() {
+    if !crate::telemetry::sampled(&span) {
         return;
     }
     span.record("error_bound", error_bound);

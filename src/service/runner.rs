@@ -154,11 +154,13 @@ impl Runner {
             budget: admission.budget,
         };
         // Waiting for a compute slot, for traces only (a disabled span otherwise).
-        let queue = tracing::info_span!(
-            target: crate::telemetry::TRACE_TARGET,
-            "queue",
-            outcome = tracing::field::Empty
-        );
+        let queue = crate::telemetry::traced_span(|| {
+            tracing::info_span!(
+                target: crate::telemetry::TRACE_TARGET,
+                "queue",
+                outcome = tracing::field::Empty
+            )
+        });
         let permit = acquire(&slot.compute, slot.deadline, slot.budget)
             .instrument(queue.clone())
             .await;
