@@ -248,7 +248,13 @@ impl OtlpSettings {
         let exporter = opentelemetry_otlp::SpanExporter::builder()
             .with_tonic()
             .build()
-            .map_err(|e| format!("OTLP trace exporter: {e}"))?;
+            // The SDK's message names its cargo features; the operator needs the fix.
+            .map_err(|e| {
+                format!(
+                    "OTLP trace exporter: {e} (zonoplan exports over plaintext OTLP/gRPC only: \
+                     point OTEL_EXPORTER_OTLP_ENDPOINT at an http:// collector)"
+                )
+            })?;
         let queued = Arc::new(AtomicUsize::new(0));
         let exporter = CountingExporter {
             inner: exporter,
