@@ -436,7 +436,7 @@ async fn the_wire_validates_and_echoes_passive_safety() {
     let status = grpc.plan(req).await.expect_err("refused");
     assert_eq!(status.code(), tonic::Code::InvalidArgument);
     assert!(
-        status.message().contains("/config/passive_safety"),
+        status.message().contains("config.passive_safety"),
         "{status:?}"
     );
     server.stop().await;
