@@ -786,12 +786,16 @@ fn simulate_one(
     );
     if let Some(f) = &m.failure {
         outln!(
-            "failure {} at step {}: true state first crosses a wall at {}, the set at {}; least clearance over the next N = {} steps: set {}, true state {}; rest of the run: true state {}",
+            "failure {} at step {}: true state first crosses a wall at {}, the set at {}; least clearance over the next {} steps: set {}, true state {}; rest of the run: true state {}",
             f.mode.as_str(),
             f.at_step,
             f.first_crossing_step.map_or("never".into(), |k| k.to_string()),
             f.set_first_crossing_step.map_or("never".into(), |k| k.to_string()),
-            req.spec.config.horizon,
+            // The window the metrics watched: N, or ⌈T/h⌉ under passive safety.
+            match &req.spec.config.passive_safety {
+                Some(p) => format!("⌈T/h⌉ = {}", p.steps(req.spec.config.step)),
+                None => format!("N = {}", req.spec.config.horizon),
+            },
             metres(f.min_clearance_horizon),
             metres(f.min_true_clearance_horizon),
             metres(f.min_true_clearance_rest),

@@ -447,3 +447,25 @@ fn robustness_spec_reproduces_the_80_perturbed_runs() {
         ratios[79]
     );
 }
+
+/// Passive safety is a field like any other: a sweep over `config.passive_safety.enabled`
+/// with a stuck actuator at k_f = 8 puts the run without it (the vehicle crosses the wall
+/// within the window) beside the run with it (clear), one row each.
+#[test]
+fn a_sweep_over_passive_safety_shows_what_it_buys() {
+    let d = dir("passive");
+    let spec = write_spec(
+        &d,
+        "base:\n  scenario: horizon6-wall-0.15\n  config: {error_bound: tight, passive_safety: {failures: [stuck]}}\n  failure: {at_step: 8, mode: stuck}\ngrid:\n  - pointer: /config/passive_safety/enabled\n    values: [false, true]\n",
+    );
+    let out = d.join("out");
+    sweep_ok(&["--spec", &spec, "--out", &s(&out), "--jobs", "1"]);
+    let runs = rows(&read(&out.join("runs.csv")));
+    assert_eq!(runs.len(), 2);
+    let clearance = |r: &HashMap<String, String>| num(r, "failure_min_true_clearance_horizon");
+    let (off, on) = (&runs[0], &runs[1]);
+    assert_eq!(off["/config/passive_safety/enabled"], "false");
+    assert!(clearance(off) < 0.0, "without it: {}", clearance(off));
+    assert!(clearance(on) > 0.0, "with it: {}", clearance(on));
+    assert_eq!(num(on, "infeasible_steps"), 0.0);
+}

@@ -45,7 +45,7 @@ DEFAULT_GENERATORS = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
 DEFAULT_REFERENCE = [0.15, 2.0]
 DEFAULT_X_MAX = 0.22
 HORIZON = 4
-SCENARIO_COUNT = 25
+SCENARIO_COUNT = 27
 
 
 # --------------------------------------------------------------------------------------
@@ -369,6 +369,36 @@ def test_qp_solver_is_named_and_an_unknown_one_is_invalid_argument(planner, stub
     assert_invalid_argument_naming(
         lambda: planner.Plan(unknown, timeout=RPC_TIMEOUT_S), "config.qp_solver"
     )
+
+
+def test_passive_safety_is_echoed_and_refused_under_thesis(planner, stubs):
+    pb = stubs.pb
+    passive = pb.PassiveSafety(failures=["stuck", "zero"], horizon=0.4)
+    reply = planner.Plan(
+        default_plan_request(pb, config=pb.Config(passive_safety=passive)),
+        timeout=RPC_TIMEOUT_S,
+    )
+    assert_optimal_plan(reply, "tight")
+    assert list(reply.passive_safety.failures) == ["zero", "stuck"]
+    assert abs(reply.passive_safety.horizon - 0.4) < 1e-12
+    # Off by default: the message is absent.
+    plain = planner.Plan(default_plan_request(pb), timeout=RPC_TIMEOUT_S)
+    assert not plain.HasField("passive_safety")
+    refused = default_plan_request(
+        pb, config=pb.Config(error_bound="thesis", passive_safety=pb.PassiveSafety())
+    )
+    assert_invalid_argument_naming(
+        lambda: planner.Plan(refused, timeout=RPC_TIMEOUT_S), "config.passive_safety"
+    )
+    # A preset with it on streams its summary with the echo.
+    events = list(
+        planner.RunSession(
+            pb.SessionRequest(scenario="passive-wall", duration=0.5), timeout=RPC_TIMEOUT_S
+        )
+    )
+    summary = events[-1].summary
+    assert list(summary.passive_safety.failures) == ["nominal", "zero", "stuck"]
+    assert summary.metrics.violations == 0
 
 
 def test_run_session_wall_015(planner, stubs):
