@@ -51,8 +51,9 @@ start_server /healthz --budget-ms 10000
 # <= 10000 for a session, where step and duration may come from the named scenario. The
 # hook repairs just those in *positive* cases, so positive_data_acceptance stays meaningful
 # (every other schema-valid body must be accepted). It also caps a positive session at 100
-# steps and at 1000 steps times horizon (5 with include_plans, whose whole-JSON reply is
-# limited to 8 MiB) so that the run stays bounded. Obstacles, per-step references and paths
+# steps and at 500 steps times horizon (5 with include_plans, whose whole-JSON reply is
+# limited to 8 MiB) so that the run stays bounded (at 1000, a 16-step N = 59 `tight` session
+# toward far waypoints took the debug build past its 10 s budget on the loaded CI machine). Obstacles, per-step references and paths
 # have rules of their own (a convex,
 # non-degenerate polygon, a non-zero normal, a start set clear of every obstacle, a reference
 # list of exactly N points, not both `reference` and `path`): positive cases get each
@@ -168,7 +169,7 @@ def _bound_steps(body):
 # 1 s at 100 m/s can move an obstacle), still within the 1e6 m coordinate limit.
 FAR = 5e5
 # Steps times horizon of a positive session case (see _bound_steps).
-SESSION_WORK = 1000
+SESSION_WORK = 500
 OBSTACLE_SIZE = 10.0
 DEFAULT_HORIZON = 4
 

@@ -468,7 +468,7 @@ pub struct Metrics {
     pub solver_iterations: Histogram,
     pub solver_status: IntCounterVec,
     pub qp_solves: IntCounterVec,
-    pub qp_fallbacks: IntCounter,
+    pub qp_fallbacks: IntCounterVec,
     pub shed: IntCounterVec,
     pub deadline_exceeded: IntCounterVec,
     pub in_flight: IntGauge,
@@ -553,12 +553,15 @@ impl Metrics {
         for kind in QpSolverKind::CONCRETE {
             qp_solves.with_label_values(&[kind.as_str()]);
         }
+        // `solver` is the one that failed (Clarabel then solved): active_set or riccati.
         let qp_fallbacks = counter(
             "zonoplan_qp_fallbacks_total",
-            "Active-set or Riccati QP solves that failed numerically and were solved by Clarabel instead.",
-            &[],
-        )
-        .with_label_values(&[] as &[&str]);
+            "Active-set or Riccati QP solves that failed numerically and were solved by Clarabel instead, by the solver that failed.",
+            &["solver"],
+        );
+        for kind in [QpSolverKind::ActiveSet, QpSolverKind::Riccati] {
+            qp_fallbacks.with_label_values(&[kind.as_str()]);
+        }
         let shed = counter(
             "zonoplan_requests_shed_total",
             "Requests refused at the concurrency limit.",
@@ -676,7 +679,17 @@ impl Metrics {
                 self.qp_solves.with_label_values(&[kind.as_str()]).inc_by(n);
             }
         }
-        self.qp_fallbacks.inc_by(counts.fallbacks);
+        let riccati = counts.riccati_fallbacks.min(counts.fallbacks);
+        for (kind, n) in [
+            (QpSolverKind::ActiveSet, counts.fallbacks - riccati),
+            (QpSolverKind::Riccati, riccati),
+        ] {
+            if n > 0 {
+                self.qp_fallbacks
+                    .with_label_values(&[kind.as_str()])
+                    .inc_by(n);
+            }
+        }
     }
 
     /// The Prometheus text exposition format 0.0.4.
@@ -1001,7 +1014,8 @@ mod tests {
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 0"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 0"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 0"));
-        assert!(text.contains("zonoplan_qp_fallbacks_total 0"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total{solver=\"active_set\"} 0"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total{solver=\"riccati\"} 0"));
         // So are the labelled counters the dashboard and the alerts read.
         for sample in [
             "zonoplan_requests_shed_total{transport=\"grpc\"} 0",
@@ -1019,13 +1033,15 @@ mod tests {
             clarabel: 2,
             active_set: 5,
             riccati: 3,
-            fallbacks: 1,
+            fallbacks: 3,
+            riccati_fallbacks: 1,
             polish_refused: 0,
         });
         let text = m.encode();
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"clarabel\"} 2"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"active_set\"} 5"));
         assert!(text.contains("zonoplan_qp_solves_total{solver=\"riccati\"} 3"));
-        assert!(text.contains("zonoplan_qp_fallbacks_total 1"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total{solver=\"active_set\"} 2"));
+        assert!(text.contains("zonoplan_qp_fallbacks_total{solver=\"riccati\"} 1"));
     }
 }

@@ -188,9 +188,9 @@ pub struct QpResult {
     pub cost: Option<f64>,
     /// The solver that produced the outcome.
     pub solver: QpSolverKind,
-    /// The active-set or Riccati solver reported a numerical failure and Clarabel solved
-    /// instead.
-    pub fell_back: bool,
+    /// The active-set or Riccati solver that reported a numerical failure, when Clarabel
+    /// solved instead.
+    pub fell_back: Option<QpSolverKind>,
     /// Clarabel solved, its point could not be polished on its active set (not primal
     /// feasible to 1e-12 or a wrong-signed multiplier), and the dual active-set method
     /// from that guess failed too: Clarabel's own point is returned.
@@ -948,7 +948,8 @@ impl Mpc {
             self.layout.input_index(0),
         );
         let model_error = step.model_error.to_vec();
-        let fell_back = self.kind != QpSolverKind::Clarabel && solved.is_none();
+        let fell_back =
+            (self.kind != QpSolverKind::Clarabel && solved.is_none()).then_some(self.kind);
         let mut polish_refused = false;
         let (solver, outcome, iterations, solve_time_us, solution) = match solved {
             Some((outcome, iterations, solve_time_us, du)) => {

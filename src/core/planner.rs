@@ -62,6 +62,9 @@ pub struct QpCounts {
     /// Active-set solves that reported a numerical failure and were solved by Clarabel
     /// instead (so also counted in `clarabel`).
     pub fallbacks: u64,
+    /// The fallbacks among them whose failed solver was the Riccati method (the rest were
+    /// the active-set method's).
+    pub riccati_fallbacks: u64,
     /// Clarabel solves whose polish was refused (Clarabel's own point returned).
     pub polish_refused: u64,
 }
@@ -75,7 +78,8 @@ impl QpCounts {
             // `Auto` never names a result (Mpc resolves it); count it where it would run.
             QpSolverKind::Clarabel | QpSolverKind::Auto => self.clarabel += 1,
         }
-        self.fallbacks += u64::from(qp.fell_back);
+        self.fallbacks += u64::from(qp.fell_back.is_some());
+        self.riccati_fallbacks += u64::from(qp.fell_back == Some(QpSolverKind::Riccati));
         self.polish_refused += u64::from(qp.polish_refused);
     }
 
@@ -89,6 +93,7 @@ impl QpCounts {
         self.active_set += other.active_set;
         self.riccati += other.riccati;
         self.fallbacks += other.fallbacks;
+        self.riccati_fallbacks += other.riccati_fallbacks;
         self.polish_refused += other.polish_refused;
     }
 

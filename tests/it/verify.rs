@@ -447,7 +447,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
             separators: Vec::new(),
             wall_bulge: Vec::new(),
             solver: zonoplan::core::config::QpSolverKind::Clarabel,
-            fell_back: false,
+            fell_back: None,
             polish_refused: false,
             passive_slack: f64::INFINITY,
             cost: Some(0.0),
