@@ -137,11 +137,11 @@ tests:
         values: '0+97x40'
       - series: 'zonoplan_qp_solves_total{job="zonoplan", instance="a", solver="clarabel"}'
         values: '0+3x40'
-      - series: 'zonoplan_qp_fallbacks_total{job="zonoplan", instance="a"}'
+      - series: 'zonoplan_qp_fallbacks_total{job="zonoplan", instance="a", solver="active_set"}'
         values: '0+3x40'
       - series: 'zonoplan_qp_solves_total{job="rare", instance="b", solver="active_set"}'
         values: '0+999x40'
-      - series: 'zonoplan_qp_fallbacks_total{job="rare", instance="b"}'
+      - series: 'zonoplan_qp_fallbacks_total{job="rare", instance="b", solver="riccati"}'
         values: '0+1x40'
     alert_rule_test:
       - alertname: ZonoplanQpFallbacks

@@ -91,27 +91,8 @@ impl PlannerService {
     pub fn verify(&self, req: &VerifyRequest) -> Result<(PlanStep, VerifyReport), ServiceError> {
         let step = self.plan(&req.plan)?;
         let p = &req.plan;
-        let report = verify_plan(&p.state, &p.world(), p.time, &p.config, &step, req.sampling)
-            .map_err(|e| match e {
-                // The caller (`AppState::run`) names its budget in the error.
-                VerifyError::DeadlineExceeded { .. } => {
-                    ServiceError::DeadlineExceeded { budget_ms: 0 }
-                }
-                VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => {
-                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
-                        field: "/samples".into(),
-                        message: e.to_string(),
-                    }])
-                }
-                VerifyError::Instants { .. } => {
-                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
-                        field: "/instants".into(),
-                        message: e.to_string(),
-                    }])
-                }
-                other => ServiceError::Internal(other.to_string()),
-            })?;
-        let mut report = report;
+        let mut report = verify_plan(&p.state, &p.world(), p.time, &p.config, &step, req.sampling)
+            .map_err(verify_error)?;
         if let (Some(passive), Some(_)) = (&req.passive, &step.qp.predicted) {
             let s = req.sampling;
             let checks = check_continuations(
@@ -122,18 +103,7 @@ impl PlannerService {
                 passive,
                 (s.samples, s.instants, s.seed),
             )
-            .map_err(|e| match e {
-                VerifyError::DeadlineExceeded { .. } => {
-                    ServiceError::DeadlineExceeded { budget_ms: 0 }
-                }
-                VerifyError::TooManyFlows { .. } => {
-                    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
-                        field: "/passive".into(),
-                        message: e.to_string(),
-                    }])
-                }
-                other => ServiceError::Internal(other.to_string()),
-            })?;
+            .map_err(verify_error)?;
             report.continuations = Some((passive.horizon, checks));
         }
         Ok((step, report))
@@ -269,4 +239,22 @@ fn ensure_finite_step(step: &SessionStep) -> Result<(), ServiceError> {
             "the session produced a non-finite state".into(),
         ))
     }
+}
+
+/// A check that could not run, as the service reports it: the deadline (the caller,
+/// `AppState::run`, names its budget), a work limit at the field that sets it, else internal.
+fn verify_error(e: VerifyError) -> ServiceError {
+    let field = match e {
+        VerifyError::DeadlineExceeded { .. } => {
+            return ServiceError::DeadlineExceeded { budget_ms: 0 };
+        }
+        VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => "/samples",
+        VerifyError::Instants { .. } => "/instants",
+        VerifyError::TooManyFlows { .. } => "/passive",
+        other => return ServiceError::Internal(other.to_string()),
+    };
+    ServiceError::InvalidArgument(vec![crate::api::FieldViolation {
+        field: field.into(),
+        message: e.to_string(),
+    }])
 }

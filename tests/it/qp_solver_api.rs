@@ -42,7 +42,10 @@ async fn plan_replies_name_the_solver_and_metrics_count_it() {
         let line = format!("zonoplan_qp_solves_total{{solver=\"{name}\"}}");
         assert_eq!(sample(&before, &line), Some(0), "{line} in\n{before}");
     }
-    assert_eq!(sample(&before, "zonoplan_qp_fallbacks_total"), Some(0));
+    for failed in ["active_set", "riccati"] {
+        let line = format!("zonoplan_qp_fallbacks_total{{solver=\"{failed}\"}}");
+        assert_eq!(sample(&before, &line), Some(0), "{line} in\n{before}");
+    }
 
     let mut solved = std::collections::BTreeMap::<String, u64>::new();
     for (asked, ran) in [
@@ -70,7 +73,10 @@ async fn plan_replies_name_the_solver_and_metrics_count_it() {
         );
     }
     // The default request plans without a numerical failure on either solver.
-    assert_eq!(sample(&after, "zonoplan_qp_fallbacks_total"), Some(0));
+    for failed in ["active_set", "riccati"] {
+        let line = format!("zonoplan_qp_fallbacks_total{{solver=\"{failed}\"}}");
+        assert_eq!(sample(&after, &line), Some(0), "{line} in\n{after}");
+    }
     server.stop().await;
 }
 
