@@ -114,7 +114,15 @@ impl Walls {
     }
 
     pub fn is_empty(&self) -> bool {
-        self.x_min.is_none() && self.x_max.is_none() && self.y_min.is_none() && self.y_max.is_none()
+        self.len() == 0
+    }
+
+    /// How many walls exist (each is one row per predicted step of the MPC).
+    pub fn len(&self) -> usize {
+        [self.x_min, self.x_max, self.y_min, self.y_max]
+            .iter()
+            .filter(|w| w.is_some())
+            .count()
     }
 }
 

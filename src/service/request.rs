@@ -384,15 +384,7 @@ pub(crate) fn passive_rows_within_limit(v: &mut Violations, cfg: &PlannerConfig,
     let Some(p) = &cfg.passive_safety else {
         return;
     };
-    let walls = [
-        world.walls.x_min,
-        world.walls.x_max,
-        world.walls.y_min,
-        world.walls.y_max,
-    ]
-    .iter()
-    .filter(|w| w.is_some())
-    .count();
+    let walls = world.walls.len();
     let rows = row_count(
         p,
         cfg.horizon,

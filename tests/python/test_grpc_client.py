@@ -132,6 +132,9 @@ class Server:
     def grpc_target(self) -> str:
         return f"127.0.0.1:{self.grpc_port}"
 
+    def url(self, path: str) -> str:
+        return f"http://127.0.0.1:{self.http_port}{path}"
+
 
 def _wait_serving(proc: subprocess.Popen, target: str, deadline: float) -> str | None:
     """Polls Health/Check until SERVING; returns None when serving, else why not."""
@@ -152,13 +155,11 @@ def _wait_serving(proc: subprocess.Popen, target: str, deadline: float) -> str |
     return f"not SERVING within {STARTUP_TIMEOUT_S} s ({why})"
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
+def start_server(logdir: Path, extra_args: tuple[str, ...] = (), env: dict | None = None) -> Server:
+    """`zonoplan serve` on two free loopback ports with `extra_args`, once Health/Check says
+    SERVING. The free ports could be taken between probing and binding: tries a few times."""
     binary = _binary()
-    logdir = tmp_path_factory.mktemp("zonoplan_server")
-    proc = None
     failures = []
-    # The free ports could be taken between probing and binding: try a few times.
     for attempt in range(3):
         http_port, grpc_port = _free_ports(2)
         log = logdir / f"server-{attempt}.log"
@@ -171,44 +172,52 @@ def server(tmp_path_factory):
                     f"127.0.0.1:{http_port}",
                     "--grpc",
                     f"127.0.0.1:{grpc_port}",
+                    *extra_args,
                 ],
                 stdin=subprocess.DEVNULL,
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 cwd=REPO,
-                env={**os.environ, "NO_COLOR": "1"},
+                env={**os.environ, "NO_COLOR": "1", **(env or {})},
             )
         why = _wait_serving(
             proc, f"127.0.0.1:{grpc_port}", time.monotonic() + STARTUP_TIMEOUT_S
         )
         if why is None:
-            break
+            return Server(proc, http_port, grpc_port, log)
         failures.append(f"attempt {attempt}: {why}\n{_log_tail(log)}")
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-        proc = None
-    if proc is None:
-        pytest.fail("zonoplan serve did not start:\n" + "\n\n".join(failures))
+    pytest.fail("zonoplan serve did not start:\n" + "\n\n".join(failures))
 
-    srv = Server(proc, http_port, grpc_port, log)
+
+def stop_server(srv: Server) -> None:
+    """SIGTERM, then the clean exit 0 within SHUTDOWN_TIMEOUT_S."""
+    proc = srv.proc
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=SHUTDOWN_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            pytest.fail(
+                f"server did not exit within {SHUTDOWN_TIMEOUT_S} s of SIGTERM:\n"
+                + _log_tail(srv.log)
+            )
+    assert proc.returncode == 0, (
+        f"server exited {proc.returncode} after SIGTERM (want 0):\n" + _log_tail(srv.log)
+    )
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    srv = start_server(tmp_path_factory.mktemp("zonoplan_server"))
     try:
         yield srv
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=SHUTDOWN_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-                pytest.fail(
-                    f"server did not exit within {SHUTDOWN_TIMEOUT_S} s of SIGTERM:\n"
-                    + _log_tail(log)
-                )
-        assert proc.returncode == 0, (
-            f"server exited {proc.returncode} after SIGTERM (want 0):\n" + _log_tail(log)
-        )
+        stop_server(srv)
 
 
 @pytest.fixture(scope="session")

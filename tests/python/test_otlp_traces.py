@@ -20,9 +20,7 @@ from __future__ import annotations
 import json
 import os
 import secrets
-import signal
 import socket
-import subprocess
 import time
 import urllib.request
 from pathlib import Path
@@ -35,14 +33,12 @@ from otlp_receiver import serve_receiver
 
 # The server helpers and the generated stubs are the gRPC client test's.
 from test_grpc_client import (  # noqa: F401  (stubs is a fixture)
-    STARTUP_TIMEOUT_S,
-    SHUTDOWN_TIMEOUT_S,
     RPC_TIMEOUT_S,
-    _binary,
-    _free_ports,
+    Server,
     _log_tail,
-    _wait_serving,
     default_plan_request,
+    start_server,
+    stop_server,
     stubs,
 )
 
@@ -68,63 +64,12 @@ def receiver():
     server.stop(grace=None)
 
 
-class Traced:
-    def __init__(self, proc, http_port, grpc_port, log):
-        self.proc = proc
-        self.http_port = http_port
-        self.grpc_port = grpc_port
-        self.log = log
-
-    def url(self, path: str) -> str:
-        return f"http://127.0.0.1:{self.http_port}{path}"
+def _start(tmp_path: Path, env: dict[str, str]) -> Server:
+    # A shutdown bound well under the test's wait for the exit: the flush is bounded by it.
+    return start_server(tmp_path, ("--shutdown-timeout-ms", "10000"), env)
 
 
-def _start(tmp_path: Path, env: dict[str, str]) -> Traced:
-    binary = _binary()
-    failures = []
-    for attempt in range(3):
-        http_port, grpc_port = _free_ports(2)
-        log = tmp_path / f"server-{attempt}.log"
-        with open(log, "wb") as out:
-            proc = subprocess.Popen(
-                [
-                    str(binary),
-                    "serve",
-                    "--http",
-                    f"127.0.0.1:{http_port}",
-                    "--grpc",
-                    f"127.0.0.1:{grpc_port}",
-                    "--shutdown-timeout-ms",
-                    "10000",
-                ],
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                env={**os.environ, "NO_COLOR": "1", **env},
-            )
-        why = _wait_serving(proc, f"127.0.0.1:{grpc_port}", time.monotonic() + STARTUP_TIMEOUT_S)
-        if why is None:
-            return Traced(proc, http_port, grpc_port, log)
-        failures.append(f"attempt {attempt}: {why}\n{_log_tail(log)}")
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    pytest.fail("zonoplan serve did not start:\n" + "\n\n".join(failures))
-
-
-def _stop(srv: Traced) -> None:
-    if srv.proc.poll() is None:
-        srv.proc.send_signal(signal.SIGTERM)
-        try:
-            srv.proc.wait(timeout=SHUTDOWN_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            srv.proc.kill()
-            srv.proc.wait()
-            pytest.fail("server did not exit after SIGTERM:\n" + _log_tail(srv.log))
-    assert srv.proc.returncode == 0, _log_tail(srv.log)
-
-
-def _post_plan(srv: Traced, headers: dict[str, str]):
+def _post_plan(srv: Server, headers: dict[str, str]):
     req = urllib.request.Request(
         srv.url("/v1/plan"),
         data=json.dumps(PLAN_JSON).encode(),
@@ -270,7 +215,7 @@ def test_rest_and_grpc_plans_arrive_as_children_of_the_callers_span(
         # The health checks that saw the server up, and probes in general, are not traced.
         assert not [n for n in names if "health" in n.lower() or n.startswith("GET ")], names
     finally:
-        _stop(srv)
+        stop_server(srv)
 
 
 def test_a_request_without_traceparent_starts_a_trace_of_its_own(receiver, tmp_path):
@@ -300,10 +245,10 @@ def test_a_request_without_traceparent_starts_a_trace_of_its_own(receiver, tmp_p
         assert found[0].parent_span_id == b"", found[0]
         assert len(found[0].trace_id) == 16 and found[0].trace_id != bytes(16)
     finally:
-        _stop(srv)
+        stop_server(srv)
 
 
-def _dropped(srv: Traced) -> float:
+def _dropped(srv: Server) -> float:
     with urllib.request.urlopen(srv.url("/metrics"), timeout=RPC_TIMEOUT_S) as res:
         text = res.read().decode()
     for line in text.splitlines():
@@ -344,5 +289,5 @@ def test_a_collector_that_is_down_costs_spans_not_answers(tmp_path):
             time.sleep(0.2)
         assert _dropped(srv) > 0, _log_tail(srv.log)
     finally:
-        _stop(srv)
+        stop_server(srv)
         closed.close()
