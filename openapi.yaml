@@ -1488,6 +1488,86 @@ components:
           oneOf:
             - $ref: "#/components/schemas/PassiveSafety"
             - type: "null"
+        footprint:
+          oneOf:
+            - $ref: "#/components/schemas/Footprint"
+            - type: "null"
+        acceleration_limits:
+          oneOf:
+            - $ref: "#/components/schemas/AccelerationLimits"
+            - type: "null"
+    AccelerationLimits:
+      description: |
+        Limits on consecutive inputs (docs/acceleration-limits.md): a_min h <= v_j - v_{j-1}
+        <= a_max h and |ω_j - ω_{j-1}| <= α_max h for every planned input, the first against
+        `previous_input` (a session: the last applied input, u* before the first step). Rows
+        of the QP: not with a named `riccati` solver (422). Every input a session applies
+        keeps them, its fallbacks included.
+      type: object
+      additionalProperties: false
+      required: [linear, angular]
+      properties:
+        linear:
+          description: "[a_min, a_max] (m/s^2), a_min <= 0 <= a_max, magnitudes at most 1000."
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: -1000
+            maximum: 1000
+        angular:
+          description: α_max (rad/s^2), 0 to 1000.
+          type: number
+          minimum: 0
+          maximum: 1000
+    Footprint:
+      description: |
+        The vehicle's body about the reference point (docs/footprint.md), in the body frame (m;
+        x ahead, y to the left). Every wall, obstacle, swept and passive-safety row covers the
+        body rotated over the headings its set can have, and every clearance is the body's.
+        `point` (the default) is the thesis's vehicle; `disc` needs `radius` (> 0, at most
+        100); `polygon` needs 3 to 32 `vertices` of a convex polygon (either orientation, no
+        repeated or collinear vertices, coordinates within 100). Anything else is 422 naming
+        the field.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [kind]
+          properties:
+            kind:
+              type: string
+              enum: [point]
+        - type: object
+          additionalProperties: false
+          required: [kind, radius]
+          properties:
+            kind:
+              type: string
+              enum: [disc]
+            radius:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 100
+        - type: object
+          additionalProperties: false
+          required: [kind, vertices]
+          properties:
+            kind:
+              type: string
+              enum: [polygon]
+            vertices:
+              type: array
+              minItems: 3
+              maxItems: 32
+              items:
+                type: array
+                minItems: 2
+                maxItems: 2
+                items:
+                  type: number
+                  minimum: -100
+                  maximum: 100
     PassiveSafety:
       description: |
         Passive safety as a constraint (docs/error-bounds.md, "Passive safety"): for every
@@ -1553,6 +1633,23 @@ components:
             - type: "null"
         warm_start:
           $ref: "#/components/schemas/WarmStart"
+        previous_input:
+          $ref: "#/components/schemas/PreviousInput"
+    PreviousInput:
+      description: |
+        The last applied input [v (m/s), ω (rad/s)], each at most 100 in magnitude: the first
+        planned input is within `config.acceleration_limits` of it
+        (docs/acceleration-limits.md). Ignored without acceleration limits; absent, the first
+        input is free.
+      oneOf:
+        - type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: -100
+            maximum: 100
+        - type: "null"
     WarmStart:
       description: |
         The previous plan's inputs [v (m/s), ω (rad/s)], each at most 100 in magnitude,
@@ -1598,6 +1695,8 @@ components:
             - type: "null"
         warm_start:
           $ref: "#/components/schemas/WarmStart"
+        previous_input:
+          $ref: "#/components/schemas/PreviousInput"
         samples:
           description: Trajectories of each kind (planned and tube), in 1..100 000 (default 10 000).
           type: [integer, "null"]
@@ -2541,6 +2640,10 @@ components:
           type: string
         passive_safety:
           $ref: "#/components/schemas/PassiveSafety"
+        footprint:
+          $ref: "#/components/schemas/Footprint"
+        acceleration_limits:
+          $ref: "#/components/schemas/AccelerationLimits"
     Scenario:
       description: A thesis preset with its full parameters; a session request with `scenario` set to its name starts from these.
       type: object

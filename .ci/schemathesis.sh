@@ -331,6 +331,37 @@ def _repair_passive(body, path):
         body["include_plans"] = False
 
 
+def _repair_body_and_limits(body):
+    """A footprint and acceleration limits as the spec states them in words: a convex
+    polygon (here a small regular one with the generated count of vertices), a disc of at
+    most 1 m; a_min <= 0 <= a_max; no acceleration rows for a named `riccati` solver."""
+    config = body.get("config")
+    if not isinstance(config, dict):
+        return
+    f = config.get("footprint")
+    if isinstance(f, dict):
+        if f.get("kind") == "polygon":
+            v = f.get("vertices")
+            n = min(max(len(v), 3), 32) if isinstance(v, list) else 4
+            f["vertices"] = [[0.01 * math.cos(2 * math.pi * i / n),
+                              0.01 * math.sin(2 * math.pi * i / n)] for i in range(n)]
+            f.pop("radius", None)
+        elif f.get("kind") == "disc":
+            r = f.get("radius")
+            f["radius"] = min(r, 1.0) if _is_number(r) and r > 0 else 0.01
+            f.pop("vertices", None)
+        else:
+            f.pop("radius", None)
+            f.pop("vertices", None)
+    a = config.get("acceleration_limits")
+    if isinstance(a, dict):
+        lin = a.get("linear")
+        if isinstance(lin, list) and len(lin) == 2 and all(_is_number(x) for x in lin):
+            a["linear"] = [min(min(lin), 0), max(max(lin), 0)]
+        if config.get("qp_solver") == "riccati":
+            config["acceleration_limits"] = None
+
+
 @schemathesis.hook
 def map_case(ctx, case):
     meta = case.meta
@@ -350,6 +381,7 @@ def map_case(ctx, case):
         _repair_verify(case.body)
     if path in ("/v1/plan", "/v1/sessions", "/v1/verify"):
         _repair_passive(case.body, path)
+        _repair_body_and_limits(case.body)
     if path == "/v1/sessions":
         _bound_steps(case.body)
         if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:

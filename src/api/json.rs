@@ -146,6 +146,34 @@ pub struct ConfigJson {
     /// absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub passive_safety: Option<PassiveSafetyJson>,
+    /// The vehicle's body about the reference point (docs/footprint.md); a point when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub footprint: Option<FootprintJson>,
+    /// Limits on consecutive inputs (docs/acceleration-limits.md); none when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_limits: Option<AccelerationLimitsJson>,
+}
+
+/// `config.acceleration_limits`: `{"linear": [a_min, a_max], "angular": alpha_max}` (m/s²,
+/// rad/s²).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelerationLimitsJson {
+    pub linear: Vec<f64>,
+    pub angular: f64,
+}
+
+/// `config.footprint`: `{"kind": "disc", "radius": r}` or `{"kind": "polygon", "vertices":
+/// [[x, y], ...]}` in the body frame (m; x ahead, y to the left).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FootprintJson {
+    /// `point`, `disc` or `polygon`.
+    pub kind: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<Vec<f64>>>,
 }
 
 /// `config.passive_safety`: the failures every predicted set must survive, for T seconds.
@@ -216,6 +244,8 @@ impl ConfigJson {
                 }),
                 (a, b) => a.or_else(|| b.clone()),
             },
+            footprint: pick(self.footprint, &base.footprint),
+            acceleration_limits: pick(self.acceleration_limits, &base.acceleration_limits),
         }
     }
 }
@@ -238,6 +268,10 @@ pub struct PlanRequestJson {
     /// The previous plan's inputs [v, ω] (`tight` mode): the nominal plan to start from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<Vec<Vec<f64>>>,
+    /// The last applied input [v, ω], which the first input's acceleration limits are
+    /// against (ignored without `config.acceleration_limits`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous_input: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -625,6 +659,8 @@ pub struct VerifyRequestJson {
     pub config: Option<ConfigJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<Vec<Vec<f64>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous_input: Option<Vec<f64>>,
     /// Trajectories of each kind (default 10 000).
     #[serde(
         default,

@@ -22,8 +22,9 @@
 
 use super::config::PlannerConfig;
 use super::geometry::{convex_hull, Point};
-use super::unicycle::Input;
-use super::world::{position_polygon, World};
+use super::interval::Interval;
+use super::unicycle::{Input, State};
+use super::world::{heading_range, position_polygon, walls_clearance, World};
 use super::zonotope::Zonotope;
 
 /// B = h²·|v|·|ω|/8 (m): how far the exact flow of one step under the constant input u
@@ -65,6 +66,9 @@ pub fn step_clearance(
     h: f64,
 ) -> Option<f64> {
     let bulge = arc_bulge(h, u);
+    if !world.footprint.is_point() {
+        return body_step_clearance(world, t, from, to, h, bulge);
+    }
     let (c0, r0) = position_box(from);
     let (c1, r1) = position_box(to);
     let walls = match (world.walls.clearance(c0, r0), world.walls.clearance(c1, r1)) {
@@ -85,18 +89,69 @@ pub fn step_clearance(
     obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
 }
 
+/// [`step_clearance`] with a footprint (docs/footprint.md (F3)): the position polygons
+/// inflated by the body's cover over the headings of both sets (θ moves linearly within a
+/// step, so it stays in their hull), then the same hulls, walls through the inflated
+/// polygons' boxes.
+fn body_step_clearance(
+    world: &World,
+    t: f64,
+    from: &Zonotope,
+    to: &Zonotope,
+    h: f64,
+    bulge: f64,
+) -> Option<f64> {
+    let (Some(p0), Some(p1)) = (position_polygon(from), position_polygon(to)) else {
+        return Some(f64::NEG_INFINITY);
+    };
+    let headings = heading_range(from).hull(&heading_range(to));
+    let (b0, b1) = (world.body(&p0, headings), world.body(&p1, headings));
+    let walls = match (
+        walls_clearance(&world.walls, &b0),
+        walls_clearance(&world.walls, &b1),
+    ) {
+        (Some(a), Some(b)) => Some(a.min(b) - bulge),
+        _ => None,
+    };
+    let obstacles = world.obstacles.iter().map(|o| {
+        let w = o.velocity();
+        let hull = hull_with_shifted(&b0, &b1, [-w[0] * h, -w[1] * h]);
+        o.clearance(t, &hull) - bulge
+    });
+    obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+}
+
 /// [`step_clearance`] for one vehicle: a sound lower bound on the signed distance of every
 /// position of the step from `p0` (at t) to `p1` (at t + h) under `u` from the walls and
-/// obstacles (the chord, in each moving obstacle's frame, minus [`arc_bulge`]).
+/// obstacles (the chord, in each moving obstacle's frame, minus [`arc_bulge`]); with a
+/// footprint, the chord's ends carry the body's cover over the headings between `x0`'s and
+/// `x1`'s.
 pub fn segment_clearance(
     world: &World,
     t: f64,
-    p0: Point,
-    p1: Point,
+    x0: &State,
+    x1: &State,
     u: &Input,
     h: f64,
 ) -> Option<f64> {
     let bulge = arc_bulge(h, u);
+    let (p0, p1) = ([x0[0], x0[1]], [x1[0], x1[1]]);
+    if !world.footprint.is_point() {
+        let headings = Interval::new(x0[2].min(x1[2]), x0[2].max(x1[2]));
+        let (b0, b1) = (world.body(&[p0], headings), world.body(&[p1], headings));
+        let walls = match (
+            walls_clearance(&world.walls, &b0),
+            walls_clearance(&world.walls, &b1),
+        ) {
+            (Some(a), Some(b)) => Some(a.min(b) - bulge),
+            _ => None,
+        };
+        let obstacles = world.obstacles.iter().map(|o| {
+            let w = o.velocity();
+            o.clearance(t, &hull_with_shifted(&b0, &b1, [-w[0] * h, -w[1] * h])) - bulge
+        });
+        return obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))));
+    }
     let walls = match (
         world.walls.clearance(p0, [0.0, 0.0]),
         world.walls.clearance(p1, [0.0, 0.0]),
@@ -137,6 +192,9 @@ pub fn stop_clearance(
     speed: f64,
 ) -> Option<f64> {
     let reach = speed.abs() * horizon.max(0.0);
+    if !world.footprint.is_point() {
+        return body_stop_clearance(world, t, set, horizon, reach);
+    }
     let (c, r) = position_box(set);
     let walls = world.walls.clearance(c, r).map(|d| d - reach);
     if world.obstacles.is_empty() {
@@ -152,6 +210,28 @@ pub fn stop_clearance(
         } else {
             p.clone()
         };
+        o.clearance(t, &swept) - reach
+    });
+    obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+}
+
+/// [`stop_clearance`] with a footprint: the braking input may turn, so the body is covered
+/// at every heading (its reach, docs/footprint.md (F4)).
+fn body_stop_clearance(
+    world: &World,
+    t: f64,
+    set: &Zonotope,
+    horizon: f64,
+    reach: f64,
+) -> Option<f64> {
+    let Some(p) = position_polygon(set) else {
+        return Some(f64::NEG_INFINITY);
+    };
+    let body = world.body(&p, Interval::new(0.0, std::f64::consts::TAU));
+    let walls = walls_clearance(&world.walls, &body).map(|d| d - reach);
+    let obstacles = world.obstacles.iter().map(|o| {
+        let w = o.velocity();
+        let swept = hull_with_shifted(&body, &body, [-w[0] * horizon, -w[1] * horizon]);
         o.clearance(t, &swept) - reach
     });
     obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))

@@ -1,5 +1,6 @@
 //! Planner parameters (thesis Table 6.1 defaults) as validated domain values.
 
+use super::footprint::Footprint;
 use super::unicycle::{Input, State};
 
 /// Which over-approximation of the linearisation error Algorithm 1 computes
@@ -54,6 +55,45 @@ impl Linearization {
 pub struct InputLimits {
     pub dv_max: f64,
     pub dw_max: f64,
+}
+
+/// Limits on how fast the inputs change (docs/acceleration-limits.md): between consecutive
+/// inputs of a plan, and between the first one and the last applied one,
+/// a_min h ≤ v_j − v_{j−1} ≤ a_max h and |ω_j − ω_{j−1}| ≤ α_max h.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccelerationLimits {
+    /// [a_min, a_max] (m/s²), a_min ≤ 0 ≤ a_max.
+    pub linear: [f64; 2],
+    /// α_max (rad/s²), ≥ 0.
+    pub angular: f64,
+}
+
+impl AccelerationLimits {
+    /// The input nearest to `u`, coordinate by coordinate, that one step of `h` s can reach
+    /// from `previous`: what a fallback applies so that no applied input breaks the limits.
+    pub fn reachable(&self, u: &Input, previous: &Input, h: f64) -> Input {
+        let near = |x: f64, lo: f64, hi: f64| x.max(lo).min(hi);
+        Input::new(
+            near(
+                u[0],
+                previous[0] + self.linear[0] * h,
+                previous[0] + self.linear[1] * h,
+            ),
+            near(
+                u[1],
+                previous[1] - self.angular * h,
+                previous[1] + self.angular * h,
+            ),
+        )
+    }
+
+    /// Whether `u` follows `previous` within the limits over `h` s (with `tol` of slack).
+    pub fn allows(&self, u: &Input, previous: &Input, h: f64, tol: f64) -> bool {
+        let (dv, dw) = (u[0] - previous[0], u[1] - previous[1]);
+        dv >= self.linear[0] * h - tol
+            && dv <= self.linear[1] * h + tol
+            && dw.abs() <= self.angular * h + tol
+    }
 }
 
 /// Diagonals of Q, Q_f and R of (4.5).
@@ -330,6 +370,10 @@ pub struct PlannerConfig {
     pub swept: bool,
     /// Passive safety as a constraint; `None` (the default) plans without it.
     pub passive_safety: Option<PassiveSafety>,
+    /// The vehicle's body (docs/footprint.md); the default is the thesis's point.
+    pub footprint: Footprint,
+    /// Limits on consecutive inputs (docs/acceleration-limits.md); `None`: none.
+    pub acceleration_limits: Option<AccelerationLimits>,
 }
 
 impl PlannerConfig {
@@ -362,6 +406,8 @@ impl Default for PlannerConfig {
             zero_model_error: false,
             swept: true,
             passive_safety: None,
+            footprint: Footprint::Point,
+            acceleration_limits: None,
         }
     }
 }

@@ -113,7 +113,7 @@ pub fn check_continuations(
                 for i in 0..=steps * instants {
                     let tau = i as f64 * h / instants as f64;
                     let x = flow(&x0, &u, tau);
-                    let d = world.point_clearance(t0 + tau, [x[0], x[1]]);
+                    let d = world.pose_clearance(t0 + tau, &x);
                     if let Some(d) = d {
                         check.least_clearance = Some(check.least_clearance.map_or(d, |b| b.min(d)));
                         if d < 0.0 && !crossed {

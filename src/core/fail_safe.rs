@@ -56,6 +56,7 @@ fn redundant(step: usize) -> ExtraRow {
         step,
         state: [0.0; 3],
         input: [0.0; 2],
+        previous: [0.0; 2],
         bound: 1.0,
     }
 }
@@ -258,6 +259,7 @@ impl<'g> Sample<'g> {
             step,
             state,
             input,
+            previous: [0.0; 2],
             bound: beta - centre - self.extent(a) - margin,
         }
     }

@@ -14,8 +14,10 @@
 //! | the passive-safety report (failure at every step) | [`passive`] |
 //! | passive safety as a constraint: the failures' continuations as QP rows (docs/error-bounds.md) | [`fail_safe`] |
 //! | Monte-Carlo check of the failures' continuations of a plan (`POST /v1/verify` `passive`) | [`continuation`] |
+//! | acceleration limits as rows on consecutive inputs (docs/acceleration-limits.md) | [`acceleration`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |
+//! | the vehicle's footprint: its support and cover over a heading range (docs/footprint.md) | [`footprint`] |
 //! | plane geometry: convex hulls, polygon areas and membership, distances, half-plane intersection, zonogon vertices | [`geometry`] |
 //! | (5.1) zonotopes as half-spaces and polygons: exact membership and distance | [`halfspace`] |
 //! | Monte-Carlo check of a plan (`POST /v1/verify`), tube (5.65)–(5.66) over U | [`verify`] |
@@ -23,6 +25,7 @@
 //! | clearance in continuous time (the arc's bulge), the stop certificate of the fallbacks | [`certificate`] |
 //! | the deadline of the work a thread runs (a request's compute budget) | [`budget`] |
 
+pub mod acceleration;
 pub mod budget;
 pub mod ccg;
 pub mod certificate;
@@ -32,6 +35,7 @@ pub mod continuation;
 pub mod error_bound;
 pub mod estimator;
 pub mod fail_safe;
+pub mod footprint;
 pub mod geometry;
 pub mod halfspace;
 pub mod interval;

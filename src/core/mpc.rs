@@ -25,12 +25,15 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
+use super::acceleration;
 use super::config::PassiveSafety;
-use super::config::{InputLimits, QpSolverKind, Reference, Walls, Weights};
+use super::config::{AccelerationLimits, InputLimits, QpSolverKind, Reference, Walls, Weights};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
 use super::fail_safe::{row_count, FailSafe};
+use super::footprint::Footprint;
 use super::geometry::Point;
+use super::interval::Interval;
 use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
@@ -248,6 +251,12 @@ pub struct QpLayout {
     /// rows it adds (after the state rows, before the input bounds).
     passive: Option<(PassiveSafety, f64, Input)>,
     passive_rows: usize,
+    /// The vehicle's body: every row covers it (docs/footprint.md).
+    footprint: Footprint,
+    /// Acceleration limits with h ([`super::acceleration`]): 4N rows after the passive
+    /// ones, and the last applied input the first is limited against.
+    acceleration: Option<(AccelerationLimits, f64, Input)>,
+    previous_input: Option<Input>,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -273,8 +282,22 @@ pub struct QpProblem {
     /// The passive-safety rows over (dx_j, du_j) ([`super::fail_safe`]); their bounds are
     /// also in `b`, after the state rows.
     pub passive: Vec<ExtraRow>,
+    /// The acceleration limits' rows ([`super::acceleration`]), after the passive ones.
+    pub acceleration: Vec<ExtraRow>,
     /// dx_0 = c(X_k) − x*.
     pub dx0: State,
+}
+
+impl QpProblem {
+    /// The rows over (dx_j, du_j) in row order: passive safety's, then the acceleration
+    /// limits'.
+    pub fn extra_rows(&self) -> Vec<ExtraRow> {
+        self.passive
+            .iter()
+            .chain(&self.acceleration)
+            .copied()
+            .collect()
+    }
 }
 
 impl QpResult {
@@ -310,6 +333,9 @@ impl QpLayout {
             swept: false,
             passive: None,
             passive_rows: 0,
+            footprint: world.footprint.clone(),
+            acceleration: None,
+            previous_input: None,
             cones: Vec::new(),
         };
         layout.set_cones();
@@ -342,6 +368,102 @@ impl QpLayout {
         self.passive_rows
     }
 
+    /// With acceleration limits for steps of `h` s ([`super::acceleration`]); `None`
+    /// removes them.
+    pub fn with_acceleration(
+        mut self,
+        limits: Option<AccelerationLimits>,
+        h: f64,
+        u_op: Input,
+    ) -> Self {
+        self.acceleration = limits.map(|l| (l, h, u_op));
+        self.set_cones();
+        self
+    }
+
+    /// The last applied input, which the first input's acceleration rows are against
+    /// (`None`: the first input is free).
+    pub fn set_previous_input(&mut self, previous: Option<Input>) {
+        self.previous_input = previous;
+    }
+
+    fn acceleration_rows(&self) -> usize {
+        let braking = if self.brakes() {
+            self.rows.len() + self.obstacles.len()
+        } else {
+            0
+        };
+        self.acceleration
+            .map_or(0, |_| acceleration::row_count(self.horizon) + braking)
+    }
+
+    /// Whether the plan ends in a braking stop ([`acceleration::Braking`]): swept rows,
+    /// limits that brake (a_min < 0), and a stop in U.
+    fn brakes(&self) -> bool {
+        self.swept
+            && self
+                .acceleration
+                .is_some_and(|(l, _, u_op)| l.linear[0] < 0.0 && can_stop(&u_op, &self.limits))
+    }
+
+    /// The braking rows of the terminal set (docs/acceleration-limits.md, "The stop"): per
+    /// wall and obstacle, a·dx_N + slope·dv_{N−1} ≤ β − (the set's support, the body's
+    /// reach, the margin, a·x*, slope·v*, offset), β the obstacle's half-plane over the stop
+    /// horizon and the braking time.
+    fn braking_rows(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+        limits: &AccelerationLimits,
+        h: f64,
+        out: &mut Vec<ExtraRow>,
+    ) {
+        let n = self.horizon;
+        let (u_op, x_op) = (step.u_op, step.x_op);
+        let last = step.input_box(n - 1, &self.limits);
+        let (lo, hi) = (u_op[0] + last.lo[0], u_op[0] + last.hi[0]);
+        let Some(braking) = acceleration::Braking::new(limits, h, lo, hi) else {
+            return;
+        };
+        let g = &generators[n];
+        let reach = self.footprint.reach();
+        let c = step.state.center();
+        let at = step
+            .expected
+            .and_then(|e| e.get(n).copied())
+            .unwrap_or([c[0], c[1]]);
+        let horizon = stop_horizon(n, h) + braking.time;
+        let t_n = step.time + n as f64 * h;
+        let walls = self.wall_half_planes();
+        let obstacles = self.obstacles.iter().map(|o| {
+            o.stop_separator(t_n, horizon, at, |d| {
+                position_support(g, d) + reach + braking.distance(hi.max(lo.abs()))
+            })
+        });
+        for (a, beta) in walls.into_iter().chain(obstacles) {
+            let bound = beta
+                - self.wall_margin
+                - reach
+                - position_support(g, a)
+                - (a[0] * x_op[0] + a[1] * x_op[1])
+                - braking.slope * u_op[0]
+                - braking.offset;
+            out.push(ExtraRow {
+                step: n,
+                state: [a[0], a[1], 0.0],
+                input: [0.0; 2],
+                previous: [braking.slope, 0.0],
+                bound,
+            });
+        }
+    }
+
+    /// Rows over (dx_j, du_j) beyond the stage rows: passive safety's, then the
+    /// acceleration limits'.
+    pub fn extra_rows(&self) -> usize {
+        self.passive_rows + self.acceleration_rows()
+    }
+
     /// The walls as unit half-planes a·p ≤ b, in row order.
     fn wall_half_planes(&self) -> Vec<(Point, f64)> {
         self.rows
@@ -357,7 +479,7 @@ impl QpLayout {
     fn set_cones(&mut self) {
         let n_zero = 3 * (self.horizon + 1);
         let n_ineq =
-            self.rows_per_step() * (self.horizon + 1) + self.passive_rows + 4 * self.horizon;
+            self.rows_per_step() * (self.horizon + 1) + self.extra_rows() + 4 * self.horizon;
         self.cones = vec![
             SupportedConeT::ZeroConeT(n_zero),
             SupportedConeT::NonnegativeConeT(n_ineq),
@@ -440,7 +562,7 @@ impl QpLayout {
     pub fn n_rows(&self) -> usize {
         3 * (self.horizon + 1)
             + self.rows_per_step() * (self.horizon + 1)
-            + self.passive_rows
+            + self.extra_rows()
             + 4 * self.horizon
     }
 
@@ -473,7 +595,7 @@ impl QpLayout {
     /// A of `problem` (assembled from `step`) as a Clarabel matrix. Only Clarabel reads A:
     /// the active-set and Riccati paths take the models and row normals directly.
     pub fn a_matrix(&self, step: &StepData<'_>, problem: &QpProblem) -> CscMatrix<f64> {
-        self.constraint_triplets(step.models, &problem.separators, &problem.passive)
+        self.constraint_triplets(step.models, &problem.separators, &problem.extra_rows())
             .into_csc(self.n_rows(), self.n_vars())
     }
 
@@ -525,6 +647,11 @@ impl QpLayout {
             if row.step < n {
                 for (i, &v) in row.input.iter().enumerate() {
                     t.push(r, self.input_index(row.step) + i, v);
+                }
+            }
+            if row.step > 0 && row.previous != [0.0; 2] {
+                for (i, &v) in row.previous.iter().enumerate() {
+                    t.push(r, self.input_index(row.step - 1) + i, v);
                 }
             }
             r += 1;
@@ -581,7 +708,7 @@ impl QpLayout {
         }
         let mut r = 3 * (n + 1);
         let margin = self.wall_margin;
-        let (separators, wall_bulge) = if self.swept {
+        let (mut separators, mut wall_bulge) = if self.swept {
             self.swept_separators(step, &generators)
         } else {
             (
@@ -589,6 +716,9 @@ impl QpLayout {
                 vec![0.0; (n + 1) * self.rows.len()],
             )
         };
+        if !self.footprint.is_point() {
+            self.cover_footprint(step, &generators, &mut separators, &mut wall_bulge);
+        }
         let m = self.obstacle_rows();
         for (j, tj) in tightening.iter().enumerate() {
             for (i, w) in self.rows.iter().enumerate() {
@@ -615,11 +745,31 @@ impl QpLayout {
                 passive: config,
                 walls: &walls,
                 obstacles: &self.obstacles,
-                margin,
+                // The continuations' headings are not tracked: the body at any heading (F4).
+                margin: margin + self.footprint.reach(),
             }
             .rows(step, &boxes, &generators, &mut passive);
             debug_assert_eq!(passive.len(), self.passive_rows);
             for row in &passive {
+                b[r] = row.bound;
+                r += 1;
+            }
+        }
+        let mut accel = Vec::with_capacity(self.acceleration_rows());
+        if let Some((limits, h, _)) = &self.acceleration {
+            acceleration::rows(
+                limits,
+                *h,
+                n,
+                step.u_op,
+                self.previous_input.as_ref(),
+                &mut accel,
+            );
+            if self.brakes() {
+                self.braking_rows(step, &generators, limits, *h, &mut accel);
+            }
+            debug_assert_eq!(accel.len(), self.acceleration_rows());
+            for row in &accel {
                 b[r] = row.bound;
                 r += 1;
             }
@@ -641,6 +791,7 @@ impl QpLayout {
             separators,
             wall_bulge,
             passive,
+            acceleration: accel,
             dx0,
         }
     }
@@ -728,6 +879,83 @@ impl QpLayout {
         (out, wall_bulge)
     }
 
+    /// Takes the body's room from every state row (docs/footprint.md (F1), (F2)): each wall
+    /// row's and obstacle row's bound of step j loses the support of the footprint rotated
+    /// over the headings Θ_j that step j's set can have under any plan of the input boxes
+    /// ([`Self::heading_ranges`]); a swept row of step j holds over [t_{j−1}, t_{j+1}], so
+    /// over the hull Θ_{j−1} ∪ Θ_j ∪ Θ_{j+1}; the terminal stop row over every heading (the
+    /// braking input may turn).
+    fn cover_footprint(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+        separators: &mut [(Point, f64)],
+        wall_bulge: &mut [f64],
+    ) {
+        let n = self.horizon;
+        let theta = self.heading_ranges(step, generators);
+        let over = |j: usize| {
+            if self.swept {
+                theta[j.saturating_sub(1)]
+                    .hull(&theta[j])
+                    .hull(&theta[(j + 1).min(n)])
+            } else {
+                theta[j]
+            }
+        };
+        let nw = self.rows.len();
+        let m = self.obstacle_rows();
+        for j in 0..=n {
+            let headings = over(j);
+            for (i, a) in self.wall_half_planes().iter().enumerate() {
+                wall_bulge[j * nw + i] += self.footprint.support(a.0, headings);
+            }
+            for (r, (a, beta)) in separators[j * m..(j + 1) * m].iter_mut().enumerate() {
+                let stop_row = self.swept && j == n && r % 2 == 1;
+                let room = if stop_row {
+                    self.footprint.reach()
+                } else {
+                    self.footprint.support(*a, headings)
+                };
+                *beta -= room;
+            }
+        }
+    }
+
+    /// Θ_j, j = 0..N: the headings of X_{k+j} under every plan of the input boxes: θ* plus
+    /// the interval of dθ_j (dθ_0 = θ_k − θ*, dθ_{j+1} = A_j[2]·dx_j + B_j[2]·du_j + offset,
+    /// A_j's θ row [0, 0, a] as for the unicycle, else every heading) plus the θ row sum of
+    /// |G_{X_{k+j}}|.
+    fn heading_ranges(&self, step: &StepData<'_>, generators: &[DMatrix<f64>]) -> Vec<Interval> {
+        let every = Interval::new(0.0, std::f64::consts::TAU);
+        let x_op = step.x_op;
+        let mut d = Interval::point(step.state.center()[2] - x_op[2]);
+        let mut out = Vec::with_capacity(self.horizon + 1);
+        let mut bounded = true;
+        for (j, g) in generators.iter().enumerate() {
+            let spread: f64 = g.row(2).iter().map(|x| x.abs()).sum();
+            let range = Interval::centered(x_op[2], spread).add(&d);
+            out.push(if bounded && range.width().is_finite() {
+                range
+            } else {
+                every
+            });
+            if j < self.horizon {
+                let (model, du) = (&step.models[j], step.input_box(j, &self.limits));
+                bounded &= model.a[(2, 0)] == 0.0 && model.a[(2, 1)] == 0.0;
+                let scaled = |iv: Interval, s: f64| {
+                    let (a, b) = (iv.lo * s, iv.hi * s);
+                    Interval::new(a.min(b), a.max(b))
+                };
+                d = scaled(d, model.a[(2, 2)])
+                    .add(&scaled(Interval::new(du.lo[0], du.hi[0]), model.b[(2, 0)]))
+                    .add(&scaled(Interval::new(du.lo[1], du.hi[1]), model.b[(2, 1)]))
+                    .shift(model.offset[2]);
+            }
+        }
+        out
+    }
+
     /// The obstacle half-planes of every predicted step, j-major: each obstacle at the
     /// step's time, facing the expected centre, with the predicted set's own extent.
     fn separators(&self, step: &StepData<'_>, generators: &[DMatrix<f64>]) -> Vec<(Point, f64)> {
@@ -810,6 +1038,7 @@ impl QpLayout {
         }
         out.extra.clear();
         out.extra.extend_from_slice(&problem.passive);
+        out.extra.extend_from_slice(&problem.acceleration);
     }
 }
 
@@ -890,12 +1119,32 @@ impl Mpc {
         self
     }
 
+    /// With acceleration limits ([`QpLayout::with_acceleration`]).
+    pub fn with_acceleration(
+        mut self,
+        limits: Option<AccelerationLimits>,
+        h: f64,
+        u_op: Input,
+    ) -> Self {
+        self.layout = self.layout.with_acceleration(limits, h, u_op);
+        self.fast = None;
+        self.polish = None;
+        self.solver = None;
+        self
+    }
+
+    /// The last applied input for the next solve's acceleration rows (the pattern stays).
+    pub fn set_previous_input(&mut self, previous: Option<Input>) {
+        self.layout.set_previous_input(previous);
+    }
+
     /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N). The
-    /// Riccati method takes stage rows only: with passive-safety rows `Auto` is the
-    /// active-set method at every N (the service refuses a named `riccati` with them).
+    /// Riccati method takes stage rows only: with passive-safety or acceleration rows
+    /// `Auto` is the active-set method at every N (the service refuses a named `riccati`
+    /// with them).
     pub fn with_solver(mut self, kind: QpSolverKind) -> Self {
         self.kind = kind.resolve(self.layout.horizon);
-        if self.layout.passive_rows > 0 && self.kind == QpSolverKind::Riccati {
+        if self.layout.extra_rows() > 0 && self.kind == QpSolverKind::Riccati {
             self.kind = QpSolverKind::ActiveSet;
         }
         self
@@ -940,6 +1189,7 @@ impl Mpc {
             separators,
             wall_bulge,
             passive,
+            acceleration,
             dx0,
         } = problem;
         let (weights, limits, u_offset) = (
@@ -956,9 +1206,10 @@ impl Mpc {
                 (self.kind, outcome, iterations, solve_time_us, du)
             }
             None => {
+                let extra: Vec<ExtraRow> = passive.iter().chain(&acceleration).copied().collect();
                 let a = self
                     .layout
-                    .constraint_triplets(step.models, &separators, &passive);
+                    .constraint_triplets(step.models, &separators, &extra);
                 let built = self.load(a, q, b);
                 let (outcome, iterations, solve_time_us, mut du) =
                     clarabel_solve(built, n, u_offset);
@@ -1105,11 +1356,7 @@ enum FastSolver {
 
 impl FastPath {
     fn new(layout: &QpLayout, kind: QpSolverKind) -> Self {
-        let (n, rps, extra) = (
-            layout.horizon,
-            layout.rows_per_step(),
-            layout.passive_rows(),
-        );
+        let (n, rps, extra) = (layout.horizon, layout.rows_per_step(), layout.extra_rows());
         let solver = if kind == QpSolverKind::Riccati && extra == 0 {
             FastSolver::Riccati(Box::new(InteriorPoint::new(n, rps, IpmSettings::default())))
         } else {
@@ -1197,11 +1444,7 @@ const CLARABEL_POLISH_REPAIRS: usize = 8;
 
 impl ClarabelPolish {
     fn new(layout: &QpLayout) -> Self {
-        let (n, rps, extra) = (
-            layout.horizon,
-            layout.rows_per_step(),
-            layout.passive_rows(),
-        );
+        let (n, rps, extra) = (layout.horizon, layout.rows_per_step(), layout.extra_rows());
         let numbering = ConstraintNumbering {
             horizon: n,
             rows_per_step: rps,

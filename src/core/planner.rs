@@ -220,12 +220,14 @@ pub struct PlanInput {
     /// The previous plan's inputs, for `tight` and for the obstacle half-planes (fitted to
     /// the horizon).
     pub warm_start: Option<Vec<Input>>,
+    /// The last applied input, for the acceleration limits of the first input.
+    pub previous_input: Option<Input>,
 }
 
 impl PlanInput {
     /// The walls and the obstacles.
     pub fn world(&self) -> World {
-        World::new(self.walls, self.obstacles.clone())
+        World::new(self.walls, self.obstacles.clone()).with_footprint(self.config.footprint.clone())
     }
 
     /// One control step for this problem, linearised about the centre or the configured
@@ -239,6 +241,7 @@ impl PlanInput {
         );
         planner.set_warm_start(self.warm_start.clone());
         planner.set_time(self.time);
+        planner.set_previous_input(self.previous_input);
         let x_op = planner.operating_state(&self.state, None);
         planner.plan(&self.state, &x_op)
     }
@@ -278,6 +281,11 @@ impl Planner {
             config.step,
             config.operating_input,
         )
+        .with_acceleration(
+            config.acceleration_limits,
+            config.step,
+            config.operating_input,
+        )
         .with_solver(config.qp_solver);
         Self {
             config,
@@ -292,6 +300,12 @@ impl Planner {
     /// The target of the next steps (a session following a path moves it).
     pub fn set_reference(&mut self, reference: impl Into<Reference>) {
         self.reference = reference.into();
+    }
+
+    /// The last applied input, which the next plan's first input is limited against
+    /// (acceleration limits; `None`: free).
+    pub fn set_previous_input(&mut self, previous: Option<Input>) {
+        self.mpc.set_previous_input(previous);
     }
 
     /// The time of the next step's X_k (s): where moving obstacles are.

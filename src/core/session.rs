@@ -47,6 +47,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::acceleration::braking_reach;
 use super::certificate::{braking_input, segment_clearance, step_clearance, stop_is_certified};
 pub use super::config::FailureMode;
 use super::config::{PassiveSafety, Path, PlannerConfig, Walls};
@@ -108,7 +109,7 @@ pub struct SessionSpec {
 impl SessionSpec {
     /// The walls and the obstacles.
     pub fn world(&self) -> World {
-        World::new(self.walls, self.obstacles.clone())
+        World::new(self.walls, self.obstacles.clone()).with_footprint(self.config.footprint.clone())
     }
 
     /// K = round(N_T / h).
@@ -315,6 +316,10 @@ pub fn run_session(
     tracker.observe(0, &set, &truth);
     let mut tail: Option<Tail> = None;
     let mut last_applied = cfg.operating_input;
+    let reachable = |u: Input, last: &Input| {
+        cfg.acceleration_limits
+            .map_or(u, |l| l.reachable(&u, last, cfg.step))
+    };
     let mut infeasible = 0;
     let mut uncertified = 0;
     let stop = braking_input(cfg);
@@ -325,6 +330,13 @@ pub fn run_session(
         .as_ref()
         .map_or(0.0, |p| p.horizon)
         .max(cfg.horizon as f64 * cfg.step);
+    // The speed whose hold over the stop horizon covers the stop: v itself without limits,
+    // else the braking reach (this step at v, then a_min) over the horizon.
+    let stop_speed = |v: f64| {
+        cfg.acceleration_limits.map_or(v.abs(), |l| {
+            braking_reach(&l, cfg.step, v, stop_horizon) / stop_horizon
+        })
+    };
     let mut qp_counts = QpCounts::default();
     let mut completed = true;
     for k in 0..k_total {
@@ -347,6 +359,9 @@ pub fn run_session(
         };
         planner.set_reference(target);
         planner.set_time(k as f64 * cfg.step);
+        // The session carries the last applied input (u* before the first step) into the
+        // first input's acceleration rows.
+        planner.set_previous_input(cfg.acceleration_limits.map(|_| last_applied));
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
         qp_counts.add(&plan.qp_counts);
@@ -368,11 +383,25 @@ pub fn run_session(
                     .and_then(|t| t.certified_next(&world, t_k, cfg.step))
                 {
                     Some(u) => (u, AppliedRule::PreviousPlan, Certificate::PreviousPlan),
-                    None if stop_is_certified(&world, t_k, &set, stop_horizon, stop[0]) => {
-                        (stop, AppliedRule::Stop, Certificate::Stop)
+                    // Under acceleration limits the stop and u* are approached as fast as the
+                    // limits allow (docs/acceleration-limits.md); the stop's certificate is
+                    // for the speed it applies, which later stops only lower.
+                    None if stop_is_certified(
+                        &world,
+                        t_k,
+                        &set,
+                        stop_horizon,
+                        stop_speed(reachable(stop, &last_applied)[0]),
+                    ) =>
+                    {
+                        (
+                            reachable(stop, &last_applied),
+                            AppliedRule::Stop,
+                            Certificate::Stop,
+                        )
                     }
                     None => (
-                        cfg.operating_input,
+                        reachable(cfg.operating_input, &last_applied),
                         AppliedRule::OperatingInput,
                         Certificate::None,
                     ),
@@ -596,13 +625,12 @@ impl MetricsTracker {
         self.last_clearance = set_clearance;
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
             if k > f.at_step {
-                let position = [truth[0], truth[1]];
-                let true_clearance = self.world.point_clearance(t, position);
+                let true_clearance = self.world.pose_clearance(t, truth);
                 if true_clearance.is_some_and(|d| d < 0.0) && after.first_crossing_step.is_none() {
                     after.first_crossing_step = Some(k);
                 }
                 if after.first_obstacle_contact.is_none() {
-                    if let Some(i) = self.world.obstacle_at(t, position) {
+                    if let Some(i) = self.world.obstacle_at(t, truth) {
                         after.first_obstacle_contact = Some((k, i));
                         after.struck_by_moving_obstacle = self.world.obstacles[i].is_moving();
                     }
@@ -639,14 +667,7 @@ impl MetricsTracker {
         self.count_clearance(d);
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
             if k >= f.at_step {
-                let truth_d = segment_clearance(
-                    &self.world,
-                    t,
-                    [truth_from[0], truth_from[1]],
-                    [truth_to[0], truth_to[1]],
-                    u,
-                    self.step,
-                );
+                let truth_d = segment_clearance(&self.world, t, truth_from, truth_to, u, self.step);
                 if k < f.at_step + horizon {
                     after.min_clearance_horizon = min_opt(after.min_clearance_horizon, d);
                     after.min_true_clearance_horizon =

@@ -382,12 +382,15 @@ impl Tally {
 
 /// Whether the position of x is strictly beyond a wall (4.4) or in an obstacle at time t.
 fn crosses(world: &World, t: f64, x: &State) -> bool {
+    if !world.footprint.is_point() {
+        return world.pose_clearance(t, x).is_some_and(|d| d < 0.0);
+    }
     let walls = &world.walls;
     walls.x_max.is_some_and(|q| x[0] > q)
         || walls.x_min.is_some_and(|o| x[0] < o)
         || walls.y_max.is_some_and(|q| x[1] > q)
         || walls.y_min.is_some_and(|o| x[1] < o)
-        || world.obstacle_at(t, [x[0], x[1]]).is_some()
+        || world.obstacle_at(t, x).is_some()
 }
 
 /// Where the samples are checked: the walls and obstacles, from time t0 in steps of h, at

@@ -15,11 +15,16 @@
 //! Times are seconds; an obstacle's position at time t is its given one shifted by
 //! `velocity · t`.
 
+use std::f64::consts::TAU;
+
 use super::config::Walls;
+use super::footprint::{minkowski_sum, Footprint};
 use super::geometry::{
     boundary_distance, cross, dot, norm, polygon_contains, segment_distance, sub, Point,
 };
 use super::halfspace::Polygon;
+use super::interval::Interval;
+use super::unicycle::State;
 use super::zonotope::Zonotope;
 
 /// The most obstacles one request may carry.
@@ -500,25 +505,66 @@ pub fn position_polygon(set: &Zonotope) -> Option<Vec<Point>> {
         .map(|p| p.vertices().to_vec())
 }
 
-/// The walls and the obstacles of one request.
+/// The walls and the obstacles of one request, and the footprint of the vehicle that must
+/// stay clear of them (docs/footprint.md): every clearance here is the body's.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct World {
     pub walls: Walls,
     pub obstacles: Vec<Obstacle>,
+    pub footprint: Footprint,
 }
 
 impl From<Walls> for World {
     fn from(walls: Walls) -> Self {
-        Self {
-            walls,
-            obstacles: Vec::new(),
-        }
+        Self::new(walls, Vec::new())
     }
+}
+
+/// The heading interval of a state set: its centre's θ ± the θ row sum of |G|.
+pub fn heading_range(set: &Zonotope) -> Interval {
+    let (c, r) = (set.center(), set.radius());
+    if c.len() < 3 || !(c[2].is_finite() && r[2].is_finite()) {
+        return Interval::new(0.0, TAU);
+    }
+    Interval::centered(c[2], r[2])
+}
+
+/// The least signed distance from a polygon to the walls (through its bounding box, exact
+/// for axis-aligned walls); `None` without walls.
+pub fn walls_clearance(walls: &Walls, polygon: &[Point]) -> Option<f64> {
+    let (lo, hi) = polygon.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1])],
+                [hi[0].max(p[0]), hi[1].max(p[1])],
+            )
+        },
+    );
+    let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    walls.clearance(centre, [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])])
 }
 
 impl World {
     pub fn new(walls: Walls, obstacles: Vec<Obstacle>) -> Self {
-        Self { walls, obstacles }
+        Self {
+            walls,
+            obstacles,
+            footprint: Footprint::Point,
+        }
+    }
+
+    /// The same world for a vehicle with this body.
+    pub fn with_footprint(mut self, footprint: Footprint) -> Self {
+        self.footprint = footprint;
+        self
+    }
+
+    /// A convex polygon holding the body of every vehicle whose reference point lies in
+    /// `polygon` with a heading in `headings` (docs/footprint.md (F3)); `polygon` itself for
+    /// the point footprint.
+    pub fn body(&self, polygon: &[Point], headings: Interval) -> Vec<Point> {
+        minkowski_sum(polygon, &self.footprint.cover(headings))
     }
 
     pub fn is_empty(&self) -> bool {
@@ -529,6 +575,13 @@ impl World {
     /// hull, exact for axis-aligned walls) and to every obstacle at time t (through the exact
     /// polygon of its (x, y) projection); `None` when there is nothing to hit.
     pub fn clearance(&self, t: f64, set: &Zonotope) -> Option<f64> {
+        if !self.footprint.is_point() {
+            let Some(polygon) = position_polygon(set) else {
+                return Some(f64::NEG_INFINITY);
+            };
+            let body = self.body(&polygon, heading_range(set));
+            return self.obstacles_clearance(t, &body, walls_clearance(&self.walls, &body));
+        }
         let (c, r) = (set.center(), set.radius());
         let walls = self.walls.clearance([c[0], c[1]], [r[0], r[1]]);
         if self.obstacles.is_empty() {
@@ -543,7 +596,7 @@ impl World {
 
     /// The signed distance from the set's position to each obstacle at time t.
     pub fn obstacle_clearances(&self, t: f64, set: &Zonotope) -> Vec<f64> {
-        let polygon = position_polygon(set);
+        let polygon = position_polygon(set).map(|p| self.body(&p, heading_range(set)));
         self.obstacles
             .iter()
             .map(|o| {
@@ -554,10 +607,22 @@ impl World {
             .collect()
     }
 
-    /// The same for a point (a true state's position).
-    pub fn point_clearance(&self, t: f64, p: Point) -> Option<f64> {
-        let walls = self.walls.clearance(p, [0.0, 0.0]);
-        self.obstacles_clearance(t, &[p], walls)
+    /// The same for one vehicle at pose x = (x, y, θ) (a true state): its body's exact
+    /// signed distance (the point's for the point footprint).
+    pub fn pose_clearance(&self, t: f64, x: &State) -> Option<f64> {
+        let pose = [x[0], x[1], x[2]];
+        let walls = (!self.walls.is_empty()).then(|| {
+            self.footprint.exact_clearance(pose, |pts| {
+                walls_clearance(&self.walls, pts).unwrap_or(f64::INFINITY)
+            })
+        });
+        self.obstacles
+            .iter()
+            .map(|o| {
+                self.footprint
+                    .exact_clearance(pose, |pts| o.clearance(t, pts))
+            })
+            .fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
     }
 
     fn obstacles_clearance(&self, t: f64, polygon: &[Point], walls: Option<f64>) -> Option<f64> {
@@ -577,9 +642,19 @@ impl World {
         super::certificate::stop_is_certified(self, t, set, horizon, 0.0)
     }
 
-    /// The index of the first obstacle that contains p at time t.
-    pub fn obstacle_at(&self, t: f64, p: Point) -> Option<usize> {
-        self.obstacles.iter().position(|o| o.contains_point(t, p))
+    /// The index of the first obstacle that the vehicle at pose x touches at time t (for
+    /// the point footprint: that contains its position).
+    pub fn obstacle_at(&self, t: f64, x: &State) -> Option<usize> {
+        let pose = [x[0], x[1], x[2]];
+        self.obstacles.iter().position(|o| {
+            if self.footprint.is_point() {
+                o.contains_point(t, [x[0], x[1]])
+            } else {
+                self.footprint
+                    .exact_clearance(pose, |pts| o.clearance(t, pts))
+                    <= 0.0
+            }
+        })
     }
 }
 

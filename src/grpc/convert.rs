@@ -4,12 +4,12 @@
 
 use super::pb;
 use crate::api::json::{
-    BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson, HeadingJson,
-    InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson, OperatingPointJson,
-    PassiveSafetyEchoJson, PassiveSafetyJson, PathJson, PlanRequestJson, PlanResponseJson,
-    PropagateRequestJson, PropagateResponseJson, PropagationInputJson, ReferenceJson, ScenarioJson,
-    SessionRequestJson, SessionStepJson, UncertainInputJson, VerifyRequestJson, VerifyResponseJson,
-    WallsJson, WeightsJson, ZonotopeJson,
+    AccelerationLimitsJson, BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson,
+    FootprintJson, HeadingJson, InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson,
+    OperatingPointJson, PassiveSafetyEchoJson, PassiveSafetyJson, PathJson, PlanRequestJson,
+    PlanResponseJson, PropagateRequestJson, PropagateResponseJson, PropagationInputJson,
+    ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson, UncertainInputJson,
+    VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson, ZonotopeJson,
 };
 use crate::api::FieldViolation;
 
@@ -62,6 +62,19 @@ fn config_in(c: &pb::Config) -> ConfigJson {
             horizon: p.horizon,
             enabled: p.enabled,
         }),
+        footprint: c.footprint.as_ref().map(|f| FootprintJson {
+            kind: f.kind.clone(),
+            radius: f.radius,
+            vertices: (!f.vertices.is_empty())
+                .then(|| f.vertices.iter().map(|p| p.values.clone()).collect()),
+        }),
+        acceleration_limits: c
+            .acceleration_limits
+            .as_ref()
+            .map(|a| AccelerationLimitsJson {
+                linear: a.linear.clone(),
+                angular: a.angular,
+            }),
     }
 }
 
@@ -183,6 +196,7 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequestJson, FieldViolati
         time: r.time,
         config: r.config.as_ref().map(config_in),
         warm_start: (!r.warm_start.is_empty()).then(|| columns(&r.warm_start)),
+        previous_input: non_empty(&r.previous_input),
     })
 }
 
@@ -338,6 +352,23 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
             horizon: p.horizon,
             enabled: p.enabled,
         }),
+        footprint: c.footprint.as_ref().map(|f| pb::Footprint {
+            kind: f.kind.clone(),
+            radius: f.radius,
+            vertices: f
+                .vertices
+                .iter()
+                .flatten()
+                .map(|p| pb::Vector { values: p.clone() })
+                .collect(),
+        }),
+        acceleration_limits: c
+            .acceleration_limits
+            .as_ref()
+            .map(|a| pb::AccelerationLimits {
+                linear: a.linear.clone(),
+                angular: a.angular,
+            }),
     }
 }
 
@@ -353,6 +384,7 @@ pub fn plan_request_out(r: &PlanRequestJson) -> pb::PlanRequest {
         obstacles: r.obstacles.iter().flatten().map(obstacle_out).collect(),
         time: r.time,
         reference_steps,
+        previous_input: r.previous_input.clone().unwrap_or_default(),
     }
 }
 
@@ -602,6 +634,7 @@ pub fn verify_request(r: &pb::VerifyRequest) -> Result<VerifyRequestJson, FieldV
         seed: r.seed,
         instants: r.instants,
         passive: r.passive,
+        previous_input: non_empty(&r.previous_input),
     })
 }
 
@@ -621,6 +654,7 @@ pub fn verify_request_out(r: &VerifyRequestJson) -> pb::VerifyRequest {
         seed: r.seed,
         instants: r.instants,
         passive: r.passive,
+        previous_input: r.previous_input.clone().unwrap_or_default(),
     }
 }
 

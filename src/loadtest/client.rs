@@ -216,6 +216,7 @@ pub fn default_plan_request() -> PlanRequestJson {
             ..ConfigJson::default()
         }),
         warm_start: None,
+        previous_input: None,
     }
 }
 
@@ -321,8 +322,18 @@ mod tests {
                 horizon: Some(0.4),
                 enabled: Some(true),
             }),
+            footprint: Some(crate::api::json::FootprintJson {
+                kind: "polygon".into(),
+                radius: None,
+                vertices: Some(vec![vec![-0.02, -0.01], vec![0.03, 0.0], vec![-0.02, 0.01]]),
+            }),
+            acceleration_limits: Some(crate::api::json::AccelerationLimitsJson {
+                linear: vec![-1.0, 0.3],
+                angular: 2.84,
+            }),
         });
         wire.warm_start = Some(vec![vec![0.05, 0.1], vec![0.06, -0.1]]);
+        wire.previous_input = Some(vec![0.05, 0.0]);
         let back = crate::grpc::convert::plan_request(&plan_request_pb(&wire)).unwrap();
         assert_eq!(back, wire);
         let default = default_plan_request();

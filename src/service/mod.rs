@@ -1,9 +1,11 @@
 //! The one domain API both transports call: validation (in [`request`]), limits (in
 //! [`validate`]), scenarios, and the planner itself.
 
+pub mod acceleration;
 pub mod app;
 pub mod error;
 pub mod figures;
+pub mod footprint;
 pub mod gate;
 pub mod propagate;
 pub mod request;

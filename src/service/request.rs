@@ -312,6 +312,19 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
             None => ok = false,
         }
     }
+    if let Some(a) = &c.acceleration_limits {
+        match super::acceleration::acceleration_limits(v, &field_of("acceleration_limits"), a, &cfg)
+        {
+            Some(a) => cfg.acceleration_limits = Some(a),
+            None => ok = false,
+        }
+    }
+    if let Some(f) = &c.footprint {
+        match super::footprint::footprint(v, &field_of("footprint"), f) {
+            Some(f) => cfg.footprint = f,
+            None => ok = false,
+        }
+    }
     ok.then_some(cfg)
 }
 
@@ -419,9 +432,13 @@ impl TryFrom<PlanRequestJson> for PlanRequest {
         let obstacles = world::obstacles(&mut v, r.obstacles.as_deref().unwrap_or_default());
         let time = start_time(&mut v, r.time);
         let warm_start = r.warm_start.as_ref().map(|w| warm_start(&mut v, w));
+        let previous_input = r
+            .previous_input
+            .as_ref()
+            .map(|u| super::acceleration::previous_input(&mut v, "/previous_input", u));
         let value = match (state, reference, config, obstacles, time) {
             (Some(state), Some(reference), Some(config), Some(obstacles), Some(time)) => {
-                let world = World::new(walls, obstacles);
+                let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
                 world::start_clear(&mut v, &world, time, &state);
                 passive_rows_within_limit(&mut v, &config, &world);
                 Some(PlanRequest {
@@ -432,6 +449,7 @@ impl TryFrom<PlanRequestJson> for PlanRequest {
                     time,
                     config,
                     warm_start: warm_start.flatten(),
+                    previous_input: previous_input.flatten(),
                 })
             }
             _ => None,
@@ -602,7 +620,9 @@ impl SessionRequest {
         }
         let failure = r.failure.as_ref().and_then(|f| failure(&mut v, f, steps));
         if let (Some(start), Some(obstacles)) = (&initial_state, &obstacles) {
-            let world = World::new(walls, obstacles.clone());
+            let footprint = config.as_ref().map(|c| c.footprint.clone());
+            let world =
+                World::new(walls, obstacles.clone()).with_footprint(footprint.unwrap_or_default());
             world::start_clear(&mut v, &world, 0.0, start);
             if let Some(cfg) = &config {
                 passive_rows_within_limit(&mut v, cfg, &world);

@@ -48,6 +48,7 @@ impl TryFrom<VerifyRequestJson> for VerifyRequest {
             time: r.time,
             config: r.config,
             warm_start: r.warm_start,
+            previous_input: r.previous_input,
         });
         let plan = match plan {
             Ok(p) => Some(p),

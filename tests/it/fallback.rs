@@ -7,6 +7,7 @@ use serde_json::{json, Value};
 
 use zonoplan::core::certificate::segment_clearance;
 use zonoplan::core::session::{AppliedRule, Certificate, SessionOutcome, SessionStep};
+use zonoplan::core::unicycle::State;
 use zonoplan::service::request::SessionRequest;
 
 use crate::support::requests::{serve_session, session_request};
@@ -66,11 +67,11 @@ fn vehicle_path_clearance(
 ) -> f64 {
     let world = req.spec.world();
     let h = req.spec.config.step;
-    let centres: Vec<[f64; 2]> = steps
+    let centres: Vec<State> = steps
         .iter()
         .map(|s| &s.state)
         .chain(std::iter::once(&end.final_state))
-        .map(|z| [z.center()[0], z.center()[1]])
+        .map(|z| State::new(z.center()[0], z.center()[1], z.center()[2]))
         .collect();
     steps
         .iter()
@@ -78,8 +79,8 @@ fn vehicle_path_clearance(
             segment_clearance(
                 &world,
                 s.time,
-                centres[s.k],
-                centres[s.k + 1],
+                &centres[s.k],
+                &centres[s.k + 1],
                 &s.control,
                 h,
             )

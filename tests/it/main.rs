@@ -7,6 +7,7 @@
 
 mod support;
 
+mod acceleration;
 mod budgets;
 mod ccg;
 mod cli;
@@ -16,6 +17,7 @@ mod console;
 mod error_bound;
 mod fallback;
 mod figures_api;
+mod footprint;
 mod interval;
 mod loadtest;
 mod openapi;

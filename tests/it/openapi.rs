@@ -1071,6 +1071,19 @@ fn full_config() -> ConfigJson {
             horizon: Some(0.4),
             enabled: Some(true),
         }),
+        footprint: Some(zonoplan::api::json::FootprintJson {
+            kind: "polygon".into(),
+            radius: None,
+            vertices: Some(vec![
+                vec![-0.02, -0.01],
+                vec![0.03, -0.01],
+                vec![0.03, 0.01],
+            ]),
+        }),
+        acceleration_limits: Some(zonoplan::api::json::AccelerationLimitsJson {
+            linear: vec![-1.0, 0.3],
+            angular: 2.84,
+        }),
     }
 }
 
@@ -1168,6 +1181,7 @@ async fn request_schemas_name_the_wire_fields() {
         time: Some(0.5),
         config: Some(full_config()),
         warm_start: Some(vec![vec![0.05, 0.0], vec![0.5, -0.1]]),
+        previous_input: Some(vec![0.05, 0.0]),
     })
     .unwrap();
     let session = serde_json::to_value(SessionRequestJson {
@@ -1216,6 +1230,7 @@ async fn request_schemas_name_the_wire_fields() {
         seed: Some(3),
         instants: Some(10),
         passive: Some(true),
+        previous_input: Some(vec![0.05, 0.0]),
     })
     .unwrap();
     // `reference` and `path` are both in the schema but a session takes one of them: the

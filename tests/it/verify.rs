@@ -670,6 +670,7 @@ fn default_request(mode: ErrorBoundMode, sampling: Sampling) -> VerifyRequest {
                 ..PlannerConfig::default()
             },
             warm_start: None,
+            previous_input: None,
         },
         sampling,
     }

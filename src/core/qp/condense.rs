@@ -241,7 +241,7 @@ impl Condensed {
         let first = nh * rps;
         for (e, row) in qp.extra.iter().enumerate() {
             let (j, dst) = (row.step.min(nh), first + e);
-            if row.state == [0.0; 3] && row.input == [0.0; 2] {
+            if row.state == [0.0; 3] && row.input == [0.0; 2] && row.previous == [0.0; 2] {
                 // A row out of reach (0 ≤ β): nothing to condense.
                 self.row_len[dst] = 0;
                 self.d[dst] = row.bound;
@@ -264,6 +264,11 @@ impl Condensed {
                 if row.input != [0.0, 0.0] {
                     len = 2 * (j + 1);
                 }
+            }
+            if j > 0 && row.previous != [0.0, 0.0] {
+                c[2 * (j - 1)] += row.previous[0];
+                c[2 * (j - 1) + 1] += row.previous[1];
+                len = len.max(2 * j);
             }
             self.row_len[dst] = len;
             self.d[dst] = row.bound - coeff.dot(&self.free[j]);

@@ -49,11 +49,14 @@ use condense::Condensed;
 /// of X_{k+j} under a failure's continuation and so depend on θ_j and u_j, not only on
 /// the position. `input` is ignored at j = N (there is no du_N). Not normalised inside:
 /// the planner builds them from unit position normals, so their slack is in metres.
+/// `previous` weighs du_{j−1} (ignored at j = 0): the acceleration limits' rows on
+/// consecutive inputs (docs/acceleration-limits.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExtraRow {
     pub step: usize,
     pub state: [f64; 3],
     pub input: [f64; 2],
+    pub previous: [f64; 2],
     pub bound: f64,
 }
 
