@@ -71,8 +71,9 @@ info:
     `per_step`, and the plan is the field `plan`), and the world beyond walls: requests'
     `obstacles`, `time`, per-step `reference` lists and a session's `path`, a session
     step's `target` and `clearance`, the metric `failure_struck_by_moving_obstacle`, and a
-    scenario's `obstacles` and `path`; and the solver choice `config.qp_solver` with the
-    plan's `solver.name`.
+    scenario's `obstacles` and `path`; the solver choice `config.qp_solver` with the
+    plan's `solver.name`; and a path's `speed` with the metrics `time_to_path_end`,
+    `max_path_distance` and `mean_path_distance`.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -1361,6 +1362,16 @@ components:
           exclusiveMinimum: 0
           maximum: 1000000
           default: 0.05
+        speed:
+          description: |
+            m/s, in (0, 100]. Predicted step j of step k aims at the point of the polyline
+            (from the centre of X_0 through the waypoints) reached at t_{k+j} = (k + j) h at
+            this speed, in arc length, but no farther than s_k + j h v_max (s_k the vehicle's
+            progress, v_max = v* + dv_max) and no farther than the end (docs/api.md, "Paths at
+            a speed"). Absent (or null): waypoint by waypoint, as described above.
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 100
     OperatingPoint:
       description: (x*, u*), the linearisation point of thesis eq. 5.35.
       type: object
@@ -2452,6 +2463,22 @@ components:
             moving one, i.e. an obstacle ran into the failed vehicle (false if it touched none,
             or a still one first). A plan does not promise to avoid this.
           type: boolean
+        time_to_path_end:
+          description: |
+            With a `path`: k h (s) of the first state X_k whose centre is within the path's
+            `switch_radius` of its last waypoint (null if none). Absent without a path.
+          type: [number, "null"]
+          minimum: 0
+        max_path_distance:
+          description: |
+            With a `path`: the largest distance (m) from the centres of X_0..X_K to the
+            polyline from the centre of X_0 through the waypoints.
+          type: number
+          minimum: 0
+        mean_path_distance:
+          description: With a `path`, the mean of the same distances (m).
+          type: number
+          minimum: 0
     SessionResponse:
       type: object
       required: [steps, final_state, metrics, passive_safety]

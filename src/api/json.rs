@@ -62,6 +62,10 @@ pub struct PathJson {
     /// Default 0.05 m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub switch_radius: Option<f64>,
+    /// m/s, in (0, 100]: predicted step j aims at the point reached at t_{k+j} at this speed
+    /// (docs/api.md, "Paths at a speed"); absent: waypoint by waypoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -431,6 +435,19 @@ pub struct MetricsJson {
     /// With a `failure`: the first obstacle the vehicle touched after it was moving.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure_struck_by_moving_obstacle: Option<bool>,
+    /// With a `path` (docs/api.md, "Paths at a speed"): k·h of the first X_k whose centre is
+    /// within `switch_radius` of the last waypoint (s; null: never), and the largest and the
+    /// mean distance from the centres of X_0..X_K to the polyline from the start (m).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub time_to_path_end: Option<Option<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_path_distance: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_path_distance: Option<f64>,
 }
 
 /// QPs per solver: every solver name is present, 0 when it did not run.

@@ -126,6 +126,9 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
             .as_ref()
             .map(|f| f.min_true_clearance_horizon),
         failure_struck_by_moving_obstacle: m.failure.as_ref().map(|f| f.struck_by_moving_obstacle),
+        time_to_path_end: m.path.as_ref().map(|p| p.time_to_end),
+        max_path_distance: m.path.as_ref().map(|p| p.max_distance),
+        mean_path_distance: m.path.as_ref().map(|p| p.mean_distance),
     }
 }
 

@@ -157,11 +157,14 @@ impl Reference {
 
 /// Waypoints a session follows instead of one reference (docs/api.md, "paths"): the target
 /// of a step is the first waypoint the state centre has not yet come within `switch_radius`
-/// of; the last one is the goal.
+/// of; the last one is the goal. With a `speed`, predicted step j aims at the point of the
+/// path reached at t_{k+j} at that speed instead ([`super::path`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Path {
     pub waypoints: Vec<[f64; 2]>,
     pub switch_radius: f64,
+    /// v (m/s), > 0; `None`: the waypoints one after the other.
+    pub speed: Option<f64>,
 }
 
 impl Path {

@@ -11,6 +11,7 @@
 //! | (4.5) condensed, Goldfarb–Idnani dual active set (warm-started, allocation-free) | [`qp`] |
 //! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
 //! | Algorithm 2 closed loop, actuation failures | [`session`] |
+//! | paths at a speed: the polyline, arc length, the per-step reference (docs/api.md) | [`path`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
 //! | passive safety as a constraint: the failures' continuations as QP rows (docs/error-bounds.md) | [`fail_safe`] |
 //! | Monte-Carlo check of the failures' continuations of a plan (`POST /v1/verify` `passive`) | [`continuation`] |
@@ -37,6 +38,7 @@ pub mod halfspace;
 pub mod interval;
 pub mod mpc;
 pub mod passive;
+pub mod path;
 pub mod planner;
 pub mod propagation;
 pub mod qp;

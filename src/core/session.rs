@@ -13,6 +13,12 @@
 //! Step k is at time k·h: the obstacles are where they are at that time, both for the plan
 //! made at step k (its predicted step j at (k + j)·h) and for the metrics of X_k.
 //!
+//! **Paths.** Without a speed a path's target is its current waypoint (the first the centre
+//! has not yet come within `switch_radius` of). At `path.speed` the plan of step k aims at
+//! one reference per predicted step, the point of the path reached at t_{k+j} at that speed,
+//! no farther ahead than the vehicle can follow ([`super::path`], docs/api.md "Paths at a
+//! speed"). Either way the metrics add how the run followed the path ([`PathMetrics`]).
+//!
 //! **Clearance in continuous time.** A step's `clearance` (and with it `violations` and
 //! `min_clearance`) is measured on the step's swept set, not only on X_k: the hull of X_k and
 //! X_{k+1} minus the arc's bulge, in each moving obstacle's frame
@@ -49,10 +55,11 @@ use rand_chacha::ChaCha8Rng;
 
 use super::certificate::{braking_input, segment_clearance, step_clearance, stop_is_certified};
 pub use super::config::FailureMode;
-use super::config::{PassiveSafety, Path, PlannerConfig, Walls};
+use super::config::{PassiveSafety, Path, PlannerConfig, Reference, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
+use super::path::{max_speed, Polyline, TimedPath};
 use super::planner::{PlanStep, Planner, QpCounts};
 use super::tight::shift_plan;
 use super::unicycle::{flow, Input, State};
@@ -198,8 +205,12 @@ pub struct SessionStep {
     /// With `intersect`: the simulated vehicle x_k and the measurement y_k behind X_k.
     pub true_state: Option<State>,
     pub measurement: Option<State>,
-    /// The target the plan of this step aimed at (a path's current waypoint).
+    /// The target the plan of this step aimed at (a path's current waypoint; at a speed, the
+    /// reference of the last predicted step).
     pub target: [f64; 2],
+    /// p_ref of this step's plan: `target`, or one point per predicted step for a path at a
+    /// speed ([`super::path`]).
+    pub reference: Reference,
     /// A sound lower bound on the least signed distance from the step's swept set (every
     /// position of X_k driven by u_k over [k·h, (k+1)·h]) to the walls and obstacles
     /// ([`super::certificate::step_clearance`]).
@@ -239,6 +250,21 @@ pub struct SessionMetrics {
     pub failure: Option<FailureMetrics>,
     /// The passive-safety constraint the run planned under (echoed in replies).
     pub passive_safety: Option<PassiveSafety>,
+    /// Present when the spec has a path.
+    pub path: Option<PathMetrics>,
+}
+
+/// How a session followed its path (docs/api.md, "Paths at a speed"), over the centres of
+/// X_0..X_K and the polyline from the centre of X_0 through the waypoints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathMetrics {
+    /// k·h of the first X_k whose centre is within `switch_radius` of the last waypoint (s);
+    /// None: never, in the run.
+    pub time_to_end: Option<f64>,
+    /// The largest distance from a centre to the polyline (m).
+    pub max_distance: f64,
+    /// The mean of the same distances (m).
+    pub mean_distance: f64,
 }
 
 /// What happened after an actuation failure at step k_f (the request's `failure`).
@@ -293,6 +319,11 @@ pub fn run_session(
     let mut planner = Planner::new(cfg.clone(), spec.reference, world.clone(), settings);
     let mut waypoint = 0;
     let c0 = spec.initial_state.center();
+    // A path at a speed: the reference moves along it from the centre of X_0.
+    let mut timed = spec.path.as_ref().and_then(|p| {
+        let line = Polyline::new([c0[0], c0[1]], &p.waypoints);
+        p.speed.map(|v| TimedPath::new(line, v, max_speed(cfg)))
+    });
     let x0 = State::new(c0[0], c0[1], c0[2]);
     let fixed_op = cfg.operating_state.unwrap_or(x0);
     let mut rng = ChaCha8Rng::seed_from_u64(spec.measurement_seed);
@@ -331,8 +362,13 @@ pub fn run_session(
         let c = set.center();
         let x_k = State::new(c[0], c[1], c[2]);
         let x_op = planner.operating_state(&set, Some(&fixed_op));
-        let target = match &spec.path {
-            Some(path) => {
+        let (target, reference) = match (&spec.path, timed.as_mut()) {
+            (Some(_), Some(timed)) => {
+                let refs = timed.references(k, [x_k[0], x_k[1]], cfg.step, cfg.horizon);
+                let last = refs.last().copied().unwrap_or(spec.reference);
+                (last, Reference::PerStep(refs))
+            }
+            (Some(path), None) => {
                 // Waypoints reached stay reached; the last one is never passed.
                 while waypoint + 1 < path.waypoints.len()
                     && (x_k[0] - path.waypoints[waypoint][0])
@@ -341,11 +377,12 @@ pub fn run_session(
                 {
                     waypoint += 1;
                 }
-                path.waypoints[waypoint]
+                let w = path.waypoints[waypoint];
+                (w, Reference::Point(w))
             }
-            None => spec.reference,
+            (None, _) => (spec.reference, Reference::Point(spec.reference)),
         };
-        planner.set_reference(target);
+        planner.set_reference(reference.clone());
         planner.set_time(k as f64 * cfg.step);
         let plan = planner.plan(&set, &x_op);
         let status = plan.outcome();
@@ -427,6 +464,7 @@ pub fn run_session(
             time: t_k,
             clearance,
             target,
+            reference,
             state: set,
             control,
             status,
@@ -517,6 +555,49 @@ struct MetricsTracker {
     misses: usize,
     after: Option<FailureMetrics>,
     passive_safety: Option<PassiveSafety>,
+    path: Option<PathTracker>,
+}
+
+/// The path metrics as they accumulate.
+struct PathTracker {
+    line: Polyline,
+    end: [f64; 2],
+    switch_radius: f64,
+    time_to_end: Option<f64>,
+    max_distance: f64,
+    distance_sum: f64,
+}
+
+impl PathTracker {
+    fn new(path: &Path, start: [f64; 2]) -> Self {
+        Self {
+            line: Polyline::new(start, &path.waypoints),
+            end: path.goal(),
+            switch_radius: path.switch_radius,
+            time_to_end: None,
+            max_distance: 0.0,
+            distance_sum: 0.0,
+        }
+    }
+
+    /// The centre of X_k at time t.
+    fn observe(&mut self, t: f64, c: [f64; 2]) {
+        let d = self.line.distance(c);
+        self.max_distance = self.max_distance.max(d);
+        self.distance_sum += d;
+        let to_end = (c[0] - self.end[0]).hypot(c[1] - self.end[1]);
+        if self.time_to_end.is_none() && to_end <= self.switch_radius {
+            self.time_to_end = Some(t);
+        }
+    }
+
+    fn finish(self, observed: f64) -> PathMetrics {
+        PathMetrics {
+            time_to_end: self.time_to_end,
+            max_distance: self.max_distance,
+            mean_distance: self.distance_sum / observed,
+        }
+    }
 }
 
 /// The smaller of two optional values (None: no wall, no value).
@@ -553,6 +634,10 @@ impl MetricsTracker {
             observed: 0,
             misses: 0,
             passive_safety: spec.config.passive_safety.clone(),
+            path: spec.path.as_ref().map(|p| {
+                let c0 = spec.initial_state.center();
+                PathTracker::new(p, [c0[0], c0[1]])
+            }),
             after: spec.failure.map(|f| FailureMetrics {
                 at_step: f.at_step,
                 mode: f.mode,
@@ -580,6 +665,11 @@ impl MetricsTracker {
             self.width_sum[i] += 2.0 * r[i];
         }
         self.observed += 1;
+        let t = k as f64 * self.step;
+        if let Some(path) = self.path.as_mut() {
+            let c = set.center();
+            path.observe(t, [c[0], c[1]]);
+        }
         if self.check_truth {
             let inside = set
                 .contains(
@@ -591,7 +681,6 @@ impl MetricsTracker {
                 self.misses += 1;
             }
         }
-        let t = k as f64 * self.step;
         let set_clearance = self.world.clearance(t, set);
         self.last_clearance = set_clearance;
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
@@ -687,6 +776,7 @@ impl MetricsTracker {
             estimate_resets: counts.estimate_resets,
             failure: self.after,
             passive_safety: self.passive_safety,
+            path: self.path.map(|p| p.finish(n)),
         }
     }
 }

@@ -138,6 +138,7 @@ fn path_in(p: &pb::Path) -> PathJson {
     PathJson {
         waypoints: columns(&p.waypoints),
         switch_radius: p.switch_radius,
+        speed: p.speed,
     }
 }
 
@@ -145,6 +146,7 @@ fn path_out(p: &PathJson) -> pb::Path {
     pb::Path {
         waypoints: p.waypoints.iter().map(|w| vector(w)).collect(),
         switch_radius: p.switch_radius,
+        speed: p.speed,
     }
 }
 
@@ -301,6 +303,14 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
                 min_true_clearance_horizon: m.failure_min_true_clearance_horizon.flatten(),
                 struck_by_moving_obstacle: m.failure_struck_by_moving_obstacle.unwrap_or(false),
             }),
+        path: match (m.max_path_distance, m.mean_path_distance) {
+            (Some(max), Some(mean)) => Some(pb::PathOutcome {
+                time_to_path_end: m.time_to_path_end.flatten(),
+                max_path_distance: max,
+                mean_path_distance: mean,
+            }),
+            _ => None,
+        },
     }
 }
 

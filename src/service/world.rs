@@ -14,6 +14,8 @@ pub const MAX_OBSTACLE_SPEED: f64 = 100.0;
 pub const MAX_WAYPOINTS: usize = 1024;
 /// `switch_radius` when a path gives none (m).
 pub const DEFAULT_SWITCH_RADIUS: f64 = 0.05;
+/// The largest `path.speed` (m/s).
+pub const MAX_PATH_SPEED: f64 = 100.0;
 
 /// Up to [`MAX_OBSTACLES`] obstacles; `None` if any is invalid.
 pub fn obstacles(v: &mut Violations, list: &[ObstacleJson]) -> Option<Vec<Obstacle>> {
@@ -108,7 +110,8 @@ pub fn reference(
     }
 }
 
-/// 1 to [`MAX_WAYPOINTS`] waypoints and a positive switch radius.
+/// 1 to [`MAX_WAYPOINTS`] waypoints, a positive switch radius and, optionally, a speed in
+/// (0, [`MAX_PATH_SPEED`]].
 pub fn path(v: &mut Violations, p: &PathJson) -> Option<Path> {
     let n = p.waypoints.len();
     if n == 0 || n > MAX_WAYPOINTS {
@@ -124,9 +127,14 @@ pub fn path(v: &mut Violations, p: &PathJson) -> Option<Path> {
         p.switch_radius.unwrap_or(DEFAULT_SWITCH_RADIUS),
         limits::MAX_COORDINATE,
     );
+    let speed = match p.speed {
+        Some(speed) => Some(v.positive("/path/speed", speed, MAX_PATH_SPEED)?),
+        None => None,
+    };
     Some(Path {
         waypoints: points?,
         switch_radius: radius?,
+        speed,
     })
 }
 

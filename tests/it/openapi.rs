@@ -1177,6 +1177,7 @@ async fn request_schemas_name_the_wire_fields() {
         path: Some(PathJson {
             waypoints: vec![vec![0.1, 1.0], vec![0.15, 2.0]],
             switch_radius: Some(0.05),
+            speed: Some(0.4),
         }),
         walls: Some(full_walls()),
         obstacles: Some(full_obstacles()),
