@@ -33,6 +33,9 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "failure_min_clearance_horizon",
     "failure_min_true_clearance_horizon",
     "failure_struck_by_moving_obstacle",
+    "time_to_path_end",
+    "max_path_distance",
+    "mean_path_distance",
 ];
 
 /// One cell per [`METRIC_COLUMNS`] entry.
@@ -57,13 +60,18 @@ pub fn cell(v: &Value) -> String {
 mod tests {
     use super::*;
 
-    /// Every field of the metrics object (with a failure, so that all are present) has a
-    /// column, except the elapsed time.
+    /// Every field of the metrics object (with a failure and a path, so that all are present)
+    /// has a column, except the elapsed time.
     #[test]
     fn the_columns_are_the_metrics_object() {
         let req = crate::service::SessionRequest::from_json(crate::api::json::SessionRequestJson {
             scenario: Some("default".into()),
             duration: Some(0.5),
+            path: Some(crate::api::json::PathJson {
+                waypoints: vec![vec![0.15, 2.0]],
+                switch_radius: None,
+                speed: Some(0.4),
+            }),
             failure: Some(crate::api::json::FailureJson {
                 at_step: 1,
                 mode: "zero".into(),
