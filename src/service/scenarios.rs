@@ -104,13 +104,13 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(27));
+        assert_eq!(check(), Ok(28));
     }
 
     #[test]
     fn embedded_file_has_the_sixteen_thesis_presets_nine_with_obstacles_and_two_passive() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 27);
+        assert_eq!(all.len(), 28);
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",
@@ -141,6 +141,9 @@ mod tests {
             };
             assert_eq!(s.spec.obstacles.iter().any(moves), moving, "{name}");
         }
+        // A path at a speed.
+        let speed = get("path-speed").and_then(|s| s.spec.path.as_ref()?.speed);
+        assert_eq!(speed, Some(0.4));
         assert_eq!(all[0].name, DEFAULT);
         assert!(get("wall-0.15").is_some());
         assert!(get("actuation-no-wall").is_some());
