@@ -801,6 +801,19 @@ fn simulate_one(
             metres(f.min_true_clearance_rest),
         );
     }
+    if let (Some(p), Some(path)) = (&m.path, &req.spec.path) {
+        outln!(
+            "path of {} waypoints{}: {}; distance to the path max {:.4} m, mean {:.4} m",
+            path.waypoints.len(),
+            path.speed.map_or(String::new(), |v| format!(" at {v} m/s")),
+            p.time_to_end
+                .map_or("end never reached".into(), |t| format!(
+                    "end reached at {t:.2} s"
+                )),
+            p.max_distance,
+            p.mean_distance
+        );
+    }
     let q = &m.qp_counts;
     outln!(
         "QP solver {}: {} QPs (clarabel {}, active_set {}), {} fallbacks to clarabel",
