@@ -296,6 +296,33 @@ def test_passive_safety_is_a_preset_toggle_and_reaches_the_request(page: Page, t
     page.requests.assert_same_origin()
 
 
+def test_a_path_at_a_speed_reaches_the_request_and_its_metrics_show(page: Page):
+    # The path-speed preset opens with its speed; the request carries it, the run shows the
+    # path metrics, and an empty field sends the waypoints without a speed.
+    page.select_option("#scenario-select", "path-speed")
+    expect(page.locator("#path-speed")).to_have_value("0.4")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["path"]["speed"] == 0.4
+    assert req["path"]["waypoints"] == [[0.3, 0.6], [0, 1.2], [0.3, 1.8]]
+    run_and_wait(page, 81)
+    with page.expect_download() as d:
+        page.click("#download-session")
+    session = json.loads(Path(d.value.path()).read_text())
+    t = session["metrics"]["time_to_path_end"]
+    assert t is not None and metric(page, "time_to_path_end") == f"{t:.2f}"
+    assert metric(page, "max_path_distance") == f"{session['metrics']['max_path_distance']:.4f}"
+    page.fill("#path-speed", "")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    assert "speed" not in json.loads(Path(d.value.path()).read_text())["path"]
+    # A preset without a path shows no path metrics.
+    page.select_option("#scenario-select", WALL)
+    expect(page.locator("#path-speed")).to_have_value("")
+    page.requests.assert_same_origin()
+
+
 def test_keyboard_and_a_narrow_window(page: Page):
     canvas = page.locator("#canvas")
     before = canvas.get_attribute("viewBox")

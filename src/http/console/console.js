@@ -295,6 +295,9 @@ const METRICS = [
   ["elapsed_ms", "server time (ms)", (v) => v.toFixed(1)],
   ["failure_first_crossing_step", "failure: first crossing step", (v) => (v === null ? "none" : String(v))],
   ["failure_struck_by_moving_obstacle", "failure: struck by a moving obstacle", String],
+  ["time_to_path_end", "path: end reached at (s)", (v) => (v === null ? "never" : v.toFixed(2))],
+  ["max_path_distance", "path: max distance (m)", (v) => v.toFixed(4)],
+  ["mean_path_distance", "path: mean distance (m)", (v) => v.toFixed(4)],
 ];
 
 /** The metrics of the current run, and of the previous one beside it when comparing. */

@@ -52,6 +52,7 @@ export class World {
     this.reference = clone(preset.reference) || null;
     this.waypoints = preset.path ? clone(preset.path.waypoints) : [];
     document.getElementById("switch-radius").value = preset.path?.switch_radius ?? 0.05;
+    document.getElementById("path-speed").value = preset.path?.speed ?? "";
     this.initial = preset.initial_state;
     for (const k of WALL_KEYS) {
       const v = this.walls[k];
@@ -69,6 +70,9 @@ export class World {
     const part = { walls: { ...this.walls }, obstacles: clone(this.obstacles) };
     if (this.waypoints.length > 0) {
       part.path = { waypoints: clone(this.waypoints), switch_radius: numberOf(document.getElementById("switch-radius")) };
+      // A path at a speed (docs/api.md, "Paths at a speed"); empty: waypoint by waypoint.
+      const speed = numberOf(document.getElementById("path-speed"));
+      if (speed !== null) part.path.speed = speed;
     } else if (this.reference) {
       part.reference = [...this.reference];
     }
