@@ -361,6 +361,15 @@ paths:
                       center: [-0.5, 1.2]
                       radius: 0.05
                       velocity: [0.1, 0]
+              path_speed:
+                summary: The path-speed preset's waypoints followed at 0.3 m/s
+                value:
+                  scenario: path-speed
+                  duration: 1.0
+                  path:
+                    waypoints: [[0.3, 0.6], [0.0, 1.2], [0.3, 1.8]]
+                    switch_radius: 0.1
+                    speed: 0.3
       responses:
         "200":
           description: |
