@@ -20,6 +20,7 @@ mod interval;
 mod loadtest;
 mod openapi;
 mod passive_safety;
+mod path_speed;
 mod plot;
 mod price_of_soundness;
 mod propagation;
