@@ -2049,7 +2049,7 @@ components:
             total:
               type: number
     ScenarioName:
-      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios, the nine with obstacles (docs/obstacles.md) and the two with passive safety on (docs/error-bounds.md).
+      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios, the nine with obstacles (docs/obstacles.md), the two with passive safety on (docs/error-bounds.md) and the path at a speed (docs/api.md, "Paths at a speed").
       type: string
       enum:
         - default
@@ -2079,6 +2079,7 @@ components:
         - sweeping-bar
         - passive-wall
         - passive-crossing
+        - path-speed
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object
