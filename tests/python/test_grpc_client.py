@@ -410,6 +410,29 @@ def test_passive_safety_is_echoed_and_refused_under_thesis(planner, stubs):
     assert summary.metrics.violations == 0
 
 
+def test_a_path_at_a_speed_from_python(planner, stubs):
+    pb = stubs.pb
+    # The preset lists its speed; its run reports how it followed the path.
+    reply = planner.ListScenarios(pb.ListScenariosRequest(), timeout=RPC_TIMEOUT_S)
+    preset = next(s for s in reply.scenarios if s.name == "path-speed")
+    assert preset.path.HasField("speed") and preset.path.speed == pytest.approx(0.4)
+    events = list(
+        planner.RunSession(pb.SessionRequest(scenario="path-speed"), timeout=RPC_TIMEOUT_S)
+    )
+    metrics = events[-1].summary.metrics
+    assert metrics.HasField("path") and metrics.path.HasField("time_to_path_end")
+    assert 4.78 <= metrics.path.time_to_path_end <= 5.3
+    assert 0 <= metrics.path.mean_path_distance <= metrics.path.max_path_distance
+    # A session without a path has no path metrics; a speed of 0 is refused by name.
+    short = pb.SessionRequest(scenario="default", duration=0.3)
+    plain = list(planner.RunSession(short, timeout=RPC_TIMEOUT_S))
+    assert not plain[-1].summary.metrics.HasField("path")
+    bad = pb.SessionRequest(path=pb.Path(waypoints=[pb.Vector(values=[0.0, 1.0])], speed=0.0))
+    assert_invalid_argument_naming(
+        lambda: list(planner.RunSession(bad, timeout=RPC_TIMEOUT_S)), "path.speed"
+    )
+
+
 def test_run_session_wall_015(planner, stubs):
     pb = stubs.pb
     events = list(
