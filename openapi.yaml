@@ -71,8 +71,9 @@ info:
     `per_step`, and the plan is the field `plan`), and the world beyond walls: requests'
     `obstacles`, `time`, per-step `reference` lists and a session's `path`, a session
     step's `target` and `clearance`, the metric `failure_struck_by_moving_obstacle`, and a
-    scenario's `obstacles` and `path`; and the solver choice `config.qp_solver` with the
-    plan's `solver.name`.
+    scenario's `obstacles` and `path`; the solver choice `config.qp_solver` with the
+    plan's `solver.name`; and a path's `speed` with the metrics `time_to_path_end`,
+    `max_path_distance` and `mean_path_distance`.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -360,6 +361,15 @@ paths:
                       center: [-0.5, 1.2]
                       radius: 0.05
                       velocity: [0.1, 0]
+              path_speed:
+                summary: The path-speed preset's waypoints followed at 0.3 m/s
+                value:
+                  scenario: path-speed
+                  duration: 1.0
+                  path:
+                    waypoints: [[0.3, 0.6], [0.0, 1.2], [0.3, 1.8]]
+                    switch_radius: 0.1
+                    speed: 0.3
       responses:
         "200":
           description: |
@@ -1361,6 +1371,16 @@ components:
           exclusiveMinimum: 0
           maximum: 1000000
           default: 0.05
+        speed:
+          description: |
+            m/s, in (0, 100]. Predicted step j of step k aims at the point of the polyline
+            (from the centre of X_0 through the waypoints) reached at t_{k+j} = (k + j) h at
+            this speed, in arc length, but no farther than s_k + j h v_max (s_k the vehicle's
+            progress, v_max = v* + dv_max) and no farther than the end (docs/api.md, "Paths at
+            a speed"). Absent (or null): waypoint by waypoint, as described above.
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 100
     OperatingPoint:
       description: (x*, u*), the linearisation point of thesis eq. 5.35.
       type: object
@@ -2128,7 +2148,7 @@ components:
             total:
               type: number
     ScenarioName:
-      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios, the nine with obstacles (docs/obstacles.md) and the two with passive safety on (docs/error-bounds.md).
+      description: The presets of scenarios.json, the thesis's sixteen Chapter 6 scenarios, the nine with obstacles (docs/obstacles.md), the two with passive safety on (docs/error-bounds.md) and the path at a speed (docs/api.md, "Paths at a speed").
       type: string
       enum:
         - default
@@ -2158,6 +2178,7 @@ components:
         - sweeping-bar
         - passive-wall
         - passive-crossing
+        - path-speed
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object
@@ -2551,6 +2572,22 @@ components:
             moving one, i.e. an obstacle ran into the failed vehicle (false if it touched none,
             or a still one first). A plan does not promise to avoid this.
           type: boolean
+        time_to_path_end:
+          description: |
+            With a `path`: k h (s) of the first state X_k whose centre is within the path's
+            `switch_radius` of its last waypoint (null if none). Absent without a path.
+          type: [number, "null"]
+          minimum: 0
+        max_path_distance:
+          description: |
+            With a `path`: the largest distance (m) from the centres of X_0..X_K to the
+            polyline from the centre of X_0 through the waypoints.
+          type: number
+          minimum: 0
+        mean_path_distance:
+          description: With a `path`, the mean of the same distances (m).
+          type: number
+          minimum: 0
     SessionResponse:
       type: object
       required: [steps, final_state, metrics, passive_safety]
