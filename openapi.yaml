@@ -1602,12 +1602,12 @@ components:
       additionalProperties: false
       properties:
         failures:
-          description: The failures to survive (default all three; at least one).
+          description: "The failures to survive (default stuck, zero, nominal; at least one). brake (to v = w = 0 within the acceleration limits, docs/acceleration-limits.md) needs config.acceleration_limits with a_min < 0 (422 otherwise)."
           type: [array, "null"]
           minItems: 1
           items:
             type: string
-            enum: [stuck, zero, nominal]
+            enum: [stuck, zero, nominal, brake]
         horizon:
           description: The failure horizon T (s), > 0 and at most 64 steps of h (default N h).
           type: [number, "null"]
@@ -1624,7 +1624,7 @@ components:
           type: array
           items:
             type: string
-            enum: [stuck, zero, nominal]
+            enum: [stuck, zero, nominal, brake]
         horizon:
           description: T (s).
           type: number
@@ -1750,7 +1750,7 @@ components:
       properties:
         failure:
           type: string
-          enum: [stuck, zero, nominal]
+          enum: [stuck, zero, nominal, brake]
         horizon:
           description: T (s).
           type: number
@@ -2179,6 +2179,7 @@ components:
         - passive-wall
         - passive-crossing
         - path-speed
+        - diff-drive-discs
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object
@@ -2218,7 +2219,7 @@ components:
           maximum: 18446744073709551615
         mode:
           type: string
-          enum: [nominal, zero, stuck]
+          enum: [nominal, zero, stuck, brake]
     SessionRequest:
       description: Every field optional (and `null` is absent); the scenario supplies the rest.
       type: object

@@ -107,6 +107,8 @@ SCENARIOS = {
     "sweeping-bar": (0.1, 10.0),
     "passive-wall": (0.1, 3.0),
     "passive-crossing": (0.1, 8.0),
+    "path-speed": (0.1, 8.0),
+    "diff-drive-discs": (0.1, 25.0),
 }
 # The presets planned with passive safety (its rows refuse `thesis` and `riccati`).
 PASSIVE_PRESETS = {"passive-wall", "passive-crossing"}
@@ -360,6 +362,13 @@ def _repair_body_and_limits(body):
             a["linear"] = [min(min(lin), 0), max(max(lin), 0)]
         if config.get("qp_solver") == "riccati":
             config["acceleration_limits"] = None
+    a = config.get("acceleration_limits")
+    brakes = isinstance(a, dict) and isinstance(a.get("linear"), list) and \
+        len(a["linear"]) == 2 and _is_number(a["linear"][0]) and a["linear"][0] < 0
+    p = config.get("passive_safety")
+    if isinstance(p, dict) and isinstance(p.get("failures"), list) and not brakes:
+        kept = [f for f in p["failures"] if f != "brake"]
+        p["failures"] = kept or None
 
 
 @schemathesis.hook

@@ -10,8 +10,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::api::json::{
-    ConfigJson, FailureJson, MeasurementJson, PassiveSafetyJson, PlanRequestJson,
-    PropagateRequestJson, SessionRequestJson, VerifyRequestJson,
+    AccelerationLimitsJson, ConfigJson, FailureJson, FootprintJson, MeasurementJson,
+    PassiveSafetyJson, PlanRequestJson, PropagateRequestJson, SessionRequestJson,
+    VerifyRequestJson,
 };
 use crate::api::render;
 use crate::core::config::QpSolverKind;
@@ -94,6 +95,82 @@ struct SolverArgs {
     /// all three failures.
     #[arg(long)]
     passive_horizon: Option<f64>,
+    /// The vehicle's body (`config.footprint`): `disc:R` or `polygon:X,Y;X,Y;...` (m, body
+    /// frame, convex; docs/footprint.md).
+    #[arg(long, value_parser = parse_footprint)]
+    footprint: Option<FootprintJson>,
+    /// Limits on consecutive inputs (`config.acceleration_limits`): A_MIN,A_MAX,ALPHA_MAX
+    /// (m/s², m/s², rad/s²; docs/acceleration-limits.md).
+    #[arg(long, value_parser = parse_acceleration_limits, allow_hyphen_values = true)]
+    acceleration_limits: Option<AccelerationLimitsJson>,
+}
+
+/// The vehicle's body and its acceleration limits, when either is set.
+fn body_line(cfg: &crate::core::config::PlannerConfig) -> Option<String> {
+    use crate::core::footprint::Footprint;
+    let body = match &cfg.footprint {
+        Footprint::Point => None,
+        Footprint::Disc { radius } => Some(format!("footprint disc r = {radius} m")),
+        Footprint::Polygon { vertices } => Some(format!(
+            "footprint polygon of {} vertices, reach {:.4} m",
+            vertices.len(),
+            cfg.footprint.reach()
+        )),
+    };
+    let limits = cfg.acceleration_limits.map(|a| {
+        format!(
+            "acceleration limits a in [{}, {}] m/s^2, |alpha| <= {} rad/s^2",
+            a.linear[0], a.linear[1], a.angular
+        )
+    });
+    match (body, limits) {
+        (None, None) => None,
+        (b, l) => Some(b.into_iter().chain(l).collect::<Vec<_>>().join("; ")),
+    }
+}
+
+/// `A_MIN,A_MAX,ALPHA_MAX` as the wire's acceleration limits (the service validates them).
+fn parse_acceleration_limits(s: &str) -> Result<AccelerationLimitsJson, String> {
+    let v = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<Vec<f64>, _>>()?;
+    match v[..] {
+        [lo, hi, angular] => Ok(AccelerationLimitsJson {
+            linear: vec![lo, hi],
+            angular,
+        }),
+        _ => Err(format!(
+            "expected A_MIN,A_MAX,ALPHA_MAX, got {} numbers",
+            v.len()
+        )),
+    }
+}
+
+/// `disc:R` or `polygon:X,Y;X,Y;...` as the wire's footprint (the service validates it).
+fn parse_footprint(s: &str) -> Result<FootprintJson, String> {
+    let number = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|e| format!("{x:?} is not a number: {e}"))
+    };
+    match s.split_once(':') {
+        Some(("disc", r)) => Ok(FootprintJson {
+            kind: "disc".into(),
+            radius: Some(number(r)?),
+            vertices: None,
+        }),
+        Some(("polygon", list)) => Ok(FootprintJson {
+            kind: "polygon".into(),
+            radius: None,
+            vertices: Some(
+                list.split(';')
+                    .map(|p| p.split(',').map(number).collect::<Result<Vec<f64>, _>>())
+                    .collect::<Result<_, _>>()?,
+            ),
+        }),
+        _ => Err("expected disc:R or polygon:X,Y;X,Y;...".into()),
+    }
 }
 
 impl SolverArgs {
@@ -102,6 +179,14 @@ impl SolverArgs {
         if let Some(kind) = self.qp_solver {
             config.get_or_insert_with(ConfigJson::default).qp_solver =
                 Some(kind.kind().as_str().into());
+        }
+        if let Some(f) = &self.footprint {
+            config.get_or_insert_with(ConfigJson::default).footprint = Some(f.clone());
+        }
+        if let Some(a) = &self.acceleration_limits {
+            config
+                .get_or_insert_with(ConfigJson::default)
+                .acceleration_limits = Some(a.clone());
         }
         if self.plans_passive() {
             let failures = (!self.passive_safety.is_empty()).then(|| {
@@ -153,6 +238,8 @@ enum FailureModeArg {
     Nominal,
     Zero,
     Stuck,
+    /// To v = 0, ω = 0 within the acceleration limits.
+    Brake,
 }
 
 impl FailureModeArg {
@@ -165,6 +252,7 @@ impl FailureModeArg {
             Self::Nominal => FailureMode::Nominal,
             Self::Zero => FailureMode::Zero,
             Self::Stuck => FailureMode::Stuck,
+            Self::Brake => FailureMode::Brake,
         }
     }
 }
@@ -763,6 +851,9 @@ fn simulate_one(
         req.spec.config.step,
         m.steps
     );
+    if let Some(body) = body_line(&req.spec.config) {
+        outln!("{body}");
+    }
     outln!(
         "e_p = {:.5} m at t(e_p) = {}",
         m.min_position_error,

@@ -293,16 +293,40 @@ pub enum FailureMode {
     Zero,
     /// The last applied input is held (u* if the failure is at step 0).
     Stuck,
+    /// Under acceleration limits: the inputs go to v = 0, ω = 0 as fast as the limits allow
+    /// (v at a_min, ω at α_max), from the last applied input (docs/acceleration-limits.md,
+    /// "The brake failure").
+    Brake,
 }
 
 impl FailureMode {
+    /// The failures every vehicle has (the default of passive safety and of the report).
     pub const ALL: [Self; 3] = [Self::Nominal, Self::Zero, Self::Stuck];
+    /// Every failure, `brake` (which needs acceleration limits) included.
+    pub const KNOWN: [Self; 4] = [Self::Nominal, Self::Zero, Self::Stuck, Self::Brake];
 
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Nominal => "nominal",
             Self::Zero => "zero",
             Self::Stuck => "stuck",
+            Self::Brake => "brake",
+        }
+    }
+
+    /// The input the failed actuator applies after `last` for a step of `h` s.
+    pub fn input(
+        self,
+        last: &Input,
+        u_op: &Input,
+        limits: Option<&AccelerationLimits>,
+        h: f64,
+    ) -> Input {
+        match self {
+            Self::Nominal => *u_op,
+            Self::Zero => Input::zeros(),
+            Self::Stuck => *last,
+            Self::Brake => limits.map_or(Input::zeros(), |l| l.reachable(&Input::zeros(), last, h)),
         }
     }
 }
@@ -312,7 +336,7 @@ impl FailureMode {
 /// `horizon` seconds, at every instant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveSafety {
-    /// Distinct, in [`FailureMode::ALL`] order.
+    /// Distinct, in [`FailureMode::KNOWN`] order.
     pub failures: Vec<FailureMode>,
     /// T (s), > 0.
     pub horizon: f64,
@@ -321,7 +345,7 @@ pub struct PassiveSafety {
 impl PassiveSafety {
     /// The failures in canonical order, each once, over T seconds.
     pub fn new(failures: &[FailureMode], horizon: f64) -> Self {
-        let failures = FailureMode::ALL
+        let failures = FailureMode::KNOWN
             .into_iter()
             .filter(|m| failures.contains(m))
             .collect();

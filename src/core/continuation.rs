@@ -40,6 +40,16 @@ pub struct ContinuationCheck {
     pub first_crossing: Option<(usize, f64)>,
 }
 
+/// One step of the brake failure after `last`: toward v = 0, ω = 0 within the limits.
+fn brake_step(config: &PlannerConfig, last: &Input) -> Input {
+    FailureMode::Brake.input(
+        last,
+        &config.operating_input,
+        config.acceleration_limits.as_ref(),
+        config.step,
+    )
+}
+
 /// The checks of `passive` (its failures, its T) on the plan `plan` made at time `time` in
 /// `world`, with `samples` starts per predicted set and `instants` instants per step of h.
 ///
@@ -85,6 +95,9 @@ pub fn check_continuations(
             first_crossing: None,
         };
         for (j, set) in predicted.iter().enumerate() {
+            // The input of the failure's first step and how many steps of h it covers; a
+            // braking actuator lowers it step by step (`FailureMode::input`) from the input
+            // before step j (at j = 0 the fastest of U, which the plan's rows assumed).
             let (u, steps) = match mode {
                 FailureMode::Stuck => match controls.get(j) {
                     Some(u) => (*u, m + 1),
@@ -92,6 +105,16 @@ pub fn check_continuations(
                 },
                 FailureMode::Nominal => (config.operating_input, m),
                 FailureMode::Zero => (Input::zeros(), m),
+                FailureMode::Brake => {
+                    let last = match j.checked_sub(1) {
+                        Some(i) => controls[i],
+                        None => {
+                            let u = config.operating_input;
+                            Input::new(u[0] + config.input_limits.dv_max, u[1])
+                        }
+                    };
+                    (brake_step(config, &last), m)
+                }
             };
             let sampler = StateSampler::new(set)?;
             let g = sampler.num_generators();
@@ -110,9 +133,24 @@ pub fn check_continuations(
                 done += 1;
                 check_deadline(done, total)?;
                 let mut crossed = false;
+                let (mut start, mut held) = (x0, u);
                 for i in 0..=steps * instants {
+                    if i > 0 && i % instants == 0 && mode == FailureMode::Brake {
+                        // A new step of h: the brake lowers the input again.
+                        start = flow(&start, &held, h);
+                        held = brake_step(config, &held);
+                    }
                     let tau = i as f64 * h / instants as f64;
-                    let x = flow(&x0, &u, tau);
+                    let within = if mode == FailureMode::Brake {
+                        tau - (i / instants) as f64 * h
+                    } else {
+                        tau
+                    };
+                    let x = if mode == FailureMode::Brake {
+                        flow(&start, &held, within)
+                    } else {
+                        flow(&x0, &u, tau)
+                    };
                     let d = world.pose_clearance(t0 + tau, &x);
                     if let Some(d) = d {
                         check.least_clearance = Some(check.least_clearance.map_or(d, |b| b.min(d)));

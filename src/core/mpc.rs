@@ -26,8 +26,8 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
 use super::acceleration;
-use super::config::PassiveSafety;
 use super::config::{AccelerationLimits, InputLimits, QpSolverKind, Reference, Walls, Weights};
+use super::config::{FailureMode, PassiveSafety};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
 use super::fail_safe::{row_count, FailSafe};
@@ -365,7 +365,7 @@ impl QpLayout {
 
     /// Rows of passive safety (0 without it).
     pub fn passive_rows(&self) -> usize {
-        self.passive_rows
+        self.passive_rows + self.brake_rows()
     }
 
     /// With acceleration limits for steps of `h` s ([`super::acceleration`]); `None`
@@ -419,26 +419,97 @@ impl QpLayout {
         out: &mut Vec<ExtraRow>,
     ) {
         let n = self.horizon;
+        let stop = stop_horizon(n, h);
+        self.brake_rows_at(
+            step,
+            generators,
+            limits,
+            h,
+            n,
+            |braking| stop + braking.time,
+            out,
+        );
+    }
+
+    /// The rows of the `brake` failure (docs/acceleration-limits.md, "The brake failure"):
+    /// from every X_{k+j}, j = 0..N, braking from u_{k+j−1} keeps the vehicle within
+    /// d(v_{k+j−1}) of the set, clear for the failure horizon T.
+    fn brake_failure_rows(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+        limits: &AccelerationLimits,
+        h: f64,
+        horizon: f64,
+        out: &mut Vec<ExtraRow>,
+    ) {
+        for j in 0..=self.horizon {
+            self.brake_rows_at(step, generators, limits, h, j, |_| horizon, out);
+        }
+    }
+
+    fn brake_rows(&self) -> usize {
+        let brakes = self.acceleration.is_some_and(|(l, _, _)| l.linear[0] < 0.0);
+        let listed = self
+            .passive
+            .as_ref()
+            .is_some_and(|(p, _, _)| p.has(FailureMode::Brake));
+        if brakes && listed {
+            (self.horizon + 1) * (self.rows.len() + self.obstacles.len())
+        } else {
+            0
+        }
+    }
+
+    /// One row per wall and obstacle: every state of X_{k+j} that brakes at a_min from the
+    /// speed of u_{k+j−1} (a variable for j ≥ 1; at j = 0 the last applied input, or the
+    /// fastest of U when none is known) stays clear over `horizon(braking)` seconds:
+    /// a·dx_j + slope·dv_{j−1} ≤ β − (support, reach, margin, a·x*, slope·v*, offset).
+    #[allow(clippy::too_many_arguments)]
+    fn brake_rows_at(
+        &self,
+        step: &StepData<'_>,
+        generators: &[DMatrix<f64>],
+        limits: &AccelerationLimits,
+        h: f64,
+        j: usize,
+        horizon: impl Fn(&acceleration::Braking) -> f64,
+        out: &mut Vec<ExtraRow>,
+    ) {
         let (u_op, x_op) = (step.u_op, step.x_op);
-        let last = step.input_box(n - 1, &self.limits);
-        let (lo, hi) = (u_op[0] + last.lo[0], u_op[0] + last.hi[0]);
+        // The speed before step j: a variable of the box of u_{j−1}, or data at j = 0.
+        let (lo, hi, variable) = if j > 0 {
+            let b = step.input_box(j - 1, &self.limits);
+            (u_op[0] + b.lo[0], u_op[0] + b.hi[0], true)
+        } else if let Some(p) = self.previous_input {
+            (p[0], p[0], false)
+        } else {
+            let b = step.input_box(0, &self.limits);
+            let v = (u_op[0] + b.lo[0]).abs().max((u_op[0] + b.hi[0]).abs());
+            (-v, v, false)
+        };
         let Some(braking) = acceleration::Braking::new(limits, h, lo, hi) else {
             return;
         };
-        let g = &generators[n];
+        // At j = 0 the speed is data: the bound's largest value over [lo, hi].
+        let (slope, offset) = if variable {
+            (braking.slope, braking.offset + braking.slope * u_op[0])
+        } else {
+            (0.0, braking.distance(lo).max(braking.distance(hi)))
+        };
+        let farthest = braking.distance(lo).max(braking.distance(hi));
+        let g = &generators[j];
         let reach = self.footprint.reach();
         let c = step.state.center();
         let at = step
             .expected
-            .and_then(|e| e.get(n).copied())
+            .and_then(|e| e.get(j).copied())
             .unwrap_or([c[0], c[1]]);
-        let horizon = stop_horizon(n, h) + braking.time;
-        let t_n = step.time + n as f64 * h;
+        let t_j = step.time + j as f64 * h;
+        let span = horizon(&braking);
         let walls = self.wall_half_planes();
         let obstacles = self.obstacles.iter().map(|o| {
-            o.stop_separator(t_n, horizon, at, |d| {
-                position_support(g, d) + reach + braking.distance(hi.max(lo.abs()))
-            })
+            o.stop_separator(t_j, span, at, |d| position_support(g, d) + reach + farthest)
         });
         for (a, beta) in walls.into_iter().chain(obstacles) {
             let bound = beta
@@ -446,13 +517,12 @@ impl QpLayout {
                 - reach
                 - position_support(g, a)
                 - (a[0] * x_op[0] + a[1] * x_op[1])
-                - braking.slope * u_op[0]
-                - braking.offset;
+                - offset;
             out.push(ExtraRow {
-                step: n,
+                step: j,
                 state: [a[0], a[1], 0.0],
                 input: [0.0; 2],
-                previous: [braking.slope, 0.0],
+                previous: [slope, 0.0],
                 bound,
             });
         }
@@ -461,7 +531,7 @@ impl QpLayout {
     /// Rows over (dx_j, du_j) beyond the stage rows: passive safety's, then the
     /// acceleration limits'.
     pub fn extra_rows(&self) -> usize {
-        self.passive_rows + self.acceleration_rows()
+        self.passive_rows() + self.acceleration_rows()
     }
 
     /// The walls as unit half-planes a·p ≤ b, in row order.
@@ -737,7 +807,7 @@ impl QpLayout {
                 r += 1;
             }
         }
-        let mut passive = Vec::with_capacity(self.passive_rows);
+        let mut passive = Vec::with_capacity(self.passive_rows());
         if let Some((config, _, _)) = &self.passive {
             let walls = self.wall_half_planes();
             let boxes: Vec<InputBox> = (0..n).map(|j| step.input_box(j, &self.limits)).collect();
@@ -750,6 +820,17 @@ impl QpLayout {
             }
             .rows(step, &boxes, &generators, &mut passive);
             debug_assert_eq!(passive.len(), self.passive_rows);
+            if let (true, Some((limits, h, _))) = (self.brake_rows() > 0, &self.acceleration) {
+                self.brake_failure_rows(
+                    step,
+                    &generators,
+                    limits,
+                    *h,
+                    config.horizon,
+                    &mut passive,
+                );
+            }
+            debug_assert_eq!(passive.len(), self.passive_rows());
             for row in &passive {
                 b[r] = row.bound;
                 r += 1;

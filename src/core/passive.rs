@@ -77,7 +77,7 @@ fn cover(
             Some(Certificate::Stop) => Cover::Stop,
             Some(_) => Cover::Uncovered("none: the held input was uncertified"),
         },
-        FailureMode::Zero | FailureMode::Nominal => {
+        FailureMode::Zero | FailureMode::Nominal | FailureMode::Brake => {
             if outcomes.get(at_step) == Some(&SolveOutcome::Optimal) || planned_before {
                 Cover::Plan
             } else if mode == FailureMode::Zero && before == Some(Certificate::Stop) {

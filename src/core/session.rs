@@ -447,11 +447,12 @@ pub fn run_session(
         };
         let (control, applied, certificate) = match spec.failure {
             Some(f) if k >= f.at_step => (
-                match f.mode {
-                    FailureMode::Nominal => cfg.operating_input,
-                    FailureMode::Zero => Input::zeros(),
-                    FailureMode::Stuck => last_applied,
-                },
+                f.mode.input(
+                    &last_applied,
+                    &cfg.operating_input,
+                    cfg.acceleration_limits.as_ref(),
+                    cfg.step,
+                ),
                 AppliedRule::Failure,
                 Certificate::Failure,
             ),

@@ -344,6 +344,13 @@ impl Ctx<'_, '_> {
                 Swatch::Fill(PolygonStyle::outline(style::FAILURE_COLOUR, 3)),
             ));
         }
+        let body = &data.config.footprint;
+        if !body.is_point() {
+            legend.push(LegendEntry::new(
+                format!("{} body at the centre (docs/footprint.md)", body.kind()),
+                Swatch::Fill(PolygonStyle::outline(style::BODY_COLOUR, 1)),
+            ));
+        }
         push_wall_entries(&mut legend, &fr);
         push_world_entries(&mut legend, data.obstacles, &times, data.path);
         let area = panel::with_legend(&area, &legend)?;
@@ -366,6 +373,16 @@ impl Ctx<'_, '_> {
                 poly,
                 &PolygonStyle::filled(style::session_set_colour(s.k)),
             )?;
+        }
+        if !body.is_point() {
+            for s in self.samples {
+                let c = s.set.center();
+                panel::polygon(
+                    &chart,
+                    &body.placed(c[0], c[1], c[2]),
+                    &PolygonStyle::outline(style::BODY_COLOUR, 1),
+                )?;
+            }
         }
         if let Some(i) = failure {
             panel::polygon(

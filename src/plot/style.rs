@@ -131,6 +131,8 @@ pub const TRUE_STATE_COLOUR: Rgb = Rgb::BLACK;
 pub const OBSTACLE_COLOUR: Rgb = Rgb(140, 86, 75);
 /// The time labels of a moving obstacle's first and last position.
 pub const OBSTACLE_LABEL_COLOUR: Rgb = Rgb(70, 43, 37);
+/// The vehicle's body drawn at each set's centre (docs/footprint.md).
+pub const BODY_COLOUR: Rgb = Rgb(90, 90, 90);
 /// A path's waypoints and the dashed line joining them.
 pub const PATH_COLOUR: Rgb = Rgb(23, 190, 207);
 

@@ -302,6 +302,13 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         &solvers,
         &mut cfg.qp_solver,
     );
+    if let Some(a) = &c.acceleration_limits {
+        match super::acceleration::acceleration_limits(v, &field_of("acceleration_limits"), a, &cfg)
+        {
+            Some(a) => cfg.acceleration_limits = Some(a),
+            None => ok = false,
+        }
+    }
     if let Some(p) = c
         .passive_safety
         .as_ref()
@@ -309,13 +316,6 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
     {
         match passive_safety(v, &field_of("passive_safety"), p, &cfg) {
             Some(p) => cfg.passive_safety = Some(p),
-            None => ok = false,
-        }
-    }
-    if let Some(a) = &c.acceleration_limits {
-        match super::acceleration::acceleration_limits(v, &field_of("acceleration_limits"), a, &cfg)
-        {
-            Some(a) => cfg.acceleration_limits = Some(a),
             None => ok = false,
         }
     }
@@ -349,12 +349,22 @@ fn passive_safety(
         }
         Some(list) => {
             for (i, name) in list.iter().enumerate() {
-                match FailureMode::ALL.into_iter().find(|m| m.as_str() == name) {
+                match FailureMode::KNOWN.into_iter().find(|m| m.as_str() == name) {
+                    Some(FailureMode::Brake)
+                        if !cfg.acceleration_limits.is_some_and(|a| a.linear[0] < 0.0) =>
+                    {
+                        v.push(
+                            format!("{field}/failures/{i}"),
+                            "brake needs config.acceleration_limits with a_min < 0 (without \
+                             them the vehicle stops at once: that is zero)",
+                        );
+                        ok = false;
+                    }
                     Some(m) => modes.push(m),
                     None => {
                         v.push(
                             format!("{field}/failures/{i}"),
-                            format!("must be stuck, zero or nominal; got {name:?}"),
+                            format!("must be stuck, zero, nominal or brake; got {name:?}"),
                         );
                         ok = false;
                     }
@@ -405,7 +415,12 @@ pub(crate) fn passive_rows_within_limit(v: &mut Violations, cfg: &PlannerConfig,
         &cfg.operating_input,
         walls,
         &world.obstacles,
-    );
+    ) + if p.has(FailureMode::Brake) {
+        // One brake row per wall and obstacle at every predicted step.
+        (cfg.horizon + 1) * (walls + world.obstacles.len())
+    } else {
+        0
+    };
     if rows > limits::MAX_PASSIVE_ROWS {
         v.push(
             "/config/passive_safety",
@@ -518,10 +533,11 @@ fn failure(v: &mut Violations, f: &FailureJson, steps: Option<f64>) -> Option<Fa
         "nominal" => Some(FailureMode::Nominal),
         "zero" => Some(FailureMode::Zero),
         "stuck" => Some(FailureMode::Stuck),
+        "brake" => Some(FailureMode::Brake),
         other => {
             v.push(
                 "/failure/mode",
-                format!("must be nominal, zero or stuck; got {other:?}"),
+                format!("must be nominal, zero, stuck or brake; got {other:?}"),
             );
             None
         }

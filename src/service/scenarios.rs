@@ -104,13 +104,13 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(28));
+        assert_eq!(check(), Ok(29));
     }
 
     #[test]
     fn embedded_file_has_the_sixteen_thesis_presets_nine_with_obstacles_and_two_passive() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 28);
+        assert_eq!(all.len(), 29);
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",
@@ -144,6 +144,10 @@ mod tests {
         // A path at a speed.
         let speed = get("path-speed").and_then(|s| s.spec.path.as_ref()?.speed);
         assert_eq!(speed, Some(0.4));
+        // acados' diff_drive world: its limits, a body, three discs, N = 20.
+        let dd = &get("diff-drive-discs").expect("the diff-drive preset").spec;
+        assert!(dd.config.acceleration_limits.is_some() && dd.config.footprint.is_some());
+        assert_eq!((dd.obstacles.len(), dd.config.horizon), (3, Some(20)));
         assert_eq!(all[0].name, DEFAULT);
         assert!(get("wall-0.15").is_some());
         assert!(get("actuation-no-wall").is_some());

@@ -323,6 +323,21 @@ def test_a_path_at_a_speed_reaches_the_request_and_its_metrics_show(page: Page):
     page.requests.assert_same_origin()
 
 
+def test_the_vehicle_body_is_drawn_at_every_set(page: Page):
+    # diff-drive-discs has a 10 cm disc footprint: each X_k gets its body as a circle of that
+    # radius at the set's centre; a preset without one draws none.
+    page.select_option("#scenario-select", "diff-drive-discs")
+    page.fill("#duration-input", "2")
+    run_and_wait(page, 21)
+    bodies = page.locator("#layer-sets circle.body")
+    expect(bodies).to_have_count(21)
+    assert float(bodies.first.get_attribute("r")) == 0.1
+    page.select_option("#scenario-select", WALL)
+    run_and_wait(page, 31)
+    expect(page.locator("#layer-sets .body")).to_have_count(0)
+    page.requests.assert_same_origin()
+
+
 def test_keyboard_and_a_narrow_window(page: Page):
     canvas = page.locator("#canvas")
     before = canvas.get_attribute("viewBox")

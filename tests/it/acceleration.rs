@@ -314,3 +314,151 @@ fn planned_as_if_it_could_stop_at_once_the_braking_vehicle_hits_the_wall() {
     println!("thin-wall planned without limits: {drawn} braking points, {touching} touched");
     assert!(touching > 0);
 }
+
+/// Brake continuations of every predicted set X_{k+j} of every applied plan: the inputs go
+/// from u_{k+j−1} toward 0 within the limits, step by step, through the exact unicycle, for
+/// the failure horizon (21 instants per step): (points drawn, trajectories that touched).
+fn brake_continuations(name: &str, passive: bool) -> (usize, usize) {
+    use rand::{Rng, SeedableRng};
+    use zonoplan::core::config::{FailureMode, PassiveSafety};
+    use zonoplan::core::session::Certificate;
+    use zonoplan::core::unicycle::flow;
+
+    use crate::support::collide::point_in;
+    use crate::support::sample::Sampler;
+
+    let mut req = scenario_request(name, Some("tight"), None);
+    req.spec.config.acceleration_limits = Some(LIMITS);
+    let horizon = 1.0;
+    req.spec.config.passive_safety =
+        passive.then(|| PassiveSafety::new(&[FailureMode::Brake], horizon));
+    let spec = req.spec.clone();
+    let (steps, _) = serve_session(&req);
+    let h = spec.config.step;
+    let window = (horizon / h).round() as usize;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x28b);
+    let (mut drawn, mut touching) = (0, 0);
+    let mut last_applied = spec.config.operating_input;
+    for s in &steps {
+        let before = last_applied;
+        last_applied = s.control;
+        if s.certificate != Certificate::Plan {
+            continue;
+        }
+        let (Some(predicted), Some(controls)) = (&s.plan.qp.predicted, &s.plan.qp.controls) else {
+            continue;
+        };
+        for (j, set) in predicted.iter().enumerate() {
+            let sampler = Sampler::new(set);
+            let m = sampler.columns.len();
+            let from = if j == 0 { before } else { controls[j - 1] };
+            for trial in 0..8 {
+                let xi: Vec<f64> = (0..m)
+                    .map(|i| {
+                        if trial < 2 {
+                            let g = sampler.columns[i][0];
+                            if (g < 0.0) == (trial == 0) {
+                                -1.0
+                            } else {
+                                1.0
+                            }
+                        } else if rng.random_bool(0.5) {
+                            1.0
+                        } else {
+                            -1.0
+                        }
+                    })
+                    .collect();
+                let mut x = sampler.at(&xi);
+                let mut u = from;
+                let mut hit = false;
+                for step in 0..window {
+                    u = LIMITS.reachable(&Input::zeros(), &u, h);
+                    let t = s.time + (j + step) as f64 * h;
+                    for i in 0..=20 {
+                        let p = flow(&x, &u, h * i as f64 / 20.0);
+                        drawn += 1;
+                        let w = &spec.walls;
+                        hit |= w.x_max.is_some_and(|q| p[0] > q)
+                            || w.x_min.is_some_and(|o| p[0] < o)
+                            || w.y_max.is_some_and(|q| p[1] > q)
+                            || w.y_min.is_some_and(|o| p[1] < o)
+                            || spec
+                                .obstacles
+                                .iter()
+                                .any(|o| point_in([p[0], p[1]], o, t + h * i as f64 / 20.0));
+                    }
+                    x = flow(&x, &u, h);
+                }
+                touching += usize::from(hit);
+            }
+        }
+    }
+    (drawn, touching)
+}
+
+#[test]
+fn with_passive_brake_every_predicted_set_brakes_clear() {
+    for name in ["thin-wall", "crossing"] {
+        let (drawn, touching) = brake_continuations(name, true);
+        println!("{name} with brake: {drawn} points, {touching} trajectories touched");
+        assert!(drawn > 10_000, "{name}");
+        assert_eq!(touching, 0, "{name}");
+    }
+    let (drawn, touching) = brake_continuations("thin-wall", false);
+    println!("thin-wall without: {drawn} points, {touching} trajectories touched");
+    assert!(touching > 0);
+}
+
+#[tokio::test]
+async fn brake_needs_acceleration_limits() {
+    let server = TestServer::default().await;
+    let c = client();
+    let mut body = plan_request();
+    body["config"]["passive_safety"] = json!({"failures": ["brake"]});
+    let res = c
+        .post(server.url("/v1/plan"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 422);
+    let problem: Value = res.json().await.unwrap();
+    assert!(
+        pointers(&problem)
+            .iter()
+            .any(|p| p == "/config/passive_safety/failures/0"),
+        "{problem}"
+    );
+    // With them: planned, echoed, and /v1/verify runs the brake from every predicted set.
+    body["config"]["acceleration_limits"] = json!({"linear": [-1.0, 0.3], "angular": 2.84});
+    body["previous_input"] = json!([0.3, 0.0]);
+    let res = c
+        .post(server.url("/v1/plan"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let reply: Value = res.json().await.unwrap();
+    assert_eq!(
+        reply["passive_safety"]["failures"],
+        json!(["brake"]),
+        "{reply}"
+    );
+    body["samples"] = json!(200);
+    body["passive"] = json!(true);
+    let res = c
+        .post(server.url("/v1/verify"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let reply: Value = res.json().await.unwrap();
+    let checks = reply["passive"].as_array().expect("passive checks");
+    assert_eq!(checks.len(), 1);
+    assert_eq!(checks[0]["failure"], "brake", "{reply}");
+    assert_eq!(checks[0]["crossings"], 0, "{reply}");
+    server.stop().await;
+}

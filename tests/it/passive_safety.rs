@@ -106,6 +106,8 @@ fn continuations(
                     },
                     FailureMode::Nominal => (spec.config.operating_input, m),
                     FailureMode::Zero => (Input::zeros(), m),
+                    // Time-varying: tests/it/acceleration.rs checks it.
+                    FailureMode::Brake => continue,
                 };
                 for x0 in starts(set, &mut rng) {
                     out.trajectories += 1;

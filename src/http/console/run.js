@@ -42,14 +42,29 @@ export class Run {
     this.flush();
   }
 
-  /** X_k as a polygon, on the canvas with the next flush. */
+  /** X_k as a polygon, on the canvas with the next flush; with a footprint
+   * (docs/footprint.md), the body at the set's centre as `.body`. */
   drawSet(z, k) {
     const pts = zonotopePolygon(z);
     const poly = svgEl("polygon", { class: "set", points: pointsAttr(pts), "data-k": k }, this.pendingSets);
+    this.drawBody(z.center, k);
     this.pendingCentres.push(z.center);
     this.box = bounds(pts, this.box);
     if (!this.flushTimer) this.flushTimer = setTimeout(() => this.flush(), FLUSH_MS);
     return poly;
+  }
+
+  /** The vehicle's body at pose [x, y, θ]: a circle for a disc, the polygon turned by θ. */
+  drawBody([x, y, theta], k) {
+    const f = this.config.footprint;
+    if (!f || f.kind === "point") return;
+    if (f.kind === "disc") {
+      svgEl("circle", { class: "body", cx: x, cy: y, r: f.radius, "data-k": k }, this.pendingSets);
+      return;
+    }
+    const [c, s] = [Math.cos(theta), Math.sin(theta)];
+    const placed = f.vertices.map(([a, b]) => [x + c * a - s * b, y + s * a + c * b]);
+    svgEl("polygon", { class: "body", points: pointsAttr(placed), "data-k": k }, this.pendingSets);
   }
 
   /** Appends the sets and centres drawn since the last flush (a run ended early keeps them). */
