@@ -775,10 +775,17 @@ impl<'a> SupportProgram<'a> {
         // `time_limit` fire after many directions: start each solve afresh.
         solver.timers = Some(clarabel::timers::Timers::default());
         solver.solve();
-        match classify(solver.solution.status) {
-            SolveOutcome::Optimal => Ok(DVector::from_column_slice(&solver.solution.z[..n_c])),
-            SolveOutcome::Infeasible => Err(CcgError::Empty),
-            SolveOutcome::SolverFailure => Err(CcgError::SolverFailure(solver.solution.status)),
+        match (classify(solver.solution.status), solver.solution.status) {
+            (SolveOutcome::Optimal, _) => Ok(DVector::from_column_slice(&solver.solution.z[..n_c])),
+            (SolveOutcome::Infeasible, _) => Err(CcgError::Empty),
+            // The request's deadline (or time limit) ended the solve: stop.
+            (_, status @ (SolverStatus::CallbackTerminated | SolverStatus::MaxTime)) => {
+                Err(CcgError::SolverFailure(status))
+            }
+            // Clarabel made no progress on an ill-conditioned set (entries hundreds of orders
+            // of magnitude apart): the bound holds for every y (weak duality, the caller), so
+            // y = 0 gives the support of the set without its constraints: looser, still sound.
+            (SolveOutcome::SolverFailure, _) => Ok(DVector::zeros(n_c)),
         }
     }
 }

@@ -106,17 +106,28 @@ fn body_step_clearance(
     };
     let headings = heading_range(from).hull(&heading_range(to));
     let (b0, b1) = (world.body(&p0, headings), world.body(&p1, headings));
+    hull_clearance(world, t, (&b0, &b1), h, bulge)
+}
+
+/// The clearance of the hull of the polygons at both ends of a step of h (for each moving
+/// obstacle in its frame) less the bulge; walls through each end's bounding box.
+fn hull_clearance(
+    world: &World,
+    t: f64,
+    (b0, b1): (&[Point], &[Point]),
+    h: f64,
+    bulge: f64,
+) -> Option<f64> {
     let walls = match (
-        walls_clearance(&world.walls, &b0),
-        walls_clearance(&world.walls, &b1),
+        walls_clearance(&world.walls, b0),
+        walls_clearance(&world.walls, b1),
     ) {
         (Some(a), Some(b)) => Some(a.min(b) - bulge),
         _ => None,
     };
     let obstacles = world.obstacles.iter().map(|o| {
         let w = o.velocity();
-        let hull = hull_with_shifted(&b0, &b1, [-w[0] * h, -w[1] * h]);
-        o.clearance(t, &hull) - bulge
+        o.clearance(t, &hull_with_shifted(b0, b1, [-w[0] * h, -w[1] * h])) - bulge
     });
     obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
 }
@@ -139,18 +150,7 @@ pub fn segment_clearance(
     if !world.footprint.is_point() {
         let headings = Interval::new(x0[2].min(x1[2]), x0[2].max(x1[2]));
         let (b0, b1) = (world.body(&[p0], headings), world.body(&[p1], headings));
-        let walls = match (
-            walls_clearance(&world.walls, &b0),
-            walls_clearance(&world.walls, &b1),
-        ) {
-            (Some(a), Some(b)) => Some(a.min(b) - bulge),
-            _ => None,
-        };
-        let obstacles = world.obstacles.iter().map(|o| {
-            let w = o.velocity();
-            o.clearance(t, &hull_with_shifted(&b0, &b1, [-w[0] * h, -w[1] * h])) - bulge
-        });
-        return obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))));
+        return hull_clearance(world, t, (&b0, &b1), h, bulge);
     }
     let walls = match (
         world.walls.clearance(p0, [0.0, 0.0]),

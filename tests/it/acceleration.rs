@@ -222,12 +222,12 @@ async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
 /// still to the stop horizon: no state (extremal and random vertices) touches a wall or an
 /// obstacle, moving ones included, at 21 instants per step. The braking rows make it so.
 fn braking_touches(name: &str, planned_with: Option<AccelerationLimits>) -> (usize, usize) {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use zonoplan::core::session::Certificate;
     use zonoplan::core::unicycle::flow;
 
     use crate::support::collide::point_in;
-    use crate::support::sample::Sampler;
+    use crate::support::sample::starts;
 
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x28a);
     {
@@ -243,28 +243,9 @@ fn braking_touches(name: &str, planned_with: Option<AccelerationLimits>) -> (usi
             else {
                 continue;
             };
-            let sampler = Sampler::new(&predicted[n]);
-            let m = sampler.columns.len();
             let t_n = s.time + n as f64 * h;
-            for trial in 0..16 {
-                let xi: Vec<f64> = (0..m)
-                    .map(|i| {
-                        if trial < 2 {
-                            // The extremal vertices along ±x.
-                            let g = sampler.columns[i][0];
-                            if (g < 0.0) == (trial == 0) {
-                                -1.0
-                            } else {
-                                1.0
-                            }
-                        } else if rng.random_bool(0.5) {
-                            1.0
-                        } else {
-                            -1.0
-                        }
-                    })
-                    .collect();
-                let mut x = sampler.at(&xi);
+            for x0 in starts(&predicted[n], &mut rng, 10, 0) {
+                let mut x = x0;
                 let mut u = controls[n - 1];
                 let mut t = t_n;
                 let end = t_n + n as f64 * h + u[0].abs() / -LIMITS.linear[0] + 2.0 * h;
@@ -319,13 +300,13 @@ fn planned_as_if_it_could_stop_at_once_the_braking_vehicle_hits_the_wall() {
 /// from u_{k+j−1} toward 0 within the limits, step by step, through the exact unicycle, for
 /// the failure horizon (21 instants per step): (points drawn, trajectories that touched).
 fn brake_continuations(name: &str, passive: bool) -> (usize, usize) {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use zonoplan::core::config::{FailureMode, PassiveSafety};
     use zonoplan::core::session::Certificate;
     use zonoplan::core::unicycle::flow;
 
     use crate::support::collide::point_in;
-    use crate::support::sample::Sampler;
+    use crate::support::sample::starts;
 
     let mut req = scenario_request(name, Some("tight"), None);
     req.spec.config.acceleration_limits = Some(LIMITS);
@@ -349,27 +330,9 @@ fn brake_continuations(name: &str, passive: bool) -> (usize, usize) {
             continue;
         };
         for (j, set) in predicted.iter().enumerate() {
-            let sampler = Sampler::new(set);
-            let m = sampler.columns.len();
             let from = if j == 0 { before } else { controls[j - 1] };
-            for trial in 0..8 {
-                let xi: Vec<f64> = (0..m)
-                    .map(|i| {
-                        if trial < 2 {
-                            let g = sampler.columns[i][0];
-                            if (g < 0.0) == (trial == 0) {
-                                -1.0
-                            } else {
-                                1.0
-                            }
-                        } else if rng.random_bool(0.5) {
-                            1.0
-                        } else {
-                            -1.0
-                        }
-                    })
-                    .collect();
-                let mut x = sampler.at(&xi);
+            for x0 in starts(set, &mut rng, 2, 0) {
+                let mut x = x0;
                 let mut u = from;
                 let mut hit = false;
                 for step in 0..window {

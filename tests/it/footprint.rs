@@ -10,7 +10,7 @@
 //! footprint planned for: no body touches. Planned as a point (the negative control): the
 //! same bodies touch.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
@@ -19,13 +19,12 @@ use zonoplan::core::footprint::Footprint;
 use zonoplan::core::session::{Certificate, SessionSpec, SessionStep};
 use zonoplan::core::unicycle::{flow, State};
 use zonoplan::core::world::Obstacle;
-use zonoplan::core::zonotope::Zonotope;
 
 use crate::support::collide::touches;
 use crate::support::grpc::{default_plan, violations};
 use crate::support::http::{client, pointers};
 use crate::support::requests::{plan_request, scenario_request, serve_session};
-use crate::support::sample::{uniform_coefficients, Sampler};
+use crate::support::sample::starts;
 use crate::support::TestServer;
 
 /// Sub-intervals per step of h: 21 instants, both ends included.
@@ -64,35 +63,6 @@ fn body_touches(b: &[[f64; 2]], walls: &Walls, obstacles: &[Obstacle], t: f64) -
     }) || obstacles.iter().any(|o| touches(b, o, t))
 }
 
-/// Extremal vertices along ±x, ±y, ±θ, 8 random vertices and 4 uniform points of a set.
-fn starts(set: &Zonotope, rng: &mut ChaCha8Rng) -> Vec<State> {
-    let sampler = Sampler::new(set);
-    let m = sampler.columns.len();
-    let mut xis: Vec<Vec<f64>> = Vec::new();
-    for axis in 0..3 {
-        for s in [-1.0, 1.0] {
-            xis.push(
-                sampler
-                    .columns
-                    .iter()
-                    .map(|g| if g[axis] < 0.0 { -s } else { s })
-                    .collect(),
-            );
-        }
-    }
-    for _ in 0..8 {
-        xis.push(
-            (0..m)
-                .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
-                .collect(),
-        );
-    }
-    for _ in 0..4 {
-        xis.push(uniform_coefficients(m, rng));
-    }
-    xis.iter().map(|xi| sampler.at(xi)).collect()
-}
-
 /// Bodies drawn and bodies that touched, over every predicted step of every applied plan.
 fn touching_bodies(spec: &SessionSpec, steps: &[SessionStep], f: &Footprint) -> (usize, usize) {
     let h = spec.config.step;
@@ -104,7 +74,7 @@ fn touching_bodies(spec: &SessionSpec, steps: &[SessionStep], f: &Footprint) -> 
         };
         for (j, (set, u)) in predicted.iter().zip(controls).enumerate() {
             let t0 = s.time + j as f64 * h;
-            for x0 in starts(set, &mut rng) {
+            for x0 in starts(set, &mut rng, 8, 4) {
                 for i in 0..=INSTANTS {
                     let tau = h * i as f64 / INSTANTS as f64;
                     drawn += 1;

@@ -20,14 +20,14 @@ use zonoplan::core::config::{FailureMode, PassiveSafety, Walls};
 use zonoplan::core::conic::SolveOutcome;
 use zonoplan::core::passive::passive_safety;
 use zonoplan::core::session::{Certificate, Failure, SessionSpec, SessionStep};
-use zonoplan::core::unicycle::{flow, Input, State};
+use zonoplan::core::unicycle::{flow, Input};
 use zonoplan::core::world::Obstacle;
 use zonoplan::core::zonotope::Zonotope;
 
 use crate::support::collide::point_in;
 use crate::support::http::client;
 use crate::support::requests::{core_session, scenario_request, serve_session};
-use crate::support::sample::{dv, uniform_coefficients, Sampler};
+use crate::support::sample::{dv, starts};
 use crate::support::TestServer;
 
 /// Sub-intervals per step of h: 21 instants, both ends included.
@@ -40,36 +40,6 @@ fn violates(p: [f64; 2], walls: &Walls, obstacles: &[Obstacle], t: f64) -> bool 
         || walls.y_max.is_some_and(|q| p[1] > q)
         || walls.y_min.is_some_and(|o| p[1] < o)
         || obstacles.iter().any(|o| point_in(p, o, t))
-}
-
-/// Starts in a set: its extremal vertices along ±x, ±y, ±θ, 16 random vertices and 8
-/// uniform points.
-fn starts(set: &Zonotope, rng: &mut ChaCha8Rng) -> Vec<State> {
-    let sampler = Sampler::new(set);
-    let m = sampler.columns.len();
-    let mut xis: Vec<Vec<f64>> = Vec::new();
-    for axis in 0..3 {
-        for s in [-1.0, 1.0] {
-            xis.push(
-                sampler
-                    .columns
-                    .iter()
-                    .map(|g| if g[axis] < 0.0 { -s } else { s })
-                    .collect(),
-            );
-        }
-    }
-    for _ in 0..16 {
-        xis.push(
-            (0..m)
-                .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
-                .collect(),
-        );
-    }
-    for _ in 0..8 {
-        xis.push(uniform_coefficients(m, rng));
-    }
-    xis.iter().map(|xi| sampler.at(xi)).collect()
 }
 
 /// What the continuations of one session's plans came to.
@@ -109,7 +79,7 @@ fn continuations(
                     // Time-varying: tests/it/acceleration.rs checks it.
                     FailureMode::Brake => continue,
                 };
-                for x0 in starts(set, &mut rng) {
+                for x0 in starts(set, &mut rng, 16, 8) {
                     out.trajectories += 1;
                     let hit = (0..=window * INSTANTS).any(|i| {
                         let tau = h * i as f64 / INSTANTS as f64;

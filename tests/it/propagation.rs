@@ -901,3 +901,52 @@ fn segment_of_arc_contains_its_arc() {
         }
     }
 }
+
+/// A constrained position set whose entries span 1e-280 to 1e3 (found by schemathesis):
+/// Clarabel stops with InsufficientProgress on its support programs. The bound holds for any
+/// multipliers (weak duality), so the propagation still answers, with the support of the set
+/// without its constraints: finite, and holding the exact end positions of the set's points.
+#[test]
+fn an_ill_conditioned_set_still_propagates_soundly() {
+    use zonoplan::api::json::PropagateRequestJson;
+    use zonoplan::core::geometry::polygon_contains;
+    use zonoplan::plot::exact_end_positions;
+    use zonoplan::service::PropagateRequest;
+
+    let body = serde_json::json!({"step": 0.009120442339330738, "position_set": {
+        "constraints": {"matrix": [[0, 0, 0, 0, 0, 0],
+            [401.0615787337815, -5.922342009354032e-199, -422.94385122966935, 860.4810328725953, 8.0, 0],
+            [584.9168962031008, 1.4008811936905345e-280, 684.4457834549162, 809.8421758744951, -407.6293714157372, -385.2847646458714],
+            [719.7644311977372, -1.1534761820697555e-158, 1.7816654333747285e-222, -792.9054604780367, 506.13215663189544, 429.30301812495827]],
+            "vector": [0, 0, 0, 0]},
+        "generators": [[-523.161727118714, 4.193197244347308e-89], [982.6201592278996, -483.7020172970447],
+            [1.1754943508222875e-38, 191.64205507848374], [-5.926052638607766e-282, 603.847093920471],
+            [906.0661542617811, -501.2693234731661], [-1.7291738921815957e-06, 321.7483003312054]],
+        "center": [1.7595826944032643e-96, 909732.7743781842],
+        "blocks": [{"size": 1, "norm": "inf"}, {"size": 5, "norm": "2"}]},
+        "heading": {"deviation": 0.7540447104080369, "nominal": 0.7540447104080369},
+        "input": [0.0, 0.45922757699440614], "directions": 32});
+    let wire: PropagateRequestJson = serde_json::from_value(body).unwrap();
+    let req = PropagateRequest::try_from(wire).unwrap();
+    let out = propagate(&req.core).expect("an answer, not a solver failure");
+    let initial = req.core.position_set.outer_polygon(64).unwrap();
+    let samples = exact_end_positions(&req.core, &initial, 200, 1);
+    for s in &out.sets {
+        assert!(s.polygon.iter().flatten().all(|x| x.is_finite()));
+    }
+    let last = out.sets.last().expect("a set");
+    let inside = samples
+        .iter()
+        .filter(|p| {
+            out.sets
+                .iter()
+                .any(|s| polygon_contains(&s.polygon, **p, 1e-6))
+        })
+        .count();
+    println!(
+        "{} sets, {inside} of {} end positions inside",
+        out.sets.len(),
+        samples.len()
+    );
+    assert_eq!(inside, samples.len(), "{:?}", last.polygon);
+}

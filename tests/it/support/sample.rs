@@ -81,6 +81,36 @@ impl Sampler {
     }
 }
 
+/// States of a set to start trajectories from: its extremal vertices along ±x, ±y, ±θ, then
+/// `random` random vertices and `uniform` uniform points.
+pub fn starts(set: &Zonotope, rng: &mut ChaCha8Rng, random: usize, uniform: usize) -> Vec<State> {
+    let sampler = Sampler::new(set);
+    let m = sampler.columns.len();
+    let mut xis: Vec<Vec<f64>> = Vec::new();
+    for axis in 0..3 {
+        for s in [-1.0, 1.0] {
+            xis.push(
+                sampler
+                    .columns
+                    .iter()
+                    .map(|g| if g[axis] < 0.0 { -s } else { s })
+                    .collect(),
+            );
+        }
+    }
+    for _ in 0..random {
+        xis.push(
+            (0..m)
+                .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
+                .collect(),
+        );
+    }
+    for _ in 0..uniform {
+        xis.push(uniform_coefficients(m, rng));
+    }
+    xis.iter().map(|xi| sampler.at(xi)).collect()
+}
+
 /// Every vertex coefficient vector ξ ∈ {−1, 1}^m (m ≤ 10).
 pub fn all_vertices(m: usize) -> Vec<Vec<f64>> {
     assert!(m <= 10, "{m} generators: too many vertices to list");
