@@ -75,6 +75,7 @@ struct Start {
     wall_room: Vec<f64>,
     obstacle_room: Vec<f64>,
     speed: f64,
+    margin: f64,
 }
 
 impl Start {
@@ -126,13 +127,15 @@ impl Start {
             wall_room,
             obstacle_room,
             speed,
+            margin: fs.margin,
         }
     }
 
     /// What a vehicle from X_k that drives at most `drive` s (within the longest window)
-    /// can touch.
+    /// can touch: with the rows' margin, which holds the body's reach (docs/footprint.md
+    /// (F4)), a wall or obstacle is in reach when its room is within the drive plus the margin.
     fn reach(&self, drive: f64) -> Reach {
-        let r = self.speed * drive;
+        let r = self.speed * drive + self.margin;
         Reach {
             walls: self.wall_room.iter().map(|&d| d <= r).collect(),
             obstacles: self.obstacle_room.iter().map(|&d| d <= r).collect(),

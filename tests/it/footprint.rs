@@ -281,3 +281,42 @@ async fn bad_footprints_are_422_naming_the_field_on_rest_and_grpc() {
     );
     server.stop().await;
 }
+
+/// Passive safety with a body: a wall beyond the reference point's reach over the failure
+/// window but within the body's (a 1 m disc, 2.15 m ahead, the vehicle at up to 1 m/s for
+/// 1.8 s) still gets its rows, so no stuck continuation of any predicted set brings the body
+/// to the wall. (The rows of walls out of reach are pruned; the reach must count the body.)
+#[test]
+fn passive_rows_count_the_body_in_what_a_failure_can_reach() {
+    use zonoplan::core::unicycle::flow;
+    use zonoplan::service::PlannerService;
+
+    let body = json!({
+        "state": {"center": [0.0, 0.0, 0.0], "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+        "reference": [10.0, 0.0],
+        "walls": {"x_max": 2.15},
+        "config": {"horizon": 6, "operating_point": {"input": [0.0, 0.0]},
+                   "input_limits": {"dv_max": 1.0, "dw_max": 0.785},
+                   "passive_safety": {"failures": ["stuck"], "horizon": 0.6},
+                   "footprint": {"kind": "disc", "radius": 1.0}}
+    });
+    let wire: zonoplan::api::json::PlanRequestJson = serde_json::from_value(body).unwrap();
+    let req = zonoplan::service::PlanRequest::try_from(wire).unwrap();
+    let step = PlannerService::default().plan(&req).expect("a plan");
+    let (Some(predicted), Some(controls)) = (&step.qp.predicted, &step.qp.controls) else {
+        panic!("no plan: {:?}", step.qp.outcome);
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(0x28c);
+    let (h, window) = (0.1, 7);
+    let mut worst = f64::NEG_INFINITY;
+    for (set, u) in predicted.iter().zip(controls) {
+        for x0 in starts(set, &mut rng, 8, 4) {
+            for i in 0..=window * INSTANTS {
+                let x = flow(&x0, u, h * i as f64 / INSTANTS as f64);
+                worst = worst.max(x[0] + 1.0 - 2.15);
+            }
+        }
+    }
+    println!("the body's front stays {:.4} m from the wall", -worst);
+    assert!(worst < 0.0, "the body crosses the wall by {worst} m");
+}
