@@ -91,7 +91,7 @@ fn polygon(v: &mut Violations, field: &str, f: &FootprintJson) -> Option<Footpri
             _ => None,
         },
         Err(e) => {
-            v.push(&at, format!("the footprint {e}"));
+            v.push(&at, format!("not a convex footprint: {e}"));
             None
         }
     }
