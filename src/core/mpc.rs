@@ -288,18 +288,6 @@ pub struct QpProblem {
     pub dx0: State,
 }
 
-impl QpProblem {
-    /// The rows over (dx_j, du_j) in row order: passive safety's, then the acceleration
-    /// limits'.
-    pub fn extra_rows(&self) -> Vec<ExtraRow> {
-        self.passive
-            .iter()
-            .chain(&self.acceleration)
-            .copied()
-            .collect()
-    }
-}
-
 impl QpResult {
     /// L_{k+j}, j = 0..N, as zonotopes (centred boxes).
     pub fn model_error_sets(&self) -> Vec<Zonotope> {
@@ -665,8 +653,12 @@ impl QpLayout {
     /// A of `problem` (assembled from `step`) as a Clarabel matrix. Only Clarabel reads A:
     /// the active-set and Riccati paths take the models and row normals directly.
     pub fn a_matrix(&self, step: &StepData<'_>, problem: &QpProblem) -> CscMatrix<f64> {
-        self.constraint_triplets(step.models, &problem.separators, &problem.extra_rows())
-            .into_csc(self.n_rows(), self.n_vars())
+        self.constraint_triplets(
+            step.models,
+            &problem.separators,
+            (&problem.passive, &problem.acceleration),
+        )
+        .into_csc(self.n_rows(), self.n_vars())
     }
 
     /// The constraint matrix as triplets, always in the same order and pattern: the model
@@ -677,7 +669,7 @@ impl QpLayout {
         &self,
         models: &[StepModel],
         separators: &[(Point, f64)],
-        passive: &[ExtraRow],
+        (passive, acceleration): (&[ExtraRow], &[ExtraRow]),
     ) -> Triplets {
         let n = self.horizon;
         let m = self.obstacle_rows();
@@ -710,7 +702,7 @@ impl QpLayout {
                 r += 1;
             }
         }
-        for row in passive {
+        for row in passive.iter().chain(acceleration) {
             for (i, &v) in row.state.iter().enumerate() {
                 t.push(r, Self::ix(row.step) + i, v);
             }
@@ -986,10 +978,11 @@ impl QpLayout {
         };
         let nw = self.rows.len();
         let m = self.obstacle_rows();
+        let walls = self.wall_half_planes();
         for j in 0..=n {
             let headings = over(j);
-            for (i, a) in self.wall_half_planes().iter().enumerate() {
-                wall_bulge[j * nw + i] += self.footprint.support(a.0, headings);
+            for (i, (a, _)) in walls.iter().enumerate() {
+                wall_bulge[j * nw + i] += self.footprint.support(*a, headings);
             }
             for (r, (a, beta)) in separators[j * m..(j + 1) * m].iter_mut().enumerate() {
                 let stop_row = self.swept && j == n && r % 2 == 1;
@@ -1287,10 +1280,11 @@ impl Mpc {
                 (self.kind, outcome, iterations, solve_time_us, du)
             }
             None => {
-                let extra: Vec<ExtraRow> = passive.iter().chain(&acceleration).copied().collect();
-                let a = self
-                    .layout
-                    .constraint_triplets(step.models, &separators, &extra);
+                let a = self.layout.constraint_triplets(
+                    step.models,
+                    &separators,
+                    (&passive, &acceleration),
+                );
                 let built = self.load(a, q, b);
                 let (outcome, iterations, solve_time_us, mut du) =
                     clarabel_solve(built, n, u_offset);
@@ -1785,7 +1779,7 @@ mod tests {
         // Every structural entry is stored, zeros included: 3 for dx_0, 3 + 5 + 5 per model
         // step, one per wall row, two per input bound pair.
         assert_eq!(a.nnz(), 3 + 13 * n + 3 * (n + 1) + 4 * n);
-        let triplets = layout.constraint_triplets(step.models, &qp.separators, &qp.passive);
+        let triplets = layout.constraint_triplets(step.models, &qp.separators, (&qp.passive, &[]));
         assert_eq!(triplets.values().len(), a.nnz());
     }
 

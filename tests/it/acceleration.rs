@@ -11,7 +11,7 @@ use zonoplan::core::config::{AccelerationLimits, QpSolverKind};
 use zonoplan::core::session::{SessionOutcome, SessionStep};
 use zonoplan::core::unicycle::Input;
 
-use crate::support::http::{client, pointers};
+use crate::support::http::{ok, post};
 use crate::support::requests::{plan_request, scenario_request, serve_session};
 use crate::support::TestServer;
 
@@ -112,16 +112,8 @@ fn limited_plan(previous: Value) -> Value {
 #[tokio::test]
 async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
     let server = TestServer::default().await;
-    let c = client();
     let prev = [0.5, 0.2];
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&limited_plan(json!(prev)))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 200);
-    let reply: Value = res.json().await.unwrap();
+    let reply = ok(&server, "/v1/plan", &limited_plan(json!(prev))).await;
     assert_eq!(reply["status"], "optimal", "{reply}");
     let h = 0.1;
     let mut last = prev;
@@ -162,30 +154,18 @@ async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
         let mut body = limited_plan(json!(prev));
         body["config"]["acceleration_limits"] = limits.clone();
         body["config"]["qp_solver"] = json!(solver);
-        let res = c
-            .post(server.url("/v1/plan"))
-            .json(&body)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(res.status(), 422, "{limits}");
-        let problem: Value = res.json().await.unwrap();
+        let problem = post(&server, "/v1/plan", &body).await.problem(422);
         assert!(
-            pointers(&problem).iter().any(|p| p == field),
-            "{limits}: {problem}"
+            problem.iter().any(|(p, _)| p == field),
+            "{limits}: {problem:?}"
         );
     }
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&limited_plan(json!([0.5, f64::MAX])))
-        .send()
+    let problem = post(&server, "/v1/plan", &limited_plan(json!([0.5, f64::MAX])))
         .await
-        .unwrap();
-    assert_eq!(res.status(), 422);
-    let problem: Value = res.json().await.unwrap();
+        .problem(422);
     assert!(
-        pointers(&problem).iter().any(|p| p == "/previous_input/1"),
-        "{problem}"
+        problem.iter().any(|(p, _)| p == "/previous_input/1"),
+        "{problem:?}"
     );
 
     // gRPC: the same request, the same first input.
@@ -221,12 +201,35 @@ async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
 /// the plan's last input (ω brought to 0 at α_max), the exact unicycle between, then holds
 /// still to the stop horizon: no state (extremal and random vertices) touches a wall or an
 /// obstacle, moving ones included, at 21 instants per step. The braking rows make it so.
+/// One step of h from `x` (advanced to its end) under `u` from time t, the exact unicycle
+/// checked at 21 instants against every wall and obstacle: whether it touched.
+fn step_touches(
+    spec: &zonoplan::core::session::SessionSpec,
+    x: &mut zonoplan::core::unicycle::State,
+    u: &Input,
+    t: f64,
+    drawn: &mut usize,
+) -> bool {
+    use zonoplan::core::unicycle::flow;
+
+    use crate::support::collide::point_violates;
+
+    let h = spec.config.step;
+    let mut hit = false;
+    for i in 0..=20 {
+        let tau = h * i as f64 / 20.0;
+        let p = flow(x, u, tau);
+        *drawn += 1;
+        hit |= point_violates([p[0], p[1]], &spec.walls, &spec.obstacles, t + tau);
+    }
+    *x = flow(x, u, h);
+    hit
+}
+
 fn braking_touches(name: &str, planned_with: Option<AccelerationLimits>) -> (usize, usize) {
     use rand::SeedableRng;
     use zonoplan::core::session::Certificate;
-    use zonoplan::core::unicycle::flow;
 
-    use crate::support::collide::point_in;
     use crate::support::sample::starts;
 
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x28a);
@@ -251,25 +254,8 @@ fn braking_touches(name: &str, planned_with: Option<AccelerationLimits>) -> (usi
                 let end = t_n + n as f64 * h + u[0].abs() / -LIMITS.linear[0] + 2.0 * h;
                 let mut hit = false;
                 while t < end {
-                    u = Input::new(
-                        (u[0] + LIMITS.linear[0] * h).max(0.0),
-                        u[1].signum() * (u[1].abs() - LIMITS.angular * h).max(0.0),
-                    );
-                    for i in 0..=20 {
-                        let tau = h * i as f64 / 20.0;
-                        let p = flow(&x, &u, tau);
-                        drawn += 1;
-                        let w = &spec.walls;
-                        hit |= w.x_max.is_some_and(|q| p[0] > q)
-                            || w.x_min.is_some_and(|o| p[0] < o)
-                            || w.y_max.is_some_and(|q| p[1] > q)
-                            || w.y_min.is_some_and(|o| p[1] < o)
-                            || spec
-                                .obstacles
-                                .iter()
-                                .any(|o| point_in([p[0], p[1]], o, t + tau));
-                    }
-                    x = flow(&x, &u, h);
+                    u = LIMITS.reachable(&Input::zeros(), &u, h);
+                    hit |= step_touches(&spec, &mut x, &u, t, &mut drawn);
                     t += h;
                 }
                 touching += usize::from(hit);
@@ -303,9 +289,7 @@ fn brake_continuations(name: &str, passive: bool) -> (usize, usize) {
     use rand::SeedableRng;
     use zonoplan::core::config::{FailureMode, PassiveSafety};
     use zonoplan::core::session::Certificate;
-    use zonoplan::core::unicycle::flow;
 
-    use crate::support::collide::point_in;
     use crate::support::sample::starts;
 
     let mut req = scenario_request(name, Some("tight"), None);
@@ -338,20 +322,7 @@ fn brake_continuations(name: &str, passive: bool) -> (usize, usize) {
                 for step in 0..window {
                     u = LIMITS.reachable(&Input::zeros(), &u, h);
                     let t = s.time + (j + step) as f64 * h;
-                    for i in 0..=20 {
-                        let p = flow(&x, &u, h * i as f64 / 20.0);
-                        drawn += 1;
-                        let w = &spec.walls;
-                        hit |= w.x_max.is_some_and(|q| p[0] > q)
-                            || w.x_min.is_some_and(|o| p[0] < o)
-                            || w.y_max.is_some_and(|q| p[1] > q)
-                            || w.y_min.is_some_and(|o| p[1] < o)
-                            || spec
-                                .obstacles
-                                .iter()
-                                .any(|o| point_in([p[0], p[1]], o, t + h * i as f64 / 20.0));
-                    }
-                    x = flow(&x, &u, h);
+                    hit |= step_touches(&spec, &mut x, &u, t, &mut drawn);
                 }
                 touching += usize::from(hit);
             }
@@ -376,34 +347,19 @@ fn with_passive_brake_every_predicted_set_brakes_clear() {
 #[tokio::test]
 async fn brake_needs_acceleration_limits() {
     let server = TestServer::default().await;
-    let c = client();
     let mut body = plan_request();
     body["config"]["passive_safety"] = json!({"failures": ["brake"]});
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 422);
-    let problem: Value = res.json().await.unwrap();
+    let problem = post(&server, "/v1/plan", &body).await.problem(422);
     assert!(
-        pointers(&problem)
+        problem
             .iter()
-            .any(|p| p == "/config/passive_safety/failures/0"),
-        "{problem}"
+            .any(|(p, _)| p == "/config/passive_safety/failures/0"),
+        "{problem:?}"
     );
     // With them: planned, echoed, and /v1/verify runs the brake from every predicted set.
     body["config"]["acceleration_limits"] = json!({"linear": [-1.0, 0.3], "angular": 2.84});
     body["previous_input"] = json!([0.3, 0.0]);
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 200);
-    let reply: Value = res.json().await.unwrap();
+    let reply = ok(&server, "/v1/plan", &body).await;
     assert_eq!(
         reply["passive_safety"]["failures"],
         json!(["brake"]),
@@ -411,14 +367,7 @@ async fn brake_needs_acceleration_limits() {
     );
     body["samples"] = json!(200);
     body["passive"] = json!(true);
-    let res = c
-        .post(server.url("/v1/verify"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 200);
-    let reply: Value = res.json().await.unwrap();
+    let reply = ok(&server, "/v1/verify", &body).await;
     let checks = reply["passive"].as_array().expect("passive checks");
     assert_eq!(checks.len(), 1);
     assert_eq!(checks[0]["failure"], "brake", "{reply}");

@@ -22,7 +22,7 @@ use zonoplan::core::world::Obstacle;
 
 use crate::support::collide::touches;
 use crate::support::grpc::{default_plan, violations};
-use crate::support::http::{client, pointers};
+use crate::support::http::{ok, post};
 use crate::support::requests::{plan_request, scenario_request, serve_session};
 use crate::support::sample::starts;
 use crate::support::TestServer;
@@ -175,20 +175,12 @@ fn plan_with(footprint: Value) -> Value {
 #[tokio::test]
 async fn a_disc_footprint_keeps_every_predicted_set_its_radius_from_the_wall() {
     let server = TestServer::default().await;
-    let c = client();
     let r = 0.02;
     let body = plan_with(json!({"kind": "disc", "radius": r}));
     let wall = body["walls"]["x_max"]
         .as_f64()
         .expect("the example has a wall");
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 200);
-    let reply: Value = res.json().await.unwrap();
+    let reply = ok(&server, "/v1/plan", &body).await;
     for (j, set) in reply["predicted"]
         .as_array()
         .expect("sets")
@@ -213,7 +205,6 @@ async fn a_disc_footprint_keeps_every_predicted_set_its_radius_from_the_wall() {
 #[tokio::test]
 async fn bad_footprints_are_422_naming_the_field_on_rest_and_grpc() {
     let server = TestServer::default().await;
-    let c = client();
     for (footprint, field) in [
         (json!({"kind": "wheel"}), "/config/footprint/kind"),
         (
@@ -234,17 +225,12 @@ async fn bad_footprints_are_422_naming_the_field_on_rest_and_grpc() {
             "/config/footprint/vertices/1/0",
         ),
     ] {
-        let res = c
-            .post(server.url("/v1/plan"))
-            .json(&plan_with(footprint.clone()))
-            .send()
+        let problem = post(&server, "/v1/plan", &plan_with(footprint.clone()))
             .await
-            .unwrap();
-        assert_eq!(res.status(), 422, "{footprint}");
-        let problem: Value = res.json().await.unwrap();
+            .problem(422);
         assert!(
-            pointers(&problem).iter().any(|p| p == field),
-            "{footprint}: {problem}"
+            problem.iter().any(|(p, _)| p == field),
+            "{footprint}: {problem:?}"
         );
     }
     // A body that already touches an obstacle at the start is refused, naming it.
@@ -252,17 +238,10 @@ async fn bad_footprints_are_422_naming_the_field_on_rest_and_grpc() {
     let x = body["state"]["center"][0].as_f64().unwrap();
     let y = body["state"]["center"][1].as_f64().unwrap();
     body["obstacles"] = json!([{"kind": "disc", "center": [x + 0.065, y], "radius": 0.01}]);
-    let res = c
-        .post(server.url("/v1/plan"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(res.status(), 422);
-    let problem: Value = res.json().await.unwrap();
+    let problem = post(&server, "/v1/plan", &body).await.problem(422);
     assert!(
-        pointers(&problem).iter().any(|p| p == "/obstacles/0"),
-        "{problem}"
+        problem.iter().any(|(p, _)| p == "/obstacles/0"),
+        "{problem:?}"
     );
 
     let mut grpc = crate::support::grpc::planner(&server).await;

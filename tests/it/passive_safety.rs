@@ -24,7 +24,7 @@ use zonoplan::core::unicycle::{flow, Input};
 use zonoplan::core::world::Obstacle;
 use zonoplan::core::zonotope::Zonotope;
 
-use crate::support::collide::point_in;
+use crate::support::collide::point_violates;
 use crate::support::http::client;
 use crate::support::requests::{core_session, scenario_request, serve_session};
 use crate::support::sample::{dv, starts};
@@ -32,15 +32,6 @@ use crate::support::TestServer;
 
 /// Sub-intervals per step of h: 21 instants, both ends included.
 const INSTANTS: usize = 20;
-
-/// Whether p is inside an obstacle or across a wall at time t (the independent check).
-fn violates(p: [f64; 2], walls: &Walls, obstacles: &[Obstacle], t: f64) -> bool {
-    walls.x_max.is_some_and(|q| p[0] > q)
-        || walls.x_min.is_some_and(|o| p[0] < o)
-        || walls.y_max.is_some_and(|q| p[1] > q)
-        || walls.y_min.is_some_and(|o| p[1] < o)
-        || obstacles.iter().any(|o| point_in(p, o, t))
-}
 
 /// What the continuations of one session's plans came to.
 #[derive(Debug, Default, Clone)]
@@ -85,7 +76,7 @@ fn continuations(
                         let tau = h * i as f64 / INSTANTS as f64;
                         let x = flow(&x0, &u, tau);
                         out.points += 1;
-                        violates([x[0], x[1]], &spec.walls, &spec.obstacles, t0 + tau)
+                        point_violates([x[0], x[1]], &spec.walls, &spec.obstacles, t0 + tau)
                     });
                     if hit {
                         out.crossings.push((s.k, j, mode));

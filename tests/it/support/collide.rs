@@ -3,6 +3,7 @@
 //! against convex polygons, discs and half-planes. A safety claim checked with it does not
 //! rest on the half-planes the planner chose, nor on the code that measures its metrics.
 
+use zonoplan::core::config::Walls;
 use zonoplan::core::world::{Obstacle, Shape};
 use zonoplan::core::zonotope::Zonotope;
 
@@ -93,6 +94,15 @@ pub fn touches(set: &[P], obstacle: &Obstacle, t: f64) -> bool {
             d <= radius
         }
     }
+}
+
+/// Whether p is inside an obstacle or across a wall at time t (the independent check).
+pub fn point_violates(p: P, walls: &Walls, obstacles: &[Obstacle], t: f64) -> bool {
+    walls.x_max.is_some_and(|q| p[0] > q)
+        || walls.x_min.is_some_and(|o| p[0] < o)
+        || walls.y_max.is_some_and(|q| p[1] > q)
+        || walls.y_min.is_some_and(|o| p[1] < o)
+        || obstacles.iter().any(|o| point_in(p, o, t))
 }
 
 /// Whether the point p is in the obstacle at time t.
