@@ -152,6 +152,7 @@ impl QpReplica {
             models: &models,
             model_error: &model_error,
             input_bounds: None,
+            passive_bounds: None,
             time: 0.0,
             step: cfg.step,
             expected: None,

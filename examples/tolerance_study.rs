@@ -144,6 +144,7 @@ fn solve_step(
         models: &models,
         model_error: &half_widths,
         input_bounds: None,
+        passive_bounds: None,
         time: 0.0,
         step: cfg.step,
         expected: None,

@@ -17,8 +17,8 @@
 //! its rows are a·(A_τ dx_j + B_τ du_j) ≤ β − a·d_τ − h_{A_τ G_j}(a) − h_{L_τ}(a).
 //!
 //! - `stuck` holds u_{k+j}: the actuator may stick at any instant of step j, so S_τ for
-//!   τ = 2h, …, (M + 1)h covers [t_{k+j}, t_{k+j+1} + T] (M = ⌈T/h⌉); its first step is
-//!   the plan's own, which the swept rows keep clear.
+//!   τ = h, h + σ, …, (M + 1)h covers [t_{k+j}, t_{k+j+1} + T] (M = ⌈T/h⌉, σ = Mh/S for
+//!   S = ⌈M/6⌉ segments); its first step is the plan's own, which the swept rows keep clear.
 //! - `nominal` holds u* from t_{k+j}: S_τ for τ = h, …, Mh, with B_τ du_j absent. With
 //!   ω* = 0 every trajectory is a straight segment, p(τ) = p + v*·τ·(cos θ, sin θ), affine
 //!   in τ: the two ends τ = 0 and τ = Mh alone bound every instant (the bulge is 0), and
@@ -28,15 +28,16 @@
 //!   row of [`Obstacle::stop_separator`] at every j).
 //!
 //! Between two samples of a continuation the input is constant, so the swept-set rule of
-//! [`super::swept`] applies unchanged: both ends of each step of h tightened by the arc's
-//! bulge, each obstacle's two rows sharing one half-plane in its moving frame.
+//! [`super::swept`] applies unchanged for any spacing σ: both ends of each segment tightened
+//! by the arc's bulge over σ, each obstacle's two rows sharing one half-plane in its moving
+//! frame.
 //!
 //! **Out of reach.** The vehicle's speed is at most v̄ (the largest |v| of the boxes and of
 //! u*), so from X_k it stays within P_k ⊕ disc(v̄·t) (P_k the positions of X_k). A wall or
 //! obstacle farther than that from P_k over the whole window of a continuation (a moving
 //! one swept along its velocity, as in [`super::certificate::stop_clearance`]) cannot be
-//! touched by it: its rows would be redundant, and are written as the row 0 ≤ 1 instead, so
-//! that the QP's pattern stays fixed while the solvers skip them.
+//! touched by it by a sample's time: its rows there would be redundant, and are written as
+//! the row 0 ≤ 1 instead, so that the QP's pattern stays fixed while the solvers skip them.
 
 use nalgebra::{DMatrix, Matrix3, Matrix3x2};
 
@@ -59,12 +60,6 @@ fn redundant(step: usize) -> ExtraRow {
         previous: [0.0; 2],
         bound: 1.0,
     }
-}
-
-/// Which walls and obstacles a continuation can reach (module docs, "Out of reach").
-struct Reach {
-    walls: Vec<bool>,
-    obstacles: Vec<bool>,
 }
 
 /// How far each wall and obstacle is from X_k's positions P_k (an obstacle swept along its
@@ -131,15 +126,11 @@ impl Start {
         }
     }
 
-    /// What a vehicle from X_k that drives at most `drive` s (within the longest window)
-    /// can touch: with the rows' margin, which holds the body's reach (docs/footprint.md
-    /// (F4)), a wall or obstacle is in reach when its room is within the drive plus the margin.
-    fn reach(&self, drive: f64) -> Reach {
-        let r = self.speed * drive + self.margin;
-        Reach {
-            walls: self.wall_room.iter().map(|&d| d <= r).collect(),
-            obstacles: self.obstacle_room.iter().map(|&d| d <= r).collect(),
-        }
+    /// How far a vehicle from X_k that drives at most `drive` s (within the longest window)
+    /// can reach: with the rows' margin, which holds the body's reach (docs/footprint.md
+    /// (F4)), a wall or obstacle is in reach when its room is within it.
+    fn radius(&self, drive: f64) -> f64 {
+        self.speed * drive + self.margin
     }
 }
 
@@ -293,9 +284,31 @@ pub fn row_count(
             };
     }
     if passive.has(FailureMode::Stuck) {
-        rows += horizon * (nw * m + 2 * no * m);
+        rows += horizon * (nw * stuck_wall_samples(m) + 2 * no * stuck_segments(m));
     }
     rows
+}
+
+/// How many steps of h one segment of a `stuck` continuation spans at most (0.6 s at the
+/// thesis's h): measured (BENCHMARKS.md, "Passive safety as a constraint"), each segment's
+/// rows cost as much as a step's and its bulge grows with σ².
+const STUCK_STRIDE: usize = 6;
+
+/// The segments the `stuck` continuation over (h, (M + 1)h] is cut into: ⌈M / stride⌉ of
+/// σ = M·h / segments each. Any spacing is sound with its own bulge (module docs).
+fn stuck_segments(m: usize) -> usize {
+    m.div_ceil(STUCK_STRIDE).max(1)
+}
+
+/// Rows per wall of a `stuck` continuation of M steps: one per sample after the first when
+/// the segments are steps of h, else one per sample (module docs).
+fn stuck_wall_samples(m: usize) -> usize {
+    let s = stuck_segments(m);
+    if s == m {
+        s
+    } else {
+        s + 1
+    }
 }
 
 /// The arc's bulge of a step of h under u*.
@@ -346,12 +359,12 @@ impl FailSafe<'_> {
                 let at = [tube.states[j][0], tube.states[j][1]];
                 let x = Sample::identity(step.x_op, g, &tube.states[j]);
                 let jh = j as f64 * h;
-                let reach = start.reach(jh);
-                for (o, near) in self.obstacles.iter().zip(&reach.obstacles) {
+                let r = start.radius(jh);
+                for (o, &room) in self.obstacles.iter().zip(&start.obstacle_room) {
                     if !o.is_moving() {
                         continue;
                     }
-                    out.push(if *near {
+                    out.push(if room <= r {
                         let (a, beta) = o.stop_separator(time(j), t_fail, at, |d| x.extent(d));
                         x.row(j, a, beta, self.margin)
                     } else {
@@ -377,26 +390,42 @@ impl FailSafe<'_> {
                 // X_{k+j}'s own wall rows bound it at τ = 0 unless u* turns (then its arc's
                 // bulge, larger than none, is on rows of its own).
                 let first_wall = usize::from(segments == 1);
-                let reach = start.reach((j + m) as f64 * h);
-                self.chain(j, &samples, first_wall, (time(j), sigma, b), &reach, out);
+                let drive = (j as f64 * h, sigma);
+                self.chain(
+                    j,
+                    &samples,
+                    first_wall,
+                    (time(j), sigma, b),
+                    (&start, drive),
+                    out,
+                );
             }
         }
         if self.passive.has(FailureMode::Stuck) {
+            let segments = stuck_segments(m);
+            let sigma = m as f64 * h / segments as f64;
             for j in 0..n {
                 let g = &generators[j];
                 let (lo, hi) = (step.u_op + boxes[j].lo, step.u_op + boxes[j].hi);
                 let (v, w) = (Interval::new(lo[0], hi[0]), Interval::new(lo[1], hi[1]));
-                let b = bulge_over(h, step.u_op, &boxes[j]);
+                let b = bulge_over(sigma, step.u_op, &boxes[j]);
                 let (xbar, held) = (&tube.states[j], tube.inputs[j]);
                 let at = (xbar[2], held[0], held[1]);
                 let l = remainder_up_to(tube.theta[j], v, w, at, (m + 1) as f64 * h);
-                let samples: Vec<Sample> = (1..=m + 1)
-                    .map(|i| self.sample(step, xbar, g, (&held, true), &l, i as f64 * h))
+                let samples: Vec<Sample> = (0..=segments)
+                    .map(|i| {
+                        let tau = h + i as f64 * sigma;
+                        self.sample(step, xbar, g, (&held, true), &l, tau)
+                    })
                     .collect();
-                // samples[0] is τ = h (X_{k+j+1}, whose wall rows the plan has): the walls
-                // from τ = 2h, the obstacles on every step from h to (M + 1)h.
-                let reach = start.reach((j + m + 1) as f64 * h);
-                self.chain(j, &samples, 1, (time(j + 1), h, b), &reach, out);
+                // samples[0] is τ = h (X_{k+j+1}): the plan's own wall rows bound it less the
+                // bulge of a step of h, enough when the segments are steps of h; a longer
+                // segment's bulge needs both its ends tightened by it, so then the walls are
+                // on samples[0] too. The obstacles on every segment from h to (M + 1)h.
+                let first_wall = usize::from(segments == m);
+                let drive = ((j + 1) as f64 * h, sigma);
+                let timing = (time(j + 1), sigma, b);
+                self.chain(j, &samples, first_wall, timing, (&start, drive), out);
             }
         }
     }
@@ -433,21 +462,23 @@ impl FailSafe<'_> {
     }
 
     /// The rows of one continuation: every wall on samples[`first_wall`..], every obstacle
-    /// on both ends of every step between consecutive samples, each less the bulge `b`;
-    /// samples[0] is at time `t0`, one step of h apart. A wall or obstacle out of `reach`
-    /// gets its rows as [`redundant`].
+    /// on both ends of every segment between consecutive samples, each less the bulge `b`;
+    /// samples[0] is at time `t0`, σ apart, and `drive` = (d0, σ) its drive from X_k and
+    /// theirs (d0 + i·σ). A wall or obstacle out of the reach of `start` by a sample's time
+    /// (a segment's end) gets its rows there as [`redundant`].
     fn chain(
         &self,
         j: usize,
         samples: &[Sample],
         first_wall: usize,
-        (t0, h, b): (f64, f64, f64),
-        reach: &Reach,
+        (t0, sigma, b): (f64, f64, f64),
+        (start, (d0, dh)): (&Start, (f64, f64)),
         out: &mut Vec<ExtraRow>,
     ) {
-        for s in &samples[first_wall..] {
-            for (&(a, bound), near) in self.walls.iter().zip(&reach.walls) {
-                out.push(if *near {
+        for (i, s) in samples.iter().enumerate().skip(first_wall) {
+            let r = start.radius(d0 + i as f64 * dh);
+            for (&(a, bound), &room) in self.walls.iter().zip(&start.wall_room) {
+                out.push(if room <= r {
                     s.row(j, a, bound - b, self.margin)
                 } else {
                     redundant(j)
@@ -456,15 +487,16 @@ impl FailSafe<'_> {
         }
         for (i, pair) in samples.windows(2).enumerate() {
             let (from, to) = (&pair[0], &pair[1]);
-            let t = t0 + i as f64 * h;
-            for (o, near) in self.obstacles.iter().zip(&reach.obstacles) {
-                if !near {
+            let t = t0 + i as f64 * sigma;
+            let r = start.radius(d0 + (i + 1) as f64 * dh);
+            for (o, &room) in self.obstacles.iter().zip(&start.obstacle_room) {
+                if room > r {
                     out.extend([redundant(j), redundant(j)]);
                     continue;
                 }
                 let (a, start, end) = o.swept_separator(
                     t,
-                    h,
+                    sigma,
                     from.expected,
                     to.expected,
                     |d| from.extent(d),

@@ -137,6 +137,11 @@ impl InputBox {
             du[1].clamp(self.lo[1], self.hi[1]),
         )
     }
+
+    /// Whether `other` lies inside this box.
+    pub fn contains(&self, other: &InputBox) -> bool {
+        (0..2).all(|i| self.lo[i] <= other.lo[i] && other.hi[i] <= self.hi[i])
+    }
 }
 
 /// One step's data: the current set X_k and its linearisation.
@@ -152,6 +157,10 @@ pub struct StepData<'a> {
     pub model_error: &'a [State],
     /// Bounds on du_j per j; `None` is U at every j.
     pub input_bounds: Option<&'a [InputBox]>,
+    /// The boxes of du_j the passive-safety continuations are bounded over (a guess of
+    /// `tight`, checked after the solve by [`QpLayout::passive_slack_over`]); `None`:
+    /// `input_bounds`.
+    pub passive_bounds: Option<&'a [InputBox]>,
     /// The time of X_k (s); predicted step j is at `time + j·step`.
     pub time: f64,
     /// h (s), the spacing of the predicted steps.
@@ -434,6 +443,61 @@ impl QpLayout {
         for j in 0..=self.horizon {
             self.brake_rows_at(step, generators, limits, h, j, |_| horizon, out);
         }
+    }
+
+    /// The rows of [`FailSafe::rows`] for this layout's walls and obstacles, the
+    /// continuations bounded over the input boxes `boxes`.
+    fn fail_safe_rows(
+        &self,
+        config: &PassiveSafety,
+        step: &StepData<'_>,
+        boxes: &[InputBox],
+        generators: &[DMatrix<f64>],
+        out: &mut Vec<ExtraRow>,
+    ) {
+        let walls = self.wall_half_planes();
+        FailSafe {
+            passive: config,
+            walls: &walls,
+            obstacles: &self.obstacles,
+            // The continuations' headings are not tracked: the body at any heading (F4).
+            margin: self.wall_margin + self.footprint.reach(),
+        }
+        .rows(step, boxes, generators, out);
+        debug_assert_eq!(out.len(), self.passive_rows);
+    }
+
+    /// The least room (m) the passive-safety rows bounded over `boxes` leave at the plan of
+    /// `qp` (its sets' generators, its inputs): the check of a plan whose continuations the
+    /// QP bounded over smaller boxes than those its inputs span (+∞ without passive safety
+    /// or a plan). The acceleration failure's rows hold over the QP's own boxes and are
+    /// not rebuilt.
+    pub fn passive_slack_over(
+        &self,
+        step: &StepData<'_>,
+        boxes: &[InputBox],
+        qp: &QpResult,
+    ) -> f64 {
+        let (Some((config, _, _)), Some(sets), Some(controls)) =
+            (&self.passive, &qp.predicted, &qp.controls)
+        else {
+            return f64::INFINITY;
+        };
+        let generators: Vec<DMatrix<f64>> = sets.iter().map(|z| z.generators().clone()).collect();
+        let mut rows = Vec::with_capacity(self.passive_rows);
+        self.fail_safe_rows(config, step, boxes, &generators, &mut rows);
+        let x_op = step.x_op;
+        rows.iter()
+            .map(|row| {
+                let c = sets[row.step].center();
+                let dx = [c[0] - x_op[0], c[1] - x_op[1], c[2] - x_op[2]];
+                let du = controls
+                    .get(row.step)
+                    .map_or([0.0, 0.0], |u| [u[0] - step.u_op[0], u[1] - step.u_op[1]]);
+                let lhs = row.state[0] * dx[0] + row.state[1] * dx[1] + row.state[2] * dx[2];
+                row.bound - (lhs + row.input[0] * du[0] + row.input[1] * du[1])
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     fn brake_rows(&self) -> usize {
@@ -801,17 +865,11 @@ impl QpLayout {
         }
         let mut passive = Vec::with_capacity(self.passive_rows());
         if let Some((config, _, _)) = &self.passive {
-            let walls = self.wall_half_planes();
-            let boxes: Vec<InputBox> = (0..n).map(|j| step.input_box(j, &self.limits)).collect();
-            FailSafe {
-                passive: config,
-                walls: &walls,
-                obstacles: &self.obstacles,
-                // The continuations' headings are not tracked: the body at any heading (F4).
-                margin: margin + self.footprint.reach(),
-            }
-            .rows(step, &boxes, &generators, &mut passive);
-            debug_assert_eq!(passive.len(), self.passive_rows);
+            let boxes: Vec<InputBox> = match step.passive_bounds {
+                Some(b) => b.to_vec(),
+                None => (0..n).map(|j| step.input_box(j, &self.limits)).collect(),
+            };
+            self.fail_safe_rows(config, step, &boxes, &generators, &mut passive);
             if let (true, Some((limits, h, _))) = (self.brake_rows() > 0, &self.acceleration) {
                 self.brake_failure_rows(
                     step,
@@ -1716,6 +1774,7 @@ mod tests {
             models,
             model_error: errors,
             input_bounds: None,
+            passive_bounds: None,
             time: 0.0,
             step: cfg.step,
             expected: None,
@@ -1805,6 +1864,7 @@ mod tests {
         ];
         let step = StepData {
             input_bounds: Some(&bounds),
+            passive_bounds: None,
             ..step_data(&x, &x_op, &cfg, &models, &errors)
         };
         let reference = [0.15, 2.0];

@@ -5,12 +5,13 @@ use std::time::Instant;
 use nalgebra::DVector;
 
 use super::config::{
-    ErrorBoundMode, Linearization, PassiveSafety, PlannerConfig, QpSolverKind, Reference, Walls,
+    ErrorBoundMode, InputLimits, Linearization, PassiveSafety, PlannerConfig, QpSolverKind,
+    Reference, Walls,
 };
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
 use super::geometry::Point;
-use super::mpc::{Mpc, QpResult, QpSettings, StepData, StepModel};
+use super::mpc::{InputBox, Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
     boxes, covers, enlarge, fit_warm_start, hull_boxes, linearise, presses_trust_region,
     Linearisation, ACTIVE_TOL, FIRST_SCHEDULE, GUESS_BOX_FRACTION, GUESS_QPS, GUESS_SEED_FRACTION,
@@ -416,6 +417,7 @@ impl Planner {
             models: &models,
             model_error: &model_error,
             input_bounds: None,
+            passive_bounds: None,
             time: self.time,
             step: cfg.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
@@ -542,7 +544,7 @@ impl Planner {
                 lin.model_error.fill(State::zeros());
             }
             run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
-            let qp = self.tight_qp(step, nominal, &lin, &lin.model_error, run);
+            let qp = self.tight_qp(step, nominal, &lin, &lin.model_error, None, run);
             let controls = optimal_controls(&qp);
             run.trace.iterates.push(TightIterate {
                 kind: IterateKind::TrustRegion(fraction),
@@ -572,10 +574,19 @@ impl Planner {
         run: &mut TightRun,
     ) -> bool {
         let mut guess = self.seed_guess(step, nominal, GUESS_SEED_FRACTION);
+        let mut passive = GUESS_SEED_FRACTION;
         for _ in 0..GUESS_QPS {
-            match self.guess_iterate(step, nominal, GUESS_BOX_FRACTION, &guess, run) {
+            let held = (GUESS_BOX_FRACTION, passive);
+            match self.guess_iterate(step, nominal, held, &guess, run) {
                 Guessed::Covered => return true,
-                Guessed::Missed(needed) => guess = enlarge(&guess, &needed),
+                Guessed::Missed(needed, moved) => {
+                    if !covers(&guess, &needed) {
+                        guess = enlarge(&guess, &needed);
+                    }
+                    if moved.is_some() {
+                        passive = GUESS_BOX_FRACTION;
+                    }
+                }
                 // Infeasible with these bounds: larger ones will not help.
                 Guessed::Infeasible => return false,
             }
@@ -591,8 +602,10 @@ impl Planner {
             if run.trace.accepted().is_some_and(|it| it.settled) {
                 return;
             }
-            let guess = self.seed_guess(step, nominal, fraction * REFINE_GUESS_RATIO);
-            if self.guess_iterate(step, nominal, fraction, &guess, run) != Guessed::Covered {
+            let seed = fraction * REFINE_GUESS_RATIO;
+            let guess = self.seed_guess(step, nominal, seed);
+            if self.guess_iterate(step, nominal, (fraction, seed), &guess, run) != Guessed::Covered
+            {
                 self.trust_region(step, nominal, &[fraction], run);
             }
         }
@@ -612,12 +625,14 @@ impl Planner {
     }
 
     /// One guess: the QP along `nominal` with the bounds `guess`, held to the trust region
-    /// `box_fraction`, and its check; a covered plan is accepted and becomes the nominal.
+    /// `box_fraction`, its passive-safety continuations bounded over the boxes of
+    /// `passive_fraction` (no larger), and its check; a covered plan is accepted and becomes
+    /// the nominal.
     fn guess_iterate(
         &mut self,
         step: &TightStep<'_>,
         nominal: &mut Vec<Input>,
-        box_fraction: f64,
+        (box_fraction, passive_fraction): (f64, f64),
         guess: &[State],
         run: &mut TightRun,
     ) -> Guessed {
@@ -625,8 +640,16 @@ impl Planner {
         let (u_op, limits) = (self.config.operating_input, self.config.input_limits);
         let qp_boxes = boxes(nominal, &u_op, &limits, box_fraction);
         let lin = self.linearise(step, nominal, &qp_boxes);
+        // Guessed like the model error (docs/error-bounds.md, "Passive safety", "Guess and
+        // check"): over the whole trust region the continuations' remainders would hold the
+        // plan back from where the refinement takes it.
+        let passive = self
+            .config
+            .passive_safety
+            .is_some()
+            .then(|| deltas(&boxes(nominal, &u_op, &limits, passive_fraction), &u_op));
         run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
-        let qp = self.tight_qp(step, nominal, &lin, guess, run);
+        let qp = self.tight_qp(step, nominal, &lin, guess, passive.as_deref(), run);
         let Some(controls) = optimal_controls(&qp) else {
             run.trace.iterates.push(TightIterate {
                 kind: IterateKind::Guess {
@@ -647,9 +670,27 @@ impl Planner {
         let t1 = Instant::now();
         let used = hull_boxes(nominal, &controls);
         let check = self.linearise(step, nominal, &used);
-        run.estimation_us += t1.elapsed().as_secs_f64() * 1e6;
         let needed = check.model_error.clone();
-        let covered = self.config.zero_model_error || covers(guess, &needed);
+        let bounded = self.config.zero_model_error || covers(guess, &needed);
+        let passive_held = passive.as_deref().is_none_or(|bounded_over| {
+            // The QP's rows hold for every plan inside the boxes they were bounded over (the
+            // nominal is inside them too); a plan that left them is checked against the
+            // rows bounded over the boxes it spans, sound for it whatever the QP used.
+            bounded_over
+                .iter()
+                .zip(&check.boxes)
+                .all(|(b, used)| b.contains(used))
+                || {
+                    let data = step_data(&self.config, self.time, step, nominal, &lin, guess);
+                    let room = self
+                        .mpc
+                        .layout()
+                        .passive_slack_over(&data, &check.boxes, &qp);
+                    room >= qp.passive_slack.min(0.0) - PASSIVE_CHECK_TOL
+                }
+        });
+        run.estimation_us += t1.elapsed().as_secs_f64() * 1e6;
+        let covered = bounded && passive_held;
         let settled = covered && self.settled(&qp, &controls, &qp_boxes);
         run.trace.iterates.push(TightIterate {
             kind: IterateKind::Guess {
@@ -670,7 +711,8 @@ impl Planner {
             run.accept(qp, None);
             Guessed::Covered
         } else {
-            Guessed::Missed(needed)
+            let moved = (!passive_held).then(|| moved_fraction(nominal, &controls, &limits));
+            Guessed::Missed(needed, moved)
         }
     }
 
@@ -707,37 +749,84 @@ impl Planner {
         )
     }
 
-    /// One `tight` QP: the models and input boxes of `lin`, the bounds `model_error`.
+    /// One `tight` QP: the models and input boxes of `lin`, the bounds `model_error`, the
+    /// passive-safety continuations over `passive` (`None`: the input boxes).
     fn tight_qp(
         &mut self,
         step: &TightStep<'_>,
         nominal: &[Input],
         lin: &Linearisation,
         model_error: &[State],
+        passive: Option<&[InputBox]>,
         run: &mut TightRun,
     ) -> QpResult {
         // The expected centres (empty without obstacles) count as QP set-up.
         let t1 = Instant::now();
-        let expected = self.expected_centres(&step.x_k, Some(nominal));
-        let data = StepData {
-            state: step.state,
-            x_op: step.x_op,
-            u_op: &self.config.operating_input,
-            models: &lin.models,
-            model_error,
-            input_bounds: Some(&lin.boxes),
-            time: self.time,
-            step: self.config.step,
-            expected: self.has_obstacles.then_some(expected.as_slice()),
-            nominal: Some(nominal),
+        let qp = {
+            let expected = self.expected_centres(&step.x_k, Some(nominal));
+            let data = StepData {
+                passive_bounds: passive,
+                expected: self.has_obstacles.then_some(expected.as_slice()),
+                ..step_data(&self.config, self.time, step, nominal, lin, model_error)
+            };
+            self.mpc.solve(&data, &self.reference)
         };
-        let qp = self.mpc.solve(&data, &self.reference);
         run.solve_us += t1.elapsed().as_secs_f64() * 1e6;
         run.iterations += qp.iterations;
         run.qp_counts.record(&qp);
         qp
     }
 }
+
+/// The QP data of a `tight` iterate at `time`: the models and input boxes of `lin`, the
+/// bounds `model_error` (no expected centres).
+fn step_data<'a>(
+    config: &'a PlannerConfig,
+    time: f64,
+    step: &TightStep<'a>,
+    nominal: &'a [Input],
+    lin: &'a Linearisation,
+    model_error: &'a [State],
+) -> StepData<'a> {
+    StepData {
+        state: step.state,
+        x_op: step.x_op,
+        u_op: &config.operating_input,
+        models: &lin.models,
+        model_error,
+        input_bounds: Some(&lin.boxes),
+        passive_bounds: None,
+        time,
+        step: config.step,
+        expected: None,
+        nominal: Some(nominal),
+    }
+}
+
+/// Absolute boxes as bounds on du = u − u*.
+fn deltas(abs_boxes: &[(Input, Input)], u_op: &Input) -> Vec<InputBox> {
+    abs_boxes
+        .iter()
+        .map(|(lo, hi)| InputBox {
+            lo: lo - u_op,
+            hi: hi - u_op,
+        })
+        .collect()
+}
+
+/// The least trust-region fraction whose boxes about `nominal` hold `controls`.
+fn moved_fraction(nominal: &[Input], controls: &[Input], limits: &InputLimits) -> f64 {
+    let du_max = [limits.dv_max, limits.dw_max];
+    nominal
+        .iter()
+        .zip(controls)
+        .flat_map(|(a, b)| (0..2).map(move |i| (b[i] - a[i]).abs() / du_max[i]))
+        .filter(|f| f.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// How far below the QP's own rows the rows of the check may leave the plan (m): rounding.
+const PASSIVE_CHECK_TOL: f64 = 1e-9;
 
 /// The fixed data of one `tight` step.
 struct TightStep<'a> {
@@ -773,8 +862,9 @@ impl TightRun {
 #[derive(Debug, PartialEq)]
 enum Guessed {
     Covered,
-    /// Its plan needs these bounds.
-    Missed(Vec<State>),
+    /// Its plan needs these bounds; and, when its passive-safety rows did not hold over the
+    /// boxes it spans, it moved this fraction of U from the nominal.
+    Missed(Vec<State>, Option<f64>),
     Infeasible,
 }
 

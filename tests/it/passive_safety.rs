@@ -16,8 +16,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
-use zonoplan::core::config::{FailureMode, PassiveSafety, Walls};
+use zonoplan::core::config::{FailureMode, PassiveSafety, Reference, Walls};
 use zonoplan::core::conic::SolveOutcome;
+use zonoplan::core::mpc::{InputBox, Mpc, QpSettings, StepData};
 use zonoplan::core::passive::passive_safety;
 use zonoplan::core::session::{Certificate, Failure, SessionSpec, SessionStep};
 use zonoplan::core::unicycle::{flow, Input};
@@ -446,4 +447,96 @@ fn the_active_set_method_and_clarabel_agree_on_the_passive_rows() {
             assert!(active * 10 >= a_steps.len() * 9, "{name} {mode}: fallbacks");
         }
     }
+}
+
+/// The check of a guess whose continuations were bounded over smaller boxes than its plan
+/// spans (`QpLayout::passive_slack_over`, docs/error-bounds.md "Guess and check"): rebuilt
+/// over the QP's own boxes, its rows leave the plan exactly the room the QP's rows left;
+/// rebuilt over boxes that hold those, no more room (a remainder over more inputs is no
+/// smaller), and a plan bounded over a fifth of the boxes gets at least as much room in its
+/// QP as the check then finds for it over the whole of them.
+#[test]
+fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room() {
+    let (spec, steps, _) = run("passive-wall", true);
+    let cfg = &spec.config;
+    let mut mpc = Mpc::new(
+        cfg.horizon,
+        &spec.world(),
+        cfg.weights,
+        cfg.input_limits,
+        QpSettings::default(),
+    )
+    .with_swept(cfg.swept_rows())
+    .with_passive(cfg.passive_safety.clone(), cfg.step, cfg.operating_input);
+    let (mut checked, mut tighter) = (0, 0);
+    for s in &steps {
+        let trace = s.plan.tight.as_ref().expect("tight");
+        for it in &trace.iterates {
+            let lin = &it.linearisation;
+            let nominal = it.nominal.clone();
+            let base = StepData {
+                state: &s.state,
+                x_op: &s.plan.x_op,
+                u_op: &cfg.operating_input,
+                models: &lin.models,
+                model_error: &lin.model_error,
+                input_bounds: Some(&lin.boxes),
+                passive_bounds: None,
+                time: s.time,
+                step: cfg.step,
+                expected: None,
+                nominal: Some(&nominal),
+            };
+            let qp = mpc.solve(&base, &Reference::Point(s.target));
+            if qp.controls.is_none() {
+                continue;
+            }
+            let own = mpc.layout().passive_slack_over(&base, &lin.boxes, &qp);
+            assert!(
+                (own - qp.passive_slack).abs() <= 1e-12,
+                "k = {}: {own} vs {}",
+                s.k,
+                qp.passive_slack
+            );
+            let small: Vec<InputBox> = lin
+                .boxes
+                .iter()
+                .zip(&nominal)
+                .map(|(b, u)| {
+                    let c = b.clamp(&(u - cfg.operating_input));
+                    InputBox {
+                        lo: c + (b.lo - c) * 0.2,
+                        hi: c + (b.hi - c) * 0.2,
+                    }
+                })
+                .collect();
+            let bounded_small = StepData {
+                passive_bounds: Some(&small),
+                ..base
+            };
+            let guessed = mpc.solve(&bounded_small, &Reference::Point(s.target));
+            if guessed.controls.is_none() {
+                continue;
+            }
+            let over_all = mpc.layout().passive_slack_over(&base, &lin.boxes, &guessed);
+            let over_small = mpc.layout().passive_slack_over(&base, &small, &guessed);
+            assert!(
+                (over_small - guessed.passive_slack).abs() <= 1e-12,
+                "k = {}: {over_small} vs {}",
+                s.k,
+                guessed.passive_slack
+            );
+            assert!(
+                over_all <= over_small + 1e-12,
+                "k = {}: {over_all} > {over_small}",
+                s.k
+            );
+            checked += 1;
+            tighter += usize::from(over_all < over_small - 1e-9);
+        }
+    }
+    println!(
+        "passive-wall: {checked} iterates checked, over the whole boxes less room in {tighter}"
+    );
+    assert!(checked > 100 && tighter > 0, "{checked} / {tighter}");
 }

@@ -216,6 +216,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 models,
                 model_error,
                 input_bounds: boxes,
+                passive_bounds: None,
                 time: s.time,
                 step: cfg.step,
                 expected: None,

@@ -275,9 +275,28 @@ impl Condensed {
             if len == 0 && -self.d[dst] > feas_tol {
                 return false;
             }
+            if len > 0 && holds_on_box(&c[..len], &self.lo[..len], &self.hi[..len], self.d[dst]) {
+                // Every u of the box (the QP's own rows) satisfies it: dropped as 0 ≤ 1, the
+                // feasible set and so the optimum are unchanged and the solver skips it.
+                self.row_len[dst] = 0;
+                self.d[dst] = 1.0;
+            }
         }
         true
     }
+}
+
+/// Whether c·u ≤ d for every u with lo ≤ u ≤ hi: the largest c·u over the box, each term
+/// at the face its sign picks, with room for the rounding of the sum.
+fn holds_on_box(c: &[f64], lo: &[f64], hi: &[f64], d: f64) -> bool {
+    let (mut most, mut scale) = (0.0, 0.0);
+    for ((&ci, &l), &u) in c.iter().zip(lo).zip(hi) {
+        let term = if ci >= 0.0 { ci * u } else { ci * l };
+        most += term;
+        scale += term.abs();
+    }
+    // n terms add at most n·ε·Σ|term| of rounding (Higham, Thm. 4.4 / (4.4)).
+    most + (c.len() as f64 + 1.0) * f64::EPSILON * scale <= d
 }
 
 /// a·p ≤ β scaled to |a| = 1 (a zero normal is left as is: 0 ≤ β).
@@ -294,5 +313,26 @@ fn normalised(a: [f64; 2], beta: f64) -> ([f64; 2], f64) {
         ([a[0] / s, a[1] / s], beta / s)
     } else {
         (a, beta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::holds_on_box;
+
+    #[test]
+    fn a_row_the_box_implies_is_recognised_and_one_it_does_not_is_kept() {
+        // max of u0 − 2 u1 over [−1, 1]² is 3, at (1, −1).
+        let (c, lo, hi) = ([1.0, -2.0], [-1.0, -1.0], [1.0, 1.0]);
+        assert!(holds_on_box(&c, &lo, &hi, 3.0 + 1e-12));
+        // At the bound itself the rounding room keeps it (a row may be active there).
+        assert!(!holds_on_box(&c, &lo, &hi, 3.0));
+        assert!(!holds_on_box(&c, &lo, &hi, 2.9));
+        // A box away from 0: max of −u0 over [2, 3] is −2, so d = −1.5 is implied.
+        assert!(holds_on_box(&[-1.0], &[2.0], &[3.0], -1.5));
+        assert!(!holds_on_box(&[-1.0], &[2.0], &[3.0], -2.5));
+        // A NaN anywhere keeps the row.
+        assert!(!holds_on_box(&[f64::NAN], &[0.0], &[1.0], 1.0));
+        assert!(!holds_on_box(&[1.0], &[0.0], &[f64::INFINITY], 1.0));
     }
 }
