@@ -153,6 +153,7 @@ impl QpReplica {
             model_error: &model_error,
             input_bounds: None,
             passive_bounds: None,
+            passive_rooms: None,
             time: 0.0,
             step: cfg.step,
             expected: None,

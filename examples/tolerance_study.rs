@@ -145,6 +145,7 @@ fn solve_step(
         model_error: &half_widths,
         input_bounds: None,
         passive_bounds: None,
+        passive_rooms: None,
         time: 0.0,
         step: cfg.step,
         expected: None,

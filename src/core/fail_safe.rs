@@ -39,6 +39,8 @@
 //! touched by it by a sample's time: its rows there would be redundant, and are written as
 //! the row 0 ≤ 1 instead, so that the QP's pattern stays fixed while the solvers skip them.
 
+use std::borrow::Borrow;
+
 use nalgebra::{DMatrix, Matrix3, Matrix3x2};
 
 use super::config::{FailureMode, PassiveSafety};
@@ -50,6 +52,7 @@ use super::swept::{bulge, bulge_over};
 use super::tight::{remainder_up_to, Remainder};
 use super::unicycle::{flow, flow_and_jacobians, Input, State};
 use super::world::{position_polygon, Obstacle};
+use super::zonotope::Zonotope;
 
 /// The row written for a wall or obstacle out of reach: 0 ≤ 1.
 fn redundant(step: usize) -> ExtraRow {
@@ -64,21 +67,26 @@ fn redundant(step: usize) -> ExtraRow {
 
 /// How far each wall and obstacle is from X_k's positions P_k (an obstacle swept along its
 /// velocity over the longest window of any continuation, so that one distance per obstacle
-/// serves every continuation: a shorter window only brings it nearer to being out of reach),
-/// and the speed bound v̄.
-struct Start {
-    wall_room: Vec<f64>,
-    obstacle_room: Vec<f64>,
-    speed: f64,
-    margin: f64,
+/// serves every continuation: a shorter window only brings it nearer to being out of reach).
+/// The same for every QP of one control step (X_k, its time and the layout's window), so a
+/// planner computes it once per step ([`super::mpc::QpLayout::passive_rooms`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rooms {
+    wall: Vec<f64>,
+    obstacle: Vec<f64>,
+    /// The longest window (s) the obstacles were swept over.
+    window: f64,
 }
 
-impl Start {
-    fn new(fs: &FailSafe<'_>, step: &StepData<'_>, speed: f64, window: f64) -> Self {
+impl Rooms {
+    /// The rooms of X_k = `state` at `time` for the walls and obstacles of `fs` over the
+    /// longest window of a layout of horizon N = `horizon` and step `h`.
+    pub fn new(fs: &FailSafe<'_>, state: &Zonotope, time: f64, (horizon, h): (usize, f64)) -> Self {
+        let window = fs.window(horizon, h);
         // The walls need only the support of X_k along their normals; the obstacles its
         // position polygon (computed only when there are obstacles).
-        let (c, g) = (step.state.center(), step.state.generators());
-        let wall_room = fs
+        let (c, g) = (state.center(), state.generators());
+        let wall = fs
             .walls
             .iter()
             .map(|&(a, b)| {
@@ -96,9 +104,9 @@ impl Start {
         let polygon = if fs.obstacles.is_empty() {
             None
         } else {
-            position_polygon(step.state)
+            position_polygon(state)
         };
-        let obstacle_room = fs
+        let obstacle = fs
             .obstacles
             .iter()
             .map(|o| {
@@ -115,17 +123,26 @@ impl Start {
                 } else {
                     p.clone()
                 };
-                o.clearance(step.time, &swept)
+                o.clearance(time, &swept)
             })
             .collect();
         Self {
-            wall_room,
-            obstacle_room,
-            speed,
-            margin: fs.margin,
+            wall,
+            obstacle,
+            window,
         }
     }
+}
 
+/// The rooms of X_k with the speed bound v̄ and the rows' margin.
+struct Start<'r> {
+    wall_room: &'r [f64],
+    obstacle_room: &'r [f64],
+    speed: f64,
+    margin: f64,
+}
+
+impl Start<'_> {
     /// How far a vehicle from X_k that drives at most `drive` s (within the longest window)
     /// can reach: with the rows' margin, which holds the body's reach (docs/footprint.md
     /// (F4)), a wall or obstacle is in reach when its room is within it.
@@ -327,13 +344,19 @@ fn nominal_segments(m: usize, u_op: &Input) -> usize {
 }
 
 impl FailSafe<'_> {
+    /// The longest window of any continuation from X_k: a stuck one from X_{k+N−1} ends at
+    /// t_k + (N + M)h; a nominal or zero one from X_{k+N} at t_k + N h + T.
+    fn window(&self, horizon: usize, h: f64) -> f64 {
+        (horizon + self.passive.steps(h)) as f64 * h + self.passive.horizon
+    }
+
     /// Every row, in the order of [`row_count`]: `zero`, `nominal`, `stuck`, each by step j.
     /// `generators` are G_{X_{k+j}}, j = 0..N; `boxes` the bounds on du_j.
     pub fn rows(
         &self,
         step: &StepData<'_>,
         boxes: &[InputBox],
-        generators: &[DMatrix<f64>],
+        generators: &[impl Borrow<DMatrix<f64>>],
         out: &mut Vec<ExtraRow>,
     ) {
         let tube = Tube::along(step, boxes);
@@ -348,19 +371,29 @@ impl FailSafe<'_> {
             })
             .fold(step.u_op[0].abs(), f64::max);
         let m = self.passive.steps(h);
-        // The longest window: a stuck continuation from X_{k+N−1} ends at t_k + (N + M)h; a
-        // nominal or zero one from X_{k+N} at t_k + N h + T.
-        let window = (n + m) as f64 * h + self.passive.horizon;
-        let start = Start::new(self, step, speed * (1.0 + 1e-9), window);
+        let computed;
+        let rooms = match step.passive_rooms {
+            Some(r) if r.window == self.window(n, h) => r,
+            _ => {
+                computed = Rooms::new(self, step.state, step.time, (n, h));
+                &computed
+            }
+        };
+        let start = Start {
+            wall_room: &rooms.wall,
+            obstacle_room: &rooms.obstacle,
+            speed: speed * (1.0 + 1e-9),
+            margin: self.margin,
+        };
         let time = |j: usize| step.time + j as f64 * h;
         let t_fail = self.passive.horizon;
         if self.passive.has(FailureMode::Zero) {
-            for (j, g) in generators.iter().enumerate() {
+            for (j, g) in generators.iter().map(Borrow::borrow).enumerate() {
                 let at = [tube.states[j][0], tube.states[j][1]];
                 let x = Sample::identity(step.x_op, g, &tube.states[j]);
                 let jh = j as f64 * h;
                 let r = start.radius(jh);
-                for (o, &room) in self.obstacles.iter().zip(&start.obstacle_room) {
+                for (o, &room) in self.obstacles.iter().zip(start.obstacle_room) {
                     if !o.is_moving() {
                         continue;
                     }
@@ -378,7 +411,7 @@ impl FailSafe<'_> {
             let (v, w) = (step.u_op[0], step.u_op[1]);
             let segments = nominal_segments(m, step.u_op);
             let sigma = (m / segments) as f64 * h;
-            for (j, g) in generators.iter().enumerate() {
+            for (j, g) in generators.iter().map(Borrow::borrow).enumerate() {
                 let xbar = &tube.states[j];
                 let (vi, wi) = (Interval::point(v), Interval::point(w));
                 let l = remainder_up_to(tube.theta[j], vi, wi, (xbar[2], v, w), m as f64 * h);
@@ -405,7 +438,7 @@ impl FailSafe<'_> {
             let segments = stuck_segments(m);
             let sigma = m as f64 * h / segments as f64;
             for j in 0..n {
-                let g = &generators[j];
+                let g = generators[j].borrow();
                 let (lo, hi) = (step.u_op + boxes[j].lo, step.u_op + boxes[j].hi);
                 let (v, w) = (Interval::new(lo[0], hi[0]), Interval::new(lo[1], hi[1]));
                 let b = bulge_over(sigma, step.u_op, &boxes[j]);
@@ -477,7 +510,7 @@ impl FailSafe<'_> {
     ) {
         for (i, s) in samples.iter().enumerate().skip(first_wall) {
             let r = start.radius(d0 + i as f64 * dh);
-            for (&(a, bound), &room) in self.walls.iter().zip(&start.wall_room) {
+            for (&(a, bound), &room) in self.walls.iter().zip(start.wall_room) {
                 out.push(if room <= r {
                     s.row(j, a, bound - b, self.margin)
                 } else {
@@ -489,7 +522,7 @@ impl FailSafe<'_> {
             let (from, to) = (&pair[0], &pair[1]);
             let t = t0 + i as f64 * sigma;
             let r = start.radius(d0 + (i + 1) as f64 * dh);
-            for (o, &room) in self.obstacles.iter().zip(&start.obstacle_room) {
+            for (o, &room) in self.obstacles.iter().zip(start.obstacle_room) {
                 if room > r {
                     out.extend([redundant(j), redundant(j)]);
                     continue;

@@ -17,6 +17,7 @@
 //! `update_b`; the sparsity pattern never changes because every structural entry of A_k,
 //! B_k is stored even when its value is zero.
 
+use std::borrow::Borrow;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
@@ -30,7 +31,7 @@ use super::config::{AccelerationLimits, InputLimits, QpSolverKind, Reference, Wa
 use super::config::{FailureMode, PassiveSafety};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
-use super::fail_safe::{row_count, FailSafe};
+use super::fail_safe::{row_count, FailSafe, Rooms};
 use super::footprint::Footprint;
 use super::geometry::Point;
 use super::interval::Interval;
@@ -161,6 +162,9 @@ pub struct StepData<'a> {
     /// `tight`, checked after the solve by [`QpLayout::passive_slack_over`]); `None`:
     /// `input_bounds`.
     pub passive_bounds: Option<&'a [InputBox]>,
+    /// The rooms of X_k for the passive-safety rows, computed once per control step
+    /// ([`QpLayout::passive_rooms`]); `None`: computed per QP.
+    pub passive_rooms: Option<&'a Rooms>,
     /// The time of X_k (s); predicted step j is at `time + j·step`.
     pub time: f64,
     /// h (s), the spacing of the predicted steps.
@@ -445,6 +449,30 @@ impl QpLayout {
         }
     }
 
+    /// What this layout's passive-safety rows of every QP from X_k = `state` at `time`
+    /// share ([`Rooms`]; `None` without passive safety).
+    pub fn passive_rooms(&self, state: &Zonotope, time: f64) -> Option<Rooms> {
+        let (config, h, _) = self.passive.as_ref()?;
+        let walls = self.wall_half_planes();
+        let fs = self.fail_safe(config, &walls);
+        Some(Rooms::new(&fs, state, time, (self.horizon, *h)))
+    }
+
+    /// The passive-safety rows' data for this layout's walls `walls` and obstacles.
+    fn fail_safe<'a>(
+        &'a self,
+        config: &'a PassiveSafety,
+        walls: &'a [(Point, f64)],
+    ) -> FailSafe<'a> {
+        FailSafe {
+            passive: config,
+            walls,
+            obstacles: &self.obstacles,
+            // The continuations' headings are not tracked: the body at any heading (F4).
+            margin: self.wall_margin + self.footprint.reach(),
+        }
+    }
+
     /// The rows of [`FailSafe::rows`] for this layout's walls and obstacles, the
     /// continuations bounded over the input boxes `boxes`.
     fn fail_safe_rows(
@@ -452,18 +480,12 @@ impl QpLayout {
         config: &PassiveSafety,
         step: &StepData<'_>,
         boxes: &[InputBox],
-        generators: &[DMatrix<f64>],
+        generators: &[impl Borrow<DMatrix<f64>>],
         out: &mut Vec<ExtraRow>,
     ) {
         let walls = self.wall_half_planes();
-        FailSafe {
-            passive: config,
-            walls: &walls,
-            obstacles: &self.obstacles,
-            // The continuations' headings are not tracked: the body at any heading (F4).
-            margin: self.wall_margin + self.footprint.reach(),
-        }
-        .rows(step, boxes, generators, out);
+        self.fail_safe(config, &walls)
+            .rows(step, boxes, generators, out);
         debug_assert_eq!(out.len(), self.passive_rows);
     }
 
@@ -483,7 +505,7 @@ impl QpLayout {
         else {
             return f64::INFINITY;
         };
-        let generators: Vec<DMatrix<f64>> = sets.iter().map(|z| z.generators().clone()).collect();
+        let generators: Vec<&DMatrix<f64>> = sets.iter().map(Zonotope::generators).collect();
         let mut rows = Vec::with_capacity(self.passive_rows);
         self.fail_safe_rows(config, step, boxes, &generators, &mut rows);
         let x_op = step.x_op;
@@ -1775,6 +1797,7 @@ mod tests {
             model_error: errors,
             input_bounds: None,
             passive_bounds: None,
+            passive_rooms: None,
             time: 0.0,
             step: cfg.step,
             expected: None,
@@ -1865,6 +1888,7 @@ mod tests {
         let step = StepData {
             input_bounds: Some(&bounds),
             passive_bounds: None,
+            passive_rooms: None,
             ..step_data(&x, &x_op, &cfg, &models, &errors)
         };
         let reference = [0.15, 2.0];

@@ -10,6 +10,7 @@ use super::config::{
 };
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
+use super::fail_safe::Rooms;
 use super::geometry::Point;
 use super::mpc::{InputBox, Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
@@ -418,6 +419,7 @@ impl Planner {
             model_error: &model_error,
             input_bounds: None,
             passive_bounds: None,
+            passive_rooms: None,
             time: self.time,
             step: cfg.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
@@ -463,6 +465,7 @@ impl Planner {
             x_op,
             x_k: State::new(c[0], c[1], c[2]),
             theta_radius: state.generators().row(2).iter().map(|g| g.abs()).sum(),
+            rooms: self.mpc.layout().passive_rooms(state, self.time),
         };
         let mut run = TightRun::default();
         let warm = self.warm_start.take();
@@ -783,7 +786,7 @@ impl Planner {
 fn step_data<'a>(
     config: &'a PlannerConfig,
     time: f64,
-    step: &TightStep<'a>,
+    step: &'a TightStep<'a>,
     nominal: &'a [Input],
     lin: &'a Linearisation,
     model_error: &'a [State],
@@ -796,6 +799,7 @@ fn step_data<'a>(
         model_error,
         input_bounds: Some(&lin.boxes),
         passive_bounds: None,
+        passive_rooms: step.rooms.as_ref(),
         time,
         step: config.step,
         expected: None,
@@ -836,6 +840,8 @@ struct TightStep<'a> {
     x_k: State,
     /// The radius of X_k in θ.
     theta_radius: f64,
+    /// What every QP's passive-safety rows of this step share.
+    rooms: Option<Rooms>,
 }
 
 /// What the iterates of one `tight` step have cost and certified so far.

@@ -59,6 +59,21 @@ pub enum Shape {
 pub struct Obstacle {
     shape: Shape,
     velocity: Point,
+    /// A polygon's inward unit edge normals, edge i from vertex i to i + 1 (empty for the
+    /// other shapes): every separator's candidates, computed once.
+    inward: Vec<Point>,
+}
+
+/// The inward unit normal of each edge of a counter-clockwise polygon.
+fn inward_normals(vertices: &[Point]) -> Vec<Point> {
+    let n = vertices.len();
+    (0..n)
+        .map(|i| {
+            let e = sub(vertices[(i + 1) % n], vertices[i]);
+            let len = norm(e);
+            [-e[1] / len, e[0] / len]
+        })
+        .collect()
 }
 
 /// Why an obstacle was rejected; the wire layer names the field.
@@ -98,6 +113,7 @@ impl Obstacle {
                 offset: offset / len,
             },
             velocity: [0.0, 0.0],
+            inward: Vec::new(),
         })
     }
 
@@ -154,6 +170,7 @@ impl Obstacle {
             vertices.reverse();
         }
         Ok(Self {
+            inward: inward_normals(&vertices),
             shape: Shape::Polygon { vertices },
             velocity,
         })
@@ -174,6 +191,7 @@ impl Obstacle {
         Ok(Self {
             shape: Shape::Disc { center, radius },
             velocity,
+            inward: Vec::new(),
         })
     }
 
@@ -350,18 +368,13 @@ impl Obstacle {
         match &self.shape {
             Shape::HalfPlane { normal, offset } => return (*normal, *offset),
             Shape::Polygon { vertices } => {
-                let n = vertices.len();
                 let low = |a: Point| {
                     vertices
                         .iter()
                         .map(|v| dot(a, [v[0] + s[0], v[1] + s[1]]))
                         .fold(f64::INFINITY, f64::min)
                 };
-                for i in 0..n {
-                    let (u, v) = (vertices[i], vertices[(i + 1) % n]);
-                    let e = sub(v, u);
-                    let len = norm(e);
-                    let inward = [-e[1] / len, e[0] / len];
+                for (u, &inward) in vertices.iter().zip(&self.inward) {
                     consider(inward, dot(inward, [u[0] + s[0], u[1] + s[1]]));
                 }
                 let r = sub(q, p);

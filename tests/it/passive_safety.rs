@@ -482,6 +482,7 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
                 model_error: &lin.model_error,
                 input_bounds: Some(&lin.boxes),
                 passive_bounds: None,
+                passive_rooms: None,
                 time: s.time,
                 step: cfg.step,
                 expected: None,
@@ -512,6 +513,7 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
                 .collect();
             let bounded_small = StepData {
                 passive_bounds: Some(&small),
+                passive_rooms: None,
                 ..base
             };
             let guessed = mpc.solve(&bounded_small, &Reference::Point(s.target));

@@ -217,6 +217,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 model_error,
                 input_bounds: boxes,
                 passive_bounds: None,
+                passive_rooms: None,
                 time: s.time,
                 step: cfg.step,
                 expected: None,
