@@ -154,6 +154,7 @@ impl QpReplica {
             input_bounds: None,
             passive_bounds: None,
             passive_rooms: None,
+            passive_flows: None,
             time: 0.0,
             step: cfg.step,
             expected: None,

@@ -146,6 +146,7 @@ fn solve_step(
         input_bounds: None,
         passive_bounds: None,
         passive_rooms: None,
+        passive_flows: None,
         time: 0.0,
         step: cfg.step,
         expected: None,

@@ -23,6 +23,7 @@
 //!   ω* = 0 every trajectory is a straight segment, p(τ) = p + v*·τ·(cos θ, sin θ), affine
 //!   in τ: the two ends τ = 0 and τ = Mh alone bound every instant (the bulge is 0), and
 //!   so one segment replaces the M.
+//!   With u* = 0 it is the `zero` continuation: no rows of its own when `zero` is listed.
 //! - `zero` (v = ω = 0) stays in X_{k+j}: the plan's own rows keep it clear of the walls
 //!   and the static obstacles; a moving obstacle must not run into it within T (the stop
 //!   row of [`Obstacle::stop_separator`] at every j).
@@ -40,6 +41,7 @@
 //! the row 0 ≤ 1 instead, so that the QP's pattern stays fixed while the solvers skip them.
 
 use std::borrow::Borrow;
+use std::cell::RefCell;
 
 use nalgebra::{DMatrix, Matrix3, Matrix3x2};
 
@@ -176,16 +178,18 @@ impl Tube {
     /// θ has no model error, so this holds for every state of X_{k+j} under every input of
     /// the boxes (the recursion of `tight::linearise` and of Algorithm 1's θ interval).
     pub fn along(step: &StepData<'_>, boxes: &[InputBox]) -> Self {
+        Self::with_flows(step, boxes, &mut Flows::default())
+    }
+
+    /// [`Self::along`], its states taken from `flows` when they hold this tube's (else
+    /// computed and kept there, the samples forgotten).
+    fn with_flows(step: &StepData<'_>, boxes: &[InputBox], flows: &mut Flows) -> Self {
         let n = boxes.len();
         let c = step.state.center();
         let radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
-        let mut x = State::new(c[0], c[1], c[2]);
+        let x0 = State::new(c[0], c[1], c[2]);
         let mut th = Interval::centered(c[2], radius);
-        let (mut states, mut inputs, mut theta) = (
-            Vec::with_capacity(n + 1),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n + 1),
-        );
+        let (mut inputs, mut theta) = (Vec::with_capacity(n), Vec::with_capacity(n + 1));
         for (j, bx) in boxes.iter().enumerate() {
             let (lo, hi) = (step.u_op + bx.lo, step.u_op + bx.hi);
             let u = step
@@ -193,20 +197,63 @@ impl Tube {
                 .and_then(|n| n.get(j))
                 .copied()
                 .unwrap_or(*step.u_op);
-            let u = Input::new(u[0].clamp(lo[0], hi[0]), u[1].clamp(lo[1], hi[1]));
-            states.push(x);
-            inputs.push(u);
+            inputs.push(Input::new(
+                u[0].clamp(lo[0], hi[0]),
+                u[1].clamp(lo[1], hi[1]),
+            ));
             theta.push(th);
-            x = flow(&x, &u, step.step);
             th = th.add(&Interval::new(step.step * lo[1], step.step * hi[1]));
         }
-        states.push(x);
         theta.push(th);
+        let key = (x0, step.step, inputs);
+        if flows.key.as_ref() != Some(&key) {
+            let mut x = x0;
+            flows.states.clear();
+            flows.states.push(x);
+            for u in &key.2 {
+                x = flow(&x, u, step.step);
+                flows.states.push(x);
+            }
+            flows.samples.clear();
+            flows.key = Some(key);
+        }
         Self {
-            states,
-            inputs,
+            states: flows.states.clone(),
+            inputs: flows.key.as_ref().map_or_else(Vec::new, |k| k.2.clone()),
             theta,
         }
+    }
+}
+
+/// The exact flows a nominal tube's rows need: its states and every continuation sample's
+/// (F_τ, A_τ, B_τ), in the order [`FailSafe::rows`] takes them. They depend only on x_k, h
+/// and the tube's inputs, so the QPs of one control step along one nominal plan (a missed
+/// guess, the next guess or trust region, the check of a guess) share them: a planner keeps
+/// one per step and passes it in [`StepData::passive_flows`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Flows {
+    key: Option<(State, f64, Vec<Input>)>,
+    states: Vec<State>,
+    samples: Vec<(State, Matrix3<f64>, Matrix3x2<f64>)>,
+}
+
+impl Flows {
+    /// The flow of sample `index` for `x`, `u`, `tau`: kept from an earlier call, or
+    /// computed now (the samples are asked for in the same order every time).
+    fn sample(
+        &mut self,
+        index: usize,
+        x: &State,
+        u: &Input,
+        tau: f64,
+    ) -> (State, Matrix3<f64>, Matrix3x2<f64>) {
+        if let Some(f) = self.samples.get(index) {
+            return *f;
+        }
+        debug_assert_eq!(index, self.samples.len());
+        let f = flow_and_jacobians(x, u, tau);
+        self.samples.push(f);
+        f
     }
 }
 
@@ -293,7 +340,7 @@ pub fn row_count(
     if passive.has(FailureMode::Zero) {
         rows += moving * (horizon + 1);
     }
-    if passive.has(FailureMode::Nominal) {
+    if writes_nominal(passive, u_op) {
         rows += (horizon + 1)
             * match nominal_segments(m, u_op) {
                 1 => nw + 2 * no,
@@ -328,6 +375,14 @@ fn stuck_wall_samples(m: usize) -> usize {
     }
 }
 
+/// Whether `nominal` has rows of its own: with u* = 0 its continuation is X_{k+j} standing
+/// still, the `zero` failure's, whose rows (the plan's own for the walls and the static
+/// obstacles, the stop rows for the moving ones) already keep it clear when `zero` is listed.
+fn writes_nominal(passive: &PassiveSafety, u_op: &Input) -> bool {
+    passive.has(FailureMode::Nominal)
+        && !(passive.has(FailureMode::Zero) && u_op[0] == 0.0 && u_op[1] == 0.0)
+}
+
 /// The arc's bulge of a step of h under u*.
 fn nominal_bulge(h: f64, u_op: &Input) -> f64 {
     bulge(h, u_op[0], u_op[1])
@@ -359,7 +414,11 @@ impl FailSafe<'_> {
         generators: &[impl Borrow<DMatrix<f64>>],
         out: &mut Vec<ExtraRow>,
     ) {
-        let tube = Tube::along(step, boxes);
+        let mut own = Flows::default();
+        let mut kept = step.passive_flows.map(RefCell::borrow_mut);
+        let flows = kept.as_deref_mut().unwrap_or(&mut own);
+        let tube = Tube::with_flows(step, boxes, flows);
+        let mut next_sample = 0;
         let n = boxes.len();
         let h = step.step;
         let speed = boxes
@@ -406,7 +465,7 @@ impl FailSafe<'_> {
                 }
             }
         }
-        if self.passive.has(FailureMode::Nominal) {
+        if writes_nominal(self.passive, step.u_op) {
             let b = nominal_bulge(h, step.u_op);
             let (v, w) = (step.u_op[0], step.u_op[1]);
             let segments = nominal_segments(m, step.u_op);
@@ -418,7 +477,9 @@ impl FailSafe<'_> {
                 let mut samples = vec![Sample::identity(step.x_op, g, xbar)];
                 for i in 1..=segments {
                     let tau = i as f64 * sigma;
-                    samples.push(self.sample(step, xbar, g, (step.u_op, false), &l, tau));
+                    let f = flows.sample(next_sample, xbar, step.u_op, tau);
+                    next_sample += 1;
+                    samples.push(self.sample(step, xbar, g, (step.u_op, false), &l, (tau, f)));
                 }
                 // X_{k+j}'s own wall rows bound it at τ = 0 unless u* turns (then its arc's
                 // bulge, larger than none, is on rows of its own).
@@ -448,7 +509,9 @@ impl FailSafe<'_> {
                 let samples: Vec<Sample> = (0..=segments)
                     .map(|i| {
                         let tau = h + i as f64 * sigma;
-                        self.sample(step, xbar, g, (&held, true), &l, tau)
+                        let f = flows.sample(next_sample, xbar, &held, tau);
+                        next_sample += 1;
+                        self.sample(step, xbar, g, (&held, true), &l, (tau, f))
                     })
                     .collect();
                 // samples[0] is τ = h (X_{k+j+1}): the plan's own wall rows bound it less the
@@ -464,7 +527,8 @@ impl FailSafe<'_> {
     }
 
     /// S_τ for the continuation of X_{k+j} (generators `g`) expanded at (`xbar`, `held`),
-    /// the input a decision variable when `free` (else data), L_τ from `remainder`.
+    /// the input a decision variable when `free` (else data), L_τ from `remainder`, the flow
+    /// (F_τ, A_τ, B_τ) at (`xbar`, `held`) given.
     fn sample<'g>(
         &self,
         step: &StepData<'_>,
@@ -472,9 +536,8 @@ impl FailSafe<'_> {
         g: &'g DMatrix<f64>,
         (held, free): (&Input, bool),
         remainder: &Remainder,
-        tau: f64,
+        (tau, (next, a, b)): (f64, (State, Matrix3<f64>, Matrix3x2<f64>)),
     ) -> Sample<'g> {
-        let (next, a, b) = flow_and_jacobians(xbar, held, tau);
         let l = remainder.at(tau);
         // d_τ = F(x̄, ū) + A (x* − x̄) + B (u* − ū); the u part only when u is free.
         let mut offset = next + a * (step.x_op - xbar);

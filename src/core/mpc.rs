@@ -18,6 +18,7 @@
 //! B_k is stored even when its value is zero.
 
 use std::borrow::Borrow;
+use std::cell::RefCell;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
@@ -31,7 +32,7 @@ use super::config::{AccelerationLimits, InputLimits, QpSolverKind, Reference, Wa
 use super::config::{FailureMode, PassiveSafety};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
-use super::fail_safe::{row_count, FailSafe, Rooms};
+use super::fail_safe::{row_count, FailSafe, Flows, Rooms};
 use super::footprint::Footprint;
 use super::geometry::Point;
 use super::interval::Interval;
@@ -165,6 +166,9 @@ pub struct StepData<'a> {
     /// The rooms of X_k for the passive-safety rows, computed once per control step
     /// ([`QpLayout::passive_rooms`]); `None`: computed per QP.
     pub passive_rooms: Option<&'a Rooms>,
+    /// The exact flows of the passive-safety rows' tube, kept across the QPs of one control
+    /// step ([`Flows`]); `None`: computed per QP.
+    pub passive_flows: Option<&'a RefCell<Flows>>,
     /// The time of X_k (s); predicted step j is at `time + j·step`.
     pub time: f64,
     /// h (s), the spacing of the predicted steps.
@@ -1798,6 +1802,7 @@ mod tests {
             input_bounds: None,
             passive_bounds: None,
             passive_rooms: None,
+            passive_flows: None,
             time: 0.0,
             step: cfg.step,
             expected: None,
@@ -1889,6 +1894,7 @@ mod tests {
             input_bounds: Some(&bounds),
             passive_bounds: None,
             passive_rooms: None,
+            passive_flows: None,
             ..step_data(&x, &x_op, &cfg, &models, &errors)
         };
         let reference = [0.15, 2.0];

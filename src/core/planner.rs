@@ -1,5 +1,6 @@
 //! One control step: Algorithm 1 (lines 3–4 of Algorithm 2) then the MPC (lines 4–5).
 
+use std::cell::RefCell;
 use std::time::Instant;
 
 use nalgebra::DVector;
@@ -10,7 +11,7 @@ use super::config::{
 };
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
-use super::fail_safe::Rooms;
+use super::fail_safe::{Flows, Rooms};
 use super::geometry::Point;
 use super::mpc::{InputBox, Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
@@ -420,6 +421,7 @@ impl Planner {
             input_bounds: None,
             passive_bounds: None,
             passive_rooms: None,
+            passive_flows: None,
             time: self.time,
             step: cfg.step,
             expected: self.has_obstacles.then_some(expected.as_slice()),
@@ -466,6 +468,7 @@ impl Planner {
             x_k: State::new(c[0], c[1], c[2]),
             theta_radius: state.generators().row(2).iter().map(|g| g.abs()).sum(),
             rooms: self.mpc.layout().passive_rooms(state, self.time),
+            flows: self.config.passive_safety.is_some().then(RefCell::default),
         };
         let mut run = TightRun::default();
         let warm = self.warm_start.take();
@@ -800,6 +803,7 @@ fn step_data<'a>(
         input_bounds: Some(&lin.boxes),
         passive_bounds: None,
         passive_rooms: step.rooms.as_ref(),
+        passive_flows: step.flows.as_ref(),
         time,
         step: config.step,
         expected: None,
@@ -840,8 +844,10 @@ struct TightStep<'a> {
     x_k: State,
     /// The radius of X_k in θ.
     theta_radius: f64,
-    /// What every QP's passive-safety rows of this step share.
+    /// What every QP's passive-safety rows of this step share: X_k's rooms, and the flows
+    /// of the last nominal tube.
     rooms: Option<Rooms>,
+    flows: Option<RefCell<Flows>>,
 }
 
 /// What the iterates of one `tight` step have cost and certified so far.

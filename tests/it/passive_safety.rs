@@ -483,6 +483,7 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
                 input_bounds: Some(&lin.boxes),
                 passive_bounds: None,
                 passive_rooms: None,
+                passive_flows: None,
                 time: s.time,
                 step: cfg.step,
                 expected: None,
@@ -514,6 +515,7 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
             let bounded_small = StepData {
                 passive_bounds: Some(&small),
                 passive_rooms: None,
+                passive_flows: None,
                 ..base
             };
             let guessed = mpc.solve(&bounded_small, &Reference::Point(s.target));

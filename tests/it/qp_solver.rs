@@ -218,6 +218,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
                 input_bounds: boxes,
                 passive_bounds: None,
                 passive_rooms: None,
+                passive_flows: None,
                 time: s.time,
                 step: cfg.step,
                 expected: None,
