@@ -544,3 +544,100 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
     );
     assert!(checked > 100 && tighter > 0, "{checked} / {tighter}");
 }
+
+/// A `stuck` segment whose trajectory peaks between its ends (docs/error-bounds.md, "Why it
+/// is a bound": both ends of a segment carry its bulge). X_k heads 0.2 rad toward the wall
+/// y ≤ y_max and its input is held at (0.3 m/s, −π/4 rad/s): every trajectory rises until its
+/// heading turns through 0 (≈ 0.25 s) and falls after, so over the one 0.6-s segment
+/// [h, 7h] of its continuation the highest point is inside, not at an end. The plan is fixed
+/// (its input box is the one input); the lowest wall the QP accepts it under is found by
+/// bisection, and at that wall the exact unicycle from every corner of X_k, every
+/// millisecond of [0, 0.7 s], stays below it. Without the wall rows on the segment's first
+/// sample (τ = h, whose own plan row has only the bulge of one step of h) it would not: the
+/// lowest wall accepted was then 5.83 mm and the trajectories crossed it by 2.86 mm (with
+/// them: 16.43 mm, the peak 8.69 mm).
+#[test]
+fn a_stuck_segment_that_peaks_between_its_ends_is_kept_off_the_wall() {
+    use nalgebra::{DMatrix, DVector};
+    use zonoplan::core::config::{InputLimits, Weights};
+    use zonoplan::core::tight::linearise;
+    use zonoplan::core::unicycle::State;
+    use zonoplan::core::world::World;
+
+    let (h, u) = (0.1, Input::new(0.3, -std::f64::consts::FRAC_PI_4));
+    let u_op = Input::new(0.0, 0.0);
+    let limits = InputLimits {
+        dv_max: 0.3,
+        dw_max: std::f64::consts::FRAC_PI_4,
+    };
+    let x_k = State::new(0.0, 0.0, 0.2);
+    let state = Zonotope::new(
+        DVector::from_column_slice(x_k.as_slice()),
+        DMatrix::from_diagonal(&DVector::from_vec(vec![1e-3, 1e-3, 1e-3])),
+    )
+    .expect("a set");
+    let passive = PassiveSafety::new(&[FailureMode::Stuck], 0.6);
+    let weights = Weights {
+        position: [1e4, 1e4],
+        terminal: [1e6, 1e6],
+        input: [1e3, 1e3],
+    };
+    let lin = linearise(&x_k, 1e-3, &x_k, &u_op, &[u], &[(u, u)], h);
+    let accepted = |y_max: f64| {
+        let world = World::from(Walls::new(None, None, None, Some(y_max)));
+        let mut mpc = Mpc::new(1, &world, weights, limits, QpSettings::default())
+            .with_swept(true)
+            .with_passive(Some(passive.clone()), h, u_op);
+        let step = StepData {
+            state: &state,
+            x_op: &x_k,
+            u_op: &u_op,
+            models: &lin.models,
+            model_error: &lin.model_error,
+            input_bounds: Some(&lin.boxes),
+            passive_bounds: None,
+            passive_rooms: None,
+            passive_flows: None,
+            time: 0.0,
+            step: h,
+            expected: None,
+            nominal: Some(&[u]),
+        };
+        mpc.solve(&step, &Reference::Point([1.0, 1.0]))
+            .controls
+            .is_some()
+    };
+    let (mut low, mut high) = (0.0, 1.0);
+    assert!(!accepted(low) && accepted(high));
+    while high - low > 1e-7 {
+        let mid = 0.5 * (low + high);
+        if accepted(mid) {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    let mut peak = (f64::NEG_INFINITY, 0.0);
+    // X_k is the box x_k ± 1e-3: its eight corners.
+    for corner in 0..8 {
+        let sign = |bit: usize| if corner >> bit & 1 == 1 { 1e-3 } else { -1e-3 };
+        let x = State::new(x_k[0] + sign(0), x_k[1] + sign(1), x_k[2] + sign(2));
+        for ms in 0..=700 {
+            let tau = ms as f64 * 1e-3;
+            let y = flow(&x, &u, tau)[1];
+            if y > peak.0 {
+                peak = (y, tau);
+            }
+        }
+    }
+    let first_sample = flow(&x_k, &u, h)[1];
+    println!(
+        "lowest wall accepted {high:.6} m; the exact peak {:.6} m at {:.3} s, the centre at h {first_sample:.6} m",
+        peak.0, peak.1
+    );
+    assert!(
+        peak.1 > h + 0.05 && peak.1 < 0.65,
+        "the peak is inside the segment"
+    );
+    assert!(peak.0 <= high, "{} above the wall {high}", peak.0 - high);
+}
