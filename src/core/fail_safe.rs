@@ -176,14 +176,10 @@ pub struct Tube {
 impl Tube {
     /// Along `step.nominal` (u* where absent) inside the step's boxes. Θ_{j+1} = Θ_j + h·Ω_j:
     /// θ has no model error, so this holds for every state of X_{k+j} under every input of
-    /// the boxes (the recursion of `tight::linearise` and of Algorithm 1's θ interval).
-    pub fn along(step: &StepData<'_>, boxes: &[InputBox]) -> Self {
-        Self::with_flows(step, boxes, &mut Flows::default())
-    }
-
-    /// [`Self::along`], its states taken from `flows` when they hold this tube's (else
-    /// computed and kept there, the samples forgotten).
-    fn with_flows(step: &StepData<'_>, boxes: &[InputBox], flows: &mut Flows) -> Self {
+    /// the boxes (the recursion of `tight::linearise` and of Algorithm 1's θ interval). The
+    /// states come from `flows` when they hold this tube's (else they are computed and kept
+    /// there, its samples forgotten).
+    pub fn along(step: &StepData<'_>, boxes: &[InputBox], flows: &mut Flows) -> Self {
         let n = boxes.len();
         let c = step.state.center();
         let radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
@@ -417,7 +413,7 @@ impl FailSafe<'_> {
         let mut own = Flows::default();
         let mut kept = step.passive_flows.map(RefCell::borrow_mut);
         let flows = kept.as_deref_mut().unwrap_or(&mut own);
-        let tube = Tube::with_flows(step, boxes, flows);
+        let tube = Tube::along(step, boxes, flows);
         let mut next_sample = 0;
         let n = boxes.len();
         let h = step.step;

@@ -6,8 +6,7 @@ use std::time::Instant;
 use nalgebra::DVector;
 
 use super::config::{
-    ErrorBoundMode, InputLimits, Linearization, PassiveSafety, PlannerConfig, QpSolverKind,
-    Reference, Walls,
+    ErrorBoundMode, Linearization, PassiveSafety, PlannerConfig, QpSolverKind, Reference, Walls,
 };
 use super::conic::SolveOutcome;
 use super::error_bound::{estimate, ErrorBoundInput};
@@ -15,9 +14,9 @@ use super::fail_safe::{Flows, Rooms};
 use super::geometry::Point;
 use super::mpc::{InputBox, Mpc, QpResult, QpSettings, StepData, StepModel};
 use super::tight::{
-    boxes, covers, enlarge, fit_warm_start, hull_boxes, linearise, presses_trust_region,
-    Linearisation, ACTIVE_TOL, FIRST_SCHEDULE, GUESS_BOX_FRACTION, GUESS_QPS, GUESS_SEED_FRACTION,
-    REFINE_GUESS_RATIO, REFINE_SCHEDULE, WARM_SCHEDULE,
+    boxes, covers, delta_boxes, enlarge, fit_warm_start, hull_boxes, linearise,
+    presses_trust_region, Linearisation, ACTIVE_TOL, FIRST_SCHEDULE, GUESS_BOX_FRACTION, GUESS_QPS,
+    GUESS_SEED_FRACTION, REFINE_GUESS_RATIO, REFINE_SCHEDULE, WARM_SCHEDULE,
 };
 use super::unicycle::{discretize, flow, Input, State};
 use super::world::{Obstacle, World};
@@ -585,11 +584,11 @@ impl Planner {
             let held = (GUESS_BOX_FRACTION, passive);
             match self.guess_iterate(step, nominal, held, &guess, run) {
                 Guessed::Covered => return true,
-                Guessed::Missed(needed, moved) => {
+                Guessed::Missed(needed, passive_missed) => {
                     if !covers(&guess, &needed) {
                         guess = enlarge(&guess, &needed);
                     }
-                    if moved.is_some() {
+                    if passive_missed {
                         passive = GUESS_BOX_FRACTION;
                     }
                 }
@@ -653,7 +652,7 @@ impl Planner {
             .config
             .passive_safety
             .is_some()
-            .then(|| deltas(&boxes(nominal, &u_op, &limits, passive_fraction), &u_op));
+            .then(|| delta_boxes(&boxes(nominal, &u_op, &limits, passive_fraction), &u_op));
         run.estimation_us += t0.elapsed().as_secs_f64() * 1e6;
         let qp = self.tight_qp(step, nominal, &lin, guess, passive.as_deref(), run);
         let Some(controls) = optimal_controls(&qp) else {
@@ -717,8 +716,7 @@ impl Planner {
             run.accept(qp, None);
             Guessed::Covered
         } else {
-            let moved = (!passive_held).then(|| moved_fraction(nominal, &controls, &limits));
-            Guessed::Missed(needed, moved)
+            Guessed::Missed(needed, !passive_held)
         }
     }
 
@@ -811,28 +809,6 @@ fn step_data<'a>(
     }
 }
 
-/// Absolute boxes as bounds on du = u − u*.
-fn deltas(abs_boxes: &[(Input, Input)], u_op: &Input) -> Vec<InputBox> {
-    abs_boxes
-        .iter()
-        .map(|(lo, hi)| InputBox {
-            lo: lo - u_op,
-            hi: hi - u_op,
-        })
-        .collect()
-}
-
-/// The least trust-region fraction whose boxes about `nominal` hold `controls`.
-fn moved_fraction(nominal: &[Input], controls: &[Input], limits: &InputLimits) -> f64 {
-    let du_max = [limits.dv_max, limits.dw_max];
-    nominal
-        .iter()
-        .zip(controls)
-        .flat_map(|(a, b)| (0..2).map(move |i| (b[i] - a[i]).abs() / du_max[i]))
-        .filter(|f| f.is_finite())
-        .fold(0.0, f64::max)
-}
-
 /// How far below the QP's own rows the rows of the check may leave the plan (m): rounding.
 const PASSIVE_CHECK_TOL: f64 = 1e-9;
 
@@ -874,9 +850,9 @@ impl TightRun {
 #[derive(Debug, PartialEq)]
 enum Guessed {
     Covered,
-    /// Its plan needs these bounds; and, when its passive-safety rows did not hold over the
-    /// boxes it spans, it moved this fraction of U from the nominal.
-    Missed(Vec<State>, Option<f64>),
+    /// Its plan needs these bounds; and whether its passive-safety rows did not hold over
+    /// the boxes it spans.
+    Missed(Vec<State>, bool),
     Infeasible,
 }
 

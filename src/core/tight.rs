@@ -235,19 +235,23 @@ pub fn linearise(
     );
     model_error.push(State::new(l[0], l[1], 0.0));
     theta.push(th);
-    let boxes = abs_boxes
+    Linearisation {
+        models,
+        boxes: delta_boxes(abs_boxes, u_op),
+        model_error,
+        theta,
+    }
+}
+
+/// Absolute boxes as bounds on du = u − u*.
+pub fn delta_boxes(abs_boxes: &[(Input, Input)], u_op: &Input) -> Vec<InputBox> {
+    abs_boxes
         .iter()
         .map(|(lo, hi)| InputBox {
             lo: lo - u_op,
             hi: hi - u_op,
         })
-        .collect();
-    Linearisation {
-        models,
-        boxes,
-        model_error,
-        theta,
-    }
+        .collect()
 }
 
 /// Per step j, the box spanned by the nominal input and the planned one (absolute): the
