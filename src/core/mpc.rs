@@ -512,16 +512,17 @@ impl QpLayout {
         let generators: Vec<&DMatrix<f64>> = sets.iter().map(Zonotope::generators).collect();
         let mut rows = Vec::with_capacity(self.passive_rows);
         self.fail_safe_rows(config, step, boxes, &generators, &mut rows);
-        let x_op = step.x_op;
+        let (x_op, u_op) = (step.x_op, step.u_op);
+        let at = |j: usize| {
+            controls
+                .get(j)
+                .map_or([0.0, 0.0], |u| [u[0] - u_op[0], u[1] - u_op[1]])
+        };
         rows.iter()
             .map(|row| {
                 let c = sets[row.step].center();
                 let dx = [c[0] - x_op[0], c[1] - x_op[1], c[2] - x_op[2]];
-                let du = controls
-                    .get(row.step)
-                    .map_or([0.0, 0.0], |u| [u[0] - step.u_op[0], u[1] - step.u_op[1]]);
-                let lhs = row.state[0] * dx[0] + row.state[1] * dx[1] + row.state[2] * dx[2];
-                row.bound - (lhs + row.input[0] * du[0] + row.input[1] * du[1])
+                row.room(dx, at(row.step), at(row.step.wrapping_sub(1)))
             })
             .fold(f64::INFINITY, f64::min)
     }
@@ -1402,12 +1403,12 @@ impl Mpc {
                 centres.push(dx + x_op);
             }
             cost = Some(plan_cost(&centres, &du, reference, &weights));
+            let at = |j: usize| du.get(j).map_or([0.0, 0.0], |d| [d[0], d[1]]);
             for row in &passive {
                 let dx = centres[row.step] - x_op;
-                let du = du.get(row.step).copied().unwrap_or_else(Input::zeros);
-                let lhs = row.state[0] * dx[0] + row.state[1] * dx[1] + row.state[2] * dx[2];
-                let lhs = lhs + row.input[0] * du[0] + row.input[1] * du[1];
-                passive_slack = passive_slack.min(row.bound - lhs);
+                let before = at(row.step.wrapping_sub(1));
+                let room = row.room([dx[0], dx[1], dx[2]], at(row.step), before);
+                passive_slack = passive_slack.min(room);
             }
             controls = Some(du.iter().map(|d| d + step.u_op).collect());
             // Sized up front: collecting into a `Result` would grow the vector.

@@ -60,6 +60,21 @@ pub struct ExtraRow {
     pub bound: f64,
 }
 
+impl ExtraRow {
+    /// β − (e·dx_j + f·du_j + g·du_{j−1}): what the row leaves at a plan whose step j has
+    /// `dx` and `du` and step j − 1 `previous` (ignored at j = 0, as the condensing does).
+    pub fn room(&self, dx: [f64; 3], du: [f64; 2], previous: [f64; 2]) -> f64 {
+        let e = self.state[0] * dx[0] + self.state[1] * dx[1] + self.state[2] * dx[2];
+        let f = self.input[0] * du[0] + self.input[1] * du[1];
+        let g = if self.step > 0 {
+            self.previous[0] * previous[0] + self.previous[1] * previous[1]
+        } else {
+            0.0
+        };
+        self.bound - (e + f + g)
+    }
+}
+
 /// One step's MPC QP as borrowed plain data (the planner fills its own buffers).
 ///
 /// Lengths: `a`, `b`, `c`, `input_lo`, `input_hi`: N; `w`, `q`: N + 1;
