@@ -103,10 +103,13 @@ pub fn max_abs_cos_sin(iv: &Interval) -> (f64, f64) {
     if cos_peak && sin_peak {
         return (1.0, 1.0);
     }
+    // Both endpoints' sine and cosine are used on every path, so that each pair stays one
+    // call (the compiler fuses a sine and cosine of one argument only when both are used).
     let ((s_lo, c_lo), (s_hi, c_hi)) = (iv.lo.sin_cos(), iv.hi.sin_cos());
+    let (c, s) = (c_lo.abs().max(c_hi.abs()), s_lo.abs().max(s_hi.abs()));
     (
-        peak_or_endpoints(cos_peak, || (c_lo, c_hi)),
-        peak_or_endpoints(sin_peak, || (s_lo, s_hi)),
+        if cos_peak { 1.0 } else { c },
+        if sin_peak { 1.0 } else { s },
     )
 }
 
