@@ -1421,6 +1421,34 @@ components:
           type: [number, "null"]
           exclusiveMinimum: 0
           maximum: 100
+    InputBounds:
+      description: |
+        Absolute bounds on the inputs (docs/api.md, "Input bounds"): lower <= u <= upper
+        componentwise, u = [v (m/s), ω (rad/s)]. When given they are U (about u*, du in
+        [lower - u*, upper - u*]) and `input_limits` (the request's or its preset's) no longer
+        applies; v < 0 (reverse) is allowed. 422 naming `lower` when lower > upper.
+      type: object
+      additionalProperties: false
+      required: [lower, upper]
+      properties:
+        lower:
+          description: "[v_min, ω_min], each in [-100, 100]."
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: -100
+            maximum: 100
+        upper:
+          description: "[v_max, ω_max], each in [-100, 100], not below `lower`."
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: -100
+            maximum: 100
     Weight2:
       description: The diagonal of a cost weight matrix, each entry in [0, 1e12].
       oneOf:
@@ -1470,6 +1498,10 @@ components:
         input_limits:
           oneOf:
             - $ref: "#/components/schemas/InputLimits"
+            - type: "null"
+        input_bounds:
+          oneOf:
+            - $ref: "#/components/schemas/InputBounds"
             - type: "null"
         weights:
           oneOf:
@@ -2655,6 +2687,8 @@ components:
               type: number
             dw_max:
               type: number
+        input_bounds:
+          $ref: "#/components/schemas/InputBounds"
         weights:
           type: object
           properties:

@@ -36,9 +36,7 @@ use nalgebra::{DMatrix, DVector};
 use zonoplan::core::config::{ErrorBoundMode, PlannerConfig, Walls};
 use zonoplan::core::conic::classify;
 use zonoplan::core::error_bound::{estimate, estimate_step, ErrorBoundInput};
-use zonoplan::core::mpc::{
-    predicted_generators, InputBox, QpLayout, QpSettings, StepData, StepModel,
-};
+use zonoplan::core::mpc::{predicted_generators, QpLayout, QpSettings, StepData, StepModel};
 use zonoplan::core::planner::Planner;
 use zonoplan::core::session::{run_session, MeasurementUpdate, SessionSpec};
 use zonoplan::core::unicycle::{discretize, Input, State};
@@ -141,7 +139,7 @@ impl QpReplica {
             cfg.horizon,
             &wall.walls().into(),
             cfg.weights,
-            cfg.input_limits,
+            cfg.input_set(),
             settings.wall_margin,
         )
         .with_swept(cfg.swept_rows());
@@ -181,7 +179,7 @@ impl QpReplica {
     fn first_control(&self, cfg: &PlannerConfig) -> [f64; 2] {
         let x = &self.solver.solution.x;
         let i = self.u_offset;
-        let du = InputBox::full(&cfg.input_limits).clamp(&Input::new(x[i], x[i + 1]));
+        let du = cfg.input_set().clamp(&Input::new(x[i], x[i + 1]));
         [
             du[0] + cfg.operating_input[0],
             du[1] + cfg.operating_input[1],
@@ -312,7 +310,7 @@ fn bench_parts(c: &mut Criterion) {
             delta_set: &delta_set,
             x_op: &x_op,
             u_op: &cfg.operating_input,
-            limits: cfg.input_limits,
+            limits: cfg.input_set(),
             model: &model,
             step: cfg.step,
             horizon: n,

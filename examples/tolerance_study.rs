@@ -133,7 +133,7 @@ fn solve_step(
         n,
         &Walls::new(None, x_max, None, None).into(),
         cfg.weights,
-        cfg.input_limits,
+        cfg.input_set(),
         v.settings.wall_margin,
     )
     .with_swept(cfg.swept_rows());

@@ -10,8 +10,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::api::json::{
-    AccelerationLimitsJson, ConfigJson, FailureJson, FootprintJson, MeasurementJson,
-    PassiveSafetyJson, PlanRequestJson, PropagateRequestJson, SessionRequestJson,
+    AccelerationLimitsJson, ConfigJson, FailureJson, FootprintJson, InputBoundsJson,
+    MeasurementJson, PassiveSafetyJson, PlanRequestJson, PropagateRequestJson, SessionRequestJson,
     VerifyRequestJson,
 };
 use crate::api::render;
@@ -103,9 +103,13 @@ struct SolverArgs {
     /// (m/s², m/s², rad/s²; docs/acceleration-limits.md).
     #[arg(long, value_parser = parse_acceleration_limits, allow_hyphen_values = true)]
     acceleration_limits: Option<AccelerationLimitsJson>,
+    /// Absolute bounds on the inputs (`config.input_bounds`): V_MIN,V_MAX,W_MIN,W_MAX (m/s,
+    /// rad/s); they replace the input limits about u* (docs/api.md, "Input bounds").
+    #[arg(long, value_parser = parse_input_bounds, allow_hyphen_values = true)]
+    input_bounds: Option<InputBoundsJson>,
 }
 
-/// The vehicle's body and its acceleration limits, when either is set.
+/// The vehicle's body, its input bounds and its acceleration limits, when any is set.
 fn body_line(cfg: &crate::core::config::PlannerConfig) -> Option<String> {
     use crate::core::footprint::Footprint;
     let body = match &cfg.footprint {
@@ -117,16 +121,20 @@ fn body_line(cfg: &crate::core::config::PlannerConfig) -> Option<String> {
             cfg.footprint.reach()
         )),
     };
+    let bounds = cfg.input_bounds.map(|b| {
+        format!(
+            "input bounds v in [{}, {}] m/s, w in [{}, {}] rad/s",
+            b.lower[0], b.upper[0], b.lower[1], b.upper[1]
+        )
+    });
     let limits = cfg.acceleration_limits.map(|a| {
         format!(
             "acceleration limits a in [{}, {}] m/s^2, |alpha| <= {} rad/s^2",
             a.linear[0], a.linear[1], a.angular
         )
     });
-    match (body, limits) {
-        (None, None) => None,
-        (b, l) => Some(b.into_iter().chain(l).collect::<Vec<_>>().join("; ")),
-    }
+    let parts: Vec<String> = body.into_iter().chain(bounds).chain(limits).collect();
+    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 /// `A_MIN,A_MAX,ALPHA_MAX` as the wire's acceleration limits (the service validates them).
@@ -142,6 +150,24 @@ fn parse_acceleration_limits(s: &str) -> Result<AccelerationLimitsJson, String> 
         }),
         _ => Err(format!(
             "expected A_MIN,A_MAX,ALPHA_MAX, got {} numbers",
+            v.len()
+        )),
+    }
+}
+
+/// `V_MIN,V_MAX,W_MIN,W_MAX` as the wire's input bounds (the service validates them).
+fn parse_input_bounds(s: &str) -> Result<InputBoundsJson, String> {
+    let v = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<Vec<f64>, _>>()?;
+    match v[..] {
+        [v_min, v_max, w_min, w_max] => Ok(InputBoundsJson {
+            lower: vec![v_min, w_min],
+            upper: vec![v_max, w_max],
+        }),
+        _ => Err(format!(
+            "expected V_MIN,V_MAX,W_MIN,W_MAX, got {} numbers",
             v.len()
         )),
     }
@@ -187,6 +213,9 @@ impl SolverArgs {
             config
                 .get_or_insert_with(ConfigJson::default)
                 .acceleration_limits = Some(a.clone());
+        }
+        if let Some(b) = &self.input_bounds {
+            config.get_or_insert_with(ConfigJson::default).input_bounds = Some(b.clone());
         }
         if self.plans_passive() {
             let failures = (!self.passive_safety.is_empty()).then(|| {

@@ -137,6 +137,10 @@ pub struct ConfigJson {
     pub operating_point: Option<OperatingPointJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_limits: Option<InputLimitsJson>,
+    /// Absolute bounds on u = (v, ω); when given they are U, and `input_limits` no longer
+    /// applies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_bounds: Option<InputBoundsJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<WeightsJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -156,6 +160,14 @@ pub struct ConfigJson {
     /// Limits on consecutive inputs (docs/acceleration-limits.md); none when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acceleration_limits: Option<AccelerationLimitsJson>,
+}
+
+/// `config.input_bounds`: `{"lower": [v, ω], "upper": [v, ω]}` (m/s, rad/s).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputBoundsJson {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
 }
 
 /// `config.acceleration_limits`: `{"linear": [a_min, a_max], "angular": alpha_max}` (m/s²,
@@ -236,6 +248,7 @@ impl ConfigJson {
             horizon: self.horizon.or(base.horizon),
             operating_point: op,
             input_limits: limits,
+            input_bounds: pick(self.input_bounds, &base.input_bounds),
             weights,
             error_bound: pick(self.error_bound, &base.error_bound),
             linearization: pick(self.linearization, &base.linearization),

@@ -167,17 +167,18 @@ pub fn segment_clearance(
     obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
 }
 
-/// The braking input u_b: the input of U (u* + du, du ∈ [0, dv_max] × [−dω_max, dω_max])
+/// The braking input u_b: the input of u* + U (du ∈ [0, dv_max] × [−dω_max, dω_max] for the
+/// thesis's U)
 /// nearest to v = 0, ω = 0, coordinate by coordinate. It is (0, 0) exactly when U contains
 /// the stop; with the thesis's u* = (0.05, 0) and dv ≥ 0 it is u* itself (a 5 mm-per-step
 /// creep), and its certificate accounts for that speed.
 pub fn braking_input(config: &PlannerConfig) -> Input {
-    let (u, l) = (config.operating_input, config.input_limits);
+    let (u, l) = (config.operating_input, config.input_set());
     // max-then-min rather than `clamp`, which panics on a reversed or NaN range.
     let nearest = |lo: f64, hi: f64| 0.0_f64.max(lo).min(hi);
     Input::new(
-        nearest(u[0], u[0] + l.dv_max),
-        nearest(u[1] - l.dw_max, u[1] + l.dw_max),
+        nearest(u[0] + l.lo[0], u[0] + l.hi[0]),
+        nearest(u[1] + l.lo[1], u[1] + l.hi[1]),
     )
 }
 

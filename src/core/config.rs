@@ -57,6 +57,72 @@ pub struct InputLimits {
     pub dw_max: f64,
 }
 
+impl InputLimits {
+    /// U (5.64) as a box of du = u − u*: dv ∈ [0, dv_max], dω ∈ [−dω_max, dω_max].
+    pub fn input_box(&self) -> InputBox {
+        InputBox {
+            lo: Input::new(0.0, -self.dw_max),
+            hi: Input::new(self.dv_max, self.dw_max),
+        }
+    }
+}
+
+/// Bounds on du = u − u* (m/s, rad/s): U (5.64), or a step's trust region within it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputBox {
+    pub lo: Input,
+    pub hi: Input,
+}
+
+impl InputBox {
+    pub fn clamp(&self, du: &Input) -> Input {
+        Input::new(
+            du[0].clamp(self.lo[0], self.hi[0]),
+            du[1].clamp(self.lo[1], self.hi[1]),
+        )
+    }
+
+    /// Whether `other` lies inside this box.
+    pub fn contains(&self, other: &InputBox) -> bool {
+        (0..2).all(|i| self.lo[i] <= other.lo[i] && other.hi[i] <= self.hi[i])
+    }
+
+    /// The trust region of `fraction` about an input: f·(the width of the v range) in v
+    /// and f·(the half-width of the ω range) in ω, the steps the thesis's U gives
+    /// (f·dv_max, f·dω_max) and the refinement schedule was measured with.
+    pub fn trust_step(&self, fraction: f64) -> Input {
+        Input::new(
+            fraction * (self.hi[0] - self.lo[0]),
+            fraction * (0.5 * (self.hi[1] - self.lo[1])),
+        )
+    }
+
+    /// The centre of the box.
+    pub fn center(&self) -> Input {
+        Input::new(
+            0.5 * (self.lo[0] + self.hi[0]),
+            0.5 * (self.lo[1] + self.hi[1]),
+        )
+    }
+
+    /// The half-widths of the box.
+    pub fn half_widths(&self) -> Input {
+        Input::new(
+            0.5 * (self.hi[0] - self.lo[0]),
+            0.5 * (self.hi[1] - self.lo[1]),
+        )
+    }
+}
+
+/// Absolute input bounds, `config.input_bounds` (docs/api.md, "Input bounds"):
+/// u ∈ [lower, upper] componentwise, (v, ω) in m/s and rad/s. When given they are U
+/// (about u*, whatever `input_limits` says).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputBounds {
+    pub lower: Input,
+    pub upper: Input,
+}
+
 /// Limits on how fast the inputs change (docs/acceleration-limits.md): between consecutive
 /// inputs of a plan, and between the first one and the last applied one,
 /// a_min h ≤ v_j − v_{j−1} ≤ a_max h and |ω_j − ω_{j−1}| ≤ α_max h.
@@ -379,7 +445,10 @@ pub struct PlannerConfig {
     pub operating_state: Option<State>,
     /// u* (default [0.05, 0]).
     pub operating_input: Input,
+    /// U of (5.64) about u* unless `input_bounds` is given.
     pub input_limits: InputLimits,
+    /// Absolute bounds on u; when given, U is [lower − u*, upper − u*].
+    pub input_bounds: Option<InputBounds>,
     pub weights: Weights,
     pub error_bound: ErrorBoundMode,
     pub linearization: Linearization,
@@ -408,6 +477,18 @@ impl PlannerConfig {
     pub fn swept_rows(&self) -> bool {
         self.swept && self.error_bound != ErrorBoundMode::Thesis
     }
+
+    /// U as bounds on du = u − u*: `input_bounds` less u* when given, else
+    /// `input_limits`' box (5.64).
+    pub fn input_set(&self) -> InputBox {
+        match self.input_bounds {
+            Some(b) => InputBox {
+                lo: b.lower - self.operating_input,
+                hi: b.upper - self.operating_input,
+            },
+            None => self.input_limits.input_box(),
+        }
+    }
 }
 
 impl Default for PlannerConfig {
@@ -422,6 +503,7 @@ impl Default for PlannerConfig {
                 dv_max: 1.0,
                 dw_max: std::f64::consts::FRAC_PI_4,
             },
+            input_bounds: None,
             weights: Weights {
                 position: [1e4, 1e4],
                 terminal: [1e6, 1e6],

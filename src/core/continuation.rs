@@ -109,8 +109,10 @@ pub fn check_continuations(
                     let last = match j.checked_sub(1) {
                         Some(i) => controls[i],
                         None => {
-                            let u = config.operating_input;
-                            Input::new(u[0] + config.input_limits.dv_max, u[1])
+                            let (u, b) = (config.operating_input, config.input_set());
+                            let (slow, fast) = (u[0] + b.lo[0], u[0] + b.hi[0]);
+                            let v = if slow.abs() > fast.abs() { slow } else { fast };
+                            Input::new(v, u[1])
                         }
                     };
                     (brake_step(config, &last), m)

@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::config::{ErrorBoundMode, InputLimits, PlannerConfig};
+use super::config::{ErrorBoundMode, InputBox, PlannerConfig};
 use super::interval::{max_abs_cos, max_abs_sin, max_abs_v_cos, max_abs_v_sin, Interval};
 use super::unicycle::{Input, LinearModel, State};
 use super::zonotope::Zonotope;
@@ -28,7 +28,8 @@ pub struct ErrorBoundInput<'a> {
     pub x_op: &'a State,
     /// u*.
     pub u_op: &'a Input,
-    pub limits: InputLimits,
+    /// U as bounds on du (5.64; `config.input_bounds` less u* when given).
+    pub limits: InputBox,
     pub model: &'a LinearModel,
     /// h (s).
     pub step: f64,
@@ -37,11 +38,13 @@ pub struct ErrorBoundInput<'a> {
     pub mode: ErrorBoundMode,
 }
 
-/// The zonotope U of (5.64): (diag(dv_max/2, dω_max), [dv_max/2, 0]).
-pub fn input_set(limits: InputLimits) -> Zonotope {
+/// The zonotope U of (5.64): (diag(dv_max/2, dω_max), [dv_max/2, 0]) for the thesis's
+/// U; for any box of du, its centre and half-widths.
+pub fn input_set(limits: InputBox) -> Zonotope {
+    let (c, g) = (limits.center(), limits.half_widths());
     Zonotope::axis_box(
-        DVector::from_vec(vec![0.5 * limits.dv_max, 0.0]),
-        &DVector::from_vec(vec![0.5 * limits.dv_max, limits.dw_max]),
+        DVector::from_vec(vec![c[0], c[1]]),
+        &DVector::from_vec(vec![g[0], g[1]]),
     )
 }
 
@@ -51,24 +54,26 @@ fn remainder_half_widths(input: &ErrorBoundInput<'_>, c: f64, d: f64) -> State {
     let h = input.step;
     let theta_op = input.x_op[2];
     let (v_op, w_op) = (input.u_op[0], input.u_op[1]);
-    let InputLimits { dv_max, dw_max } = input.limits;
-    // γ_v of (5.52): |c_v| + |g_v| of the input block of Z (5.67) = dv_max.
-    let gamma_v = dv_max;
+    let InputBox { lo, hi } = input.limits;
+    // γ_v of (5.52): |c_v| + |g_v| of the input block of Z (5.67): max |dv| over U
+    // (dv_max for the thesis's U).
+    let gamma_v = lo[0].abs().max(hi[0].abs());
     let (theta_range, v_range, gamma_theta) = match input.mode {
         ErrorBoundMode::Thesis => {
-            // docs/thesis-reading.md R13: γ_θ = d, θ_ζ ∈ θ* + [c − d, c + d], v_ζ ∈ [0, dv_max].
+            // docs/thesis-reading.md R13: γ_θ = d, θ_ζ ∈ θ* + [c − d, c + d], v_ζ ∈ [0, dv_max]
+            // (U's dv range).
             let theta = Interval::centered(theta_op + c, d);
-            (theta, Interval::new(0.0, dv_max), d)
+            (theta, Interval::new(lo[0], hi[0]), d)
         }
         // `tight` falls back to the sound plan, whose bounds these are.
         ErrorBoundMode::Sound | ErrorBoundMode::Tight => {
             // ζ lies on the segment from z* to z, so hull with θ*; and the remainder must
-            // hold along the whole step, during which θ turns by t·ω, ω ∈ ω* + [−dω, dω].
+            // hold along the whole step, during which θ turns by t·ω, ω ∈ ω* + U's dω range.
             let start = Interval::centered(theta_op + c, d).hull(&Interval::point(theta_op));
-            let turn = Interval::new(w_op - dw_max, w_op + dw_max).hull(&Interval::point(0.0));
+            let turn = Interval::new(w_op + lo[1], w_op + hi[1]).hull(&Interval::point(0.0));
             let theta = start.add(&Interval::new(h * turn.lo, h * turn.hi));
             let gamma = theta.max_distance_from(theta_op);
-            let v = Interval::new(v_op, v_op + dv_max).hull(&Interval::point(v_op));
+            let v = Interval::new(v_op + lo[0], v_op + hi[0]).hull(&Interval::point(v_op));
             (theta, v, gamma)
         }
     };
@@ -101,16 +106,17 @@ pub fn estimate(input: &ErrorBoundInput<'_>) -> Vec<State> {
     } else {
         0.0
     };
-    // θ row of B_k·U: centre h·0 (c_U,ω = 0), half-width h·dω_max.
+    // θ row of B_k·U: centre B_θ·c_U, half-width |B_θ|·g_U (for the thesis's U
+    // c_U,ω = 0 and g_U = (dv_max/2, dω_max)).
     let b_theta_w = input.model.b[(2, 1)];
     let b_theta_v = input.model.b[(2, 0)];
-    let dv_half = 0.5 * input.limits.dv_max;
+    let (c_u, g_u) = (input.limits.center(), input.limits.half_widths());
     for j in 0..=input.horizon {
         out.push(remainder_half_widths(input, c, d));
         if j < input.horizon {
             // (5.66) restricted to θ: A's θ row is [0, 0, 1], L has no θ part.
-            c += b_theta_v * dv_half + drift_theta;
-            d += b_theta_v.abs() * dv_half + b_theta_w.abs() * input.limits.dw_max;
+            c += b_theta_v * c_u[0] + b_theta_w * c_u[1] + drift_theta;
+            d += b_theta_v.abs() * g_u[0] + b_theta_w.abs() * g_u[1];
         }
     }
     out
@@ -130,7 +136,7 @@ pub fn estimate_step(
         delta_set: &delta_set,
         x_op,
         u_op: &config.operating_input,
-        limits: config.input_limits,
+        limits: config.input_set(),
         model,
         step: config.step,
         horizon: config.horizon,
@@ -201,7 +207,7 @@ mod tests {
                 delta_set: &delta_set,
                 x_op: &x_op,
                 u_op: &config.operating_input,
-                limits: config.input_limits,
+                limits: config.input_set(),
                 model: &model,
                 step: config.step,
                 horizon: config.horizon,

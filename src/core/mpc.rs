@@ -28,7 +28,8 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
 
 use super::acceleration;
-use super::config::{AccelerationLimits, InputLimits, QpSolverKind, Reference, Walls, Weights};
+pub use super::config::InputBox;
+use super::config::{AccelerationLimits, QpSolverKind, Reference, Walls, Weights};
 use super::config::{FailureMode, PassiveSafety};
 use super::conic::{classify, SolveOutcome, Triplets};
 use super::error_bound::model_error_set;
@@ -114,35 +115,6 @@ impl StepModel {
                 State::zeros()
             },
         }
-    }
-}
-
-/// Bounds on du_j = u_j − u* (m/s, rad/s).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InputBox {
-    pub lo: Input,
-    pub hi: Input,
-}
-
-impl InputBox {
-    /// U of (5.64): dv ∈ [0, dv_max], dω ∈ [−dω_max, dω_max].
-    pub fn full(limits: &InputLimits) -> Self {
-        Self {
-            lo: Input::new(0.0, -limits.dw_max),
-            hi: Input::new(limits.dv_max, limits.dw_max),
-        }
-    }
-
-    pub fn clamp(&self, du: &Input) -> Input {
-        Input::new(
-            du[0].clamp(self.lo[0], self.hi[0]),
-            du[1].clamp(self.lo[1], self.hi[1]),
-        )
-    }
-
-    /// Whether `other` lies inside this box.
-    pub fn contains(&self, other: &InputBox) -> bool {
-        (0..2).all(|i| self.lo[i] <= other.lo[i] && other.hi[i] <= self.hi[i])
     }
 }
 
@@ -258,7 +230,7 @@ const B_PATTERN: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)];
 pub struct QpLayout {
     horizon: usize,
     weights: Weights,
-    limits: InputLimits,
+    limits: InputBox,
     wall_margin: f64,
     rows: Vec<WallRow>,
     obstacles: Vec<Obstacle>,
@@ -313,10 +285,9 @@ impl QpResult {
 }
 
 impl StepData<'_> {
-    /// The bounds on du_j: the step's own, or U (5.64) under `limits`.
-    pub fn input_box(&self, j: usize, limits: &InputLimits) -> InputBox {
-        self.input_bounds
-            .map_or_else(|| InputBox::full(limits), |b| b[j])
+    /// The bounds on du_j: the step's own, or U (5.64).
+    pub fn input_box(&self, j: usize, limits: &InputBox) -> InputBox {
+        self.input_bounds.map_or(*limits, |b| b[j])
     }
 }
 
@@ -325,7 +296,7 @@ impl QpLayout {
         horizon: usize,
         world: &World,
         weights: Weights,
-        limits: InputLimits,
+        limits: InputBox,
         wall_margin: f64,
     ) -> Self {
         let mut layout = Self {
@@ -737,7 +708,7 @@ impl QpLayout {
         &self.weights
     }
 
-    pub fn limits(&self) -> &InputLimits {
+    pub fn limits(&self) -> &InputBox {
         &self.limits
     }
 
@@ -1243,7 +1214,7 @@ impl Mpc {
         horizon: usize,
         world: &World,
         weights: Weights,
-        limits: InputLimits,
+        limits: InputBox,
         settings: QpSettings,
     ) -> Self {
         Self {
@@ -1816,7 +1787,7 @@ mod tests {
             cfg.horizon,
             &(*walls).into(),
             cfg.weights,
-            cfg.input_limits,
+            cfg.input_set(),
             margin,
         )
     }
@@ -1889,7 +1860,7 @@ mod tests {
                 lo: Input::new(0.1, -0.2),
                 hi: Input::new(0.3, 0.4),
             },
-            InputBox::full(&cfg.input_limits),
+            cfg.input_set(),
         ];
         let step = StepData {
             input_bounds: Some(&bounds),
@@ -1947,7 +1918,7 @@ mod tests {
         let world = World::new(walls, vec![bar]);
         let margin = 1e-6;
         let layout =
-            QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin).with_swept(true);
+            QpLayout::new(n, &world, cfg.weights, cfg.input_set(), margin).with_swept(true);
         assert_eq!(layout.rows_per_step(), 1 + 2);
         assert_eq!(layout.n_rows(), 3 * (n + 1) + 3 * (n + 1) + 4 * n);
         let x = state();
@@ -1959,11 +1930,7 @@ mod tests {
         assert_eq!(a.nnz(), 3 + 13 * n + 5 * (n + 1) + 4 * n);
         // Step j's second row and step j + 1's first are one half-plane: the same normal,
         // the bound moved by the obstacle's motion over the step.
-        let bulge = bulge_over(
-            cfg.step,
-            &cfg.operating_input,
-            &InputBox::full(&cfg.input_limits),
-        );
+        let bulge = bulge_over(cfg.step, &cfg.operating_input, &cfg.input_set());
         // Step 0's start is X_k, data: no bulge there, and the end carries the margin of
         // X_k's own room instead.
         for j in 0..n {
@@ -1997,7 +1964,7 @@ mod tests {
             assert_eq!(qp.b[row], 0.22 - (t[0] + expected) - margin - x_op[0]);
         }
         // Off, the layout is the sample-time one: one row per obstacle, no bulge.
-        let off = QpLayout::new(n, &world, cfg.weights, cfg.input_limits, margin);
+        let off = QpLayout::new(n, &world, cfg.weights, cfg.input_set(), margin);
         assert_eq!(off.rows_per_step(), 2);
         assert!(off
             .assemble(&step, &[0.15, 2.0].into())
@@ -2020,7 +1987,7 @@ mod tests {
             cfg.horizon,
             &walls.into(),
             cfg.weights,
-            cfg.input_limits,
+            cfg.input_set(),
             settings,
         );
         let layout = mpc.layout().clone();
@@ -2047,7 +2014,8 @@ mod tests {
             assert_eq!(planned.outcome, SolveOutcome::Optimal);
             let u0 = planned.controls.expect("optimal")[0];
             let i = layout.input_index(0);
-            let du = InputBox::full(&cfg.input_limits)
+            let du = cfg
+                .input_set()
                 .clamp(&Input::new(solver.solution.x[i], solver.solution.x[i + 1]));
             // A fresh solver on the same data takes the same interior-point path (the same
             // iterations on the first step); the session's answer is that point polished

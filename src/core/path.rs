@@ -15,7 +15,7 @@
 //! ```
 //!
 //! P(σ) the point at arc length σ, v_max the largest speed the input limits allow
-//! (v* + dv_max), and s_k the vehicle's progress: the arc length of the nearest point of the
+//! (v* + dv_max, or the upper v of `config.input_bounds`), and s_k the vehicle's progress: the arc length of the nearest point of the
 //! polyline to the centre of X_k, searched from s_{k−1} on (s_{−1} = 0; ties to the least s).
 //! The first term is the schedule; the second keeps the reference within what the vehicle
 //! can drive in j steps from where it is, so a vehicle held back (by an obstacle) is not given
@@ -25,10 +25,10 @@
 
 use super::config::PlannerConfig;
 
-/// v_max (m/s): the largest speed the input limits allow, v* + dv_max (U of (5.64) is
-/// dv ∈ [0, dv_max] around u*).
+/// v_max (m/s): the largest forward speed U allows, v* + dv_max for the thesis's U
+/// (dv ∈ [0, dv_max] around u*), the upper v bound of `config.input_bounds` when given.
 pub fn max_speed(cfg: &PlannerConfig) -> f64 {
-    cfg.operating_input[0] + cfg.input_limits.dv_max
+    cfg.operating_input[0] + cfg.input_set().hi[0]
 }
 
 /// A polyline q_0, q_1, …, q_m with its cumulative arc lengths.

@@ -274,7 +274,7 @@ impl Planner {
             config.horizon,
             &world,
             config.weights,
-            config.input_limits,
+            config.input_set(),
             settings,
         )
         .with_swept(config.swept_rows())
@@ -399,7 +399,7 @@ impl Planner {
             delta_set: &delta_set,
             x_op,
             u_op: &u_op,
-            limits: cfg.input_limits,
+            limits: cfg.input_set(),
             model: &model,
             step: cfg.step,
             horizon: cfg.horizon,
@@ -541,7 +541,7 @@ impl Planner {
             let abs_boxes = boxes(
                 nominal,
                 &self.config.operating_input,
-                &self.config.input_limits,
+                &self.config.input_set(),
                 fraction,
             );
             let mut lin = self.linearise(step, nominal, &abs_boxes);
@@ -619,7 +619,7 @@ impl Planner {
     /// A first guess along `nominal`: the sound bound over boxes of `fraction`, enlarged
     /// (zero for the L = 0 floor).
     fn seed_guess(&self, step: &TightStep<'_>, nominal: &[Input], fraction: f64) -> Vec<State> {
-        let (u_op, limits) = (self.config.operating_input, self.config.input_limits);
+        let (u_op, limits) = (self.config.operating_input, self.config.input_set());
         let seed = boxes(nominal, &u_op, &limits, fraction);
         let seed = self.linearise(step, nominal, &seed).model_error;
         if self.config.zero_model_error {
@@ -642,7 +642,7 @@ impl Planner {
         run: &mut TightRun,
     ) -> Guessed {
         let t0 = Instant::now();
-        let (u_op, limits) = (self.config.operating_input, self.config.input_limits);
+        let (u_op, limits) = (self.config.operating_input, self.config.input_set());
         let qp_boxes = boxes(nominal, &u_op, &limits, box_fraction);
         let lin = self.linearise(step, nominal, &qp_boxes);
         // Guessed like the model error (docs/error-bounds.md, "Passive safety", "Guess and
@@ -730,7 +730,7 @@ impl Planner {
                 controls,
                 qp_boxes,
                 &cfg.operating_input,
-                &cfg.input_limits,
+                &cfg.input_set(),
                 ACTIVE_TOL,
             )
     }

@@ -20,7 +20,6 @@
 //! stays exactly where it is, so a set X clear of every obstacle over [t, t + T] (each
 //! obstacle swept along its velocity) is a certified place to stop for T seconds.
 
-use super::config::InputLimits;
 use super::mpc::InputBox;
 use super::unicycle::Input;
 
@@ -59,10 +58,10 @@ pub fn first_step_margin(room: f64, bulge: f64) -> f64 {
     d * d * (1.0 + 1e-9) + 1e-15
 }
 
-/// Whether the stop (v = 0, ω = 0) is an input of u* + U: v ∈ [v*, v* + dv_max] and
-/// ω ∈ [ω* − dω_max, ω* + dω_max] both contain 0.
-pub fn can_stop(u_op: &Input, limits: &InputLimits) -> bool {
-    u_op[0] <= 0.0 && 0.0 <= u_op[0] + limits.dv_max && u_op[1].abs() <= limits.dw_max
+/// Whether the stop (v = 0, ω = 0) is an input of u* + U: its v range and its ω range
+/// both contain 0.
+pub fn can_stop(u_op: &Input, limits: &InputBox) -> bool {
+    (0..2).all(|i| u_op[i] + limits.lo[i] <= 0.0 && 0.0 <= u_op[i] + limits.hi[i])
 }
 
 /// How long a plan's last set must stay clear of the moving obstacles with the vehicle
@@ -79,14 +78,22 @@ mod tests {
 
     #[test]
     fn the_stop_needs_zero_in_both_input_ranges() {
-        let limits = InputLimits {
+        let limits = crate::core::config::InputLimits {
             dv_max: 0.3,
             dw_max: 0.5,
-        };
+        }
+        .input_box();
         assert!(can_stop(&Input::new(0.0, 0.0), &limits));
         assert!(can_stop(&Input::new(-0.1, 0.2), &limits));
         assert!(!can_stop(&Input::new(0.05, 0.0), &limits));
         assert!(!can_stop(&Input::new(0.0, 0.6), &limits));
+        // Absolute bounds that allow reverse: v ∈ [−0.2, 0.5] about v* = 0.1.
+        let reverse = InputBox {
+            lo: Input::new(-0.3, -0.5),
+            hi: Input::new(0.4, 0.5),
+        };
+        assert!(can_stop(&Input::new(0.1, 0.0), &reverse));
+        assert!(!can_stop(&Input::new(0.35, 0.0), &reverse));
         assert_eq!(stop_horizon(6, 0.1), 6.0 * 0.1);
     }
 

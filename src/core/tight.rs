@@ -6,7 +6,6 @@
 //! Soundness, by induction over j: if x_j ∈ X_{k+j} (so θ_j ∈ Θ_j) and u_j ∈ U_j, then
 //! φ(x_j, u_j) ∈ A_j X_{k+j} + B_j u_j + e_j ⊕ L_j = X_{k+j+1}.
 
-use super::config::InputLimits;
 use super::interval::{max_abs_cos_sin, Interval};
 use super::mpc::{InputBox, StepModel};
 use super::unicycle::{flow_and_jacobians, Input, State};
@@ -154,16 +153,16 @@ pub struct Linearisation {
     pub theta: Vec<Interval>,
 }
 
-/// The trust-region boxes U_j = [ū_j − f·du_max, ū_j + f·du_max] ∩ (u* + U), absolute.
+/// The trust-region boxes U_j = [ū_j − s, ū_j + s] ∩ (u* + U), absolute, s the step of
+/// `fraction` ([`InputBox::trust_step`]; f·(dv_max, dω_max) for the thesis's U).
 pub fn boxes(
     nominal: &[Input],
     u_op: &Input,
-    limits: &InputLimits,
+    limits: &InputBox,
     fraction: f64,
 ) -> Vec<(Input, Input)> {
-    let lo_u = Input::new(u_op[0], u_op[1] - limits.dw_max);
-    let hi_u = Input::new(u_op[0] + limits.dv_max, u_op[1] + limits.dw_max);
-    let step = Input::new(fraction * limits.dv_max, fraction * limits.dw_max);
+    let (lo_u, hi_u) = (u_op + limits.lo, u_op + limits.hi);
+    let step = limits.trust_step(fraction);
     nominal
         .iter()
         .map(|u| {
@@ -270,11 +269,10 @@ pub fn presses_trust_region(
     controls: &[Input],
     abs_boxes: &[(Input, Input)],
     u_op: &Input,
-    limits: &InputLimits,
+    limits: &InputBox,
     tol: f64,
 ) -> bool {
-    let lo_u = [u_op[0], u_op[1] - limits.dw_max];
-    let hi_u = [u_op[0] + limits.dv_max, u_op[1] + limits.dw_max];
+    let (lo_u, hi_u) = (u_op + limits.lo, u_op + limits.hi);
     controls.iter().zip(abs_boxes).any(|(u, (lo, hi))| {
         (0..2).any(|i| {
             (u[i] - lo[i] <= tol && lo[i] > lo_u[i] + tol)

@@ -43,7 +43,7 @@ use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ErrorBoundMode, InputLimits, PlannerConfig};
+use super::config::{ErrorBoundMode, InputBox, PlannerConfig};
 use super::conic::SolveOutcome;
 use super::continuation::ContinuationCheck;
 use super::error_bound::{estimate, reachable_estimates, ErrorBoundInput};
@@ -261,31 +261,32 @@ pub fn uniform_coefficients<R: Rng + ?Sized>(m: usize, rng: &mut R) -> Vec<f64> 
     (0..m).map(|_| rng.random_range(-1.0..=1.0)).collect()
 }
 
-/// The four corners of U (5.64): dv ∈ {0, dv_max}, dω ∈ {−dω_max, dω_max}.
-pub fn input_corners(l: InputLimits) -> [Input; 4] {
+/// The four corners of U (5.64): dv ∈ {0, dv_max}, dω ∈ {−dω_max, dω_max} for the
+/// thesis's U; of any box of du, its lower and upper ends.
+pub fn input_corners(l: InputBox) -> [Input; 4] {
     [
-        Input::new(0.0, -l.dw_max),
-        Input::new(0.0, l.dw_max),
-        Input::new(l.dv_max, -l.dw_max),
-        Input::new(l.dv_max, l.dw_max),
+        Input::new(l.lo[0], l.lo[1]),
+        Input::new(l.lo[0], l.hi[1]),
+        Input::new(l.hi[0], l.lo[1]),
+        Input::new(l.hi[0], l.hi[1]),
     ]
 }
 
 /// A corner of U chosen uniformly.
-pub fn random_corner<R: Rng + ?Sized>(l: InputLimits, rng: &mut R) -> Input {
+pub fn random_corner<R: Rng + ?Sized>(l: InputBox, rng: &mut R) -> Input {
     input_corners(l)[rng.random_range(0..4usize)]
 }
 
 /// A random du ∈ U: each coordinate at its lower or upper end with probability 1/4 each,
 /// uniform in between otherwise.
-pub fn random_input<R: Rng + ?Sized>(l: InputLimits, rng: &mut R) -> Input {
+pub fn random_input<R: Rng + ?Sized>(l: InputBox, rng: &mut R) -> Input {
     let mut pick = |lo: f64, hi: f64| match rng.random_range(0..4u8) {
         0 => lo,
         1 => hi,
         _ => rng.random_range(lo..=hi),
     };
-    let dv = pick(0.0, l.dv_max);
-    let dw = pick(-l.dw_max, l.dw_max);
+    let dv = pick(l.lo[0], l.hi[0]);
+    let dw = pick(l.lo[1], l.hi[1]);
     Input::new(dv, dw)
 }
 
@@ -315,7 +316,7 @@ pub fn all_input_tube(state: &Zonotope, x_op: &State, config: &PlannerConfig) ->
         delta_set: &delta,
         x_op,
         u_op: &u_op,
-        limits: config.input_limits,
+        limits: config.input_set(),
         model: &model,
         step: config.step,
         horizon: config.horizon,
@@ -462,6 +463,15 @@ fn check_config(c: &PlannerConfig) -> Result<(), VerifyError> {
             "input limits must be finite and non-negative",
         ));
     }
+    if let Some(b) = c.input_bounds {
+        let ordered = (0..2)
+            .all(|i| b.lower[i].is_finite() && b.upper[i].is_finite() && b.lower[i] <= b.upper[i]);
+        if !ordered {
+            return Err(VerifyError::InvalidConfig(
+                "input bounds must be finite with lower <= upper",
+            ));
+        }
+    }
     if !c.operating_input.iter().all(|x| x.is_finite()) {
         return Err(VerifyError::InvalidConfig(
             "the operating input must be finite",
@@ -553,7 +563,7 @@ pub fn verify_plan(
     }
 
     let (s, m, h) = (sampling.samples, sampler.num_generators(), config.step);
-    let (limits, u_op) = (config.input_limits, config.operating_input);
+    let (limits, u_op) = (config.input_set(), config.operating_input);
     let mut rng = ChaCha8Rng::seed_from_u64(sampling.seed);
     let around = Surroundings {
         world,

@@ -5,11 +5,12 @@
 use super::pb;
 use crate::api::json::{
     AccelerationLimitsJson, BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson,
-    FootprintJson, HeadingJson, InputLimitsJson, MeasurementJson, MetricsJson, ObstacleJson,
-    OperatingPointJson, PassiveSafetyEchoJson, PassiveSafetyJson, PathJson, PlanRequestJson,
-    PlanResponseJson, PropagateRequestJson, PropagateResponseJson, PropagationInputJson,
-    ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson, UncertainInputJson,
-    VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson, ZonotopeJson,
+    FootprintJson, HeadingJson, InputBoundsJson, InputLimitsJson, MeasurementJson, MetricsJson,
+    ObstacleJson, OperatingPointJson, PassiveSafetyEchoJson, PassiveSafetyJson, PathJson,
+    PlanRequestJson, PlanResponseJson, PropagateRequestJson, PropagateResponseJson,
+    PropagationInputJson, ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson,
+    UncertainInputJson, VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson,
+    ZonotopeJson,
 };
 use crate::api::FieldViolation;
 
@@ -48,6 +49,10 @@ fn config_in(c: &pb::Config) -> ConfigJson {
         input_limits: c.input_limits.as_ref().map(|l| InputLimitsJson {
             dv_max: l.dv_max,
             dw_max: l.dw_max,
+        }),
+        input_bounds: c.input_bounds.as_ref().map(|b| InputBoundsJson {
+            lower: b.lower.clone(),
+            upper: b.upper.clone(),
         }),
         weights: c.weights.as_ref().map(|w| WeightsJson {
             position: non_empty(&w.position),
@@ -348,6 +353,10 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
         input_limits: c.input_limits.as_ref().map(|l| pb::InputLimits {
             dv_max: l.dv_max,
             dw_max: l.dw_max,
+        }),
+        input_bounds: c.input_bounds.as_ref().map(|b| pb::InputBounds {
+            lower: b.lower.clone(),
+            upper: b.upper.clone(),
         }),
         weights: c.weights.as_ref().map(|w| pb::Weights {
             position: w.position.clone().unwrap_or_default(),

@@ -309,6 +309,10 @@ mod tests {
                 dv_max: Some(1.0),
                 dw_max: None,
             }),
+            input_bounds: Some(crate::api::json::InputBoundsJson {
+                lower: vec![-0.2, -1.0],
+                upper: vec![1.0, 1.0],
+            }),
             weights: Some(crate::api::json::WeightsJson {
                 position: Some(vec![1.0, 2.0]),
                 terminal: None,

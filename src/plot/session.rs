@@ -523,16 +523,14 @@ impl Ctx<'_, '_> {
     }
 
     /// Panel (c), Fig. 6.3: input `i` (0 = v, 1 = ω) as applied, zero-order hold, with the
-    /// limits v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max] of U (5.64).
+    /// limits v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max] of U (5.64), or those of
+    /// `config.input_bounds`.
     fn input_panel(&self, area: &panel::Area<'_>, i: usize) -> Result<PanelMap, PlotError> {
         let cfg = self.data.config;
         let h = cfg.step;
         let op = cfg.operating_input[i];
-        let limits = if i == 0 {
-            [op, op + cfg.input_limits.dv_max]
-        } else {
-            [op - cfg.input_limits.dw_max, op + cfg.input_limits.dw_max]
-        };
+        let u = cfg.input_set();
+        let limits = [op + u.lo[i], op + u.hi[i]];
         if !limits.iter().all(|v| v.is_finite()) {
             return Err(PlotError::NonFinite("the input limits"));
         }
@@ -542,7 +540,11 @@ impl Ctx<'_, '_> {
                 "(c) inputs applied: speed v",
                 "v (m/s)",
                 "v",
-                "v*, v* + dv_max",
+                if cfg.input_bounds.is_some() {
+                    "input bounds"
+                } else {
+                    "v*, v* + dv_max"
+                },
             )
         } else {
             (
@@ -550,7 +552,11 @@ impl Ctx<'_, '_> {
                 "(c) inputs applied: turn rate ω",
                 "ω (rad/s)",
                 "ω",
-                "ω* ± dω_max",
+                if cfg.input_bounds.is_some() {
+                    "input bounds"
+                } else {
+                    "ω* ± dω_max"
+                },
             )
         };
         let area = panel::caption(area, caption, style::CAPTION_SIZE)?;

@@ -7,6 +7,7 @@ pub mod error;
 pub mod figures;
 pub mod footprint;
 pub mod gate;
+pub mod input_bounds;
 pub mod propagate;
 pub mod request;
 pub mod runner;

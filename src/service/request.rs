@@ -249,6 +249,12 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
         limit("dw_max", l.dw_max, &mut lim.dw_max);
         cfg.input_limits = lim;
     }
+    if let Some(b) = &c.input_bounds {
+        match super::input_bounds::input_bounds(v, &format!("{field}/input_bounds"), b) {
+            Some(b) => cfg.input_bounds = Some(b),
+            None => ok = false,
+        }
+    }
     if let Some(w) = &c.weights {
         let mut weights: Weights = cfg.weights;
         let mut weight = |name: &str, x: &Option<Vec<f64>>, slot: &mut [f64; 2]| {

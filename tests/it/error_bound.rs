@@ -66,7 +66,7 @@ impl Case {
             delta_set: set,
             x_op: &self.x_op,
             u_op: &self.u_op,
-            limits: self.limits,
+            limits: self.limits.input_box(),
             model: &self.model,
             step: self.step,
             horizon,
@@ -180,7 +180,7 @@ fn reachable_estimate_is_eq_5_66() {
         assert_eq!(sets[0], set, "T̃_k = T_k");
         let a = DMatrix::from_column_slice(3, 3, case.model.a.as_slice());
         let b = DMatrix::from_column_slice(3, 2, case.model.b.as_slice());
-        let u = input_set(case.limits);
+        let u = input_set(case.limits.input_box());
         // (5.64): U = (diag(dv/2, dω), [dv/2, 0]).
         assert_eq!(
             u.generators(),

@@ -18,6 +18,7 @@ mod error_bound;
 mod fallback;
 mod figures_api;
 mod footprint;
+mod input_bounds;
 mod interval;
 mod loadtest;
 mod openapi;

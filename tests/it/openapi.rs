@@ -1058,6 +1058,10 @@ fn full_config() -> ConfigJson {
             dv_max: Some(1.0),
             dw_max: Some(0.5),
         }),
+        input_bounds: Some(zonoplan::api::json::InputBoundsJson {
+            lower: vec![-0.2, -0.5],
+            upper: vec![1.0, 0.5],
+        }),
         weights: Some(WeightsJson {
             position: Some(vec![1e4, 1e4]),
             terminal: Some(vec![1e6, 1e6]),

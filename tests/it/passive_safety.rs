@@ -463,7 +463,7 @@ fn the_passive_check_rebuilds_the_qps_rows_and_larger_boxes_leave_no_more_room()
         cfg.horizon,
         &spec.world(),
         cfg.weights,
-        cfg.input_limits,
+        cfg.input_set(),
         QpSettings::default(),
     )
     .with_swept(cfg.swept_rows())
@@ -585,9 +585,15 @@ fn a_stuck_segment_that_peaks_between_its_ends_is_kept_off_the_wall() {
     let lin = linearise(&x_k, 1e-3, &x_k, &u_op, &[u], &[(u, u)], h);
     let accepted = |y_max: f64| {
         let world = World::from(Walls::new(None, None, None, Some(y_max)));
-        let mut mpc = Mpc::new(1, &world, weights, limits, QpSettings::default())
-            .with_swept(true)
-            .with_passive(Some(passive.clone()), h, u_op);
+        let mut mpc = Mpc::new(
+            1,
+            &world,
+            weights,
+            limits.input_box(),
+            QpSettings::default(),
+        )
+        .with_swept(true)
+        .with_passive(Some(passive.clone()), h, u_op);
         let step = StepData {
             state: &state,
             x_op: &x_k,

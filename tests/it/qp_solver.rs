@@ -201,7 +201,7 @@ fn planner_qps(spec: &SessionSpec, steps: &[SessionStep]) -> Vec<MpcQpData> {
         n,
         &spec.world(),
         cfg.weights,
-        cfg.input_limits,
+        cfg.input_set(),
         QpSettings::default().wall_margin,
     )
     .with_swept(cfg.swept_rows());

@@ -177,7 +177,7 @@ fn step_model(run: &Run, step: &SessionStep) -> StepModel {
         delta_set: &delta,
         x_op: &x_op,
         u_op: &u_op,
-        limits: cfg.input_limits,
+        limits: cfg.input_set(),
         model: &model,
         step: cfg.step,
         horizon: cfg.horizon,

@@ -284,7 +284,7 @@ proptest! {
         };
         config.input_limits.dv_max = 0.3;
         let h = config.step;
-        prop_assert!(can_stop(&config.operating_input, &config.input_limits));
+        prop_assert!(can_stop(&config.operating_input, &config.input_set()));
         let goal = [rng.random_range(-0.6..0.6), rng.random_range(0.2..1.5)];
         let mut planner = Planner::new(config, goal, world.clone(), QpSettings::default());
         planner.set_time(time);
@@ -348,7 +348,7 @@ fn every_swept_plan_of_the_moving_presets_ends_in_a_certified_stop() {
             let (n, h) = (spec.config.horizon, spec.config.step);
             assert!(can_stop(
                 &spec.config.operating_input,
-                &spec.config.input_limits
+                &spec.config.input_set()
             ));
             let (steps, _) = serve_session(&req);
             let world = spec.world();

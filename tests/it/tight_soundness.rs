@@ -192,7 +192,7 @@ fn check_records(name: &str, spec: &SessionSpec, steps: &[SessionStep]) -> f64 {
         let theta_radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
         for it in &rec.iterates {
             if let IterateKind::TrustRegion(f) = it.kind {
-                let abs_boxes = tight::boxes(&it.nominal, &u_op, &cfg.input_limits, f);
+                let abs_boxes = tight::boxes(&it.nominal, &u_op, &cfg.input_set(), f);
                 assert_eq!(it.abs_boxes, abs_boxes, "{at}");
             }
             let mut lin = tight::linearise(

@@ -108,8 +108,11 @@ export class Run {
     this.current = null;
   }
 
-  /** U (5.64) around the operating input u*: v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max]. */
+  /** U (5.64) around the operating input u*: v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max],
+   * or the absolute `input_bounds` when the config has them. */
   inputSet() {
+    const bounds = this.config.input_bounds;
+    if (bounds) return { v: [bounds.lower[0], bounds.upper[0]], w: [bounds.lower[1], bounds.upper[1]] };
     const [v0, w0] = this.config.operating_point.input;
     const { dv_max: dv, dw_max: dw } = this.config.input_limits;
     return { v: [v0, v0 + dv], w: [w0 - dw, w0 + dw] };

@@ -183,7 +183,8 @@ pub type InputBox = (Input, Input);
 
 /// U relative to u*: dv ∈ [0, dv_max], dω ∈ [−dω_max, dω_max].
 pub fn limits_box(l: InputLimits) -> InputBox {
-    (Input::new(0.0, -l.dw_max), Input::new(l.dv_max, l.dw_max))
+    let u = l.input_box();
+    (u.lo, u.hi)
 }
 
 /// A point of the box, each coordinate `biased` (v first, then ω).
