@@ -1421,6 +1421,30 @@ components:
           type: [number, "null"]
           exclusiveMinimum: 0
           maximum: 100
+    Model:
+      description: |
+        The motion model (docs/ackermann.md). `unicycle` (the default) is the thesis's, inputs
+        (v, ω). `ackermann` is a kinematic single-track vehicle with `wheelbase` L (m, > 0, at
+        most 100) and `max_steering` δ_max (rad, in (0, π/2)), inputs (v, δ): the planner
+        plans (v, ω) with |ω| <= |v| tan δ_max / L (least turning radius L / tan δ_max) and
+        replies report δ beside each control (`steering`). U (`input_limits` or
+        `input_bounds`) is stated on (v, ω); with v < 0 in U the car reverses. u* must be an
+        input the steering allows; not with a named `riccati` solver (422).
+      type: object
+      additionalProperties: false
+      required: [kind]
+      properties:
+        kind:
+          type: string
+          enum: [unicycle, ackermann]
+        wheelbase:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 100
+        max_steering:
+          type: number
+          exclusiveMinimum: 0
+          exclusiveMaximum: 1.5707963267948966
     InputBounds:
       description: |
         Absolute bounds on the inputs (docs/api.md, "Input bounds"): lower <= u <= upper
@@ -1502,6 +1526,10 @@ components:
         input_bounds:
           oneOf:
             - $ref: "#/components/schemas/InputBounds"
+            - type: "null"
+        model:
+          oneOf:
+            - $ref: "#/components/schemas/Model"
             - type: "null"
         weights:
           oneOf:
@@ -2212,6 +2240,7 @@ components:
         - passive-crossing
         - path-speed
         - diff-drive-discs
+        - ackermann-turn
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object
@@ -2354,6 +2383,15 @@ components:
               items:
                 $ref: "#/components/schemas/Input2"
             - type: "null"
+        steering:
+          description: |
+            An Ackermann vehicle's steering angle δ_j (rad) of each control (`config.model`
+            ackermann; absent for a unicycle): its inputs are (v_j, δ_j), `controls` holds
+            (v_j, ω_j), ω_j = v_j tan δ_j / L (docs/ackermann.md).
+          type: array
+          maxItems: 64
+          items:
+            type: number
         predicted:
           description: The predicted state sets X_{k+j}, j = 0..N (thesis eq. 5.70); null unless optimal.
           oneOf:
@@ -2460,6 +2498,9 @@ components:
         control:
           $ref: "#/components/schemas/Input2"
           description: The input u_k applied.
+        steering:
+          description: An Ackermann vehicle's steering angle δ_k (rad) of `control` (absent for a unicycle).
+          type: number
         status:
           $ref: "#/components/schemas/SolveStatus"
           description: The QP's outcome at step k.
@@ -2689,6 +2730,8 @@ components:
               type: number
         input_bounds:
           $ref: "#/components/schemas/InputBounds"
+        model:
+          $ref: "#/components/schemas/Model"
         weights:
           type: object
           properties:

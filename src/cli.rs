@@ -11,8 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::api::json::{
     AccelerationLimitsJson, ConfigJson, FailureJson, FootprintJson, InputBoundsJson,
-    MeasurementJson, PassiveSafetyJson, PlanRequestJson, PropagateRequestJson, SessionRequestJson,
-    VerifyRequestJson,
+    MeasurementJson, ModelJson, PassiveSafetyJson, PlanRequestJson, PropagateRequestJson,
+    SessionRequestJson, VerifyRequestJson,
 };
 use crate::api::render;
 use crate::core::config::QpSolverKind;
@@ -107,6 +107,10 @@ struct SolverArgs {
     /// rad/s); they replace the input limits about u* (docs/api.md, "Input bounds").
     #[arg(long, value_parser = parse_input_bounds, allow_hyphen_values = true)]
     input_bounds: Option<InputBoundsJson>,
+    /// The motion model (`config.model`): `unicycle` or `ackermann:WHEELBASE,MAX_STEERING`
+    /// (m, rad; docs/ackermann.md).
+    #[arg(long, value_parser = parse_model)]
+    model: Option<ModelJson>,
 }
 
 /// The vehicle's body, its input bounds and its acceleration limits, when any is set.
@@ -121,6 +125,17 @@ fn body_line(cfg: &crate::core::config::PlannerConfig) -> Option<String> {
             cfg.footprint.reach()
         )),
     };
+    let model = match cfg.model {
+        crate::core::motion::MotionModel::Unicycle => None,
+        crate::core::motion::MotionModel::Ackermann {
+            wheelbase,
+            max_steering,
+        } => Some(format!(
+            "model ackermann, wheelbase {wheelbase} m, max steering {max_steering} rad \
+             (least turning radius {:.4} m)",
+            cfg.model.min_turning_radius().unwrap_or(f64::INFINITY)
+        )),
+    };
     let bounds = cfg.input_bounds.map(|b| {
         format!(
             "input bounds v in [{}, {}] m/s, w in [{}, {}] rad/s",
@@ -133,7 +148,12 @@ fn body_line(cfg: &crate::core::config::PlannerConfig) -> Option<String> {
             a.linear[0], a.linear[1], a.angular
         )
     });
-    let parts: Vec<String> = body.into_iter().chain(bounds).chain(limits).collect();
+    let parts: Vec<String> = model
+        .into_iter()
+        .chain(body)
+        .chain(bounds)
+        .chain(limits)
+        .collect();
     (!parts.is_empty()).then(|| parts.join("; "))
 }
 
@@ -152,6 +172,34 @@ fn parse_acceleration_limits(s: &str) -> Result<AccelerationLimitsJson, String> 
             "expected A_MIN,A_MAX,ALPHA_MAX, got {} numbers",
             v.len()
         )),
+    }
+}
+
+/// `unicycle` or `ackermann:L,DELTA_MAX` as the wire's model (the service validates it).
+fn parse_model(s: &str) -> Result<ModelJson, String> {
+    match s.split_once(':') {
+        None if s == "unicycle" => Ok(ModelJson {
+            kind: s.into(),
+            ..ModelJson::default()
+        }),
+        Some(("ackermann", rest)) => {
+            let v = rest
+                .split(',')
+                .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+                .collect::<Result<Vec<f64>, _>>()?;
+            match v[..] {
+                [wheelbase, max_steering] => Ok(ModelJson {
+                    kind: "ackermann".into(),
+                    wheelbase: Some(wheelbase),
+                    max_steering: Some(max_steering),
+                }),
+                _ => Err(format!(
+                    "expected ackermann:WHEELBASE,MAX_STEERING, got {} numbers",
+                    v.len()
+                )),
+            }
+        }
+        _ => Err("expected unicycle or ackermann:WHEELBASE,MAX_STEERING".into()),
     }
 }
 
@@ -216,6 +264,9 @@ impl SolverArgs {
         }
         if let Some(b) = &self.input_bounds {
             config.get_or_insert_with(ConfigJson::default).input_bounds = Some(b.clone());
+        }
+        if let Some(m) = &self.model {
+            config.get_or_insert_with(ConfigJson::default).model = Some(m.clone());
         }
         if self.plans_passive() {
             let failures = (!self.passive_safety.is_empty()).then(|| {

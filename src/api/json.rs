@@ -160,6 +160,21 @@ pub struct ConfigJson {
     /// Limits on consecutive inputs (docs/acceleration-limits.md); none when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acceleration_limits: Option<AccelerationLimitsJson>,
+    /// The motion model (docs/ackermann.md); the unicycle when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelJson>,
+}
+
+/// `config.model`: `{"kind": "unicycle"}` or `{"kind": "ackermann", "wheelbase": L,
+/// "max_steering": δ_max}` (m, rad).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelJson {
+    pub kind: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheelbase: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steering: Option<f64>,
 }
 
 /// `config.input_bounds`: `{"lower": [v, ω], "upper": [v, ω]}` (m/s, rad/s).
@@ -263,6 +278,7 @@ impl ConfigJson {
             },
             footprint: pick(self.footprint, &base.footprint),
             acceleration_limits: pick(self.acceleration_limits, &base.acceleration_limits),
+            model: pick(self.model, &base.model),
         }
     }
 }
@@ -383,6 +399,10 @@ pub struct TimingJson {
 pub struct PlanResponseJson {
     pub status: String,
     pub controls: Option<Vec<[f64; 2]>>,
+    /// An Ackermann vehicle's steering angle δ_j (rad) of each control (absent for a
+    /// unicycle): its inputs are (v_j, δ_j), `controls` holds (v_j, ω_j).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steering: Option<Vec<f64>>,
     pub predicted: Option<Vec<ZonotopeJson>>,
     pub model_error: Vec<ZonotopeJson>,
     pub tightening: Vec<[f64; 2]>,
@@ -409,6 +429,9 @@ pub struct SessionStepJson {
     pub time: f64,
     pub state: ZonotopeJson,
     pub control: [f64; 2],
+    /// An Ackermann vehicle's steering angle δ (rad) of `control` (absent for a unicycle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steering: Option<f64>,
     pub status: String,
     /// Which rule produced `control`: plan | previous_plan | stop | operating_input | failure.
     pub applied: String,

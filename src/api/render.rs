@@ -42,6 +42,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
             .controls
             .as_ref()
             .map(|c| c.iter().map(|u| [u[0], u[1]]).collect()),
+        steering: step.steering.clone(),
         predicted: qp
             .predicted
             .as_ref()
@@ -86,6 +87,7 @@ pub fn session_step(
         time: step.time,
         state: zonotope(&step.state),
         control: [step.control[0], step.control[1]],
+        steering: step.steering,
         status: status(step.status).into(),
         applied: step.applied.as_str().into(),
         certified: step.certificate.certified(),

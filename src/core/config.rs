@@ -1,6 +1,7 @@
 //! Planner parameters (thesis Table 6.1 defaults) as validated domain values.
 
 use super::footprint::Footprint;
+use super::motion::MotionModel;
 use super::unicycle::{Input, State};
 
 /// Which over-approximation of the linearisation error Algorithm 1 computes
@@ -470,6 +471,8 @@ pub struct PlannerConfig {
     pub footprint: Footprint,
     /// Limits on consecutive inputs (docs/acceleration-limits.md); `None`: none.
     pub acceleration_limits: Option<AccelerationLimits>,
+    /// The motion model (docs/ackermann.md); the default is the thesis's unicycle.
+    pub model: MotionModel,
 }
 
 impl PlannerConfig {
@@ -517,6 +520,7 @@ impl Default for PlannerConfig {
             passive_safety: None,
             footprint: Footprint::Point,
             acceleration_limits: None,
+            model: MotionModel::Unicycle,
         }
     }
 }

@@ -42,12 +42,12 @@ pub struct ContinuationCheck {
 
 /// One step of the brake failure after `last`: toward v = 0, ω = 0 within the limits.
 fn brake_step(config: &PlannerConfig, last: &Input) -> Input {
-    FailureMode::Brake.input(
+    config.model.within_steering(&FailureMode::Brake.input(
         last,
         &config.operating_input,
         config.acceleration_limits.as_ref(),
         config.step,
-    )
+    ))
 }
 
 /// The checks of `passive` (its failures, its T) on the plan `plan` made at time `time` in

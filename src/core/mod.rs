@@ -16,6 +16,8 @@
 //! | passive safety as a constraint: the failures' continuations as QP rows (docs/error-bounds.md) | [`fail_safe`] |
 //! | Monte-Carlo check of the failures' continuations of a plan (`POST /v1/verify` `passive`) | [`continuation`] |
 //! | acceleration limits as rows on consecutive inputs (docs/acceleration-limits.md) | [`acceleration`] |
+//! | the motion model: unicycle or Ackermann, steering and yaw rate (docs/ackermann.md) | [`motion`] |
+//! | an Ackermann vehicle's steering limit as rows on each input, per direction (docs/ackermann.md) | [`steering`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |
 //! | the vehicle's footprint: its support and cover over a heading range (docs/footprint.md) | [`footprint`] |
@@ -40,6 +42,7 @@ pub mod footprint;
 pub mod geometry;
 pub mod halfspace;
 pub mod interval;
+pub mod motion;
 pub mod mpc;
 pub mod passive;
 pub mod path;
@@ -47,6 +50,7 @@ pub mod planner;
 pub mod propagation;
 pub mod qp;
 pub mod session;
+pub mod steering;
 pub mod swept;
 pub mod tight;
 pub mod unicycle;

@@ -41,6 +41,7 @@ use super::qp::banded::StageRows;
 use super::qp::interior_point::{InteriorPoint, IpmSettings};
 use super::qp::polish::{PolishOutcome, PolishSettings, Polisher};
 use super::qp::{ConstraintNumbering, ExtraRow, MpcQpData, QpStatus, QpWorkspace, WarmStart};
+use super::steering;
 use super::swept::{bulge_over, can_stop, first_step_margin, stop_horizon};
 use super::unicycle::{Input, LinearModel, State};
 use super::world::{Obstacle, World};
@@ -246,6 +247,9 @@ pub struct QpLayout {
     /// ones, and the last applied input the first is limited against.
     acceleration: Option<(AccelerationLimits, f64, Input)>,
     previous_input: Option<Input>,
+    /// An Ackermann vehicle's steering limit ([`super::steering`]): κ and the direction of
+    /// each step, 2N rows after the acceleration ones.
+    steering: Option<(f64, Vec<f64>)>,
     cones: Vec<SupportedConeT<f64>>,
 }
 
@@ -312,6 +316,7 @@ impl QpLayout {
             footprint: world.footprint.clone(),
             acceleration: None,
             previous_input: None,
+            steering: None,
             cones: Vec::new(),
         };
         layout.set_cones();
@@ -361,6 +366,31 @@ impl QpLayout {
     /// (`None`: the first input is free).
     pub fn set_previous_input(&mut self, previous: Option<Input>) {
         self.previous_input = previous;
+    }
+
+    /// With the steering limit |ω| ≤ κ|v| of an Ackermann vehicle
+    /// ([`super::steering`]), every step forward until [`Self::set_directions`]; `None`
+    /// removes it.
+    pub fn with_steering(mut self, kappa: Option<f64>) -> Self {
+        self.steering = kappa.map(|k| (k, vec![1.0; self.horizon]));
+        self.set_cones();
+        self
+    }
+
+    /// The direction (+1 forward, −1 reverse) of each step's steering rows from the next
+    /// solve on (the pattern stays); ignored without a steering limit.
+    pub fn set_directions(&mut self, directions: &[f64]) {
+        if let Some((_, s)) = &mut self.steering {
+            for (slot, &d) in s.iter_mut().zip(directions) {
+                *slot = d;
+            }
+        }
+    }
+
+    fn steering_rows(&self) -> usize {
+        self.steering
+            .as_ref()
+            .map_or(0, |_| steering::row_count(self.horizon))
     }
 
     fn acceleration_rows(&self) -> usize {
@@ -579,9 +609,9 @@ impl QpLayout {
     }
 
     /// Rows over (dx_j, du_j) beyond the stage rows: passive safety's, then the
-    /// acceleration limits'.
+    /// acceleration limits' and the steering limit's.
     pub fn extra_rows(&self) -> usize {
-        self.passive_rows() + self.acceleration_rows()
+        self.passive_rows() + self.acceleration_rows() + self.steering_rows()
     }
 
     /// The walls as unit half-planes a·p ≤ b, in row order.
@@ -884,7 +914,7 @@ impl QpLayout {
                 r += 1;
             }
         }
-        let mut accel = Vec::with_capacity(self.acceleration_rows());
+        let mut accel = Vec::with_capacity(self.acceleration_rows() + self.steering_rows());
         if let Some((limits, h, _)) = &self.acceleration {
             acceleration::rows(
                 limits,
@@ -898,10 +928,13 @@ impl QpLayout {
                 self.braking_rows(step, &generators, limits, *h, &mut accel);
             }
             debug_assert_eq!(accel.len(), self.acceleration_rows());
-            for row in &accel {
-                b[r] = row.bound;
-                r += 1;
-            }
+        }
+        if let Some((kappa, directions)) = &self.steering {
+            steering::rows(*kappa, directions, step.u_op, &mut accel);
+        }
+        for row in &accel {
+            b[r] = row.bound;
+            r += 1;
         }
         for j in 0..n {
             let bj = step.input_box(j, &self.limits);
@@ -1266,6 +1299,20 @@ impl Mpc {
     /// The last applied input for the next solve's acceleration rows (the pattern stays).
     pub fn set_previous_input(&mut self, previous: Option<Input>) {
         self.layout.set_previous_input(previous);
+    }
+
+    /// With an Ackermann vehicle's steering limit ([`QpLayout::with_steering`]).
+    pub fn with_steering(mut self, kappa: Option<f64>) -> Self {
+        self.layout = self.layout.with_steering(kappa);
+        self.fast = None;
+        self.polish = None;
+        self.solver = None;
+        self
+    }
+
+    /// The steering rows' direction per step for the next solve (the pattern stays).
+    pub fn set_directions(&mut self, directions: &[f64]) {
+        self.layout.set_directions(directions);
     }
 
     /// Plans with `kind` from the next solve on (`Auto` resolved here, once, from N). The

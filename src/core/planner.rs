@@ -13,6 +13,7 @@ use super::error_bound::{estimate, ErrorBoundInput};
 use super::fail_safe::{Flows, Rooms};
 use super::geometry::Point;
 use super::mpc::{InputBox, Mpc, QpResult, QpSettings, StepData, StepModel};
+use super::steering;
 use super::tight::{
     boxes, covers, delta_boxes, enlarge, fit_warm_start, hull_boxes, linearise,
     presses_trust_region, Linearisation, ACTIVE_TOL, FIRST_SCHEDULE, GUESS_BOX_FRACTION, GUESS_QPS,
@@ -139,6 +140,9 @@ pub struct PlanStep {
     pub tight: Option<TightTrace>,
     /// The passive-safety constraint the plan was made under (echoed in replies).
     pub passive_safety: Option<PassiveSafety>,
+    /// An Ackermann vehicle's steering angle δ_j of each planned input (`None` for a
+    /// unicycle or without a plan): the second input of its model (docs/ackermann.md).
+    pub steering: Option<Vec<f64>>,
 }
 
 /// How a `tight` iterate's boxes and bounds were chosen.
@@ -288,6 +292,7 @@ impl Planner {
             config.step,
             config.operating_input,
         )
+        .with_steering(config.model.curvature_limit())
         .with_solver(config.qp_solver);
         Self {
             config,
@@ -308,6 +313,26 @@ impl Planner {
     /// (acceleration limits; `None`: free).
     pub fn set_previous_input(&mut self, previous: Option<Input>) {
         self.mpc.set_previous_input(previous);
+    }
+
+    /// The direction of each step of an Ackermann vehicle's plan from X_k = `state`
+    /// ([`steering::directions`]): U's, else the nominal's, else the reference's side.
+    fn set_directions(&mut self, state: &Zonotope) {
+        let cfg = &self.config;
+        let u = cfg.input_set();
+        let v = (
+            cfg.operating_input[0] + u.lo[0],
+            cfg.operating_input[0] + u.hi[0],
+        );
+        let c = state.center();
+        let (sin, cos) = c[2].sin_cos();
+        let reference = &self.reference;
+        let ahead = |j: usize| {
+            let r = reference.at(j);
+            (r[0] - c[0]) * cos + (r[1] - c[1]) * sin
+        };
+        let directions = steering::directions(v, self.warm_start.as_deref(), ahead, cfg.horizon);
+        self.mpc.set_directions(&directions);
     }
 
     /// The time of the next step's X_k (s): where moving obstacles are.
@@ -369,13 +394,23 @@ impl Planner {
     /// One control step for the set X_k = `state` linearised about `x_op`, in the
     /// configured error-bound mode.
     pub fn plan(&mut self, state: &Zonotope, x_op: &State) -> PlanStep {
-        match self.config.error_bound {
+        let model = self.config.model;
+        if model.curvature_limit().is_some() {
+            self.set_directions(state);
+        }
+        let mut step = match self.config.error_bound {
             ErrorBoundMode::Tight => self.plan_tight(state, x_op),
             mode @ (ErrorBoundMode::Sound | ErrorBoundMode::Thesis) => {
                 let nominal = self.warm_start.take();
                 self.plan_direct(state, x_op, mode, nominal.as_deref())
             }
-        }
+        };
+        step.steering = step
+            .qp
+            .controls
+            .as_ref()
+            .and_then(|c| c.iter().map(|u| model.steering(u)).collect());
+        step
     }
 
     /// Algorithm 1 and the MPC (one QP); `nominal` is where the obstacle half-planes expect
@@ -450,6 +485,7 @@ impl Planner {
             qp_solves: 1,
             trust_region: None,
             tight: None,
+            steering: None,
             passive_safety: self.config.passive_safety.clone(),
         }
     }
@@ -501,6 +537,7 @@ impl Planner {
                 trust_region,
                 tight: Some(run.trace),
                 passive_safety: self.config.passive_safety.clone(),
+                steering: None,
             };
         }
         let fallback = self.plan_direct(state, x_op, ErrorBoundMode::Sound, Some(&nominal));

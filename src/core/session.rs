@@ -198,6 +198,8 @@ pub struct SessionStep {
     pub state: Zonotope,
     /// u_k applied.
     pub control: Input,
+    /// An Ackermann vehicle's steering angle δ_k of `control` (`None` for a unicycle).
+    pub steering: Option<f64>,
     pub status: SolveOutcome,
     pub applied: AppliedRule,
     /// What certifies `control`.
@@ -347,9 +349,13 @@ pub fn run_session(
     tracker.observe(0, &set, &truth);
     let mut tail: Option<Tail> = None;
     let mut last_applied = cfg.operating_input;
+    // Within the acceleration limits, then the yaw rate the steering allows at that speed
+    // (an Ackermann vehicle's: the steering is physical, the limits are on the actuators).
     let reachable = |u: Input, last: &Input| {
-        cfg.acceleration_limits
-            .map_or(u, |l| l.reachable(&u, last, cfg.step))
+        let u = cfg
+            .acceleration_limits
+            .map_or(u, |l| l.reachable(&u, last, cfg.step));
+        cfg.model.within_steering(&u)
     };
     let mut infeasible = 0;
     let mut uncertified = 0;
@@ -447,12 +453,12 @@ pub fn run_session(
         };
         let (control, applied, certificate) = match spec.failure {
             Some(f) if k >= f.at_step => (
-                f.mode.input(
+                cfg.model.within_steering(&f.mode.input(
                     &last_applied,
                     &cfg.operating_input,
                     cfg.acceleration_limits.as_ref(),
                     cfg.step,
-                ),
+                )),
                 AppliedRule::Failure,
                 Certificate::Failure,
             ),
@@ -497,6 +503,7 @@ pub fn run_session(
             reference,
             state: set,
             control,
+            steering: cfg.model.steering(&control),
             status,
             applied,
             certificate,

@@ -6,8 +6,8 @@ use super::pb;
 use crate::api::json::{
     AccelerationLimitsJson, BlockJson, BoxJson, CcgJson, ConfigJson, ConstraintsJson, FailureJson,
     FootprintJson, HeadingJson, InputBoundsJson, InputLimitsJson, MeasurementJson, MetricsJson,
-    ObstacleJson, OperatingPointJson, PassiveSafetyEchoJson, PassiveSafetyJson, PathJson,
-    PlanRequestJson, PlanResponseJson, PropagateRequestJson, PropagateResponseJson,
+    ModelJson, ObstacleJson, OperatingPointJson, PassiveSafetyEchoJson, PassiveSafetyJson,
+    PathJson, PlanRequestJson, PlanResponseJson, PropagateRequestJson, PropagateResponseJson,
     PropagationInputJson, ReferenceJson, ScenarioJson, SessionRequestJson, SessionStepJson,
     UncertainInputJson, VerifyRequestJson, VerifyResponseJson, WallsJson, WeightsJson,
     ZonotopeJson,
@@ -53,6 +53,11 @@ fn config_in(c: &pb::Config) -> ConfigJson {
         input_bounds: c.input_bounds.as_ref().map(|b| InputBoundsJson {
             lower: b.lower.clone(),
             upper: b.upper.clone(),
+        }),
+        model: c.model.as_ref().map(|m| ModelJson {
+            kind: m.kind.clone(),
+            wheelbase: m.wheelbase,
+            max_steering: m.max_steering,
         }),
         weights: c.weights.as_ref().map(|w| WeightsJson {
             position: non_empty(&w.position),
@@ -269,6 +274,7 @@ pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
         qp_solves: p.qp_solves,
         trust_region: p.trust_region,
         passive_safety: p.passive_safety.as_ref().map(passive_echo_out),
+        steering: p.steering.clone().unwrap_or_default(),
     }
 }
 
@@ -287,6 +293,7 @@ pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
         measurement: s.measurement.map(|y| vector(&y)),
         target: Some(vector(&s.target)),
         clearance: s.clearance,
+        steering: s.steering,
     }
 }
 
@@ -357,6 +364,11 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
         input_bounds: c.input_bounds.as_ref().map(|b| pb::InputBounds {
             lower: b.lower.clone(),
             upper: b.upper.clone(),
+        }),
+        model: c.model.as_ref().map(|m| pb::Model {
+            kind: m.kind.clone(),
+            wheelbase: m.wheelbase,
+            max_steering: m.max_steering,
         }),
         weights: c.weights.as_ref().map(|w| pb::Weights {
             position: w.position.clone().unwrap_or_default(),

@@ -313,6 +313,11 @@ mod tests {
                 lower: vec![-0.2, -1.0],
                 upper: vec![1.0, 1.0],
             }),
+            model: Some(crate::api::json::ModelJson {
+                kind: "ackermann".into(),
+                wheelbase: Some(0.3),
+                max_steering: Some(0.6),
+            }),
             weights: Some(crate::api::json::WeightsJson {
                 position: Some(vec![1.0, 2.0]),
                 terminal: None,

@@ -8,6 +8,7 @@ pub mod figures;
 pub mod footprint;
 pub mod gate;
 pub mod input_bounds;
+pub mod motion;
 pub mod propagate;
 pub mod request;
 pub mod runner;

@@ -331,6 +331,12 @@ pub fn config(v: &mut Violations, field: &str, c: &ConfigJson) -> Option<Planner
             None => ok = false,
         }
     }
+    if let Some(m) = &c.model {
+        match super::motion::model(v, &field_of("model"), m, &cfg) {
+            Some(m) => cfg.model = m,
+            None => ok = false,
+        }
+    }
     ok.then_some(cfg)
 }
 

@@ -104,13 +104,13 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(29));
+        assert_eq!(check(), Ok(30));
     }
 
     #[test]
     fn embedded_file_has_the_sixteen_thesis_presets_nine_with_obstacles_and_two_passive() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 29);
+        assert_eq!(all.len(), 30);
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",
@@ -148,6 +148,11 @@ mod tests {
         let dd = &get("diff-drive-discs").expect("the diff-drive preset").spec;
         assert!(dd.config.acceleration_limits.is_some() && dd.config.footprint.is_some());
         assert_eq!((dd.obstacles.len(), dd.config.horizon), (3, Some(20)));
+        // An Ackermann car among boxes.
+        let car = &get("ackermann-turn").expect("the ackermann preset").spec;
+        let model = car.config.model.as_ref().expect("a model");
+        assert_eq!(model.kind, "ackermann");
+        assert_eq!(car.obstacles.len(), 2);
         assert_eq!(all[0].name, DEFAULT);
         assert!(get("wall-0.15").is_some());
         assert!(get("actuation-no-wall").is_some());

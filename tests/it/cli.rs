@@ -85,7 +85,7 @@ fn simulate_all_prints_one_row_per_scenario() {
         "{out}"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split_whitespace().collect()).collect();
-    assert_eq!(rows.len(), 29, "{out}");
+    assert_eq!(rows.len(), 30, "{out}");
     // The passive-safety presets refuse `thesis`, which is not a valid bound, and say so.
     let (refused, rows): (Vec<_>, Vec<_>) = rows.into_iter().partition(|r| r[1] == "refused:");
     let refused: Vec<&str> = refused.iter().map(|r| r[0]).collect();
@@ -112,10 +112,10 @@ fn simulate_all_prints_one_row_per_scenario() {
 }
 
 #[test]
-fn scenarios_lists_the_twenty_eight_presets() {
+fn scenarios_lists_the_thirty_presets() {
     let (code, out, _) = zonoplan(&["scenarios"]);
     assert_eq!(code, 0);
-    assert_eq!(out.lines().count(), 29);
+    assert_eq!(out.lines().count(), 30);
     assert!(out.starts_with("default"));
 }
 

@@ -8,6 +8,7 @@
 mod support;
 
 mod acceleration;
+mod ackermann;
 mod budgets;
 mod ccg;
 mod cli;

@@ -1062,6 +1062,11 @@ fn full_config() -> ConfigJson {
             lower: vec![-0.2, -0.5],
             upper: vec![1.0, 0.5],
         }),
+        model: Some(zonoplan::api::json::ModelJson {
+            kind: "ackermann".into(),
+            wheelbase: Some(0.25),
+            max_steering: Some(0.5),
+        }),
         weights: Some(WeightsJson {
             position: Some(vec![1e4, 1e4]),
             terminal: Some(vec![1e6, 1e6]),

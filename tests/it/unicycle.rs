@@ -64,7 +64,7 @@ const B4: [f64; 7] = [
 ];
 
 /// Integrates y' = f(t, y) from t0 to t1 with error control (mixed abs/rel tolerance).
-fn dopri5<const N: usize>(
+pub fn dopri5<const N: usize>(
     f: impl Fn(f64, &SMatrix<f64, N, 1>) -> SMatrix<f64, N, 1>,
     t0: f64,
     y0: SMatrix<f64, N, 1>,

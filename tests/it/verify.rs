@@ -466,6 +466,7 @@ fn hand_made_plan(n: usize) -> PlanStep {
         trust_region: None,
         tight: None,
         passive_safety: None,
+        steering: None,
     }
 }
 

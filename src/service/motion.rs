@@ -1,0 +1,105 @@
+//! `config.model` (docs/ackermann.md): the motion model, validated against the rest of
+//! the config.
+
+use std::f64::consts::FRAC_PI_2;
+
+use crate::api::json::ModelJson;
+use crate::core::config::{PlannerConfig, QpSolverKind};
+use crate::core::motion::MotionModel;
+
+use super::validate::Violations;
+
+/// The longest wheelbase (m) a model may name.
+pub const MAX_WHEELBASE: f64 = 100.0;
+
+/// `unicycle` (no parameters) or `ackermann` with a wheelbase in (0, [`MAX_WHEELBASE`]] and
+/// a max_steering in (0, π/2); the operating input u* must be one the steering allows
+/// (|ω*| ≤ |v*| tan δ_max / L), and a named `riccati` solver cannot take the steering rows.
+/// Each fault names its field.
+pub fn model(
+    v: &mut Violations,
+    field: &str,
+    m: &ModelJson,
+    cfg: &PlannerConfig,
+) -> Option<MotionModel> {
+    let stray = |v: &mut Violations, name: &str, given: bool| {
+        if given {
+            v.push(
+                format!("{field}/{name}"),
+                format!("a {} model has no {name}", m.kind),
+            );
+        }
+        !given
+    };
+    match m.kind.as_str() {
+        "unicycle" => (stray(v, "wheelbase", m.wheelbase.is_some())
+            & stray(v, "max_steering", m.max_steering.is_some()))
+        .then_some(MotionModel::Unicycle),
+        "ackermann" => ackermann(v, field, m, cfg),
+        other => {
+            v.push(
+                format!("{field}/kind"),
+                format!("unknown model kind {other:?}; known: unicycle, ackermann"),
+            );
+            None
+        }
+    }
+}
+
+fn ackermann(
+    v: &mut Violations,
+    field: &str,
+    m: &ModelJson,
+    cfg: &PlannerConfig,
+) -> Option<MotionModel> {
+    let required = |v: &mut Violations, name: &str, x: Option<f64>, unit: &str| {
+        if x.is_none() {
+            v.push(
+                format!("{field}/{name}"),
+                format!("an ackermann model needs {name} ({unit})"),
+            );
+        }
+        x
+    };
+    let wheelbase = required(v, "wheelbase", m.wheelbase, "m");
+    let steering = required(v, "max_steering", m.max_steering, "rad");
+    let wheelbase = v.positive(&format!("{field}/wheelbase"), wheelbase?, MAX_WHEELBASE);
+    let max_steering = steering?;
+    let max_steering = if max_steering.is_finite() && max_steering > 0.0 && max_steering < FRAC_PI_2
+    {
+        Some(max_steering)
+    } else {
+        v.push(
+            format!("{field}/max_steering"),
+            format!("must be > 0 and < pi/2 (rad), got {max_steering}"),
+        );
+        None
+    };
+    let model = MotionModel::Ackermann {
+        wheelbase: wheelbase?,
+        max_steering: max_steering?,
+    };
+    let u = cfg.operating_input;
+    if !model.allows(&u, 1e-12) {
+        let config = field.strip_suffix("/model").unwrap_or(field);
+        v.push(
+            format!("{config}/operating_point/input"),
+            format!(
+                "an ackermann vehicle cannot turn at {} rad/s at {} m/s: |w*| must be at most \
+                 |v*| tan(max_steering) / wheelbase = {}",
+                u[1],
+                u[0],
+                u[0].abs() * model.curvature_limit().unwrap_or(0.0)
+            ),
+        );
+        return None;
+    }
+    if cfg.qp_solver == QpSolverKind::Riccati {
+        v.push(
+            field,
+            "the riccati solver takes stage rows only; use auto, active_set or clarabel",
+        );
+        return None;
+    }
+    Some(model)
+}
