@@ -1424,8 +1424,8 @@ components:
     Model:
       description: |
         The motion model (docs/ackermann.md). `unicycle` (the default) is the thesis's, inputs
-        (v, ω). `ackermann` is a kinematic single-track vehicle with `wheelbase` L (m, > 0, at
-        most 100) and `max_steering` δ_max (rad, in (0, π/2)), inputs (v, δ): the planner
+        (v, ω). `ackermann` is a kinematic single-track vehicle with `wheelbase` L (m, 0.001 to
+        100) and `max_steering` δ_max (rad, in (0, 1.56]), inputs (v, δ): the planner
         plans (v, ω) with |ω| <= |v| tan δ_max / L (least turning radius L / tan δ_max) and
         replies report δ beside each control (`steering`). U (`input_limits` or
         `input_bounds`) is stated on (v, ω); with v < 0 in U the car reverses. u* must be an
@@ -1438,13 +1438,15 @@ components:
           type: string
           enum: [unicycle, ackermann]
         wheelbase:
+          description: m, 0.001 to 100.
           type: number
-          exclusiveMinimum: 0
+          minimum: 0.001
           maximum: 100
         max_steering:
+          description: rad, in (0, 1.56] (π/2 is the pole of tan δ).
           type: number
           exclusiveMinimum: 0
-          exclusiveMaximum: 1.5707963267948966
+          maximum: 1.56
     InputBounds:
       description: |
         Absolute bounds on the inputs (docs/api.md, "Input bounds"): lower <= u <= upper

@@ -11,9 +11,14 @@ use super::validate::Violations;
 
 /// The longest wheelbase (m) a model may name.
 pub const MAX_WHEELBASE: f64 = 100.0;
+/// The shortest wheelbase (m): with [`MAX_STEERING`] it keeps κ = tan δ_max / L below
+/// 1e5 /m, a row coefficient the QP solvers take without losing the rest of the plan.
+pub const MIN_WHEELBASE: f64 = 1e-3;
+/// The largest max_steering (rad), short of π/2 where tan δ has its pole.
+pub const MAX_STEERING: f64 = 1.56;
 
-/// `unicycle` (no parameters) or `ackermann` with a wheelbase in (0, [`MAX_WHEELBASE`]] and
-/// a max_steering in (0, π/2); the operating input u* must be one the steering allows
+/// `unicycle` (no parameters) or `ackermann` with a wheelbase in [[`MIN_WHEELBASE`],
+/// [`MAX_WHEELBASE`]] and a max_steering in (0, [`MAX_STEERING`]]; the operating input u* must be one the steering allows
 /// (|ω*| ≤ |v*| tan δ_max / L), and a named `riccati` solver cannot take the steering rows.
 /// Each fault names its field.
 pub fn model(
@@ -63,18 +68,26 @@ fn ackermann(
     };
     let wheelbase = required(v, "wheelbase", m.wheelbase, "m");
     let steering = required(v, "max_steering", m.max_steering, "rad");
-    let wheelbase = v.positive(&format!("{field}/wheelbase"), wheelbase?, MAX_WHEELBASE);
+    let wheelbase = v.number(
+        &format!("{field}/wheelbase"),
+        wheelbase?,
+        MIN_WHEELBASE,
+        MAX_WHEELBASE,
+    );
     let max_steering = steering?;
-    let max_steering = if max_steering.is_finite() && max_steering > 0.0 && max_steering < FRAC_PI_2
-    {
-        Some(max_steering)
-    } else {
-        v.push(
-            format!("{field}/max_steering"),
-            format!("must be > 0 and < pi/2 (rad), got {max_steering}"),
-        );
-        None
-    };
+    let max_steering =
+        if max_steering.is_finite() && max_steering > 0.0 && max_steering <= MAX_STEERING {
+            Some(max_steering)
+        } else {
+            v.push(
+                format!("{field}/max_steering"),
+                format!(
+                    "must be > 0 and at most {MAX_STEERING} (rad; pi/2 = {FRAC_PI_2} is the \
+                     pole of tan), got {max_steering}"
+                ),
+            );
+            None
+        };
     let model = MotionModel::Ackermann {
         wheelbase: wheelbase?,
         max_steering: max_steering?,
