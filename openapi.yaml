@@ -1430,23 +1430,31 @@ components:
         replies report δ beside each control (`steering`). U (`input_limits` or
         `input_bounds`) is stated on (v, ω); with v < 0 in U the car reverses. u* must be an
         input the steering allows; not with a named `riccati` solver (422).
-      type: object
-      additionalProperties: false
-      required: [kind]
-      properties:
-        kind:
-          type: string
-          enum: [unicycle, ackermann]
-        wheelbase:
-          description: m, 0.001 to 100.
-          type: number
-          minimum: 0.001
-          maximum: 100
-        max_steering:
-          description: rad, in (0, 1.56] (π/2 is the pole of tan δ).
-          type: number
-          exclusiveMinimum: 0
-          maximum: 1.56
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [kind]
+          properties:
+            kind:
+              type: string
+              enum: [unicycle]
+        - type: object
+          additionalProperties: false
+          required: [kind, wheelbase, max_steering]
+          properties:
+            kind:
+              type: string
+              enum: [ackermann]
+            wheelbase:
+              description: m, 0.001 to 100.
+              type: number
+              minimum: 0.001
+              maximum: 100
+            max_steering:
+              description: rad, in (0, 1.56] (π/2 is the pole of tan δ).
+              type: number
+              exclusiveMinimum: 0
+              maximum: 1.56
     InputBounds:
       description: |
         Absolute bounds on the inputs (docs/api.md, "Input bounds"): lower <= u <= upper

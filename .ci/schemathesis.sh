@@ -109,6 +109,7 @@ SCENARIOS = {
     "passive-crossing": (0.1, 8.0),
     "path-speed": (0.1, 8.0),
     "diff-drive-discs": (0.1, 25.0),
+    "ackermann-turn": (0.1, 10.0),
 }
 # The presets planned with passive safety (its rows refuse `thesis` and `riccati`).
 PASSIVE_PRESETS = {"passive-wall", "passive-crossing"}
@@ -371,6 +372,36 @@ def _repair_body_and_limits(body):
         p["failures"] = kept or None
 
 
+def _repair_inputs_and_model(body):
+    """Input bounds and a model as the spec states them in words: lower <= upper
+    componentwise; an ackermann model's u* an input its steering allows (|w*| <= |v*| tan
+    max_steering / wheelbase), and no steering rows for a named `riccati` solver."""
+    config = body.get("config")
+    if not isinstance(config, dict):
+        return
+    b = config.get("input_bounds")
+    if isinstance(b, dict):
+        lo, hi = b.get("lower"), b.get("upper")
+        if isinstance(lo, list) and isinstance(hi, list) and len(lo) == len(hi) == 2 and \
+                all(_is_number(x) for x in lo + hi):
+            b["lower"], b["upper"] = [min(x, y) for x, y in zip(lo, hi)], \
+                [max(x, y) for x, y in zip(lo, hi)]
+    m = config.get("model")
+    if not (isinstance(m, dict) and m.get("kind") == "ackermann"):
+        return
+    if config.get("qp_solver") == "riccati":
+        config["model"] = None
+        return
+    wheelbase, steering = m.get("wheelbase"), m.get("max_steering")
+    if not (_is_number(wheelbase) and _is_number(steering) and wheelbase > 0):
+        return
+    op = config.get("operating_point")
+    u = op.get("input") if isinstance(op, dict) else None
+    if isinstance(u, list) and len(u) == 2 and all(_is_number(x) for x in u):
+        w = abs(u[0]) * math.tan(steering) / wheelbase
+        u[1] = max(-w, min(w, u[1])) * (1 - 1e-9)
+
+
 @schemathesis.hook
 def map_case(ctx, case):
     meta = case.meta
@@ -391,6 +422,7 @@ def map_case(ctx, case):
     if path in ("/v1/plan", "/v1/sessions", "/v1/verify"):
         _repair_passive(case.body, path)
         _repair_body_and_limits(case.body)
+        _repair_inputs_and_model(case.body)
     if path == "/v1/sessions":
         _bound_steps(case.body)
         if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:

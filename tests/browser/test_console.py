@@ -338,6 +338,42 @@ def test_the_vehicle_body_is_drawn_at_every_set(page: Page):
     page.requests.assert_same_origin()
 
 
+def test_the_model_picker_reaches_the_request_and_the_steps_report_the_steering(
+    page: Page, tmp_path: Path
+):
+    # ackermann-turn opens with its car; the request carries it and every step of the run
+    # reports a steering angle within the car's; a unicycle preset sends no model, and
+    # picking the car there sends the page's wheelbase and steering.
+    page.select_option("#scenario-select", "ackermann-turn")
+    expect(page.locator("#model-select")).to_have_value("ackermann")
+    expect(page.locator("#wheelbase-input")).to_have_value("0.25")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["config"]["model"] == {"kind": "ackermann", "wheelbase": 0.25, "max_steering": 0.55}
+    page.fill("#duration-input", "2")
+    run_and_wait(page, 21)
+    with page.expect_download() as d:
+        page.click("#download-session")
+    session = json.loads(Path(d.value.path()).read_text())
+    assert len(session["steps"]) == 20
+    assert all(abs(s["steering"]) <= 0.55 + 1e-12 for s in session["steps"])
+    assert session["metrics"]["violations"] == 0
+    page.select_option("#scenario-select", WALL)
+    expect(page.locator("#model-select")).to_have_value("unicycle")
+    expect(page.locator("#wheelbase-input")).to_be_disabled()
+    with page.expect_download() as d:
+        page.click("#download-request")
+    assert "model" not in json.loads(Path(d.value.path()).read_text())["config"]
+    page.select_option("#model-select", "ackermann")
+    page.fill("#wheelbase-input", "0.3")
+    with page.expect_download() as d:
+        page.click("#download-request")
+    req = json.loads(Path(d.value.path()).read_text())
+    assert req["config"]["model"] == {"kind": "ackermann", "wheelbase": 0.3, "max_steering": 0.55}
+    page.requests.assert_same_origin()
+
+
 def test_keyboard_and_a_narrow_window(page: Page):
     canvas = page.locator("#canvas")
     before = canvas.get_attribute("viewBox")

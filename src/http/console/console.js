@@ -91,6 +91,13 @@ function choosePreset(name) {
   $("mode-select").value = preset.config.error_bound || "tight";
   $("passive-toggle").checked = Boolean(preset.config.passive_safety);
   $("passive-horizon").value = preset.config.passive_safety?.horizon ?? "";
+  const model = preset.config.model;
+  $("model-select").value = model?.kind || "unicycle";
+  if (model?.kind === "ackermann") {
+    $("wheelbase-input").value = model.wheelbase;
+    $("steering-input").value = model.max_steering;
+  }
+  showModel();
   $("horizon-input").value = preset.config.horizon;
   $("step-input").value = preset.config.step;
   $("duration-input").value = preset.duration;
@@ -125,6 +132,26 @@ function passiveSafety() {
   };
 }
 
+/** The wheelbase and steering fields only for the model that has them. */
+function showModel() {
+  const car = $("model-select").value === "ackermann";
+  $("wheelbase-input").disabled = !car;
+  $("steering-input").disabled = !car;
+}
+
+/** `config.model`: the page's choice when it differs from the preset's unicycle default
+ * (absent for a unicycle preset left a unicycle). */
+function model() {
+  if ($("model-select").value === "ackermann") {
+    return {
+      kind: "ackermann",
+      wheelbase: Number($("wheelbase-input").value),
+      max_steering: Number($("steering-input").value),
+    };
+  }
+  return preset.config.model ? { kind: "unicycle" } : undefined;
+}
+
 function request() {
   const c = config();
   const update = $("measurement-select").value;
@@ -136,6 +163,7 @@ function request() {
       step: c.step,
       error_bound: c.error_bound,
       passive_safety: passiveSafety(),
+      model: model(),
     },
     ...world.requestPart(),
     measurement: { ...preset.measurement, update },
@@ -382,6 +410,7 @@ async function downloadFigure() {
 // ---- wiring ----
 
 $("scenario-select").addEventListener("change", (e) => choosePreset(e.target.value));
+$("model-select").addEventListener("change", showModel);
 $("run-button").addEventListener("click", run);
 $("stop-button").addEventListener("click", () => controller && controller.abort());
 $("step-slider").addEventListener("input", (e) => inspect(Number(e.target.value)));
