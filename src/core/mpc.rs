@@ -1405,6 +1405,17 @@ impl Mpc {
                 )
             }
         };
+        // A solver that reports an optimum with a non-finite input (seen from Clarabel on a
+        // QP whose input weight is zero and whose reference is 1e6 m away) failed: nothing
+        // downstream may see a NaN plan.
+        let finite = solution
+            .as_ref()
+            .is_none_or(|du| du.iter().all(|d| d.iter().all(|x| x.is_finite())));
+        let (outcome, solution) = if finite {
+            (outcome, solution)
+        } else {
+            (SolveOutcome::SolverFailure, None)
+        };
         let (mut controls, mut predicted, mut cost) = (None, None, None);
         let mut passive_slack = f64::INFINITY;
         if let Some(mut du) = solution {

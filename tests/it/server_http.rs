@@ -51,6 +51,32 @@ async fn a_set_already_across_a_wall_is_infeasible_not_an_error() {
     server.stop().await;
 }
 
+/// Schemathesis's case LmFvA5: a zero input weight on v and a reference 1e6 m away make
+/// Clarabel report an optimum with NaN inputs, which `tight` then clamped into its boxes (a
+/// panic, a 500). A non-finite solution is a solver failure, and the reply says so.
+#[tokio::test]
+async fn a_solver_answer_with_nan_inputs_is_a_solver_failure_not_a_500() {
+    let server = TestServer::default().await;
+    let far = json!([1e6, -1.5423850563229738e-87]);
+    let body = json!({
+        "reference": [far, far, far, far],
+        "config": {"weights": {"input": [0.0, 64.34769233191324]}, "qp_solver": "clarabel"},
+        "warm_start": [[1.9391054620064807, 80.25450093374963],
+                       [-3.201226420328085e-100, 64.34769233191324],
+                       [2.220446049250313e-16, -78.77972328669571]],
+        "state": {"center": [-6.0071291693916755e-137, 2.225073858507203e-309, 0.5]},
+    });
+    let (status, _, v) = post(&server, "/v1/plan", &body).await.parts();
+    assert_eq!(status, 200, "{v}");
+    assert_eq!(v["status"], "solver_failure", "{v}");
+    assert!(v["controls"].is_null());
+    let mut verify = body.clone();
+    verify["samples"] = json!(100);
+    let (status, _, v) = post(&server, "/v1/verify", &verify).await.parts();
+    assert_eq!(status, 200, "{v}");
+    server.stop().await;
+}
+
 #[tokio::test]
 async fn health_readiness_metrics_openapi_and_scenarios() {
     let server = TestServer::default().await;
