@@ -45,13 +45,33 @@ fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// runs.csv as rows of column name → cell (no cell of these sweeps needs quoting).
+/// One CSV line's cells: a cell in double quotes may hold commas, and "" is a quote in it
+/// (a JSON value of a pointer into an object, such as `config.model`, is quoted).
+fn cells(line: &str) -> Vec<String> {
+    let (mut out, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cell)),
+            _ => cell.push(c),
+        }
+    }
+    out.push(cell);
+    out
+}
+
+/// runs.csv as rows of column name → cell.
 fn rows(csv: &str) -> Vec<HashMap<String, String>> {
     let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let header: Vec<String> = cells(lines.next().expect("a header"));
     lines
         .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
+            let cells = cells(l);
             assert_eq!(cells.len(), header.len(), "{l}");
             header
                 .iter()
@@ -391,6 +411,30 @@ fn chapter6_spec_reproduces_the_thesis_tables_and_the_mode_table() {
         assert!(num(tight, "min_position_error") <= num(thesis, "min_position_error"));
         assert_eq!(num(tight, "infeasible_steps"), 0.0, "{name}");
     }
+}
+
+/// sweeps/ackermann.yaml: a sweep over `config.model` (pointers into the model): every run
+/// clear of the boxes; the cars of radius 0.16 and 0.41 m reach the goal as the unicycle
+/// does (within 25 mm), the one of 0.82 m cannot make the turn.
+#[test]
+fn ackermann_spec_sweeps_the_model() {
+    let d = dir("ackermann");
+    let (out, _) = sweep_ok(&["--spec", &shipped("ackermann.yaml"), "--out", &s(&d)]);
+    println!("{out}");
+    let rows = rows(&read(&d.join("runs.csv")));
+    assert_eq!(rows.len(), 4);
+    let e_p: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            assert_eq!(r["status"], "ok");
+            assert_eq!(num(r, "violations"), 0.0, "{}", r["/config/model"]);
+            num(r, "min_position_error")
+        })
+        .collect();
+    println!("e_p by model: {e_p:?}");
+    assert!(rows[0]["/config/model"].contains("unicycle"));
+    assert!(e_p[..3].iter().all(|&e| e < 0.025), "{e_p:?}");
+    assert!(e_p[3] > 0.3, "{e_p:?}");
 }
 
 /// sweeps/robustness.yaml: the 80 initial states of tight_performance.rs (the same draws),
