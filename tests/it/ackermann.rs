@@ -18,6 +18,7 @@ use zonoplan::core::zonotope::Zonotope;
 
 use crate::support::http::{ok, post};
 use crate::support::requests::{plan_request, scenario_request, serve_session};
+use crate::support::sample::end_or_biased;
 use crate::support::TestServer;
 use crate::unicycle::dopri5;
 
@@ -115,17 +116,7 @@ fn the_sound_remainder_holds_over_the_steering_and_halved_it_does_not() {
             mode: ErrorBoundMode::Sound,
         })[0];
         for s in 0..300 {
-            let end = |lo: f64, hi: f64, rng: &mut ChaCha8Rng| {
-                if s < 100 || rng.random_bool(0.5) {
-                    if rng.random_bool(0.5) {
-                        lo
-                    } else {
-                        hi
-                    }
-                } else {
-                    rng.random_range(lo..=hi)
-                }
-            };
+            let end = |lo: f64, hi: f64, rng: &mut ChaCha8Rng| end_or_biased(lo, hi, s < 100, rng);
             let dx = State::new(
                 end(-spread[0], spread[0], &mut rng),
                 end(-spread[1], spread[1], &mut rng),

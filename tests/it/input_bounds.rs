@@ -19,6 +19,7 @@ use zonoplan::core::zonotope::Zonotope;
 
 use crate::support::http::{ok, post};
 use crate::support::requests::{plan_request, scenario_request, serve_session, session_request};
+use crate::support::sample::end_or_biased;
 use crate::support::TestServer;
 
 const TOL: f64 = 1e-9;
@@ -102,17 +103,7 @@ fn the_sound_remainder_holds_over_reverse_inputs_and_halved_it_does_not() {
         })[0];
         for s in 0..400 {
             // Corners of T_k × U first (where the remainder peaks), then inside.
-            let pick = |lo: f64, hi: f64, rng: &mut ChaCha8Rng| {
-                if s < 64 || rng.random_bool(0.5) {
-                    if rng.random_bool(0.5) {
-                        lo
-                    } else {
-                        hi
-                    }
-                } else {
-                    rng.random_range(lo..=hi)
-                }
-            };
+            let pick = |lo: f64, hi: f64, rng: &mut ChaCha8Rng| end_or_biased(lo, hi, s < 64, rng);
             let dx = State::new(
                 pick(-spread[0], spread[0], &mut rng),
                 pick(-spread[1], spread[1], &mut rng),

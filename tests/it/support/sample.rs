@@ -178,6 +178,18 @@ pub fn biased(lo: f64, hi: f64, rng: &mut ChaCha8Rng) -> f64 {
     }
 }
 
+/// An end of [lo, hi] (either with probability 1/2) when `corner`, else [`biased`]: the
+/// Monte-Carlo checks of a remainder bound draw the corners of the box first, where it peaks.
+pub fn end_or_biased(lo: f64, hi: f64, corner: bool, rng: &mut ChaCha8Rng) -> f64 {
+    if !corner {
+        biased(lo, hi, rng)
+    } else if rng.random_bool(0.5) {
+        lo
+    } else {
+        hi
+    }
+}
+
 /// A box of inputs [lo, hi] (absolute or relative to u*, as the caller uses it).
 pub type InputBox = (Input, Input);
 
