@@ -165,21 +165,26 @@ pub struct FailSafe<'a> {
 
 /// The nominal tube along which the continuations are expanded: the expected states x̄_j
 /// (the exact flow of the nominal plan, clamped into the boxes, from the centre of X_k),
-/// the inputs ū_j and the heading ranges Θ_j, j = 0..N.
+/// the inputs ū_j and the heading ranges Θ_j, j = 0..N. The states and inputs are those
+/// kept in [`Flows`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Tube {
-    pub states: Vec<State>,
-    pub inputs: Vec<Input>,
+pub struct Tube<'f> {
+    pub states: &'f [State],
+    pub inputs: &'f [Input],
     pub theta: Vec<Interval>,
 }
 
-impl Tube {
+impl<'f> Tube<'f> {
     /// Along `step.nominal` (u* where absent) inside the step's boxes. Θ_{j+1} = Θ_j + h·Ω_j:
     /// θ has no model error, so this holds for every state of X_{k+j} under every input of
     /// the boxes (the recursion of `tight::linearise` and of Algorithm 1's θ interval). The
     /// states come from `flows` when they hold this tube's (else they are computed and kept
-    /// there, its samples forgotten).
-    pub fn along(step: &StepData<'_>, boxes: &[InputBox], flows: &mut Flows) -> Self {
+    /// there, its samples forgotten). Returns the tube and the samples' store.
+    pub fn along(
+        step: &StepData<'_>,
+        boxes: &[InputBox],
+        flows: &'f mut Flows,
+    ) -> (Self, &'f mut Samples) {
         let n = boxes.len();
         let c = step.state.center();
         let radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
@@ -201,23 +206,24 @@ impl Tube {
             th = th.add(&Interval::new(step.step * lo[1], step.step * hi[1]));
         }
         theta.push(th);
-        let key = (x0, step.step, inputs);
-        if flows.key.as_ref() != Some(&key) {
+        let fresh = flows.x0 == Some(x0) && flows.step == step.step && flows.inputs == inputs;
+        if !fresh {
             let mut x = x0;
             flows.states.clear();
             flows.states.push(x);
-            for u in &key.2 {
+            for u in &inputs {
                 x = flow(&x, u, step.step);
                 flows.states.push(x);
             }
-            flows.samples.clear();
-            flows.key = Some(key);
+            flows.samples.0.clear();
+            (flows.x0, flows.step, flows.inputs) = (Some(x0), step.step, inputs);
         }
-        Self {
-            states: flows.states.clone(),
-            inputs: flows.key.as_ref().map_or_else(Vec::new, |k| k.2.clone()),
+        let tube = Self {
+            states: &flows.states,
+            inputs: &flows.inputs,
             theta,
-        }
+        };
+        (tube, &mut flows.samples)
     }
 }
 
@@ -228,12 +234,19 @@ impl Tube {
 /// one per step and passes it in [`StepData::passive_flows`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Flows {
-    key: Option<(State, f64, Vec<Input>)>,
+    /// The key: x_k's centre, h and the tube's inputs.
+    x0: Option<State>,
+    step: f64,
+    inputs: Vec<Input>,
     states: Vec<State>,
-    samples: Vec<(State, Matrix3<f64>, Matrix3x2<f64>)>,
+    samples: Samples,
 }
 
-impl Flows {
+/// The continuation samples' (F_τ, A_τ, B_τ) of one [`Flows`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples(Vec<(State, Matrix3<f64>, Matrix3x2<f64>)>);
+
+impl Samples {
     /// The flow of sample `index` for `x`, `u`, `tau`: kept from an earlier call, or
     /// computed now (the samples are asked for in the same order every time).
     fn sample(
@@ -243,12 +256,12 @@ impl Flows {
         u: &Input,
         tau: f64,
     ) -> (State, Matrix3<f64>, Matrix3x2<f64>) {
-        if let Some(f) = self.samples.get(index) {
+        if let Some(f) = self.0.get(index) {
             return *f;
         }
-        debug_assert_eq!(index, self.samples.len());
+        debug_assert_eq!(index, self.0.len());
         let f = flow_and_jacobians(x, u, tau);
-        self.samples.push(f);
+        self.0.push(f);
         f
     }
 }
@@ -413,7 +426,7 @@ impl FailSafe<'_> {
         let mut own = Flows::default();
         let mut kept = step.passive_flows.map(RefCell::borrow_mut);
         let flows = kept.as_deref_mut().unwrap_or(&mut own);
-        let tube = Tube::along(step, boxes, flows);
+        let (tube, flows) = Tube::along(step, boxes, flows);
         let mut next_sample = 0;
         let n = boxes.len();
         let h = step.step;
@@ -466,11 +479,13 @@ impl FailSafe<'_> {
             let (v, w) = (step.u_op[0], step.u_op[1]);
             let segments = nominal_segments(m, step.u_op);
             let sigma = (m / segments) as f64 * h;
+            let mut samples = Vec::with_capacity(segments + 1);
             for (j, g) in generators.iter().map(Borrow::borrow).enumerate() {
                 let xbar = &tube.states[j];
                 let (vi, wi) = (Interval::point(v), Interval::point(w));
                 let l = remainder_up_to(tube.theta[j], vi, wi, (xbar[2], v, w), m as f64 * h);
-                let mut samples = vec![Sample::identity(step.x_op, g, xbar)];
+                samples.clear();
+                samples.push(Sample::identity(step.x_op, g, xbar));
                 for i in 1..=segments {
                     let tau = i as f64 * sigma;
                     let f = flows.sample(next_sample, xbar, step.u_op, tau);
@@ -494,6 +509,7 @@ impl FailSafe<'_> {
         if self.passive.has(FailureMode::Stuck) {
             let segments = stuck_segments(m);
             let sigma = m as f64 * h / segments as f64;
+            let mut samples = Vec::with_capacity(segments + 1);
             for j in 0..n {
                 let g = generators[j].borrow();
                 let (lo, hi) = (step.u_op + boxes[j].lo, step.u_op + boxes[j].hi);
@@ -502,14 +518,13 @@ impl FailSafe<'_> {
                 let (xbar, held) = (&tube.states[j], tube.inputs[j]);
                 let at = (xbar[2], held[0], held[1]);
                 let l = remainder_up_to(tube.theta[j], v, w, at, (m + 1) as f64 * h);
-                let samples: Vec<Sample> = (0..=segments)
-                    .map(|i| {
-                        let tau = h + i as f64 * sigma;
-                        let f = flows.sample(next_sample, xbar, &held, tau);
-                        next_sample += 1;
-                        self.sample(step, xbar, g, (&held, true), &l, (tau, f))
-                    })
-                    .collect();
+                samples.clear();
+                samples.extend((0..=segments).map(|i| {
+                    let tau = h + i as f64 * sigma;
+                    let f = flows.sample(next_sample, xbar, &held, tau);
+                    next_sample += 1;
+                    self.sample(step, xbar, g, (&held, true), &l, (tau, f))
+                }));
                 // samples[0] is τ = h (X_{k+j+1}): the plan's own wall rows bound it less the
                 // bulge of a step of h, enough when the segments are steps of h; a longer
                 // segment's bulge needs both its ends tightened by it, so then the walls are

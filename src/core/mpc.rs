@@ -893,11 +893,15 @@ impl QpLayout {
         }
         let mut passive = Vec::with_capacity(self.passive_rows());
         if let Some((config, _, _)) = &self.passive {
-            let boxes: Vec<InputBox> = match step.passive_bounds {
-                Some(b) => b.to_vec(),
-                None => (0..n).map(|j| step.input_box(j, &self.limits)).collect(),
+            let own: Vec<InputBox>;
+            let boxes = match step.passive_bounds {
+                Some(b) => b,
+                None => {
+                    own = (0..n).map(|j| step.input_box(j, &self.limits)).collect();
+                    &own
+                }
             };
-            self.fail_safe_rows(config, step, &boxes, &generators, &mut passive);
+            self.fail_safe_rows(config, step, boxes, &generators, &mut passive);
             if let (true, Some((limits, h, _))) = (self.brake_rows() > 0, &self.acceleration) {
                 self.brake_failure_rows(
                     step,

@@ -619,7 +619,7 @@ impl Planner {
         let mut passive = GUESS_SEED_FRACTION;
         for _ in 0..GUESS_QPS {
             let held = (GUESS_BOX_FRACTION, passive);
-            match self.guess_iterate(step, nominal, held, &guess, run) {
+            match self.guess_iterate(step, nominal, held, &guess, true, run) {
                 Guessed::Covered => return true,
                 Guessed::Missed(needed, passive_missed) => {
                     if !covers(&guess, &needed) {
@@ -646,8 +646,8 @@ impl Planner {
             }
             let seed = fraction * REFINE_GUESS_RATIO;
             let guess = self.seed_guess(step, nominal, seed);
-            if self.guess_iterate(step, nominal, (fraction, seed), &guess, run) != Guessed::Covered
-            {
+            let held = (fraction, seed);
+            if self.guess_iterate(step, nominal, held, &guess, false, run) != Guessed::Covered {
                 self.trust_region(step, nominal, &[fraction], run);
             }
         }
@@ -669,13 +669,16 @@ impl Planner {
     /// One guess: the QP along `nominal` with the bounds `guess`, held to the trust region
     /// `box_fraction`, its passive-safety continuations bounded over the boxes of
     /// `passive_fraction` (no larger), and its check; a covered plan is accepted and becomes
-    /// the nominal.
+    /// the nominal. `why_missed`: whether a miss must say if the passive rows failed too
+    /// (a guess that enlarges on a miss needs it; a refinement falls back to its trust
+    /// region either way, so its check stops at the first failure).
     fn guess_iterate(
         &mut self,
         step: &TightStep<'_>,
         nominal: &mut Vec<Input>,
         (box_fraction, passive_fraction): (f64, f64),
         guess: &[State],
+        why_missed: bool,
         run: &mut TightRun,
     ) -> Guessed {
         let t0 = Instant::now();
@@ -714,23 +717,24 @@ impl Planner {
         let check = self.linearise(step, nominal, &used);
         let needed = check.model_error.clone();
         let bounded = self.config.zero_model_error || covers(guess, &needed);
-        let passive_held = passive.as_deref().is_none_or(|bounded_over| {
-            // The QP's rows hold for every plan inside the boxes they were bounded over (the
-            // nominal is inside them too); a plan that left them is checked against the
-            // rows bounded over the boxes it spans, sound for it whatever the QP used.
-            bounded_over
-                .iter()
-                .zip(&check.boxes)
-                .all(|(b, used)| b.contains(used))
-                || {
-                    let data = step_data(&self.config, self.time, step, nominal, &lin, guess);
-                    let room = self
-                        .mpc
-                        .layout()
-                        .passive_slack_over(&data, &check.boxes, &qp);
-                    room >= qp.passive_slack.min(0.0) - PASSIVE_CHECK_TOL
-                }
-        });
+        let passive_held = !(bounded || why_missed)
+            || passive.as_deref().is_none_or(|bounded_over| {
+                // The QP's rows hold for every plan inside the boxes they were bounded over (the
+                // nominal is inside them too); a plan that left them is checked against the
+                // rows bounded over the boxes it spans, sound for it whatever the QP used.
+                bounded_over
+                    .iter()
+                    .zip(&check.boxes)
+                    .all(|(b, used)| b.contains(used))
+                    || {
+                        let data = step_data(&self.config, self.time, step, nominal, &lin, guess);
+                        let room = self
+                            .mpc
+                            .layout()
+                            .passive_slack_over(&data, &check.boxes, &qp);
+                        room >= qp.passive_slack.min(0.0) - PASSIVE_CHECK_TOL
+                    }
+            });
         run.estimation_us += t1.elapsed().as_secs_f64() * 1e6;
         let covered = bounded && passive_held;
         let settled = covered && self.settled(&qp, &controls, &qp_boxes);
