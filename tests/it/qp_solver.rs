@@ -26,7 +26,7 @@ use zonoplan::core::qp::agreement::{
     assert_agreement, check_against_clarabel, check_expecting, check_one, check_one_with,
     expected_status, Agreement, Solver,
 };
-use zonoplan::core::qp::random::random_mixed;
+use zonoplan::core::qp::random::{random_mixed, random_mixed_of};
 use zonoplan::core::qp::MpcQpData;
 use zonoplan::core::session::{SessionSpec, SessionStep};
 use zonoplan::core::unicycle::{discretize, State};
@@ -287,6 +287,40 @@ fn active_set_agrees_with_clarabel_on_planner_and_random_qps() {
         presets.with_state_rows_active,
         presets.optimal
     );
+}
+
+/// Both solvers on QPs of other motion models' sizes (`core::qp` is generic over the state
+/// and input dimensions): five states and two inputs (a second-order unicycle's x, y, θ,
+/// v, ω under accelerations) and three states and three inputs (an omnidirectional base),
+/// 2,500 seeded random instances of each size and every kind, held to the agreement of the
+/// unicycle's QPs.
+#[test]
+fn both_solvers_agree_with_clarabel_on_qps_of_other_model_sizes() {
+    fn agree<const NX: usize, const NU: usize>(label: &str, base: u64) {
+        for solver in [Solver::ActiveSet, Solver::Riccati] {
+            let mut acc = Agreement::default();
+            for seed in 0..2_500u64 {
+                let (data, kind) = random_mixed_of::<NX, NU>(base + seed, 16, 6);
+                let want = expected_status(&data, kind);
+                check_expecting(solver, seed, &data, kind, want, &mut acc);
+            }
+            assert_agreement(&format!("{label} {solver:?}"), &acc);
+            assert!(
+                acc.optimal >= 1_000 && acc.infeasible >= 200,
+                "{label} {solver:?}: {} optimal, {} infeasible",
+                acc.optimal,
+                acc.infeasible
+            );
+            assert!(
+                acc.with_state_rows_active * 4 >= acc.optimal,
+                "{label} {solver:?}: the walls bind in {} of {}",
+                acc.with_state_rows_active,
+                acc.optimal
+            );
+        }
+    }
+    agree::<5, 2>("5 states, 2 inputs", 0x5a5a_0000);
+    agree::<3, 3>("3 states, 3 inputs", 0x3e3e_0000);
 }
 
 /// The same agreement for the Riccati interior-point method: the planner QPs of every

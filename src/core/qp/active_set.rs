@@ -14,7 +14,7 @@
 //! no r_j > 0, i.e. n_p is a nonpositive combination of active normals (infeasible,
 //! step 2(c)(i) of the paper).
 
-use nalgebra::{Matrix3, Matrix3x2, Vector2, Vector3};
+use nalgebra::{SMatrix, SVector};
 
 use super::linalg::{at, cholesky_in_place, dot, givens, inverse_transpose_lower, rotate_columns};
 use super::QpSettings;
@@ -24,7 +24,7 @@ use super::QpSettings;
 /// Constraint k < m is row k of C (row-major, n wide, only the first `row_len[k]` entries
 /// are read); k = m + 2i is u_i ≤ hi_i and k = m + 2i + 1 is u_i ≥ lo_i.
 #[derive(Debug, Clone, Copy)]
-pub struct DenseQp<'a> {
+pub struct DenseQp<'a, const NX: usize = 3, const NU: usize = 2> {
     pub n: usize,
     /// Column-major n × n, symmetric positive definite.
     pub h: &'a [f64],
@@ -36,21 +36,21 @@ pub struct DenseQp<'a> {
     pub hi: &'a [f64],
     /// The rows' origin, if they are MPC state rows: then all of C u costs one O(N)
     /// simulation instead of O(m·n) dot products.
-    pub steps: Option<StepRows<'a>>,
+    pub steps: Option<StepRows<'a, NX, NU>>,
 }
 
 /// Row k of C is a_k' S_j with S_j u the position of step j = 1 + k / rows_per_step under
 /// dx_{i+1} = A_i dx_i + B_i du_i, dx_0 = 0 (see `condense`).
 #[derive(Debug, Clone, Copy)]
-pub struct StepRows<'a> {
-    pub a: &'a [Matrix3<f64>],
-    pub b: &'a [Matrix3x2<f64>],
+pub struct StepRows<'a, const NX: usize = 3, const NU: usize = 2> {
+    pub a: &'a [SMatrix<f64, NX, NX>],
+    pub b: &'a [SMatrix<f64, NX, NU>],
     /// a_k, unit length.
     pub normals: &'a [[f64; 2]],
     pub rows_per_step: usize,
 }
 
-impl DenseQp<'_> {
+impl<const NX: usize, const NU: usize> DenseQp<'_, NX, NU> {
     pub fn n_rows(&self) -> usize {
         self.d.len()
     }
@@ -250,7 +250,11 @@ impl ActiveSetSolver {
     /// over to a changed problem (the next control step) is a proof or is refused, never
     /// a guess. O(|y|·n); the box rows of the certificate are left out, the minimum over
     /// the box taking their place.
-    pub fn certificate_holds(&mut self, qp: &DenseQp<'_>, tol: f64) -> bool {
+    pub fn certificate_holds<const NX: usize, const NU: usize>(
+        &mut self,
+        qp: &DenseQp<'_, NX, NU>,
+        tol: f64,
+    ) -> bool {
         debug_assert_eq!((qp.n, qp.n_rows()), (self.n, self.m));
         if self.certificate.is_empty() {
             return false;
@@ -293,7 +297,7 @@ impl ActiveSetSolver {
     }
 
     /// dv = J'n_k with n_k = −c_k.
-    fn jt_normal(&mut self, qp: &DenseQp<'_>, k: usize) {
+    fn jt_normal<const NX: usize, const NU: usize>(&mut self, qp: &DenseQp<'_, NX, NU>, k: usize) {
         let n = self.n;
         if k < self.m {
             let row = qp.row(k);
@@ -386,7 +390,7 @@ impl ActiveSetSolver {
 
     /// The equality-constrained solution for the current active set (§3, eq. 3.6):
     /// y = R⁻ᵀ(b_A − N_A'u0), λ = R⁻¹y (into `rstep`), u = u0 + J₁y (into `x`).
-    fn equality_solution(&mut self, qp: &DenseQp<'_>) {
+    fn equality_solution<const NX: usize, const NU: usize>(&mut self, qp: &DenseQp<'_, NX, NU>) {
         let n = self.n;
         let q = self.q();
         for i in 0..q {
@@ -408,14 +412,14 @@ impl ActiveSetSolver {
     }
 
     /// Every slack at `self.x` into `self.slacks`.
-    fn fill_slacks(&mut self, qp: &DenseQp<'_>) {
+    fn fill_slacks<const NX: usize, const NU: usize>(&mut self, qp: &DenseQp<'_, NX, NU>) {
         let m = self.m;
         match qp.steps {
             Some(steps) if steps.rows_per_step > 0 => {
                 let rps = steps.rows_per_step;
-                let mut dx = Vector3::zeros();
+                let mut dx = SVector::<f64, NX>::zeros();
                 for j in 0..steps.a.len() {
-                    let du = Vector2::new(self.x[2 * j], self.x[2 * j + 1]);
+                    let du = SVector::<f64, NU>::from_column_slice(&self.x[NU * j..NU * (j + 1)]);
                     dx = steps.a[j] * dx + steps.b[j] * du;
                     for k in j * rps..(j + 1) * rps {
                         let a = steps.normals[k];
@@ -441,7 +445,7 @@ impl ActiveSetSolver {
     }
 
     /// Largest violation −s_k(x) over all constraints.
-    fn max_violation(&mut self, qp: &DenseQp<'_>) -> f64 {
+    fn max_violation<const NX: usize, const NU: usize>(&mut self, qp: &DenseQp<'_, NX, NU>) -> f64 {
         self.fill_slacks(qp);
         self.worst_slack_violation()
     }
@@ -451,7 +455,12 @@ impl ActiveSetSolver {
         self.slacks.iter().fold(f64::NEG_INFINITY, |v, s| v.max(-s))
     }
 
-    pub fn solve(&mut self, qp: &DenseQp<'_>, warm: &[usize], st: &QpSettings) -> DualOutcome {
+    pub fn solve<const NX: usize, const NU: usize>(
+        &mut self,
+        qp: &DenseQp<'_, NX, NU>,
+        warm: &[usize],
+        st: &QpSettings,
+    ) -> DualOutcome {
         let n = self.n;
         debug_assert_eq!(qp.n, n);
         debug_assert_eq!(qp.n_rows(), self.m);
@@ -490,7 +499,12 @@ impl ActiveSetSolver {
     /// Factorises the independent warm rows, then drops negative multipliers one at a
     /// time until the equality-constrained point is dual feasible (the precondition of
     /// the dual method); an empty set (the unconstrained minimum) always is.
-    fn warm_start(&mut self, qp: &DenseQp<'_>, warm: &[usize], st: &QpSettings) {
+    fn warm_start<const NX: usize, const NU: usize>(
+        &mut self,
+        qp: &DenseQp<'_, NX, NU>,
+        warm: &[usize],
+        st: &QpSettings,
+    ) {
         let total = qp.n_constraints();
         for &k in warm {
             if k >= total || self.is_active[k] || self.q() == self.n {
@@ -521,9 +535,9 @@ impl ActiveSetSolver {
     }
 
     /// Steps 1–2 of the paper from a dual-feasible (x, A, λ).
-    fn dual_iterations(
+    fn dual_iterations<const NX: usize, const NU: usize>(
         &mut self,
-        qp: &DenseQp<'_>,
+        qp: &DenseQp<'_, NX, NU>,
         st: &QpSettings,
         max_iter: usize,
     ) -> DualOutcome {
@@ -619,7 +633,11 @@ impl ActiveSetSolver {
     }
 
     /// Polish (optional) and verify the KKT conditions at the returned point.
-    fn finish(&mut self, qp: &DenseQp<'_>, st: &QpSettings) -> DualOutcome {
+    fn finish<const NX: usize, const NU: usize>(
+        &mut self,
+        qp: &DenseQp<'_, NX, NU>,
+        st: &QpSettings,
+    ) -> DualOutcome {
         let n = self.n;
         let q = self.q();
         // `dual_iterations` returns `Optimal` right after filling the slacks of this x.

@@ -55,7 +55,10 @@ pub struct Agreement {
 }
 
 /// The status the construction of `kind` guarantees, if any.
-pub fn expected_status(data: &MpcQpData, kind: InstanceKind) -> Option<QpStatus> {
+pub fn expected_status<const NX: usize, const NU: usize>(
+    data: &MpcQpData<NX, NU>,
+    kind: InstanceKind,
+) -> Option<QpStatus> {
     if data.rows_per_step < 2 {
         return None;
     }
@@ -92,7 +95,7 @@ struct Ours {
     active_set_finish: bool,
 }
 
-fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
+fn solve_ours<const NX: usize, const NU: usize>(solver: Solver, data: &MpcQpData<NX, NU>) -> Ours {
     let qp = data.view();
     let m = data.horizon * data.rows_per_step;
     match solver {
@@ -129,9 +132,9 @@ fn solve_ours(solver: Solver, data: &MpcQpData) -> Ours {
     }
 }
 
-pub fn check_against_clarabel(
+pub fn check_against_clarabel<const NX: usize, const NU: usize>(
     seed: u64,
-    data: &MpcQpData,
+    data: &MpcQpData<NX, NU>,
     kind: InstanceKind,
     acc: &mut Agreement,
 ) {
@@ -145,10 +148,10 @@ pub fn check_against_clarabel(
     );
 }
 
-pub fn check_expecting(
+pub fn check_expecting<const NX: usize, const NU: usize>(
     solver: Solver,
     seed: u64,
-    data: &MpcQpData,
+    data: &MpcQpData<NX, NU>,
     kind: InstanceKind,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
@@ -162,17 +165,17 @@ pub fn check_expecting(
 }
 
 /// [`check_one_with`] the active-set solver.
-pub fn check_one(
-    data: &MpcQpData,
+pub fn check_one<const NX: usize, const NU: usize>(
+    data: &MpcQpData<NX, NU>,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) -> Result<(), String> {
     check_one_with(Solver::ActiveSet, data, expected, acc)
 }
 
-pub fn check_one_with(
+pub fn check_one_with<const NX: usize, const NU: usize>(
     solver: Solver,
-    data: &MpcQpData,
+    data: &MpcQpData<NX, NU>,
     expected: Option<QpStatus>,
     acc: &mut Agreement,
 ) -> Result<(), String> {

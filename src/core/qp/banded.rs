@@ -5,7 +5,7 @@
 //! polish ([`super::polish`]). Inequality ids are those of [`ConstraintNumbering`]; the
 //! rows of step 0 do not depend on u and are only checked ([`StageRows::fill`]).
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::SVector;
 
 use super::{Constraint, ConstraintNumbering, MpcQp};
 
@@ -25,14 +25,14 @@ pub enum Row {
 
 /// The inequalities of one QP, normalised, sized once for (N, rows per step).
 #[derive(Debug, Clone)]
-pub struct StageRows {
-    pub numbering: ConstraintNumbering,
+pub struct StageRows<const NU: usize = 2> {
+    pub numbering: ConstraintNumbering<NU>,
     rows: Vec<Row>,
     d: Vec<f64>,
 }
 
-impl StageRows {
-    pub fn new(numbering: ConstraintNumbering) -> Self {
+impl<const NU: usize> StageRows<NU> {
+    pub fn new(numbering: ConstraintNumbering<NU>) -> Self {
         let m = numbering.n_constraints();
         Self {
             numbering,
@@ -63,7 +63,7 @@ impl StageRows {
 
     /// Loads the rows of `qp` (normalised to |a| = 1, as the condensed solver does). False
     /// if a row of step 0 is violated by more than `feas_tol`: then no u is feasible.
-    pub fn fill(&mut self, qp: &MpcQp<'_>, feas_tol: f64) -> bool {
+    pub fn fill<const NX: usize>(&mut self, qp: &MpcQp<'_, NX, NU>, feas_tol: f64) -> bool {
         let rps = qp.rows_per_step;
         let unit = |k: usize| {
             let a = qp.rows[k];
@@ -110,7 +110,12 @@ impl StageRows {
     }
 
     /// C_id z at states `x` (dx_0..dx_N) and inputs `u` (du_0..du_{N−1}).
-    pub fn eval(&self, id: usize, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+    pub fn eval<const NX: usize>(
+        &self,
+        id: usize,
+        x: &[SVector<f64, NX>],
+        u: &[SVector<f64, NU>],
+    ) -> f64 {
         match self.rows[id] {
             Row::Position { step, normal } => normal[0] * x[step][0] + normal[1] * x[step][1],
             Row::Input {
@@ -122,7 +127,11 @@ impl StageRows {
     }
 
     /// Largest C_id z − d_id over every inequality (≤ 0 when feasible).
-    pub fn max_violation(&self, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+    pub fn max_violation<const NX: usize>(
+        &self,
+        x: &[SVector<f64, NX>],
+        u: &[SVector<f64, NU>],
+    ) -> f64 {
         (0..self.rows.len()).fold(f64::NEG_INFINITY, |m, id| {
             m.max(self.eval(id, x, u) - self.d[id])
         })
@@ -130,7 +139,11 @@ impl StageRows {
 }
 
 /// dx_0..dx_N under `u` from the dynamics of `qp`, into `x` (no allocation once sized).
-pub fn simulate_into(qp: &MpcQp<'_>, u: &[Vector2<f64>], x: &mut Vec<Vector3<f64>>) {
+pub fn simulate_into<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+    u: &[SVector<f64, NU>],
+    x: &mut Vec<SVector<f64, NX>>,
+) {
     x.clear();
     x.push(qp.dx0);
     for j in 0..qp.horizon {
@@ -140,14 +153,22 @@ pub fn simulate_into(qp: &MpcQp<'_>, u: &[Vector2<f64>], x: &mut Vec<Vector3<f64
 }
 
 /// The objective of the module docs of [`super`] at (x, u), constant included.
-pub fn objective(qp: &MpcQp<'_>, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 {
+pub fn objective<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+    x: &[SVector<f64, NX>],
+    u: &[SVector<f64, NU>],
+) -> f64 {
     let mut f = 0.0;
     for (j, xj) in x.iter().enumerate() {
         let (w, q) = (qp.w[j], qp.q[j]);
         f += w[0] * xj[0] * xj[0] + w[1] * xj[1] * xj[1] + q[0] * xj[0] + q[1] * xj[1];
     }
     for uj in u {
-        f += qp.r[0] * uj[0] * uj[0] + qp.r[1] * uj[1] * uj[1];
+        let mut input = qp.r[0] * uj[0] * uj[0];
+        for i in 1..NU {
+            input += qp.r[i] * uj[i] * uj[i];
+        }
+        f += input;
     }
     f
 }
@@ -165,6 +186,6 @@ pub fn objective(qp: &MpcQp<'_>, x: &[Vector3<f64>], u: &[Vector2<f64>]) -> f64 
 /// 1 / scale. In the polish the KKT blocks are then of one order, the static
 /// regularisation is small against all of them, and the refinement's residual test is
 /// relative to a right-hand side of moderate size.
-pub fn cost_scale(qp: &MpcQp<'_>) -> f64 {
-    (2.0 * qp.r[0].min(qp.r[1])).max(1e-300)
+pub fn cost_scale<const NX: usize, const NU: usize>(qp: &MpcQp<'_, NX, NU>) -> f64 {
+    (2.0 * qp.r.iter().copied().fold(f64::INFINITY, f64::min)).max(1e-300)
 }

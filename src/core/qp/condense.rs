@@ -2,7 +2,8 @@
 //!
 //! dx_j = x̄_j + Σ_{i<j} G_{j,i} du_i with the free response x̄_0 = dx_0,
 //! x̄_{j+1} = A_j x̄_j + c_j and G_{j+1,j} = B_j, G_{j+1,i} = A_j G_{j,i} (i < j).
-//! Only the position rows S_{j,i} = [I₂ 0] G_{j,i} enter cost and rows. With
+//! Only the position rows S_{j,i} = [I₂ 0] G_{j,i} enter cost and rows (dx_j ∈ R^NX with
+//! the position first, du_j ∈ R^NU, as in [`super`]'s conventions). With
 //! W̃_j = [I₂ 0]' diag(w_j) [I₂ 0], the cost Hessian blocks
 //! H_{i,k} = 2 Σ_{j>max(i,k)} G_{j,i}' W̃_j G_{j,k} + 2R δ_{ik} factor through the
 //! cost-to-go M_m = W̃_m + A_m' M_{m+1} A_m, M_N = W̃_N: for i ≤ k,
@@ -10,41 +11,41 @@
 //! The gradient likewise: g_i = B_i' λ_{i+1}, λ_m = v_m + A_m' λ_{m+1}, λ_N = v_N,
 //! v_j = [I₂ 0]'(2 diag(w_j) p̄_j + q_j). General A_j, B_j throughout.
 
-use nalgebra::{Matrix3, Matrix3x2, Vector3};
+use nalgebra::{SMatrix, SVector};
 
 use super::active_set::{DenseQp, StepRows};
 use super::MpcQp;
 
 /// The condensed QP's buffers, sized once for (N, rows per step).
 #[derive(Debug, Clone)]
-pub struct Condensed {
+pub struct Condensed<const NX: usize = 3, const NU: usize = 2> {
     horizon: usize,
     rows_per_step: usize,
     /// Rows over (dx_j, du_j) after the state rows (`super::ExtraRow`).
     extra_rows: usize,
     /// x̄_j, j = 0..N.
-    free: Vec<Vector3<f64>>,
+    free: Vec<SVector<f64, NX>>,
     /// G_{j,i}, j = 1..N, i < j, at `tri(j, i)`.
-    sens: Vec<Matrix3x2<f64>>,
+    sens: Vec<SMatrix<f64, NX, NU>>,
     /// M_m, m = 0..N (m = 0 unused).
-    cost_to_go: Vec<Matrix3<f64>>,
+    cost_to_go: Vec<SMatrix<f64, NX, NX>>,
     /// M_{k+1} B_k, k < N.
-    mb: Vec<Matrix3x2<f64>>,
+    mb: Vec<SMatrix<f64, NX, NU>>,
     /// λ_m, m = 0..N.
-    costate: Vec<Vector3<f64>>,
-    /// H, column-major 2N × 2N.
+    costate: Vec<SVector<f64, NX>>,
+    /// H, column-major NU·N × NU·N.
     h: Vec<f64>,
     g: Vec<f64>,
-    /// State rows of j = 1..N over u, row-major (2N wide); row of step j uses 2j entries;
-    /// then the extra rows (one of step j uses 2(j + 1) entries, 2N at j = N).
+    /// State rows of j = 1..N over u, row-major (NU·N wide); row of step j uses NU·j
+    /// entries; then the extra rows (one of step j uses NU(j + 1) entries, NU·N at j = N).
     c: Vec<f64>,
     row_len: Vec<usize>,
     d: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
     /// A_j, B_j and the unit row normals of j = 1..N, for O(N) evaluations of C u.
-    a: Vec<Matrix3<f64>>,
-    b: Vec<Matrix3x2<f64>>,
+    a: Vec<SMatrix<f64, NX, NX>>,
+    b: Vec<SMatrix<f64, NX, NU>>,
     normals: Vec<[f64; 2]>,
     constant: f64,
 }
@@ -54,25 +55,25 @@ fn tri(j: usize, i: usize) -> usize {
     j * (j - 1) / 2 + i
 }
 
-impl Condensed {
+impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
     pub fn new(horizon: usize, rows_per_step: usize) -> Self {
         Self::with_extra(horizon, rows_per_step, 0)
     }
 
     /// Buffers for the state rows and `extra_rows` rows over (dx_j, du_j).
     pub fn with_extra(horizon: usize, rows_per_step: usize, extra_rows: usize) -> Self {
-        let n = 2 * horizon;
+        let n = NU * horizon;
         let steps = horizon * rows_per_step;
         let m = steps + extra_rows;
         Self {
             horizon,
             rows_per_step,
             extra_rows,
-            free: vec![Vector3::zeros(); horizon + 1],
-            sens: vec![Matrix3x2::zeros(); horizon * (horizon + 1) / 2],
-            cost_to_go: vec![Matrix3::zeros(); horizon + 1],
-            mb: vec![Matrix3x2::zeros(); horizon],
-            costate: vec![Vector3::zeros(); horizon + 1],
+            free: vec![SVector::zeros(); horizon + 1],
+            sens: vec![SMatrix::zeros(); horizon * (horizon + 1) / 2],
+            cost_to_go: vec![SMatrix::zeros(); horizon + 1],
+            mb: vec![SMatrix::zeros(); horizon],
+            costate: vec![SVector::zeros(); horizon + 1],
             h: vec![0.0; n * n],
             g: vec![0.0; n],
             c: vec![0.0; m * n],
@@ -80,8 +81,8 @@ impl Condensed {
             d: vec![0.0; m],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
-            a: vec![Matrix3::zeros(); horizon],
-            b: vec![Matrix3x2::zeros(); horizon],
+            a: vec![SMatrix::zeros(); horizon],
+            b: vec![SMatrix::zeros(); horizon],
             normals: vec![[0.0; 2]; steps],
             constant: 0.0,
         }
@@ -112,9 +113,9 @@ impl Condensed {
         self.constant
     }
 
-    pub fn problem(&self) -> DenseQp<'_> {
+    pub fn problem(&self) -> DenseQp<'_, NX, NU> {
         DenseQp {
-            n: 2 * self.horizon,
+            n: NU * self.horizon,
             h: &self.h,
             g: &self.g,
             c: &self.c,
@@ -133,9 +134,9 @@ impl Condensed {
 
     /// Condenses `qp`. `false` if a row of step 0 (constant given dx_0) is violated by
     /// more than `feas_tol`: the QP is infeasible whatever u.
-    pub fn fill(&mut self, qp: &MpcQp<'_>, feas_tol: f64) -> bool {
+    pub fn fill(&mut self, qp: &MpcQp<'_, NX, NU>, feas_tol: f64) -> bool {
         let nh = self.horizon;
-        let n = 2 * nh;
+        let n = NU * nh;
         let rps = self.rows_per_step;
 
         self.a.copy_from_slice(qp.a);
@@ -153,11 +154,15 @@ impl Condensed {
         // Constant, cost-to-go and costate (backward).
         let weight = |j: usize| {
             let w = qp.w[j];
-            Matrix3::new(w[0], 0.0, 0.0, 0.0, w[1], 0.0, 0.0, 0.0, 0.0)
+            let mut m = SMatrix::<f64, NX, NX>::zeros();
+            (m[(0, 0)], m[(1, 1)]) = (w[0], w[1]);
+            m
         };
-        let linear = |j: usize, p: &Vector3<f64>| {
+        let linear = |j: usize, p: &SVector<f64, NX>| {
             let (w, q) = (qp.w[j], qp.q[j]);
-            Vector3::new(2.0 * w[0] * p[0] + q[0], 2.0 * w[1] * p[1] + q[1], 0.0)
+            let mut v = SVector::<f64, NX>::zeros();
+            (v[0], v[1]) = (2.0 * w[0] * p[0] + q[0], 2.0 * w[1] * p[1] + q[1]);
+            v
         };
         let mut constant = 0.0;
         for j in 0..=nh {
@@ -177,23 +182,27 @@ impl Condensed {
         for k in 0..nh {
             self.mb[k] = self.cost_to_go[k + 1] * qp.b[k];
             let gk = qp.b[k].transpose() * self.costate[k + 1];
-            self.g[2 * k] = gk[0];
-            self.g[2 * k + 1] = gk[1];
+            self.g[NU * k..NU * (k + 1)].copy_from_slice(gk.as_slice());
         }
         for k in 0..nh {
             for i in 0..=k {
                 let mut blk = 2.0 * (self.sens[tri(k + 1, i)].transpose() * self.mb[k]);
                 if i == k {
-                    blk[(0, 0)] += 2.0 * qp.r[0];
-                    blk[(1, 1)] += 2.0 * qp.r[1];
+                    for c in 0..NU {
+                        blk[(c, c)] += 2.0 * qp.r[c];
+                    }
                     // Exactly symmetric diagonal blocks, whatever the rounding.
-                    let off = 0.5 * (blk[(0, 1)] + blk[(1, 0)]);
-                    blk[(0, 1)] = off;
-                    blk[(1, 0)] = off;
+                    for a in 0..NU {
+                        for b in a + 1..NU {
+                            let off = 0.5 * (blk[(a, b)] + blk[(b, a)]);
+                            blk[(a, b)] = off;
+                            blk[(b, a)] = off;
+                        }
+                    }
                 }
-                for a in 0..2 {
-                    for b in 0..2 {
-                        let (ri, ck) = (2 * i + a, 2 * k + b);
+                for a in 0..NU {
+                    for b in 0..NU {
+                        let (ri, ck) = (NU * i + a, NU * k + b);
                         self.h[ri + ck * n] = blk[(a, b)];
                         self.h[ck + ri * n] = blk[(a, b)];
                     }
@@ -203,9 +212,9 @@ impl Condensed {
 
         // Input box.
         for j in 0..nh {
-            for k in 0..2 {
-                self.lo[2 * j + k] = qp.input_lo[j][k];
-                self.hi[2 * j + k] = qp.input_hi[j][k];
+            for k in 0..NU {
+                self.lo[NU * j + k] = qp.input_lo[j][k];
+                self.hi[NU * j + k] = qp.input_hi[j][k];
             }
         }
 
@@ -226,10 +235,11 @@ impl Condensed {
                 let row = &mut self.c[dst * n..(dst + 1) * n];
                 for i in 0..j {
                     let s = &self.sens[tri(j, i)];
-                    row[2 * i] = s[(0, 0)] * a[0] + s[(1, 0)] * a[1];
-                    row[2 * i + 1] = s[(0, 1)] * a[0] + s[(1, 1)] * a[1];
+                    for c in 0..NU {
+                        row[NU * i + c] = s[(0, c)] * a[0] + s[(1, c)] * a[1];
+                    }
                 }
-                self.row_len[dst] = 2 * j;
+                self.row_len[dst] = NU * j;
                 self.normals[dst] = a;
                 self.d[dst] = beta - (a[0] * p[0] + a[1] * p[1]);
             }
@@ -241,7 +251,7 @@ impl Condensed {
         let first = nh * rps;
         for (e, row) in qp.extra.iter().enumerate() {
             let (j, dst) = (row.step.min(nh), first + e);
-            if row.state == [0.0; 3] && row.input == [0.0; 2] && row.previous == [0.0; 2] {
+            if row.is_constant() {
                 // A row out of reach (0 ≤ β): nothing to condense.
                 self.row_len[dst] = 0;
                 self.d[dst] = row.bound;
@@ -250,25 +260,24 @@ impl Condensed {
                 }
                 continue;
             }
-            let coeff = Vector3::from(row.state);
+            let coeff = SVector::<f64, NX>::from(row.state);
             let c = &mut self.c[dst * n..(dst + 1) * n];
             for i in 0..j {
                 let v = self.sens[tri(j, i)].transpose() * coeff;
-                c[2 * i] = v[0];
-                c[2 * i + 1] = v[1];
+                c[NU * i..NU * (i + 1)].copy_from_slice(v.as_slice());
             }
-            let mut len = 2 * j;
+            let mut len = NU * j;
             if j < nh {
-                c[2 * j] = row.input[0];
-                c[2 * j + 1] = row.input[1];
-                if row.input != [0.0, 0.0] {
-                    len = 2 * (j + 1);
+                c[NU * j..NU * (j + 1)].copy_from_slice(&row.input);
+                if row.input != [0.0; NU] {
+                    len = NU * (j + 1);
                 }
             }
-            if j > 0 && row.previous != [0.0, 0.0] {
-                c[2 * (j - 1)] += row.previous[0];
-                c[2 * (j - 1) + 1] += row.previous[1];
-                len = len.max(2 * j);
+            if j > 0 && row.previous != [0.0; NU] {
+                for (ci, p) in c[NU * (j - 1)..NU * j].iter_mut().zip(&row.previous) {
+                    *ci += p;
+                }
+                len = len.max(NU * j);
             }
             self.row_len[dst] = len;
             self.d[dst] = row.bound - coeff.dot(&self.free[j]);

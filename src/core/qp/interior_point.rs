@@ -20,7 +20,7 @@
 //! method finishes from the last guess, exactly. Infeasibility is certified, not guessed: y on the position rows, scaled,
 //! tends to a Farkas certificate ([`farkas_certificate`]), checked at every iteration.
 
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{SMatrix, SVector};
 
 use super::banded::{cost_scale, Row, StageRows};
 use super::polish::{PolishOutcome, PolishSettings, Polisher};
@@ -76,20 +76,20 @@ pub struct IpmSummary {
 
 /// Every buffer of the method, sized once for (N, rows per step).
 #[derive(Debug)]
-pub struct InteriorPoint {
-    numbering: ConstraintNumbering,
+pub struct InteriorPoint<const NX: usize = 3, const NU: usize = 2> {
+    numbering: ConstraintNumbering<NU>,
     settings: IpmSettings,
-    rows: StageRows,
-    riccati: Riccati,
-    polisher: Polisher,
-    q_mat: Vec<Matrix3<f64>>,
-    r_diag: Vec<Vector2<f64>>,
-    q_lin: Vec<Vector3<f64>>,
-    r_lin: Vec<Vector2<f64>>,
-    x: Vec<Vector3<f64>>,
-    u: Vec<Vector2<f64>>,
-    x_new: Vec<Vector3<f64>>,
-    u_new: Vec<Vector2<f64>>,
+    rows: StageRows<NU>,
+    riccati: Riccati<NX, NU>,
+    polisher: Polisher<NX, NU>,
+    q_mat: Vec<SMatrix<f64, NX, NX>>,
+    r_diag: Vec<SVector<f64, NU>>,
+    q_lin: Vec<SVector<f64, NX>>,
+    r_lin: Vec<SVector<f64, NU>>,
+    x: Vec<SVector<f64, NX>>,
+    u: Vec<SVector<f64, NU>>,
+    x_new: Vec<SVector<f64, NX>>,
+    u_new: Vec<SVector<f64, NU>>,
     s: Vec<f64>,
     y: Vec<f64>,
     cz: Vec<f64>,
@@ -102,16 +102,16 @@ pub struct InteriorPoint {
     dy_aff: Vec<f64>,
     guess: Vec<bool>,
     tried: Vec<bool>,
-    lambda: Vec<Vector3<f64>>,
-    finish: QpWorkspace,
+    lambda: Vec<SVector<f64, NX>>,
+    finish: QpWorkspace<NX, NU>,
     finish_ids: Vec<usize>,
     /// The last optimal solve's du_j.
-    du: Vec<[f64; 2]>,
+    du: Vec<[f64; NU]>,
     /// The objective is divided by this inside the iterations (see [`cost_scale`]).
     cost_scale: f64,
 }
 
-impl InteriorPoint {
+impl<const NX: usize, const NU: usize> InteriorPoint<NX, NU> {
     pub fn new(horizon: usize, rows_per_step: usize, settings: IpmSettings) -> Self {
         let numbering = ConstraintNumbering {
             horizon,
@@ -124,14 +124,14 @@ impl InteriorPoint {
             rows: StageRows::new(numbering),
             riccati: Riccati::new(n),
             polisher: Polisher::new(numbering),
-            q_mat: vec![Matrix3::zeros(); n + 1],
-            r_diag: vec![Vector2::zeros(); n],
-            q_lin: vec![Vector3::zeros(); n + 1],
-            r_lin: vec![Vector2::zeros(); n],
-            x: vec![Vector3::zeros(); n + 1],
-            u: vec![Vector2::zeros(); n],
-            x_new: vec![Vector3::zeros(); n + 1],
-            u_new: vec![Vector2::zeros(); n],
+            q_mat: vec![SMatrix::zeros(); n + 1],
+            r_diag: vec![SVector::zeros(); n],
+            q_lin: vec![SVector::zeros(); n + 1],
+            r_lin: vec![SVector::zeros(); n],
+            x: vec![SVector::zeros(); n + 1],
+            u: vec![SVector::zeros(); n],
+            x_new: vec![SVector::zeros(); n + 1],
+            u_new: vec![SVector::zeros(); n],
             s: vec![0.0; m],
             y: vec![0.0; m],
             cz: vec![0.0; m],
@@ -144,15 +144,15 @@ impl InteriorPoint {
             dy_aff: vec![0.0; m],
             guess: vec![false; m],
             tried: vec![false; m],
-            lambda: vec![Vector3::zeros(); n + 1],
+            lambda: vec![SVector::zeros(); n + 1],
             finish: QpWorkspace::new(n, rows_per_step, QpSettings::default()),
             finish_ids: Vec::with_capacity(m),
-            du: vec![[0.0; 2]; n],
+            du: vec![[0.0; NU]; n],
             cost_scale: 1.0,
         }
     }
 
-    pub fn numbering(&self) -> ConstraintNumbering {
+    pub fn numbering(&self) -> ConstraintNumbering<NU> {
         self.numbering
     }
 
@@ -193,7 +193,7 @@ impl InteriorPoint {
     }
 
     /// du_j of the last optimal solve.
-    pub fn du(&self, j: usize) -> [f64; 2] {
+    pub fn du(&self, j: usize) -> [f64; NU] {
         self.du[j]
     }
 
@@ -203,12 +203,12 @@ impl InteriorPoint {
     }
 
     /// Solves `qp` (its sizes must be this workspace's). Allocation-free.
-    pub fn solve(&mut self, qp: &MpcQp<'_>) -> IpmSummary {
+    pub fn solve(&mut self, qp: &MpcQp<'_, NX, NU>) -> IpmSummary {
         let mut summary = self.interior_point(qp);
         match summary.status {
             QpStatus::Optimal => {
                 for (d, u) in self.du.iter_mut().zip(self.polisher.u()) {
-                    *d = [u[0], u[1]];
+                    *d = (*u).into();
                 }
             }
             QpStatus::NumericalFailure => {
@@ -244,7 +244,7 @@ impl InteriorPoint {
         summary
     }
 
-    fn interior_point(&mut self, qp: &MpcQp<'_>) -> IpmSummary {
+    fn interior_point(&mut self, qp: &MpcQp<'_, NX, NU>) -> IpmSummary {
         qp.check_lengths();
         assert_eq!(qp.horizon, self.numbering.horizon, "workspace horizon");
         assert_eq!(
@@ -391,7 +391,7 @@ impl InteriorPoint {
     /// of the accepted point.
     fn polish_and_repair(
         &mut self,
-        qp: &MpcQp<'_>,
+        qp: &MpcQp<'_, NX, NU>,
         summary: &mut IpmSummary,
     ) -> Option<(f64, f64)> {
         let st = self.settings;
@@ -436,14 +436,15 @@ impl InteriorPoint {
     }
 
     /// H + C'ΣC stage by stage (Σ_i = y_i / s_i), factorised by the Riccati recursion.
-    fn newton_matrix(&mut self, qp: &MpcQp<'_>) -> bool {
+    fn newton_matrix(&mut self, qp: &MpcQp<'_, NX, NU>) -> bool {
         let k = 2.0 / self.cost_scale;
         for j in 0..=qp.horizon {
-            self.q_mat[j] =
-                Matrix3::from_diagonal(&Vector3::new(k * qp.w[j][0], k * qp.w[j][1], 0.0));
+            let mut q = SMatrix::<f64, NX, NX>::zeros();
+            (q[(0, 0)], q[(1, 1)]) = (k * qp.w[j][0], k * qp.w[j][1]);
+            self.q_mat[j] = q;
         }
         for r in self.r_diag.iter_mut() {
-            *r = Vector2::new(k * qp.r[0], k * qp.r[1]);
+            *r = SVector::from(qp.r.map(|ri| k * ri));
         }
         for i in 0..self.rows.len() {
             let w = self.y[i] / self.s[i];
@@ -465,11 +466,13 @@ impl InteriorPoint {
 
     /// The minimiser of the LQ problem with linear term g̃ = g + C'γ (the factorised
     /// matrix, γ from `gamma`), into x_new, u_new.
-    fn newton_point(&mut self, qp: &MpcQp<'_>) {
+    fn newton_point(&mut self, qp: &MpcQp<'_, NX, NU>) {
         for j in 0..=qp.horizon {
-            self.q_lin[j] = Vector3::new(qp.q[j][0], qp.q[j][1], 0.0) / self.cost_scale;
+            let mut q = SVector::<f64, NX>::zeros();
+            (q[0], q[1]) = (qp.q[j][0], qp.q[j][1]);
+            self.q_lin[j] = q / self.cost_scale;
         }
-        self.r_lin.fill(Vector2::zeros());
+        self.r_lin.fill(SVector::zeros());
         for i in 0..self.rows.len() {
             let gamma = self.gamma[i];
             match self.rows.row(i) {
@@ -497,7 +500,7 @@ impl InteriorPoint {
     }
 
     /// The Newton point for `rc`, and ds = −r_p − C dz, dy = −(r_c + y∘ds)/s.
-    fn direction(&mut self, qp: &MpcQp<'_>) {
+    fn direction(&mut self, qp: &MpcQp<'_, NX, NU>) {
         for i in 0..self.rows.len() {
             let (s, y) = (self.s[i], self.y[i]);
             self.gamma[i] = y - y / s * self.cz[i] - (self.rc[i] - y * self.rp[i]) / s;
@@ -542,14 +545,14 @@ impl InteriorPoint {
 /// evaluated there by one simulation. The test is exact up to rounding whatever y is; the
 /// interior-point multipliers of an infeasible QP grow along such a certificate. Returns
 /// true when the weighted mean violation exceeds `tol`. `x`, `u` are scratch.
-pub fn farkas_certificate(
-    qp: &MpcQp<'_>,
-    rows: &StageRows,
+pub fn farkas_certificate<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+    rows: &StageRows<NU>,
     y: &[f64],
     tol: f64,
-    lambda: &mut [Vector3<f64>],
-    x: &mut [Vector3<f64>],
-    u: &mut [Vector2<f64>],
+    lambda: &mut [SVector<f64, NX>],
+    x: &mut [SVector<f64, NX>],
+    u: &mut [SVector<f64, NU>],
 ) -> bool {
     let n = qp.horizon;
     let rps = qp.rows_per_step;
@@ -559,12 +562,12 @@ pub fn farkas_certificate(
     if weight.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !weight.is_finite() {
         return false;
     }
-    let mut next = Vector3::zeros();
+    let mut next = SVector::<f64, NX>::zeros();
     for j in (1..=n).rev() {
         let mut l = if j < n {
             qp.a[j].transpose() * next
         } else {
-            Vector3::zeros()
+            SVector::zeros()
         };
         for id in (j - 1) * rps..j * rps {
             if let Row::Position { normal, .. } = rows.row(id) {
@@ -578,7 +581,7 @@ pub fn farkas_certificate(
     x[0] = qp.dx0;
     for j in 0..n {
         let grad = qp.b[j].transpose() * lambda[j + 1];
-        for k in 0..2 {
+        for k in 0..NU {
             u[j][k] = if grad[k] > 0.0 {
                 qp.input_lo[j][k]
             } else {

@@ -13,11 +13,12 @@
 //! | [`agreement`] | one instance solved both ways and judged (tests) |
 //! | [`reference`] | the same QP uncondensed, solved by Clarabel (the test oracle) |
 //!
-//! Conventions. Delta state dx_j = (x, y, θ), j = 0..N, input du_j ∈ R², j < N. The
-//! objective is exactly
-//! Σ_{j≤N} (w_j[0] px_j² + w_j[1] py_j² + q_j·p_j) + Σ_{j<N} (r[0] du_j[0]² + r[1] du_j[1]²)
-//! with p_j = (dx_j[0], dx_j[1]) — the value of ½z'Pz + q'z of the repo's Clarabel form
-//! (P = 2·diag). Rows a·p_j ≤ β are normalised to |a| = 1 inside, so feasibility
+//! Conventions. Delta state dx_j ∈ R^NX, j = 0..N, its first two components the position
+//! p_j = (dx_j[0], dx_j[1]) (the unicycle's (x, y, θ): NX = 3); input du_j ∈ R^NU, j < N
+//! (the unicycle's (v, ω): NU = 2, the defaults of every type here, so that a motion
+//! model's QP is one instance of the same code). The objective is exactly
+//! Σ_{j≤N} (w_j[0] px_j² + w_j[1] py_j² + q_j·p_j) + Σ_{j<N} Σ_i r[i] du_j[i]²
+//! — the value of ½z'Pz + q'z of the repo's Clarabel form (P = 2·diag). Rows a·p_j ≤ β are normalised to |a| = 1 inside, so feasibility
 //! tolerances are in metres.
 //!
 //! Allocation: [`QpWorkspace::new`] sizes every buffer for (N, rows per step); a solve with
@@ -39,7 +40,7 @@ mod ipm_tests;
 #[cfg(test)]
 mod tests;
 
-use nalgebra::{Matrix3, Matrix3x2, Vector3};
+use nalgebra::{SMatrix, SVector};
 
 use active_set::{ActiveSetSolver, DualOutcome};
 use condense::Condensed;
@@ -52,27 +53,47 @@ use condense::Condensed;
 /// `previous` weighs du_{j−1} (ignored at j = 0): the acceleration limits' rows on
 /// consecutive inputs (docs/acceleration-limits.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ExtraRow {
+pub struct ExtraRow<const NX: usize = 3, const NU: usize = 2> {
     pub step: usize,
-    pub state: [f64; 3],
-    pub input: [f64; 2],
-    pub previous: [f64; 2],
+    pub state: [f64; NX],
+    pub input: [f64; NU],
+    pub previous: [f64; NU],
     pub bound: f64,
 }
 
-impl ExtraRow {
+impl<const NX: usize, const NU: usize> ExtraRow<NX, NU> {
     /// β − (e·dx_j + f·du_j + g·du_{j−1}): what the row leaves at a plan whose step j has
     /// `dx` and `du` and step j − 1 `previous` (ignored at j = 0, as the condensing does).
-    pub fn room(&self, dx: [f64; 3], du: [f64; 2], previous: [f64; 2]) -> f64 {
-        let e = self.state[0] * dx[0] + self.state[1] * dx[1] + self.state[2] * dx[2];
-        let f = self.input[0] * du[0] + self.input[1] * du[1];
+    pub fn room(&self, dx: [f64; NX], du: [f64; NU], previous: [f64; NU]) -> f64 {
+        let e = dot_in_order(&self.state, &dx);
+        let f = dot_in_order(&self.input, &du);
         let g = if self.step > 0 {
-            self.previous[0] * previous[0] + self.previous[1] * previous[1]
+            dot_in_order(&self.previous, &previous)
         } else {
             0.0
         };
         self.bound - (e + f + g)
     }
+
+    /// Whether the row has no variable in it (0 ≤ β: a row out of reach).
+    pub fn is_constant(&self) -> bool {
+        self.state
+            .iter()
+            .chain(&self.input)
+            .chain(&self.previous)
+            .all(|&c| c == 0.0)
+    }
+}
+
+/// Σ a_i b_i summed left to right from the first product (the order the hand-written
+/// sums of the unicycle's sizes had, so that their results stay bit for bit).
+#[inline]
+pub(crate) fn dot_in_order<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
+    let mut s = a[0] * b[0];
+    for i in 1..K {
+        s += a[i] * b[i];
+    }
+    s
 }
 
 /// One step's MPC QP as borrowed plain data (the planner fills its own buffers).
@@ -81,51 +102,51 @@ impl ExtraRow {
 /// `rows`, `bounds`: (N + 1)·`rows_per_step`, j-major (the rows of step j are
 /// `rows[j*rows_per_step..(j+1)*rows_per_step]`).
 #[derive(Debug, Clone, Copy)]
-pub struct MpcQp<'a> {
+pub struct MpcQp<'a, const NX: usize = 3, const NU: usize = 2> {
     pub horizon: usize,
     /// dx_{j+1} = a[j] dx_j + b[j] du_j + c[j].
-    pub a: &'a [Matrix3<f64>],
-    pub b: &'a [Matrix3x2<f64>],
-    pub c: &'a [Vector3<f64>],
-    pub dx0: Vector3<f64>,
+    pub a: &'a [SMatrix<f64, NX, NX>],
+    pub b: &'a [SMatrix<f64, NX, NU>],
+    pub c: &'a [SVector<f64, NX>],
+    pub dx0: SVector<f64, NX>,
     /// Position weights w_j ≥ 0 (j = N: terminal).
     pub w: &'a [[f64; 2]],
     /// Linear position terms q_j.
     pub q: &'a [[f64; 2]],
     /// Input weights, strictly positive (they make the condensed H positive definite).
-    pub r: [f64; 2],
+    pub r: [f64; NU],
     pub rows_per_step: usize,
     /// Row normals a (any nonzero length; normalised inside).
     pub rows: &'a [[f64; 2]],
     /// Row bounds β: a·p_j ≤ β.
     pub bounds: &'a [f64],
-    pub input_lo: &'a [[f64; 2]],
-    pub input_hi: &'a [[f64; 2]],
+    pub input_lo: &'a [[f64; NU]],
+    pub input_hi: &'a [[f64; NU]],
     /// Rows over (dx_j, du_j), after the state rows (see [`ExtraRow`]).
-    pub extra: &'a [ExtraRow],
+    pub extra: &'a [ExtraRow<NX, NU>],
 }
 
 /// An owned [`MpcQp`]: what the planner fills once per solve, and what tests and benches
 /// generate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MpcQpData {
+pub struct MpcQpData<const NX: usize = 3, const NU: usize = 2> {
     pub horizon: usize,
-    pub a: Vec<Matrix3<f64>>,
-    pub b: Vec<Matrix3x2<f64>>,
-    pub c: Vec<Vector3<f64>>,
-    pub dx0: Vector3<f64>,
+    pub a: Vec<SMatrix<f64, NX, NX>>,
+    pub b: Vec<SMatrix<f64, NX, NU>>,
+    pub c: Vec<SVector<f64, NX>>,
+    pub dx0: SVector<f64, NX>,
     pub w: Vec<[f64; 2]>,
     pub q: Vec<[f64; 2]>,
-    pub r: [f64; 2],
+    pub r: [f64; NU],
     pub rows_per_step: usize,
     pub rows: Vec<[f64; 2]>,
     pub bounds: Vec<f64>,
-    pub input_lo: Vec<[f64; 2]>,
-    pub input_hi: Vec<[f64; 2]>,
-    pub extra: Vec<ExtraRow>,
+    pub input_lo: Vec<[f64; NU]>,
+    pub input_hi: Vec<[f64; NU]>,
+    pub extra: Vec<ExtraRow<NX, NU>>,
 }
 
-impl MpcQpData {
+impl<const NX: usize, const NU: usize> MpcQpData<NX, NU> {
     /// Empty, with room for a QP of horizon N and `rows_per_step` rows per step.
     pub fn with_capacity(horizon: usize, rows_per_step: usize) -> Self {
         let (n, rows) = (horizon, (horizon + 1) * rows_per_step);
@@ -134,10 +155,10 @@ impl MpcQpData {
             a: Vec::with_capacity(n),
             b: Vec::with_capacity(n),
             c: Vec::with_capacity(n),
-            dx0: Vector3::zeros(),
+            dx0: SVector::zeros(),
             w: Vec::with_capacity(n + 1),
             q: Vec::with_capacity(n + 1),
-            r: [0.0; 2],
+            r: [0.0; NU],
             rows_per_step,
             rows: Vec::with_capacity(rows),
             bounds: Vec::with_capacity(rows),
@@ -155,7 +176,7 @@ impl MpcQpData {
         }
     }
 
-    pub fn view(&self) -> MpcQp<'_> {
+    pub fn view(&self) -> MpcQp<'_, NX, NU> {
         MpcQp {
             horizon: self.horizon,
             a: &self.a,
@@ -175,7 +196,7 @@ impl MpcQpData {
     }
 }
 
-impl MpcQp<'_> {
+impl<const NX: usize, const NU: usize> MpcQp<'_, NX, NU> {
     /// Panics on inconsistent lengths: a caller bug, not a property of the data.
     pub(crate) fn check_lengths(&self) {
         let n = self.horizon;
@@ -201,7 +222,7 @@ impl MpcQp<'_> {
 ///
 /// Numbering: state rows of steps j = 1..N first, `(j − 1)·rows_per_step + row`
 /// (the rows of j = 0 do not depend on u and are only checked), then per input
-/// component i = 2·j + k of u: `2i` is u_i ≤ hi, `2i + 1` is u_i ≥ lo.
+/// component i = NU·j + k of u: `2i` is u_i ≤ hi, `2i + 1` is u_i ≥ lo.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Constraint {
     State { step: usize, row: usize },
@@ -209,20 +230,20 @@ pub enum Constraint {
     InputLower { step: usize, component: usize },
 }
 
-/// Maps constraint ids to [`Constraint`]s for one (N, rows per step).
+/// Maps constraint ids to [`Constraint`]s for one (N, rows per step) and NU inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ConstraintNumbering {
+pub struct ConstraintNumbering<const NU: usize = 2> {
     pub horizon: usize,
     pub rows_per_step: usize,
 }
 
-impl ConstraintNumbering {
+impl<const NU: usize> ConstraintNumbering<NU> {
     pub fn n_state_rows(&self) -> usize {
         self.horizon * self.rows_per_step
     }
 
     pub fn n_constraints(&self) -> usize {
-        self.n_state_rows() + 4 * self.horizon
+        self.n_state_rows() + 2 * NU * self.horizon
     }
 
     pub fn decode(&self, id: usize) -> Option<Constraint> {
@@ -235,10 +256,10 @@ impl ConstraintNumbering {
             });
         }
         let k = id - m;
-        if k >= 4 * self.horizon {
+        if k >= 2 * NU * self.horizon {
             return None;
         }
-        let (step, component) = ((k / 2) / 2, (k / 2) % 2);
+        let (step, component) = ((k / 2) / NU, (k / 2) % NU);
         Some(if k.is_multiple_of(2) {
             Constraint::InputUpper { step, component }
         } else {
@@ -250,8 +271,8 @@ impl ConstraintNumbering {
         let m = self.n_state_rows();
         match c {
             Constraint::State { step, row } => (step - 1) * self.rows_per_step + row,
-            Constraint::InputUpper { step, component } => m + 2 * (2 * step + component),
-            Constraint::InputLower { step, component } => m + 2 * (2 * step + component) + 1,
+            Constraint::InputUpper { step, component } => m + 2 * (NU * step + component),
+            Constraint::InputLower { step, component } => m + 2 * (NU * step + component) + 1,
         }
     }
 }
@@ -326,18 +347,18 @@ pub struct QpSummary {
 
 /// Every buffer of a solve, sized once for (N, rows per step).
 #[derive(Debug, Clone)]
-pub struct QpWorkspace {
-    numbering: ConstraintNumbering,
+pub struct QpWorkspace<const NX: usize = 3, const NU: usize = 2> {
+    numbering: ConstraintNumbering<NU>,
     /// Rows over (dx_j, du_j) after the state rows ([`ExtraRow`]): their ids follow the
     /// state rows', and the box's follow theirs.
     extra_rows: usize,
     settings: QpSettings,
-    condensed: Condensed,
+    condensed: Condensed<NX, NU>,
     solver: ActiveSetSolver,
     warm: Vec<usize>,
 }
 
-impl QpWorkspace {
+impl<const NX: usize, const NU: usize> QpWorkspace<NX, NU> {
     pub fn new(horizon: usize, rows_per_step: usize, settings: QpSettings) -> Self {
         Self::with_extra(horizon, rows_per_step, 0, settings)
     }
@@ -355,7 +376,7 @@ impl QpWorkspace {
             horizon,
             rows_per_step,
         };
-        let n = 2 * horizon;
+        let n = NU * horizon;
         Self {
             numbering,
             extra_rows,
@@ -371,7 +392,7 @@ impl QpWorkspace {
         self.numbering.n_constraints() + self.extra_rows
     }
 
-    pub fn numbering(&self) -> ConstraintNumbering {
+    pub fn numbering(&self) -> ConstraintNumbering<NU> {
         self.numbering
     }
 
@@ -385,9 +406,9 @@ impl QpWorkspace {
     }
 
     /// du_j of the last solve.
-    pub fn du(&self, j: usize) -> [f64; 2] {
+    pub fn du(&self, j: usize) -> [f64; NU] {
         let u = self.solver.x();
-        [u[2 * j], u[2 * j + 1]]
+        std::array::from_fn(|k| u[NU * j + k])
     }
 
     /// Constraint ids of the last solve's active set (see [`ConstraintNumbering`]).
@@ -409,7 +430,7 @@ impl QpWorkspace {
     }
 
     /// Solves `qp` (its sizes must be this workspace's). Allocation-free.
-    pub fn solve(&mut self, qp: &MpcQp<'_>, warm: WarmStart<'_>) -> QpSummary {
+    pub fn solve(&mut self, qp: &MpcQp<'_, NX, NU>, warm: WarmStart<'_>) -> QpSummary {
         qp.check_lengths();
         assert_eq!(qp.horizon, self.numbering.horizon, "workspace horizon");
         assert_eq!(

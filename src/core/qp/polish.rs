@@ -18,7 +18,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::SVector;
 
 use super::banded::{cost_scale, objective, simulate_into, Row, StageRows};
 use super::{ConstraintNumbering, MpcQp};
@@ -65,8 +65,8 @@ const MAX_REFINE: usize = 12;
 type Entry = (usize, usize);
 
 #[derive(Debug)]
-pub struct Polisher {
-    numbering: ConstraintNumbering,
+pub struct Polisher<const NX: usize = 3, const NU: usize = 2> {
+    numbering: ConstraintNumbering<NU>,
     n_z: usize,
     dim: usize,
     /// Upper-triangle entries in generation order; the first `dim` are the diagonal.
@@ -85,29 +85,34 @@ pub struct Polisher {
     active: Vec<bool>,
     /// Active ids standing for a pinned pair (no sign condition).
     equality: Vec<bool>,
-    x: Vec<Vector3<f64>>,
-    u: Vec<Vector2<f64>>,
+    x: Vec<SVector<f64, NX>>,
+    u: Vec<SVector<f64, NU>>,
 }
 
-impl Polisher {
-    pub fn new(numbering: ConstraintNumbering) -> Self {
+/// z = [dx_0, du_0, dx_1, du_1, …, dx_N]: where dx_j and du_j start.
+const fn stage(j: usize, nx: usize, nu: usize) -> (usize, usize) {
+    ((nx + nu) * j, (nx + nu) * j + nx)
+}
+
+impl<const NX: usize, const NU: usize> Polisher<NX, NU> {
+    pub fn new(numbering: ConstraintNumbering<NU>) -> Self {
         let n = numbering.horizon;
-        let n_z = 5 * n + 3;
-        let n_eq = 3 * (n + 1);
+        let n_z = (NX + NU) * n + NX;
+        let n_eq = NX * (n + 1);
         let m = numbering.n_constraints();
         let dim = n_z + n_eq + m;
-        let ix = |j: usize| 5 * j;
-        let iu = |j: usize| 5 * j + 3;
+        let ix = |j: usize| stage(j, NX, NU).0;
+        let iu = |j: usize| stage(j, NX, NU).1;
         let mut entries: Vec<Entry> = (0..dim).map(|i| (i, i)).collect();
-        for i in 0..3 {
+        for i in 0..NX {
             entries.push((ix(0) + i, n_z + i));
         }
         for j in 0..n {
-            for i in 0..3 {
-                let col = n_z + 3 * (j + 1) + i;
+            for i in 0..NX {
+                let col = n_z + NX * (j + 1) + i;
                 entries.push((ix(j + 1) + i, col));
-                entries.extend((0..3).map(|l| (ix(j) + l, col)));
-                entries.extend((0..2).map(|l| (iu(j) + l, col)));
+                entries.extend((0..NX).map(|l| (ix(j) + l, col)));
+                entries.extend((0..NU).map(|l| (iu(j) + l, col)));
             }
         }
         for id in 0..m {
@@ -166,7 +171,7 @@ impl Polisher {
             active: vec![false; m],
             equality: vec![false; m],
             x: Vec::with_capacity(n + 1),
-            u: vec![Vector2::zeros(); n],
+            u: vec![SVector::zeros(); n],
         }
     }
 
@@ -187,12 +192,12 @@ impl Polisher {
     }
 
     /// The polished inputs du_0..du_{N−1} (valid after an accepted polish).
-    pub fn u(&self) -> &[Vector2<f64>] {
+    pub fn u(&self) -> &[SVector<f64, NU>] {
         &self.u
     }
 
     /// C_id z − d_id at the last polished point.
-    pub fn violation(&self, rows: &StageRows, id: usize) -> f64 {
+    pub fn violation(&self, rows: &StageRows<NU>, id: usize) -> f64 {
         rows.eval(id, &self.x, &self.u) - rows.d(id)
     }
 
@@ -203,12 +208,12 @@ impl Polisher {
 
     /// The multiplier of inequality `id` (0 unless it was in the active guess).
     pub fn multiplier(&self, id: usize) -> f64 {
-        self.sol[self.n_z + 3 * (self.numbering.horizon + 1) + id]
+        self.sol[self.n_z + NX * (self.numbering.horizon + 1) + id]
     }
 
     /// Repair of an [`PolishOutcome::Infeasible`] guess: every row violated by more than
     /// `feas_tol` at the polished point joins. False if none was outside the guess.
-    pub fn join_violated(&self, rows: &StageRows, guess: &mut [bool], feas_tol: f64) -> bool {
+    pub fn join_violated(&self, rows: &StageRows<NU>, guess: &mut [bool], feas_tol: f64) -> bool {
         let mut added = false;
         for (id, g) in guess.iter_mut().enumerate() {
             if !*g && self.violation(rows, id) > feas_tol {
@@ -237,8 +242,8 @@ impl Polisher {
     /// either sign: the dependent rows would make the system singular.
     pub fn polish(
         &mut self,
-        qp: &MpcQp<'_>,
-        rows: &StageRows,
+        qp: &MpcQp<'_, NX, NU>,
+        rows: &StageRows<NU>,
         settings: &PolishSettings,
         is_active: impl Fn(usize) -> bool,
     ) -> PolishOutcome {
@@ -253,8 +258,8 @@ impl Polisher {
             return PolishOutcome::Singular;
         }
         for j in 0..qp.horizon {
-            let k = 5 * j + 3;
-            self.u[j] = Vector2::new(self.sol[k], self.sol[k + 1]);
+            let k = stage(j, NX, NU).1;
+            self.u[j] = SVector::from_column_slice(&self.sol[k..k + NU]);
         }
         simulate_into(qp, &self.u, &mut self.x);
         let max_violation = rows.max_violation(&self.x, &self.u);
@@ -281,7 +286,7 @@ impl Polisher {
 
     /// Drops active rows that depend on another active row of their step (see
     /// [`Self::polish`]), marking pinned pairs in `equality`.
-    fn merge_dependent(&mut self, rows: &StageRows) {
+    fn merge_dependent(&mut self, rows: &StageRows<NU>) {
         const SAME: f64 = 1e-12;
         let rps = self.numbering.rows_per_step;
         let n_state = self.numbering.n_state_rows();
@@ -323,9 +328,9 @@ impl Polisher {
     }
 
     /// The values of the KKT matrix and right-hand side for `qp` and the active guess.
-    fn load(&mut self, qp: &MpcQp<'_>, rows: &StageRows) {
+    fn load(&mut self, qp: &MpcQp<'_, NX, NU>, rows: &StageRows<NU>) {
         let n = qp.horizon;
-        let (n_z, n_eq) = (self.n_z, 3 * (n + 1));
+        let (n_z, n_eq) = (self.n_z, NX * (n + 1));
         let mut t = 0;
         let mut put = |vals: &mut Vec<f64>, v: f64| {
             vals[t] = v;
@@ -336,12 +341,13 @@ impl Polisher {
         let k = 2.0 / scale;
         let vals = &mut self.values;
         for j in 0..=n {
-            for i in 0..3 {
+            for i in 0..NX {
                 put(vals, if i < 2 { k * qp.w[j][i] } else { 0.0 });
             }
             if j < n {
-                put(vals, k * qp.r[0]);
-                put(vals, k * qp.r[1]);
+                for r in qp.r {
+                    put(vals, k * r);
+                }
             }
         }
         for _ in 0..n_eq {
@@ -350,16 +356,16 @@ impl Polisher {
         for id in 0..self.active.len() {
             put(vals, if self.active[id] { 0.0 } else { -1.0 });
         }
-        for _ in 0..3 {
+        for _ in 0..NX {
             put(vals, 1.0);
         }
         for j in 0..n {
-            for i in 0..3 {
+            for i in 0..NX {
                 put(vals, 1.0);
-                for l in 0..3 {
+                for l in 0..NX {
                     put(vals, -qp.a[j][(i, l)]);
                 }
-                for l in 0..2 {
+                for l in 0..NU {
                     put(vals, -qp.b[j][(i, l)]);
                 }
             }
@@ -385,15 +391,16 @@ impl Polisher {
         }
         self.rhs.fill(0.0);
         for j in 0..=n {
-            self.rhs[5 * j] = -qp.q[j][0] / scale;
-            self.rhs[5 * j + 1] = -qp.q[j][1] / scale;
+            let x = stage(j, NX, NU).0;
+            self.rhs[x] = -qp.q[j][0] / scale;
+            self.rhs[x + 1] = -qp.q[j][1] / scale;
         }
-        for i in 0..3 {
+        for i in 0..NX {
             self.rhs[n_z + i] = qp.dx0[i];
         }
         for j in 0..n {
-            for i in 0..3 {
-                self.rhs[n_z + 3 * (j + 1) + i] = qp.c[j][i];
+            for i in 0..NX {
+                self.rhs[n_z + NX * (j + 1) + i] = qp.c[j][i];
             }
         }
         for id in 0..self.active.len() {

@@ -1,11 +1,12 @@
 //! Seeded random MPC QPs, reproducible by (seed, N, rows per step, kind): unicycle-like
-//! models (identity plus a θ column, B from a heading), walls and half-planes placed
+//! models (identity plus a θ column, B from a heading; with more states or inputs, the
+//! shapes of [`random_model`]), walls and half-planes placed
 //! around a nominal input so that they bind, and the awkward cases (duplicates, slabs,
 //! degenerate boxes, instances ±1e-7 around the feasibility threshold).
 
 use std::f64::consts::PI;
 
-use nalgebra::{Matrix3, Matrix3x2, Vector3};
+use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -54,6 +55,55 @@ pub fn random_instance(
     rows_per_step: usize,
     kind: InstanceKind,
 ) -> MpcQpData {
+    random_instance_of::<3, 2>(seed, horizon, rows_per_step, kind)
+}
+
+/// One step's (A_j, B_j) about a heading θ: the position driven by the third state (the
+/// unicycle's θ column) and by the first input along θ; the third state by the second
+/// input; with a third input, the position across θ (an omnidirectional base's v_y); each
+/// further state k ≥ 3 integrating input (k − 3) mod NU and driving the position along θ
+/// (a second-order model's v and ω). (3, 2) draws what the unicycle-like instances always
+/// drew, so their seeds keep their instances.
+fn random_model<const NX: usize, const NU: usize>(
+    rng: &mut ChaCha8Rng,
+    h: f64,
+    general: bool,
+) -> (SMatrix<f64, NX, NX>, SMatrix<f64, NX, NU>) {
+    const {
+        assert!(
+            NX >= 3 && NU >= 2,
+            "a position, a heading and two inputs at least"
+        )
+    };
+    let theta: f64 = rng.random_range(-PI..PI);
+    let mut aj = SMatrix::<f64, NX, NX>::identity();
+    aj[(0, 2)] = rng.random_range(-0.1..0.1);
+    aj[(1, 2)] = rng.random_range(-0.1..0.1);
+    let mut bj = SMatrix::<f64, NX, NU>::zeros();
+    (bj[(0, 0)], bj[(1, 0)], bj[(2, 1)]) = (h * theta.cos(), h * theta.sin(), h);
+    if NU >= 3 {
+        (bj[(0, 2)], bj[(1, 2)]) = (-h * theta.sin(), h * theta.cos());
+    }
+    for k in 3..NX {
+        bj[(k, (k - 3) % NU)] = h;
+        aj[(0, k)] = h * theta.cos();
+        aj[(1, k)] = h * theta.sin();
+    }
+    if general {
+        aj += SMatrix::<f64, NX, NX>::from_fn(|_, _| rng.random_range(-0.05..0.05));
+        bj += SMatrix::<f64, NX, NU>::from_fn(|_, _| rng.random_range(-0.02..0.02));
+    }
+    (aj, bj)
+}
+
+/// [`random_instance`] for NX states and NU inputs (position first, [`random_model`]'s
+/// models): input 0 in [0, 1], the others in [−0.785, 0.785].
+pub fn random_instance_of<const NX: usize, const NU: usize>(
+    seed: u64,
+    horizon: usize,
+    rows_per_step: usize,
+    kind: InstanceKind,
+) -> MpcQpData<NX, NU> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let nh = horizon;
     let h = 0.1;
@@ -62,24 +112,17 @@ pub fn random_instance(
     let mut b = Vec::with_capacity(nh);
     let mut c = Vec::with_capacity(nh);
     for _ in 0..nh {
-        let theta: f64 = rng.random_range(-PI..PI);
-        let mut aj = Matrix3::identity();
-        aj[(0, 2)] = rng.random_range(-0.1..0.1);
-        aj[(1, 2)] = rng.random_range(-0.1..0.1);
-        let mut bj = Matrix3x2::new(h * theta.cos(), 0.0, h * theta.sin(), 0.0, 0.0, h);
-        if general {
-            aj += Matrix3::from_fn(|_, _| rng.random_range(-0.05..0.05));
-            bj += Matrix3x2::from_fn(|_, _| rng.random_range(-0.02..0.02));
-        }
+        let (aj, bj) = random_model::<NX, NU>(&mut rng, h, general);
         a.push(aj);
         b.push(bj);
-        c.push(Vector3::from_fn(|_, _| rng.random_range(-0.01..0.01)));
+        c.push(SVector::<f64, NX>::from_fn(|_, _| {
+            rng.random_range(-0.01..0.01)
+        }));
     }
-    let dx0 = Vector3::new(
-        rng.random_range(-0.05..0.05),
-        rng.random_range(-0.05..0.05),
-        rng.random_range(-0.2..0.2),
-    );
+    let dx0 = SVector::<f64, NX>::from_fn(|i, _| {
+        let r = if i < 2 { 0.05 } else { 0.2 };
+        rng.random_range(-r..r)
+    });
     let mut w: Vec<[f64; 2]> = (0..nh)
         .map(|_| [rng.random_range(0.0..5.0), rng.random_range(0.0..5.0)])
         .collect();
@@ -88,12 +131,14 @@ pub fn random_instance(
     let q: Vec<[f64; 2]> = (0..=nh)
         .map(|_| [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)])
         .collect();
-    let r = [rng.random_range(0.01..1.0), rng.random_range(0.01..1.0)];
-    let mut input_lo = vec![[0.0, -0.785]; nh];
-    let mut input_hi = vec![[1.0, 0.785]; nh];
+    let r: [f64; NU] = std::array::from_fn(|_| rng.random_range(0.01..1.0));
+    let lo: [f64; NU] = std::array::from_fn(|k| if k == 0 { 0.0 } else { -0.785 });
+    let hi: [f64; NU] = std::array::from_fn(|k| if k == 0 { 1.0 } else { 0.785 });
+    let mut input_lo = vec![lo; nh];
+    let mut input_hi = vec![hi; nh];
     if kind == InstanceKind::DegenerateBox {
         for j in 0..nh {
-            for k in 0..2 {
+            for k in 0..NU {
                 if rng.random_bool(0.4) {
                     let v = rng.random_range(input_lo[j][k]..=input_hi[j][k]);
                     input_lo[j][k] = v;
@@ -104,9 +149,9 @@ pub fn random_instance(
     }
 
     // A nominal input in the box: the generic rows admit it.
-    let u_nom: Vec<f64> = (0..2 * nh)
+    let u_nom: Vec<f64> = (0..NU * nh)
         .map(|i| {
-            let (lo, hi) = (input_lo[i / 2][i % 2], input_hi[i / 2][i % 2]);
+            let (lo, hi) = (input_lo[i / NU][i % NU], input_hi[i / NU][i % NU]);
             lo + (hi - lo) * rng.random::<f64>()
         })
         .collect();
@@ -197,9 +242,11 @@ pub fn random_instance(
 }
 
 /// min and max of a·p_j over the input box, per row (p_j is affine in u, separable).
-pub fn box_reach(data: &MpcQpData) -> (Vec<f64>, Vec<f64>) {
+pub fn box_reach<const NX: usize, const NU: usize>(
+    data: &MpcQpData<NX, NU>,
+) -> (Vec<f64>, Vec<f64>) {
     let qp = data.view();
-    let n = 2 * data.horizon;
+    let n = NU * data.horizon;
     let zero = vec![0.0; n];
     let x0 = simulate(&qp, &zero);
     let mut lo: Vec<f64> = Vec::with_capacity(data.rows.len());
@@ -214,7 +261,7 @@ pub fn box_reach(data: &MpcQpData) -> (Vec<f64>, Vec<f64>) {
         let mut e = zero.clone();
         e[i] = 1.0;
         let xe = simulate(&qp, &e);
-        let (ulo, uhi) = (data.input_lo[i / 2][i % 2], data.input_hi[i / 2][i % 2]);
+        let (ulo, uhi) = (data.input_lo[i / NU][i % NU], data.input_hi[i / NU][i % NU]);
         for (k, a) in data.rows.iter().enumerate() {
             let j = k / data.rows_per_step;
             let coef = a[0] * (xe[j][0] - x0[j][0]) + a[1] * (xe[j][1] - x0[j][1]);
@@ -228,9 +275,18 @@ pub fn box_reach(data: &MpcQpData) -> (Vec<f64>, Vec<f64>) {
 /// An instance with N, rows per step and kind drawn from the seed too (N ≤ `max_horizon`,
 /// rows per step ≤ `max_rows`).
 pub fn random_mixed(seed: u64, max_horizon: usize, max_rows: usize) -> (MpcQpData, InstanceKind) {
+    random_mixed_of::<3, 2>(seed, max_horizon, max_rows)
+}
+
+/// [`random_mixed`] for NX states and NU inputs ([`random_instance_of`]).
+pub fn random_mixed_of<const NX: usize, const NU: usize>(
+    seed: u64,
+    max_horizon: usize,
+    max_rows: usize,
+) -> (MpcQpData<NX, NU>, InstanceKind) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let horizon = rng.random_range(1..=max_horizon);
     let rows = rng.random_range(0..=max_rows);
     let kind = ALL_KINDS[rng.random_range(0..ALL_KINDS.len())];
-    (random_instance(seed, horizon, rows, kind), kind)
+    (random_instance_of(seed, horizon, rows, kind), kind)
 }

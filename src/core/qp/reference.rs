@@ -6,24 +6,27 @@
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::Vector3;
+use nalgebra::SVector;
 
 use super::MpcQp;
 use crate::core::conic::{classify, SolveOutcome, Triplets};
 
 /// dx_0..dx_N under u = (du_0..du_{N−1}).
-pub fn simulate(qp: &MpcQp<'_>, u: &[f64]) -> Vec<Vector3<f64>> {
+pub fn simulate<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+    u: &[f64],
+) -> Vec<SVector<f64, NX>> {
     let mut x = Vec::with_capacity(qp.horizon + 1);
     x.push(qp.dx0);
     for j in 0..qp.horizon {
-        let du = nalgebra::Vector2::new(u[2 * j], u[2 * j + 1]);
+        let du = SVector::<f64, NU>::from_column_slice(&u[NU * j..NU * (j + 1)]);
         x.push(qp.a[j] * x[j] + qp.b[j] * du + qp.c[j]);
     }
     x
 }
 
 /// The objective of the module docs at u, from the simulated states.
-pub fn objective(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
+pub fn objective<const NX: usize, const NU: usize>(qp: &MpcQp<'_, NX, NU>, u: &[f64]) -> f64 {
     let x = simulate(qp, u);
     let mut f = 0.0;
     for (j, xj) in x.iter().enumerate() {
@@ -31,13 +34,18 @@ pub fn objective(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
         f += w[0] * xj[0] * xj[0] + w[1] * xj[1] * xj[1] + q[0] * xj[0] + q[1] * xj[1];
     }
     for j in 0..qp.horizon {
-        f += qp.r[0] * u[2 * j] * u[2 * j] + qp.r[1] * u[2 * j + 1] * u[2 * j + 1];
+        let du = &u[NU * j..NU * (j + 1)];
+        let mut input = qp.r[0] * du[0] * du[0];
+        for i in 1..NU {
+            input += qp.r[i] * du[i] * du[i];
+        }
+        f += input;
     }
     f
 }
 
 /// Largest violation over every row (normalised to |a| = 1) and box bound at u.
-pub fn max_violation(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
+pub fn max_violation<const NX: usize, const NU: usize>(qp: &MpcQp<'_, NX, NU>, u: &[f64]) -> f64 {
     let x = simulate(qp, u);
     let mut v = f64::NEG_INFINITY;
     for j in 0..=qp.horizon {
@@ -49,9 +57,9 @@ pub fn max_violation(qp: &MpcQp<'_>, u: &[f64]) -> f64 {
         }
     }
     for j in 0..qp.horizon {
-        for k in 0..2 {
-            v = v.max(u[2 * j + k] - qp.input_hi[j][k]);
-            v = v.max(qp.input_lo[j][k] - u[2 * j + k]);
+        for k in 0..NU {
+            v = v.max(u[NU * j + k] - qp.input_hi[j][k]);
+            v = v.max(qp.input_lo[j][k] - u[NU * j + k]);
         }
     }
     v
@@ -70,7 +78,9 @@ pub struct ReferenceSolution {
 }
 
 /// Solves `qp` with Clarabel (tolerances 1e-10, presolve off, as the planner does).
-pub fn solve_with_clarabel(qp: &MpcQp<'_>) -> ReferenceSolution {
+pub fn solve_with_clarabel<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+) -> ReferenceSolution {
     let failed = ReferenceSolution {
         outcome: SolveOutcome::SolverFailure,
         full_accuracy: false,
@@ -89,20 +99,22 @@ pub fn solve_with_clarabel(qp: &MpcQp<'_>) -> ReferenceSolution {
     ReferenceSolution {
         outcome,
         full_accuracy: sol.status == SolverStatus::Solved,
-        u: sol.x[3 * (qp.horizon + 1)..].to_vec(),
+        u: sol.x[NX * (qp.horizon + 1)..].to_vec(),
         objective: sol.obj_val,
     }
 }
 
 /// A Clarabel solver of the uncondensed QP (`None` if Clarabel rejects the data).
-pub fn clarabel_solver(qp: &MpcQp<'_>) -> Option<DefaultSolver<f64>> {
+pub fn clarabel_solver<const NX: usize, const NU: usize>(
+    qp: &MpcQp<'_, NX, NU>,
+) -> Option<DefaultSolver<f64>> {
     let nh = qp.horizon;
     let rps = qp.rows_per_step;
-    let ix = |j: usize| 3 * j;
-    let iu = |j: usize| 3 * (nh + 1) + 2 * j;
-    let n_vars = 3 * (nh + 1) + 2 * nh;
+    let ix = |j: usize| NX * j;
+    let iu = |j: usize| NX * (nh + 1) + NU * j;
+    let n_vars = NX * (nh + 1) + NU * nh;
 
-    let mut p = Triplets::with_capacity(4 * nh + 2);
+    let mut p = Triplets::with_capacity((2 + NU) * nh + 2);
     let mut q = vec![0.0; n_vars];
     for j in 0..=nh {
         for i in 0..2 {
@@ -111,27 +123,28 @@ pub fn clarabel_solver(qp: &MpcQp<'_>) -> Option<DefaultSolver<f64>> {
         }
     }
     for j in 0..nh {
-        for i in 0..2 {
+        for i in 0..NU {
             p.push(iu(j) + i, iu(j) + i, 2.0 * qp.r[i]);
         }
     }
 
-    let n_eq = 3 * (nh + 1);
-    let n_ineq = rps * (nh + 1) + 4 * nh;
-    let mut a = Triplets::with_capacity(3 + 18 * nh + 2 * rps * (nh + 1) + 4 * nh);
+    let n_eq = NX * (nh + 1);
+    let n_ineq = rps * (nh + 1) + 2 * NU * nh;
+    let mut a =
+        Triplets::with_capacity(NX + NX * (1 + NX + NU) * nh + 2 * rps * (nh + 1) + 2 * NU * nh);
     let mut b = vec![0.0; n_eq + n_ineq];
-    for i in 0..3 {
+    for i in 0..NX {
         a.push(i, ix(0) + i, 1.0);
         b[i] = qp.dx0[i];
     }
     for j in 0..nh {
-        let r0 = 3 + 3 * j;
-        for i in 0..3 {
+        let r0 = NX + NX * j;
+        for i in 0..NX {
             a.push(r0 + i, ix(j + 1) + i, 1.0);
-            for l in 0..3 {
+            for l in 0..NX {
                 a.push(r0 + i, ix(j) + l, -qp.a[j][(i, l)]);
             }
-            for l in 0..2 {
+            for l in 0..NU {
                 a.push(r0 + i, iu(j) + l, -qp.b[j][(i, l)]);
             }
             b[r0 + i] = qp.c[j][i];
@@ -151,7 +164,7 @@ pub fn clarabel_solver(qp: &MpcQp<'_>) -> Option<DefaultSolver<f64>> {
         }
     }
     for j in 0..nh {
-        for k in 0..2 {
+        for k in 0..NU {
             a.push(row, iu(j) + k, 1.0);
             b[row] = qp.input_hi[j][k];
             a.push(row + 1, iu(j) + k, -1.0);

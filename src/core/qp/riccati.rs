@@ -13,51 +13,78 @@
 //! Forward: u_j = K_j x_j + k_j. O(N) with 3 × 3 blocks; [`Riccati::factor`] (the matrix
 //! part) is done once per Newton matrix, [`Riccati::solve`] once per right-hand side.
 
-use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector2, Vector3};
+use nalgebra::{SMatrix, SVector};
 
+/// The recursion's blocks for NX states and NU inputs (O(N) with NX × NX blocks).
 #[derive(Debug, Clone)]
-pub struct Riccati {
-    p: Vec<Matrix3<f64>>,
-    h: Vec<Matrix2x3<f64>>,
-    gain: Vec<Matrix2x3<f64>>,
+pub struct Riccati<const NX: usize = 3, const NU: usize = 2> {
+    p: Vec<SMatrix<f64, NX, NX>>,
+    h: Vec<SMatrix<f64, NU, NX>>,
+    gain: Vec<SMatrix<f64, NU, NX>>,
     /// Cholesky factor of G_j (lower).
-    g_chol: Vec<Matrix2<f64>>,
-    p_lin: Vec<Vector3<f64>>,
+    g_chol: Vec<SMatrix<f64, NU, NU>>,
+    p_lin: Vec<SVector<f64, NX>>,
 }
 
-/// 2 × 2 Cholesky, `None` unless positive definite.
-fn chol2(g: &Matrix2<f64>) -> Option<Matrix2<f64>> {
-    let l00 = g[(0, 0)];
-    // NaN is not positive definite.
-    if l00.is_nan() || l00 <= 0.0 {
-        return None;
+/// The lower Cholesky factor of a small G, `None` unless positive definite. Each entry is
+/// its defining sum taken left to right, so that a 2 × 2 G is factored exactly as by the
+/// closed form (l00 = √g00, l10 = g10 / l00, l11 = √(g11 − l10²)).
+fn cholesky<const NU: usize>(g: &SMatrix<f64, NU, NU>) -> Option<SMatrix<f64, NU, NU>> {
+    let mut l = SMatrix::<f64, NU, NU>::zeros();
+    for j in 0..NU {
+        let mut d = g[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        // NaN is not positive definite.
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let ljj = d.sqrt();
+        l[(j, j)] = ljj;
+        for i in j + 1..NU {
+            let mut s = g[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / ljj;
+        }
     }
-    let l00 = l00.sqrt();
-    let l10 = g[(1, 0)] / l00;
-    let d = g[(1, 1)] - l10 * l10;
-    if d.is_nan() || d <= 0.0 {
-        return None;
+    Some(l)
+}
+
+/// G⁻¹v from the lower factor L (L L' = G): L y = v forward, then L' x = y backward.
+fn cholesky_solve<const NU: usize>(
+    l: &SMatrix<f64, NU, NU>,
+    v: &SVector<f64, NU>,
+) -> SVector<f64, NU> {
+    let mut y = SVector::<f64, NU>::zeros();
+    for i in 0..NU {
+        let mut s = v[i];
+        for k in 0..i {
+            s -= l[(i, k)] * y[k];
+        }
+        y[i] = s / l[(i, i)];
     }
-    Some(Matrix2::new(l00, 0.0, l10, d.sqrt()))
+    let mut x = SVector::<f64, NU>::zeros();
+    for i in (0..NU).rev() {
+        let mut s = y[i];
+        for k in i + 1..NU {
+            s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+    x
 }
 
-/// G⁻¹v from the lower factor L (L L' = G).
-fn chol2_solve(l: &Matrix2<f64>, v: &Vector2<f64>) -> Vector2<f64> {
-    let y0 = v[0] / l[(0, 0)];
-    let y1 = (v[1] - l[(1, 0)] * y0) / l[(1, 1)];
-    let x1 = y1 / l[(1, 1)];
-    let x0 = (y0 - l[(1, 0)] * x1) / l[(0, 0)];
-    Vector2::new(x0, x1)
-}
-
-impl Riccati {
+impl<const NX: usize, const NU: usize> Riccati<NX, NU> {
     pub fn new(horizon: usize) -> Self {
         Self {
-            p: vec![Matrix3::zeros(); horizon + 1],
-            h: vec![Matrix2x3::zeros(); horizon],
-            gain: vec![Matrix2x3::zeros(); horizon],
-            g_chol: vec![Matrix2::zeros(); horizon],
-            p_lin: vec![Vector3::zeros(); horizon + 1],
+            p: vec![SMatrix::zeros(); horizon + 1],
+            h: vec![SMatrix::zeros(); horizon],
+            gain: vec![SMatrix::zeros(); horizon],
+            g_chol: vec![SMatrix::zeros(); horizon],
+            p_lin: vec![SVector::zeros(); horizon + 1],
         }
     }
 
@@ -74,10 +101,10 @@ impl Riccati {
     /// The matrix part of the recursion; false if some G_j is not positive definite.
     pub fn factor(
         &mut self,
-        a: &[Matrix3<f64>],
-        b: &[Matrix3x2<f64>],
-        q: &[Matrix3<f64>],
-        r: &[Vector2<f64>],
+        a: &[SMatrix<f64, NX, NX>],
+        b: &[SMatrix<f64, NX, NU>],
+        q: &[SMatrix<f64, NX, NX>],
+        r: &[SVector<f64, NU>],
     ) -> bool {
         let n = a.len();
         self.p[n] = q[n];
@@ -85,17 +112,17 @@ impl Riccati {
             let pn = self.p[j + 1];
             let pb = pn * b[j];
             let mut g = b[j].transpose() * pb;
-            g[(0, 0)] += r[j][0];
-            g[(1, 1)] += r[j][1];
-            let Some(l) = chol2(&g) else {
+            for i in 0..NU {
+                g[(i, i)] += r[j][i];
+            }
+            let Some(l) = cholesky(&g) else {
                 return false;
             };
             let h = pb.transpose() * a[j];
-            let mut k = Matrix2x3::zeros();
-            for c in 0..3 {
-                let col = chol2_solve(&l, &Vector2::new(h[(0, c)], h[(1, c)]));
-                k[(0, c)] = -col[0];
-                k[(1, c)] = -col[1];
+            let mut k = SMatrix::<f64, NU, NX>::zeros();
+            for c in 0..NX {
+                let col = cholesky_solve(&l, &h.column(c).into_owned());
+                k.set_column(c, &(-col));
             }
             let pj = q[j] + a[j].transpose() * pn * a[j] + h.transpose() * k;
             self.p[j] = (pj + pj.transpose()) * 0.5;
@@ -111,14 +138,14 @@ impl Riccati {
     #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
-        a: &[Matrix3<f64>],
-        b: &[Matrix3x2<f64>],
-        c: &[Vector3<f64>],
-        x0: Vector3<f64>,
-        q_lin: &[Vector3<f64>],
-        r_lin: &[Vector2<f64>],
-        x: &mut [Vector3<f64>],
-        u: &mut [Vector2<f64>],
+        a: &[SMatrix<f64, NX, NX>],
+        b: &[SMatrix<f64, NX, NU>],
+        c: &[SVector<f64, NX>],
+        x0: SVector<f64, NX>,
+        q_lin: &[SVector<f64, NX>],
+        r_lin: &[SVector<f64, NU>],
+        x: &mut [SVector<f64, NX>],
+        u: &mut [SVector<f64, NU>],
     ) {
         let n = a.len();
         self.p_lin[n] = q_lin[n];
@@ -126,7 +153,7 @@ impl Riccati {
         for j in (0..n).rev() {
             let e = self.p[j + 1] * c[j] + self.p_lin[j + 1];
             let hv = r_lin[j] + b[j].transpose() * e;
-            let k = -chol2_solve(&self.g_chol[j], &hv);
+            let k = -cholesky_solve(&self.g_chol[j], &hv);
             u[j] = k;
             self.p_lin[j] = q_lin[j] + a[j].transpose() * e + self.h[j].transpose() * k;
         }
@@ -141,7 +168,7 @@ impl Riccati {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2, Vector2, Vector3};
 
     /// The recursion against the dense KKT system of the same LQ problem.
     #[test]
@@ -163,7 +190,7 @@ mod tests {
         let ql: Vec<Vector3<f64>> = (0..=n).map(|j| Vector3::new(-1.0, 0.5, j as f64)).collect();
         let rl = vec![Vector2::new(0.1, -0.3); n];
         let x0 = Vector3::new(0.1, -0.2, 0.3);
-        let mut ric = Riccati::new(n);
+        let mut ric = Riccati::<3, 2>::new(n);
         assert!(ric.factor(&a, &b, &q, &r));
         let mut x = vec![Vector3::zeros(); n + 1];
         let mut u = vec![Vector2::zeros(); n];

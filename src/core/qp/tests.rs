@@ -316,7 +316,7 @@ fn given_warm_sets_with_junk_still_solve() {
 
 #[test]
 fn constraint_numbering_round_trips() {
-    let numbering = ConstraintNumbering {
+    let numbering: ConstraintNumbering = ConstraintNumbering {
         horizon: 5,
         rows_per_step: 3,
     };
