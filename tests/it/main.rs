@@ -22,6 +22,7 @@ mod footprint;
 mod input_bounds;
 mod interval;
 mod loadtest;
+mod omni;
 mod openapi;
 mod passive_safety;
 mod path_speed;
