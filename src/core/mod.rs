@@ -17,6 +17,7 @@
 //! | Monte-Carlo check of the failures' continuations of a plan (`POST /v1/verify` `passive`) | [`continuation`] |
 //! | acceleration limits as rows on consecutive inputs (docs/acceleration-limits.md) | [`acceleration`] |
 //! | the motion model: unicycle or Ackermann, steering and yaw rate (docs/ackermann.md) | [`motion`] |
+//! | the dynamic unicycle (accelerations as inputs): flow, its enclosure, Jacobians, remainder (docs/unicycle-dynamic.md) | [`model`] |
 //! | an Ackermann vehicle's steering limit as rows on each input, per direction (docs/ackermann.md) | [`steering`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |
@@ -42,6 +43,7 @@ pub mod footprint;
 pub mod geometry;
 pub mod halfspace;
 pub mod interval;
+pub mod model;
 pub mod motion;
 pub mod mpc;
 pub mod passive;
