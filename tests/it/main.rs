@@ -42,6 +42,7 @@ mod thesis_fidelity;
 mod tight_performance;
 mod tight_soundness;
 mod unicycle;
+mod unicycle_dynamic;
 mod verify;
 mod world;
 mod zonotope;
