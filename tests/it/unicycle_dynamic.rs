@@ -159,10 +159,14 @@ fn a_low_order_enclosure_holds_the_flow_and_is_not_vacuous() {
 fn jacobians_match_central_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(0xd1_0004);
     let step = 1e-6;
-    let mut worst = 0.0f64;
+    let (mut worst, mut identity) = (0.0f64, 0.0f64);
     for _ in 0..300 {
         let (z0, u, h) = random_case(&mut rng, 1.0);
-        let (_, a, b) = flow_and_jacobians(&z0, &u, h);
+        let (z, a, b) = flow_and_jacobians(&z0, &u, h);
+        // Exact identities of (D9): ∂y/∂θ0 = ∫ v cos θ = x(h) − x0, ∂x/∂θ0 = −(y(h) − y0).
+        identity = identity
+            .max((a[(1, 2)] - (z[0] - z0[0])).abs())
+            .max((a[(0, 2)] + (z[1] - z0[1])).abs());
         let mut fd_a = SMatrix::<f64, 5, 5>::zeros();
         for j in 0..5 {
             let e = SVector::<f64, 5>::ith(j, step);
@@ -185,9 +189,11 @@ fn jacobians_match_central_differences() {
         }
     }
     println!(
-        "Jacobians vs central differences (step 1e-6): largest |J − FD| / max(1, |J|) {worst:.2e}"
+        "Jacobians vs central differences (step 1e-6): largest |J − FD| / max(1, |J|) \
+         {worst:.2e}; ∂y/∂θ0 = Δx, ∂x/∂θ0 = −Δy to {identity:.1e}"
     );
     assert!(worst <= 1e-7, "worst {worst:e}");
+    assert!(identity <= 1e-13, "identity {identity:e}");
 }
 
 /// A random box of (θ0, v0, ω0, a, α) and a point in it (the expansion point).

@@ -23,8 +23,8 @@ pub type DynState = SVector<f64, 5>;
 pub type DynInput = Vector2<f64>;
 
 /// The Taylor order K of [`flow`] and [`flow_enclosure`]: with [`SUBSTEP_TURN`] and
-/// [`SUBSTEP_SPIN`] the truncation remainder (D7) is below 1e-15 m a substep in the range of
-/// docs/unicycle-dynamic.md.
+/// [`SUBSTEP_SPIN`] the truncation remainder (D7) is below 1e-16 m a substep in the range of
+/// docs/unicycle-dynamic.md (6e-17 at worst on a grid over it), far below the rounding bound (D8).
 pub const DEFAULT_ORDER: usize = 16;
 /// The largest order [`flow_enclosure_with`] takes (a larger one is clamped to it).
 pub const MAX_ORDER: usize = 32;
@@ -54,7 +54,7 @@ const ONE_SUBSTEP_BELOW: f64 = 1e-280;
 /// The moments ∫ σ^l cos θ, l = 0..3, that the flow and its Jacobians need (D6), (D9).
 const MOMENTS: usize = 4;
 
-/// Eq. (D1): ż = (v cos θ, v sin θ, ω, a, α).
+/// docs/unicycle-dynamic.md (D1): ż = (v cos θ, v sin θ, ω, a, α).
 pub fn dynamics(z: &DynState, u: &DynInput) -> DynState {
     let (s, c) = z[2].sin_cos();
     DynState::new(z[3] * c, z[3] * s, z[4], u[0], u[1])
@@ -78,14 +78,15 @@ impl Default for TaylorSettings {
     }
 }
 
-/// The exact flow φ(z0, u, h) after h seconds of constant u, to about 1e-15 relative
-/// (the value of [`flow_enclosure`]).
+/// The exact flow φ(z0, u, h) after h seconds of constant u, docs/unicycle-dynamic.md (D2),
+/// (D3), by the Taylor model (D4)–(D6): the value of [`flow_enclosure`], within its
+/// half-widths (below 1e-13 in the stated range).
 pub fn flow(x0: &DynState, u: &DynInput, h: f64) -> DynState {
     flow_enclosure(x0, u, h).0
 }
 
 /// The flow with rigorous half-widths w: the exact φ(z0, u, h) lies in [value − w, value + w]
-/// componentwise (D2), (D4)–(D8). Below 1e-12 for h ≤ 0.5 s, |v| ≤ 3, |ω| ≤ 3, |a| ≤ 3,
+/// componentwise, docs/unicycle-dynamic.md (D2), (D4)–(D8). Below 1e-12 for h ≤ 0.5 s, |v| ≤ 3, |ω| ≤ 3, |a| ≤ 3,
 /// |α| ≤ 5 (measured: docs/unicycle-dynamic.md, "What is measured"); wider, still rigorous,
 /// beyond. Rests on the platform's sine and cosine being within 1 ulp (D8).
 pub fn flow_enclosure(x0: &DynState, u: &DynInput, h: f64) -> (DynState, [f64; 5]) {
@@ -104,7 +105,8 @@ pub fn flow_enclosure_with(
     (run.value, run.widths)
 }
 
-/// φ(z0, u, h) with A = ∂φ/∂z0 (5×5) and B = ∂φ/∂(a, α) (5×2) at the point, (D9)–(D10).
+/// φ(z0, u, h) with A = ∂φ/∂z0 (5×5) and B = ∂φ/∂(a, α) (5×2) at the point,
+/// docs/unicycle-dynamic.md (D9)–(D10).
 /// The value is [`flow`]'s, bit for bit.
 pub fn flow_and_jacobians(
     x0: &DynState,
@@ -357,7 +359,8 @@ pub struct Ranges {
 }
 
 /// The Lagrange remainder of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄, ā, ᾱ)
-/// (`at_state`'s θ, v, ω and `at_input`) over `ranges` hulled with z̄, (D11)–(D12):
+/// (`at_state`'s θ, v, ω and `at_input`) over `ranges` hulled with z̄,
+/// docs/unicycle-dynamic.md (D11)–(D12):
 /// |φ_i(z) − φ_i(z̄) − ∇φ_i(z̄)(z − z̄)| ≤ bound_i for every z of the box. The θ, v and ω
 /// components are 0 (φ is affine in them); x and y are inflated for rounding. Infinite when
 /// anything is non-finite or h < 0.
