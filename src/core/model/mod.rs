@@ -2,8 +2,60 @@
 //! (docs/ one page a model): its state and input, its exact flow under a zero-order-hold
 //! input (or a validated enclosure of it), its Jacobians and a sound Lagrange-remainder
 //! bound over boxes of its states and inputs, the bounds a planner linearising it needs.
+//! [`Model`] is the one interface they all give, the unicycle's included ([`unicycle`]).
 //! The QP solvers are already generic over the state and input sizes (`core::qp`); the
 //! planner above them is still the unicycle's.
 
 pub mod omni;
+pub mod unicycle;
 pub mod unicycle_dynamic;
+
+use nalgebra::{SMatrix, SVector};
+
+use super::interval::Interval;
+
+/// A box of states and inputs, one interval a component (a component a model's flow is
+/// affine in may be left as anything: it does not enter the remainder).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Boxes<const NX: usize, const NU: usize> {
+    pub state: [Interval; NX],
+    pub input: [Interval; NU],
+}
+
+/// What a motion model gives a planner: NX states, the position (x, y) first, and NU
+/// inputs held constant over a step of h seconds (zero-order hold).
+pub trait Model<const NX: usize, const NU: usize> {
+    /// Its `config.model` kind.
+    const KIND: &'static str;
+
+    /// φ(x, u) after h seconds: the exact flow, or the centre of a validated enclosure of
+    /// it whose half-widths [`Model::flow_widths`] gives.
+    fn flow(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>, h: f64) -> SVector<f64, NX> {
+        self.flow_and_jacobians(x, u, h).0
+    }
+
+    /// Half-widths w with the exact flow in [φ − w, φ + w]: zero for a closed form (whose
+    /// rounding the remainder bounds' inflation covers).
+    fn flow_widths(&self, _x: &SVector<f64, NX>, _u: &SVector<f64, NU>, _h: f64) -> [f64; NX] {
+        [0.0; NX]
+    }
+
+    /// φ(x, u) with A = ∂φ/∂x and B = ∂φ/∂u at (x, u); φ is [`Model::flow`]'s.
+    #[allow(clippy::type_complexity)]
+    fn flow_and_jacobians(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        h: f64,
+    ) -> (SVector<f64, NX>, SMatrix<f64, NX, NX>, SMatrix<f64, NX, NU>);
+
+    /// Per state component, a bound on |φ(x, u) − φ(x̄, ū) − A (x − x̄) − B (u − ū)| for every
+    /// (x, u) of `boxes` hulled with the expansion point `at` = (x̄, ū): the Lagrange
+    /// remainder of the first-order expansion, sound for `sound` and `tight`.
+    fn remainder_bound(
+        &self,
+        boxes: &Boxes<NX, NU>,
+        at: (&SVector<f64, NX>, &SVector<f64, NU>),
+        h: f64,
+    ) -> [f64; NX];
+}

@@ -10,6 +10,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::{Boxes, Model};
 use crate::core::interval::Interval;
 use crate::core::tight::remainder_bound as unicycle_remainder;
 use crate::core::unicycle::{sinc, sinc_derivative, State};
@@ -83,6 +84,40 @@ pub fn remainder_bound(ranges: &OmniRanges, at: (f64, f64, f64, f64), h: f64) ->
     let along = unicycle_remainder(ranges.theta, ranges.vx, ranges.w, (theta, vx, w), h);
     let across = unicycle_remainder(ranges.theta, ranges.vy, ranges.w, (theta, vy, w), h);
     [along[0] + across[1], along[1] + across[0]]
+}
+
+/// `{"kind": "omni"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Omni;
+
+impl Model<3, 3> for Omni {
+    const KIND: &'static str = "omni";
+
+    fn flow_and_jacobians(
+        &self,
+        x: &State,
+        u: &OmniInput,
+        h: f64,
+    ) -> (State, Matrix3<f64>, Matrix3<f64>) {
+        flow_and_jacobians(x, u, h)
+    }
+
+    fn remainder_bound(
+        &self,
+        boxes: &Boxes<3, 3>,
+        (x, u): (&State, &OmniInput),
+        h: f64,
+    ) -> [f64; 3] {
+        let [vx, vy, w] = boxes.input;
+        let ranges = OmniRanges {
+            theta: boxes.state[2],
+            vx,
+            vy,
+            w,
+        };
+        let [lx, ly] = remainder_bound(&ranges, (x[2], u[0], u[1], u[2]), h);
+        [lx, ly, 0.0]
+    }
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector2};
 
+use super::{Boxes, Model};
 use crate::core::interval::{max_abs_cos_sin, Interval};
 
 /// (x, y, θ, v, ω): m, m, rad, m/s, rad/s.
@@ -464,6 +465,45 @@ fn widen(iv: &Interval) -> Interval {
     Interval {
         lo: iv.lo - pad,
         hi: iv.hi + pad,
+    }
+}
+
+/// `{"kind": "unicycle_dynamic"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct UnicycleDynamic;
+
+impl Model<5, 2> for UnicycleDynamic {
+    const KIND: &'static str = "unicycle_dynamic";
+
+    fn flow_widths(&self, x: &DynState, u: &DynInput, h: f64) -> [f64; 5] {
+        flow_enclosure(x, u, h).1
+    }
+
+    fn flow_and_jacobians(
+        &self,
+        x: &DynState,
+        u: &DynInput,
+        h: f64,
+    ) -> (DynState, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 2>) {
+        flow_and_jacobians(x, u, h)
+    }
+
+    fn remainder_bound(
+        &self,
+        boxes: &Boxes<5, 2>,
+        (x, u): (&DynState, &DynInput),
+        h: f64,
+    ) -> [f64; 5] {
+        let [_, _, theta, v, omega] = boxes.state;
+        let [a, alpha] = boxes.input;
+        let ranges = Ranges {
+            theta,
+            v,
+            omega,
+            a,
+            alpha,
+        };
+        remainder_bound(&ranges, x, u, h)
     }
 }
 
