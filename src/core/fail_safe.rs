@@ -190,7 +190,11 @@ impl<'f> Tube<'f> {
         let radius: f64 = step.state.generators().row(2).iter().map(|g| g.abs()).sum();
         let x0 = State::new(c[0], c[1], c[2]);
         let mut th = Interval::centered(c[2], radius);
-        let (mut inputs, mut theta) = (Vec::with_capacity(n), Vec::with_capacity(n + 1));
+        let mut theta = Vec::with_capacity(n + 1);
+        // The inputs are written over the kept ones in place: the key is compared as it is
+        // built, without a vector of its own.
+        let mut fresh = flows.x0 == Some(x0) && flows.step == step.step && flows.inputs.len() == n;
+        flows.inputs.truncate(n);
         for (j, bx) in boxes.iter().enumerate() {
             let (lo, hi) = (step.u_op + bx.lo, step.u_op + bx.hi);
             let u = step
@@ -198,25 +202,29 @@ impl<'f> Tube<'f> {
                 .and_then(|n| n.get(j))
                 .copied()
                 .unwrap_or(*step.u_op);
-            inputs.push(Input::new(
-                u[0].clamp(lo[0], hi[0]),
-                u[1].clamp(lo[1], hi[1]),
-            ));
+            let u = Input::new(u[0].clamp(lo[0], hi[0]), u[1].clamp(lo[1], hi[1]));
+            match flows.inputs.get_mut(j) {
+                Some(kept) if *kept == u => {}
+                Some(kept) => (*kept, fresh) = (u, false),
+                None => {
+                    flows.inputs.push(u);
+                    fresh = false;
+                }
+            }
             theta.push(th);
             th = th.add(&Interval::new(step.step * lo[1], step.step * hi[1]));
         }
         theta.push(th);
-        let fresh = flows.x0 == Some(x0) && flows.step == step.step && flows.inputs == inputs;
         if !fresh {
             let mut x = x0;
             flows.states.clear();
             flows.states.push(x);
-            for u in &inputs {
+            for u in &flows.inputs {
                 x = flow(&x, u, step.step);
                 flows.states.push(x);
             }
             flows.samples.0.clear();
-            (flows.x0, flows.step, flows.inputs) = (Some(x0), step.step, inputs);
+            (flows.x0, flows.step) = (Some(x0), step.step);
         }
         let tube = Self {
             states: &flows.states,

@@ -234,6 +234,8 @@ pub struct QpLayout {
     limits: InputBox,
     wall_margin: f64,
     rows: Vec<WallRow>,
+    /// The walls as unit half-planes a·p ≤ b (the passive rows' form of `rows`).
+    wall_planes: Vec<(Point, f64)>,
     obstacles: Vec<Obstacle>,
     /// The swept rows (two rows per obstacle and step, the bulge on every row).
     swept: bool,
@@ -303,12 +305,22 @@ impl QpLayout {
         limits: InputBox,
         wall_margin: f64,
     ) -> Self {
+        let rows = wall_rows(&world.walls);
+        let wall_planes = rows
+            .iter()
+            .map(|w| {
+                let s = if w.upper { 1.0 } else { -1.0 };
+                let a = if w.axis == 0 { [s, 0.0] } else { [0.0, s] };
+                (a, s * w.bound)
+            })
+            .collect();
         let mut layout = Self {
             horizon,
             weights,
             limits,
             wall_margin,
-            rows: wall_rows(&world.walls),
+            rows,
+            wall_planes,
             obstacles: world.obstacles.clone(),
             swept: false,
             passive: None,
@@ -459,7 +471,7 @@ impl QpLayout {
     pub fn passive_rooms(&self, state: &Zonotope, time: f64) -> Option<Rooms> {
         let (config, h, _) = self.passive.as_ref()?;
         let walls = self.wall_half_planes();
-        let fs = self.fail_safe(config, &walls);
+        let fs = self.fail_safe(config, walls);
         Some(Rooms::new(&fs, state, time, (self.horizon, *h)))
     }
 
@@ -489,7 +501,7 @@ impl QpLayout {
         out: &mut Vec<ExtraRow>,
     ) {
         let walls = self.wall_half_planes();
-        self.fail_safe(config, &walls)
+        self.fail_safe(config, walls)
             .rows(step, boxes, generators, out);
         debug_assert_eq!(out.len(), self.passive_rows);
     }
@@ -591,7 +603,7 @@ impl QpLayout {
         let obstacles = self.obstacles.iter().map(|o| {
             o.stop_separator(t_j, span, at, |d| position_support(g, d) + reach + farthest)
         });
-        for (a, beta) in walls.into_iter().chain(obstacles) {
+        for (a, beta) in walls.iter().copied().chain(obstacles) {
             let bound = beta
                 - self.wall_margin
                 - reach
@@ -615,15 +627,8 @@ impl QpLayout {
     }
 
     /// The walls as unit half-planes a·p ≤ b, in row order.
-    fn wall_half_planes(&self) -> Vec<(Point, f64)> {
-        self.rows
-            .iter()
-            .map(|w| {
-                let s = if w.upper { 1.0 } else { -1.0 };
-                let a = if w.axis == 0 { [s, 0.0] } else { [0.0, s] };
-                (a, s * w.bound)
-            })
-            .collect()
+    fn wall_half_planes(&self) -> &[(Point, f64)] {
+        &self.wall_planes
     }
 
     fn set_cones(&mut self) {
