@@ -20,7 +20,7 @@ use crate::support::http::{ok, post};
 use crate::support::requests::{plan_request, scenario_request, serve_session};
 use crate::support::sample::end_or_biased;
 use crate::support::TestServer;
-use crate::unicycle::dopri5;
+use crate::unicycle::integrate;
 
 const CAR: MotionModel = MotionModel::Ackermann {
     wheelbase: 0.25,
@@ -29,13 +29,10 @@ const CAR: MotionModel = MotionModel::Ackermann {
 
 /// The single-track ODE under constant (v, δ): ẋ = v cos θ, ẏ = v sin θ, θ̇ = v tan δ / L.
 fn single_track(x: &State, v: f64, delta: f64, h: f64) -> State {
-    dopri5(
-        |_, s: &Vector3<f64>| Vector3::new(v * s[2].cos(), v * s[2].sin(), v * delta.tan() / 0.25),
-        0.0,
-        *x,
+    integrate(
+        |s: &Vector3<f64>| Vector3::new(v * s[2].cos(), v * s[2].sin(), v * delta.tan() / 0.25),
+        x,
         h,
-        1e-14,
-        1e-13,
     )
 }
 

@@ -14,17 +14,10 @@ use zonoplan::core::model::omni::{OmniInput, OmniRanges};
 use zonoplan::core::unicycle::State;
 
 use crate::support::sample::end_or_biased;
-use crate::unicycle::dopri5;
+use crate::unicycle::integrate;
 
 fn ode(x: &State, u: &OmniInput, h: f64) -> State {
-    dopri5(
-        |_, s: &Vector3<f64>| dynamics(s, u),
-        0.0,
-        *x,
-        h,
-        1e-14,
-        1e-13,
-    )
+    integrate(|s| dynamics(s, u), x, h)
 }
 
 #[test]

@@ -121,16 +121,19 @@ pub fn dopri5<const N: usize>(
     y
 }
 
+/// x(h) of the autonomous ODE ẋ = f(x) from x(0) = `x`, by the adaptive integrator at the
+/// tolerances every flow test of a model uses (absolute 1e-14, relative 1e-13).
+pub fn integrate<const N: usize>(
+    f: impl Fn(&SMatrix<f64, N, 1>) -> SMatrix<f64, N, 1>,
+    x: &SMatrix<f64, N, 1>,
+    h: f64,
+) -> SMatrix<f64, N, 1> {
+    dopri5(|_, s| f(s), 0.0, *x, h, 1e-14, 1e-13)
+}
+
 /// x(h) of (4.1) under constant u, by the adaptive integrator.
 fn integrate_unicycle(x: &State, u: &Input, h: f64) -> State {
-    dopri5(
-        |_, s: &Vector3<f64>| dynamics(s, u),
-        0.0,
-        *x,
-        h,
-        1e-14,
-        1e-13,
-    )
+    integrate(|s| dynamics(s, u), x, h)
 }
 
 #[test]
