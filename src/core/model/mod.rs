@@ -25,7 +25,8 @@ pub struct Boxes<const NX: usize, const NU: usize> {
 /// What a motion model gives a planner: NX states, the position (x, y) first, and NU
 /// inputs held constant over a step of h seconds (zero-order hold).
 pub trait Model<const NX: usize, const NU: usize> {
-    /// Its `config.model` kind.
+    /// Its `config.model` kind (the name issue 28 gives it; the wire takes `unicycle` and
+    /// `ackermann` so far).
     const KIND: &'static str;
 
     /// φ(x, u) after h seconds: the exact flow, or the centre of a validated enclosure of

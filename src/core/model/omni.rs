@@ -86,7 +86,7 @@ pub fn remainder_bound(ranges: &OmniRanges, at: (f64, f64, f64, f64), h: f64) ->
     [along[0] + across[1], along[1] + across[0]]
 }
 
-/// `{"kind": "omni"}`.
+/// The omnidirectional base (its `config.model` kind `omni` once the planner plans it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Omni;
 

@@ -468,7 +468,7 @@ fn widen(iv: &Interval) -> Interval {
     }
 }
 
-/// `{"kind": "unicycle_dynamic"}`.
+/// The dynamic unicycle (its `config.model` kind `unicycle_dynamic` once the planner plans it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct UnicycleDynamic;
 
