@@ -45,10 +45,11 @@ use std::cell::RefCell;
 
 use nalgebra::{DMatrix, Matrix3, Matrix3x2};
 
+use super::config::InputBox;
 use super::config::{FailureMode, PassiveSafety};
 use super::geometry::{convex_hull, Point};
 use super::interval::Interval;
-use super::mpc::{InputBox, StepData};
+use super::mpc::StepData;
 use super::qp::ExtraRow;
 use super::swept::{bulge, bulge_over};
 use super::tight::{remainder_up_to, Remainder};

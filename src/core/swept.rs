@@ -20,7 +20,7 @@
 //! stays exactly where it is, so a set X clear of every obstacle over [t, t + T] (each
 //! obstacle swept along its velocity) is a certified place to stop for T seconds.
 
-use super::mpc::InputBox;
+use super::config::InputBox;
 use super::unicycle::Input;
 
 /// The most an exact unicycle trajectory strays, over one step of length `h` under a

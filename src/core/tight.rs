@@ -6,8 +6,9 @@
 //! Soundness, by induction over j: if x_j ∈ X_{k+j} (so θ_j ∈ Θ_j) and u_j ∈ U_j, then
 //! φ(x_j, u_j) ∈ A_j X_{k+j} + B_j u_j + e_j ⊕ L_j = X_{k+j+1}.
 
+use super::config::InputBox;
 use super::interval::{max_abs_cos_sin, Interval};
-use super::mpc::{InputBox, StepModel};
+use super::mpc::StepModel;
 use super::unicycle::{flow_and_jacobians, Input, State};
 
 /// Relative and absolute inflation of every bound, to absorb floating-point rounding.
