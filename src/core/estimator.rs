@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use super::ccg::{Ccg, CcgError};
 
 use super::interval::Interval;
-use super::tight::remainder_bound;
+use super::model::unicycle::remainder_bound;
 use super::unicycle::{flow_and_jacobians, Input, State};
 use super::zonotope::Zonotope;
 

@@ -10,7 +10,7 @@
 //! F_τ(x, u) ∈ F_τ(x̄_j, ū) + A_τ (x − x̄_j) + B_τ (u − ū) ⊕ L_τ,
 //! ```
 //!
-//! L_τ the Lagrange remainder of `tight::remainder_bound` with step τ over θ ∈ Θ_j (the
+//! L_τ the Lagrange remainder of `model::unicycle::remainder_bound` with step τ over θ ∈ Θ_j (the
 //! tube's heading range) and u in its box ([`remainder_up_to`]: one heading range for
 //! every τ of the continuation). So the continuation at τ lies in the zonotope
 //! S_τ = {d_τ + A_τ dx_j + B_τ du_j} ⊕ A_τ G_j ⊕ L_τ, affine in the QP's variables:
@@ -49,10 +49,10 @@ use super::config::InputBox;
 use super::config::{FailureMode, PassiveSafety};
 use super::geometry::{convex_hull, Point};
 use super::interval::Interval;
+use super::model::unicycle::{remainder_up_to, Remainder};
 use super::mpc::StepData;
 use super::qp::ExtraRow;
 use super::swept::{bulge, bulge_over};
-use super::tight::{remainder_up_to, Remainder};
 use super::unicycle::{flow, flow_and_jacobians, Input, State};
 use super::world::{position_polygon, Obstacle};
 use super::zonotope::Zonotope;

@@ -12,6 +12,12 @@ pub struct Interval {
 }
 
 impl Interval {
+    /// The whole line: the range of a component no bound reads.
+    pub const WHOLE: Self = Self {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+
     /// # Panics
     /// If lo > hi or either is NaN (a programming error in the core).
     pub fn new(lo: f64, hi: f64) -> Self {

@@ -25,7 +25,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2, SMatrix, SVector};
 
 use super::acceleration;
 pub use super::config::InputBox;
@@ -95,12 +95,13 @@ impl QpSettings {
     }
 }
 
-/// The delta model of horizon step j: dx_{j+1} = a dx_j + b du_j + offset.
+/// The delta model of horizon step j: dx_{j+1} = a dx_j + b du_j + offset (NX states, NU
+/// inputs: the unicycle's 3 and 2 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepModel {
-    pub a: Matrix3<f64>,
-    pub b: Matrix3x2<f64>,
-    pub offset: State,
+pub struct StepModel<const NX: usize = 3, const NU: usize = 2> {
+    pub a: SMatrix<f64, NX, NX>,
+    pub b: SMatrix<f64, NX, NU>,
+    pub offset: SVector<f64, NX>,
 }
 
 impl StepModel {

@@ -6,14 +6,14 @@
 //! Soundness, by induction over j: if x_j ∈ X_{k+j} (so θ_j ∈ Θ_j) and u_j ∈ U_j, then
 //! φ(x_j, u_j) ∈ A_j X_{k+j} + B_j u_j + e_j ⊕ L_j = X_{k+j+1}.
 
-use super::config::InputBox;
-use super::interval::{max_abs_cos_sin, Interval};
-use super::mpc::StepModel;
-use super::unicycle::{flow_and_jacobians, Input, State};
+use nalgebra::SVector;
 
-/// Relative and absolute inflation of every bound, to absorb floating-point rounding.
-const INFLATION_REL: f64 = 1e-9;
-const INFLATION_ABS: f64 = 1e-12;
+use super::config::InputBox;
+use super::interval::Interval;
+use super::model::unicycle::Unicycle;
+use super::model::{Boxes, Model};
+use super::mpc::StepModel;
+use super::unicycle::{Input, State};
 
 /// Trust-region fractions at the first step (no warm start) and after a warm start whose
 /// guess and check failed.
@@ -38,108 +38,6 @@ pub const GUESS_GROWTH: f64 = 1.5;
 /// far above rounding, and above Clarabel's interior-point answers too (about 1e-6 in u),
 /// so that both solvers take the same refinement decisions.
 pub const ACTIVE_TOL: f64 = 1e-5;
-
-/// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)
-/// over θ ∈ Θ, v ∈ V, ω ∈ Ω (docs/error-bounds.md: Lagrange form, interval bounds on the second
-/// derivatives; the box is hulled with z̄). φ is affine in x and y, so they do not enter.
-///
-/// With g = v h S(ωh/2) cos ψ, ψ = θ + ωh/2, S = sinc: |S| ≤ 1, |∂S/∂ω| ≤ (h/2)² |ω|/3,
-/// |∂²S/∂ω²| ≤ (h/2)²/3, and
-/// ℓ_x = ½ v h mc Δθ² + h ms ΔθΔv + v h (S1 ms + mc h/2) ΔθΔω + h (S1 mc + ms h/2) ΔvΔω
-///       + ½ v h (S2 mc + S1 ms h + mc h²/4) Δω²; ℓ_y exchanges mc and ms.
-pub fn remainder_bound(
-    theta: Interval,
-    v: Interval,
-    w: Interval,
-    at: (f64, f64, f64),
-    h: f64,
-) -> [f64; 2] {
-    let ww = w.hull(&Interval::point(at.2));
-    Remainder::new(
-        theta,
-        v,
-        w,
-        at,
-        Interval::new(0.5 * h * ww.lo, 0.5 * h * ww.hi),
-    )
-    .at(h)
-}
-
-/// [`remainder_bound`] for every step length τ ∈ [0, `tau_max`] at once: the heading
-/// ψ = θ + ωτ/2 is bounded over the whole range (θ + [min(0, ω) τ_max/2, max(0, ω) τ_max/2]),
-/// a superset of each τ's own, so [`Remainder::at`] of any such τ is a valid bound; the
-/// maxima of |cos ψ| and |sin ψ| are then computed once (the failure continuations of
-/// `fail_safe` need one bound per sample of one trajectory).
-pub fn remainder_up_to(
-    theta: Interval,
-    v: Interval,
-    w: Interval,
-    at: (f64, f64, f64),
-    tau_max: f64,
-) -> Remainder {
-    let ww = w.hull(&Interval::point(at.2));
-    let half = 0.5 * tau_max.max(0.0);
-    let turn = Interval::new(half * ww.lo.min(0.0), half * ww.hi.max(0.0));
-    Remainder::new(theta, v, w, at, turn)
-}
-
-/// The remainder bound of [`remainder_bound`] with the step length left free: the
-/// distances of the box from the expansion point and the maxima of |cos ψ|, |sin ψ|.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Remainder {
-    d_th: f64,
-    d_v: f64,
-    d_w: f64,
-    vm: f64,
-    wm: f64,
-    mc: f64,
-    ms: f64,
-}
-
-impl Remainder {
-    /// Over θ ∈ Θ, v ∈ V, ω ∈ Ω hulled with z̄, and ψ ∈ Θ + `turn`.
-    fn new(theta: Interval, v: Interval, w: Interval, at: (f64, f64, f64), turn: Interval) -> Self {
-        let (th0, v0, w0) = at;
-        let th = theta.hull(&Interval::point(th0));
-        let vv = v.hull(&Interval::point(v0));
-        let ww = w.hull(&Interval::point(w0));
-        let psi = th.add(&turn);
-        let (mc, ms) = max_abs_cos_sin(&psi);
-        Self {
-            d_th: th.max_distance_from(th0),
-            d_v: vv.max_distance_from(v0),
-            d_w: ww.max_distance_from(w0),
-            vm: vv.mag(),
-            wm: ww.mag(),
-            mc,
-            ms,
-        }
-    }
-
-    /// [ℓ_x, ℓ_y] for step length `h` (valid for the h the heading range was made for).
-    pub fn at(&self, h: f64) -> [f64; 2] {
-        let Self {
-            d_th,
-            d_v,
-            d_w,
-            vm,
-            wm,
-            mc,
-            ms,
-        } = *self;
-        let q = 0.25 * h * h;
-        let (s1, s2) = (q * wm / 3.0, q / 3.0);
-        let bound = |c: f64, s: f64| {
-            0.5 * vm * h * c * d_th * d_th
-                + h * s * d_th * d_v
-                + vm * h * (s1 * s + c * h / 2.0) * d_th * d_w
-                + h * (s1 * c + s * h / 2.0) * d_v * d_w
-                + 0.5 * vm * h * (s2 * c + s1 * s * h + c * h * h / 4.0) * d_w * d_w
-        };
-        let inflate = |x: f64| x * (1.0 + INFLATION_REL) + INFLATION_ABS;
-        [inflate(bound(mc, ms)), inflate(bound(ms, mc))]
-    }
-}
 
 /// Everything the QP of one trust-region iteration needs.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,8 +73,82 @@ pub fn boxes(
         .collect()
 }
 
-/// Linearises φ along the nominal plan from the centre x_k, and bounds the remainder over
-/// the tube's θ ranges and the boxes (docs/error-bounds.md, `tight`, "What it computes").
+/// A model linearised along a nominal plan ([`linearise_model`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelLinearisation<const NX: usize, const NU: usize> {
+    /// Delta models dx_{j+1} = A_j dx_j + B_j du_j + c_j about (x*, u*), j = 0..N−1.
+    pub models: Vec<StepModel<NX, NU>>,
+    /// Half-widths of L_{k+j}, j = 0..N (the last one under the last box, for reporting).
+    pub model_error: Vec<SVector<f64, NX>>,
+    /// The ranges of X_{k+j}'s states the bounds hold over, j = 0..N.
+    pub ranges: Vec<[Interval; NX]>,
+}
+
+/// Linearises any model's flow along the nominal plan from the centre x_k, and bounds the
+/// remainder over the tube's ranges and the absolute boxes (docs/error-bounds.md, `tight`,
+/// "What it computes"): the ranges start at `start` (those of X_k) and move by the model's
+/// [`Model::next_ranges`] under each box, so by induction over j every state of X_{k+j}
+/// lies in them whenever the inputs lie in the boxes.
+pub fn linearise_model<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    x_k: &SVector<f64, NX>,
+    start: [Interval; NX],
+    (x_op, u_op): (&SVector<f64, NX>, &SVector<f64, NU>),
+    nominal: &[SVector<f64, NU>],
+    abs_boxes: &[(SVector<f64, NU>, SVector<f64, NU>)],
+    h: f64,
+) -> ModelLinearisation<NX, NU> {
+    let n = nominal.len();
+    let mut lin = ModelLinearisation {
+        models: Vec::with_capacity(n),
+        model_error: Vec::with_capacity(n + 1),
+        ranges: Vec::with_capacity(n + 1),
+    };
+    // The nominal input is kept inside its box, so the expansion point is in the box.
+    let clamp = |u: &SVector<f64, NU>, (lo, hi): &(SVector<f64, NU>, SVector<f64, NU>)| {
+        SVector::<f64, NU>::from_fn(|i, _| u[i].clamp(lo[i], hi[i]))
+    };
+    let intervals = |(lo, hi): &(SVector<f64, NU>, SVector<f64, NU>)| -> [Interval; NU] {
+        std::array::from_fn(|i| Interval::new(lo[i], hi[i]))
+    };
+    let mut xbar = *x_k;
+    let mut ranges = start;
+    for (u, bx) in nominal.iter().zip(abs_boxes) {
+        let ubar = clamp(u, bx);
+        let (next, a, b) = model.flow_and_jacobians(&xbar, &ubar, h);
+        let e = next - a * xbar - b * ubar;
+        // In delta coordinates about (x*, u*): c_j = A_j x* + B_j u* + e_j − x*.
+        lin.models.push(StepModel {
+            a,
+            b,
+            offset: a * x_op + b * u_op + e - x_op,
+        });
+        let input = intervals(bx);
+        let state = ranges;
+        let l = model.remainder_bound(&Boxes { state, input }, (&xbar, &ubar), h);
+        lin.model_error.push(SVector::from(l));
+        lin.ranges.push(ranges);
+        ranges = model.next_ranges(&ranges, &input, h);
+        xbar = next;
+    }
+    // L_{k+N} is not used by the MPC; report the bound a further step under the last box.
+    let last = abs_boxes.last().copied().unwrap_or((*u_op, *u_op));
+    let ulast = clamp(nominal.last().unwrap_or(u_op), &last);
+    let boxes = Boxes {
+        state: ranges,
+        input: intervals(&last),
+    };
+    lin.model_error.push(SVector::from(model.remainder_bound(
+        &boxes,
+        (&xbar, &ulast),
+        h,
+    )));
+    lin.ranges.push(ranges);
+    lin
+}
+
+/// The unicycle's [`linearise_model`]: Θ_k = θ_k ± `theta_radius` (X_k's heading range),
+/// the θ ranges Θ_j reported beside the models.
 pub fn linearise(
     x_k: &State,
     theta_radius: f64,
@@ -186,60 +158,17 @@ pub fn linearise(
     abs_boxes: &[(Input, Input)],
     h: f64,
 ) -> Linearisation {
-    let n = nominal.len();
-    let mut models = Vec::with_capacity(n);
-    let mut model_error = Vec::with_capacity(n + 1);
-    let mut theta = Vec::with_capacity(n + 1);
-    let mut xbar = *x_k;
-    let mut th = Interval::centered(x_k[2], theta_radius);
-    for j in 0..n {
-        // The nominal input is kept inside its box, so the expansion point is in the box.
-        let (lo, hi) = abs_boxes[j];
-        let ubar = Input::new(
-            nominal[j][0].clamp(lo[0], hi[0]),
-            nominal[j][1].clamp(lo[1], hi[1]),
-        );
-        let (next, a, b) = flow_and_jacobians(&xbar, &ubar, h);
-        let e = next - a * xbar - b * ubar;
-        // In delta coordinates about (x*, u*): c_j = A_j x* + B_j u* + e_j − x*.
-        models.push(StepModel {
-            a,
-            b,
-            offset: a * x_op + b * u_op + e - x_op,
-        });
-        let l = remainder_bound(
-            th,
-            Interval::new(lo[0], hi[0]),
-            Interval::new(lo[1], hi[1]),
-            (xbar[2], ubar[0], ubar[1]),
-            h,
-        );
-        model_error.push(State::new(l[0], l[1], 0.0));
-        theta.push(th);
-        th = th.add(&Interval::new(h * lo[1], h * hi[1]));
-        xbar = next;
-    }
-    // L_{k+N} is not used by the MPC; report the bound a further step under the last box.
-    let last = abs_boxes.last().copied().unwrap_or((*u_op, *u_op));
-    let ulast = nominal.last().copied().unwrap_or(*u_op);
-    let l = remainder_bound(
-        th,
-        Interval::new(last.0[0], last.1[0]),
-        Interval::new(last.0[1], last.1[1]),
-        (
-            xbar[2],
-            ulast[0].clamp(last.0[0], last.1[0]),
-            ulast[1].clamp(last.0[1], last.1[1]),
-        ),
-        h,
-    );
-    model_error.push(State::new(l[0], l[1], 0.0));
-    theta.push(th);
+    let start = [
+        Interval::WHOLE,
+        Interval::WHOLE,
+        Interval::centered(x_k[2], theta_radius),
+    ];
+    let lin = linearise_model(&Unicycle, x_k, start, (x_op, u_op), nominal, abs_boxes, h);
     Linearisation {
-        models,
+        models: lin.models,
         boxes: delta_boxes(abs_boxes, u_op),
-        model_error,
-        theta,
+        model_error: lin.model_error,
+        theta: lin.ranges.iter().map(|r| r[2]).collect(),
     }
 }
 

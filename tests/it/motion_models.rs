@@ -14,6 +14,7 @@ use zonoplan::core::model::omni::Omni;
 use zonoplan::core::model::unicycle::Unicycle;
 use zonoplan::core::model::unicycle_dynamic::UnicycleDynamic;
 use zonoplan::core::model::{Boxes, Model};
+use zonoplan::core::tight::linearise_model;
 
 use crate::support::sample::end_or_biased;
 
@@ -150,5 +151,114 @@ fn every_model_meets_the_interface_s_contract() {
             over_half > 0,
             "halved, a bound held in every box: it is loose"
         );
+    }
+}
+
+/// `tight`'s linearisation over any model (`tight::linearise_model`): along a random nominal
+/// plan of N = 8 steps inside random boxes, trajectories of the exact flow from X_k's box
+/// under inputs drawn in the boxes (corners first) stay inside every step's ranges, and each
+/// step's linearisation error stays inside its bound L_j: the induction `tight` rests on,
+/// for each model through the interface.
+fn tube_holds<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    space: &Space<NX, NU>,
+    seed: u64,
+) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (n, h) = (8, 0.1);
+    let mut worst = 0.0f64;
+    for _ in 0..40 {
+        let (x_k, start) = draw(&mut rng, &space.state);
+        let nominal: Vec<SVector<f64, NU>> =
+            (0..n).map(|_| draw(&mut rng, &space.input).0).collect();
+        let boxes: Vec<_> = nominal
+            .iter()
+            .map(|u| {
+                let r = SVector::<f64, NU>::from_fn(|i, _| space.input[i].1 * rng.random::<f64>());
+                (u - r, u + r)
+            })
+            .collect();
+        let (x_op, u_op) = (x_k, nominal[0]);
+        let lin = linearise_model(model, &x_k, start, (&x_op, &u_op), &nominal, &boxes, h);
+        for s in 0..60 {
+            let corner = s < 20;
+            let mut x = SVector::<f64, NX>::from_fn(|i, _| {
+                end_or_biased(start[i].lo, start[i].hi, corner, &mut rng)
+            });
+            for (j, (lo, hi)) in boxes.iter().enumerate() {
+                for (i, r) in lin.ranges[j].iter().enumerate() {
+                    assert!(
+                        r.lo <= x[i] && x[i] <= r.hi,
+                        "{}: step {j}, x[{i}] = {} outside {r:?}",
+                        M::KIND,
+                        x[i]
+                    );
+                }
+                let u = SVector::<f64, NU>::from_fn(|i, _| {
+                    end_or_biased(lo[i], hi[i], corner, &mut rng)
+                });
+                let m = &lin.models[j];
+                let next = model.flow(&x, &u, h);
+                let predicted = m.a * (x - x_op) + m.b * (u - u_op) + m.offset + x_op;
+                let widths = model.flow_widths(&x, &u, h);
+                for i in 0..NX {
+                    let (e, l) = ((next[i] - predicted[i]).abs(), lin.model_error[j][i]);
+                    assert!(
+                        e <= l + widths[i] + 1e-12,
+                        "{}: step {j}, |e_{i}| {e:e} > L {l:e}",
+                        M::KIND
+                    );
+                    if l > 1e-12 {
+                        worst = worst.max(e / l);
+                    }
+                }
+                x = next;
+            }
+        }
+    }
+    println!(
+        "{}: the tube of tight's linearisation holds, largest |e| / L {worst:.3}",
+        M::KIND
+    );
+    worst
+}
+
+#[test]
+fn tight_s_linearisation_holds_its_trajectories_for_every_model() {
+    let planar = [(2.0, 0.01), (2.0, 0.01), (3.2, 0.05)];
+    let dynamic = [
+        (2.0, 0.01),
+        (2.0, 0.01),
+        (3.2, 0.05),
+        (1.0, 0.05),
+        (1.0, 0.05),
+    ];
+    for worst in [
+        tube_holds(
+            &Unicycle,
+            &Space {
+                state: planar,
+                input: [(1.0, 0.3), (2.0, 0.5)],
+            },
+            0x28_11,
+        ),
+        tube_holds(
+            &Omni,
+            &Space {
+                state: planar,
+                input: [(1.0, 0.3), (1.0, 0.3), (2.0, 0.5)],
+            },
+            0x28_12,
+        ),
+        tube_holds(
+            &UnicycleDynamic,
+            &Space {
+                state: dynamic,
+                input: [(1.0, 0.3), (2.0, 0.5)],
+            },
+            0x28_13,
+        ),
+    ] {
+        assert!(worst > 0.05, "no bound came near its errors: {worst}");
     }
 }

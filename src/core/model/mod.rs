@@ -59,4 +59,11 @@ pub trait Model<const NX: usize, const NU: usize> {
         at: (&SVector<f64, NX>, &SVector<f64, NU>),
         h: f64,
     ) -> [f64; NX];
+
+    /// A box holding every state one step of h reaches from the state box under the input
+    /// box, for the components the remainder bounds read (the heading and any speeds; the
+    /// position, which no bound reads, may be [`Interval::WHOLE`]): the ranges of the next
+    /// predicted step's bound.
+    fn next_ranges(&self, state: &[Interval; NX], input: &[Interval; NU], h: f64)
+        -> [Interval; NX];
 }

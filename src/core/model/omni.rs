@@ -6,13 +6,13 @@
 //! Under a constant input the body velocity is a constant vector turning with θ, so the
 //! position moves along the unicycle's arc for each component: v_x along θ, v_y along
 //! θ + π/2. Its flow, Jacobians and remainder bound are the unicycle's (`core::unicycle`,
-//! `core::tight::remainder_bound`) applied to the two components.
+//! `core::model::unicycle::remainder_bound`) applied to the two components.
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::unicycle::remainder_bound as unicycle_remainder;
 use super::{Boxes, Model};
 use crate::core::interval::Interval;
-use crate::core::tight::remainder_bound as unicycle_remainder;
 use crate::core::unicycle::{sinc, sinc_derivative, State};
 
 /// (v_x, v_y, ω): m/s forward and to the left in the body frame, rad/s.
@@ -117,6 +117,16 @@ impl Model<3, 3> for Omni {
         };
         let [lx, ly] = remainder_bound(&ranges, (x[2], u[0], u[1], u[2]), h);
         [lx, ly, 0.0]
+    }
+
+    /// Θ + h·Ω, as the unicycle's.
+    fn next_ranges(&self, state: &[Interval; 3], input: &[Interval; 3], h: f64) -> [Interval; 3] {
+        let w = input[2];
+        [
+            Interval::WHOLE,
+            Interval::WHOLE,
+            state[2].add(&Interval::new(h * w.lo, h * w.hi)),
+        ]
     }
 }
 

@@ -46,7 +46,7 @@ const UNIT_ROUNDOFF: f64 = f64::EPSILON / 2.0;
 /// the half-width's own evaluation, the absolute part underflow.
 const WIDTH_REL: f64 = 1e-9;
 const WIDTH_ABS: f64 = 1e-300;
-/// Inflation of the remainder bound (D12), as `core::tight` does.
+/// Inflation of the remainder bound (D12), as the unicycle's (`model::unicycle`).
 const INFLATION_REL: f64 = 1e-9;
 const INFLATION_ABS: f64 = 1e-12;
 /// Below this h every step is one substep: h/n stays a normal number, which the exactness of
@@ -504,6 +504,29 @@ impl Model<5, 2> for UnicycleDynamic {
             alpha,
         };
         remainder_bound(&ranges, x, u, h)
+    }
+
+    /// (D2) over the boxes: θ + h·Ω + (h²/2)·A_α, v + h·A, ω + h·A_α, each widened by a
+    /// relative 1e-15 of its magnitude for the rounding of the interval sums.
+    fn next_ranges(&self, state: &[Interval; 5], input: &[Interval; 2], h: f64) -> [Interval; 5] {
+        let [_, _, theta, v, omega] = *state;
+        let [a, alpha] = *input;
+        let scaled = |iv: Interval, k: f64| Interval::new(k * iv.lo, k * iv.hi);
+        let outward = |iv: Interval| {
+            let r = 1e-15 * iv.lo.abs().max(iv.hi.abs()) + f64::MIN_POSITIVE;
+            Interval::new(iv.lo - r, iv.hi + r)
+        };
+        [
+            Interval::WHOLE,
+            Interval::WHOLE,
+            outward(
+                theta
+                    .add(&scaled(omega, h))
+                    .add(&scaled(alpha, 0.5 * h * h)),
+            ),
+            outward(v.add(&scaled(a, h))),
+            outward(omega.add(&scaled(alpha, h))),
+        ]
     }
 }
 
