@@ -93,7 +93,8 @@ fn worst_ratio(
         let u = OmniInput::new(pick(ranges.vx), pick(ranges.vy), pick(ranges.w));
         let linear = f_bar + a * (x - x_bar) + b * (u - u_bar);
         let e = flow(&x, &u, h) - linear;
-        assert!(e[2].abs() <= 1e-15, "θ is linear: {e}");
+        // θ is linear: its error is rounding only, a few ulps of θ + ωh.
+        assert!(e[2].abs() <= 1e-14 * (1.0 + x[2].abs()), "θ is linear: {e}");
         for i in 0..2 {
             worst = worst.max(e[i].abs() / bound[i]);
         }
