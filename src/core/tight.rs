@@ -48,8 +48,15 @@ pub struct Linearisation {
     pub boxes: Vec<InputBox>,
     /// Half-widths of L_{k+j}, j = 0..N (the last one under the last box, for reporting).
     pub model_error: Vec<State>,
-    /// The θ ranges Θ_j of the tube, j = 0..N.
-    pub theta: Vec<Interval>,
+    /// The state ranges of the tube, j = 0..N (the position unbounded: no bound reads it).
+    pub ranges: Vec<[Interval; 3]>,
+}
+
+impl Linearisation {
+    /// The θ range Θ_j of the tube.
+    pub fn theta(&self, j: usize) -> Interval {
+        self.ranges[j][2]
+    }
 }
 
 /// The trust-region boxes U_j = [ū_j − s, ū_j + s] ∩ (u* + U), absolute, s the step of
@@ -168,7 +175,7 @@ pub fn linearise(
         models: lin.models,
         boxes: delta_boxes(abs_boxes, u_op),
         model_error: lin.model_error,
-        theta: lin.ranges.iter().map(|r| r[2]).collect(),
+        ranges: lin.ranges,
     }
 }
 

@@ -9,14 +9,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 
-use zonoplan::core::config::{ErrorBoundMode, InputBounds, InputBox};
-use zonoplan::core::error_bound::{estimate, ErrorBoundInput};
+use zonoplan::core::config::{InputBounds, InputBox};
 use zonoplan::core::motion::MotionModel;
 use zonoplan::core::session::{SessionOutcome, SessionStep};
-use zonoplan::core::unicycle::{discretize, Input, State};
-use zonoplan::core::zonotope::Zonotope;
+use zonoplan::core::unicycle::{Input, State};
 
 use crate::support::http::{ok, post};
+use crate::support::one_step::sound_one_step;
 use crate::support::requests::{plan_request, scenario_request, serve_session};
 use crate::support::sample::end_or_biased;
 use crate::support::TestServer;
@@ -100,18 +99,7 @@ fn the_sound_remainder_holds_over_the_steering_and_halved_it_does_not() {
             hi: Input::new(v_max - u_op[0], kappa * v_max),
         };
         let spread = DVector::from_vec(vec![0.01, 0.01, rng.random_range(0.01..0.2)]);
-        let delta_set = Zonotope::axis_box(DVector::zeros(3), &spread);
-        let model = discretize(&x_op, &u_op, h);
-        let bound = estimate(&ErrorBoundInput {
-            delta_set: &delta_set,
-            x_op: &x_op,
-            u_op: &u_op,
-            limits: u,
-            model: &model,
-            step: h,
-            horizon: 0,
-            mode: ErrorBoundMode::Sound,
-        })[0];
+        let (model, bound) = sound_one_step(&x_op, &u_op, u, &spread, h);
         for s in 0..300 {
             let end = |lo: f64, hi: f64, rng: &mut ChaCha8Rng| end_or_biased(lo, hi, s < 100, rng);
             let dx = State::new(

@@ -705,7 +705,7 @@ fn remainder_check(run: &Run, which: Which, scale: f64, rng: &mut ChaCha8Rng) ->
             for j in 0..lin.models.len() {
                 let m = &lin.models[j];
                 let l = bound[j];
-                let th: Interval = lin.theta[j];
+                let th: Interval = lin.theta(j);
                 let b = boxes[j];
                 let mut eval = |theta: f64, u: Input, rep: &mut RemainderReport| {
                     // x and y do not enter the remainder; take x*'s.

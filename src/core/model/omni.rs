@@ -10,7 +10,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::unicycle::remainder_bound as unicycle_remainder;
+use super::unicycle::{heading_ranges, remainder_bound as unicycle_remainder};
 use super::{Boxes, Model};
 use crate::core::interval::Interval;
 use crate::core::unicycle::{sinc, sinc_derivative, State};
@@ -121,12 +121,7 @@ impl Model<3, 3> for Omni {
 
     /// Θ + h·Ω, as the unicycle's.
     fn next_ranges(&self, state: &[Interval; 3], input: &[Interval; 3], h: f64) -> [Interval; 3] {
-        let w = input[2];
-        [
-            Interval::WHOLE,
-            Interval::WHOLE,
-            state[2].add(&Interval::new(h * w.lo, h * w.hi)),
-        ]
+        heading_ranges(state[2], input[2], h)
     }
 }
 

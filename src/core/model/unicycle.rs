@@ -40,13 +40,18 @@ impl Model<3, 2> for Unicycle {
     /// Θ + h·Ω: θ has no model error (the recursion of `tight` and of Algorithm 1's θ
     /// interval).
     fn next_ranges(&self, state: &[Interval; 3], input: &[Interval; 2], h: f64) -> [Interval; 3] {
-        let w = input[1];
-        [
-            Interval::WHOLE,
-            Interval::WHOLE,
-            state[2].add(&Interval::new(h * w.lo, h * w.hi)),
-        ]
+        heading_ranges(state[2], input[1], h)
     }
+}
+
+/// The ranges after a step of h of a planar base turning at ω ∈ Ω from θ ∈ Θ: Θ + h·Ω for
+/// the heading, the position unbounded (no bound reads it).
+pub fn heading_ranges(theta: Interval, w: Interval, h: f64) -> [Interval; 3] {
+    [
+        Interval::WHOLE,
+        Interval::WHOLE,
+        theta.add(&Interval::new(h * w.lo, h * w.hi)),
+    ]
 }
 
 /// The remainder bound [ℓ_x, ℓ_y] of the first-order expansion of φ at z̄ = (θ̄, v̄, ω̄)

@@ -5,6 +5,7 @@ pub mod cli;
 pub mod collide;
 pub mod grpc;
 pub mod http;
+pub mod one_step;
 pub mod requests;
 pub mod sample;
 pub mod server;
