@@ -66,8 +66,24 @@ pub fn step_clearance(
     h: f64,
 ) -> Option<f64> {
     let bulge = arc_bulge(h, u);
+    // θ moves linearly within a step, so it stays in the hull of both sets' headings.
+    let headings = heading_range(from).hull(&heading_range(to));
+    swept_clearance(world, t, (from, to), headings, bulge, h)
+}
+
+/// [`step_clearance`] for any motion model: the hull of both sets (for each moving obstacle
+/// in its frame) less `bulge`, the most a trajectory of the step strays from its chord, with
+/// the footprint covered over `headings`, the headings the step passes through.
+pub fn swept_clearance(
+    world: &World,
+    t: f64,
+    (from, to): (&Zonotope, &Zonotope),
+    headings: Interval,
+    bulge: f64,
+    h: f64,
+) -> Option<f64> {
     if !world.footprint.is_point() {
-        return body_step_clearance(world, t, from, to, h, bulge);
+        return body_step_clearance(world, t, from, to, headings, h, bulge);
     }
     let (c0, r0) = position_box(from);
     let (c1, r1) = position_box(to);
@@ -90,21 +106,20 @@ pub fn step_clearance(
 }
 
 /// [`step_clearance`] with a footprint (docs/footprint.md (F3)): the position polygons
-/// inflated by the body's cover over the headings of both sets (θ moves linearly within a
-/// step, so it stays in their hull), then the same hulls, walls through the inflated
-/// polygons' boxes.
+/// inflated by the body's cover over the step's headings, then the same hulls, walls through
+/// the inflated polygons' boxes.
 fn body_step_clearance(
     world: &World,
     t: f64,
     from: &Zonotope,
     to: &Zonotope,
+    headings: Interval,
     h: f64,
     bulge: f64,
 ) -> Option<f64> {
     let (Some(p0), Some(p1)) = (position_polygon(from), position_polygon(to)) else {
         return Some(f64::NEG_INFINITY);
     };
-    let headings = heading_range(from).hull(&heading_range(to));
     let (b0, b1) = (world.body(&p0, headings), world.body(&p1, headings));
     hull_clearance(world, t, (&b0, &b1), h, bulge)
 }
@@ -145,10 +160,23 @@ pub fn segment_clearance(
     u: &Input,
     h: f64,
 ) -> Option<f64> {
-    let bulge = arc_bulge(h, u);
+    let headings = Interval::new(x0[2].min(x1[2]), x0[2].max(x1[2]));
+    let pose = |x: &State| [x[0], x[1], x[2]];
+    chord_clearance(world, t, (pose(x0), pose(x1)), headings, arc_bulge(h, u), h)
+}
+
+/// [`segment_clearance`] for any motion model: poses (x, y, θ) at both ends, the headings
+/// the step passes through and the bulge of its trajectory beyond the chord.
+pub fn chord_clearance(
+    world: &World,
+    t: f64,
+    (x0, x1): ([f64; 3], [f64; 3]),
+    headings: Interval,
+    bulge: f64,
+    h: f64,
+) -> Option<f64> {
     let (p0, p1) = ([x0[0], x0[1]], [x1[0], x1[1]]);
     if !world.footprint.is_point() {
-        let headings = Interval::new(x0[2].min(x1[2]), x0[2].max(x1[2]));
         let (b0, b1) = (world.body(&[p0], headings), world.body(&[p1], headings));
         return hull_clearance(world, t, (&b0, &b1), h, bulge);
     }

@@ -40,6 +40,7 @@ pub mod error_bound;
 pub mod estimator;
 pub mod fail_safe;
 pub mod footprint;
+pub mod generic;
 pub mod geometry;
 pub mod halfspace;
 pub mod interval;

@@ -572,7 +572,7 @@ struct RunCounts {
 }
 
 /// Tolerance of the "true state in X_k" check (the enclosure LPs are accurate to ~1e-9).
-const CONTAINMENT_TOL: f64 = 1e-7;
+pub(crate) const CONTAINMENT_TOL: f64 = 1e-7;
 
 /// Accumulates e_p, t(e_p), violations, clearances, widths and the failure metrics over
 /// the states X_0..X_K and the true states x_0..x_K.
@@ -596,7 +596,7 @@ struct MetricsTracker {
 }
 
 /// The path metrics as they accumulate.
-struct PathTracker {
+pub(crate) struct PathTracker {
     line: Polyline,
     end: [f64; 2],
     switch_radius: f64,
@@ -606,7 +606,7 @@ struct PathTracker {
 }
 
 impl PathTracker {
-    fn new(path: &Path, start: [f64; 2]) -> Self {
+    pub(crate) fn new(path: &Path, start: [f64; 2]) -> Self {
         Self {
             line: Polyline::new(start, &path.waypoints),
             end: path.goal(),
@@ -618,7 +618,7 @@ impl PathTracker {
     }
 
     /// The centre of X_k at time t.
-    fn observe(&mut self, t: f64, c: [f64; 2]) {
+    pub(crate) fn observe(&mut self, t: f64, c: [f64; 2]) {
         let d = self.line.distance(c);
         self.max_distance = self.max_distance.max(d);
         self.distance_sum += d;
@@ -628,7 +628,7 @@ impl PathTracker {
         }
     }
 
-    fn finish(self, observed: f64) -> PathMetrics {
+    pub(crate) fn finish(self, observed: f64) -> PathMetrics {
         PathMetrics {
             time_to_end: self.time_to_end,
             max_distance: self.max_distance,

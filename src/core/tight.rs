@@ -89,6 +89,8 @@ pub struct ModelLinearisation<const NX: usize, const NU: usize> {
     pub model_error: Vec<SVector<f64, NX>>,
     /// The ranges of X_{k+j}'s states the bounds hold over, j = 0..N.
     pub ranges: Vec<[Interval; NX]>,
+    /// The nominal's states x̄_j from x_k (the expansion points), j = 0..N.
+    pub centres: Vec<SVector<f64, NX>>,
 }
 
 /// Linearises any model's flow along the nominal plan from the centre x_k, and bounds the
@@ -110,6 +112,7 @@ pub fn linearise_model<M: Model<NX, NU>, const NX: usize, const NU: usize>(
         models: Vec::with_capacity(n),
         model_error: Vec::with_capacity(n + 1),
         ranges: Vec::with_capacity(n + 1),
+        centres: Vec::with_capacity(n + 1),
     };
     // The nominal input is kept inside its box, so the expansion point is in the box.
     let clamp = |u: &SVector<f64, NU>, (lo, hi): &(SVector<f64, NU>, SVector<f64, NU>)| {
@@ -135,6 +138,7 @@ pub fn linearise_model<M: Model<NX, NU>, const NX: usize, const NU: usize>(
         let l = model.remainder_bound(&Boxes { state, input }, (&xbar, &ubar), h);
         lin.model_error.push(SVector::from(l));
         lin.ranges.push(ranges);
+        lin.centres.push(xbar);
         ranges = model.next_ranges(&ranges, &input, h);
         xbar = next;
     }
@@ -151,6 +155,7 @@ pub fn linearise_model<M: Model<NX, NU>, const NX: usize, const NU: usize>(
         h,
     )));
     lin.ranges.push(ranges);
+    lin.centres.push(xbar);
     lin
 }
 

@@ -66,4 +66,37 @@ pub trait Model<const NX: usize, const NU: usize> {
     /// predicted step's bound.
     fn next_ranges(&self, state: &[Interval; NX], input: &[Interval; NU], h: f64)
         -> [Interval; NX];
+
+    /// A box holding every state at every instant of a step of h from the state box under
+    /// the input box (the heading the footprint turns through between the samples, the speeds
+    /// of [`Model::position_acceleration`]). The default, the hull of both ends, holds for a
+    /// model whose non-position states move linearly within a step (θ + ωτ, v + aτ).
+    fn step_ranges(
+        &self,
+        state: &[Interval; NX],
+        input: &[Interval; NU],
+        h: f64,
+    ) -> [Interval; NX] {
+        let next = self.next_ranges(state, input, h);
+        std::array::from_fn(|i| state[i].hull(&next[i]))
+    }
+
+    /// A bound on |p̈|, the acceleration of the position, over states in `ranges` (those of
+    /// [`Model::step_ranges`]) and inputs in `input`: a step then strays at most h²|p̈|/8
+    /// beyond the chord between its own ends (`core::swept`, the swept rows of
+    /// `core::generic`).
+    fn position_acceleration(&self, ranges: &[Interval; NX], input: &[Interval; NU]) -> f64;
+}
+
+/// The bulge of a step of h over the boxes: h²·|p̈|/8 ([`Model::position_acceleration`] over
+/// [`Model::step_ranges`]), inflated by a relative 1e-9 for rounding as `core::swept::bulge`.
+pub fn step_bulge<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    state: &[Interval; NX],
+    input: &[Interval; NU],
+    h: f64,
+) -> f64 {
+    let ranges = model.step_ranges(state, input, h);
+    let b = h * h * model.position_acceleration(&ranges, input) / 8.0;
+    b * (1.0 + 1e-9)
 }

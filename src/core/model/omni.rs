@@ -123,6 +123,11 @@ impl Model<3, 3> for Omni {
     fn next_ranges(&self, state: &[Interval; 3], input: &[Interval; 3], h: f64) -> [Interval; 3] {
         heading_ranges(state[2], input[2], h)
     }
+
+    /// |p̈| = |ω|·|(v_x, v_y)|: the body velocity is a constant vector turning at ω (O1).
+    fn position_acceleration(&self, _ranges: &[Interval; 3], input: &[Interval; 3]) -> f64 {
+        input[2].mag() * input[0].mag().hypot(input[1].mag())
+    }
 }
 
 #[cfg(test)]

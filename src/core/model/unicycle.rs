@@ -42,6 +42,11 @@ impl Model<3, 2> for Unicycle {
     fn next_ranges(&self, state: &[Interval; 3], input: &[Interval; 2], h: f64) -> [Interval; 3] {
         heading_ranges(state[2], input[1], h)
     }
+
+    /// |p̈| = |v|·|ω| (the arc's centripetal acceleration, `core::swept`).
+    fn position_acceleration(&self, _ranges: &[Interval; 3], input: &[Interval; 2]) -> f64 {
+        input[0].mag() * input[1].mag()
+    }
 }
 
 /// The ranges after a step of h of a planar base turning at ω ∈ Ω from θ ∈ Θ: Θ + h·Ω for

@@ -528,6 +528,36 @@ impl Model<5, 2> for UnicycleDynamic {
             outward(omega.add(&scaled(alpha, h))),
         ]
     }
+
+    /// Within a step θ(τ) = θ + ωτ + ατ²/2 need not be monotone (ω and α of opposite signs
+    /// turn it back), so its range is θ + hull(0, h·Ω) + hull(0, (h²/2)·A_α) over τ ∈ [0, h];
+    /// v and ω are linear in τ (the default's hull of both ends).
+    fn step_ranges(&self, state: &[Interval; 5], input: &[Interval; 2], h: f64) -> [Interval; 5] {
+        let [_, _, theta, v, omega] = *state;
+        let [a, alpha] = *input;
+        let from_zero =
+            |iv: Interval, k: f64| Interval::new((k * iv.lo).min(0.0), (k * iv.hi).max(0.0));
+        let outward = |iv: Interval| {
+            let r = 1e-15 * iv.lo.abs().max(iv.hi.abs()) + f64::MIN_POSITIVE;
+            Interval::new(iv.lo - r, iv.hi + r)
+        };
+        [
+            Interval::WHOLE,
+            Interval::WHOLE,
+            outward(
+                theta
+                    .add(&from_zero(omega, h))
+                    .add(&from_zero(alpha, 0.5 * h * h)),
+            ),
+            outward(v.hull(&v.add(&Interval::new(h * a.lo, h * a.hi)))),
+            outward(omega.hull(&omega.add(&Interval::new(h * alpha.lo, h * alpha.hi)))),
+        ]
+    }
+
+    /// p̈ = a (cos θ, sin θ) + v ω (−sin θ, cos θ) (D1), so |p̈| = √(a² + v²ω²).
+    fn position_acceleration(&self, ranges: &[Interval; 5], input: &[Interval; 2]) -> f64 {
+        input[0].mag().hypot(ranges[3].mag() * ranges[4].mag())
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,181 @@
+//! Planning any motion model (docs/motion-models.md): the MPC of (4.5) with (5.68)–(5.71)
+//! over a [`Model`]'s own states and inputs, the `tight` trust regions of
+//! docs/error-bounds.md, and Algorithm 2's closed loop.
+//!
+//! The thesis's unicycle (and the Ackermann vehicle, which is the unicycle under a steering
+//! limit) keeps its own tuned planner (`core::planner`, with the guess-and-check steps,
+//! passive safety as a constraint and the acceleration rows); the omnidirectional base and the
+//! dynamic unicycle are planned here. Every piece here reads the model only through
+//! [`Model`] and [`Vehicle`]: the flow and its Jacobians, the remainder bound over the
+//! tube's boxes, the ranges the states keep within and between the samples, the bound on the
+//! position's acceleration that makes a step's swept set, and how the vehicle stops.
+//!
+//! | file | job |
+//! |---|---|
+//! | `mod.rs` | the configuration, [`Vehicle`] |
+//! | [`mpc`] | one QP: walls, obstacles and state bounds, tightened by the generators, swept |
+//! | [`planner`] | one control step: `sound` (one QP over U) or `tight` (trust regions) |
+//! | [`session`] | Algorithm 2: the exact plant, the measurement update, certified fallbacks |
+
+pub mod mpc;
+pub mod planner;
+pub mod session;
+
+use nalgebra::SVector;
+
+use super::config::ErrorBoundMode;
+use super::footprint::Footprint;
+use super::interval::Interval;
+use super::model::omni::Omni;
+use super::model::unicycle_dynamic::UnicycleDynamic;
+use super::model::Model;
+
+/// A bound on one state component over every predicted set (the dynamic unicycle's v and ω):
+/// lo ≤ x_i ≤ hi for every state of X_{k+j}, j = 1..N (a constraint of the QP).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateBound {
+    pub component: usize,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Everything one step of a model's MPC needs besides the state set and the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelConfig<const NX: usize, const NU: usize> {
+    /// h (s).
+    pub step: f64,
+    /// N.
+    pub horizon: usize,
+    /// u*: the nominal plan without a warm start, and the point du = u − u* is measured from.
+    pub operating_input: SVector<f64, NU>,
+    /// U as absolute bounds on u.
+    pub lower: SVector<f64, NU>,
+    pub upper: SVector<f64, NU>,
+    pub state_bounds: Vec<StateBound>,
+    /// Position weights W (j < N), the terminal weight (j = N) and the input weights R.
+    pub position_weight: [f64; 2],
+    pub terminal_weight: [f64; 2],
+    pub input_weight: [f64; NU],
+    pub footprint: Footprint,
+    /// `sound` or `tight` (`thesis` is the unicycle's reading only).
+    pub error_bound: ErrorBoundMode,
+}
+
+impl<const NX: usize, const NU: usize> ModelConfig<NX, NU> {
+    /// U as intervals.
+    pub fn input_intervals(&self) -> [Interval; NU] {
+        std::array::from_fn(|i| Interval::new(self.lower[i], self.upper[i]))
+    }
+}
+
+/// What the closed loop needs of a vehicle beyond its [`Model`]: how it stops.
+pub trait Vehicle<const NX: usize, const NU: usize>: Model<NX, NU> {
+    /// The input of U the loop applies to stop (the `stop` fallback and the `brake`
+    /// failure): the velocity models' input nearest to standing still, the dynamic
+    /// unicycle's hardest braking.
+    fn stop_input(&self, lower: &SVector<f64, NU>, upper: &SVector<f64, NU>) -> SVector<f64, NU>;
+
+    /// A bound on the distance (m) any state with components in `ranges` travels, as an arc
+    /// length, over `horizon` seconds while holding `input`: its positions stay within it of
+    /// where they started, whatever the heading.
+    fn reach(&self, ranges: &[Interval; NX], input: &SVector<f64, NU>, horizon: f64) -> f64;
+
+    /// The fastest the vehicle can follow a path under `cfg` (m/s): how far ahead a path's
+    /// reference may run (`core::path::TimedPath`).
+    fn max_speed(&self, cfg: &ModelConfig<NX, NU>) -> f64;
+}
+
+/// The point of [lo, hi] nearest to 0 (max-then-min: no panic on a reversed range).
+fn nearest_zero(lo: f64, hi: f64) -> f64 {
+    0.0_f64.max(lo).min(hi)
+}
+
+impl Vehicle<3, 3> for Omni {
+    /// The input nearest to (0, 0, 0): the base stands still when U allows it.
+    fn stop_input(&self, lower: &SVector<f64, 3>, upper: &SVector<f64, 3>) -> SVector<f64, 3> {
+        SVector::from_fn(|i, _| nearest_zero(lower[i], upper[i]))
+    }
+
+    /// The speed |(v_x, v_y)| is constant under a constant input (O1).
+    fn reach(&self, _ranges: &[Interval; 3], input: &SVector<f64, 3>, horizon: f64) -> f64 {
+        input[0].hypot(input[1]) * horizon.max(0.0)
+    }
+
+    /// The largest |(v_x, v_y)| of U.
+    fn max_speed(&self, cfg: &ModelConfig<3, 3>) -> f64 {
+        let mag = |i: usize| cfg.lower[i].abs().max(cfg.upper[i].abs());
+        mag(0).hypot(mag(1))
+    }
+}
+
+impl Vehicle<5, 2> for UnicycleDynamic {
+    /// a = the least acceleration of U (braking when it is negative), α nearest to 0.
+    fn stop_input(&self, lower: &SVector<f64, 2>, upper: &SVector<f64, 2>) -> SVector<f64, 2> {
+        SVector::<f64, 2>::new(lower[0].min(upper[0]), nearest_zero(lower[1], upper[1]))
+    }
+
+    /// v(τ) = v + aτ (D2), so the arc length is ∫₀ᵀ |v + aτ| dτ, convex in v: its largest
+    /// value over the v range is at one of its ends.
+    fn reach(&self, ranges: &[Interval; 5], input: &SVector<f64, 2>, horizon: f64) -> f64 {
+        let t = horizon.max(0.0);
+        let a = input[0];
+        let length = |v: f64| {
+            // ∫₀ᵀ |v + aτ| dτ, split where v + aτ changes sign.
+            let end = v + a * t;
+            if v * end >= 0.0 {
+                0.5 * (v.abs() + end.abs()) * t
+            } else {
+                let cross = -v / a;
+                0.5 * v.abs() * cross + 0.5 * end.abs() * (t - cross)
+            }
+        };
+        let v = ranges[3];
+        length(v.lo).max(length(v.hi)) * (1.0 + 1e-9)
+    }
+
+    /// The upper state bound on v when there is one (else unbounded).
+    fn max_speed(&self, cfg: &ModelConfig<5, 2>) -> f64 {
+        cfg.state_bounds
+            .iter()
+            .filter(|b| b.component == 3)
+            .map(|b| b.lo.abs().max(b.hi.abs()))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_dynamic_reach_is_the_arc_length_of_the_braking() {
+        let m = UnicycleDynamic;
+        let ranges = [
+            Interval::WHOLE,
+            Interval::WHOLE,
+            Interval::point(0.0),
+            Interval::new(0.5, 1.0),
+            Interval::point(0.0),
+        ];
+        let brake = SVector::<f64, 2>::new(-1.0, 0.0);
+        // From 1 m/s at −1 m/s²: 0.5 m to the stop in 1 s, then 0.5 m back by T = 2 s; from
+        // 0.5 m/s: 0.125 m to the stop in 0.5 s, then 1.125 m back (the longer, the bound).
+        let d = m.reach(&ranges, &brake, 2.0);
+        assert!((d - 1.25).abs() < 1e-8, "{d}");
+        // Over 0.5 s: 1·0.5 − 0.5·0.25 = 0.375 m.
+        let d = m.reach(&ranges, &brake, 0.5);
+        assert!((d - 0.375).abs() < 1e-8, "{d}");
+        // Coasting (a = 0) at up to 1 m/s: v·T.
+        let d = m.reach(&ranges, &SVector::<f64, 2>::zeros(), 2.0);
+        assert!((d - 2.0).abs() < 1e-8, "{d}");
+    }
+
+    #[test]
+    fn the_omni_base_stops_when_u_allows_it() {
+        let lo = SVector::<f64, 3>::new(-0.5, -0.5, -1.0);
+        let hi = SVector::<f64, 3>::new(1.0, 0.5, 1.0);
+        assert_eq!(Omni.stop_input(&lo, &hi), SVector::<f64, 3>::zeros());
+        let lo = SVector::<f64, 3>::new(0.1, -0.5, -1.0);
+        assert_eq!(Omni.stop_input(&lo, &hi)[0], 0.1);
+    }
+}

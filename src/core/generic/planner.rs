@@ -1,0 +1,244 @@
+//! One control step of a model's MPC (docs/motion-models.md, "One control step"): the
+//! linearisation along a nominal plan with the remainder bounded over boxes of inputs
+//! (`core::tight::linearise_model`), then the QP ([`super::mpc`]), which keeps every input in
+//! its box, so that every plan it returns is sound by construction (docs/error-bounds.md,
+//! `tight`, the induction over j).
+//!
+//! - `sound`: one QP, the boxes the whole of U, linearised along the nominal.
+//! - `tight`: trust regions about the nominal, U_j = [ū_j − s, ū_j + s] ∩ U with s a fraction
+//!   of U's half-widths, growing ([`COLD_SCHEDULE`], [`WARM_SCHEDULE`]): the first, small,
+//!   region keeps the tube tight about a nominal that was feasible; each plan that lowers the
+//!   cost re-centres the next region on itself, and the plan of least cost is kept. (A large
+//!   region first would widen the tube's heading range, and with it the footprint's cover,
+//!   until a plan must back out of a doorway; re-centred on it, the smaller regions after it
+//!   could not come back.)
+//!
+//! The nominal is the caller's warm start (the last plan shifted by one), else u* held.
+
+use std::time::Instant;
+
+use nalgebra::SVector;
+
+use super::mpc::{ModelMpc, ModelPlan, Tube};
+use super::ModelConfig;
+use crate::core::config::{ErrorBoundMode, QpSolverKind, Reference};
+use crate::core::conic::SolveOutcome;
+use crate::core::interval::Interval;
+use crate::core::model::Model;
+use crate::core::planner::{PlanRule, QpCounts, StepTiming};
+use crate::core::tight::{linearise_model, ModelLinearisation};
+use crate::core::world::World;
+use crate::core::zonotope::Zonotope;
+
+/// Trust-region fractions of U's half-widths: without a warm start, and with one.
+pub const COLD_SCHEDULE: [f64; 4] = [0.05, 0.2, 0.5, 1.0];
+pub const WARM_SCHEDULE: [f64; 2] = [0.05, 0.5];
+/// The absolute allowance per component added to every L_j for the rounding of the computed
+/// Jacobians and expansion points (docs/unicycle-dynamic.md, "Remainder"): relative to the
+/// state's magnitude, far above 1e-15 times the tube's deviations, far below any margin.
+pub const ROUNDING_ALLOWANCE: f64 = 1e-12;
+
+/// One planned step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelStep<const NX: usize, const NU: usize> {
+    /// The plan kept (the last QP's answer when none was optimal).
+    pub plan: ModelPlan<NX, NU>,
+    /// x* = the centre of X_k.
+    pub x_op: SVector<f64, NX>,
+    pub rule: PlanRule,
+    pub qp_solves: u32,
+    pub qp_counts: QpCounts,
+    /// The trust-region fraction of the kept `tight` plan.
+    pub trust_region: Option<f64>,
+    pub timing: StepTiming,
+}
+
+impl<const NX: usize, const NU: usize> ModelStep<NX, NU> {
+    pub fn outcome(&self) -> SolveOutcome {
+        self.plan.outcome
+    }
+}
+
+/// A planner for one model, horizon, world and configuration: owns the QP buffers.
+pub struct ModelPlanner<M, const NX: usize, const NU: usize> {
+    model: M,
+    cfg: ModelConfig<NX, NU>,
+    mpc: ModelMpc<NX, NU>,
+    reference: Reference,
+    time: f64,
+    warm: Option<Vec<SVector<f64, NU>>>,
+}
+
+/// u clamped into [lo, hi] componentwise.
+fn clamp<const NU: usize>(
+    u: &SVector<f64, NU>,
+    lo: &SVector<f64, NU>,
+    hi: &SVector<f64, NU>,
+) -> SVector<f64, NU> {
+    SVector::from_fn(|i, _| u[i].max(lo[i]).min(hi[i]))
+}
+
+impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU> {
+    pub fn new(model: M, cfg: ModelConfig<NX, NU>, reference: Reference, world: World) -> Self {
+        let mpc = ModelMpc::new(&cfg, world);
+        Self {
+            model,
+            cfg,
+            mpc,
+            reference,
+            time: 0.0,
+            warm: None,
+        }
+    }
+
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    pub fn config(&self) -> &ModelConfig<NX, NU> {
+        &self.cfg
+    }
+
+    pub fn world(&self) -> &World {
+        self.mpc.world()
+    }
+
+    pub fn set_reference(&mut self, reference: Reference) {
+        self.reference = reference;
+    }
+
+    /// The time of the next X_k (s).
+    pub fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    /// The nominal of the next step (fitted to the horizon: truncated, or its last input
+    /// repeated); `None`: u* held.
+    pub fn set_warm_start(&mut self, warm: Option<Vec<SVector<f64, NU>>>) {
+        let n = self.cfg.horizon;
+        self.warm = warm.filter(|w| !w.is_empty()).map(|w| {
+            let last = *w.last().expect("not empty");
+            (0..n).map(|j| w.get(j).copied().unwrap_or(last)).collect()
+        });
+    }
+
+    /// One control step from X_k = `state`.
+    pub fn plan(&mut self, state: &Zonotope) -> ModelStep<NX, NU> {
+        let started = Instant::now();
+        let cfg = &self.cfg;
+        let (lo, hi) = (cfg.lower, cfg.upper);
+        let warm = self.warm.take();
+        let warm_started = warm.is_some();
+        let mut nominal: Vec<SVector<f64, NU>> = warm
+            .unwrap_or_else(|| vec![cfg.operating_input; cfg.horizon])
+            .iter()
+            .map(|u| clamp(u, &lo, &hi))
+            .collect();
+        let schedule: &[f64] = match (cfg.error_bound, warm_started) {
+            (ErrorBoundMode::Tight, false) => &COLD_SCHEDULE,
+            (ErrorBoundMode::Tight, true) => &WARM_SCHEDULE,
+            _ => &[f64::INFINITY],
+        };
+        let x_k = SVector::<f64, NX>::from_column_slice(state.center().as_slice());
+        let radius = state.radius();
+        let start: [Interval; NX] = std::array::from_fn(|i| Interval::centered(x_k[i], radius[i]));
+        let half: SVector<f64, NU> = (hi - lo) * 0.5;
+
+        self.mpc.reset();
+        let mut counts = QpCounts::default();
+        let mut linearise_us = 0.0;
+        let mut kept: Option<(ModelPlan<NX, NU>, f64)> = None;
+        let mut last = None;
+        for &fraction in schedule {
+            let boxes: Vec<(SVector<f64, NU>, SVector<f64, NU>)> = nominal
+                .iter()
+                .map(|u| {
+                    let s = half * fraction.min(1e300);
+                    (clamp(&(u - s), &lo, &hi), clamp(&(u + s), &lo, &hi))
+                })
+                .collect();
+            let t = Instant::now();
+            let lin = self.linearise(&x_k, start, &nominal, &boxes);
+            linearise_us += t.elapsed().as_secs_f64() * 1e6;
+            let tube = Tube {
+                state,
+                x_op: x_k,
+                lin: &lin,
+                boxes: &boxes,
+                time: self.time,
+            };
+            let reference = &self.reference;
+            let plan = self
+                .mpc
+                .solve(&self.model, &self.cfg, &tube, |j| reference.at(j));
+            match plan.solver {
+                QpSolverKind::Clarabel => {
+                    counts.clarabel += 1;
+                    counts.fallbacks += 1;
+                }
+                _ => counts.active_set += 1,
+            }
+            if let (Some(controls), Some(cost)) = (&plan.controls, plan.cost) {
+                if kept.as_ref().is_none_or(|(_, c)| cost < *c) {
+                    nominal.clone_from(controls);
+                    kept = Some((plan, fraction));
+                    continue;
+                }
+            }
+            last = Some(plan);
+        }
+        let total_us = started.elapsed().as_secs_f64() * 1e6;
+        let tight = cfg.error_bound == ErrorBoundMode::Tight;
+        let (plan, rule, trust_region) = match kept {
+            Some((plan, f)) => (
+                plan,
+                if tight {
+                    PlanRule::Tight
+                } else {
+                    PlanRule::Direct
+                },
+                tight.then_some(f),
+            ),
+            None => (
+                last.expect("the schedule has a stage"),
+                PlanRule::None,
+                None,
+            ),
+        };
+        ModelStep {
+            plan,
+            x_op: x_k,
+            rule,
+            qp_solves: u32::try_from(counts.total()).unwrap_or(u32::MAX),
+            qp_counts: counts,
+            trust_region,
+            timing: StepTiming {
+                error_estimation_us: linearise_us,
+                solve_us: total_us - linearise_us,
+                total_us,
+            },
+        }
+    }
+
+    /// The tube along `nominal` over `boxes`, with every L_j widened by the flow's enclosure
+    /// half-widths at the expansion point and by [`ROUNDING_ALLOWANCE`].
+    fn linearise(
+        &self,
+        x_k: &SVector<f64, NX>,
+        start: [Interval; NX],
+        nominal: &[SVector<f64, NU>],
+        boxes: &[(SVector<f64, NU>, SVector<f64, NU>)],
+    ) -> ModelLinearisation<NX, NU> {
+        let (h, u_op) = (self.cfg.step, self.cfg.operating_input);
+        let mut lin = linearise_model(&self.model, x_k, start, (x_k, &u_op), nominal, boxes, h);
+        for j in 0..nominal.len() {
+            let ubar = clamp(&nominal[j], &boxes[j].0, &boxes[j].1);
+            let widths = self.model.flow_widths(&lin.centres[j], &ubar, h);
+            let next = lin.centres[j + 1];
+            for i in 0..NX {
+                lin.model_error[j][i] += widths[i] + ROUNDING_ALLOWANCE * (1.0 + next[i].abs());
+            }
+        }
+        lin
+    }
+}
