@@ -1163,11 +1163,12 @@ components:
         and a measurement adds its noise, so |θ_k| ≤ |θ_0| + k·h·max|ω| + (the measurement's
         heading half-width, Σ|G_θ|): a valid request (|θ_0| ≤ 1000, generators ≤ 1000 each)
         can be answered with headings beyond ±1000 rad; likewise |x|, |y| can pass 1e6 m.
+        Five entries [x, y, θ, v, ω] for `unicycle_dynamic`.
       type: array
       items:
         type: number
       minItems: 3
-      maxItems: 3
+      maxItems: 5
     Position2:
       description: A position [x (m), y (m)].
       type: array
@@ -1203,6 +1204,58 @@ components:
         generators:
           $ref: "#/components/schemas/Generators3"
           default: []
+    State5:
+      description: A state of `unicycle_dynamic` [x (m), y (m), θ (rad), v (m/s), ω (rad/s)].
+      type: array
+      prefixItems:
+        - $ref: "#/components/schemas/Coordinate"
+        - $ref: "#/components/schemas/Coordinate"
+        - $ref: "#/components/schemas/Heading"
+        - type: number
+          minimum: -1000000
+          maximum: 1000000
+        - type: number
+          minimum: -1000000
+          maximum: 1000000
+      items: false
+      minItems: 5
+      maxItems: 5
+    Generator5:
+      description: One generator of a `unicycle_dynamic` state set [x (m), y (m), θ (rad), v (m/s), ω (rad/s)].
+      type: array
+      items:
+        type: number
+        minimum: -1000
+        maximum: 1000
+      minItems: 5
+      maxItems: 5
+    Generators5:
+      description: The generator vectors of a `unicycle_dynamic` state set; an empty list is a point.
+      type: array
+      maxItems: 64
+      items:
+        $ref: "#/components/schemas/Generator5"
+    Zonotope5:
+      description: |
+        A state set of `config.model` `unicycle_dynamic` (docs/motion-models.md): the
+        zonotope of thesis eq. 5.1 in [x, y, θ, v, ω].
+      type: object
+      additionalProperties: false
+      required: [center]
+      properties:
+        center:
+          $ref: "#/components/schemas/State5"
+        generators:
+          $ref: "#/components/schemas/Generators5"
+          default: []
+    StateSet:
+      description: |
+        The state set: three states [x, y, θ] for `unicycle`, `ackermann` and `omni`, five
+        [x, y, θ, v, ω] for `unicycle_dynamic` (docs/motion-models.md); the dimension must be
+        the model's (422 naming `center` otherwise).
+      anyOf:
+        - $ref: "#/components/schemas/Zonotope3"
+        - $ref: "#/components/schemas/Zonotope5"
     Wall:
       description: |
         One wall coordinate (m). `null` (or absent) is no wall; so is any value of
@@ -1394,7 +1447,7 @@ components:
             - $ref: "#/components/schemas/State3"
             - type: "null"
         input:
-          description: u* [v (m/s), ω (rad/s)], each at most 100 in magnitude (default [0.05, 0]).
+          description: u* [v (m/s), ω (rad/s)], each at most 100 in magnitude (default [0.05, 0]); the model's inputs for `omni` (3) and `unicycle_dynamic` (default 0).
           oneOf:
             - type: array
               items:
@@ -1402,7 +1455,7 @@ components:
                 minimum: -100
                 maximum: 100
               minItems: 2
-              maxItems: 2
+              maxItems: 3
             - type: "null"
     InputLimits:
       description: |
@@ -1429,7 +1482,14 @@ components:
         plans (v, ω) with |ω| <= |v| tan δ_max / L (least turning radius L / tan δ_max) and
         replies report δ beside each control (`steering`). U (`input_limits` or
         `input_bounds`) is stated on (v, ω); with v < 0 in U the car reverses. u* must be an
-        input the steering allows; not with a named `riccati` solver (422).
+        input the steering allows; not with a named `riccati` solver (422). `omni` (inputs
+        (v_x, v_y, ω) in the body frame) and `unicycle_dynamic` (states (x, y, θ, v, ω),
+        inputs (a, α)) are planned by the motion-model planner (docs/motion-models.md): U is
+        `input_bounds` with one entry per input, state bounds are given here, and
+        `input_limits`, `passive_safety`, `acceleration_limits`, `operating_point.state`,
+        `thesis`, `linearization: fixed` and the solvers other than `auto` and `active_set`
+        are refused (422 naming the field); `POST /v1/verify` takes `unicycle` and
+        `ackermann`.
       oneOf:
         - type: object
           additionalProperties: false
@@ -1455,10 +1515,44 @@ components:
               type: number
               exclusiveMinimum: 0
               maximum: 1.56
+        - type: object
+          additionalProperties: false
+          required: [kind]
+          properties:
+            kind:
+              type: string
+              enum: [omni]
+            heading:
+              $ref: "#/components/schemas/StateRange"
+        - type: object
+          additionalProperties: false
+          required: [kind]
+          properties:
+            kind:
+              type: string
+              enum: [unicycle_dynamic]
+            heading:
+              $ref: "#/components/schemas/StateRange"
+            speed:
+              $ref: "#/components/schemas/StateRange"
+              description: "[v_min, v_max] (m/s) of every predicted set (default [0, 1])."
+            yaw_rate:
+              $ref: "#/components/schemas/StateRange"
+              description: "[ω_min, ω_max] (rad/s) of every predicted set (default [-1, 1])."
+    StateRange:
+      description: "[min, max], min < max (422 naming the field otherwise): a bound on one state of every predicted set; heading in rad (magnitude at most 1000), speed and yaw rate in m/s and rad/s (at most 100)."
+      type: array
+      items:
+        type: number
+        minimum: -100
+        maximum: 100
+      minItems: 2
+      maxItems: 2
     InputBounds:
       description: |
         Absolute bounds on the inputs (docs/api.md, "Input bounds"): lower <= u <= upper
-        componentwise, u = [v (m/s), ω (rad/s)]. When given they are U (about u*, du in
+        componentwise, u = [v (m/s), ω (rad/s)] (`omni`: [v_x, v_y, ω]; `unicycle_dynamic`:
+        [a (m/s²), α (rad/s²)]; the entries must be the model's inputs, 422 otherwise). When given they are U (about u*, du in
         [lower - u*, upper - u*]) and `input_limits` (the request's or its preset's) no longer
         applies; v < 0 (reverse) is allowed. 422 naming `lower` when lower > upper.
       type: object
@@ -1469,7 +1563,7 @@ components:
           description: "[v_min, ω_min], each in [-100, 100]."
           type: array
           minItems: 2
-          maxItems: 2
+          maxItems: 3
           items:
             type: number
             minimum: -100
@@ -1478,7 +1572,7 @@ components:
           description: "[v_max, ω_max], each in [-100, 100], not below `lower`."
           type: array
           minItems: 2
-          maxItems: 2
+          maxItems: 3
           items:
             type: number
             minimum: -100
@@ -1494,6 +1588,17 @@ components:
           minItems: 2
           maxItems: 2
         - type: "null"
+    WeightInput:
+      description: The diagonal of R, one entry per input (2, or 3 for `omni`), each in [0, 1e12].
+      oneOf:
+        - type: array
+          items:
+            type: number
+            minimum: 0
+            maximum: 1000000000000
+          minItems: 2
+          maxItems: 3
+        - type: "null"
     Weights:
       description: The diagonals of Q, Q_f and R of thesis eq. 4.5 (R weighs du = u - u*).
       type: object
@@ -1506,8 +1611,8 @@ components:
           $ref: "#/components/schemas/Weight2"
           description: diag Q_f on the terminal position error (default [1e6, 1e6]).
         input:
-          $ref: "#/components/schemas/Weight2"
-          description: diag R on du (default [1e3, 1e3]).
+          $ref: "#/components/schemas/WeightInput"
+          description: diag R on du (default [1e3, 1e3]); one entry per input of the model, each > 0 for `omni` and `unicycle_dynamic`.
     Config:
       description: |
         Planner parameters; every field optional (and `null` is absent). Defaults are
@@ -1704,8 +1809,8 @@ components:
       required: [state, reference]
       properties:
         state:
-          $ref: "#/components/schemas/Zonotope3"
-          description: The state set X_k (thesis eq. 5.1).
+          $ref: "#/components/schemas/StateSet"
+          description: The state set X_k (thesis eq. 5.1), in the model's states.
         reference:
           $ref: "#/components/schemas/Reference"
           description: The target p_ref [x, y] (m), or one per predicted step j = 1..N.
@@ -1757,7 +1862,7 @@ components:
               minimum: -100
               maximum: 100
             minItems: 2
-            maxItems: 2
+            maxItems: 3
         - type: "null"
     VerifyRequest:
       description: A plan request (the same fields, limits and defaults as PlanRequest) plus the sampling of the check.
@@ -1766,8 +1871,8 @@ components:
       required: [state, reference]
       properties:
         state:
-          $ref: "#/components/schemas/Zonotope3"
-          description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from.
+          $ref: "#/components/schemas/StateSet"
+          description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from (three states; verify takes the unicycle and ackermann models).
         reference:
           $ref: "#/components/schemas/Reference"
           description: The target p_ref [x, y] (m), or one per predicted step j = 1..N.
@@ -2251,15 +2356,18 @@ components:
         - path-speed
         - diff-drive-discs
         - ackermann-turn
+        - omni-doorway
+        - dynamic-discs
     Measurement:
       description: The measurement set M_{k+1} and how it updates the state set.
       type: object
       additionalProperties: false
       properties:
         generators:
-          description: The measurement zonotope's generators (columns), centred on the true state (default the scenario's).
-          oneOf:
+          description: The measurement zonotope's generators (columns), centred on the true state (default the scenario's), in the model's states.
+          anyOf:
             - $ref: "#/components/schemas/Generators3"
+            - $ref: "#/components/schemas/Generators5"
             - type: "null"
         update:
           description: |
@@ -2302,9 +2410,9 @@ components:
             - $ref: "#/components/schemas/ScenarioName"
             - type: "null"
         initial_state:
-          description: X_0 (thesis eq. 5.1).
+          description: X_0 (thesis eq. 5.1), in the model's states.
           oneOf:
-            - $ref: "#/components/schemas/Zonotope3"
+            - $ref: "#/components/schemas/StateSet"
             - type: "null"
         reference:
           description: The target position p_ref [x, y] (m). Not together with `path` (422).
@@ -2348,8 +2456,9 @@ components:
             - type: "null"
     Zonotope:
       description: |
-        A zonotope of a response (thesis eq. 5.1) in state space [x (m), y (m), θ (rad)].
-        Predicted sets may have more than 64 generators.
+        A zonotope of a response (thesis eq. 5.1) in state space [x (m), y (m), θ (rad)]
+        ([x, y, θ, v (m/s), ω (rad/s)] for `unicycle_dynamic`). Predicted sets may have more
+        than 64 generators.
       type: object
       required: [center, generators]
       properties:
@@ -2358,7 +2467,7 @@ components:
           items:
             type: number
           minItems: 3
-          maxItems: 3
+          maxItems: 5
         generators:
           type: array
           items:
@@ -2366,14 +2475,16 @@ components:
             items:
               type: number
             minItems: 3
-            maxItems: 3
+            maxItems: 5
     Input2:
-      description: An absolute input [v (m/s), ω (rad/s)].
+      description: |
+        An absolute input: [v (m/s), ω (rad/s)] for `unicycle` and `ackermann`, [v_x, v_y
+        (m/s), ω (rad/s)] for `omni`, [a (m/s²), α (rad/s²)] for `unicycle_dynamic`.
       type: array
       items:
         type: number
       minItems: 2
-      maxItems: 2
+      maxItems: 3
     SolveStatus:
       type: string
       enum: [optimal, infeasible, solver_failure]
@@ -2462,12 +2573,12 @@ components:
             total:
               type: number
         operating_point:
-          description: The x* used [x (m), y (m), θ (rad)] (for callers stepping their own loop).
+          description: The x* used [x (m), y (m), θ (rad)] (for callers stepping their own loop); five entries for `unicycle_dynamic`.
           type: array
           items:
             type: number
           minItems: 3
-          maxItems: 3
+          maxItems: 5
         error_bound:
           description: The error-bound mode used.
           type: string

@@ -110,6 +110,8 @@ SCENARIOS = {
     "path-speed": (0.1, 8.0),
     "diff-drive-discs": (0.1, 25.0),
     "ackermann-turn": (0.1, 10.0),
+    "omni-doorway": (0.1, 10.0),
+    "dynamic-discs": (0.1, 16.0),
 }
 # The presets planned with passive safety (its rows refuse `thesis` and `riccati`).
 PASSIVE_PRESETS = {"passive-wall", "passive-crossing"}
@@ -402,6 +404,113 @@ def _repair_inputs_and_model(body):
         u[1] = max(-w, min(w, u[1])) * (1 - 1e-9)
 
 
+# The motion models of docs/motion-models.md: their presets, and the states and inputs of
+# the models planned by core::generic (which refuse the unicycle's own fields).
+MODEL_PRESETS = {"omni-doorway": "omni", "dynamic-discs": "unicycle_dynamic"}
+MODEL_SIZES = {"omni": (3, 3), "unicycle_dynamic": (5, 2)}
+MODEL_HORIZON = 20
+
+
+def _fit(v, n, fill):
+    return (list(v) + [fill] * n)[:n] if isinstance(v, list) else v
+
+
+def _fit_set(z, n):
+    if not isinstance(z, dict):
+        return
+    if isinstance(z.get("center"), list):
+        z["center"] = _fit(z["center"], n, 0.0)
+    if isinstance(z.get("generators"), list):
+        z["generators"] = [_fit(g, n, 0.0) for g in z["generators"] if isinstance(g, list)]
+
+
+def _repair_motion_model(body, path):
+    """A model's rules the spec states in words: the state set and the inputs sized for the
+    model, no unicycle-only fields for `omni` and `unicycle_dynamic`, a state range with
+    min < max; `POST /v1/verify` takes the unicycle and ackermann models only, and a
+    unicycle's session does not start from a motion-model preset."""
+    config = body.get("config")
+    model = config.get("model") if isinstance(config, dict) else None
+    given = model.get("kind") if isinstance(model, dict) else None
+    preset = MODEL_PRESETS.get(body.get("scenario") or "default") if path == "/v1/sessions" else None
+    kind = given or preset
+    if path == "/v1/verify" or kind not in MODEL_SIZES:
+        if kind in MODEL_SIZES:
+            config["model"] = None
+        if preset:
+            body["scenario"] = "default"
+        for key in ("state", "initial_state"):
+            _fit_set(body.get(key), 3)
+        if path == "/v1/sessions":
+            m = body.get("measurement")
+            if isinstance(m, dict) and isinstance(m.get("generators"), list):
+                m["generators"] = [_fit(g, 3, 0.0) for g in m["generators"] if isinstance(g, list)]
+        if isinstance(config, dict):
+            b = config.get("input_bounds")
+            if isinstance(b, dict):
+                for side in ("lower", "upper"):
+                    b[side] = _fit(b.get(side), 2, 0.0)
+            w = config.get("weights")
+            if isinstance(w, dict):
+                w["input"] = _fit(w.get("input"), 2, 1.0)
+            op = config.get("operating_point")
+            if isinstance(op, dict):
+                op["input"] = _fit(op.get("input"), 2, 0.0)
+        if isinstance(body.get("warm_start"), list):
+            body["warm_start"] = [_fit(u, 2, 0.0) for u in body["warm_start"]]
+        return
+    nx, nu = MODEL_SIZES[kind]
+    if not isinstance(config, dict):
+        body["config"] = config = {}
+    for key in ("input_limits", "acceleration_limits", "passive_safety"):
+        config[key] = None
+    if config.get("error_bound") == "thesis":
+        config["error_bound"] = None
+    if config.get("linearization") not in (None, "current"):
+        config["linearization"] = None
+    if config.get("qp_solver") not in (None, "auto", "active_set"):
+        config["qp_solver"] = None
+    op = config.get("operating_point")
+    if isinstance(op, dict):
+        op["state"] = None
+        op["input"] = _fit(op.get("input"), nu, 0.0)
+    b = config.get("input_bounds")
+    if isinstance(b, dict):
+        lo, hi = _fit(b.get("lower"), nu, -1.0), _fit(b.get("upper"), nu, 1.0)
+        if isinstance(lo, list) and isinstance(hi, list) and all(_is_number(x) for x in lo + hi):
+            lo, hi = [min(x, y) for x, y in zip(lo, hi)], [max(x, y) for x, y in zip(lo, hi)]
+        b["lower"], b["upper"] = lo, hi
+    w = config.get("weights")
+    if isinstance(w, dict) and isinstance(w.get("input"), list):
+        w["input"] = [x if _is_number(x) and x > 0 else 1.0 for x in _fit(w["input"], nu, 1.0)]
+    if isinstance(model, dict):
+        model["wheelbase"] = None
+        model["max_steering"] = None
+        for key in ("heading", "speed", "yaw_rate"):
+            r = model.get(key)
+            if kind == "omni" and key != "heading":
+                model.pop(key, None)
+            elif isinstance(r, list) and len(r) == 2 and all(_is_number(x) for x in r):
+                lo, hi = min(r), max(r)
+                model[key] = [lo, hi if hi > lo else lo + 1.0]
+    # A horizon the debug build plans within its budget over a whole session; a plan's
+    # per-step references were fitted to the unicycle's default N = 4 (`_repair_world`).
+    if not _is_number(config.get("horizon")):
+        config["horizon"] = MODEL_HORIZON if path == "/v1/sessions" else DEFAULT_HORIZON
+    if path == "/v1/plan":
+        body.pop("previous_input", None)
+        _fit_set(body.get("state"), nx)
+        if isinstance(body.get("warm_start"), list):
+            body["warm_start"] = [_fit(u, nu, 0.0) for u in body["warm_start"]]
+        return
+    # A session: the given start and G_M sized for the model (a preset of another model's
+    # are extended by the server, v = w = 0).
+    _fit_set(body.get("initial_state"), nx)
+    m = body.get("measurement")
+    if isinstance(m, dict) and isinstance(m.get("generators"), list):
+        m["generators"] = [_fit(g, nx, 0.0) for g in m["generators"] if isinstance(g, list)]
+
+
 @schemathesis.hook
 def map_case(ctx, case):
     meta = case.meta
@@ -423,6 +532,7 @@ def map_case(ctx, case):
         _repair_passive(case.body, path)
         _repair_body_and_limits(case.body)
         _repair_inputs_and_model(case.body)
+        _repair_motion_model(case.body, path)
     if path == "/v1/sessions":
         _bound_steps(case.body)
         if zlib.crc32(json.dumps(case.body, sort_keys=True).encode()) % 2:

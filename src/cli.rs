@@ -19,6 +19,7 @@ use crate::core::config::QpSolverKind;
 use crate::core::passive::{passive_safety, PassiveReport};
 use crate::core::session::{FailureMode, SessionMetrics};
 use crate::service::request::{PlanRequest, SessionRequest};
+use crate::service::AnySessionRequest;
 use crate::service::{
     figures, scenarios, PlannerService, PropagateRequest, ServiceError, VerifyRequest,
 };
@@ -107,7 +108,7 @@ struct SolverArgs {
     /// rad/s); they replace the input limits about u* (docs/api.md, "Input bounds").
     #[arg(long, value_parser = parse_input_bounds, allow_hyphen_values = true)]
     input_bounds: Option<InputBoundsJson>,
-    /// The motion model (`config.model`): `unicycle` or `ackermann:WHEELBASE,MAX_STEERING`
+    /// The motion model (`config.model`): `unicycle`, `ackermann:WHEELBASE,MAX_STEERING`, `omni` or `unicycle_dynamic`
     /// (m, rad; docs/ackermann.md).
     #[arg(long, value_parser = parse_model)]
     model: Option<ModelJson>,
@@ -175,10 +176,11 @@ fn parse_acceleration_limits(s: &str) -> Result<AccelerationLimitsJson, String> 
     }
 }
 
-/// `unicycle` or `ackermann:L,DELTA_MAX` as the wire's model (the service validates it).
+/// `unicycle`, `omni`, `unicycle_dynamic` or `ackermann:L,DELTA_MAX` as the wire's model (the service
+/// validates it).
 fn parse_model(s: &str) -> Result<ModelJson, String> {
     match s.split_once(':') {
-        None if s == "unicycle" => Ok(ModelJson {
+        None if matches!(s, "unicycle" | "omni" | "unicycle_dynamic") => Ok(ModelJson {
             kind: s.into(),
             ..ModelJson::default()
         }),
@@ -192,6 +194,7 @@ fn parse_model(s: &str) -> Result<ModelJson, String> {
                     kind: "ackermann".into(),
                     wheelbase: Some(wheelbase),
                     max_steering: Some(max_steering),
+                    ..ModelJson::default()
                 }),
                 _ => Err(format!(
                     "expected ackermann:WHEELBASE,MAX_STEERING, got {} numbers",
@@ -876,13 +879,104 @@ fn session_request(
     config: ConfigJson,
     session: &SessionArgs,
     include_plans: bool,
-) -> Result<SessionRequest, String> {
+) -> Result<AnySessionRequest, String> {
     // The flags given override the request; the scenario's own G_M stays (request.rs
     // overlays only the given fields).
     req.config = Some(config.overlay(&req.config.unwrap_or_default()));
     req.include_plans = Some(include_plans);
     session.apply(&mut req);
-    SessionRequest::from_json(req).map_err(|e| e.to_string())
+    AnySessionRequest::from_json(req).map_err(|e| e.to_string())
+}
+
+/// A `core::generic` model's session (docs/motion-models.md): its summary, the JSON file
+/// when asked; the figure is the unicycle's.
+fn simulate_model(
+    service: &PlannerService,
+    name: &str,
+    req: &AnySessionRequest,
+    json: Option<&Path>,
+    svg: Option<&Path>,
+) -> Result<(), String> {
+    let AnySessionRequest::Model { session, .. } = req else {
+        return Err("not a generic model's session".into());
+    };
+    if svg.is_some() {
+        return Err(format!(
+            "--svg draws the unicycle and ackermann models; a {} session writes --json",
+            req.kind()
+        ));
+    }
+    let (mode, include_plans) = (req.error_bound(), req.include_plans());
+    let mut steps = Vec::new();
+    let outcome = service
+        .run_any_session(req, |step| {
+            if json.is_some() {
+                steps.push(step.json(mode, include_plans));
+            }
+            ControlFlow::Continue(())
+        })
+        .map_err(describe)?;
+    let m = &outcome.metrics;
+    let preset = scenarios::get(name).map(|s| &s.spec);
+    outln!(
+        "scenario {name}: {} ({})",
+        preset.map_or("", |p| p.description.as_str()),
+        preset.map_or("", |p| p.source.as_str())
+    );
+    let (n, h) = session.horizon_and_step();
+    outln!(
+        "model {}, error bound {}, N = {n}, h = {h} s, K = {}",
+        req.kind(),
+        mode.as_str(),
+        m.steps
+    );
+    outln!(
+        "e_p = {:.5} m at t(e_p) = {}",
+        m.min_position_error,
+        m.min_error_step
+    );
+    outln!(
+        "infeasible steps {}, uncertified steps {}, violations {}, min clearance {}",
+        m.infeasible_steps,
+        m.uncertified_steps,
+        m.violations,
+        clearance(m)
+    );
+    let w = m.mean_width;
+    outln!(
+        "mean widths of X_k {:.5} m, {:.5} m, {:.5} rad; true state outside X_k at {} steps, {} resets",
+        w[0],
+        w[1],
+        w[2],
+        m.estimate_misses,
+        m.estimate_resets
+    );
+    if let Some(p) = &m.path {
+        outln!(
+            "path: {}; distance to the path max {:.4} m, mean {:.4} m",
+            p.time_to_end
+                .map_or("end never reached".into(), |t| format!(
+                    "end reached at {t:.2} s"
+                )),
+            p.max_distance,
+            p.mean_distance
+        );
+    }
+    outln!(
+        "{} QPs ({} fallbacks to clarabel); elapsed {:.2} ms ({:.1} µs per step)",
+        m.qp_solves,
+        m.qp_counts.fallbacks,
+        m.elapsed_ms,
+        1e3 * m.elapsed_ms / m.steps.max(1) as f64
+    );
+    if let Some(path) = json {
+        let body = render::session(steps, &outcome.final_state, m);
+        let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n")
+            .map_err(|e| format!("writing {}: {e}", path.display()))?;
+        outln!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 fn simulate_one(
@@ -898,7 +992,10 @@ fn simulate_one(
         .scenario
         .clone()
         .unwrap_or_else(|| scenarios::DEFAULT.to_string());
-    let req = session_request(base, config, session, include_plans)?;
+    let req = match session_request(base, config, session, include_plans)? {
+        AnySessionRequest::Unicycle(req) => req,
+        model => return simulate_model(service, &name, &model, json, svg),
+    };
     let mode = req.spec.config.error_bound;
     let mut steps = Vec::new();
     let mut raw = Vec::new();
@@ -1066,7 +1163,7 @@ fn simulate_all(
         // says why; the others still run.
         let row = match session_request(base, config.clone(), session, false) {
             Ok(req) => Ok(service
-                .run_session(&req, |_| ControlFlow::Continue(()))
+                .run_any_session(&req, |_| ControlFlow::Continue(()))
                 .map_err(describe)?
                 .metrics),
             Err(why) => Err(why),

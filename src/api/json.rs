@@ -165,8 +165,9 @@ pub struct ConfigJson {
     pub model: Option<ModelJson>,
 }
 
-/// `config.model`: `{"kind": "unicycle"}` or `{"kind": "ackermann", "wheelbase": L,
-/// "max_steering": δ_max}` (m, rad).
+/// `config.model`: `{"kind": "unicycle"}`, `{"kind": "ackermann", "wheelbase": L,
+/// "max_steering": δ_max}` (m, rad), `{"kind": "omni"}` or `{"kind": "unicycle_dynamic"}`
+/// (docs/motion-models.md), the last two with optional state bounds.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelJson {
@@ -175,6 +176,16 @@ pub struct ModelJson {
     pub wheelbase: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steering: Option<f64>,
+    /// `omni`, `unicycle_dynamic`: [θ_min, θ_max] (rad), a bound on every predicted
+    /// heading (docs/motion-models.md, "State bounds").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<Vec<f64>>,
+    /// `unicycle_dynamic`: [v_min, v_max] (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<Vec<f64>>,
+    /// `unicycle_dynamic`: [ω_min, ω_max] (rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_rate: Option<Vec<f64>>,
 }
 
 /// `config.input_bounds`: `{"lower": [v, ω], "upper": [v, ω]}` (m/s, rad/s).
@@ -398,7 +409,9 @@ pub struct TimingJson {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanResponseJson {
     pub status: String,
-    pub controls: Option<Vec<[f64; 2]>>,
+    /// u_j, j < N: (v, ω) for the unicycle and the Ackermann vehicle, (v_x, v_y, ω) for
+    /// `omni`, (a, α) for `unicycle_dynamic`.
+    pub controls: Option<Vec<Vec<f64>>>,
     /// An Ackermann vehicle's steering angle δ_j (rad) of each control (absent for a
     /// unicycle): its inputs are (v_j, δ_j), `controls` holds (v_j, ω_j).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -409,8 +422,9 @@ pub struct PlanResponseJson {
     pub cost: Option<f64>,
     pub solver: SolverJson,
     pub timing_us: TimingJson,
-    /// x* used (an addition to the contract: callers stepping their own loop need it).
-    pub operating_point: [f64; 3],
+    /// x* used (an addition to the contract: callers stepping their own loop need it), one
+    /// entry per state.
+    pub operating_point: Vec<f64>,
     pub error_bound: String,
     /// Which rule produced the plan: direct (sound/thesis), tight, sound_fallback, none.
     pub rule: String,
@@ -428,7 +442,8 @@ pub struct SessionStepJson {
     pub k: usize,
     pub time: f64,
     pub state: ZonotopeJson,
-    pub control: [f64; 2],
+    /// u_k applied (the model's inputs).
+    pub control: Vec<f64>,
     /// An Ackermann vehicle's steering angle δ (rad) of `control` (absent for a unicycle).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steering: Option<f64>,
@@ -441,11 +456,12 @@ pub struct SessionStepJson {
     pub certificate: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<PlanResponseJson>,
-    /// With `intersect`: the simulated vehicle [x, y, θ] and the measured point.
+    /// With `intersect`: the simulated vehicle (its whole state: [x, y, θ], and [v, ω] for
+    /// `unicycle_dynamic`) and the measured point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub true_state: Option<[f64; 3]>,
+    pub true_state: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub measurement: Option<[f64; 3]>,
+    pub measurement: Option<Vec<f64>>,
     /// The target this step's plan aimed at (a path's current waypoint).
     pub target: [f64; 2],
     /// A sound lower bound on the least signed distance (m) from the step's swept set (X_k

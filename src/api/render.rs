@@ -41,7 +41,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
         controls: qp
             .controls
             .as_ref()
-            .map(|c| c.iter().map(|u| [u[0], u[1]]).collect()),
+            .map(|c| c.iter().map(|u| vec![u[0], u[1]]).collect()),
         steering: step.steering.clone(),
         predicted: qp
             .predicted
@@ -60,7 +60,7 @@ pub fn plan(step: &PlanStep, mode: ErrorBoundMode) -> PlanResponseJson {
             solve: step.timing.solve_us,
             total: step.timing.total_us,
         },
-        operating_point: [step.x_op[0], step.x_op[1], step.x_op[2]],
+        operating_point: vec![step.x_op[0], step.x_op[1], step.x_op[2]],
         error_bound: mode.as_str().into(),
         rule: step.rule.as_str().into(),
         qp_solves: step.qp_solves,
@@ -86,15 +86,15 @@ pub fn session_step(
         k: step.k,
         time: step.time,
         state: zonotope(&step.state),
-        control: [step.control[0], step.control[1]],
+        control: vec![step.control[0], step.control[1]],
         steering: step.steering,
         status: status(step.status).into(),
         applied: step.applied.as_str().into(),
         certified: step.certificate.certified(),
         certificate: step.certificate.as_str().into(),
         plan: include_plan.then(|| plan(&step.plan, mode)),
-        true_state: step.true_state.map(|x| [x[0], x[1], x[2]]),
-        measurement: step.measurement.map(|y| [y[0], y[1], y[2]]),
+        true_state: step.true_state.map(|x| vec![x[0], x[1], x[2]]),
+        measurement: step.measurement.map(|y| vec![y[0], y[1], y[2]]),
         target: step.target,
         clearance: step.clearance,
     }
@@ -269,5 +269,74 @@ pub fn verify(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
                 })
                 .collect()
         }),
+    }
+}
+
+/// A `core::generic` model's plan step: the same shape, one entry per state and input.
+pub fn model_plan<const NX: usize, const NU: usize>(
+    step: &crate::core::generic::planner::ModelStep<NX, NU>,
+    mode: ErrorBoundMode,
+) -> PlanResponseJson {
+    let p = &step.plan;
+    let boxes = p.model_error.iter().map(|l| {
+        Zonotope::axis_box(
+            nalgebra::DVector::zeros(NX),
+            &nalgebra::DVector::from_column_slice(l.as_slice()),
+        )
+    });
+    PlanResponseJson {
+        status: status(p.outcome).into(),
+        controls: p
+            .controls
+            .as_ref()
+            .map(|c| c.iter().map(|u| u.as_slice().to_vec()).collect()),
+        steering: None,
+        predicted: p
+            .predicted
+            .as_ref()
+            .map(|z| z.iter().map(zonotope).collect()),
+        model_error: boxes.map(|b| zonotope(&b)).collect(),
+        tightening: p.tightening.clone(),
+        cost: p.cost,
+        solver: SolverJson {
+            name: p.solver.as_str().into(),
+            iterations: p.iterations,
+            solve_time_us: step.timing.solve_us,
+        },
+        timing_us: TimingJson {
+            error_estimation: step.timing.error_estimation_us,
+            solve: step.timing.solve_us,
+            total: step.timing.total_us,
+        },
+        operating_point: step.x_op.as_slice().to_vec(),
+        error_bound: mode.as_str().into(),
+        rule: step.rule.as_str().into(),
+        qp_solves: step.qp_solves,
+        trust_region: step.trust_region,
+        passive_safety: None,
+    }
+}
+
+/// A `core::generic` model's session step.
+pub fn model_session_step<const NX: usize, const NU: usize>(
+    step: &crate::core::generic::session::ModelSessionStep<NX, NU>,
+    mode: ErrorBoundMode,
+    include_plan: bool,
+) -> SessionStepJson {
+    SessionStepJson {
+        k: step.k,
+        time: step.time,
+        state: zonotope(&step.state),
+        control: step.control.as_slice().to_vec(),
+        steering: None,
+        status: status(step.status).into(),
+        applied: step.applied.as_str().into(),
+        certified: step.certificate.certified(),
+        certificate: step.certificate.as_str().into(),
+        plan: include_plan.then(|| model_plan(&step.plan, mode)),
+        true_state: step.true_state.map(|x| x.as_slice().to_vec()),
+        measurement: step.measurement.map(|y| y.as_slice().to_vec()),
+        target: step.target,
+        clearance: step.clearance,
     }
 }

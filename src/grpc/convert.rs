@@ -54,11 +54,7 @@ fn config_in(c: &pb::Config) -> ConfigJson {
             lower: b.lower.clone(),
             upper: b.upper.clone(),
         }),
-        model: c.model.as_ref().map(|m| ModelJson {
-            kind: m.kind.clone(),
-            wheelbase: m.wheelbase,
-            max_steering: m.max_steering,
-        }),
+        model: c.model.as_ref().map(model_in),
         weights: c.weights.as_ref().map(|w| WeightsJson {
             position: non_empty(&w.position),
             terminal: non_empty(&w.terminal),
@@ -237,6 +233,55 @@ pub fn session_request(r: &pb::SessionRequest) -> Result<SessionRequestJson, Fie
     })
 }
 
+/// `config.model`: the kind's message carries its state bounds.
+fn model_in(m: &pb::Model) -> ModelJson {
+    let range = |r: &Option<pb::StateRange>| r.as_ref().map(|r| vec![r.min, r.max]);
+    let (heading, speed, yaw_rate) = match &m.bounds {
+        Some(pb::model::Bounds::Omni(o)) => (range(&o.heading), None, None),
+        Some(pb::model::Bounds::UnicycleDynamic(d)) => {
+            (range(&d.heading), range(&d.speed), range(&d.yaw_rate))
+        }
+        None => (None, None, None),
+    };
+    ModelJson {
+        kind: m.kind.clone(),
+        wheelbase: m.wheelbase,
+        max_steering: m.max_steering,
+        heading,
+        speed,
+        yaw_rate,
+    }
+}
+
+fn model_out(m: &ModelJson) -> pb::Model {
+    let range = |r: &Option<Vec<f64>>| {
+        r.as_ref().map(|r| pb::StateRange {
+            min: r.first().copied().unwrap_or_default(),
+            max: r.get(1).copied().unwrap_or_default(),
+        })
+    };
+    let any = m.heading.is_some() || m.speed.is_some() || m.yaw_rate.is_some();
+    let bounds = match m.kind.as_str() {
+        "omni" if any => Some(pb::model::Bounds::Omni(pb::OmniModel {
+            heading: range(&m.heading),
+        })),
+        "unicycle_dynamic" if any => Some(pb::model::Bounds::UnicycleDynamic(
+            pb::UnicycleDynamicModel {
+                heading: range(&m.heading),
+                speed: range(&m.speed),
+                yaw_rate: range(&m.yaw_rate),
+            },
+        )),
+        _ => None,
+    };
+    pb::Model {
+        kind: m.kind.clone(),
+        wheelbase: m.wheelbase,
+        max_steering: m.max_steering,
+        bounds,
+    }
+}
+
 fn vector(values: &[f64]) -> pb::Vector {
     pb::Vector {
         values: values.to_vec(),
@@ -268,7 +313,7 @@ pub fn plan_response(p: &PlanResponseJson) -> pb::PlanResponse {
             solve: p.timing_us.solve,
             total: p.timing_us.total,
         }),
-        operating_point: p.operating_point.to_vec(),
+        operating_point: p.operating_point.clone(),
         error_bound: p.error_bound.clone(),
         rule: p.rule.clone(),
         qp_solves: p.qp_solves,
@@ -289,8 +334,8 @@ pub fn session_step(s: &SessionStepJson) -> pb::SessionStep {
         certified: s.certified,
         certificate: s.certificate.clone(),
         plan: s.plan.as_ref().map(plan_response),
-        true_state: s.true_state.map(|x| vector(&x)),
-        measurement: s.measurement.map(|y| vector(&y)),
+        true_state: s.true_state.as_ref().map(|x| vector(x)),
+        measurement: s.measurement.as_ref().map(|y| vector(y)),
         target: Some(vector(&s.target)),
         clearance: s.clearance,
         steering: s.steering,
@@ -365,11 +410,7 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
             lower: b.lower.clone(),
             upper: b.upper.clone(),
         }),
-        model: c.model.as_ref().map(|m| pb::Model {
-            kind: m.kind.clone(),
-            wheelbase: m.wheelbase,
-            max_steering: m.max_steering,
-        }),
+        model: c.model.as_ref().map(model_out),
         weights: c.weights.as_ref().map(|w| pb::Weights {
             position: w.position.clone().unwrap_or_default(),
             terminal: w.terminal.clone().unwrap_or_default(),

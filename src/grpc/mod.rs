@@ -17,10 +17,11 @@ use tracing::Instrument;
 
 use crate::api::{render, FieldViolation};
 use crate::core::config::ErrorBoundMode;
-use crate::core::session::SessionStep;
 use crate::net::ConnLimits;
+use crate::service::any_session::{AnySessionRequest, StepItem};
 use crate::service::app::Transport;
-use crate::service::request::{InvalidRequest, PlanRequest, SessionRequest};
+use crate::service::models;
+use crate::service::request::{InvalidRequest, PlanRequest};
 use crate::service::runner::Slot;
 use crate::service::stream::{SessionEnd, SessionSink};
 use crate::service::validate::limits;
@@ -150,7 +151,19 @@ impl GrpcPlanner {
         request: Request<pb::PlanRequest>,
     ) -> Result<pb::PlanResponse, Status> {
         let deadline = client_deadline(request.metadata());
-        let req: PlanRequest = checked(convert::plan_request(request.get_ref()))?;
+        let wire = convert::plan_request(request.get_ref())
+            .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
+        if let Some(kind) = models::kind_of(wire.config.as_ref()) {
+            let req = models::plan_request(kind, &wire).map_err(|e| to_status(&e.into()))?;
+            return self
+                .state
+                .plan_model(Transport::Grpc, req, deadline, |reply| {
+                    Ok(convert::plan_response(reply))
+                })
+                .await
+                .map_err(|e| to_status(&e));
+        }
+        let req = PlanRequest::try_from(wire).map_err(|e| to_status(&e.into()))?;
         let mode = req.config.error_bound;
         self.state
             .plan(Transport::Grpc, req, deadline, move |_, step| {
@@ -209,7 +222,7 @@ impl GrpcPlanner {
         let deadline = client_deadline(request.metadata());
         let wire = convert::session_request(request.get_ref())
             .map_err(|v| to_status(&ServiceError::InvalidArgument(vec![v])))?;
-        let req = SessionRequest::from_json(wire).map_err(|e| to_status(&e.into()))?;
+        let req = AnySessionRequest::from_json(wire).map_err(|e| to_status(&e.into()))?;
         let admission = self
             .state
             .admit(Transport::Grpc, deadline)
@@ -217,8 +230,8 @@ impl GrpcPlanner {
         let sink = SessionEvents {
             planner: self.clone(),
             started,
-            mode: req.spec.config.error_bound,
-            include_plans: req.include_plans,
+            mode: req.error_bound(),
+            include_plans: req.include_plans(),
         };
         Ok(Box::pin(self.state.session_stream(
             Transport::Grpc,
@@ -240,8 +253,8 @@ struct SessionEvents {
 impl SessionSink for SessionEvents {
     type Item = Result<pb::SessionEvent, Status>;
 
-    fn step(&self, step: &SessionStep) -> Result<Self::Item, ServiceError> {
-        let msg = convert::session_step(&render::session_step(step, self.mode, self.include_plans));
+    fn step(&self, step: &StepItem) -> Result<Self::Item, ServiceError> {
+        let msg = convert::session_step(&step.json(self.mode, self.include_plans));
         Ok(Ok(pb::SessionEvent {
             event: Some(pb::session_event::Event::Step(msg)),
         }))

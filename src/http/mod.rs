@@ -31,6 +31,7 @@ use crate::api::render;
 use crate::api::FieldViolation;
 use crate::net::ConnLimits;
 use crate::service::app::Transport;
+use crate::service::models;
 use crate::service::request::{InvalidRequest, PlanRequest};
 use crate::service::validate::limits;
 use crate::service::AppState;
@@ -332,9 +333,28 @@ async fn plan(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
-    let req: PlanRequest = checked::<PlanRequestJson, _>(body)?;
-    let mode = req.config.error_bound;
+    let wire: PlanRequestJson = parse(&body_or_problem(body)?)?;
     let svg = wants_svg(&headers);
+    if let Some(kind) = models::kind_of(wire.config.as_ref()) {
+        let invalid = |e: InvalidRequest| Problem::from(&ServiceError::from(e));
+        if svg {
+            return Err(invalid(InvalidRequest(vec![FieldViolation {
+                field: "/config/model/kind".into(),
+                message: format!(
+                    "the plan figure draws the unicycle and ackermann models; a {} plan replies as JSON",
+                    kind.as_str()
+                ),
+            }])));
+        }
+        let req = models::plan_request(kind, &wire).map_err(invalid)?;
+        let reply = state
+            .plan_model(Transport::Http, req, None, Reply::json)
+            .await
+            .map_err(|e| Problem::from(&e))?;
+        return Ok(reply.into_response());
+    }
+    let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let mode = req.config.error_bound;
     // The reply is rendered on the compute slot too: a figure is work like the plan.
     let reply = state
         .plan(Transport::Http, req, None, move |req, step| {

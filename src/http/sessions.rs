@@ -18,8 +18,8 @@ use crate::api::render;
 use crate::api::FieldViolation;
 use crate::core::config::ErrorBoundMode;
 use crate::core::session::{SessionOutcome, SessionStep};
+use crate::service::any_session::{AnySessionRequest, StepItem};
 use crate::service::app::{SessionConsumer, Transport};
-use crate::service::request::SessionRequest;
 use crate::service::runner::{Cancel, Slot};
 use crate::service::stream::{SessionEnd, SessionSink};
 use crate::service::{figures, AppState, ServiceError};
@@ -49,14 +49,24 @@ pub async fn run(
     } else {
         parse(&bytes)?
     };
-    let req = SessionRequest::from_json(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    let req =
+        AnySessionRequest::from_json(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
+    if super::wants_svg(&headers) && !matches!(req, AnySessionRequest::Unicycle(_)) {
+        return Err(Problem::from(&too_large_or_invalid(
+            "/config/model/kind",
+            format!(
+                "the session figure draws the unicycle and ackermann models; a {} session replies as JSON or NDJSON",
+                req.kind()
+            ),
+        )));
+    }
     let admission = state
         .admit(Transport::Http, None)
         .map_err(|e| Problem::from(&e))?;
     if wants_ndjson(&headers) {
         let sink = NdjsonLines {
-            mode: req.spec.config.error_bound,
-            include_plans: req.include_plans,
+            mode: req.error_bound(),
+            include_plans: req.include_plans(),
         };
         let lines = state.session_stream(Transport::Http, req, admission, sink);
         let mut res = Body::from_stream(lines.map(Ok::<_, std::io::Error>)).into_response();
@@ -74,7 +84,7 @@ pub async fn run(
             .session(Transport::Http, req, &admission, stop, figure)
             .await
     } else {
-        let body = WholeJson::new(req.spec.config.error_bound, req.include_plans);
+        let body = WholeJson::new(req.error_bound(), req.include_plans());
         state
             .session(Transport::Http, req, &admission, stop, body)
             .await
@@ -84,7 +94,7 @@ pub async fn run(
     Ok(reply.map_err(|e| Problem::from(&e))?.into_response())
 }
 
-fn too_large(field: &str, message: String) -> ServiceError {
+fn too_large_or_invalid(field: &str, message: String) -> ServiceError {
     ServiceError::InvalidArgument(vec![FieldViolation {
         field: field.into(),
         message,
@@ -114,21 +124,18 @@ impl WholeJson {
 impl SessionConsumer for WholeJson {
     type Output = Reply;
 
-    fn step(&mut self, step: SessionStep, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
+    fn step(&mut self, step: StepItem, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
         if self.body.last() != Some(&b'[') {
             self.body.push(b',');
         }
-        write_json(
-            &mut self.body,
-            &render::session_step(&step, self.mode, self.include_plans),
-        )?;
+        write_json(&mut self.body, &step.json(self.mode, self.include_plans))?;
         if self.body.len() > MAX_SESSION_REPLY_BYTES {
             let field = if self.include_plans {
                 "/include_plans"
             } else {
                 "/duration"
             };
-            return Err(too_large(
+            return Err(too_large_or_invalid(
                 field,
                 format!(
                     "the reply would exceed {MAX_SESSION_REPLY_BYTES} bytes; stream it with Accept: {NDJSON} (or gRPC RunSession)"
@@ -140,7 +147,7 @@ impl SessionConsumer for WholeJson {
 
     fn finish(
         mut self,
-        _: &SessionRequest,
+        _: &AnySessionRequest,
         outcome: SessionOutcome,
         _: &mut Slot,
     ) -> Result<Reply, ServiceError> {
@@ -164,20 +171,32 @@ struct Figure {
 impl SessionConsumer for Figure {
     type Output = Reply;
 
-    fn step(&mut self, step: SessionStep, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
-        self.steps.push(step);
+    fn step(&mut self, step: StepItem, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
+        // The handler sends only the unicycle's sessions here.
+        if let StepItem::Unicycle(step) = step {
+            self.steps.push(step);
+        }
         Ok(ControlFlow::Continue(()))
     }
 
     fn finish(
         self,
-        req: &SessionRequest,
+        req: &AnySessionRequest,
         outcome: SessionOutcome,
         _: &mut Slot,
     ) -> Result<Reply, ServiceError> {
+        let AnySessionRequest::Unicycle(req) = req else {
+            return Err(too_large_or_invalid(
+                "/config/model/kind",
+                format!(
+                    "the session figure draws the unicycle and ackermann models, not {}",
+                    req.kind()
+                ),
+            ));
+        };
         let svg = figures::session_figure(req, &self.steps, &outcome)?;
         if svg.len() > MAX_SESSION_REPLY_BYTES {
-            return Err(too_large(
+            return Err(too_large_or_invalid(
                 "/duration",
                 format!(
                     "the figure would exceed {MAX_SESSION_REPLY_BYTES} bytes; draw a shorter run"
@@ -223,8 +242,8 @@ pub struct NdjsonLines {
 impl SessionSink for NdjsonLines {
     type Item = Bytes;
 
-    fn step(&self, step: &SessionStep) -> Result<Bytes, ServiceError> {
-        ndjson_line(&render::session_step(step, self.mode, self.include_plans))
+    fn step(&self, step: &StepItem) -> Result<Bytes, ServiceError> {
+        ndjson_line(&step.json(self.mode, self.include_plans))
     }
 
     fn end(&self, end: SessionEnd<'_>) -> Option<Bytes> {

@@ -317,6 +317,7 @@ mod tests {
                 kind: "ackermann".into(),
                 wheelbase: Some(0.3),
                 max_steering: Some(0.6),
+                ..Default::default()
             }),
             weights: Some(crate::api::json::WeightsJson {
                 position: Some(vec![1.0, 2.0]),

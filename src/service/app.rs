@@ -14,11 +14,14 @@ use tracing::field;
 use super::gate::StepGate;
 use super::runner::{Admission, Runner, RunnerLimits, Slot};
 use super::stream::{self, SessionSink, StreamLimits};
-use super::{PlanRequest, PlannerService, ServiceError, SessionRequest};
+use super::{
+    AnySessionRequest, ModelPlanRequest, PlanRequest, PlannerService, ServiceError, StepItem,
+};
+use crate::api::json::PlanResponseJson;
 use crate::api::render;
 use crate::core::budget;
 use crate::core::planner::PlanStep;
-use crate::core::session::{Certificate, SessionOutcome, SessionStep};
+use crate::core::session::{Certificate, SessionOutcome};
 use crate::net::ConnLimits;
 use crate::telemetry::{Metrics, TRACE_TARGET};
 
@@ -29,15 +32,14 @@ pub trait SessionConsumer: Send + 'static {
     ///
     /// # Errors
     /// Ends the run with this error.
-    fn step(&mut self, step: SessionStep, slot: &mut Slot)
-        -> Result<ControlFlow<()>, ServiceError>;
+    fn step(&mut self, step: StepItem, slot: &mut Slot) -> Result<ControlFlow<()>, ServiceError>;
     /// The run is over (completed or stopped early: see `outcome.completed`).
     ///
     /// # Errors
     /// The request fails with this error.
     fn finish(
         self,
-        req: &SessionRequest,
+        req: &AnySessionRequest,
         outcome: SessionOutcome,
         slot: &mut Slot,
     ) -> Result<Self::Output, ServiceError>;
@@ -296,6 +298,33 @@ impl AppState {
         out
     }
 
+    /// [`Self::plan`] for a `core::generic` model: the plan rendered, then `finish`, both on
+    /// the slot, with the plan metrics.
+    ///
+    /// # Errors
+    /// `Overloaded`, `ShuttingDown`, `DeadlineExceeded`, `Internal`, or `finish`'s error.
+    pub async fn plan_model<T: Send + 'static>(
+        &self,
+        transport: Transport,
+        req: ModelPlanRequest,
+        client_deadline: Option<Duration>,
+        finish: impl FnOnce(&PlanResponseJson) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
+        let metrics = self.metrics.clone();
+        let admission = self.admit(transport, client_deadline)?;
+        let out = self
+            .run_as("plan", &admission, move |service, _| {
+                let (reply, counts) = service.plan_model(&req)?;
+                metrics.plan_compute.observe(reply.timing_us.total * 1e-6);
+                metrics.observe_qp(reply.solver.iterations, &reply.status);
+                metrics.observe_qp_counts(&counts);
+                finish(&reply)
+            })
+            .await;
+        self.count_deadline(transport, &out);
+        out
+    }
+
     /// A whole session on the slot: every step to `consumer` as it is made (counted in the
     /// metrics), then its `finish` with the outcome. Between steps the slot is shared with
     /// queued requests ([`Slot::share`]). The run stops within one step when
@@ -306,7 +335,7 @@ impl AppState {
     pub async fn session<C: SessionConsumer>(
         &self,
         transport: Transport,
-        req: SessionRequest,
+        req: AnySessionRequest,
         admission: &Admission,
         cancelled: impl Fn() -> bool + Send + 'static,
         mut consumer: C,
@@ -325,25 +354,22 @@ impl AppState {
                             gate.pass(|| cancelled() || Instant::now() >= deadline);
                         }
                         steps += 1;
-                        qp_solves += i64::from(step.plan.qp_solves);
-                        uncertified += i64::from(step.certificate == Certificate::None);
-                        metrics.observe_qp(
-                            step.plan.qp.iterations,
-                            render::status(step.plan.qp.outcome),
-                        );
-                        metrics.observe_qp_counts(&step.plan.qp_counts);
+                        qp_solves += i64::from(step.qp_solves());
+                        uncertified += i64::from(step.certificate() == Certificate::None);
+                        metrics.observe_qp(step.qp_iterations(), render::status(step.outcome()));
+                        metrics.observe_qp_counts(step.qp_counts());
                         metrics
                             .session_steps
                             .with_label_values(&[transport.label()])
                             .inc();
-                        if step.certificate == Certificate::None {
+                        if step.certificate() == Certificate::None {
                             metrics
                                 .uncertified_steps
                                 .with_label_values(&[transport.label()])
                                 .inc();
                             tracing::warn!(
-                                k = step.k,
-                                time = step.time,
+                                k = step.k(),
+                                time = step.time(),
                                 "uncertified step: no plan, certified plan tail or certified stop; u* applied"
                             );
                         }
@@ -357,7 +383,7 @@ impl AppState {
                         }
                     });
                 let span = tracing::Span::current();
-                span.record("error_bound", req.spec.config.error_bound.as_str());
+                span.record("error_bound", req.error_bound().as_str());
                 span.record("steps", steps);
                 span.record("qp_solves", qp_solves);
                 span.record("uncertified_steps", uncertified);
@@ -380,7 +406,7 @@ impl AppState {
     pub fn session_stream<S: SessionSink>(
         &self,
         transport: Transport,
-        req: SessionRequest,
+        req: AnySessionRequest,
         admission: Admission,
         sink: S,
     ) -> stream::SessionStream<S::Item> {

@@ -2,12 +2,15 @@
 //! [`validate`]), scenarios, and the planner itself.
 
 pub mod acceleration;
+pub mod any_plan;
+pub mod any_session;
 pub mod app;
 pub mod error;
 pub mod figures;
 pub mod footprint;
 pub mod gate;
 pub mod input_bounds;
+pub mod models;
 pub mod motion;
 pub mod propagate;
 pub mod request;
@@ -21,18 +24,21 @@ pub mod world;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use crate::api::json::PlanResponseJson;
 use crate::core::conic::SolveOutcome;
 use crate::core::continuation::check_continuations;
 
 use crate::core::ccg::CcgError;
 use crate::core::mpc::QpSettings;
-use crate::core::planner::PlanStep;
+use crate::core::planner::{PlanStep, QpCounts};
 use crate::core::propagation::{propagate, Propagation, PropagationError};
 use crate::core::session::{run_session, SessionOutcome, SessionStep};
 use crate::core::verify::{verify_plan, VerifyError, VerifyReport};
 
+pub use any_session::{AnySessionRequest, StepItem};
 pub use app::AppState;
 pub use error::ServiceError;
+pub use models::ModelPlanRequest;
 pub use propagate::PropagateRequest;
 pub use request::{PlanRequest, SessionRequest};
 pub use verify::VerifyRequest;
@@ -153,15 +159,15 @@ impl PlannerService {
     /// `DeadlineExceeded` when the deadline passes mid-run.
     pub fn run_session_until(
         &self,
-        req: &SessionRequest,
+        req: &AnySessionRequest,
         deadline: Instant,
         budget_ms: u64,
         cancelled: impl Fn() -> bool,
-        mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
+        mut on_step: impl FnMut(StepItem) -> ControlFlow<()>,
     ) -> Result<SessionOutcome, ServiceError> {
         let settings = self.settings_until(deadline, budget_ms)?;
         let mut expired = false;
-        let outcome = Self::new(settings).run_session(req, |step| {
+        let outcome = Self::new(settings).run_any_session(req, |step| {
             if cancelled() {
                 return ControlFlow::Break(());
             }
@@ -175,6 +181,57 @@ impl PlannerService {
             return Err(ServiceError::DeadlineExceeded { budget_ms });
         }
         Ok(outcome)
+    }
+
+    /// A session of any model: [`Self::run_session`] for the unicycle and the Ackermann
+    /// vehicle, `core::generic`'s closed loop for the others (whose numbers it checks the
+    /// same way).
+    ///
+    /// # Errors
+    /// `Internal` if a step's numbers are not finite; the run stops there.
+    pub fn run_any_session(
+        &self,
+        req: &AnySessionRequest,
+        mut on_step: impl FnMut(StepItem) -> ControlFlow<()>,
+    ) -> Result<SessionOutcome, ServiceError> {
+        let (session, include_plans) = match req {
+            AnySessionRequest::Unicycle(r) => {
+                return self.run_session(r, |step| on_step(StepItem::Unicycle(step)));
+            }
+            AnySessionRequest::Model {
+                session,
+                include_plans,
+            } => (session, *include_plans),
+        };
+        let mut failure = None;
+        let fifo_gate = gate::FifoGate::from_env();
+        let outcome = any_session::run_model(session, include_plans, |step| {
+            if let Some(gate) = fifo_gate {
+                gate.pass();
+            }
+            if let Err(e) = ensure_finite_json(&step.json(req.error_bound(), include_plans)) {
+                failure = Some(e);
+                return ControlFlow::Break(());
+            }
+            on_step(step)
+        });
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(outcome),
+        }
+    }
+
+    /// A `core::generic` model's plan step.
+    ///
+    /// # Errors
+    /// `DeadlineExceeded` when the time is gone; `Internal` for non-finite numbers.
+    pub fn plan_model(
+        &self,
+        req: &ModelPlanRequest,
+    ) -> Result<(PlanResponseJson, QpCounts), ServiceError> {
+        let reply = any_plan::plan(req);
+        ensure_finite_json(&reply.0)?;
+        Ok(reply)
     }
 
     /// A closed-loop session (Algorithm 2); each step goes to `on_step` as it is made.
@@ -202,6 +259,26 @@ impl PlannerService {
             Some(e) => Err(e),
             None => Ok(outcome),
         }
+    }
+}
+
+/// A rendered reply or step with a non-finite number is refused: serde_json writes NaN as
+/// null, so a null among an array's numbers is one (a null field is an absent option).
+fn ensure_finite_json(value: &impl serde::Serialize) -> Result<(), ServiceError> {
+    fn finite(v: &serde_json::Value) -> bool {
+        match v {
+            serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+            serde_json::Value::Array(a) => a.iter().all(|x| !x.is_null() && finite(x)),
+            serde_json::Value::Object(o) => o.values().all(finite),
+            _ => true,
+        }
+    }
+    if serde_json::to_value(value).is_ok_and(|v| finite(&v)) {
+        Ok(())
+    } else {
+        Err(ServiceError::Internal(
+            "the planner produced a non-finite number".into(),
+        ))
     }
 }
 

@@ -36,15 +36,34 @@ pub fn model(
         }
         !given
     };
+    // The state bounds are the other models' (`super::models`).
+    let bounds = stray(v, "heading", m.heading.is_some())
+        & stray(v, "speed", m.speed.is_some())
+        & stray(v, "yaw_rate", m.yaw_rate.is_some());
     match m.kind.as_str() {
         "unicycle" => (stray(v, "wheelbase", m.wheelbase.is_some())
-            & stray(v, "max_steering", m.max_steering.is_some()))
-        .then_some(MotionModel::Unicycle),
-        "ackermann" => ackermann(v, field, m, cfg),
+            & stray(v, "max_steering", m.max_steering.is_some())
+            & bounds)
+            .then_some(MotionModel::Unicycle),
+        "ackermann" if bounds => ackermann(v, field, m, cfg),
+        "ackermann" => None,
+        kind @ ("omni" | "unicycle_dynamic") => {
+            v.push(
+                format!("{field}/kind"),
+                format!(
+                    "this takes the unicycle and ackermann models; {} {kind} model is planned (POST /v1/plan) and run (POST /v1/sessions) by its own planner (docs/motion-models.md)",
+                    if kind == "omni" { "an" } else { "a" }
+                ),
+            );
+            None
+        }
         other => {
             v.push(
                 format!("{field}/kind"),
-                format!("unknown model kind {other:?}; known: unicycle, ackermann"),
+                format!(
+                    "unknown model kind {other:?}; known: {}",
+                    super::models::KINDS.join(", ")
+                ),
             );
             None
         }

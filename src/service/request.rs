@@ -60,7 +60,18 @@ fn zonotope3(
     z: &ZonotopeJson,
     position_bound: f64,
 ) -> Option<Zonotope> {
-    let center = v.vector::<3>(&format!("{field}/center"), &z.center, position_bound);
+    zonotope_of::<3>(v, field, z, position_bound)
+}
+
+/// An N-D zonotope (the state of a model with N states, its heading the third), at most
+/// [`limits::MAX_GENERATORS`] generators.
+pub(crate) fn zonotope_of<const N: usize>(
+    v: &mut Violations,
+    field: &str,
+    z: &ZonotopeJson,
+    position_bound: f64,
+) -> Option<Zonotope> {
+    let center = v.vector::<N>(&format!("{field}/center"), &z.center, position_bound);
     if let Some(c) = &center {
         v.number(
             &format!("{field}/center/2"),
@@ -69,27 +80,36 @@ fn zonotope3(
             limits::MAX_ANGLE,
         );
     }
-    let g = generators3(v, &format!("{field}/generators"), &z.generators);
+    let g = generators_of::<N>(v, &format!("{field}/generators"), &z.generators);
     let (center, g) = (center?, g?);
     Zonotope::new(DVector::from_column_slice(&center), g).ok()
 }
 
 fn generators3(v: &mut Violations, field: &str, gens: &[Vec<f64>]) -> Option<DMatrix<f64>> {
+    generators_of::<3>(v, field, gens)
+}
+
+/// N × m generators, m at most [`limits::MAX_GENERATORS`].
+pub(crate) fn generators_of<const N: usize>(
+    v: &mut Violations,
+    field: &str,
+    gens: &[Vec<f64>],
+) -> Option<DMatrix<f64>> {
     if !v.at_most(field, "generators", gens.len(), limits::MAX_GENERATORS) {
         return None;
     }
-    let mut g = DMatrix::zeros(3, gens.len());
+    let mut g = DMatrix::zeros(N, gens.len());
     let mut ok = true;
     for (j, col) in gens.iter().enumerate() {
-        match v.vector::<3>(&format!("{field}/{j}"), col, limits::MAX_GENERATOR_ENTRY) {
-            Some(c) => g.set_column(j, &nalgebra::Vector3::from(c)),
+        match v.vector::<N>(&format!("{field}/{j}"), col, limits::MAX_GENERATOR_ENTRY) {
+            Some(c) => g.set_column(j, &nalgebra::SVector::<f64, N>::from(c)),
             None => ok = false,
         }
     }
     ok.then_some(g)
 }
 
-fn walls(v: &mut Violations, field: &str, w: &WallsJson) -> Walls {
+pub(crate) fn walls(v: &mut Violations, field: &str, w: &WallsJson) -> Walls {
     let mut wall = |name: &str, x: Option<f64>| -> Option<f64> {
         let x = x?;
         if !x.is_finite() {
@@ -540,7 +560,7 @@ fn measurement(
 }
 
 /// `failure`: a step in 0..K and a known mode.
-fn failure(v: &mut Violations, f: &FailureJson, steps: Option<f64>) -> Option<Failure> {
+pub(crate) fn failure(v: &mut Violations, f: &FailureJson, steps: Option<f64>) -> Option<Failure> {
     let mode = match f.mode.as_str() {
         "nominal" => Some(FailureMode::Nominal),
         "zero" => Some(FailureMode::Zero),

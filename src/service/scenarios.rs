@@ -77,6 +77,12 @@ impl Scenario {
     pub fn is_thesis(&self) -> bool {
         self.spec.source.starts_with("Table")
     }
+
+    /// Whether `core::generic` plans it (`omni`, `unicycle_dynamic`; docs/motion-models.md)
+    /// rather than the unicycle's planner.
+    pub fn is_generic_model(&self) -> bool {
+        super::models::kind_of(Some(&self.spec.config)).is_some()
+    }
 }
 
 /// The names of the thesis's Chapter 6 scenarios, in file order.
@@ -104,13 +110,22 @@ mod tests {
     fn a_broken_file_is_an_error_not_an_empty_list() {
         assert!(parse(r#"{"scenarios": {"x": {"duration": "long"}}}"#).is_err());
         assert!(parse("{").is_err());
-        assert_eq!(check(), Ok(30));
+        assert_eq!(check(), Ok(32));
     }
 
     #[test]
     fn embedded_file_has_the_sixteen_thesis_presets_nine_with_obstacles_and_two_passive() {
         let all = parse(EMBEDDED).expect("embedded scenarios parse");
-        assert_eq!(all.len(), 30);
+        assert_eq!(all.len(), 32);
+        // One preset per motion model of core::generic.
+        for (name, kind, dim) in [
+            ("omni-doorway", "omni", 3),
+            ("dynamic-discs", "unicycle_dynamic", 5),
+        ] {
+            let s = &get(name).expect("a motion-model preset").spec;
+            assert_eq!(s.config.model.as_ref().map(|m| m.kind.as_str()), Some(kind));
+            assert_eq!(s.initial_state.center.len(), dim, "{name}");
+        }
         assert_eq!(thesis_names().count(), 16);
         for name in [
             "diagonal-wall",

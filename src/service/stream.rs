@@ -21,8 +21,8 @@ use std::sync::Arc;
 
 use super::app::{AppState, SessionConsumer, Transport};
 use super::runner::{Admission, Slot};
-use super::{ServiceError, SessionRequest};
-use crate::core::session::{SessionOutcome, SessionStep};
+use super::{AnySessionRequest, ServiceError, StepItem};
+use crate::core::session::SessionOutcome;
 
 /// Bounds of a session stream.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,7 +58,7 @@ pub trait SessionSink: Send + Sync + 'static {
     ///
     /// # Errors
     /// If the step cannot be encoded: the stream then ends with that error.
-    fn step(&self, step: &SessionStep) -> Result<Self::Item, ServiceError>;
+    fn step(&self, step: &StepItem) -> Result<Self::Item, ServiceError>;
     /// The last item: the summary or the error; `None` to end without one.
     fn end(&self, end: SessionEnd<'_>) -> Option<Self::Item>;
 }
@@ -133,18 +133,14 @@ struct Producer<S: SessionSink> {
 impl<S: SessionSink> SessionConsumer for Producer<S> {
     type Output = SessionOutcome;
 
-    fn step(
-        &mut self,
-        step: SessionStep,
-        slot: &mut Slot,
-    ) -> Result<ControlFlow<()>, ServiceError> {
+    fn step(&mut self, step: StepItem, slot: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
         let item = self.sink.step(&step)?;
         send(&self.tx, item, slot, self.write_timeout)
     }
 
     fn finish(
         self,
-        _: &SessionRequest,
+        _: &AnySessionRequest,
         outcome: SessionOutcome,
         _: &mut Slot,
     ) -> Result<SessionOutcome, ServiceError> {
@@ -155,7 +151,7 @@ impl<S: SessionSink> SessionConsumer for Producer<S> {
 pub(super) fn spawn<S: SessionSink>(
     state: AppState,
     transport: Transport,
-    req: SessionRequest,
+    req: AnySessionRequest,
     admission: Admission,
     sink: S,
 ) -> SessionStream<S::Item> {

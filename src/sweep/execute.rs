@@ -67,7 +67,7 @@ fn run_one(spec: &Spec, run: &Run, stop: &AtomicBool) -> Option<Record> {
     let started = Instant::now();
     let result = build(spec, run).map_err(|e| e.message).and_then(|req| {
         PlannerService::default()
-            .run_session(&req, |_| {
+            .run_any_session(&req, |_| {
                 if stop.load(Ordering::Relaxed) {
                     ControlFlow::Break(())
                 } else {

@@ -8,15 +8,15 @@ use super::expand::Run;
 use super::spec::{Axis, Spec, SpecError};
 use crate::api::json::{MeasurementJson, SessionRequestJson};
 use crate::api::parse::from_json_value;
-use crate::service::request::SessionRequest;
 use crate::service::scenarios;
+use crate::service::AnySessionRequest;
 
 /// The validated request of `run`.
 ///
 /// # Errors
 /// A [`SpecError`] naming the grid axis (or `/base`) whose value the service refused, the
 /// run and the request field.
-pub fn build(spec: &Spec, run: &Run) -> Result<SessionRequest, SpecError> {
+pub fn build(spec: &Spec, run: &Run) -> Result<AnySessionRequest, SpecError> {
     let fail = |field: &str, message: String| {
         let (at, needle) = blame(spec, field);
         SpecError {
@@ -56,7 +56,7 @@ pub fn build(spec: &Spec, run: &Run) -> Result<SessionRequest, SpecError> {
     }
     let wire: SessionRequestJson = from_json_value(&value)
         .map_err(|v| fail(&v.field, format!("{}: {}", v.field, v.message)))?;
-    SessionRequest::from_json(wire).map_err(|e| {
+    AnySessionRequest::from_json(wire).map_err(|e| {
         let field = e.0.first().map_or("", |v| v.field.as_str());
         fail(field, e.to_string())
     })
@@ -227,10 +227,14 @@ mod tests {
                 include_plans: Some(false),
                 ..Default::default()
             };
-            let direct = SessionRequest::from_json(r.clone()).unwrap();
+            let direct = AnySessionRequest::from_json(r.clone()).unwrap();
             let written = serde_json::to_value(materialize(r)).unwrap();
             let wire: SessionRequestJson = from_json_value(&written).unwrap();
-            assert_eq!(SessionRequest::from_json(wire).unwrap(), direct, "{name}");
+            assert_eq!(
+                AnySessionRequest::from_json(wire).unwrap(),
+                direct,
+                "{name}"
+            );
         }
     }
 

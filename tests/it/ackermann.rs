@@ -280,6 +280,7 @@ async fn the_wire_takes_the_model_reports_the_steering_and_refuses_bad_models() 
         kind: "ackermann".into(),
         wheelbase: Some(0.25),
         max_steering: Some(0.55),
+        bounds: None,
     });
     let g = grpc.plan(req.clone()).await.expect("a plan").into_inner();
     assert_eq!(g.steering.len(), g.controls.len());

@@ -85,11 +85,21 @@ fn simulate_all_prints_one_row_per_scenario() {
         "{out}"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split_whitespace().collect()).collect();
-    assert_eq!(rows.len(), 30, "{out}");
-    // The passive-safety presets refuse `thesis`, which is not a valid bound, and say so.
+    assert_eq!(rows.len(), 32, "{out}");
+    // The passive-safety presets refuse `thesis`, which is not a valid bound, and say so; so
+    // do the motion-model presets (`thesis` is the unicycle's reading of the thesis).
     let (refused, rows): (Vec<_>, Vec<_>) = rows.into_iter().partition(|r| r[1] == "refused:");
     let refused: Vec<&str> = refused.iter().map(|r| r[0]).collect();
-    assert_eq!(refused, ["passive-wall", "passive-crossing"], "{out}");
+    assert_eq!(
+        refused,
+        [
+            "passive-wall",
+            "passive-crossing",
+            "omni-doorway",
+            "dynamic-discs"
+        ],
+        "{out}"
+    );
     assert!(out.contains("needs error_bound sound or tight"), "{out}");
     // Columns: scenario, e_p (m), t(e_p), steps, infeasible, violations, ...
     let mut compared = 0;
@@ -112,10 +122,10 @@ fn simulate_all_prints_one_row_per_scenario() {
 }
 
 #[test]
-fn scenarios_lists_the_thirty_presets() {
+fn scenarios_lists_the_thirty_two_presets() {
     let (code, out, _) = zonoplan(&["scenarios"]);
     assert_eq!(code, 0);
-    assert_eq!(out.lines().count(), 30);
+    assert_eq!(out.lines().count(), 32);
     assert!(out.starts_with("default"));
 }
 

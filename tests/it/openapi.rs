@@ -1066,6 +1066,7 @@ fn full_config() -> ConfigJson {
             kind: "ackermann".into(),
             wheelbase: Some(0.25),
             max_steering: Some(0.5),
+            ..Default::default()
         }),
         weights: Some(WeightsJson {
             position: Some(vec![1e4, 1e4]),
@@ -1762,7 +1763,8 @@ async fn boundary_values_agree_with_the_server() {
         ("/warm_start", json!([])),
         ("/warm_start", json!([[100, -100]])),
         ("/warm_start", json!([[100.5, 0]])),
-        ("/warm_start", json!([[1, 0, 0]])),
+        // Three entries are an omni base's input (the schema admits every model's sizes).
+        ("/warm_start", json!([[1, 0, 0, 0]])),
         ("/obstacles", json!(vec![far_disc(); 64])),
         ("/obstacles", json!(vec![far_disc(); 65])),
         ("/obstacles", json!([far_polygon(64)])),

@@ -41,7 +41,8 @@ fn the_gap_to_the_zero_error_floor_in_every_preset() {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut worst_gap = (0.0f64, "");
-    for s in scenarios::all() {
+    // The unicycle's presets (the motion models' planner has no zero-error floor to compare).
+    for s in scenarios::all().iter().filter(|s| !s.is_generic_model()) {
         let spec = scenario_request(&s.name, Some("tight"), None).spec;
         let mut floor_spec = spec.clone();
         floor_spec.config.zero_model_error = true;

@@ -34,14 +34,14 @@ use zonoplan::service::scenarios::{self, Scenario};
 
 use crate::support::requests::{core_session, scenario_request};
 
-/// The presets without passive safety: every mode (`thesis` included) and every solver
-/// plans them. The passive-safety presets refuse `thesis` and `riccati`; their rows over
+/// The unicycle's presets without passive safety: every mode (`thesis` included) and every
+/// solver plans them (the motion-model presets' own planner is tested in `model_planning`). The passive-safety presets refuse `thesis` and `riccati`; their rows over
 /// (dx_j, du_j) are compared between the active-set method and Clarabel in
 /// `passive_safety::the_active_set_method_and_clarabel_agree_on_the_passive_rows`.
 fn every_solvers_presets() -> impl Iterator<Item = &'static Scenario> {
     scenarios::all()
         .iter()
-        .filter(|s| s.spec.config.passive_safety.is_none())
+        .filter(|s| s.spec.config.passive_safety.is_none() && !s.is_generic_model())
 }
 
 /// Closed-loop centres and e_p of every solver agree to this (m): the bound.

@@ -53,7 +53,7 @@ async fn plan_session_and_scenarios() {
         .await
         .unwrap()
         .into_inner();
-    assert_eq!(list.scenarios.len(), 30);
+    assert_eq!(list.scenarios.len(), 32);
     assert_eq!(list.scenarios[0].name, "default");
     assert_eq!(list.scenarios[0].walls.as_ref().unwrap().x_max, Some(0.22));
     server.stop().await;

@@ -113,7 +113,7 @@ async fn health_readiness_metrics_openapi_and_scenarios() {
         .await
         .unwrap();
     let all = list["scenarios"].as_array().unwrap();
-    assert_eq!(all.len(), 30);
+    assert_eq!(all.len(), 32);
     assert_eq!(all[0]["name"], "default");
     assert_eq!(all[0]["walls"]["x_max"], 0.22);
     let one = c

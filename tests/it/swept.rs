@@ -142,7 +142,9 @@ fn run(name: &str, mode: &str, swept: bool) -> (SessionSpec, Vec<SessionStep>) {
 #[test]
 fn no_state_enters_an_obstacle_or_crosses_a_wall_at_any_instant_in_any_preset() {
     let (mut draws, mut points, mut fallback) = (0, 0, 0);
-    for name in scenarios::names() {
+    // The unicycle's presets; the motion models' are swept in `model_planning`.
+    let unicycle = scenarios::all().iter().filter(|s| !s.is_generic_model());
+    for name in unicycle.map(|s| s.name.as_str()) {
         for mode in ["sound", "tight"] {
             let (spec, steps) = run(name, mode, true);
             let found = sweep_session(&spec, &steps, 12);

@@ -45,7 +45,7 @@ DEFAULT_GENERATORS = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
 DEFAULT_REFERENCE = [0.15, 2.0]
 DEFAULT_X_MAX = 0.22
 HORIZON = 4
-SCENARIO_COUNT = 30
+SCENARIO_COUNT = 32
 
 
 # --------------------------------------------------------------------------------------
@@ -430,6 +430,52 @@ def test_a_path_at_a_speed_from_python(planner, stubs):
     bad = pb.SessionRequest(path=pb.Path(waypoints=[pb.Vector(values=[0.0, 1.0])], speed=0.0))
     assert_invalid_argument_naming(
         lambda: list(planner.RunSession(bad, timeout=RPC_TIMEOUT_S)), "path.speed"
+    )
+
+
+def test_omni_and_dynamic_models_from_python(planner, stubs):
+    pb = stubs.pb
+    # The omnidirectional base passes the doorway sideways: three inputs a step, its
+    # heading within the preset's bound, nothing touched.
+    events = list(
+        planner.RunSession(pb.SessionRequest(scenario="omni-doorway"), timeout=RPC_TIMEOUT_S)
+    )
+    steps = [e.step for e in events[:-1]]
+    assert all(len(s.control.values) == 3 for s in steps)
+    assert all(abs(s.state.center[2]) <= 0.1 + 1e-9 for s in steps)
+    metrics = events[-1].summary.metrics
+    assert metrics.violations == 0 and metrics.infeasible_steps == 0
+    assert metrics.min_position_error < 0.05
+    # A plan of the dynamic unicycle: five states, (a, alpha) within the bounds given.
+    dim = 5
+    gens = [pb.Vector(values=[0.01 if i == j else 0.0 for i in range(dim)]) for j in range(dim)]
+    model = pb.Model(
+        kind="unicycle_dynamic",
+        unicycle_dynamic=pb.UnicycleDynamicModel(speed=pb.StateRange(min=0.0, max=0.8)),
+    )
+    req = pb.PlanRequest(
+        state=pb.Zonotope(center=[0.0, 0.0, 0.0, 0.5, 0.0], generators=gens),
+        reference=[3.0, 1.0],
+        config=pb.Config(
+            horizon=10,
+            model=model,
+            input_bounds=pb.InputBounds(lower=[-1.0, -2.0], upper=[0.3, 2.0]),
+        ),
+    )
+    reply = planner.Plan(req, timeout=RPC_TIMEOUT_S)
+    assert reply.status == "optimal"
+    assert len(reply.controls) == 10
+    for u in reply.controls:
+        assert -1.0 - 1e-9 <= u.values[0] <= 0.3 + 1e-9
+        assert -2.0 - 1e-9 <= u.values[1] <= 2.0 + 1e-9
+    # Every predicted set keeps v within [0, 0.8]: its centre and half-width in v.
+    for z in reply.predicted[1:]:
+        half = sum(abs(g.values[3]) for g in z.generators)
+        assert z.center[3] + half <= 0.8 + 1e-7 and z.center[3] - half >= -1e-7
+    # A model's fields of another model are INVALID_ARGUMENT naming them.
+    req.config.model.CopyFrom(pb.Model(kind="omni", wheelbase=1.0))
+    assert_invalid_argument_naming(
+        lambda: planner.Plan(req, timeout=RPC_TIMEOUT_S), "config.model.wheelbase"
     )
 
 

@@ -1,0 +1,632 @@
+//! The motion models planned by `core::generic` (docs/motion-models.md): `omni` and
+//! `unicycle_dynamic` requests, validated into their planners' inputs. The unicycle and the
+//! Ackermann vehicle keep `super::request`; [`kind_of`] tells which path a request takes.
+//!
+//! What these models take differs from the unicycle's config: U is `input_bounds` with one
+//! entry per input (`input_limits` about u* is the unicycle's), the state bounds are in
+//! `config.model`, the error bound is `tight` or `sound` (`thesis` is the unicycle's
+//! reading), and the linearisation is about the set's centre. Passive safety as a
+//! constraint and acceleration limits are the unicycle's so far: each is refused naming its
+//! field, never ignored.
+
+use nalgebra::{DMatrix, SVector};
+
+use super::request::{failure, finish, generators_of, walls, zonotope_of, InvalidRequest};
+use super::validate::{limits, Violations};
+use super::world;
+use crate::api::json::{ConfigJson, MeasurementJson, ModelJson, PlanRequestJson};
+use crate::core::config::{ErrorBoundMode, Path, Reference};
+use crate::core::footprint::Footprint;
+use crate::core::generic::session::ModelSessionSpec;
+use crate::core::generic::{ModelConfig, StateBound};
+use crate::core::session::{Failure, MeasurementUpdate};
+use crate::core::world::World;
+use crate::core::zonotope::Zonotope;
+
+/// Every `config.model` kind, in the order the docs list them.
+pub const KINDS: [&str; 4] = ["unicycle", "ackermann", "omni", "unicycle_dynamic"];
+
+/// A model `core::generic` plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    Omni,
+    UnicycleDynamic,
+}
+
+impl ModelKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Omni => "omni",
+            Self::UnicycleDynamic => "unicycle_dynamic",
+        }
+    }
+
+    /// NX, its states.
+    pub fn states(self) -> usize {
+        match self {
+            Self::Omni => 3,
+            Self::UnicycleDynamic => 5,
+        }
+    }
+
+    /// "an omni", "a unicycle_dynamic": how messages name the model.
+    pub fn with_article(self) -> &'static str {
+        match self {
+            Self::Omni => "an omni",
+            Self::UnicycleDynamic => "a unicycle_dynamic",
+        }
+    }
+
+    /// The inputs' names, as messages name them.
+    fn inputs(self) -> &'static [&'static str] {
+        match self {
+            Self::Omni => &["v_x", "v_y", "ω"],
+            Self::UnicycleDynamic => &["a", "α"],
+        }
+    }
+}
+
+/// The model of a config (`None`: the unicycle's path, `super::request`).
+pub fn kind_of(config: Option<&ConfigJson>) -> Option<ModelKind> {
+    match config?.model.as_ref()?.kind.as_str() {
+        "omni" => Some(ModelKind::Omni),
+        "unicycle_dynamic" => Some(ModelKind::UnicycleDynamic),
+        _ => None,
+    }
+}
+
+/// One planning problem of a model (`POST /v1/plan`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelPlanInput<const NX: usize, const NU: usize> {
+    pub state: Zonotope,
+    pub reference: Reference,
+    pub world: World,
+    pub time: f64,
+    pub config: ModelConfig<NX, NU>,
+    pub warm_start: Option<Vec<SVector<f64, NU>>>,
+}
+
+/// A validated plan request of a `core::generic` model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelPlanRequest {
+    Omni(ModelPlanInput<3, 3>),
+    UnicycleDynamic(ModelPlanInput<5, 2>),
+}
+
+/// A validated session of a `core::generic` model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelSession {
+    Omni(ModelSessionSpec<3, 3>),
+    UnicycleDynamic(ModelSessionSpec<5, 2>),
+}
+
+impl ModelSession {
+    pub fn kind(&self) -> ModelKind {
+        match self {
+            Self::Omni(_) => ModelKind::Omni,
+            Self::UnicycleDynamic(_) => ModelKind::UnicycleDynamic,
+        }
+    }
+
+    pub fn error_bound(&self) -> ErrorBoundMode {
+        match self {
+            Self::Omni(s) => s.config.error_bound,
+            Self::UnicycleDynamic(s) => s.config.error_bound,
+        }
+    }
+
+    pub fn steps(&self) -> usize {
+        match self {
+            Self::Omni(s) => s.steps(),
+            Self::UnicycleDynamic(s) => s.steps(),
+        }
+    }
+
+    pub fn horizon_and_step(&self) -> (usize, f64) {
+        match self {
+            Self::Omni(s) => (s.config.horizon, s.config.step),
+            Self::UnicycleDynamic(s) => (s.config.horizon, s.config.step),
+        }
+    }
+}
+
+/// The defaults of a model's config where the request is silent.
+struct Defaults<const NX: usize, const NU: usize> {
+    lower: [f64; NU],
+    upper: [f64; NU],
+    /// v and ω of the dynamic unicycle (its state components 3 and 4).
+    state_bounds: Vec<StateBound>,
+}
+
+fn omni_defaults() -> Defaults<3, 3> {
+    Defaults {
+        lower: [-0.5, -0.5, -1.0],
+        upper: [0.5, 0.5, 1.0],
+        state_bounds: Vec::new(),
+    }
+}
+
+/// acados' zoRO `diff_drive`: a ∈ [−1, 0.3] m/s², |α| ≤ 2.84 rad/s², v ∈ [0, 1] m/s,
+/// |ω| ≤ 1 rad/s.
+fn dynamic_defaults() -> Defaults<5, 2> {
+    Defaults {
+        lower: [-1.0, -2.84],
+        upper: [0.3, 2.84],
+        state_bounds: vec![
+            StateBound {
+                component: 3,
+                lo: 0.0,
+                hi: 1.0,
+            },
+            StateBound {
+                component: 4,
+                lo: -1.0,
+                hi: 1.0,
+            },
+        ],
+    }
+}
+
+/// A [lo, hi] pair of finite numbers within `bound`, lo < hi.
+fn range(v: &mut Violations, field: &str, x: &[f64], bound: f64) -> Option<(f64, f64)> {
+    let [lo, hi] = v.vector::<2>(field, x, bound)?;
+    if lo >= hi {
+        v.push(field, format!("lower ({lo}) must be below upper ({hi})"));
+        return None;
+    }
+    Some((lo, hi))
+}
+
+/// `config.model` of a generic model: its state bounds (each replacing the default on its
+/// component), the fields of other kinds refused.
+fn state_bounds(
+    v: &mut Violations,
+    field: &str,
+    kind: ModelKind,
+    m: &ModelJson,
+    mut bounds: Vec<StateBound>,
+) -> Option<Vec<StateBound>> {
+    let mut ok = true;
+    for (name, given) in [
+        ("wheelbase", m.wheelbase.is_some()),
+        ("max_steering", m.max_steering.is_some()),
+    ] {
+        if given {
+            v.push(
+                format!("{field}/{name}"),
+                format!(
+                    "{} model has no {name} (it is the ackermann model's)",
+                    kind.with_article()
+                ),
+            );
+            ok = false;
+        }
+    }
+    let mut set =
+        |name: &str, x: &Option<Vec<f64>>, component: usize, bound: f64, ok: &mut bool| {
+            let Some(x) = x else { return };
+            match range(v, &format!("{field}/{name}"), x, bound) {
+                Some((lo, hi)) => {
+                    bounds.retain(|b| b.component != component);
+                    bounds.push(StateBound { component, lo, hi });
+                }
+                None => *ok = false,
+            }
+        };
+    set("heading", &m.heading, 2, limits::MAX_INPUT, &mut ok);
+    match kind {
+        ModelKind::UnicycleDynamic => {
+            set("speed", &m.speed, 3, limits::MAX_INPUT, &mut ok);
+            set("yaw_rate", &m.yaw_rate, 4, limits::MAX_INPUT, &mut ok);
+        }
+        ModelKind::Omni => {
+            for (name, given) in [
+                ("speed", m.speed.is_some()),
+                ("yaw_rate", m.yaw_rate.is_some()),
+            ] {
+                if given {
+                    v.push(
+                        format!("{field}/{name}"),
+                        format!(
+                            "an omni model's {name} is an input: bound it with config.input_bounds"
+                        ),
+                    );
+                    ok = false;
+                }
+            }
+        }
+    }
+    bounds.sort_by_key(|b| b.component);
+    ok.then_some(bounds)
+}
+
+/// A field of the unicycle's config that this model does not take: refused, naming it.
+fn refuse(v: &mut Violations, field: &str, given: bool, kind: ModelKind, why: &str) -> bool {
+    if given {
+        v.push(field, format!("{} model {why}", kind.with_article()));
+    }
+    !given
+}
+
+/// The config of a generic model with NX states and NU inputs; every fault names its field.
+fn config<const NX: usize, const NU: usize>(
+    v: &mut Violations,
+    field: &str,
+    kind: ModelKind,
+    c: &ConfigJson,
+    defaults: Defaults<NX, NU>,
+) -> Option<ModelConfig<NX, NU>> {
+    let f = |name: &str| format!("{field}/{name}");
+    let mut ok = true;
+    ok &= refuse(
+        v,
+        &f("input_limits"),
+        c.input_limits.is_some(),
+        kind,
+        "takes U as absolute config.input_bounds, one entry per input (input_limits about u* are the unicycle's)",
+    );
+    ok &= refuse(
+        v,
+        &f("passive_safety"),
+        c.passive_safety.as_ref().is_some_and(|p| p.enabled != Some(false)),
+        kind,
+        "cannot plan with passive safety as a constraint yet (the unicycle and ackermann models can)",
+    );
+    ok &= refuse(
+        v,
+        &f("acceleration_limits"),
+        c.acceleration_limits.is_some(),
+        kind,
+        match kind {
+            ModelKind::UnicycleDynamic => {
+                "takes the accelerations as its inputs: bound them with config.input_bounds"
+            }
+            ModelKind::Omni => {
+                "cannot take acceleration limits yet (the unicycle and ackermann models can)"
+            }
+        },
+    );
+    ok &= refuse(
+        v,
+        &f("operating_point/state"),
+        c.operating_point
+            .as_ref()
+            .is_some_and(|o| o.state.is_some()),
+        kind,
+        "is linearised about the set's centre (and its nominal plan): it takes no x*",
+    );
+    let step = match c.step {
+        Some(h) => v.number(&f("step"), h, limits::MIN_STEP, limits::MAX_STEP),
+        None => Some(0.1),
+    };
+    let horizon = match c.horizon {
+        Some(n) if n == 0 || n > limits::MAX_HORIZON => {
+            v.push(
+                f("horizon"),
+                format!("must be between 1 and {}, got {n}", limits::MAX_HORIZON),
+            );
+            None
+        }
+        Some(n) => Some(n as usize),
+        None => Some(20),
+    };
+    let names = kind.inputs().join(", ");
+    let (mut lower, mut upper) = (defaults.lower, defaults.upper);
+    if let Some(b) = &c.input_bounds {
+        let count = |v: &mut Violations, name: &str, x: &[f64]| {
+            if x.len() != NU {
+                v.push(
+                    format!("{field}/input_bounds/{name}"),
+                    format!(
+                        "{} model has {NU} inputs ({names}): must have exactly {NU} entries, got {}",
+                        kind.with_article(),
+                        x.len()
+                    ),
+                );
+                return None;
+            }
+            v.vector::<NU>(
+                &format!("{field}/input_bounds/{name}"),
+                x,
+                limits::MAX_INPUT,
+            )
+        };
+        match (count(v, "lower", &b.lower), count(v, "upper", &b.upper)) {
+            (Some(lo), Some(hi)) => {
+                if let Some(i) = (0..NU).find(|&i| lo[i] > hi[i]) {
+                    v.push(
+                        f("input_bounds/lower"),
+                        format!(
+                            "lower {} ({}) must not exceed upper {} ({})",
+                            kind.inputs()[i],
+                            lo[i],
+                            kind.inputs()[i],
+                            hi[i]
+                        ),
+                    );
+                    ok = false;
+                }
+                (lower, upper) = (lo, hi);
+            }
+            _ => ok = false,
+        }
+    }
+    let mut operating_input = SVector::<f64, NU>::zeros();
+    if let Some(u) = c.operating_point.as_ref().and_then(|o| o.input.as_ref()) {
+        match v.vector::<NU>(&f("operating_point/input"), u, limits::MAX_INPUT) {
+            Some(u) => operating_input = SVector::from(u),
+            None => ok = false,
+        }
+    }
+    let mut position_weight = [1e4, 1e4];
+    let mut terminal_weight = [1e6, 1e6];
+    let mut input_weight = [1e3; NU];
+    if let Some(w) = &c.weights {
+        let mut pair = |name: &str, x: &Option<Vec<f64>>, slot: &mut [f64; 2]| {
+            if let Some(x) = x {
+                match v.vector::<2>(&f(&format!("weights/{name}")), x, limits::MAX_WEIGHT) {
+                    Some(w) if w.iter().all(|w| *w >= 0.0) => *slot = w,
+                    Some(_) => {
+                        v.push(f(&format!("weights/{name}")), "weights must be >= 0");
+                        ok = false;
+                    }
+                    None => ok = false,
+                }
+            }
+        };
+        pair("position", &w.position, &mut position_weight);
+        pair("terminal", &w.terminal, &mut terminal_weight);
+        if let Some(x) = &w.input {
+            match v.vector::<NU>(&f("weights/input"), x, limits::MAX_WEIGHT) {
+                Some(r) if r.iter().all(|r| *r > 0.0) => input_weight = r,
+                Some(_) => {
+                    v.push(f("weights/input"), "input weights must be > 0");
+                    ok = false;
+                }
+                None => ok = false,
+            }
+        }
+    }
+    let error_bound = match c.error_bound.as_deref() {
+        None | Some("tight") => Some(ErrorBoundMode::Tight),
+        Some("sound") => Some(ErrorBoundMode::Sound),
+        Some(other) => {
+            v.push(
+                f("error_bound"),
+                format!(
+                    "{} model is planned with tight or sound; got {other:?} (thesis is the unicycle's reading of the thesis)",
+                    kind.with_article()
+                ),
+            );
+            None
+        }
+    };
+    if let Some(l) = c.linearization.as_deref().filter(|l| *l != "current") {
+        v.push(
+            f("linearization"),
+            format!(
+                "{} model is linearised about the set's centre: current; got {l:?}",
+                kind.with_article()
+            ),
+        );
+        ok = false;
+    }
+    if let Some(s) = c
+        .qp_solver
+        .as_deref()
+        .filter(|s| !matches!(*s, "auto" | "active_set"))
+    {
+        v.push(
+            f("qp_solver"),
+            format!(
+                "{} model's QPs go to the active-set method (Clarabel on a numerical failure): auto or active_set; got {s:?}",
+                kind.with_article()
+            ),
+        );
+        ok = false;
+    }
+    let footprint = match &c.footprint {
+        Some(fp) => super::footprint::footprint(v, &f("footprint"), fp),
+        None => Some(Footprint::Point),
+    };
+    let bounds = match &c.model {
+        Some(m) => state_bounds(v, &f("model"), kind, m, defaults.state_bounds),
+        None => Some(defaults.state_bounds),
+    };
+    let (step, horizon, error_bound, footprint, state_bounds) =
+        (step?, horizon?, error_bound?, footprint?, bounds?);
+    ok.then(|| ModelConfig {
+        step,
+        horizon,
+        operating_input,
+        lower: SVector::from(lower),
+        upper: SVector::from(upper),
+        state_bounds,
+        position_weight,
+        terminal_weight,
+        input_weight,
+        footprint,
+        error_bound,
+    })
+}
+
+/// 1..=64 inputs of NU entries.
+fn warm_start<const NU: usize>(
+    v: &mut Violations,
+    w: &[Vec<f64>],
+) -> Option<Vec<SVector<f64, NU>>> {
+    if w.is_empty() || w.len() as u64 > limits::MAX_HORIZON {
+        v.push(
+            "/warm_start",
+            format!(
+                "must have between 1 and {} inputs, got {}",
+                limits::MAX_HORIZON,
+                w.len()
+            ),
+        );
+        return None;
+    }
+    w.iter()
+        .enumerate()
+        .map(|(j, u)| {
+            v.vector::<NU>(&format!("/warm_start/{j}"), u, limits::MAX_INPUT)
+                .map(SVector::from)
+        })
+        .collect::<Option<Vec<_>>>()
+}
+
+fn plan_input<const NX: usize, const NU: usize>(
+    v: &mut Violations,
+    kind: ModelKind,
+    r: &PlanRequestJson,
+    defaults: Defaults<NX, NU>,
+) -> Option<ModelPlanInput<NX, NU>> {
+    let state = zonotope_of::<NX>(v, "/state", &r.state, limits::MAX_COORDINATE);
+    let walls = walls(v, "/walls", &r.walls.clone().unwrap_or_default());
+    let config = config::<NX, NU>(
+        v,
+        "/config",
+        kind,
+        &r.config.clone().unwrap_or_default(),
+        defaults,
+    );
+    let reference = world::reference(v, &r.reference, config.as_ref().map(|c| c.horizon));
+    let obstacles = world::obstacles(v, r.obstacles.as_deref().unwrap_or_default());
+    let time = super::request::start_time(v, r.time);
+    let warm = r.warm_start.as_ref().map(|w| warm_start::<NU>(v, w));
+    if r.previous_input.is_some() {
+        v.push(
+            "/previous_input",
+            format!(
+                "{} model takes no acceleration limits yet, so no previous input",
+                kind.with_article()
+            ),
+        );
+    }
+    let (state, config, reference, obstacles, time) =
+        (state?, config?, reference?, obstacles?, time?);
+    let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
+    world::start_clear(v, &world, time, &state);
+    Some(ModelPlanInput {
+        state,
+        reference,
+        world,
+        time,
+        config,
+        warm_start: warm.flatten(),
+    })
+}
+
+/// A plan request of a `core::generic` model.
+///
+/// # Errors
+/// Every invalid field.
+pub fn plan_request(
+    kind: ModelKind,
+    r: &PlanRequestJson,
+) -> Result<ModelPlanRequest, InvalidRequest> {
+    let mut v = Violations::default();
+    let value = match kind {
+        ModelKind::Omni => plan_input(&mut v, kind, r, omni_defaults()).map(ModelPlanRequest::Omni),
+        ModelKind::UnicycleDynamic => {
+            plan_input(&mut v, kind, r, dynamic_defaults()).map(ModelPlanRequest::UnicycleDynamic)
+        }
+    };
+    finish(v, value)
+}
+
+/// What a session request gives besides its config, already merged with its preset.
+pub struct SessionParts<'a> {
+    pub initial_state: &'a crate::api::json::ZonotopeJson,
+    pub walls: &'a crate::api::json::WallsJson,
+    pub obstacles: Option<Vec<crate::core::world::Obstacle>>,
+    pub reference: Option<[f64; 2]>,
+    pub path: Option<Path>,
+    pub config: &'a ConfigJson,
+    pub duration: Option<f64>,
+    pub measurement: &'a MeasurementJson,
+    pub failure: Option<&'a crate::api::json::FailureJson>,
+}
+
+fn session_spec<const NX: usize, const NU: usize>(
+    v: &mut Violations,
+    kind: ModelKind,
+    p: &SessionParts<'_>,
+    defaults: Defaults<NX, NU>,
+) -> Option<ModelSessionSpec<NX, NU>> {
+    let initial_state =
+        zonotope_of::<NX>(v, "/initial_state", p.initial_state, limits::MAX_COORDINATE);
+    let walls = walls(v, "/walls", p.walls);
+    let config = config::<NX, NU>(v, "/config", kind, p.config, defaults);
+    let g = match &p.measurement.generators {
+        Some(g) => generators_of::<NX>(v, "/measurement/generators", g),
+        None => Some(DMatrix::zeros(NX, 0)),
+    };
+    let update = match p.measurement.update.as_deref() {
+        None | Some("replace") => Some(MeasurementUpdate::Replace),
+        Some("intersect") => Some(MeasurementUpdate::Intersect),
+        Some(other) => {
+            v.push(
+                "/measurement/update",
+                format!("must be replace or intersect; got {other:?}"),
+            );
+            None
+        }
+    };
+    let mut steps = None;
+    if let (Some(cfg), Some(d)) = (&config, p.duration) {
+        let k = (d / cfg.step).round();
+        steps = Some(k);
+        if k < 1.0 || k > limits::MAX_STEPS as f64 {
+            v.push(
+                "/duration",
+                format!(
+                    "duration / step must round to between 1 and {} steps, got {k}",
+                    limits::MAX_STEPS
+                ),
+            );
+        }
+    }
+    let failure: Option<Option<Failure>> = p.failure.map(|f| failure(v, f, steps));
+    let (initial_state, config, g, update, obstacles, reference, duration) = (
+        initial_state?,
+        config?,
+        g?,
+        update?,
+        p.obstacles.clone()?,
+        p.reference?,
+        p.duration?,
+    );
+    let failure = match failure {
+        Some(f) => Some(f?),
+        None => None,
+    };
+    let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
+    world::start_clear(v, &world, 0.0, &initial_state);
+    Some(ModelSessionSpec {
+        initial_state,
+        reference,
+        world,
+        path: p.path.clone(),
+        config,
+        duration,
+        measurement_generators: g,
+        update,
+        measurement_seed: p.measurement.seed.unwrap_or(0),
+        failure,
+    })
+}
+
+/// A session of a `core::generic` model; the violations go to `v`.
+pub fn session(
+    v: &mut Violations,
+    kind: ModelKind,
+    parts: &SessionParts<'_>,
+) -> Option<ModelSession> {
+    match kind {
+        ModelKind::Omni => session_spec(v, kind, parts, omni_defaults()).map(ModelSession::Omni),
+        ModelKind::UnicycleDynamic => {
+            session_spec(v, kind, parts, dynamic_defaults()).map(ModelSession::UnicycleDynamic)
+        }
+    }
+}
