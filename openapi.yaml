@@ -1498,6 +1498,16 @@ components:
             kind:
               type: string
               enum: [unicycle]
+            wheelbase:
+              type: "null"
+            max_steering:
+              type: "null"
+            heading:
+              type: "null"
+            speed:
+              type: "null"
+            yaw_rate:
+              type: "null"
         - type: object
           additionalProperties: false
           required: [kind, wheelbase, max_steering]
@@ -1515,6 +1525,12 @@ components:
               type: number
               exclusiveMinimum: 0
               maximum: 1.56
+            heading:
+              type: "null"
+            speed:
+              type: "null"
+            yaw_rate:
+              type: "null"
         - type: object
           additionalProperties: false
           required: [kind]
@@ -1523,7 +1539,17 @@ components:
               type: string
               enum: [omni]
             heading:
-              $ref: "#/components/schemas/StateRange"
+              oneOf:
+                - $ref: "#/components/schemas/StateRange"
+                - type: "null"
+            speed:
+              type: "null"
+            yaw_rate:
+              type: "null"
+            wheelbase:
+              type: "null"
+            max_steering:
+              type: "null"
         - type: object
           additionalProperties: false
           required: [kind]
@@ -1532,13 +1558,23 @@ components:
               type: string
               enum: [unicycle_dynamic]
             heading:
-              $ref: "#/components/schemas/StateRange"
+              oneOf:
+                - $ref: "#/components/schemas/StateRange"
+                - type: "null"
             speed:
-              $ref: "#/components/schemas/StateRange"
               description: "[v_min, v_max] (m/s) of every predicted set (default [0, 1])."
+              oneOf:
+                - $ref: "#/components/schemas/StateRange"
+                - type: "null"
             yaw_rate:
-              $ref: "#/components/schemas/StateRange"
               description: "[ω_min, ω_max] (rad/s) of every predicted set (default [-1, 1])."
+              oneOf:
+                - $ref: "#/components/schemas/StateRange"
+                - type: "null"
+            wheelbase:
+              type: "null"
+            max_steering:
+              type: "null"
     StateRange:
       description: "[min, max], min < max (422 naming the field otherwise): a bound on one state of every predicted set; heading in rad (magnitude at most 1000), speed and yaw rate in m/s and rad/s (at most 100)."
       type: array

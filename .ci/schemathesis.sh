@@ -448,8 +448,12 @@ def _repair_motion_model(body, path):
         if isinstance(config, dict):
             b = config.get("input_bounds")
             if isinstance(b, dict):
-                for side in ("lower", "upper"):
-                    b[side] = _fit(b.get(side), 2, 0.0)
+                lo, hi = _fit(b.get("lower"), 2, 0.0), _fit(b.get("upper"), 2, 0.0)
+                if isinstance(lo, list) and isinstance(hi, list) and \
+                        all(_is_number(x) for x in lo + hi):
+                    lo, hi = [min(x, y) for x, y in zip(lo, hi)], \
+                        [max(x, y) for x, y in zip(lo, hi)]
+                b["lower"], b["upper"] = lo, hi
             w = config.get("weights")
             if isinstance(w, dict):
                 w["input"] = _fit(w.get("input"), 2, 1.0)

@@ -902,8 +902,8 @@ fn simulate_model(
     };
     if svg.is_some() {
         return Err(format!(
-            "--svg draws the unicycle and ackermann models; a {} session writes --json",
-            req.kind()
+            "--svg draws the unicycle and ackermann models; {} session writes --json",
+            req.kind_with_article()
         ));
     }
     let (mode, include_plans) = (req.error_bound(), req.include_plans());

@@ -55,8 +55,8 @@ pub async fn run(
         return Err(Problem::from(&too_large_or_invalid(
             "/config/model/kind",
             format!(
-                "the session figure draws the unicycle and ackermann models; a {} session replies as JSON or NDJSON",
-                req.kind()
+                "the session figure draws the unicycle and ackermann models; {} session replies as JSON or NDJSON",
+                req.kind_with_article()
             ),
         )));
     }

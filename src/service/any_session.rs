@@ -15,7 +15,7 @@ use super::scenarios::{self, Scenario};
 use super::validate::{limits, Violations};
 use super::world;
 use crate::api::json::{
-    ConfigJson, MeasurementJson, SessionRequestJson, SessionStepJson, ZonotopeJson,
+    ConfigJson, MeasurementJson, ScenarioJson, SessionRequestJson, SessionStepJson, ZonotopeJson,
 };
 use crate::api::render;
 use crate::core::config::ErrorBoundMode;
@@ -138,6 +138,20 @@ impl AnySessionRequest {
         }
     }
 
+    /// "an omni", "a unicycle_dynamic", …: how messages name the model.
+    pub fn kind_with_article(&self) -> String {
+        let kind = self.kind();
+        let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u'])
+            && kind != "unicycle"
+            && kind != "unicycle_dynamic"
+        {
+            "an"
+        } else {
+            "a"
+        };
+        format!("{article} {kind}")
+    }
+
     /// Resolves the named scenario (default `"default"`), overlays the request and takes the
     /// path of the merged `config.model.kind`.
     ///
@@ -149,16 +163,20 @@ impl AnySessionRequest {
             return SessionRequest::from_json(r).map(Self::Unicycle);
         };
         let requested = r.config.clone().unwrap_or_default();
-        let merged = requested.clone().overlay(&base.config);
-        let Some(kind) = kind_of(Some(&merged)) else {
-            return SessionRequest::from_json(r).map(Self::Unicycle);
-        };
-        // A preset of another model gives only what every model shares.
-        let config = if kind_of(Some(&base.config)) == Some(kind) {
-            merged
+        let kind = kind_of(Some(&requested.clone().overlay(&base.config)));
+        // A preset of another model gives only what every model shares, its start and G_M
+        // fitted to this model's states (v = ω = 0 added, exactly, or dropped).
+        let adapted;
+        let base = if kind_of(Some(&base.config)) == kind {
+            base
         } else {
-            requested.overlay(&shared_config(&base.config))
+            adapted = adapt(base, kind.map_or(3, ModelKind::states));
+            &adapted
         };
+        let Some(kind) = kind else {
+            return SessionRequest::from_preset(r, base).map(Self::Unicycle);
+        };
+        let config = requested.overlay(&base.config);
         let mut v = Violations::default();
         if r.reference.is_some() && r.path.is_some() {
             v.push(
@@ -194,27 +212,8 @@ impl AnySessionRequest {
             },
             None => base.measurement.clone(),
         };
-        // A preset of another model gives its start and G_M in its own states: a model with
-        // more states (the dynamic unicycle's v and ω) starts from them at 0, exactly.
-        let other = kind_of(Some(&base.config)) != Some(kind);
-        let dim = kind.states();
-        let base_start = if other {
-            extend_set(&base.initial_state, dim)
-        } else {
-            base.initial_state.clone()
-        };
-        let mut measurement = measurement;
-        if other
-            && r.measurement
-                .as_ref()
-                .is_none_or(|m| m.generators.is_none())
-        {
-            measurement.generators = measurement
-                .generators
-                .map(|g| g.iter().map(|c| extend(c, dim)).collect());
-        }
         let parts = SessionParts {
-            initial_state: r.initial_state.as_ref().unwrap_or(&base_start),
+            initial_state: r.initial_state.as_ref().unwrap_or(&base.initial_state),
             walls: r.walls.as_ref().unwrap_or(&base.walls),
             obstacles,
             reference,
@@ -254,20 +253,30 @@ fn shared_config(base: &ConfigJson) -> ConfigJson {
     }
 }
 
-/// A vector of another model's states, padded with zeros to `dim` entries (one longer is
-/// left as it is, for the validation to name).
-fn extend(v: &[f64], dim: usize) -> Vec<f64> {
+/// A vector of another model's states fitted to `dim` entries: padded with zeros (the
+/// dynamic unicycle's v and ω from a pose) or cut to the pose.
+fn fit(v: &[f64], dim: usize) -> Vec<f64> {
     let mut out = v.to_vec();
-    if out.len() < dim {
-        out.resize(dim, 0.0);
-    }
+    out.resize(dim, 0.0);
     out
 }
 
-fn extend_set(z: &ZonotopeJson, dim: usize) -> ZonotopeJson {
-    ZonotopeJson {
-        center: extend(&z.center, dim),
-        generators: z.generators.iter().map(|g| extend(g, dim)).collect(),
+/// A preset of another model as a start for this one (`dim` states): the shared config,
+/// the start and G_M fitted.
+fn adapt(base: &ScenarioJson, dim: usize) -> ScenarioJson {
+    let fit_set = |z: &ZonotopeJson| ZonotopeJson {
+        center: fit(&z.center, dim),
+        generators: z.generators.iter().map(|g| fit(g, dim)).collect(),
+    };
+    let mut measurement = base.measurement.clone();
+    measurement.generators = measurement
+        .generators
+        .map(|g| g.iter().map(|c| fit(c, dim)).collect());
+    ScenarioJson {
+        config: shared_config(&base.config),
+        initial_state: fit_set(&base.initial_state),
+        measurement,
+        ..base.clone()
     }
 }
 

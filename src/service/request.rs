@@ -8,7 +8,7 @@ use super::scenarios::{self, Scenario};
 use super::validate::{limits, Violations};
 use super::world;
 use crate::api::json::{
-    ConfigJson, FailureJson, MeasurementJson, PassiveSafetyJson, PlanRequestJson,
+    ConfigJson, FailureJson, MeasurementJson, PassiveSafetyJson, PlanRequestJson, ScenarioJson,
     SessionRequestJson, WallsJson, ZonotopeJson,
 };
 use crate::api::FieldViolation;
@@ -599,9 +599,9 @@ impl SessionRequest {
     /// # Errors
     /// Every invalid field, including an unknown scenario name.
     pub fn from_json(r: SessionRequestJson) -> Result<Self, InvalidRequest> {
-        let mut v = Violations::default();
         let name = r.scenario.as_deref().unwrap_or(scenarios::DEFAULT);
         let Some(Scenario { spec: base, .. }) = scenarios::get(name) else {
+            let mut v = Violations::default();
             v.push(
                 "/scenario",
                 format!(
@@ -611,6 +611,19 @@ impl SessionRequest {
             );
             return finish::<Self>(v, None);
         };
+        Self::from_preset(r, base)
+    }
+
+    /// [`Self::from_json`] over the preset `base` (a motion-model preset adapted to the
+    /// unicycle by `super::any_session`).
+    ///
+    /// # Errors
+    /// Every invalid field.
+    pub(crate) fn from_preset(
+        r: SessionRequestJson,
+        base: &ScenarioJson,
+    ) -> Result<Self, InvalidRequest> {
+        let mut v = Violations::default();
         let initial = r.initial_state.as_ref().unwrap_or(&base.initial_state);
         let initial_state = zonotope3(&mut v, "/initial_state", initial, limits::MAX_COORDINATE);
         if r.reference.is_some() && r.path.is_some() {

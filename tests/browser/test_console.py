@@ -11,6 +11,7 @@ Run with ``bash .ci/browser.sh``.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -36,6 +37,13 @@ HORIZON = 4
 # 1000 s at h = 0.1 s: K = 10,000 steps (the documented maximum), 10,001 sets.
 LONG_DURATION = "1000"
 LONG_SETS = 10_001
+# The motion-model presets (docs/motion-models.md): omni-doorway runs 10 s and dynamic-discs
+# 16 s at h = 0.1 s, both with N = 20.
+OMNI = "omni-doorway"
+OMNI_SETS = 101
+DYNAMIC = "dynamic-discs"
+DYNAMIC_SETS = 161
+MODEL_HORIZON = 20
 # Waits in the browser: generous, since CI shares two cores (they bound a hang, they are
 # not measurements).
 RUN_TIMEOUT_MS = 60_000
@@ -81,6 +89,9 @@ def open_console(browser, base: str):
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
+    # console.error messages, for the tests that expect none (a refused request logs one).
+    page.console_errors = []
+    page.on("console", lambda m: m.type == "error" and page.console_errors.append(m.text))
     page.requests = Requests(page, base)
     page.goto(base + "/")
     expect(page.locator(f"#scenario-select option[value='{WALL}']")).to_have_count(1)
@@ -371,6 +382,178 @@ def test_the_model_picker_reaches_the_request_and_the_steps_report_the_steering(
         page.click("#download-request")
     req = json.loads(Path(d.value.path()).read_text())
     assert req["config"]["model"] == {"kind": "ackermann", "wheelbase": 0.3, "max_steering": 0.55}
+    page.requests.assert_same_origin()
+
+
+def download_json(page: Page, button: str) -> dict:
+    with page.expect_download() as d:
+        page.click(button)
+    return json.loads(Path(d.value.path()).read_text())
+
+
+def input_names(page: Page) -> list[str]:
+    """The input rows of the chart and the table's head, as the page labels them."""
+    chart = [t.strip() for t in page.locator("#inputs-chart text.u-name").all_text_contents()]
+    table = [t.strip() for t in page.locator("#inputs-table thead th").all_text_contents()]
+    return chart, table
+
+
+def body_points(page: Page, k: int) -> list[list[float]]:
+    points = page.locator(f"#layer-sets polygon.body[data-k='{k}']").get_attribute("points")
+    return [[float(v) for v in p.split(",")] for p in points.split()]
+
+
+def placed(vertices, pose):
+    """The footprint's vertices at pose (x, y, θ): turned by θ, moved to (x, y)."""
+    x, y, theta = pose[:3]
+    c, s = math.cos(theta), math.sin(theta)
+    return [[x + c * a - s * b, y + s * a + c * b] for a, b in vertices]
+
+
+def assert_generic_controls(page: Page, model: str):
+    """The unicycle-only controls are off, with the note saying why."""
+    expect(page.locator("#model-select")).to_have_value(model)
+    note = page.locator("#model-note")
+    expect(note).to_be_visible()
+    expect(note).to_contain_text("SVG figure")
+    expect(note).to_contain_text("passive safety")
+    expect(page.locator("#download-svg")).to_be_disabled()
+    expect(page.locator("#passive-toggle")).to_be_disabled()
+    expect(page.locator("#passive-toggle")).not_to_be_checked()
+    expect(page.locator("#mode-select option[value='thesis']")).to_be_disabled()
+
+
+# Fields of the unicycle's config that omni and unicycle_dynamic refuse (docs/motion-models.md).
+UNICYCLE_ONLY = ("input_limits", "operating_point", "passive_safety", "acceleration_limits")
+
+
+def test_omni_doorway_runs_from_the_page_with_its_inputs_and_body(page: Page):
+    # The omni preset opens with its model; the request carries its U (three inputs) and its
+    # heading bound and nothing of the unicycle's; the run ends with no violation, and the
+    # step panel names v_x, v_y and ω.
+    page.select_option("#scenario-select", OMNI)
+    assert_generic_controls(page, "omni")
+    expect(page.locator("#model-note")).to_contain_text("v_x (m/s), v_y (m/s), ω (rad/s)")
+    req = download_json(page, "#download-request")
+    assert req["config"]["model"] == {"kind": "omni", "heading": [-0.1, 0.1]}
+    assert req["config"]["input_bounds"] == {"lower": [-0.5, -0.5, -1], "upper": [0.5, 0.5, 1]}
+    assert not set(UNICYCLE_ONLY) & set(req["config"]), req["config"]
+    run_and_wait(page, OMNI_SETS)
+    assert metric(page, "violations") == "0"
+    assert metric(page, "steps") == str(OMNI_SETS - 1)
+    expect(page.locator("#error")).to_be_hidden()
+    move_slider(page, 30)
+    expect(page.locator("#step-label")).to_contain_text("k = 30")
+    assert input_names(page) == (["v_x", "v_y", "ω"], ["j", "v_x (m/s)", "v_y (m/s)", "ω (rad/s)"])
+    expect(page.locator("#inputs-table tbody tr")).to_have_count(MODEL_HORIZON)
+    assert page.locator("#inputs-table tbody tr").first.locator("td").count() == 4
+    expect(page.locator("#inputs-chart rect.u-mark.applied")).to_have_count(3)
+    expect(page.locator("#step-info")).to_contain_text(re.compile(r"v_x -?\d+\.\d{4}, v_y -?\d+\.\d{4}, ω -?\d"))
+    expect(page.locator("#layer-tube polygon.tube")).to_have_count(MODEL_HORIZON + 1)
+    shot(page, "omni-doorway")
+
+    # The polygon body at every set, turned by the set's heading: measured with `intersect`
+    # (seed 3), whose estimates move θ within the preset's ±0.1 rad.
+    page.select_option("#measurement-select", "intersect")
+    page.fill("#seed-input", "3")
+    run_and_wait(page, OMNI_SETS)
+    assert metric(page, "violations") == "0"
+    expect(page.locator("#layer-sets polygon.body")).to_have_count(OMNI_SETS)
+    session = download_json(page, "#download-session")
+    vertices = [[0.25, -0.4], [0.25, 0.4], [-0.25, 0.4], [-0.25, -0.4]]
+    turned = [s for s in session["steps"] if abs(s["state"]["center"][2]) > 0.05]
+    assert turned, "no set turned by more than 0.05 rad"
+    for step in (turned[0], turned[-1], session["steps"][0]):
+        want = placed(vertices, step["state"]["center"])
+        got = body_points(page, step["k"])
+        assert all(abs(a - b) < 1e-9 for p, q in zip(got, want) for a, b in zip(p, q)), (step["k"], got, want)
+    assert page.console_errors == []
+    page.requests.assert_same_origin()
+
+
+def test_dynamic_discs_runs_from_the_page_with_its_accelerations_and_speed(page: Page):
+    # The dynamic unicycle's preset: five states, inputs (a, α). The request carries its U and
+    # its speed and yaw-rate bounds; the run follows the path with no violation; the step
+    # panel names a and α and shows the state's v and ω; the disc body is at every set.
+    page.select_option("#scenario-select", DYNAMIC)
+    assert_generic_controls(page, "unicycle_dynamic")
+    req = download_json(page, "#download-request")
+    assert req["config"]["model"] == {"kind": "unicycle_dynamic", "speed": [0, 1], "yaw_rate": [-1, 1]}
+    assert req["config"]["input_bounds"] == {"lower": [-1, -2.84], "upper": [0.3, 2.84]}
+    assert not set(UNICYCLE_ONLY) & set(req["config"]), req["config"]
+    assert len(req["measurement"]["generators"]) == 5
+    run_and_wait(page, DYNAMIC_SETS)
+    assert metric(page, "violations") == "0"
+    assert metric(page, "time_to_path_end") != "never"
+    move_slider(page, 40)
+    expect(page.locator("#step-label")).to_contain_text("k = 40")
+    assert input_names(page) == (["a", "α"], ["j", "a (m/s²)", "α (rad/s²)"])
+    expect(page.locator("#inputs-table tbody tr")).to_have_count(MODEL_HORIZON)
+    session = download_json(page, "#download-session")
+    centre = session["steps"][40]["state"]["center"]
+    assert len(centre) == 5 and centre[3] > 0.1, centre  # under way
+    info = page.locator("#step-info")
+    expect(info).to_contain_text(f"v {centre[3]:.4f}, ω {centre[4]:.4f}")
+    expect(info).to_contain_text(re.compile(r": a -?\d+\.\d{4}, α -?\d"))
+    bodies = page.locator("#layer-sets circle.body")
+    expect(bodies).to_have_count(DYNAMIC_SETS)
+    body = page.locator("#layer-sets circle.body[data-k='40']")
+    assert float(body.get_attribute("r")) == 0.1
+    assert abs(float(body.get_attribute("cx")) - centre[0]) < 1e-9
+    assert abs(float(body.get_attribute("cy")) - centre[1]) < 1e-9
+    shot(page, "dynamic-discs")
+    assert page.console_errors == []
+    page.requests.assert_same_origin()
+
+
+def test_a_unicycle_preset_runs_as_omni_and_as_the_dynamic_unicycle(page: Page):
+    # Picking a new model on a unicycle preset sends that model's config with the default U
+    # (the server keeps the preset's world, step and horizon) and runs; picking the
+    # unicycle again gives its controls back.
+    page.select_option("#scenario-select", WALL)
+    page.select_option("#mode-select", "thesis")
+    page.check("#passive-toggle")
+    page.select_option("#model-select", "omni")
+    assert_generic_controls(page, "omni")
+    expect(page.locator("#mode-select")).to_have_value("tight")
+    expect(page.locator("#model-note")).to_contain_text("default")
+    req = download_json(page, "#download-request")
+    assert req["config"]["model"] == {"kind": "omni"}
+    assert req["config"]["input_bounds"] == {"lower": [-0.5, -0.5, -1], "upper": [0.5, 0.5, 1]}
+    assert not set(UNICYCLE_ONLY) & set(req["config"]), req["config"]
+    run_and_wait(page, WALL_SETS)
+    expect(page.locator("#error")).to_be_hidden()
+    assert metric(page, "violations") == "0"
+    move_slider(page, 12)
+    assert input_names(page)[0] == ["v_x", "v_y", "ω"]
+    expect(page.locator("#inputs-table tbody tr")).to_have_count(HORIZON)
+
+    # The dynamic unicycle has five states: the preset's three-state G_M is left to the server.
+    page.select_option("#model-select", "unicycle_dynamic")
+    req = download_json(page, "#download-request")
+    assert req["config"]["model"] == {"kind": "unicycle_dynamic"}
+    assert req["config"]["input_bounds"] == {"lower": [-1, -2.84], "upper": [0.3, 2.84]}
+    assert "generators" not in req["measurement"]
+    run_and_wait(page, WALL_SETS)
+    expect(page.locator("#error")).to_be_hidden()
+    assert metric(page, "violations") == "0"
+    assert metric(page, "violations", "previous") == "0"
+    move_slider(page, 12)
+    assert input_names(page)[0] == ["a", "α"]
+    expect(page.locator("#step-info")).to_contain_text(re.compile(r"θ -?\d+\.\d{4}, v -?\d"))
+
+    page.select_option("#model-select", "unicycle")
+    expect(page.locator("#model-note")).to_be_hidden()
+    expect(page.locator("#download-svg")).to_be_enabled()
+    expect(page.locator("#passive-toggle")).to_be_enabled()
+    expect(page.locator("#mode-select option[value='thesis']")).to_be_enabled()
+    req = download_json(page, "#download-request")
+    assert "model" not in req["config"] and "input_bounds" not in req["config"]
+    assert len(req["measurement"]["generators"]) == 3
+    run_and_wait(page, WALL_SETS)
+    move_slider(page, 12)
+    assert input_names(page)[0] == ["v", "ω"]
+    assert page.console_errors == []
     page.requests.assert_same_origin()
 
 

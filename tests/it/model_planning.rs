@@ -517,3 +517,43 @@ async fn the_models_over_rest_replies_and_faults_naming_their_fields() {
     assert_eq!(pointers(&reply.json()), ["/config/model/kind"]);
     server.stop().await;
 }
+
+/// A preset of one model runs with another named in `config.model`: the preset's world,
+/// step, horizon, position weights and footprint, its start fitted to the model's states
+/// (the dynamic unicycle's v = ω = 0 added, or dropped).
+#[test]
+fn a_preset_of_one_model_starts_another() {
+    let with_kind = |scenario: &str, kind: &str| {
+        let mut r = request(scenario, None);
+        r.duration = Some(1.0);
+        r.config = Some(ConfigJson {
+            model: Some(ModelJson {
+                kind: kind.into(),
+                ..ModelJson::default()
+            }),
+            ..ConfigJson::default()
+        });
+        AnySessionRequest::from_json(r).unwrap_or_else(|e| panic!("{scenario} as {kind}: {e}"))
+    };
+    for (scenario, kind, dim) in [
+        ("omni-doorway", "unicycle", 3),
+        ("omni-doorway", "unicycle_dynamic", 5),
+        ("dynamic-discs", "unicycle", 3),
+        ("dynamic-discs", "omni", 3),
+        ("wall-0.15", "omni", 3),
+        ("diff-drive-discs", "unicycle_dynamic", 5),
+    ] {
+        let req = with_kind(scenario, kind);
+        assert_eq!(req.kind(), kind);
+        let mut first = None;
+        let out = PlannerService::default()
+            .run_any_session(&req, |s| {
+                first.get_or_insert(s.json(req.error_bound(), false));
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+        let first = first.expect("a step");
+        assert_eq!(first.state.center.len(), dim, "{scenario} as {kind}");
+        assert_eq!(out.metrics.violations, 0, "{scenario} as {kind}");
+    }
+}

@@ -13,7 +13,7 @@ use zonoplan::core::interval::Interval;
 use zonoplan::core::model::omni::Omni;
 use zonoplan::core::model::unicycle::Unicycle;
 use zonoplan::core::model::unicycle_dynamic::UnicycleDynamic;
-use zonoplan::core::model::{Boxes, Model};
+use zonoplan::core::model::{step_bulge, Boxes, Model};
 use zonoplan::core::tight::linearise_model;
 
 use crate::support::sample::end_or_biased;
@@ -260,5 +260,112 @@ fn tight_s_linearisation_holds_its_trajectories_for_every_model() {
         ),
     ] {
         assert!(worst > 0.05, "no bound came near its errors: {worst}");
+    }
+}
+
+/// Within one step from states of a random box under inputs of a random box (corners first):
+/// every instant's state stays in `step_ranges`, and the position strays from the chord
+/// between the step's own ends by at most `step_bulge` (the swept rows' margin,
+/// docs/motion-models.md, "Between the samples"); returns the largest stray over the
+/// bulge, and how many boxes a halved bulge fails in.
+fn bulge_holds<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    space: &Space<NX, NU>,
+    cases: usize,
+    seed: u64,
+) -> (f64, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut worst, mut halved_fails) = (0.0f64, 0);
+    for _ in 0..cases {
+        let (_, state) = draw(&mut rng, &space.state);
+        let (_, input) = draw(&mut rng, &space.input);
+        let h = rng.random_range(0.05..0.4);
+        let ranges = model.step_ranges(&state, &input, h);
+        let bulge = step_bulge(model, &state, &input, h);
+        let mut box_worst = 0.0f64;
+        for s in 0..64 {
+            let x0 = SVector::<f64, NX>::from_fn(|i, _| {
+                let iv = state[i];
+                if iv.lo.is_finite() {
+                    end_or_biased(iv.lo, iv.hi, s < 32, &mut rng)
+                } else {
+                    rng.random_range(-1.0..=1.0)
+                }
+            });
+            let u = SVector::<f64, NU>::from_fn(|i, _| {
+                end_or_biased(input[i].lo, input[i].hi, s < 32, &mut rng)
+            });
+            let x1 = model.flow(&x0, &u, h);
+            for k in 1..40 {
+                let f = k as f64 / 40.0;
+                let x = model.flow(&x0, &u, f * h);
+                for i in 2..NX {
+                    let tol = 1e-12 * (1.0 + x[i].abs());
+                    assert!(
+                        ranges[i].lo - tol <= x[i] && x[i] <= ranges[i].hi + tol,
+                        "{}: state {i} at τ = {f}h: {} outside {:?}",
+                        M::KIND,
+                        x[i],
+                        ranges[i]
+                    );
+                }
+                let chord = [(1.0 - f) * x0[0] + f * x1[0], (1.0 - f) * x0[1] + f * x1[1]];
+                let stray = (x[0] - chord[0]).hypot(x[1] - chord[1]);
+                box_worst = box_worst.max(stray / bulge);
+            }
+        }
+        worst = worst.max(box_worst);
+        halved_fails += usize::from(box_worst > 0.5);
+    }
+    (worst, halved_fails)
+}
+
+#[test]
+fn every_model_s_step_stays_in_its_step_ranges_and_within_its_bulge_of_the_chord() {
+    let results = [
+        (
+            Unicycle::KIND,
+            bulge_holds(
+                &Unicycle,
+                &Space {
+                    state: [(2.0, 0.0), (2.0, 0.0), (3.2, 0.3)],
+                    input: [(1.0, 0.5), (2.0, 1.0)],
+                },
+                150,
+                0x28_11,
+            ),
+        ),
+        (
+            Omni::KIND,
+            bulge_holds(
+                &Omni,
+                &Space {
+                    state: [(2.0, 0.0), (2.0, 0.0), (3.2, 0.3)],
+                    input: [(1.0, 0.5), (1.0, 0.5), (2.0, 1.0)],
+                },
+                150,
+                0x28_12,
+            ),
+        ),
+        (
+            UnicycleDynamic::KIND,
+            bulge_holds(
+                &UnicycleDynamic,
+                &Space {
+                    state: [(2.0, 0.0), (2.0, 0.0), (3.2, 0.3), (1.0, 0.3), (1.0, 0.5)],
+                    input: [(1.0, 0.5), (3.0, 1.0)],
+                },
+                100,
+                0x28_13,
+            ),
+        ),
+    ];
+    for (kind, (worst, halved_fails)) in results {
+        println!("{kind}: largest stray from the chord / bulge {worst:.3}; a halved bulge fails in {halved_fails} boxes");
+        assert!(worst <= 1.0, "{kind}: {worst}");
+        assert!(
+            halved_fails > 0,
+            "{kind}: halved, the bulge held in every box"
+        );
     }
 }

@@ -437,6 +437,28 @@ fn ackermann_spec_sweeps_the_model() {
     assert!(e_p[3] > 0.3, "{e_p:?}");
 }
 
+/// sweeps/motion-models.yaml: the dynamic unicycle's top speed (a pointer into
+/// `config.model`): every run clear of the discs, and the path's end reached sooner the faster
+/// the vehicle may go.
+#[test]
+fn motion_models_spec_sweeps_the_dynamic_unicycle_s_speed() {
+    let d = dir("motion-models");
+    let (out, _) = sweep_ok(&["--spec", &shipped("motion-models.yaml"), "--out", &s(&d)]);
+    println!("{out}");
+    let rows = rows(&read(&d.join("runs.csv")));
+    assert_eq!(rows.len(), 3);
+    let times: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            assert_eq!(r["status"], "ok");
+            assert_eq!(num(r, "violations"), 0.0, "{}", r["/config/model/speed"]);
+            num(r, "time_to_path_end")
+        })
+        .collect();
+    println!("time to the path's end by top speed 0.6, 0.8, 1 m/s: {times:?}");
+    assert!(times[0] > times[1] && times[1] > times[2], "{times:?}");
+}
+
 /// sweeps/robustness.yaml: the 80 initial states of tight_performance.rs (the same draws),
 /// with e_p(tight) ≤ e_p(thesis), no infeasible step and no violation in every one.
 #[test]

@@ -4,7 +4,7 @@
 
 import { ApiError, figure, getJson, streamSession } from "./api.js";
 import { bounds, zonotopePolygon } from "./geometry.js";
-import { drawInputs, drawTube, Run } from "./run.js";
+import { drawInputs, drawTube, kindOf, MODELS, Run } from "./run.js";
 import { View } from "./view.js";
 import { World } from "./world.js";
 
@@ -109,14 +109,29 @@ function choosePreset(name) {
 
 // ---- the request ----
 
-/** The effective config: the preset's with this page's overrides (as the server overlays). */
+/** The picked model's kind, and whether `core::generic` plans it (omni, unicycle_dynamic). */
+const picked = () => $("model-select").value;
+const generic = () => Boolean(MODELS[picked()].generic);
+
+/** The effective config: the preset's with this page's overrides (as the server overlays).
+ * For omni and unicycle_dynamic only what the server takes: from a preset of another model
+ * only the step, horizon, position weights and footprint (docs/motion-models.md). */
 function config() {
-  return {
-    ...preset.config,
+  const own = {
     horizon: numberOr($("horizon-input"), preset.config.horizon),
     step: numberOr($("step-input"), preset.config.step),
     error_bound: $("mode-select").value,
   };
+  if (!generic()) return { ...preset.config, ...own };
+  return { footprint: preset.config.footprint, ...own, model: model(), input_bounds: inputBounds() };
+}
+
+/** U of omni and unicycle_dynamic: the preset's when it is of the picked model, else the
+ * server's default for the model (one entry per input either way). */
+function inputBounds() {
+  const own = kindOf(preset.config) === picked() && preset.config.input_bounds;
+  const b = own || MODELS[picked()].bounds;
+  return { lower: [...b.lower], upper: [...b.upper] };
 }
 
 /** `config.passive_safety`: the preset's failures (all three if it has none) over the page's
@@ -132,24 +147,60 @@ function passiveSafety() {
   };
 }
 
-/** The wheelbase and steering fields only for the model that has them. */
+/** Each control for the models that have it: the wheelbase and steering for the car;
+ * passive safety, the thesis error bound and the SVG figure for the unicycle's planner
+ * (omni and unicycle_dynamic refuse them, naming the field), with a note saying so. */
 function showModel() {
-  const car = $("model-select").value === "ackermann";
+  const kind = picked();
+  const car = kind === "ackermann";
   $("wheelbase-input").disabled = !car;
   $("steering-input").disabled = !car;
+  const other = generic();
+  const thesis = $("mode-select").querySelector("option[value='thesis']");
+  thesis.disabled = other;
+  if (other && $("mode-select").value === "thesis") $("mode-select").value = "tight";
+  // Unchecked as well as disabled: what the page shows is what it sends.
+  if (other) $("passive-toggle").checked = false;
+  $("passive-toggle").disabled = other;
+  $("passive-horizon").disabled = other;
+  $("download-svg").disabled = other;
+  $("download-svg").title = other ? "The server draws figures of the unicycle and ackermann models only" : "";
+  const note = $("model-note");
+  note.hidden = !other;
+  if (!other) return;
+  const inputs = MODELS[kind].inputs.map(([name, unit]) => `${name} (${unit})`).join(", ");
+  const b = inputBounds();
+  const u = b.lower.map((lo, i) => `[${lo}, ${b.upper[i]}]`).join(" × ");
+  const from = kindOf(preset.config);
+  const source = from === kind ? "the preset's" : `the default; of this ${from} preset the run keeps the world, step, horizon and footprint`;
+  note.textContent =
+    `Inputs ${inputs}, U = ${u} (${source}). ` +
+    "Off for this model (the unicycle planner's only): passive safety, acceleration limits, the thesis error bound, the SVG figure.";
 }
 
 /** `config.model`: the page's choice when it differs from the preset's unicycle default
- * (absent for a unicycle preset left a unicycle). */
+ * (absent for a unicycle preset left a unicycle); a preset's own omni or unicycle_dynamic
+ * with its state bounds (heading, speed, yaw rate). */
 function model() {
-  if ($("model-select").value === "ackermann") {
+  const kind = picked();
+  if (kind === "ackermann") {
     return {
       kind: "ackermann",
       wheelbase: Number($("wheelbase-input").value),
       max_steering: Number($("steering-input").value),
     };
   }
+  if (generic()) return kindOf(preset.config) === kind ? { ...preset.config.model } : { kind };
   return preset.config.model ? { kind: "unicycle" } : undefined;
+}
+
+/** `measurement`: the preset's with the page's update. G_M of a preset with other states
+ * than the picked model's is left to the server, which pads it (the dynamic unicycle's v and
+ * ω): sent as it is, it would be refused. */
+function measurement() {
+  const { generators, ...rest } = preset.measurement || {};
+  const same = preset.initial_state.center.length === MODELS[picked()].states;
+  return { ...rest, ...(same && generators ? { generators } : {}), update: $("measurement-select").value };
 }
 
 function request() {
@@ -162,11 +213,12 @@ function request() {
       horizon: c.horizon,
       step: c.step,
       error_bound: c.error_bound,
-      passive_safety: passiveSafety(),
+      // omni and unicycle_dynamic: U always sent, one entry per input; no passive safety.
+      ...(generic() ? { input_bounds: c.input_bounds } : { passive_safety: passiveSafety() }),
       model: model(),
     },
     ...world.requestPart(),
-    measurement: { ...preset.measurement, update },
+    measurement: measurement(),
     include_plans: $("plans-toggle").checked,
   };
   if (update === "intersect") body.measurement.seed = numberOr($("seed-input"), 0);
@@ -296,14 +348,17 @@ function inspect(k) {
     info.append(dt, dd);
   };
   const c = step.state.center;
-  item("centre of X_k", `${c[0].toFixed(4)}, ${c[1].toFixed(4)}, θ ${c[2].toFixed(4)}`);
-  item("applied", `${step.applied}: v ${step.control[0].toFixed(4)}, ω ${step.control[1].toFixed(4)}`);
+  // The dynamic unicycle's state carries its speed and yaw rate too.
+  const motion = c.length === 5 ? `, v ${c[3].toFixed(4)}, ω ${c[4].toFixed(4)}` : "";
+  item("centre of X_k", `${c[0].toFixed(4)}, ${c[1].toFixed(4)}, θ ${c[2].toFixed(4)}${motion}`);
+  const applied = current.inputs.map(([name], i) => `${name} ${step.control[i].toFixed(4)}`).join(", ");
+  item("applied", `${step.applied}: ${applied}`);
   item("certificate", step.certified ? step.certificate : `${step.certificate} (uncertified)`);
   item("status", step.status);
   if (step.target) item("target", step.target.map((v) => v.toFixed(3)).join(", "));
   if (typeof step.clearance === "number") item("clearance", `${step.clearance.toFixed(4)} m`);
   item("plan tube", step.plan ? `${drawn} predicted sets, rule ${step.plan.rule}` : "not recorded (turn on “Record each step's plan”)");
-  drawInputs($("inputs-chart"), $("inputs-table").tBodies[0], current, step);
+  drawInputs($("inputs-chart"), $("inputs-table"), current, step);
 }
 
 // ---- metrics ----
@@ -399,6 +454,7 @@ const jsonBlob = (v) => new Blob([JSON.stringify(v, null, 1)], { type: "applicat
 
 async function downloadFigure() {
   clearError();
+  if (generic()) return; // the button is disabled: the server draws no figure of these models
   const body = { ...request(), include_plans: false };
   try {
     download(`${preset.name}-${body.config.error_bound}.svg`, await figure("/v1/sessions", body));

@@ -11,12 +11,37 @@ import { bounds, pointsAttr, zonotopePolygon } from "./geometry.js";
 
 const FLUSH_MS = 200;
 
+/** The motion models (docs/motion-models.md): their inputs as the charts name them, NX, and
+ * for the models planned by `core::generic` the server's default U (`input_bounds`). The
+ * Ackermann vehicle is planned as (v, ω), like the unicycle. */
+export const MODELS = {
+  unicycle: { states: 3, inputs: [["v", "m/s"], ["ω", "rad/s"]] },
+  ackermann: { states: 3, inputs: [["v", "m/s"], ["ω", "rad/s"]] },
+  omni: {
+    states: 3,
+    inputs: [["v_x", "m/s"], ["v_y", "m/s"], ["ω", "rad/s"]],
+    generic: true,
+    bounds: { lower: [-0.5, -0.5, -1], upper: [0.5, 0.5, 1] },
+  },
+  unicycle_dynamic: {
+    states: 5,
+    inputs: [["a", "m/s²"], ["α", "rad/s²"]],
+    generic: true,
+    bounds: { lower: [-1, -2.84], upper: [0.3, 2.84] },
+  },
+};
+
+/** The kind a config names (the unicycle when it names none). */
+export const kindOf = (config) => config?.model?.kind || "unicycle";
+
 export class Run {
   constructor(layer, request, config) {
     this.request = request;
     this.config = config;
     this.mode = config.error_bound;
-    this.label = `${request.scenario}, ${this.mode}`;
+    this.kind = kindOf(config);
+    this.inputs = MODELS[this.kind].inputs;
+    this.label = `${request.scenario}, ${this.kind === "unicycle" ? "" : this.kind + ", "}${this.mode}`;
     this.steps = [];
     this.summary = null;
     this.box = null;
@@ -108,14 +133,18 @@ export class Run {
     this.current = null;
   }
 
-  /** U (5.64) around the operating input u*: v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max],
-   * or the absolute `input_bounds` when the config has them. */
+  /** U as one [lo, hi] per input: the absolute `input_bounds` when the config has them (the
+   * only U of omni and unicycle_dynamic), else the unicycle's (5.64) around u*:
+   * v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max]. */
   inputSet() {
     const bounds = this.config.input_bounds;
-    if (bounds) return { v: [bounds.lower[0], bounds.upper[0]], w: [bounds.lower[1], bounds.upper[1]] };
+    if (bounds) return bounds.lower.map((lo, i) => [lo, bounds.upper[i]]);
     const [v0, w0] = this.config.operating_point.input;
     const { dv_max: dv, dw_max: dw } = this.config.input_limits;
-    return { v: [v0, v0 + dv], w: [w0 - dw, w0 + dw] };
+    return [
+      [v0, v0 + dv],
+      [w0 - dw, w0 + dw],
+    ];
   }
 }
 
@@ -141,44 +170,60 @@ export function drawTube(layer, step) {
 
 const LIMIT_TOL = 1e-6;
 
-/** The plan's inputs as marks inside the boxes of U (one row for v, one for ω), the applied
- * input in another colour, and the same numbers in the table. */
-export function drawInputs(chart, tbody, run, step) {
+/** The plan's inputs as marks inside the boxes of U (one row per input of the run's model),
+ * the applied input in another colour, and the same numbers in the table (its head names
+ * the model's inputs). */
+export function drawInputs(chart, table, run, step) {
   chart.replaceChildren();
+  const tbody = table.tBodies[0];
   tbody.replaceChildren();
   if (!run || !step) return;
   const u = run.inputSet();
+  const names = run.inputs;
   const controls = step.plan?.controls || [];
-  const rows = [
-    ["v", u.v, 0, 15],
-    ["ω", u.w, 1, 55],
-  ];
+  const head = table.tHead.rows[0];
+  head.replaceChildren();
+  for (const text of ["j", ...names.map(([name, unit]) => `${name} (${unit})`)]) {
+    const th = document.createElement("th");
+    th.scope = "col";
+    th.textContent = text;
+    head.appendChild(th);
+  }
+  chart.setAttribute("viewBox", `0 0 320 ${40 * names.length + 10}`);
+  chart.setAttribute("aria-label", `Planned inputs ${names.map(([n]) => n).join(", ")} of this step's plan inside the input set U`);
+  const atLimit = (value, [lo, hi]) => Math.abs(value - lo) < LIMIT_TOL || Math.abs(value - hi) < LIMIT_TOL;
   const x0 = 24;
   const width = 280;
-  for (const [name, [lo, hi], i, y] of rows) {
+  // One mark per step of the plan, stacked down the 18-unit box: tighter for a long horizon.
+  const spacing = Math.min(3, 14 / Math.max(1, controls.length));
+  names.forEach(([name], i) => {
+    const [lo, hi] = u[i];
+    const y = 15 + 40 * i;
     svgEl("rect", { class: "u-box", x: x0, y, width, height: 18 }, chart);
-    svgEl("text", { class: "u-label", x: 2, y: y + 13 }, chart).textContent = name;
+    const label = svgEl("text", { class: "u-label u-name", x: 2, y: y + 13, "data-input": i }, chart);
+    label.textContent = name;
     svgEl("text", { class: "u-label", x: x0, y: y + 30 }, chart).textContent = lo.toFixed(3);
     const hiLabel = svgEl("text", { class: "u-label", x: x0 + width, y: y + 30, "text-anchor": "end" }, chart);
     hiLabel.textContent = hi.toFixed(3);
     const place = (value) => x0 + (width * (value - lo)) / (hi - lo || 1);
     controls.forEach((c, j) => {
-      const atLimit = Math.abs(c[i] - lo) < LIMIT_TOL || Math.abs(c[i] - hi) < LIMIT_TOL;
-      const mark = svgEl("rect", { class: `u-mark${atLimit ? " limit" : ""}`, x: place(c[i]) - 1.5, y: y + 2 + 3 * j, width: 3, height: 4 }, chart);
+      const limit = atLimit(c[i], u[i]) ? " limit" : "";
+      const mark = svgEl("rect", { class: `u-mark${limit}`, x: place(c[i]) - 1.5, y: y + 2 + spacing * j, width: 3, height: spacing + 1 }, chart);
       svgEl("title", {}, mark).textContent = `j = ${j}: ${name} = ${c[i]}`;
     });
     if (step.control) {
       svgEl("rect", { class: "u-mark applied", x: place(step.control[i]) - 1, y: y - 4, width: 2, height: 4 }, chart);
     }
-  }
+  });
   controls.forEach((c, j) => {
     const tr = document.createElement("tr");
-    const cells = [String(j), c[0].toFixed(4), c[1].toFixed(4)];
-    cells.forEach((text, col) => {
+    const index = document.createElement("td");
+    index.textContent = String(j);
+    tr.appendChild(index);
+    c.forEach((value, i) => {
       const td = document.createElement("td");
-      td.textContent = text;
-      const [lo, hi] = col === 1 ? u.v : u.w;
-      if (col > 0 && (Math.abs(c[col - 1] - lo) < LIMIT_TOL || Math.abs(c[col - 1] - hi) < LIMIT_TOL)) td.className = "at-limit";
+      td.textContent = value.toFixed(4);
+      if (u[i] && atLimit(value, u[i])) td.className = "at-limit";
       tr.appendChild(td);
     });
     tbody.appendChild(tr);
