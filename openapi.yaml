@@ -1733,11 +1733,24 @@ components:
         <= a_max h and |ω_j - ω_{j-1}| <= α_max h for every planned input, the first against
         `previous_input` (a session: the last applied input, u* before the first step). Rows
         of the QP: not with a named `riccati` solver (422). Every input a session applies
-        keeps them, its fallbacks included.
+        keeps them, its fallbacks included. For `omni`: `linear` on v_x, `lateral` on v_y
+        (default `linear`), `angular` on ω (Nav2's ax, ay, az); `unicycle_dynamic` takes none
+        (its inputs are its accelerations, 422).
       type: object
       additionalProperties: false
       required: [linear, angular]
       properties:
+        lateral:
+          description: "`omni` only (422 for the unicycle and ackermann models): [a_min, a_max] (m/s^2) on v_y, a_min <= 0 <= a_max, magnitudes at most 1000."
+          oneOf:
+            - type: array
+              minItems: 2
+              maxItems: 2
+              items:
+                type: number
+                minimum: -1000
+                maximum: 1000
+            - type: "null"
         linear:
           description: "[a_min, a_max] (m/s^2), a_min <= 0 <= a_max, magnitudes at most 1000."
           type: array

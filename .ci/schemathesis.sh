@@ -446,6 +446,9 @@ def _repair_motion_model(body, path):
             if isinstance(m, dict) and isinstance(m.get("generators"), list):
                 m["generators"] = [_fit(g, 3, 0.0) for g in m["generators"] if isinstance(g, list)]
         if isinstance(config, dict):
+            a = config.get("acceleration_limits")
+            if isinstance(a, dict):
+                a["lateral"] = None
             b = config.get("input_bounds")
             if isinstance(b, dict):
                 lo, hi = _fit(b.get("lower"), 2, 0.0), _fit(b.get("upper"), 2, 0.0)
@@ -466,8 +469,15 @@ def _repair_motion_model(body, path):
     nx, nu = MODEL_SIZES[kind]
     if not isinstance(config, dict):
         body["config"] = config = {}
-    for key in ("input_limits", "acceleration_limits", "passive_safety"):
+    for key in ("input_limits", "passive_safety"):
         config[key] = None
+    a = config.get("acceleration_limits")
+    if kind != "omni":
+        config["acceleration_limits"] = None
+    elif isinstance(a, dict):
+        lat = a.get("lateral")
+        if isinstance(lat, list) and len(lat) == 2 and all(_is_number(x) for x in lat):
+            a["lateral"] = [min(min(lat), 0), max(max(lat), 0)]
     if config.get("error_bound") == "thesis":
         config["error_bound"] = None
     if config.get("linearization") not in (None, "current"):

@@ -168,6 +168,7 @@ fn parse_acceleration_limits(s: &str) -> Result<AccelerationLimitsJson, String> 
         [lo, hi, angular] => Ok(AccelerationLimitsJson {
             linear: vec![lo, hi],
             angular,
+            lateral: None,
         }),
         _ => Err(format!(
             "expected A_MIN,A_MAX,ALPHA_MAX, got {} numbers",

@@ -203,6 +203,9 @@ pub struct InputBoundsJson {
 pub struct AccelerationLimitsJson {
     pub linear: Vec<f64>,
     pub angular: f64,
+    /// `omni`: [a_min, a_max] (m/s²) on v_y (default `linear`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral: Option<Vec<f64>>,
 }
 
 /// `config.footprint`: `{"kind": "disc", "radius": r}` or `{"kind": "polygon", "vertices":

@@ -18,6 +18,7 @@
 //! | acceleration limits as rows on consecutive inputs (docs/acceleration-limits.md) | [`acceleration`] |
 //! | the motion model: unicycle or Ackermann, steering and yaw rate (docs/ackermann.md) | [`motion`] |
 //! | further motion models' flows (or validated enclosures), Jacobians and remainder bounds: omnidirectional (docs/omni.md), the dynamic unicycle (docs/unicycle-dynamic.md) | [`model`] |
+//! | the MPC, the step and Algorithm 2 for any [`model::Model`]: the omnidirectional base and the dynamic unicycle (docs/motion-models.md) | [`generic`] |
 //! | an Ackermann vehicle's steering limit as rows on each input, per direction (docs/ackermann.md) | [`steering`] |
 //! | the `tight` mode (docs/error-bounds.md) | [`tight`] |
 //! | clearance between the samples: the arc's bulge, the certified stop (docs/obstacles.md) | [`swept`] |

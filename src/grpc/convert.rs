@@ -80,6 +80,7 @@ fn config_in(c: &pb::Config) -> ConfigJson {
             .map(|a| AccelerationLimitsJson {
                 linear: a.linear.clone(),
                 angular: a.angular,
+                lateral: non_empty(&a.lateral),
             }),
     }
 }
@@ -440,6 +441,7 @@ pub fn config_out(c: &ConfigJson) -> pb::Config {
             .map(|a| pb::AccelerationLimits {
                 linear: a.linear.clone(),
                 angular: a.angular,
+                lateral: a.lateral.clone().unwrap_or_default(),
             }),
     }
 }

@@ -340,6 +340,7 @@ mod tests {
             acceleration_limits: Some(crate::api::json::AccelerationLimitsJson {
                 linear: vec![-1.0, 0.3],
                 angular: 2.84,
+                lateral: Some(vec![-0.5, 0.5]),
             }),
         });
         wire.warm_start = Some(vec![vec![0.05, 0.1], vec![0.06, -0.1]]);

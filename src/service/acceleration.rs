@@ -36,6 +36,13 @@ pub fn acceleration_limits(
         0.0,
         MAX_ACCELERATION,
     );
+    if a.lateral.is_some() {
+        v.push(
+            format!("{field}/lateral"),
+            "the unicycle and ackermann models have no lateral speed (lateral limits v_y of the omni model)",
+        );
+        return None;
+    }
     if cfg.qp_solver == QpSolverKind::Riccati {
         v.push(
             field,

@@ -21,6 +21,7 @@ fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     );
     planner.set_time(p.time);
     planner.set_warm_start(p.warm_start.clone());
+    planner.set_previous_input(p.config.rates.and(p.previous_input));
     let step = planner.plan(&p.state);
     (
         render::model_plan(&step, p.config.error_bound),

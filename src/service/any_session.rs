@@ -10,12 +10,12 @@ use std::ops::ControlFlow;
 use nalgebra::SVector;
 
 use super::models::{self, kind_of, ModelKind, ModelSession, SessionParts};
-use super::request::{finish, InvalidRequest, SessionRequest};
+use super::request::{finish, merged_measurement, session_target, InvalidRequest, SessionRequest};
 use super::scenarios::{self, Scenario};
-use super::validate::{limits, Violations};
+use super::validate::Violations;
 use super::world;
 use crate::api::json::{
-    ConfigJson, MeasurementJson, ScenarioJson, SessionRequestJson, SessionStepJson, ZonotopeJson,
+    ConfigJson, ScenarioJson, SessionRequestJson, SessionStepJson, ZonotopeJson,
 };
 use crate::api::render;
 use crate::core::config::ErrorBoundMode;
@@ -178,40 +178,10 @@ impl AnySessionRequest {
         };
         let config = requested.overlay(&base.config);
         let mut v = Violations::default();
-        if r.reference.is_some() && r.path.is_some() {
-            v.push(
-                "/path",
-                "give either reference or path, not both (a path's last waypoint is the goal)",
-            );
-        }
-        let path_json = match (&r.reference, &r.path) {
-            (_, Some(p)) => Some(p),
-            (Some(_), None) => None,
-            (None, None) => base.path.as_ref(),
-        };
-        let path = path_json.and_then(|p| world::path(&mut v, p));
-        let reference = match (&path, path_json) {
-            (Some(p), _) => Some(p.goal()),
-            (None, Some(_)) => None,
-            (None, None) => v.vector::<2>(
-                "/reference",
-                r.reference.as_ref().unwrap_or(&base.reference),
-                limits::MAX_COORDINATE,
-            ),
-        };
+        let (path, reference) = session_target(&mut v, &r, base);
         let obstacles = world::obstacles(&mut v, r.obstacles.as_ref().unwrap_or(&base.obstacles));
         let duration = v.positive("/duration", r.duration.unwrap_or(base.duration), 1e6);
-        let measurement = match &r.measurement {
-            Some(m) => MeasurementJson {
-                generators: m
-                    .generators
-                    .clone()
-                    .or_else(|| base.measurement.generators.clone()),
-                update: m.update.clone().or_else(|| base.measurement.update.clone()),
-                seed: m.seed.or(base.measurement.seed),
-            },
-            None => base.measurement.clone(),
-        };
+        let measurement = merged_measurement(&r, base);
         let parts = SessionParts {
             initial_state: r.initial_state.as_ref().unwrap_or(&base.initial_state),
             walls: r.walls.as_ref().unwrap_or(&base.walls),

@@ -11,7 +11,10 @@
 
 use nalgebra::{DMatrix, SVector};
 
-use super::request::{failure, finish, generators_of, walls, zonotope_of, InvalidRequest};
+use super::request::{
+    failure, finish, generators_of, measurement_update, session_steps, walls, warm_start_of,
+    zonotope_of, InvalidRequest,
+};
 use super::validate::{limits, Violations};
 use super::world;
 use crate::api::json::{ConfigJson, MeasurementJson, ModelJson, PlanRequestJson};
@@ -19,7 +22,7 @@ use crate::core::config::{ErrorBoundMode, Path, Reference};
 use crate::core::footprint::Footprint;
 use crate::core::generic::session::ModelSessionSpec;
 use crate::core::generic::{ModelConfig, StateBound};
-use crate::core::session::{Failure, MeasurementUpdate};
+use crate::core::session::Failure;
 use crate::core::world::World;
 use crate::core::zonotope::Zonotope;
 
@@ -84,6 +87,8 @@ pub struct ModelPlanInput<const NX: usize, const NU: usize> {
     pub time: f64,
     pub config: ModelConfig<NX, NU>,
     pub warm_start: Option<Vec<SVector<f64, NU>>>,
+    /// The last applied input, for the acceleration limits of the first input.
+    pub previous_input: Option<SVector<f64, NU>>,
 }
 
 /// A validated plan request of a `core::generic` model.
@@ -275,17 +280,23 @@ fn config<const NX: usize, const NU: usize>(
     ok &= refuse(
         v,
         &f("acceleration_limits"),
-        c.acceleration_limits.is_some(),
+        kind == ModelKind::UnicycleDynamic && c.acceleration_limits.is_some(),
         kind,
-        match kind {
-            ModelKind::UnicycleDynamic => {
-                "takes the accelerations as its inputs: bound them with config.input_bounds"
-            }
-            ModelKind::Omni => {
-                "cannot take acceleration limits yet (the unicycle and ackermann models can)"
-            }
-        },
+        "takes the accelerations as its inputs: bound them with config.input_bounds",
     );
+    let rates = match (&c.acceleration_limits, kind) {
+        (Some(a), ModelKind::Omni) => {
+            let rates = omni_rates(v, &f("acceleration_limits"), a);
+            ok &= rates.is_some();
+            rates.map(|r| {
+                // (NU is 3 for omni.)
+                let lo = std::array::from_fn(|i| r.lo[i.min(2)]);
+                let hi = std::array::from_fn(|i| r.hi[i.min(2)]);
+                crate::core::generic::InputRates { lo, hi }
+            })
+        }
+        _ => None,
+    };
     ok &= refuse(
         v,
         &f("operating_point/state"),
@@ -447,32 +458,43 @@ fn config<const NX: usize, const NU: usize>(
         input_weight,
         footprint,
         error_bound,
+        rates,
     })
 }
 
-/// 1..=64 inputs of NU entries.
-fn warm_start<const NU: usize>(
+/// An omni base's `acceleration_limits`: `linear` = [a_min, a_max] on v_x, `lateral` (default
+/// `linear`) on v_y, both with a_min ≤ 0 ≤ a_max, and `angular` = α_max ≥ 0 on ω (Nav2's
+/// ax, ay and az limits).
+fn omni_rates(
     v: &mut Violations,
-    w: &[Vec<f64>],
-) -> Option<Vec<SVector<f64, NU>>> {
-    if w.is_empty() || w.len() as u64 > limits::MAX_HORIZON {
-        v.push(
-            "/warm_start",
-            format!(
-                "must have between 1 and {} inputs, got {}",
-                limits::MAX_HORIZON,
-                w.len()
-            ),
-        );
-        return None;
-    }
-    w.iter()
-        .enumerate()
-        .map(|(j, u)| {
-            v.vector::<NU>(&format!("/warm_start/{j}"), u, limits::MAX_INPUT)
-                .map(SVector::from)
-        })
-        .collect::<Option<Vec<_>>>()
+    field: &str,
+    a: &crate::api::json::AccelerationLimitsJson,
+) -> Option<crate::core::generic::InputRates<3>> {
+    let bound = super::acceleration::MAX_ACCELERATION;
+    let mut pair = |name: &str, x: &[f64]| {
+        let [lo, hi] = v.vector::<2>(&format!("{field}/{name}"), x, bound)?;
+        if !(lo <= 0.0 && 0.0 <= hi) {
+            v.push(
+                format!("{field}/{name}"),
+                format!(
+                    "must be [a_min, a_max] with a_min <= 0 <= a_max (m/s^2), got [{lo}, {hi}]"
+                ),
+            );
+            return None;
+        }
+        Some((lo, hi))
+    };
+    let linear = pair("linear", &a.linear);
+    let lateral = match &a.lateral {
+        Some(l) => pair("lateral", l),
+        None => linear,
+    };
+    let angular = v.number(&format!("{field}/angular"), a.angular, 0.0, bound);
+    let ((xl, xh), (yl, yh), w) = (linear?, lateral?, angular?);
+    Some(crate::core::generic::InputRates {
+        lo: [xl, yl, -w],
+        hi: [xh, yh, w],
+    })
 }
 
 fn plan_input<const NX: usize, const NU: usize>(
@@ -493,16 +515,20 @@ fn plan_input<const NX: usize, const NU: usize>(
     let reference = world::reference(v, &r.reference, config.as_ref().map(|c| c.horizon));
     let obstacles = world::obstacles(v, r.obstacles.as_deref().unwrap_or_default());
     let time = super::request::start_time(v, r.time);
-    let warm = r.warm_start.as_ref().map(|w| warm_start::<NU>(v, w));
-    if r.previous_input.is_some() {
-        v.push(
-            "/previous_input",
-            format!(
-                "{} model takes no acceleration limits yet, so no previous input",
-                kind.with_article()
-            ),
-        );
-    }
+    let warm = r.warm_start.as_ref().map(|w| warm_start_of::<NU>(v, w));
+    let previous = match &r.previous_input {
+        Some(_) if kind == ModelKind::UnicycleDynamic => {
+            v.push(
+                "/previous_input",
+                "a unicycle_dynamic model's inputs are its accelerations: its last speeds are in the state",
+            );
+            None
+        }
+        Some(u) => v
+            .vector::<NU>("/previous_input", u, limits::MAX_INPUT)
+            .map(SVector::from),
+        None => None,
+    };
     let (state, config, reference, obstacles, time) =
         (state?, config?, reference?, obstacles?, time?);
     let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
@@ -514,6 +540,7 @@ fn plan_input<const NX: usize, const NU: usize>(
         time,
         config,
         warm_start: warm.flatten(),
+        previous_input: previous,
     })
 }
 
@@ -562,31 +589,11 @@ fn session_spec<const NX: usize, const NU: usize>(
         Some(g) => generators_of::<NX>(v, "/measurement/generators", g),
         None => Some(DMatrix::zeros(NX, 0)),
     };
-    let update = match p.measurement.update.as_deref() {
-        None | Some("replace") => Some(MeasurementUpdate::Replace),
-        Some("intersect") => Some(MeasurementUpdate::Intersect),
-        Some(other) => {
-            v.push(
-                "/measurement/update",
-                format!("must be replace or intersect; got {other:?}"),
-            );
-            None
-        }
+    let update = measurement_update(v, p.measurement);
+    let steps = match (&config, p.duration) {
+        (Some(cfg), Some(d)) => Some(session_steps(v, cfg.step, d)),
+        _ => None,
     };
-    let mut steps = None;
-    if let (Some(cfg), Some(d)) = (&config, p.duration) {
-        let k = (d / cfg.step).round();
-        steps = Some(k);
-        if k < 1.0 || k > limits::MAX_STEPS as f64 {
-            v.push(
-                "/duration",
-                format!(
-                    "duration / step must round to between 1 and {} steps, got {k}",
-                    limits::MAX_STEPS
-                ),
-            );
-        }
-    }
     let failure: Option<Option<Failure>> = p.failure.map(|f| failure(v, f, steps));
     let (initial_state, config, g, update, obstacles, reference, duration) = (
         initial_state?,

@@ -512,6 +512,14 @@ pub(crate) fn start_time(v: &mut Violations, t: Option<f64>) -> Option<f64> {
 
 /// 1..=64 inputs [v, ω]; fitted to the horizon later (truncated or padded with the last).
 fn warm_start(v: &mut Violations, w: &[Vec<f64>]) -> Option<Vec<Input>> {
+    warm_start_of::<2>(v, w)
+}
+
+/// 1..=64 inputs of N entries each (the model's); the first faulty one is named.
+pub(crate) fn warm_start_of<const N: usize>(
+    v: &mut Violations,
+    w: &[Vec<f64>],
+) -> Option<Vec<nalgebra::SVector<f64, N>>> {
     if w.is_empty() || w.len() as u64 > limits::MAX_HORIZON {
         v.push(
             "/warm_start",
@@ -523,15 +531,13 @@ fn warm_start(v: &mut Violations, w: &[Vec<f64>]) -> Option<Vec<Input>> {
         );
         return None;
     }
-    let mut out = Vec::with_capacity(w.len());
-    for (j, u) in w.iter().enumerate() {
-        out.push(Input::from(v.vector::<2>(
-            &format!("/warm_start/{j}"),
-            u,
-            limits::MAX_INPUT,
-        )?));
-    }
-    Some(out)
+    w.iter()
+        .enumerate()
+        .map(|(j, u)| {
+            v.vector::<N>(&format!("/warm_start/{j}"), u, limits::MAX_INPUT)
+                .map(nalgebra::SVector::from)
+        })
+        .collect()
 }
 
 fn measurement(
@@ -545,7 +551,15 @@ fn measurement(
         .map_or(Some(DMatrix::zeros(3, 0)), |g| {
             generators3(v, "/measurement/generators", g)
         });
-    let update = match m.update.as_deref() {
+    (g, measurement_update(v, m))
+}
+
+/// `measurement.update`: `replace` (default) or `intersect`.
+pub(crate) fn measurement_update(
+    v: &mut Violations,
+    m: &MeasurementJson,
+) -> Option<MeasurementUpdate> {
+    match m.update.as_deref() {
         None | Some("replace") => Some(MeasurementUpdate::Replace),
         Some("intersect") => Some(MeasurementUpdate::Intersect),
         Some(other) => {
@@ -555,8 +569,68 @@ fn measurement(
             );
             None
         }
+    }
+}
+
+/// The request's measurement field by field over the preset's.
+pub(crate) fn merged_measurement(r: &SessionRequestJson, base: &ScenarioJson) -> MeasurementJson {
+    match &r.measurement {
+        Some(m) => MeasurementJson {
+            generators: m
+                .generators
+                .clone()
+                .or_else(|| base.measurement.generators.clone()),
+            update: m.update.clone().or_else(|| base.measurement.update.clone()),
+            seed: m.seed.or(base.measurement.seed),
+        },
+        None => base.measurement.clone(),
+    }
+}
+
+/// A session's path and goal: the request's reference or path replaces the preset's target,
+/// whichever it has (not both).
+pub(crate) fn session_target(
+    v: &mut Violations,
+    r: &SessionRequestJson,
+    base: &ScenarioJson,
+) -> (Option<crate::core::config::Path>, Option<[f64; 2]>) {
+    if r.reference.is_some() && r.path.is_some() {
+        v.push(
+            "/path",
+            "give either reference or path, not both (a path's last waypoint is the goal)",
+        );
+    }
+    let path_json = match (&r.reference, &r.path) {
+        (_, Some(p)) => Some(p),
+        (Some(_), None) => None,
+        (None, None) => base.path.as_ref(),
     };
-    (g, update)
+    let path = path_json.and_then(|p| world::path(v, p));
+    let reference = match (&path, path_json) {
+        (Some(p), _) => Some(p.goal()),
+        (None, Some(_)) => None,
+        (None, None) => v.vector::<2>(
+            "/reference",
+            r.reference.as_ref().unwrap_or(&base.reference),
+            limits::MAX_COORDINATE,
+        ),
+    };
+    (path, reference)
+}
+
+/// K = round(duration / h), which must lie in 1..=[`limits::MAX_STEPS`].
+pub(crate) fn session_steps(v: &mut Violations, step: f64, duration: f64) -> f64 {
+    let k = (duration / step).round();
+    if k < 1.0 || k > limits::MAX_STEPS as f64 {
+        v.push(
+            "/duration",
+            format!(
+                "duration / step must round to between 1 and {} steps, got {k}",
+                limits::MAX_STEPS
+            ),
+        );
+    }
+    k
 }
 
 /// `failure`: a step in 0..K and a known mode.
@@ -626,59 +700,18 @@ impl SessionRequest {
         let mut v = Violations::default();
         let initial = r.initial_state.as_ref().unwrap_or(&base.initial_state);
         let initial_state = zonotope3(&mut v, "/initial_state", initial, limits::MAX_COORDINATE);
-        if r.reference.is_some() && r.path.is_some() {
-            v.push(
-                "/path",
-                "give either reference or path, not both (a path's last waypoint is the goal)",
-            );
-        }
-        // The request's reference or path replaces the preset's target, whichever it has.
-        let path_json = match (&r.reference, &r.path) {
-            (_, Some(p)) => Some(p),
-            (Some(_), None) => None,
-            (None, None) => base.path.as_ref(),
-        };
-        let path = path_json.and_then(|p| world::path(&mut v, p));
-        let reference = match (&path, path_json) {
-            (Some(p), _) => Some(p.goal()),
-            (None, Some(_)) => None,
-            (None, None) => v.vector::<2>(
-                "/reference",
-                r.reference.as_ref().unwrap_or(&base.reference),
-                limits::MAX_COORDINATE,
-            ),
-        };
+        let (path, reference) = session_target(&mut v, &r, base);
         let walls = walls(&mut v, "/walls", r.walls.as_ref().unwrap_or(&base.walls));
         let obstacles = world::obstacles(&mut v, r.obstacles.as_ref().unwrap_or(&base.obstacles));
         let merged = r.config.clone().unwrap_or_default().overlay(&base.config);
         let config = config(&mut v, "/config", &merged);
         let duration = v.positive("/duration", r.duration.unwrap_or(base.duration), 1e6);
-        let m = match &r.measurement {
-            Some(m) => MeasurementJson {
-                generators: m
-                    .generators
-                    .clone()
-                    .or_else(|| base.measurement.generators.clone()),
-                update: m.update.clone().or_else(|| base.measurement.update.clone()),
-                seed: m.seed.or(base.measurement.seed),
-            },
-            None => base.measurement.clone(),
-        };
+        let m = merged_measurement(&r, base);
         let (generators, update) = measurement(&mut v, &m);
-        let mut steps = None;
-        if let (Some(cfg), Some(d)) = (&config, duration) {
-            let k = (d / cfg.step).round();
-            steps = Some(k);
-            if k < 1.0 || k > limits::MAX_STEPS as f64 {
-                v.push(
-                    "/duration",
-                    format!(
-                        "duration / step must round to between 1 and {} steps, got {k}",
-                        limits::MAX_STEPS
-                    ),
-                );
-            }
-        }
+        let steps = match (&config, duration) {
+            (Some(cfg), Some(d)) => Some(session_steps(&mut v, cfg.step, d)),
+            _ => None,
+        };
         let failure = r.failure.as_ref().and_then(|f| failure(&mut v, f, steps));
         if let (Some(start), Some(obstacles)) = (&initial_state, &obstacles) {
             let footprint = config.as_ref().map(|c| c.footprint.clone());

@@ -176,6 +176,7 @@ async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
         .acceleration_limits = Some(zonoplan::grpc::pb::AccelerationLimits {
         linear: vec![-1.0, 0.3],
         angular: 2.84,
+        lateral: vec![],
     });
     req.previous_input = prev.to_vec();
     let g = grpc.plan(req.clone()).await.expect("a plan").into_inner();
@@ -187,6 +188,7 @@ async fn a_plan_keeps_its_first_input_within_reach_of_the_previous_one() {
         Some(zonoplan::grpc::pb::AccelerationLimits {
             linear: vec![0.5, 0.3],
             angular: 2.84,
+            lateral: vec![],
         });
     let status = grpc.plan(req).await.expect_err("refused");
     assert_eq!(status.code(), tonic::Code::InvalidArgument);

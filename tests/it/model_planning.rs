@@ -557,3 +557,78 @@ fn a_preset_of_one_model_starts_another() {
         assert_eq!(out.metrics.violations, 0, "{scenario} as {kind}");
     }
 }
+
+/// `omni` under acceleration limits: every applied input, fallbacks included, within them of
+/// the last (u* before the first), and a plan's first input within them of `previous_input`.
+#[test]
+fn the_omni_base_keeps_its_acceleration_limits() {
+    // acados' diff_drive world (examples/requests/diff_drive/omni.json), its limits on v_x
+    // and ω, and Nav2-like ones on v_y, measured with noise.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/requests/diff_drive/omni.json"
+    );
+    let mut r: SessionRequestJson =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let c = r.config.as_mut().expect("a config");
+    c.acceleration_limits = Some(zonoplan::api::json::AccelerationLimitsJson {
+        linear: vec![-1.0, 0.3],
+        angular: 2.84,
+        lateral: Some(vec![-0.5, 0.5]),
+    });
+    r.measurement.as_mut().expect("G_M").update = Some("intersect".into());
+    let ModelSession::Omni(spec) = model_session(r) else {
+        panic!("omni")
+    };
+    let (steps, m) = run(&Omni, &spec);
+    let h = spec.config.step;
+    let (lo, hi) = ([-1.0, -0.5, -2.84], [0.3, 0.5, 2.84]);
+    let mut last = spec.config.operating_input;
+    let mut worst = [0.0f64; 3];
+    for s in &steps {
+        for i in 0..3 {
+            let d = s.control[i] - last[i];
+            assert!(
+                lo[i] * h - 1e-7 <= d && d <= hi[i] * h + 1e-7,
+                "k = {}, input {i}: {d} ({:?})",
+                s.k,
+                s.applied
+            );
+            worst[i] = worst[i].max((d / (if d < 0.0 { lo[i] } else { hi[i] } * h)).abs());
+        }
+        last = s.control;
+    }
+    println!(
+        "omni on diff_drive under limits: e_p {:.2e} m, path end {:?} s, {} violations, {} infeasible, {} misses; largest change / limit {worst:.3?}",
+        m.min_position_error,
+        m.path.as_ref().and_then(|p| p.time_to_end),
+        m.violations,
+        m.infeasible_steps,
+        m.estimate_misses
+    );
+    assert_eq!(
+        (m.violations, m.estimate_misses, m.infeasible_steps),
+        (0, 0, 0)
+    );
+    assert!(
+        m.path.as_ref().is_some_and(|p| p.time_to_end.is_some()),
+        "{m:?}"
+    );
+    // The limits are reached: they shape the plan.
+    assert!(worst.iter().any(|&w| w > 0.99), "{worst:?}");
+
+    let mut planner = ModelPlanner::new(
+        Omni,
+        spec.config.clone(),
+        Reference::Point([0.0, 3.0]),
+        spec.world.clone(),
+    );
+    let previous = SVector::<f64, 3>::new(0.6, 0.4, 0.5);
+    planner.set_previous_input(Some(previous));
+    let step = planner.plan(&spec.initial_state);
+    let u = step.plan.controls.expect("a plan")[0];
+    for i in 0..3 {
+        let d = u[i] - previous[i];
+        assert!(lo[i] * h - 1e-7 <= d && d <= hi[i] * h + 1e-7, "{u:?}");
+    }
+}

@@ -1032,6 +1032,11 @@ fn assert_all_properties_present(spec: &Value, schema: &Value, v: &Value, at: &s
         return;
     };
     for (k, sub) in props {
+        // A property that may only be null is another variant's field, named so that its
+        // null (= absent) stays valid: it has no value to be present with.
+        if sub.get("type") == Some(&Value::from("null")) {
+            continue;
+        }
         let item = o
             .get(k)
             .unwrap_or_else(|| panic!("{at}/{k} is in the spec but not in the wire type"));
@@ -1093,6 +1098,8 @@ fn full_config() -> ConfigJson {
         acceleration_limits: Some(zonoplan::api::json::AccelerationLimitsJson {
             linear: vec![-1.0, 0.3],
             angular: 2.84,
+            // The omni model's (a unicycle's request refuses it): named by the wire type.
+            lateral: Some(vec![-1.0, 1.0]),
         }),
     }
 }

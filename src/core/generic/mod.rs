@@ -59,6 +59,33 @@ pub struct ModelConfig<const NX: usize, const NU: usize> {
     pub footprint: Footprint,
     /// `sound` or `tight` (`thesis` is the unicycle's reading only).
     pub error_bound: ErrorBoundMode,
+    /// Limits on consecutive inputs (a velocity-input model's accelerations); `None`: free.
+    pub rates: Option<InputRates<NU>>,
+}
+
+/// Limits on consecutive inputs (docs/acceleration-limits.md, for any velocity-input model):
+/// u_j − u_{j−1} ∈ [lo·h, hi·h] componentwise, lo ≤ 0 ≤ hi per second (m/s², rad/s²); the
+/// first input is limited against the last applied one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputRates<const NU: usize> {
+    pub lo: [f64; NU],
+    pub hi: [f64; NU],
+}
+
+impl<const NU: usize> InputRates<NU> {
+    /// The input nearest to `u`, coordinate by coordinate, that one step of h reaches from
+    /// `previous`: what a fallback applies, so that no applied input breaks the limits.
+    pub fn reachable(
+        &self,
+        u: &SVector<f64, NU>,
+        previous: &SVector<f64, NU>,
+        h: f64,
+    ) -> SVector<f64, NU> {
+        SVector::from_fn(|i, _| {
+            u[i].max(previous[i] + self.lo[i] * h)
+                .min(previous[i] + self.hi[i] * h)
+        })
+    }
 }
 
 impl<const NX: usize, const NU: usize> ModelConfig<NX, NU> {

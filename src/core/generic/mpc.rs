@@ -84,6 +84,8 @@ pub struct ModelMpc<const NX: usize, const NU: usize> {
     workspace: QpWorkspace<NX, NU>,
     data: MpcQpData<NX, NU>,
     warm: bool,
+    /// The last applied input, which the first input's rate rows are against.
+    previous: Option<SVector<f64, NU>>,
 }
 
 /// The walls (4.4) as half-planes a·p ≤ β.
@@ -165,7 +167,8 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
     pub fn new(cfg: &ModelConfig<NX, NU>, world: World) -> Self {
         let walls = wall_planes(&world);
         let rows_per_step = walls.len() + 2 * world.obstacles.len();
-        let extra = 2 * cfg.state_bounds.len() * cfg.horizon;
+        let rates = if cfg.rates.is_some() { 2 * NU } else { 0 };
+        let extra = (2 * cfg.state_bounds.len() + rates) * cfg.horizon;
         Self {
             horizon: cfg.horizon,
             rows_per_step: rows_per_step.max(1),
@@ -179,7 +182,18 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
             world,
             walls,
             warm: false,
+            previous: None,
         }
+    }
+
+    /// The last applied input the rate rows hold the first input to.
+    pub fn previous_input(&self) -> Option<SVector<f64, NU>> {
+        self.previous
+    }
+
+    /// The last applied input (`None`: the first input is free of the rate rows).
+    pub fn set_previous_input(&mut self, previous: Option<SVector<f64, NU>>) {
+        self.previous = previous;
     }
 
     pub fn world(&self) -> &World {
@@ -446,6 +460,40 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
                     previous: [0.0; NU],
                     bound: x_op[i] - b.lo - t - ROW_MARGIN,
                 });
+            }
+        }
+
+        // Rates on consecutive inputs: lo·h ≤ du_j − du_{j−1} ≤ hi·h (u* cancels), the first
+        // against the last applied input p: lo·h ≤ du_0 − (p − u*) ≤ hi·h.
+        if let Some(rates) = &cfg.rates {
+            for j in 0..n {
+                for i in 0..NU {
+                    let (lo, hi) = (rates.lo[i] * h, rates.hi[i] * h);
+                    let last = self.previous.map(|p| p[i] - u_op[i]);
+                    let mut e = [0.0; NU];
+                    e[i] = 1.0;
+                    let minus = e.map(|x| -x);
+                    let (upper, lower) = match (j, last) {
+                        (0, Some(p)) => (p + hi, -(p + lo)),
+                        (0, None) => (FREE_ROW, FREE_ROW),
+                        _ => (hi, -lo),
+                    };
+                    let previous = if j == 0 { [0.0; NU] } else { minus };
+                    d.extra.push(ExtraRow {
+                        step: j,
+                        state: [0.0; NX],
+                        input: e,
+                        previous,
+                        bound: upper - ROW_MARGIN,
+                    });
+                    d.extra.push(ExtraRow {
+                        step: j,
+                        state: [0.0; NX],
+                        input: minus,
+                        previous: previous.map(|x| -x),
+                        bound: lower - ROW_MARGIN,
+                    });
+                }
             }
         }
     }

@@ -13,7 +13,9 @@
 //!   until a plan must back out of a doorway; re-centred on it, the smaller regions after it
 //!   could not come back.)
 //!
-//! The nominal is the caller's warm start (the last plan shifted by one), else u* held.
+//! The nominal is the caller's warm start (the last plan shifted by one), else the last
+//! applied input held under acceleration limits (u* may be out of one step's reach), else u*
+//! held.
 
 use std::time::Instant;
 
@@ -107,6 +109,12 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         self.reference = reference;
     }
 
+    /// The last applied input, which the first planned input's rate rows are against
+    /// (`None`: free).
+    pub fn set_previous_input(&mut self, previous: Option<SVector<f64, NU>>) {
+        self.mpc.set_previous_input(previous);
+    }
+
     /// The time of the next X_k (s).
     pub fn set_time(&mut self, time: f64) {
         self.time = time;
@@ -130,7 +138,9 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         let warm = self.warm.take();
         let warm_started = warm.is_some();
         let mut nominal: Vec<SVector<f64, NU>> = warm
-            .unwrap_or_else(|| vec![cfg.operating_input; cfg.horizon])
+            .unwrap_or_else(|| {
+                vec![self.mpc.previous_input().unwrap_or(cfg.operating_input); cfg.horizon]
+            })
             .iter()
             .map(|u| clamp(u, &lo, &hi))
             .collect();

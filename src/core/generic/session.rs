@@ -266,6 +266,7 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         };
         planner.set_reference(reference.clone());
         planner.set_time(t_k);
+        planner.set_previous_input(cfg.rates.map(|_| last_applied));
         let plan = planner.plan(&set);
         qp_counts.add(&plan.qp_counts);
         let status = plan.outcome();
@@ -294,6 +295,13 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
                     tl.next += 1;
                     Some(u)
                 });
+                // Under rate limits the stop and u* are approached as fast as they allow; a
+                // velocity model's speed then only falls, so the first step's speed covers
+                // the stop's reach.
+                let reachable = |u: SVector<f64, NU>| {
+                    cfg.rates.map_or(u, |r| r.reachable(&u, &last_applied, h))
+                };
+                let (stop, operating) = (reachable(stop), reachable(cfg.operating_input));
                 let reach = model.reach(&hull_ranges(&set), &stop, stop_horizon);
                 match next {
                     Some(u) => (u, AppliedRule::PreviousPlan, Certificate::PreviousPlan),
@@ -307,11 +315,7 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
                     {
                         (stop, AppliedRule::Stop, Certificate::Stop)
                     }
-                    None => (
-                        cfg.operating_input,
-                        AppliedRule::OperatingInput,
-                        Certificate::None,
-                    ),
+                    None => (operating, AppliedRule::OperatingInput, Certificate::None),
                 }
             }
         };
@@ -321,7 +325,9 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
                     FailureMode::Nominal => cfg.operating_input,
                     FailureMode::Zero => SVector::zeros(),
                     FailureMode::Stuck => last_applied,
-                    FailureMode::Brake => stop,
+                    FailureMode::Brake => cfg
+                        .rates
+                        .map_or(stop, |r| r.reachable(&stop, &last_applied, h)),
                 },
                 AppliedRule::Failure,
                 Certificate::Failure,
@@ -335,12 +341,15 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
             tail = None;
         }
         last_applied = control;
-        planner.set_warm_start(match (applied, &plan.plan.controls) {
-            (AppliedRule::Plan, Some(controls)) => {
+        // The next step starts from the plan it follows: this one shifted by one, or what is
+        // left of the tail being followed.
+        planner.set_warm_start(match (applied, &plan.plan.controls, &tail) {
+            (AppliedRule::Plan, Some(controls), _) => {
                 let mut next: Vec<_> = controls.iter().skip(1).copied().collect();
                 next.push(*controls.last().expect("N >= 1"));
                 Some(next)
             }
+            (AppliedRule::PreviousPlan, _, Some(t)) => Some(t.controls[t.next..].to_vec()),
             _ => None,
         });
         let step_truth = truth;

@@ -3,8 +3,8 @@
 //! input (or a validated enclosure of it), its Jacobians and a sound Lagrange-remainder
 //! bound over boxes of its states and inputs, the bounds a planner linearising it needs.
 //! [`Model`] is the one interface they all give, the unicycle's included ([`unicycle`]).
-//! The QP solvers are already generic over the state and input sizes (`core::qp`); the
-//! planner above them is still the unicycle's.
+//! The QP solvers are generic over the state and input sizes (`core::qp`); `core::generic`
+//! plans any model through this interface, the thesis's unicycle keeping its own planner.
 
 pub mod omni;
 pub mod unicycle;
@@ -25,8 +25,7 @@ pub struct Boxes<const NX: usize, const NU: usize> {
 /// What a motion model gives a planner: NX states, the position (x, y) first, and NU
 /// inputs held constant over a step of h seconds (zero-order hold).
 pub trait Model<const NX: usize, const NU: usize> {
-    /// Its `config.model` kind (the name issue 28 gives it; the wire takes `unicycle` and
-    /// `ackermann` so far).
+    /// Its `config.model` kind.
     const KIND: &'static str;
 
     /// φ(x, u) after h seconds: the exact flow, or the centre of a validated enclosure of

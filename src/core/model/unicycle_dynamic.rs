@@ -472,6 +472,13 @@ fn widen(iv: &Interval) -> Interval {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct UnicycleDynamic;
 
+/// An interval widened by a relative 1e-15 of its magnitude (and the least normal number),
+/// past the rounding of the interval sums of (D2).
+fn outward(iv: Interval) -> Interval {
+    let r = 1e-15 * iv.lo.abs().max(iv.hi.abs()) + f64::MIN_POSITIVE;
+    Interval::new(iv.lo - r, iv.hi + r)
+}
+
 impl Model<5, 2> for UnicycleDynamic {
     const KIND: &'static str = "unicycle_dynamic";
 
@@ -512,10 +519,6 @@ impl Model<5, 2> for UnicycleDynamic {
         let [_, _, theta, v, omega] = *state;
         let [a, alpha] = *input;
         let scaled = |iv: Interval, k: f64| Interval::new(k * iv.lo, k * iv.hi);
-        let outward = |iv: Interval| {
-            let r = 1e-15 * iv.lo.abs().max(iv.hi.abs()) + f64::MIN_POSITIVE;
-            Interval::new(iv.lo - r, iv.hi + r)
-        };
         [
             Interval::WHOLE,
             Interval::WHOLE,
@@ -537,10 +540,6 @@ impl Model<5, 2> for UnicycleDynamic {
         let [a, alpha] = *input;
         let from_zero =
             |iv: Interval, k: f64| Interval::new((k * iv.lo).min(0.0), (k * iv.hi).max(0.0));
-        let outward = |iv: Interval| {
-            let r = 1e-15 * iv.lo.abs().max(iv.hi.abs()) + f64::MIN_POSITIVE;
-            Interval::new(iv.lo - r, iv.hi + r)
-        };
         [
             Interval::WHOLE,
             Interval::WHOLE,

@@ -62,6 +62,14 @@ pub fn max_violation<const NX: usize, const NU: usize>(qp: &MpcQp<'_, NX, NU>, u
             v = v.max(qp.input_lo[j][k] - u[NU * j + k]);
         }
     }
+    for e in qp.extra {
+        let j = e.step;
+        let du = |j: usize| std::array::from_fn(|k| u[NU * j + k]);
+        let here = if j < qp.horizon { du(j) } else { [0.0; NU] };
+        let before = if j > 0 { du(j - 1) } else { [0.0; NU] };
+        let dx: [f64; NX] = std::array::from_fn(|i| x[j][i]);
+        v = v.max(-e.room(dx, here, before));
+    }
     v
 }
 
@@ -129,9 +137,13 @@ pub fn clarabel_solver<const NX: usize, const NU: usize>(
     }
 
     let n_eq = NX * (nh + 1);
-    let n_ineq = rps * (nh + 1) + 2 * NU * nh;
-    let mut a =
-        Triplets::with_capacity(NX + NX * (1 + NX + NU) * nh + 2 * rps * (nh + 1) + 2 * NU * nh);
+    let n_ineq = rps * (nh + 1) + 2 * NU * nh + qp.extra.len();
+    let mut a = Triplets::with_capacity(
+        NX + NX * (1 + NX + NU) * nh
+            + 2 * rps * (nh + 1)
+            + 2 * NU * nh
+            + (NX + 2 * NU) * qp.extra.len(),
+    );
     let mut b = vec![0.0; n_eq + n_ineq];
     for i in 0..NX {
         a.push(i, ix(0) + i, 1.0);
@@ -171,6 +183,28 @@ pub fn clarabel_solver<const NX: usize, const NU: usize>(
             b[row + 1] = -qp.input_lo[j][k];
             row += 2;
         }
+    }
+    // Rows over (dx_j, du_j, du_{j−1}), as the condensing reads them (`ExtraRow`).
+    for e in qp.extra {
+        let j = e.step;
+        let mut push = |col: usize, c: f64| {
+            if c != 0.0 {
+                a.push(row, col, c);
+            }
+        };
+        for i in 0..NX {
+            push(ix(j) + i, e.state[i]);
+        }
+        for i in 0..NU {
+            if j < nh {
+                push(iu(j) + i, e.input[i]);
+            }
+            if j > 0 {
+                push(iu(j - 1) + i, e.previous[i]);
+            }
+        }
+        b[row] = e.bound;
+        row += 1;
     }
     let cones = [
         SupportedConeT::ZeroConeT(n_eq),
