@@ -1253,10 +1253,20 @@ async fn request_schemas_name_the_wire_fields() {
     .unwrap();
     // `reference` and `path` are both in the schema but a session takes one of them: the
     // full value names every field, the one sent drops `reference`.
-    let mut session_sent = session.clone();
+    // Likewise `acceleration_limits.lateral` is the omni model's: the unicycle's value sent
+    // drops it.
+    let without_lateral = |v: &Value| {
+        let mut v = v.clone();
+        if let Some(a) = v.pointer_mut("/config/acceleration_limits") {
+            a.as_object_mut().unwrap().remove("lateral");
+        }
+        v
+    };
+    let mut session_sent = without_lateral(&session);
     session_sent.as_object_mut().unwrap().remove("reference");
+    let (plan_sent, verify_sent) = (without_lateral(&plan), without_lateral(&verify));
     for (path, schema, value, sent) in [
-        ("/v1/plan", plan_schema, plan.clone(), plan),
+        ("/v1/plan", plan_schema, plan, plan_sent),
         ("/v1/sessions", session_schema, session, session_sent),
         ("/v1/propagate", propagate_schema, known.clone(), known),
         (
@@ -1265,7 +1275,7 @@ async fn request_schemas_name_the_wire_fields() {
             interval.clone(),
             interval,
         ),
-        ("/v1/verify", verify_schema, verify.clone(), verify),
+        ("/v1/verify", verify_schema, verify, verify_sent),
     ] {
         assert_valid(&spec, schema, &value, &format!("a full {path} wire value"));
         assert_all_properties_present(&spec, schema, &value, path);
