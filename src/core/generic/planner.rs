@@ -8,7 +8,9 @@
 //! - `tight`: trust regions about the nominal, U_j = [ū_j − s, ū_j + s] ∩ U with s a fraction
 //!   of U's half-widths, growing ([`COLD_SCHEDULE`], [`WARM_SCHEDULE`]): the first, small,
 //!   region keeps the tube tight about a nominal that was feasible; each plan that lowers the
-//!   cost re-centres the next region on itself, and the plan of least cost is kept. (A large
+//!   cost re-centres the next region on itself, and the plan of least cost is kept. A plan
+//!   that presses no face of its region (other than U's) ends the schedule: the trust region
+//!   did not hold it back, and a larger one would only widen the tube. (A large
 //!   region first would widen the tube's heading range, and with it the footprint's cover,
 //!   until a plan must back out of a doorway; re-centred on it, the smaller regions after it
 //!   could not come back.)
@@ -78,6 +80,23 @@ fn clamp<const NU: usize>(
     hi: &SVector<f64, NU>,
 ) -> SVector<f64, NU> {
     SVector::from_fn(|i, _| u[i].max(lo[i]).min(hi[i]))
+}
+
+/// Whether a planned input lies on a face of its trust-region box that is not a face of U
+/// (within 1e-6 of U's units): a larger box could let the plan move further.
+fn presses<const NU: usize>(
+    controls: &[SVector<f64, NU>],
+    boxes: &[(SVector<f64, NU>, SVector<f64, NU>)],
+    lo: &SVector<f64, NU>,
+    hi: &SVector<f64, NU>,
+) -> bool {
+    const TOL: f64 = 1e-6;
+    controls.iter().zip(boxes).any(|(u, (bl, bh))| {
+        (0..NU).any(|i| {
+            (u[i] - bl[i] <= TOL && bl[i] > lo[i] + TOL)
+                || (bh[i] - u[i] <= TOL && bh[i] < hi[i] - TOL)
+        })
+    })
 }
 
 impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU> {
@@ -190,8 +209,15 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
             }
             if let (Some(controls), Some(cost)) = (&plan.controls, plan.cost) {
                 if kept.as_ref().is_none_or(|(_, c)| cost < *c) {
+                    // A plan inside its boxes (no input on a face of its box that is not one
+                    // of U) was not held back by the trust region: a larger one would only
+                    // widen the tube.
+                    let pressed = presses(controls, &boxes, &lo, &hi);
                     nominal.clone_from(controls);
                     kept = Some((plan, fraction));
+                    if !pressed {
+                        break;
+                    }
                     continue;
                 }
             }
