@@ -889,6 +889,19 @@ fn session_request(
     AnySessionRequest::from_json(req).map_err(|e| e.to_string())
 }
 
+/// The session reply (`render::session`) written to `path`.
+fn write_session_json(
+    path: &Path,
+    steps: Vec<crate::api::json::SessionStepJson>,
+    outcome: &crate::core::session::SessionOutcome,
+) -> Result<(), String> {
+    let body = render::session(steps, &outcome.final_state, &outcome.metrics);
+    let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
+    std::fs::write(path, text + "\n").map_err(|e| format!("writing {}: {e}", path.display()))?;
+    outln!("wrote {}", path.display());
+    Ok(())
+}
+
 /// A `core::generic` model's session (docs/motion-models.md): its summary, the JSON file
 /// when asked; the figure is the unicycle's.
 fn simulate_model(
@@ -971,11 +984,7 @@ fn simulate_model(
         1e3 * m.elapsed_ms / m.steps.max(1) as f64
     );
     if let Some(path) = json {
-        let body = render::session(steps, &outcome.final_state, m);
-        let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| format!("writing {}: {e}", path.display()))?;
-        outln!("wrote {}", path.display());
+        write_session_json(path, steps, &outcome)?;
     }
     Ok(())
 }
@@ -1098,11 +1107,7 @@ fn simulate_one(
         1e3 * m.elapsed_ms / m.steps.max(1) as f64
     );
     if let Some(path) = json {
-        let body = render::session(steps, &outcome.final_state, m);
-        let text = serde_json::to_string_pretty(&body).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| format!("writing {}: {e}", path.display()))?;
-        outln!("wrote {}", path.display());
+        write_session_json(path, steps, &outcome)?;
     }
     Ok(())
 }

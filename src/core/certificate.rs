@@ -66,8 +66,13 @@ pub fn step_clearance(
     h: f64,
 ) -> Option<f64> {
     let bulge = arc_bulge(h, u);
-    // θ moves linearly within a step, so it stays in the hull of both sets' headings.
-    let headings = heading_range(from).hull(&heading_range(to));
+    // θ moves linearly within a step, so it stays in the hull of both sets' headings (read
+    // only by a body).
+    let headings = if world.footprint.is_point() {
+        Interval::WHOLE
+    } else {
+        heading_range(from).hull(&heading_range(to))
+    };
     swept_clearance(world, t, (from, to), headings, bulge, h)
 }
 

@@ -562,21 +562,22 @@ impl Tail {
 }
 
 /// Counts the loop keeps itself.
-struct RunCounts {
-    steps: usize,
-    infeasible_steps: usize,
-    uncertified_steps: usize,
-    qp_counts: QpCounts,
-    estimate_resets: usize,
-    elapsed_ms: f64,
+pub(crate) struct RunCounts {
+    pub(crate) steps: usize,
+    pub(crate) infeasible_steps: usize,
+    pub(crate) uncertified_steps: usize,
+    pub(crate) qp_counts: QpCounts,
+    pub(crate) estimate_resets: usize,
+    pub(crate) elapsed_ms: f64,
 }
 
 /// Tolerance of the "true state in X_k" check (the enclosure LPs are accurate to ~1e-9).
 pub(crate) const CONTAINMENT_TOL: f64 = 1e-7;
 
 /// Accumulates e_p, t(e_p), violations, clearances, widths and the failure metrics over
-/// the states X_0..X_K and the true states x_0..x_K.
-struct MetricsTracker {
+/// the states X_0..X_K and the true states x_0..x_K (of any motion model: `core::generic`'s
+/// sessions keep theirs here too).
+pub(crate) struct MetricsTracker {
     reference: [f64; 2],
     world: World,
     step: f64,
@@ -646,13 +647,28 @@ pub(crate) fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     }
 }
 
+/// What a [`MetricsTracker`] watches, whatever the model.
+pub(crate) struct Watch<'a> {
+    pub(crate) reference: [f64; 2],
+    pub(crate) world: World,
+    pub(crate) step: f64,
+    /// Whether the true state is checked against X_k (`intersect`).
+    pub(crate) check_truth: bool,
+    /// The failure and the steps its window watches.
+    pub(crate) failure: Option<(Failure, usize)>,
+    pub(crate) passive_safety: Option<PassiveSafety>,
+    pub(crate) path: Option<&'a Path>,
+    /// The centre of X_0 (where a path's polyline starts).
+    pub(crate) start: [f64; 2],
+}
+
 impl MetricsTracker {
     fn new(spec: &SessionSpec, world: World) -> Self {
-        Self {
+        let c0 = spec.initial_state.center();
+        Self::watching(Watch {
             reference: spec.reference,
             world,
             step: spec.config.step,
-            last_clearance: None,
             check_truth: spec.update == MeasurementUpdate::Intersect,
             // The window the failure metrics watch: the plan's horizon N·h, or the failure
             // horizon T of passive safety when the plan was made to survive it.
@@ -664,18 +680,30 @@ impl MetricsTracker {
                     .map_or(cfg.horizon, |p| p.steps(cfg.step));
                 (f, window)
             }),
+            passive_safety: spec.config.passive_safety.clone(),
+            path: spec.path.as_ref(),
+            start: [c0[0], c0[1]],
+        })
+    }
+
+    pub(crate) fn watching(w: Watch<'_>) -> Self {
+        let failure = w.failure;
+        Self {
+            reference: w.reference,
+            world: w.world,
+            step: w.step,
+            last_clearance: None,
+            check_truth: w.check_truth,
+            failure,
             best: (f64::INFINITY, 0),
             violations: 0,
             min_clearance: None,
             width_sum: [0.0; 3],
             observed: 0,
             misses: 0,
-            passive_safety: spec.config.passive_safety.clone(),
-            path: spec.path.as_ref().map(|p| {
-                let c0 = spec.initial_state.center();
-                PathTracker::new(p, [c0[0], c0[1]])
-            }),
-            after: spec.failure.map(|f| FailureMetrics {
+            passive_safety: w.passive_safety,
+            path: w.path.map(|p| PathTracker::new(p, w.start)),
+            after: failure.map(|(f, _)| FailureMetrics {
                 at_step: f.at_step,
                 mode: f.mode,
                 first_crossing_step: None,
@@ -692,6 +720,13 @@ impl MetricsTracker {
     /// Observes X_k and the true state x_k (e_p is the vehicle's: for `replace` the true
     /// state is the centre).
     fn observe(&mut self, k: usize, set: &Zonotope, truth: &State) {
+        self.observe_state(k, set, truth, truth.as_slice());
+    }
+
+    /// [`Self::observe`] for any model: the true state's pose (x, y, θ) for the clearances
+    /// and its whole state for the containment check.
+    pub(crate) fn observe_state(&mut self, k: usize, set: &Zonotope, pose: &State, whole: &[f64]) {
+        let truth = pose;
         let err = ((truth[0] - self.reference[0]).powi(2) + (truth[1] - self.reference[1]).powi(2))
             .sqrt();
         if err < self.best.0 {
@@ -709,10 +744,7 @@ impl MetricsTracker {
         }
         if self.check_truth {
             let inside = set
-                .contains(
-                    &DVector::from_column_slice(truth.as_slice()),
-                    CONTAINMENT_TOL,
-                )
+                .contains(&DVector::from_column_slice(whole), CONTAINMENT_TOL)
                 .unwrap_or(false);
             if !inside {
                 self.misses += 1;
@@ -761,10 +793,25 @@ impl MetricsTracker {
     ) -> Option<f64> {
         let t = k as f64 * self.step;
         let d = step_clearance(&self.world, t, from, to, u, self.step);
+        let h = self.step;
+        self.step_clearances(k, d, |world| {
+            segment_clearance(world, t, truth_from, truth_to, u, h)
+        })
+    }
+
+    /// Step k's swept clearance `d` counts in `violations` and `min_clearance`; after a
+    /// failure at k_f (k ≥ k_f) it and the true state's, `truth_d` (computed only then), count
+    /// in the failure's least clearances over the window and the rest.
+    pub(crate) fn step_clearances(
+        &mut self,
+        k: usize,
+        d: Option<f64>,
+        truth_d: impl FnOnce(&World) -> Option<f64>,
+    ) -> Option<f64> {
         self.count_clearance(d);
         if let (Some((f, horizon)), Some(after)) = (self.failure, self.after.as_mut()) {
             if k >= f.at_step {
-                let truth_d = segment_clearance(&self.world, t, truth_from, truth_to, u, self.step);
+                let truth_d = truth_d(&self.world);
                 if k < f.at_step + horizon {
                     after.min_clearance_horizon = min_opt(after.min_clearance_horizon, d);
                     after.min_true_clearance_horizon =
@@ -786,7 +833,7 @@ impl MetricsTracker {
     }
 
     /// The metrics; the last set observed (X_K) counts by its own clearance at its time.
-    fn finish(mut self, counts: RunCounts) -> SessionMetrics {
+    pub(crate) fn finish(mut self, counts: RunCounts) -> SessionMetrics {
         self.count_clearance(self.last_clearance);
         let n = self.observed.max(1) as f64;
         SessionMetrics {

@@ -7,8 +7,6 @@
 
 use std::ops::ControlFlow;
 
-use nalgebra::SVector;
-
 use super::models::{self, kind_of, ModelKind, ModelSession, SessionParts};
 use super::request::{finish, merged_measurement, session_target, InvalidRequest, SessionRequest};
 use super::scenarios::{self, Scenario};
@@ -20,13 +18,14 @@ use crate::api::json::{
 use crate::api::render;
 use crate::core::config::ErrorBoundMode;
 use crate::core::conic::SolveOutcome;
-use crate::core::generic::session::{run_model_session, ModelSessionOutcome, ModelSessionStep};
+use crate::core::generic::session::{
+    pose, run_model_session, ModelSessionOutcome, ModelSessionStep,
+};
 use crate::core::generic::Vehicle;
 use crate::core::model::omni::Omni;
 use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::planner::QpCounts;
 use crate::core::session::{Certificate, SessionOutcome, SessionStep};
-use crate::core::unicycle::State;
 
 /// A validated POST /v1/sessions request of any model.
 #[derive(Debug, Clone, PartialEq)]
@@ -248,11 +247,6 @@ fn adapt(base: &ScenarioJson, dim: usize) -> ScenarioJson {
         measurement,
         ..base.clone()
     }
-}
-
-/// The first three components (x, y, θ) of a state, for what only reads the pose.
-fn pose<const NX: usize>(x: &SVector<f64, NX>) -> State {
-    State::new(x[0], x[1], x[2])
 }
 
 /// A generic model's step rendered for the wire.

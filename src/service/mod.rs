@@ -203,22 +203,12 @@ impl PlannerService {
                 include_plans,
             } => (session, *include_plans),
         };
-        let mut failure = None;
-        let fifo_gate = gate::FifoGate::from_env();
-        let outcome = any_session::run_model(session, include_plans, |step| {
-            if let Some(gate) = fifo_gate {
-                gate.pass();
-            }
-            if let Err(e) = ensure_finite_json(&step.json(req.error_bound(), include_plans)) {
-                failure = Some(e);
-                return ControlFlow::Break(());
-            }
-            on_step(step)
-        });
-        match failure {
-            Some(e) => Err(e),
-            None => Ok(outcome),
-        }
+        let mode = req.error_bound();
+        guarded(
+            |on| any_session::run_model(session, include_plans, on),
+            |step: &StepItem| ensure_finite_json(&step.json(mode, include_plans)),
+            on_step,
+        )
     }
 
     /// A `core::generic` model's plan step.
@@ -241,24 +231,38 @@ impl PlannerService {
     pub fn run_session(
         &self,
         req: &SessionRequest,
-        mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
+        on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
     ) -> Result<SessionOutcome, ServiceError> {
-        let mut failure = None;
-        let fifo_gate = gate::FifoGate::from_env();
-        let outcome = run_session(&req.spec, self.settings, |step| {
-            if let Some(gate) = fifo_gate {
-                gate.pass();
-            }
-            if let Err(e) = ensure_finite_step(&step) {
-                failure = Some(e);
-                return ControlFlow::Break(());
-            }
-            on_step(step)
-        });
-        match failure {
-            Some(e) => Err(e),
-            None => Ok(outcome),
+        guarded(
+            |on| run_session(&req.spec, self.settings, on),
+            ensure_finite_step,
+            on_step,
+        )
+    }
+}
+
+/// A session's steps through the test FIFO gate (when set) and `check`, then to `on_step`;
+/// the first step `check` refuses stops the run with its error.
+fn guarded<S, O>(
+    run: impl FnOnce(&mut dyn FnMut(S) -> ControlFlow<()>) -> O,
+    check: impl Fn(&S) -> Result<(), ServiceError>,
+    mut on_step: impl FnMut(S) -> ControlFlow<()>,
+) -> Result<O, ServiceError> {
+    let mut failure = None;
+    let fifo_gate = gate::FifoGate::from_env();
+    let outcome = run(&mut |step| {
+        if let Some(gate) = fifo_gate {
+            gate.pass();
         }
+        if let Err(e) = check(&step) {
+            failure = Some(e);
+            return ControlFlow::Break(());
+        }
+        on_step(step)
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(outcome),
     }
 }
 

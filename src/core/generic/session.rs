@@ -37,8 +37,8 @@ use crate::core::model::{step_bulge, Model};
 use crate::core::path::{Polyline, TimedPath};
 use crate::core::planner::QpCounts;
 use crate::core::session::{
-    min_opt, AppliedRule, Certificate, Failure, FailureMetrics, MeasurementUpdate, PathTracker,
-    SessionMetrics, CONTAINMENT_TOL,
+    AppliedRule, Certificate, Failure, MeasurementUpdate, MetricsTracker, RunCounts,
+    SessionMetrics, Watch,
 };
 use crate::core::tight::linearise_model;
 use crate::core::world::{heading_range, World};
@@ -171,6 +171,11 @@ fn truth_clearance<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     chord_clearance(world, t, (pose(x0), pose(x1)), headings, bulge, h)
 }
 
+/// The pose (x, y, θ) of a state, for what reads only the pose.
+pub fn pose<const NX: usize>(x: &SVector<f64, NX>) -> crate::core::unicycle::State {
+    crate::core::unicycle::State::new(x[0], x[1], x[2])
+}
+
 /// y = x + G_M ξ with ξ uniform in [−1, 1]^m.
 fn measure<const NX: usize>(
     x: &SVector<f64, NX>,
@@ -233,8 +238,18 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         });
         measured = Some(y);
     }
-    let mut metrics = Tracker::new(spec);
-    metrics.observe(0, world, h, &set, &truth);
+    let c0 = spec.initial_state.center();
+    let mut metrics = MetricsTracker::watching(Watch {
+        reference: spec.reference,
+        world: world.clone(),
+        step: h,
+        check_truth: intersect,
+        failure: spec.failure.map(|f| (f, cfg.horizon)),
+        passive_safety: None,
+        path: spec.path.as_ref(),
+        start: [c0[0], c0[1]],
+    });
+    metrics.observe_state(0, &set, &pose(&truth), truth.as_slice());
     let stop = model.stop_input(&cfg.lower, &cfg.upper);
     let stop_horizon = cfg.horizon as f64 * h;
     let mut tail: Option<Tail<NU>> = None;
@@ -370,11 +385,9 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
             measurement_set(&truth, g_m)
         };
         let clearance = step_clearance(model, world, t_k, (&set, &next_set), &control, h);
-        metrics.count_clearance(clearance);
-        if let Some(f) = spec.failure.filter(|f| k >= f.at_step) {
-            let d = truth_clearance(model, world, t_k, (&step_truth, &truth), &control, h);
-            metrics.after_failure_step(k, f, clearance, d);
-        }
+        metrics.step_clearances(k, clearance, |world| {
+            truth_clearance(model, world, t_k, (&step_truth, &truth), &control, h)
+        });
         let step = ModelSessionStep {
             k,
             time: t_k,
@@ -391,18 +404,18 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
             clearance,
         };
         set = next_set;
-        metrics.observe(k + 1, world, h, &set, &truth);
+        metrics.observe_state(k + 1, &set, &pose(&truth), truth.as_slice());
         if on_step(step).is_break() {
             completed = false;
             break;
         }
     }
-    let metrics = metrics.finish(SessionCounts {
+    let metrics = metrics.finish(RunCounts {
         steps: k_total,
-        infeasible,
-        uncertified,
+        infeasible_steps: infeasible,
+        uncertified_steps: uncertified,
         qp_counts,
-        resets,
+        estimate_resets: resets,
         elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
     });
     ModelSessionOutcome {
@@ -410,170 +423,5 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         final_true_state: intersect.then_some(truth),
         metrics,
         completed,
-    }
-}
-
-struct SessionCounts {
-    steps: usize,
-    infeasible: usize,
-    uncertified: usize,
-    qp_counts: QpCounts,
-    resets: usize,
-    elapsed_ms: f64,
-}
-
-/// The metrics of `core::session`, accumulated for any model.
-struct Tracker {
-    reference: [f64; 2],
-    check_truth: bool,
-    best: (f64, usize),
-    violations: usize,
-    min_clearance: Option<f64>,
-    last_clearance: Option<f64>,
-    width_sum: [f64; 3],
-    observed: usize,
-    misses: usize,
-    /// The failure and the steps its window watches (N).
-    failure: Option<(Failure, usize)>,
-    after: Option<FailureMetrics>,
-    path: Option<PathTracker>,
-}
-
-impl Tracker {
-    fn new<const NX: usize, const NU: usize>(spec: &ModelSessionSpec<NX, NU>) -> Self {
-        let c0 = spec.initial_state.center();
-        Self {
-            reference: spec.reference,
-            check_truth: spec.update == MeasurementUpdate::Intersect,
-            best: (f64::INFINITY, 0),
-            violations: 0,
-            min_clearance: None,
-            last_clearance: None,
-            width_sum: [0.0; 3],
-            observed: 0,
-            misses: 0,
-            failure: spec.failure.map(|f| (f, spec.config.horizon)),
-            after: spec.failure.map(|f| FailureMetrics {
-                at_step: f.at_step,
-                mode: f.mode,
-                first_crossing_step: None,
-                set_first_crossing_step: None,
-                first_obstacle_contact: None,
-                struck_by_moving_obstacle: false,
-                min_clearance_horizon: None,
-                min_true_clearance_horizon: None,
-                min_true_clearance_rest: None,
-            }),
-            path: spec
-                .path
-                .as_ref()
-                .map(|p| PathTracker::new(p, [c0[0], c0[1]])),
-        }
-    }
-
-    /// X_k and the true state x_k.
-    fn observe<const NX: usize>(
-        &mut self,
-        k: usize,
-        world: &World,
-        h: f64,
-        set: &Zonotope,
-        truth: &SVector<f64, NX>,
-    ) {
-        let err = (truth[0] - self.reference[0]).hypot(truth[1] - self.reference[1]);
-        if err < self.best.0 {
-            self.best = (err, k);
-        }
-        let r = set.radius();
-        for i in 0..3 {
-            self.width_sum[i] += 2.0 * r[i];
-        }
-        self.observed += 1;
-        let t = k as f64 * h;
-        if let Some(path) = self.path.as_mut() {
-            let c = set.center();
-            path.observe(t, [c[0], c[1]]);
-        }
-        if self.check_truth {
-            let inside = set
-                .contains(
-                    &DVector::from_column_slice(truth.as_slice()),
-                    CONTAINMENT_TOL,
-                )
-                .unwrap_or(false);
-            self.misses += usize::from(!inside);
-        }
-        let set_clearance = world.clearance(t, set);
-        self.last_clearance = set_clearance;
-        if let (Some((f, window)), Some(after)) = (self.failure, self.after.as_mut()) {
-            if k > f.at_step {
-                let pose = [truth[0], truth[1], truth[2]];
-                let x = crate::core::unicycle::State::from(pose);
-                let true_clearance = world.pose_clearance(t, &x);
-                if true_clearance.is_some_and(|d| d < 0.0) && after.first_crossing_step.is_none() {
-                    after.first_crossing_step = Some(k);
-                }
-                if after.first_obstacle_contact.is_none() {
-                    if let Some(i) = world.obstacle_at(t, &x) {
-                        after.first_obstacle_contact = Some((k, i));
-                        after.struck_by_moving_obstacle = world.obstacles[i].is_moving();
-                    }
-                }
-                if set_clearance.is_some_and(|d| d < 0.0) && after.set_first_crossing_step.is_none()
-                {
-                    after.set_first_crossing_step = Some(k);
-                }
-                if k <= f.at_step + window {
-                    after.min_clearance_horizon =
-                        min_opt(after.min_clearance_horizon, set_clearance);
-                    after.min_true_clearance_horizon =
-                        min_opt(after.min_true_clearance_horizon, true_clearance);
-                }
-                after.min_true_clearance_rest =
-                    min_opt(after.min_true_clearance_rest, true_clearance);
-            }
-        }
-    }
-
-    /// A step k ≥ k_f after the failure: its swept clearance, set and truth.
-    fn after_failure_step(&mut self, k: usize, f: Failure, set: Option<f64>, truth: Option<f64>) {
-        let window = self.failure.map_or(0, |(_, w)| w);
-        if let Some(after) = self.after.as_mut() {
-            if k < f.at_step + window {
-                after.min_clearance_horizon = min_opt(after.min_clearance_horizon, set);
-                after.min_true_clearance_horizon = min_opt(after.min_true_clearance_horizon, truth);
-            }
-            after.min_true_clearance_rest = min_opt(after.min_true_clearance_rest, truth);
-        }
-    }
-
-    fn count_clearance(&mut self, d: Option<f64>) {
-        if let Some(d) = d {
-            self.violations += usize::from(d < 0.0);
-            self.min_clearance = min_opt(self.min_clearance, Some(d));
-        }
-    }
-
-    fn finish(mut self, counts: SessionCounts) -> SessionMetrics {
-        self.count_clearance(self.last_clearance);
-        let n = self.observed.max(1) as f64;
-        SessionMetrics {
-            min_position_error: self.best.0,
-            min_error_step: self.best.1,
-            steps: counts.steps,
-            violations: self.violations,
-            min_clearance: self.min_clearance,
-            infeasible_steps: counts.infeasible,
-            uncertified_steps: counts.uncertified,
-            elapsed_ms: counts.elapsed_ms,
-            qp_solves: counts.qp_counts.total() as usize,
-            qp_counts: counts.qp_counts,
-            mean_width: self.width_sum.map(|w| w / n),
-            estimate_misses: self.misses,
-            estimate_resets: counts.resets,
-            failure: self.after,
-            passive_safety: None,
-            path: self.path.map(|p| p.finish(n)),
-        }
     }
 }
