@@ -208,7 +208,10 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
                 _ => counts.active_set += 1,
             }
             if let (Some(controls), Some(cost)) = (&plan.controls, plan.cost) {
-                if kept.as_ref().is_none_or(|(_, c)| cost < *c) {
+                let cheaper = kept
+                    .as_ref()
+                    .is_none_or(|(best, _)| best.cost.is_none_or(|c| cost < c));
+                if cheaper {
                     // A plan inside its boxes (no input on a face of its box that is not one
                     // of U) was not held back by the trust region: a larger one would only
                     // widen the tube.
