@@ -624,7 +624,7 @@ paths:
     post:
       tags: [planning]
       operationId: verify
-      summary: One plan, checked by Monte-Carlo sampling of the exact unicycle.
+      summary: One plan, checked by Monte-Carlo sampling of the model's exact flow.
       description: |
         Plans exactly as POST /v1/plan does for the same plan fields, then drives sampled
         states through the exact unicycle (eq. 4.1) under zero-order hold and counts how
@@ -653,6 +653,14 @@ paths:
         The work is bounded (422 at `/samples` otherwise): samples × (the half-spaces of the
         sets checked, summed over both kinds, plus (instants − 1) N per kind) is at most 1e9; ask for fewer samples, a
         shorter horizon or fewer generators. The walls rule of POST /v1/plan applies.
+
+        The `omni` and `unicycle_dynamic` models (docs/motion-models.md, "Verify") are checked
+        the same way through their own exact flow: the all-input tube is the model linearised
+        along u* with the `sound` remainder over all of U, and membership is proved by each
+        sample's coefficients in the set's generators (the exact LP decides where that proof
+        fails, at most 2 000 samples a request). `passive: true` runs all four failures
+        (`brake` included) over N·h; at most 2 000 000 flows (422 at `/passive`).
+        `unicycle_dynamic`'s default is 2 000 samples (its flow costs ten times more).
       requestBody:
         required: true
         content:
@@ -1486,10 +1494,11 @@ components:
         (v_x, v_y, ω) in the body frame) and `unicycle_dynamic` (states (x, y, θ, v, ω),
         inputs (a, α)) are planned by the motion-model planner (docs/motion-models.md): U is
         `input_bounds` with one entry per input, state bounds are given here, and
-        `input_limits`, `passive_safety`, `acceleration_limits`, `operating_point.state`,
+        `input_limits`, `acceleration_limits` (for unicycle_dynamic), `operating_point.state`,
         `thesis`, `linearization: fixed` and the solvers other than `auto` and `active_set`
-        are refused (422 naming the field); `POST /v1/verify` takes `unicycle` and
-        `ackermann`.
+        are refused (422 naming the field); `passive_safety` is a constraint for every model
+        (a `brake` that changes its input as it slows is refused as one); `POST /v1/verify`
+        takes every model.
       oneOf:
         - type: object
           additionalProperties: false
@@ -1921,7 +1930,7 @@ components:
       properties:
         state:
           $ref: "#/components/schemas/StateSet"
-          description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from (three states; verify takes the unicycle and ackermann models).
+          description: The state set X_k (thesis eq. 5.1) the plan starts from and the samples are drawn from (three states, five for unicycle_dynamic).
         reference:
           $ref: "#/components/schemas/Reference"
           description: The target p_ref [x, y] (m), or one per predicted step j = 1..N.
@@ -1942,7 +1951,7 @@ components:
         previous_input:
           $ref: "#/components/schemas/PreviousInput"
         samples:
-          description: Trajectories of each kind (planned and tube), in 1..100 000 (default 10 000).
+          description: Trajectories of each kind (planned and tube), in 1..100 000 (default 10 000; 2 000 for unicycle_dynamic).
           type: [integer, "null"]
           minimum: 1
           maximum: 100000

@@ -18,10 +18,11 @@ use crate::api::render;
 use crate::core::config::QpSolverKind;
 use crate::core::passive::{passive_safety, PassiveReport};
 use crate::core::session::{FailureMode, SessionMetrics};
-use crate::service::request::{PlanRequest, SessionRequest};
+use crate::service::any_plan::{self, AnyPlanRequest};
+use crate::service::request::SessionRequest;
 use crate::service::AnySessionRequest;
 use crate::service::{
-    figures, scenarios, PlannerService, PropagateRequest, ServiceError, VerifyRequest,
+    figures, scenarios, AnyVerifyRequest, PlannerService, PropagateRequest, ServiceError,
 };
 
 /// `println!` that does not panic when stdout is closed (`zonoplan … | head`): the rest of
@@ -503,7 +504,7 @@ enum VerifyCommand {
         solver: SolverArgs,
     },
     /// Plan a request (POST /v1/verify JSON: a plan request plus `samples`, `seed` and
-    /// `instants`) and check the plan by Monte-Carlo sampling of the exact unicycle; prints the
+    /// `instants`) and check the plan by Monte-Carlo sampling of the model's exact flow; prints the
     /// verify response.
     Plan {
         /// The request file (`-` for standard input).
@@ -706,14 +707,13 @@ fn run(cli: Cli) -> Result<(), String> {
                 instants,
                 solver,
             } => {
-                let req: VerifyRequest = read_request::<VerifyRequestJson, _>(&request, |w| {
+                let req: AnyVerifyRequest = read_request::<VerifyRequestJson, _>(&request, |w| {
                     solver.apply(&mut w.config);
                     if instants.is_some() {
                         w.instants = instants;
                     }
                 })?;
-                let (step, report) = service.verify(&req).map_err(describe)?;
-                let json = render::verify(&step, &report);
+                let json = service.verify_any(&req).map_err(describe)?;
                 print_json(&json)?;
                 Ok(())
             }
@@ -729,8 +729,20 @@ fn run(cli: Cli) -> Result<(), String> {
             svg,
             solver,
         } => {
-            let req: PlanRequest =
+            let req: AnyPlanRequest =
                 read_request::<PlanRequestJson, _>(&request, |w| solver.apply(&mut w.config))?;
+            let req = match req {
+                AnyPlanRequest::Unicycle(r) => r,
+                AnyPlanRequest::Model(m) => {
+                    if svg.is_some() {
+                        return Err(
+                            "--svg draws the unicycle and ackermann models' plans; this plan prints as JSON"
+                                .into(),
+                        );
+                    }
+                    return print_json(&any_plan::plan(&m).0);
+                }
+            };
             let step = service.plan(&req).map_err(describe)?;
             reply(
                 &svg,

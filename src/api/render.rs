@@ -234,8 +234,20 @@ fn finite(x: Option<f64>) -> Option<f64> {
 }
 
 pub fn verify(step: &PlanStep, report: &VerifyReport) -> VerifyResponseJson {
+    verify_report(plan(step, report.mode), report)
+}
+
+/// A `core::generic` model's verification: its plan as [`model_plan`] renders it.
+pub fn model_verify<const NX: usize, const NU: usize>(
+    step: &crate::core::generic::planner::ModelStep<NX, NU>,
+    report: &VerifyReport,
+) -> VerifyResponseJson {
+    verify_report(model_plan(step, report.mode), report)
+}
+
+fn verify_report(plan: PlanResponseJson, report: &VerifyReport) -> VerifyResponseJson {
     VerifyResponseJson {
-        plan: plan(step, report.mode),
+        plan,
         samples: report.samples,
         seed: report.seed,
         instants: report.instants,
@@ -313,7 +325,7 @@ pub fn model_plan<const NX: usize, const NU: usize>(
         rule: step.rule.as_str().into(),
         qp_solves: step.qp_solves,
         trust_region: step.trust_region,
-        passive_safety: None,
+        passive_safety: step.passive_safety.as_ref().map(passive_safety),
     }
 }
 

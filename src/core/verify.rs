@@ -99,6 +99,13 @@ pub enum VerifyError {
          for fewer samples or instants, or a shorter failure horizon"
     )]
     TooManyFlows { work: u64, max: u64 },
+    #[error(
+        "more than {max} samples needed the containment LP (the coefficient proof failed for \
+         them): ask for fewer samples"
+    )]
+    TooManyLps { max: usize },
+    #[error("a containment LP failed: {0}")]
+    Containment(String),
     #[error(transparent)]
     Halfspace(#[from] HalfspaceError),
     /// The deadline of the thread's work ([`super::budget`]) passed mid-check.
@@ -382,7 +389,7 @@ impl Tally {
 }
 
 /// Whether the position of x is strictly beyond a wall (4.4) or in an obstacle at time t.
-fn crosses(world: &World, t: f64, x: &State) -> bool {
+pub(crate) fn crosses(world: &World, t: f64, x: &State) -> bool {
     if !world.footprint.is_point() {
         return world.pose_clearance(t, x).is_some_and(|d| d < 0.0);
     }
@@ -435,7 +442,7 @@ fn trajectory(
     }
 }
 
-fn check_sampling(s: Sampling) -> Result<(), VerifyError> {
+pub(crate) fn check_sampling(s: Sampling) -> Result<(), VerifyError> {
     if s.samples == 0 || s.samples > MAX_SAMPLES {
         return Err(VerifyError::Samples {
             requested: s.samples,

@@ -27,7 +27,7 @@ use crate::service::stream::{SessionEnd, SessionSink};
 use crate::service::validate::limits;
 use crate::service::AppState;
 use crate::service::ServiceError;
-use crate::service::{PlannerService, PropagateRequest, VerifyRequest};
+use crate::service::{AnyVerifyRequest, PlannerService, PropagateRequest};
 use crate::telemetry;
 
 pub use self::status::to_status;
@@ -205,10 +205,9 @@ impl GrpcPlanner {
         &self,
         request: Request<pb::VerifyRequest>,
     ) -> Result<pb::VerifyResponse, Status> {
-        let req: VerifyRequest = checked(convert::verify_request(request.get_ref()))?;
+        let req: AnyVerifyRequest = checked(convert::verify_request(request.get_ref()))?;
         self.unary(request.metadata(), move |service, _| {
-            let (step, report) = service.verify(&req)?;
-            Ok(convert::verify_response(&render::verify(&step, &report)))
+            Ok(convert::verify_response(&service.verify_any(&req)?))
         })
         .await
     }

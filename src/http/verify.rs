@@ -1,4 +1,4 @@
-//! POST /v1/verify: one plan, checked by Monte-Carlo sampling of the exact unicycle.
+//! POST /v1/verify: one plan, checked by Monte-Carlo sampling of the model's exact flow.
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
@@ -8,20 +8,18 @@ use axum::response::{IntoResponse, Response};
 use super::problem::Problem;
 use super::{checked, Reply};
 use crate::api::json::VerifyRequestJson;
-use crate::api::render;
 use crate::service::app::Transport;
+use crate::service::AnyVerifyRequest;
 use crate::service::AppState;
-use crate::service::VerifyRequest;
 
 pub(super) async fn run(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, Problem> {
-    let req: VerifyRequest = checked::<VerifyRequestJson, _>(body)?;
+    let req: AnyVerifyRequest = checked::<VerifyRequestJson, _>(body)?;
     let reply = state
         .compute(Transport::Http, None, move |service, _| {
-            let (step, report) = service.verify(&req)?;
-            Reply::json(&render::verify(&step, &report))
+            Reply::json(&service.verify_any(&req)?)
         })
         .await
         .map_err(|e| Problem::from(&e))?;

@@ -1,7 +1,8 @@
 //! One plan step of a `core::generic` model (`POST /v1/plan`, gRPC `Plan`), rendered.
 
-use super::models::{ModelPlanInput, ModelPlanRequest};
-use crate::api::json::PlanResponseJson;
+use super::models::{self, ModelPlanInput, ModelPlanRequest};
+use super::request::{InvalidRequest, PlanRequest};
+use crate::api::json::{PlanRequestJson, PlanResponseJson};
 use crate::api::render;
 use crate::core::generic::planner::ModelPlanner;
 use crate::core::model::omni::Omni;
@@ -9,10 +10,11 @@ use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::model::Model;
 use crate::core::planner::QpCounts;
 
-fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+/// The planner of one plan request, its time, warm start and last applied input set.
+pub(super) fn planner_for<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     model: M,
     p: &ModelPlanInput<NX, NU>,
-) -> (PlanResponseJson, QpCounts) {
+) -> ModelPlanner<M, NX, NU> {
     let mut planner = ModelPlanner::new(
         model,
         p.config.clone(),
@@ -22,7 +24,14 @@ fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     planner.set_time(p.time);
     planner.set_warm_start(p.warm_start.clone());
     planner.set_previous_input(p.config.rates.and(p.previous_input));
-    let step = planner.plan(&p.state);
+    planner
+}
+
+fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: M,
+    p: &ModelPlanInput<NX, NU>,
+) -> (PlanResponseJson, QpCounts) {
+    let step = planner_for(model, p).plan(&p.state);
     (
         render::model_plan(&step, p.config.error_bound),
         step.qp_counts,
@@ -34,5 +43,24 @@ pub fn plan(req: &ModelPlanRequest) -> (PlanResponseJson, QpCounts) {
     match req {
         ModelPlanRequest::Omni(p) => plan_with(Omni, p),
         ModelPlanRequest::UnicycleDynamic(p) => plan_with(UnicycleDynamic, p),
+    }
+}
+
+/// A checked plan request of any model (the CLI's `plan`; the transports dispatch on
+/// [`models::kind_of`] themselves, before the compute slot).
+#[derive(Debug, Clone)]
+pub enum AnyPlanRequest {
+    Unicycle(PlanRequest),
+    Model(ModelPlanRequest),
+}
+
+impl TryFrom<PlanRequestJson> for AnyPlanRequest {
+    type Error = InvalidRequest;
+
+    fn try_from(r: PlanRequestJson) -> Result<Self, Self::Error> {
+        match models::kind_of(r.config.as_ref()) {
+            Some(kind) => models::plan_request(kind, &r).map(Self::Model),
+            None => PlanRequest::try_from(r).map(Self::Unicycle),
+        }
     }
 }

@@ -4,12 +4,14 @@
 pub mod acceleration;
 pub mod any_plan;
 pub mod any_session;
+pub mod any_verify;
 pub mod app;
 pub mod error;
 pub mod figures;
 pub mod footprint;
 pub mod gate;
 pub mod input_bounds;
+pub mod model_passive;
 pub mod models;
 pub mod motion;
 pub mod propagate;
@@ -24,7 +26,7 @@ pub mod world;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use crate::api::json::PlanResponseJson;
+use crate::api::json::{PlanResponseJson, VerifyResponseJson};
 use crate::core::conic::SolveOutcome;
 use crate::core::continuation::check_continuations;
 
@@ -41,7 +43,7 @@ pub use error::ServiceError;
 pub use models::ModelPlanRequest;
 pub use propagate::PropagateRequest;
 pub use request::{PlanRequest, SessionRequest};
-pub use verify::VerifyRequest;
+pub use verify::{AnyVerifyRequest, VerifyRequest};
 
 /// Stateless planning service: every call builds what it needs from the request.
 #[derive(Debug, Clone, Copy, Default)]
@@ -117,6 +119,21 @@ impl PlannerService {
             report.continuations = Some((passive.horizon, checks));
         }
         Ok((step, report))
+    }
+
+    /// [`Self::verify`] for any model, rendered: a `core::generic` model's plan is checked
+    /// by `core::generic::verify`.
+    ///
+    /// # Errors
+    /// As [`Self::verify`].
+    pub fn verify_any(&self, req: &AnyVerifyRequest) -> Result<VerifyResponseJson, ServiceError> {
+        match req {
+            AnyVerifyRequest::Unicycle(r) => {
+                let (step, report) = self.verify(r)?;
+                Ok(crate::api::render::verify(&step, &report))
+            }
+            AnyVerifyRequest::Model(r) => any_verify::verify(r).map_err(verify_error),
+        }
     }
 
     /// [`Self::plan`] within a deadline: Clarabel's `time_limit` is cut to the time left.
@@ -333,7 +350,9 @@ fn verify_error(e: VerifyError) -> ServiceError {
         VerifyError::DeadlineExceeded { .. } => {
             return ServiceError::DeadlineExceeded { budget_ms: 0 };
         }
-        VerifyError::Samples { .. } | VerifyError::TooMuchWork { .. } => "/samples",
+        VerifyError::Samples { .. }
+        | VerifyError::TooMuchWork { .. }
+        | VerifyError::TooManyLps { .. } => "/samples",
         VerifyError::Instants { .. } => "/instants",
         VerifyError::TooManyFlows { .. } => "/passive",
         other => return ServiceError::Internal(other.to_string()),

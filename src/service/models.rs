@@ -5,9 +5,7 @@
 //! What these models take differs from the unicycle's config: U is `input_bounds` with one
 //! entry per input (`input_limits` about u* is the unicycle's), the state bounds are in
 //! `config.model`, the error bound is `tight` or `sound` (`thesis` is the unicycle's
-//! reading), and the linearisation is about the set's centre. Passive safety as a
-//! constraint and acceleration limits are the unicycle's so far: each is refused naming its
-//! field, never ignored.
+//! reading), and the linearisation is about the set's centre.
 
 use nalgebra::{DMatrix, SVector};
 
@@ -96,6 +94,32 @@ pub struct ModelPlanInput<const NX: usize, const NU: usize> {
 pub enum ModelPlanRequest {
     Omni(ModelPlanInput<3, 3>),
     UnicycleDynamic(ModelPlanInput<5, 2>),
+}
+
+impl ModelPlanRequest {
+    /// N.
+    pub fn horizon(&self) -> usize {
+        match self {
+            Self::Omni(p) => p.config.horizon,
+            Self::UnicycleDynamic(p) => p.config.horizon,
+        }
+    }
+
+    /// The passive-safety constraint it plans under.
+    pub fn passive_safety(&self) -> Option<crate::core::config::PassiveSafety> {
+        match self {
+            Self::Omni(p) => p.config.passive.as_ref().map(|p| p.resolved()),
+            Self::UnicycleDynamic(p) => p.config.passive.as_ref().map(|p| p.resolved()),
+        }
+    }
+
+    /// h (s).
+    pub fn step(&self) -> f64 {
+        match self {
+            Self::Omni(p) => p.config.step,
+            Self::UnicycleDynamic(p) => p.config.step,
+        }
+    }
 }
 
 /// A validated session of a `core::generic` model.
@@ -269,13 +293,6 @@ fn config<const NX: usize, const NU: usize>(
         c.input_limits.is_some(),
         kind,
         "takes U as absolute config.input_bounds, one entry per input (input_limits about u* are the unicycle's)",
-    );
-    ok &= refuse(
-        v,
-        &f("passive_safety"),
-        c.passive_safety.as_ref().is_some_and(|p| p.enabled != Some(false)),
-        kind,
-        "cannot plan with passive safety as a constraint yet (the unicycle and ackermann models can)",
     );
     ok &= refuse(
         v,
@@ -459,6 +476,16 @@ fn config<const NX: usize, const NU: usize>(
         footprint,
         error_bound,
         rates,
+        passive: None,
+    })
+    .and_then(|mut cfg| {
+        if let Some(p) = &c.passive_safety {
+            cfg.passive = super::model_passive::passive(v, &f("passive_safety"), kind, p, &cfg);
+            if cfg.passive.is_none() && p.enabled != Some(false) {
+                return None;
+            }
+        }
+        Some(cfg)
     })
 }
 
@@ -532,6 +559,7 @@ fn plan_input<const NX: usize, const NU: usize>(
     let (state, config, reference, obstacles, time) =
         (state?, config?, reference?, obstacles?, time?);
     let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
+    super::model_passive::rows_within_limit(v, &config, &world);
     world::start_clear(v, &world, time, &state);
     Some(ModelPlanInput {
         state,
@@ -609,6 +637,7 @@ fn session_spec<const NX: usize, const NU: usize>(
         None => None,
     };
     let world = World::new(walls, obstacles).with_footprint(config.footprint.clone());
+    super::model_passive::rows_within_limit(v, &config, &world);
     world::start_clear(v, &world, 0.0, &initial_state);
     Some(ModelSessionSpec {
         initial_state,

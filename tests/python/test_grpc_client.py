@@ -716,6 +716,49 @@ def test_verify_sound_and_thesis(planner, stubs):
     assert any(p < 1.0 and e > 0.0 for p, _, e in fractions["thesis"]), fractions["thesis"]
 
 
+def test_verify_a_dynamic_unicycle_plan_with_its_failures(planner, stubs):
+    pb = stubs.pb
+    # The dynamic unicycle among two discs: every sample stays in its predicted sets and in
+    # the all-input tube, and each of the four failures is run from every predicted set.
+    dim = 5
+    gens = [pb.Vector(values=[0.01 if i == j else 0.0 for i in range(dim)]) for j in range(dim)]
+    model = pb.Model(
+        kind="unicycle_dynamic",
+        unicycle_dynamic=pb.UnicycleDynamicModel(speed=pb.StateRange(min=0.0, max=1.0)),
+    )
+    req = pb.VerifyRequest(
+        state=pb.Zonotope(center=[0.0, 0.0, 0.0, 0.5, 0.0], generators=gens),
+        reference=[3.0, 0.5],
+        obstacles=[
+            pb.Obstacle(disc=pb.Disc(center=[1.5, 1.0], radius=0.4)),
+            pb.Obstacle(disc=pb.Disc(center=[2.0, -0.8], radius=0.4)),
+        ],
+        config=pb.Config(
+            horizon=10,
+            model=model,
+            input_bounds=pb.InputBounds(lower=[-1.0, -2.0], upper=[0.3, 2.0]),
+        ),
+        samples=200,
+        seed=4,
+        instants=5,
+        passive=True,
+    )
+    reply = planner.Verify(req, timeout=RPC_TIMEOUT_S)
+    assert reply.plan.status == "optimal"
+    assert reply.samples == 200 and reply.tube_error_bound == "sound"
+    assert [c.j for c in reply.per_step] == list(range(11))
+    for c in reply.per_step:
+        assert c.inside_planned == 1.0 and c.inside_tube == 1.0, c
+    assert reply.wall_crossings_planned == 0
+    assert [c.failure for c in reply.passive] == ["nominal", "zero", "stuck", "brake"]
+    assert all(c.trajectories >= 200 * 10 for c in reply.passive)
+    # A field of another model is INVALID_ARGUMENT naming it.
+    req.config.model.CopyFrom(pb.Model(kind="unicycle_dynamic", wheelbase=1.0))
+    assert_invalid_argument_naming(
+        lambda: planner.Verify(req, timeout=RPC_TIMEOUT_S), "config.model.wheelbase"
+    )
+
+
 def test_verify_samples_out_of_range_is_invalid_argument(planner, stubs):
     pb = stubs.pb
     for samples in (0, 100001):

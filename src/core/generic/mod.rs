@@ -17,9 +17,11 @@
 //! | [`planner`] | one control step: `sound` (one QP over U) or `tight` (trust regions) |
 //! | [`session`] | Algorithm 2: the exact plant, the measurement update, certified fallbacks |
 
+pub mod fail_safe;
 pub mod mpc;
 pub mod planner;
 pub mod session;
+pub mod verify;
 
 use nalgebra::SVector;
 
@@ -29,6 +31,7 @@ use super::interval::Interval;
 use super::model::omni::Omni;
 use super::model::unicycle_dynamic::UnicycleDynamic;
 use super::model::Model;
+use fail_safe::ModelPassive;
 
 /// A bound on one state component over every predicted set (the dynamic unicycle's v and ω):
 /// lo ≤ x_i ≤ hi for every state of X_{k+j}, j = 1..N (a constraint of the QP).
@@ -61,6 +64,8 @@ pub struct ModelConfig<const NX: usize, const NU: usize> {
     pub error_bound: ErrorBoundMode,
     /// Limits on consecutive inputs (a velocity-input model's accelerations); `None`: free.
     pub rates: Option<InputRates<NU>>,
+    /// Passive safety as a constraint ([`fail_safe`]); `None`: none.
+    pub passive: Option<ModelPassive<NU>>,
 }
 
 /// Limits on consecutive inputs (docs/acceleration-limits.md, for any velocity-input model):
@@ -102,6 +107,20 @@ pub trait Vehicle<const NX: usize, const NU: usize>: Model<NX, NU> {
     /// unicycle's hardest braking.
     fn stop_input(&self, lower: &SVector<f64, NU>, upper: &SVector<f64, NU>) -> SVector<f64, NU>;
 
+    /// The `brake` failure's input over one step of h from the state x (issue 28: decelerate
+    /// until the vehicle stands): [`Self::stop_input`] for the velocity models, whose stop is
+    /// an input; the dynamic unicycle's hardest braking, eased within the step so that v and ω
+    /// end at 0 rather than reverse.
+    fn brake_input(
+        &self,
+        _x: &SVector<f64, NX>,
+        lower: &SVector<f64, NU>,
+        upper: &SVector<f64, NU>,
+        _h: f64,
+    ) -> SVector<f64, NU> {
+        self.stop_input(lower, upper)
+    }
+
     /// A bound on the distance (m) any state with components in `ranges` travels, as an arc
     /// length, over `horizon` seconds while holding `input`: its positions stay within it of
     /// where they started, whatever the heading.
@@ -139,6 +158,22 @@ impl Vehicle<5, 2> for UnicycleDynamic {
     /// a = the least acceleration of U (braking when it is negative), α nearest to 0.
     fn stop_input(&self, lower: &SVector<f64, 2>, upper: &SVector<f64, 2>) -> SVector<f64, 2> {
         SVector::<f64, 2>::new(lower[0].min(upper[0]), nearest_zero(lower[1], upper[1]))
+    }
+
+    /// a = −v/h and α = −ω/h (the stop at the step's end, (D2)) within U: at U's hardest
+    /// deceleration until one step can stop the vehicle, never past the stop.
+    fn brake_input(
+        &self,
+        x: &SVector<f64, 5>,
+        lower: &SVector<f64, 2>,
+        upper: &SVector<f64, 2>,
+        h: f64,
+    ) -> SVector<f64, 2> {
+        let toward_rest = |rate: f64, i: usize| {
+            let target = if rate.is_finite() { rate } else { 0.0 };
+            target.max(lower[i]).min(upper[i])
+        };
+        SVector::<f64, 2>::new(toward_rest(-x[3] / h, 0), toward_rest(-x[4] / h, 1))
     }
 
     /// v(τ) = v + aτ (D2), so the arc length is ∫₀ᵀ |v + aτ| dτ, convex in v: its largest

@@ -18,7 +18,7 @@
 
 use nalgebra::{DMatrix, SVector};
 
-use super::ModelConfig;
+use super::{fail_safe, ModelConfig};
 use crate::core::config::QpSolverKind;
 use crate::core::conic::SolveOutcome;
 use crate::core::footprint::Footprint;
@@ -103,7 +103,7 @@ fn wall_planes(world: &World) -> Vec<(Point, f64)> {
 }
 
 /// max over the set of a·(p − c): Σ_i |a·g_i| over G's position rows.
-fn support(g: &DMatrix<f64>, a: Point) -> f64 {
+pub(super) fn support(g: &DMatrix<f64>, a: Point) -> f64 {
     g.column_iter()
         .map(|c| (a[0] * c[0] + a[1] * c[1]).abs())
         .sum()
@@ -112,14 +112,14 @@ fn support(g: &DMatrix<f64>, a: Point) -> f64 {
 /// The footprint over one step's headings, as the rows take its support: exact for the
 /// point and the disc, through the polygon's cover (docs/footprint.md (F3)) for a polygon, a
 /// sound superset whose support is a few dot products instead of a cosine per vertex.
-enum Body {
+pub(super) enum Body {
     Point,
     Disc(f64),
     Cover(Vec<Point>),
 }
 
 impl Body {
-    fn over(footprint: &Footprint, headings: Interval) -> Self {
+    pub(super) fn over(footprint: &Footprint, headings: Interval) -> Self {
         match footprint {
             Footprint::Point => Self::Point,
             Footprint::Disc { radius } => Self::Disc(*radius),
@@ -128,7 +128,7 @@ impl Body {
     }
 
     /// max over the body of a·q, for a unit a.
-    fn support(&self, a: Point) -> f64 {
+    pub(super) fn support(&self, a: Point) -> f64 {
         match self {
             Self::Point => 0.0,
             Self::Disc(r) => *r,
@@ -168,7 +168,10 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         let walls = wall_planes(&world);
         let rows_per_step = walls.len() + 2 * world.obstacles.len();
         let rates = if cfg.rates.is_some() { 2 * NU } else { 0 };
-        let extra = (2 * cfg.state_bounds.len() + rates) * cfg.horizon;
+        let passive = cfg.passive.as_ref().map_or(0, |p| {
+            p.row_count(cfg.horizon, cfg.step, walls.len(), world.obstacles.len())
+        });
+        let extra = (2 * cfg.state_bounds.len() + rates) * cfg.horizon + passive;
         Self {
             horizon: cfg.horizon,
             rows_per_step: rows_per_step.max(1),
@@ -461,6 +464,11 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
                     bound: x_op[i] - b.lo - t - ROW_MARGIN,
                 });
             }
+        }
+
+        if let Some(passive) = &cfg.passive {
+            let world = (&self.world, self.walls.as_slice());
+            fail_safe::push_rows(model, cfg, passive, tube, generators, world, &mut d.extra);
         }
 
         // Rates on consecutive inputs: lo·h ≤ du_j − du_{j−1} ≤ hi·h (u* cancels), the first

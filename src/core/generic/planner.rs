@@ -25,7 +25,7 @@ use nalgebra::SVector;
 
 use super::mpc::{ModelMpc, ModelPlan, Tube};
 use super::ModelConfig;
-use crate::core::config::{ErrorBoundMode, QpSolverKind, Reference};
+use crate::core::config::{ErrorBoundMode, PassiveSafety, QpSolverKind, Reference};
 use crate::core::conic::SolveOutcome;
 use crate::core::interval::Interval;
 use crate::core::model::Model;
@@ -55,6 +55,8 @@ pub struct ModelStep<const NX: usize, const NU: usize> {
     /// The trust-region fraction of the kept `tight` plan.
     pub trust_region: Option<f64>,
     pub timing: StepTiming,
+    /// The passive-safety constraint the plan was made under.
+    pub passive_safety: Option<PassiveSafety>,
 }
 
 impl<const NX: usize, const NU: usize> ModelStep<NX, NU> {
@@ -251,6 +253,7 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
             qp_solves: u32::try_from(counts.total()).unwrap_or(u32::MAX),
             qp_counts: counts,
             trust_region,
+            passive_safety: cfg.passive.as_ref().map(|p| p.resolved()),
             timing: StepTiming {
                 error_estimation_us: linearise_us,
                 solve_us: total_us - linearise_us,
@@ -259,8 +262,7 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         }
     }
 
-    /// The tube along `nominal` over `boxes`, with every L_j widened by the flow's enclosure
-    /// half-widths at the expansion point and by [`ROUNDING_ALLOWANCE`].
+    /// The tube along `nominal` over `boxes` ([`linearise_widened`]).
     fn linearise(
         &self,
         x_k: &SVector<f64, NX>,
@@ -269,15 +271,30 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         boxes: &[(SVector<f64, NU>, SVector<f64, NU>)],
     ) -> ModelLinearisation<NX, NU> {
         let (h, u_op) = (self.cfg.step, self.cfg.operating_input);
-        let mut lin = linearise_model(&self.model, x_k, start, (x_k, &u_op), nominal, boxes, h);
-        for j in 0..nominal.len() {
-            let ubar = clamp(&nominal[j], &boxes[j].0, &boxes[j].1);
-            let widths = self.model.flow_widths(&lin.centres[j], &ubar, h);
-            let next = lin.centres[j + 1];
-            for i in 0..NX {
-                lin.model_error[j][i] += widths[i] + ROUNDING_ALLOWANCE * (1.0 + next[i].abs());
-            }
-        }
-        lin
+        linearise_widened(&self.model, h, (x_k, &u_op), start, nominal, boxes)
     }
+}
+
+/// The tube along `nominal` over `boxes` from X_k's centre `x_k` and ranges `start`
+/// ([`linearise_model`]), with every L_j widened by the flow's enclosure half-widths at the
+/// expansion point and by [`ROUNDING_ALLOWANCE`]: the planner's tube, and the all-input tube
+/// `POST /v1/verify` checks (`super::verify`).
+pub fn linearise_widened<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    h: f64,
+    (x_k, u_op): (&SVector<f64, NX>, &SVector<f64, NU>),
+    start: [Interval; NX],
+    nominal: &[SVector<f64, NU>],
+    boxes: &[(SVector<f64, NU>, SVector<f64, NU>)],
+) -> ModelLinearisation<NX, NU> {
+    let mut lin = linearise_model(model, x_k, start, (x_k, u_op), nominal, boxes, h);
+    for j in 0..nominal.len() {
+        let ubar = clamp(&nominal[j], &boxes[j].0, &boxes[j].1);
+        let widths = model.flow_widths(&lin.centres[j], &ubar, h);
+        let next = lin.centres[j + 1];
+        for i in 0..NX {
+            lin.model_error[j][i] += widths[i] + ROUNDING_ALLOWANCE * (1.0 + next[i].abs());
+        }
+    }
+    lin
 }

@@ -340,9 +340,18 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
                     FailureMode::Nominal => cfg.operating_input,
                     FailureMode::Zero => SVector::zeros(),
                     FailureMode::Stuck => last_applied,
-                    FailureMode::Brake => cfg
-                        .rates
-                        .map_or(stop, |r| r.reachable(&stop, &last_applied, h)),
+                    FailureMode::Brake => {
+                        // The actuator brakes on the vehicle's own speed: the true state's
+                        // under `intersect`, else the set's centre, which `replace` follows.
+                        let now = if intersect {
+                            truth
+                        } else {
+                            SVector::from_column_slice(set.center().as_slice())
+                        };
+                        let brake = model.brake_input(&now, &cfg.lower, &cfg.upper, h);
+                        cfg.rates
+                            .map_or(brake, |r| r.reachable(&brake, &last_applied, h))
+                    }
                 },
                 AppliedRule::Failure,
                 Certificate::Failure,

@@ -27,6 +27,10 @@ pub struct Boxes<const NX: usize, const NU: usize> {
 pub trait Model<const NX: usize, const NU: usize> {
     /// Its `config.model` kind.
     const KIND: &'static str;
+    /// What one [`Model::flow`] costs, in updates of a sample's coefficients in a 5-state
+    /// set: how `POST /v1/verify` weighs its flows against its work limit (a closed form is
+    /// a few; the dynamic unicycle's Taylor model, measured, about 40).
+    const FLOW_WORK: u64 = 4;
 
     /// φ(x, u) after h seconds: the exact flow, or the centre of a validated enclosure of
     /// it whose half-widths [`Model::flow_widths`] gives.

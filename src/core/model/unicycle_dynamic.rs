@@ -481,6 +481,12 @@ fn outward(iv: Interval) -> Interval {
 
 impl Model<5, 2> for UnicycleDynamic {
     const KIND: &'static str = "unicycle_dynamic";
+    const FLOW_WORK: u64 = 40;
+
+    /// [`flow`], without the Jacobians (the same value, bit for bit).
+    fn flow(&self, x: &DynState, u: &DynInput, h: f64) -> DynState {
+        flow(x, u, h)
+    }
 
     fn flow_widths(&self, x: &DynState, u: &DynInput, h: f64) -> [f64; 5] {
         flow_enclosure(x, u, h).1

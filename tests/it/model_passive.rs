@@ -1,0 +1,224 @@
+//! Passive safety as a constraint for the omnidirectional base and the dynamic unicycle
+//! (`core::generic::fail_safe`): plans whose every predicted set's continuation under a
+//! failure is checked by Monte-Carlo sampling of the exact flow at instants between the
+//! samples (`core::generic::verify::check_model_continuations`, which uses nothing of the
+//! planner's bounds), against the same plans without the rows (the negative control); a
+//! closed loop under it; and the REST contract.
+
+use serde_json::{json, Value};
+
+use zonoplan::api::json::PlanRequestJson;
+use zonoplan::core::config::{FailureMode, PassiveSafety};
+use zonoplan::core::continuation::ContinuationCheck;
+use zonoplan::core::generic::planner::ModelPlanner;
+use zonoplan::core::generic::verify::check_model_continuations;
+use zonoplan::core::generic::Vehicle;
+use zonoplan::core::model::omni::Omni;
+use zonoplan::core::model::unicycle_dynamic::UnicycleDynamic;
+use zonoplan::service::models::{self, ModelPlanInput, ModelPlanRequest};
+
+use crate::support::http::{ok, pointers, post};
+use crate::support::TestServer;
+
+/// Starts per predicted set and instants per step of the continuation check.
+const SAMPLES: usize = 40;
+const INSTANTS: usize = 10;
+
+/// The dynamic unicycle at 0.8 m/s toward a wall 2.5 m ahead, its target just short of it:
+/// coasting (`zero`) from a plan that drives at the target runs into the wall. Its turn rate
+/// changes slowly (|α| ≤ 0.2 rad/s²): a coast of T = 2 s must cover every heading the tube's
+/// ω range turns it through, and under the preset's 2.84 rad/s² that range leaves no plan.
+fn dynamic_body(passive: Option<Value>) -> Value {
+    let mut g = vec![vec![0.0; 5]; 5];
+    for (i, row) in g.iter_mut().enumerate() {
+        row[i] = 0.01;
+    }
+    let mut config = json!({
+        "model": {"kind": "unicycle_dynamic", "speed": [0.0, 1.0]},
+        "input_bounds": {"lower": [-1.0, -0.2], "upper": [0.3, 0.2]},
+        "horizon": 20,
+    });
+    if let Some(p) = passive {
+        config["passive_safety"] = p;
+    }
+    json!({
+        "state": {"center": [0.0, 0.0, 0.0, 0.8, 0.0], "generators": g},
+        "reference": [2.3, 0.0],
+        "walls": {"x_max": 2.5},
+        "config": config,
+    })
+}
+
+/// The omni base 1.2 m short of a box sideways, its target just short of it, planned over
+/// the whole of U (`sound`; it turns little, |ω| ≤ 0.05): an actuator stuck at the speed
+/// that gets it there carries it on into the box.
+fn omni_body(passive: Option<Value>) -> Value {
+    let mut config = json!({
+        "model": {"kind": "omni"},
+        "input_bounds": {"lower": [-1.0, -1.0, -0.05], "upper": [1.0, 1.0, 0.05]},
+        "error_bound": "sound",
+        "horizon": 20,
+        "operating_point": {"input": [0.0, 0.0, 0.0]},
+    });
+    if let Some(p) = passive {
+        config["passive_safety"] = p;
+    }
+    json!({
+        "state": {"center": [0.0, 0.8, 0.0], "generators": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+        "reference": [0.0, 1.95],
+        "obstacles": [{"kind": "polygon", "vertices": [[-1, 2.0], [1, 2.0], [1, 2.5], [-1, 2.5]]}],
+        "config": config,
+    })
+}
+
+fn input(body: &Value) -> ModelPlanRequest {
+    let wire: PlanRequestJson = serde_json::from_value(body.clone()).unwrap();
+    let kind = models::kind_of(wire.config.as_ref()).unwrap();
+    models::plan_request(kind, &wire).expect("valid")
+}
+
+/// The plan of `p` and its continuations under `failures` over T = N·h.
+fn continuations<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: usize>(
+    model: &M,
+    p: &ModelPlanInput<NX, NU>,
+    failures: &[FailureMode],
+) -> Vec<ContinuationCheck> {
+    let mut planner = ModelPlanner::new(
+        model.clone(),
+        p.config.clone(),
+        p.reference.clone(),
+        p.world.clone(),
+    );
+    planner.set_previous_input(p.config.rates.and(p.previous_input));
+    let step = planner.plan(&p.state);
+    assert!(
+        step.plan.predicted.is_some(),
+        "no plan: {:?}",
+        step.plan.outcome
+    );
+    let t = p.config.horizon as f64 * p.config.step;
+    let passive = PassiveSafety::new(failures, t);
+    check_model_continuations(
+        model,
+        &step,
+        (&p.world, p.time),
+        &p.config,
+        p.previous_input,
+        &passive,
+        (SAMPLES, INSTANTS, 5),
+    )
+    .unwrap()
+}
+
+fn crossings(checks: &[ContinuationCheck]) -> Vec<(String, usize, f64)> {
+    checks
+        .iter()
+        .map(|c| {
+            (
+                c.mode.as_str().to_string(),
+                c.crossings,
+                c.least_clearance.unwrap_or(f64::INFINITY),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_coasting_dynamic_unicycle_stays_clear_only_under_the_rows() {
+    let failures = [FailureMode::Zero, FailureMode::Stuck, FailureMode::Nominal];
+    let ModelPlanRequest::UnicycleDynamic(free) = input(&dynamic_body(None)) else {
+        panic!()
+    };
+    let without = crossings(&continuations(&UnicycleDynamic, &free, &failures));
+    let ModelPlanRequest::UnicycleDynamic(safe) = input(&dynamic_body(Some(json!({})))) else {
+        panic!()
+    };
+    let with = crossings(&continuations(&UnicycleDynamic, &safe, &failures));
+    println!("  unicycle_dynamic, without the rows: {without:?}\n  with them: {with:?}");
+    assert!(without.iter().any(|(_, c, _)| *c > 0), "{without:?}");
+    assert!(
+        with.iter().all(|(_, c, d)| *c == 0 && *d >= 0.0),
+        "{with:?}"
+    );
+}
+
+#[test]
+fn a_stuck_omni_base_stays_clear_only_under_the_rows() {
+    let failures = [FailureMode::Stuck];
+    let ModelPlanRequest::Omni(free) = input(&omni_body(None)) else {
+        panic!()
+    };
+    let without = crossings(&continuations(&Omni, &free, &failures));
+    let p = json!({"failures": ["stuck", "zero", "brake"]});
+    let ModelPlanRequest::Omni(safe) = input(&omni_body(Some(p))) else {
+        panic!()
+    };
+    let all = [FailureMode::Stuck, FailureMode::Zero, FailureMode::Brake];
+    let with = crossings(&continuations(&Omni, &safe, &all));
+    println!("  omni, without the rows: {without:?}\n  with them: {with:?}");
+    assert!(without.iter().any(|(_, c, _)| *c > 0), "{without:?}");
+    assert!(
+        with.iter().all(|(_, c, d)| *c == 0 && *d >= 0.0),
+        "{with:?}"
+    );
+}
+
+#[tokio::test]
+async fn passive_safety_over_rest_for_the_models() {
+    let server = TestServer::default().await;
+    // A plan under the rows, and a session of the dynamic preset under them.
+    let r = ok(
+        &server,
+        "/v1/plan",
+        &dynamic_body(Some(json!({"failures": ["zero"]}))),
+    )
+    .await;
+    assert_eq!(r["status"], "optimal");
+    // The preset's |α| ≤ 2.84 rad/s² turns the tube's ω range fast: a coast of T = 0.5 s
+    // stays plannable at every step (one of 1 s does not, docs/motion-models.md).
+    let session = json!({
+        "scenario": "dynamic-discs",
+        "duration": 6.0,
+        "include_plans": true,
+        "config": {"passive_safety": {"failures": ["zero", "stuck"], "horizon": 0.5}},
+    });
+    let s = ok(&server, "/v1/sessions", &session).await;
+    let m = &s["metrics"];
+    println!(
+        "  dynamic-discs under zero and stuck over 0.5 s: violations {}, infeasible {}, uncertified {}, least clearance {}",
+        m["violations"], m["infeasible_steps"], m["uncertified_steps"], m["min_clearance"]
+    );
+    assert_eq!(
+        (
+            &m["violations"],
+            &m["infeasible_steps"],
+            &m["uncertified_steps"]
+        ),
+        (&json!(0), &json!(0), &json!(0))
+    );
+    assert_eq!(
+        s["steps"][0]["plan"]["passive_safety"]["failures"],
+        json!(["zero", "stuck"])
+    );
+    // Faults name their fields.
+    let body = dynamic_body(Some(
+        json!({"failures": ["brake", "sideways"], "horizon": -1}),
+    ));
+    let reply = post(&server, "/v1/plan", &body).await;
+    assert_eq!(reply.parts().0, 422);
+    let fields = pointers(&reply.json());
+    for f in [
+        "/config/passive_safety/failures/0",
+        "/config/passive_safety/failures/1",
+        "/config/passive_safety/horizon",
+    ] {
+        assert!(fields.contains(&f.to_string()), "{fields:?}");
+    }
+    // 2 failures (zero and nominal at u* = 0 are one) × 64 steps × (3 walls × 12 + 1 box × 22).
+    let mut body = omni_body(Some(json!({"horizon": 6.4})));
+    body["config"]["horizon"] = json!(64);
+    body["walls"] = json!({"x_min": -3.0, "x_max": 3.0, "y_min": -3.0});
+    let reply = post(&server, "/v1/plan", &body).await;
+    assert_eq!(reply.parts().0, 422);
+    assert_eq!(pointers(&reply.json()), ["/config/passive_safety"]);
+}
