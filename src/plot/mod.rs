@@ -4,7 +4,9 @@
 //! | figure | function | thesis |
 //! |---|---|---|
 //! | a session: X_k in the plane, x/y/θ against time, v and ω against time | [`session_svg`] | Figs. 6.1, 6.2, 6.3 |
+//! | any model's session (`omni`, `unicycle_dynamic`): the same, its own inputs in (c) | [`model_session_svg`] | Figs. 6.1, 6.2, 6.3 |
 //! | one plan: the predicted tube X_{k+j} with the L_{k+j} boxes | [`plan_svg`] | Figs. 6.7, 6.8 |
+//! | any model's plan, its body at the centres and over the sets | [`model_plan_svg`] | Figs. 6.7, 6.8 |
 //! | any labelled convex polygons and points | [`sets_svg`] | e.g. Fig. 5.4 |
 //! | a §5.2 propagation: Z, the sets T, the envelope, exact samples | [`propagation_svg`] | Fig. 5.4 |
 //! | a sweep: one metric against one parameter, a series per mode | [`sweep_svg`] | Chapter 6's studies |
@@ -25,11 +27,13 @@ mod sweep;
 mod world;
 
 pub use geometry::{convex_hull, polygon_contains, zonotope_polygon, Point};
-pub use plan::{plan_svg, PlanFigureData, PlanFigureOptions, PLAN_PANEL};
+pub use plan::{
+    model_plan_svg, plan_svg, ModelPlanFigureData, PlanFigureData, PlanFigureOptions, PLAN_PANEL,
+};
 pub use propagation::{exact_end_positions, propagation_svg};
 pub use session::{
-    session_svg, SessionFigureData, SessionFigureOptions, OMEGA_PANEL, SETS_PANEL, SPEED_PANEL,
-    STATES_PANEL,
+    model_session_svg, session_svg, FigureStep, InputAxis, ModelSessionFigureData,
+    SessionFigureData, SessionFigureOptions, OMEGA_PANEL, SETS_PANEL, SPEED_PANEL, STATES_PANEL,
 };
 pub use sets::{sets_svg, LabelledPoints, LabelledPolygon, SetsFigureOptions, SETS_FIGURE_PANEL};
 pub use style::{PolygonStyle, Rgb};

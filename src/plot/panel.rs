@@ -171,6 +171,18 @@ pub(crate) fn polyline(
     Ok(())
 }
 
+/// A convex polygon's boundary, dashed (what is not a set: a body's cover).
+pub(crate) fn dashed_outline(
+    chart: &Chart<'_>,
+    vertices: &[Point],
+    colour: Rgb,
+    width: u32,
+) -> Result<(), PlotError> {
+    let mut ring = vertices.to_vec();
+    ring.extend(vertices.first());
+    polyline(chart, &ring, colour, width, true)
+}
+
 pub(crate) fn line(
     chart: &Chart<'_>,
     points: &[Point],

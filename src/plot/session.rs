@@ -1,15 +1,19 @@
 //! The session figure: (a) every X_k in the (x, y) plane with the walls, the obstacles, the
 //! waypoints of a path, the reference and the centre path (thesis Fig. 6.1); (b) x, y, θ of the centre against time with their
-//! interval-hull bands (Fig. 6.2); (c) the applied v and ω against time with the limits of
-//! U (Fig. 6.3), as two charts.
+//! interval-hull bands (Fig. 6.2); (c) the applied inputs against time with the limits of
+//! U (Fig. 6.3), one chart per input (the unicycle's v and ω).
+//!
+//! Any model's session is drawn ([`model_session_svg`]): its sets through their (x, y)
+//! projection and x, y, θ (every model's first three states), its own inputs in (c).
 
 use plotters::prelude::*;
 
-use crate::core::config::{Path, PlannerConfig, Walls};
+use crate::core::config::{ErrorBoundMode, Path, PlannerConfig, Walls};
+use crate::core::footprint::{minkowski_sum, Footprint};
 use crate::core::geometry::is_finite;
 use crate::core::session::{AppliedRule, Certificate, SessionSpec, SessionStep};
 use crate::core::unicycle::State;
-use crate::core::world::Obstacle;
+use crate::core::world::{heading_range, Obstacle};
 use crate::core::zonotope::Zonotope;
 
 use super::frame::{self, number, walls_of, Frame, Wall};
@@ -30,7 +34,7 @@ pub const SPEED_PANEL: &str = "v";
 /// Panel (c), lower chart: ω against time.
 pub const OMEGA_PANEL: &str = "omega";
 
-/// What the session figure draws.
+/// What the session figure draws of a unicycle's (or an Ackermann vehicle's) run.
 #[derive(Debug, Clone, Copy)]
 pub struct SessionFigureData<'a> {
     /// The steps k = 0..K−1, each with X_k and the applied u_k.
@@ -67,6 +71,105 @@ impl<'a> SessionFigureData<'a> {
             true_states: None,
         }
     }
+
+    /// The unicycle's inputs: v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max] of U
+    /// (5.64), or those of `config.input_bounds`.
+    pub fn inputs(&self) -> Vec<InputAxis> {
+        let cfg = self.config;
+        let u = cfg.input_set();
+        let bounds = cfg.input_bounds.is_some();
+        let limits = |i: usize| {
+            let op = cfg.operating_input[i];
+            [op + u.lo[i], op + u.hi[i]]
+        };
+        let label = |thesis: &'static str| if bounds { "input bounds" } else { thesis };
+        vec![
+            InputAxis {
+                panel: SPEED_PANEL,
+                symbol: "v",
+                description: "speed v",
+                unit: "m/s",
+                limits: limits(0),
+                limit_label: label("v*, v* + dv_max"),
+            },
+            InputAxis {
+                panel: OMEGA_PANEL,
+                symbol: "ω",
+                description: "turn rate ω",
+                unit: "rad/s",
+                limits: limits(1),
+                limit_label: label("ω* ± dω_max"),
+            },
+        ]
+    }
+}
+
+/// One input of a model as chart (c) draws it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputAxis {
+    /// The chart's panel name ([`Figure::panel`]).
+    pub panel: &'static str,
+    /// The input's symbol ("v", "v_x", "α").
+    pub symbol: &'static str,
+    /// What the caption calls it ("speed v").
+    pub description: &'static str,
+    pub unit: &'static str,
+    /// The limits of U on it, drawn dashed.
+    pub limits: [f64; 2],
+    pub limit_label: &'static str,
+}
+
+/// One step of any model's run as the figure draws it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureStep {
+    pub k: usize,
+    pub time: f64,
+    /// X_k.
+    pub state: Zonotope,
+    /// u_k applied, one entry per input.
+    pub control: Vec<f64>,
+    pub applied: AppliedRule,
+    pub certificate: Certificate,
+    /// The swept step's clearance (the body's).
+    pub clearance: Option<f64>,
+}
+
+impl From<&SessionStep> for FigureStep {
+    fn from(s: &SessionStep) -> Self {
+        Self {
+            k: s.k,
+            time: s.time,
+            state: s.state.clone(),
+            control: s.control.as_slice().to_vec(),
+            applied: s.applied,
+            certificate: s.certificate,
+            clearance: s.clearance,
+        }
+    }
+}
+
+/// What the session figure draws of any model's run, without the model's types.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelSessionFigureData<'a> {
+    /// The model's name for the title (`None`: the unicycle's figure, untitled by model).
+    pub model: Option<&'a str>,
+    pub steps: &'a [FigureStep],
+    /// X_K, if known.
+    pub final_state: Option<&'a Zonotope>,
+    pub reference: [f64; 2],
+    pub walls: Walls,
+    pub obstacles: &'a [Obstacle],
+    pub path: Option<&'a Path>,
+    /// h (s), N and the error bound, for the title.
+    pub step: f64,
+    pub horizon: usize,
+    pub error_bound: ErrorBoundMode,
+    /// The body drawn at the centres; the point draws none.
+    pub footprint: &'a Footprint,
+    /// Chart (c)'s inputs, in the order of `FigureStep::control`.
+    pub inputs: &'a [InputAxis],
+    /// The poses (x, y, θ) of the simulated vehicle x_0..x_K, when the caller has them.
+    pub true_states: Option<&'a [State]>,
 }
 
 /// How the session figure is drawn.
@@ -102,17 +205,51 @@ struct Sample<'a> {
     set: &'a Zonotope,
 }
 
-/// Draws the session figure.
+/// Draws the session figure of a unicycle's run: [`model_session_svg`] with its steps, body
+/// and inputs.
 ///
 /// # Errors
-/// `NonFinite` if a set, the reference, a true state, an input, h, an obstacle or a path is
-/// not finite; `Dimension` for sets of fewer than 3 coordinates; `Size` for a size outside 200..=8000.
+/// As [`model_session_svg`].
 pub fn session_svg(
     data: &SessionFigureData<'_>,
     options: &SessionFigureOptions,
 ) -> Result<Figure, PlotError> {
+    let steps: Vec<FigureStep> = data.steps.iter().map(FigureStep::from).collect();
+    let inputs = data.inputs();
+    let cfg = data.config;
+    model_session_svg(
+        &ModelSessionFigureData {
+            model: None,
+            steps: &steps,
+            final_state: data.final_state,
+            reference: data.reference,
+            walls: data.walls,
+            obstacles: data.obstacles,
+            path: data.path,
+            step: cfg.step,
+            horizon: cfg.horizon,
+            error_bound: cfg.error_bound,
+            footprint: &cfg.footprint,
+            inputs: &inputs,
+            true_states: data.true_states,
+        },
+        options,
+    )
+}
+
+/// Draws the session figure of any model's run: (a) and (b) from its sets' first three
+/// coordinates, (c) one chart per input of `data.inputs`.
+///
+/// # Errors
+/// `NonFinite` if a set, the reference, a true state, an input, h, an obstacle or a path is
+/// not finite; `Dimension` for sets of fewer than 3 coordinates or controls that are not
+/// one per input; `Size` for a size outside 200..=8000.
+pub fn model_session_svg(
+    data: &ModelSessionFigureData<'_>,
+    options: &SessionFigureOptions,
+) -> Result<Figure, PlotError> {
     check_size(options.width, options.height)?;
-    let h = data.config.step;
+    let h = data.step;
     if !(h.is_finite() && h > 0.0) {
         return Err(PlotError::NonFinite("the step h"));
     }
@@ -124,6 +261,16 @@ pub fn session_svg(
         return Err(PlotError::Dimension {
             axes: [0, 2],
             dim: s.set.dim(),
+        });
+    }
+    if let Some(s) = data
+        .steps
+        .iter()
+        .find(|s| s.control.len() != data.inputs.len())
+    {
+        return Err(PlotError::Dimension {
+            axes: [0, data.inputs.len()],
+            dim: s.control.len(),
         });
     }
     let polygons = samples
@@ -150,8 +297,7 @@ pub fn session_svg(
         let (w, _) = body.dim_in_pixel();
         let (left, right) = body.split_horizontally((f64::from(w) * 0.46) as i32);
         let (_, rh) = right.dim_in_pixel();
-        let (b_area, rest) = right.split_vertically((f64::from(rh) * 0.36) as i32);
-        let (v_area, w_area) = rest.split_vertically((f64::from(rh) * 0.32) as i32);
+        let (b_area, mut rest) = right.split_vertically((f64::from(rh) * 0.36) as i32);
         let ctx = Ctx {
             data,
             options,
@@ -160,17 +306,27 @@ pub fn session_svg(
             truth: &truth,
             walls: &walls,
         };
-        Ok(vec![
-            ctx.sets_panel(&left)?,
-            ctx.states_panel(&b_area)?,
-            ctx.input_panel(&v_area, 0)?,
-            ctx.input_panel(&w_area, 1)?,
-        ])
+        let mut maps = vec![ctx.sets_panel(&left)?, ctx.states_panel(&b_area)?];
+        // (c) shares the rest of the height evenly among the inputs.
+        let n = data.inputs.len();
+        for i in 0..n {
+            let area = if i + 1 < n {
+                let (_, left_h) = rest.dim_in_pixel();
+                let (this, next) =
+                    rest.split_vertically((f64::from(left_h) / (n - i) as f64) as i32);
+                rest = next;
+                this
+            } else {
+                rest.clone()
+            };
+            maps.push(ctx.input_panel(&area, i)?);
+        }
+        Ok(maps)
     })
 }
 
-fn samples<'a>(data: &SessionFigureData<'a>) -> Vec<Sample<'a>> {
-    let h = data.config.step;
+fn samples<'a>(data: &ModelSessionFigureData<'a>) -> Vec<Sample<'a>> {
+    let h = data.step;
     let mut out: Vec<Sample<'a>> = data
         .steps
         .iter()
@@ -190,19 +346,19 @@ fn samples<'a>(data: &SessionFigureData<'a>) -> Vec<Sample<'a>> {
     out
 }
 
-fn default_title(data: &SessionFigureData<'_>) -> String {
-    let cfg = data.config;
+fn default_title(data: &ModelSessionFigureData<'_>) -> String {
     let no_plan = data
         .steps
         .iter()
         .filter(|s| !matches!(s.applied, AppliedRule::Plan | AppliedRule::Failure))
         .count();
+    let model = data.model.map_or_else(String::new, |m| format!(" ({m})"));
     let mut t = format!(
-        "Closed-loop session: K = {} steps, h = {} s, N = {}, {} bound",
+        "Closed-loop session{model}: K = {} steps, h = {} s, N = {}, {} bound",
         data.steps.len(),
-        number(cfg.step),
-        cfg.horizon,
-        cfg.error_bound.as_str()
+        number(data.step),
+        data.horizon,
+        data.error_bound.as_str()
     );
     if no_plan > 0 {
         t.push_str(&format!(", {no_plan} steps without a plan"));
@@ -219,7 +375,7 @@ fn default_title(data: &SessionFigureData<'_>) -> String {
 }
 
 struct Ctx<'a, 'd> {
-    data: &'a SessionFigureData<'d>,
+    data: &'a ModelSessionFigureData<'d>,
     options: &'a SessionFigureOptions,
     samples: &'a [Sample<'d>],
     polygons: &'a [Vec<Point>],
@@ -229,9 +385,7 @@ struct Ctx<'a, 'd> {
 
 impl Ctx<'_, '_> {
     fn failure_time(&self) -> Option<f64> {
-        self.options
-            .failure_step
-            .map(|k| k as f64 * self.data.config.step)
+        self.options.failure_step.map(|k| k as f64 * self.data.step)
     }
 
     fn time_range(&self) -> [f64; 2] {
@@ -240,7 +394,7 @@ impl Ctx<'_, '_> {
             .iter()
             .map(|s| s.time)
             .chain(self.failure_time())
-            .fold(self.data.config.step, f64::max);
+            .fold(self.data.step, f64::max);
         [0.0, end]
     }
 
@@ -287,6 +441,32 @@ impl Ctx<'_, '_> {
         Ok(map)
     }
 
+    /// The step of least clearance with a body, its clearance and the body's cover over that
+    /// X_k (F3): where the run came nearest to touching, drawn so that the figure shows
+    /// what the clearance measures.
+    fn tightest_cover(&self) -> Result<Option<(usize, f64, Vec<Point>)>, PlotError> {
+        let body = self.data.footprint;
+        if body.is_point() {
+            return Ok(None);
+        }
+        let Some((i, d)) = self
+            .data
+            .steps
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.clearance.filter(|d| d.is_finite()).map(|d| (i, d)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            return Ok(None);
+        };
+        let set = &self.data.steps[i].state;
+        let cover = minkowski_sum(&self.polygons[i], &body.cover(heading_range(set)));
+        if !cover.iter().all(is_finite) {
+            return Err(PlotError::NonFinite("the body"));
+        }
+        Ok(Some((self.data.steps[i].k, d, cover)))
+    }
+
     /// Panel (a), Fig. 6.1.
     fn sets_panel(&self, area: &panel::Area<'_>) -> Result<PanelMap, PlotError> {
         let data = self.data;
@@ -295,8 +475,9 @@ impl Ctx<'_, '_> {
             "(a) state sets X_k, projected on (x, y)",
             style::CAPTION_SIZE,
         )?;
+        let tightest = self.tightest_cover()?;
         let mut bounds = Bounds::default();
-        for p in self.polygons {
+        for p in self.polygons.iter().chain(tightest.as_ref().map(|t| &t.2)) {
             bounds.include_all(p);
         }
         bounds.include(data.reference);
@@ -344,11 +525,20 @@ impl Ctx<'_, '_> {
                 Swatch::Fill(PolygonStyle::outline(style::FAILURE_COLOUR, 3)),
             ));
         }
-        let body = &data.config.footprint;
+        let body = data.footprint;
         if !body.is_point() {
             legend.push(LegendEntry::new(
                 format!("{} body at the centre (docs/footprint.md)", body.kind()),
                 Swatch::Fill(PolygonStyle::outline(style::BODY_COLOUR, 1)),
+            ));
+        }
+        if let Some((k, d, _)) = &tightest {
+            legend.push(LegendEntry::new(
+                format!(
+                    "body over X_{k}'s headings (F3), the step of least clearance: {} m",
+                    number(*d)
+                ),
+                Swatch::Dashed(style::BODY_COLOUR),
             ));
         }
         push_wall_entries(&mut legend, &fr);
@@ -383,6 +573,9 @@ impl Ctx<'_, '_> {
                     &PolygonStyle::outline(style::BODY_COLOUR, 1),
                 )?;
             }
+        }
+        if let Some((_, _, cover)) = &tightest {
+            panel::dashed_outline(&chart, cover, style::BODY_COLOUR, 2)?;
         }
         if let Some(i) = failure {
             panel::polygon(
@@ -515,51 +708,27 @@ impl Ctx<'_, '_> {
                 .truth
                 .iter()
                 .enumerate()
-                .map(|(k, x)| [k as f64 * data.config.step, x[i]])
+                .map(|(k, x)| [k as f64 * data.step, x[i]])
                 .collect();
             panel::dots(&chart, &truth, style::TRUE_STATE_COLOUR, 2)?;
         }
         self.end_time_chart(&chart, map)
     }
 
-    /// Panel (c), Fig. 6.3: input `i` (0 = v, 1 = ω) as applied, zero-order hold, with the
-    /// limits v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max] of U (5.64), or those of
-    /// `config.input_bounds`.
+    /// Panel (c), Fig. 6.3: input `i` of `data.inputs` as applied, zero-order hold, with the
+    /// limits of U on it (the unicycle's v ∈ [v*, v* + dv_max], ω ∈ [ω* − dω_max, ω* + dω_max]
+    /// (5.64), or its `input_bounds`).
     fn input_panel(&self, area: &panel::Area<'_>, i: usize) -> Result<PanelMap, PlotError> {
-        let cfg = self.data.config;
-        let h = cfg.step;
-        let op = cfg.operating_input[i];
-        let u = cfg.input_set();
-        let limits = [op + u.lo[i], op + u.hi[i]];
+        let input = &self.data.inputs[i];
+        let h = self.data.step;
+        let limits = input.limits;
         if !limits.iter().all(|v| v.is_finite()) {
             return Err(PlotError::NonFinite("the input limits"));
         }
-        let (name, caption, label, unit, limit_label) = if i == 0 {
-            (
-                SPEED_PANEL,
-                "(c) inputs applied: speed v",
-                "v (m/s)",
-                "v",
-                if cfg.input_bounds.is_some() {
-                    "input bounds"
-                } else {
-                    "v*, v* + dv_max"
-                },
-            )
-        } else {
-            (
-                OMEGA_PANEL,
-                "(c) inputs applied: turn rate ω",
-                "ω (rad/s)",
-                "ω",
-                if cfg.input_bounds.is_some() {
-                    "input bounds"
-                } else {
-                    "ω* ± dω_max"
-                },
-            )
-        };
-        let area = panel::caption(area, caption, style::CAPTION_SIZE)?;
+        let (name, unit, limit_label) = (input.panel, input.symbol, input.limit_label);
+        let caption = format!("(c) inputs applied: {}", input.description);
+        let label = format!("{} ({})", input.symbol, input.unit);
+        let area = panel::caption(area, &caption, style::CAPTION_SIZE)?;
         let mut path: Vec<Point> = Vec::with_capacity(2 * self.data.steps.len());
         for s in self.data.steps {
             path.push([s.time, s.control[i]]);
@@ -607,7 +776,7 @@ impl Ctx<'_, '_> {
                 Swatch::Cross(Rgb::RED),
             ));
         }
-        let (chart, map) = self.time_chart(&area, legend, name, label, y)?;
+        let (chart, map) = self.time_chart(&area, legend, name, &label, y)?;
         for l in limits {
             panel::rule(&chart, &map, l, false, style::LIMIT_COLOUR)?;
         }
