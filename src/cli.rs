@@ -19,9 +19,9 @@ use crate::core::config::QpSolverKind;
 use crate::core::passive::{passive_safety, PassiveReport};
 use crate::core::session::{FailureMode, SessionMetrics};
 use crate::service::request::{PlanRequest, SessionRequest};
-use crate::service::AnySessionRequest;
 use crate::service::{
-    figures, scenarios, PlannerService, PropagateRequest, ServiceError, VerifyRequest,
+    any_session::StepItem, figures, models, scenarios, AnySessionRequest, PlannerService,
+    PropagateRequest, ServiceError, VerifyRequest,
 };
 
 /// `println!` that does not panic when stdout is closed (`zonoplan … | head`): the rest of
@@ -729,8 +729,21 @@ fn run(cli: Cli) -> Result<(), String> {
             svg,
             solver,
         } => {
-            let req: PlanRequest =
-                read_request::<PlanRequestJson, _>(&request, |w| solver.apply(&mut w.config))?;
+            let mut wire: PlanRequestJson = parse_json(&read_input(&request)?, &request)?;
+            solver.apply(&mut wire.config);
+            // A `core::generic` model takes its own planner, as POST /v1/plan does.
+            if let Some(kind) = models::kind_of(wire.config.as_ref()) {
+                let req = models::plan_request(kind, &wire).map_err(|e| e.to_string())?;
+                let reply = service.plan_model(&req, svg.is_some()).map_err(describe)?;
+                if let Some(path) = &svg {
+                    let figure = reply.svg.ok_or_else(|| {
+                        ServiceError::Internal("the plan figure was not drawn".into())
+                    });
+                    write_svg(path, figure)?;
+                }
+                return print_json(&reply.json);
+            }
+            let req = PlanRequest::try_from(wire).map_err(|e| e.to_string())?;
             let step = service.plan(&req).map_err(describe)?;
             reply(
                 &svg,
@@ -903,7 +916,7 @@ fn write_session_json(
 }
 
 /// A `core::generic` model's session (docs/motion-models.md): its summary, the JSON file
-/// when asked; the figure is the unicycle's.
+/// and the figure when asked.
 fn simulate_model(
     service: &PlannerService,
     name: &str,
@@ -914,22 +927,23 @@ fn simulate_model(
     let AnySessionRequest::Model { session, .. } = req else {
         return Err("not a generic model's session".into());
     };
-    if svg.is_some() {
-        return Err(format!(
-            "--svg draws the unicycle and ackermann models; {} session writes --json",
-            req.kind_with_article()
-        ));
-    }
     let (mode, include_plans) = (req.error_bound(), req.include_plans());
     let mut steps = Vec::new();
+    let mut raw = Vec::new();
     let outcome = service
         .run_any_session(req, |step| {
             if json.is_some() {
                 steps.push(step.json(mode, include_plans));
             }
+            if let (Some(_), StepItem::Model(step)) = (svg, step) {
+                raw.push(step);
+            }
             ControlFlow::Continue(())
         })
         .map_err(describe)?;
+    if let Some(path) = svg {
+        write_svg(path, figures::model_session_figure(session, &raw, &outcome))?;
+    }
     let m = &outcome.metrics;
     let preset = scenarios::get(name).map(|s| &s.spec);
     outln!(

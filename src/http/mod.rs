@@ -337,21 +337,18 @@ async fn plan(
     let svg = wants_svg(&headers);
     if let Some(kind) = models::kind_of(wire.config.as_ref()) {
         let invalid = |e: InvalidRequest| Problem::from(&ServiceError::from(e));
-        if svg {
-            return Err(invalid(InvalidRequest(vec![FieldViolation {
-                field: "/config/model/kind".into(),
-                message: format!(
-                    "the plan figure draws the unicycle and ackermann models; a {} plan replies as JSON",
-                    kind.as_str()
-                ),
-            }])));
-        }
         let req = models::plan_request(kind, &wire).map_err(invalid)?;
-        let reply = state
-            .plan_model(Transport::Http, req, None, Reply::json)
-            .await
-            .map_err(|e| Problem::from(&e))?;
-        return Ok(reply.into_response());
+        let reply = if svg {
+            state
+                .plan_model_figure(Transport::Http, req, None)
+                .await
+                .map(Reply::Svg)
+        } else {
+            state
+                .plan_model(Transport::Http, req, None, Reply::json)
+                .await
+        };
+        return Ok(reply.map_err(|e| Problem::from(&e))?.into_response());
     }
     let req = PlanRequest::try_from(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
     let mode = req.config.error_bound;

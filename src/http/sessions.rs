@@ -18,7 +18,7 @@ use crate::api::render;
 use crate::api::FieldViolation;
 use crate::core::config::ErrorBoundMode;
 use crate::core::session::{SessionOutcome, SessionStep};
-use crate::service::any_session::{AnySessionRequest, StepItem};
+use crate::service::any_session::{AnySessionRequest, ModelStepItem, StepItem};
 use crate::service::app::{SessionConsumer, Transport};
 use crate::service::runner::{Cancel, Slot};
 use crate::service::stream::{SessionEnd, SessionSink};
@@ -51,15 +51,6 @@ pub async fn run(
     };
     let req =
         AnySessionRequest::from_json(wire).map_err(|e| Problem::from(&ServiceError::from(e)))?;
-    if super::wants_svg(&headers) && !matches!(req, AnySessionRequest::Unicycle(_)) {
-        return Err(Problem::from(&too_large_or_invalid(
-            "/config/model/kind",
-            format!(
-                "the session figure draws the unicycle and ackermann models; {} session replies as JSON or NDJSON",
-                req.kind_with_article()
-            ),
-        )));
-    }
     let admission = state
         .admit(Transport::Http, None)
         .map_err(|e| Problem::from(&e))?;
@@ -79,7 +70,7 @@ pub async fn run(
     let guard = cancel.guard();
     let stop = move || cancel.is_cancelled();
     let reply = if super::wants_svg(&headers) {
-        let figure = Figure { steps: Vec::new() };
+        let figure = Figure::default();
         state
             .session(Transport::Http, req, &admission, stop, figure)
             .await
@@ -163,18 +154,21 @@ impl SessionConsumer for WholeJson {
     }
 }
 
-/// Figs. 6.1–6.3 of the whole run as one SVG document (bounded like the JSON reply).
+/// Figs. 6.1–6.3 of the whole run as one SVG document (bounded like the JSON reply): the
+/// unicycle's steps or a generic model's, whichever the run makes.
+#[derive(Default)]
 struct Figure {
     steps: Vec<SessionStep>,
+    model_steps: Vec<ModelStepItem>,
 }
 
 impl SessionConsumer for Figure {
     type Output = Reply;
 
     fn step(&mut self, step: StepItem, _: &mut Slot) -> Result<ControlFlow<()>, ServiceError> {
-        // The handler sends only the unicycle's sessions here.
-        if let StepItem::Unicycle(step) = step {
-            self.steps.push(step);
+        match step {
+            StepItem::Unicycle(step) => self.steps.push(step),
+            StepItem::Model(step) => self.model_steps.push(step),
         }
         Ok(ControlFlow::Continue(()))
     }
@@ -185,16 +179,14 @@ impl SessionConsumer for Figure {
         outcome: SessionOutcome,
         _: &mut Slot,
     ) -> Result<Reply, ServiceError> {
-        let AnySessionRequest::Unicycle(req) = req else {
-            return Err(too_large_or_invalid(
-                "/config/model/kind",
-                format!(
-                    "the session figure draws the unicycle and ackermann models, not {}",
-                    req.kind()
-                ),
-            ));
+        let svg = match req {
+            AnySessionRequest::Unicycle(req) => {
+                figures::session_figure(req, &self.steps, &outcome)?
+            }
+            AnySessionRequest::Model { session, .. } => {
+                figures::model_session_figure(session, &self.model_steps, &outcome)?
+            }
         };
-        let svg = figures::session_figure(req, &self.steps, &outcome)?;
         if svg.len() > MAX_SESSION_REPLY_BYTES {
             return Err(too_large_or_invalid(
                 "/duration",

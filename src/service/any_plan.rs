@@ -1,6 +1,9 @@
-//! One plan step of a `core::generic` model (`POST /v1/plan`, gRPC `Plan`), rendered.
+//! One plan step of a `core::generic` model (`POST /v1/plan`, gRPC `Plan`), rendered, and
+//! its figure when asked for (drawn from the step itself, which the reply does not keep).
 
-use super::models::{ModelPlanInput, ModelPlanRequest};
+use super::figures;
+use super::models::{ModelKind, ModelPlanInput, ModelPlanRequest};
+use super::ServiceError;
 use crate::api::json::PlanResponseJson;
 use crate::api::render;
 use crate::core::generic::planner::ModelPlanner;
@@ -9,10 +12,20 @@ use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::model::Model;
 use crate::core::planner::QpCounts;
 
+/// A model's plan as the wire has it, the QPs it solved, and its figure when asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelPlanReply {
+    pub json: PlanResponseJson,
+    pub counts: QpCounts,
+    pub svg: Option<String>,
+}
+
 fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     model: M,
+    kind: ModelKind,
     p: &ModelPlanInput<NX, NU>,
-) -> (PlanResponseJson, QpCounts) {
+    figure: bool,
+) -> Result<ModelPlanReply, ServiceError> {
     let mut planner = ModelPlanner::new(
         model,
         p.config.clone(),
@@ -23,16 +36,28 @@ fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     planner.set_warm_start(p.warm_start.clone());
     planner.set_previous_input(p.config.rates.and(p.previous_input));
     let step = planner.plan(&p.state);
-    (
-        render::model_plan(&step, p.config.error_bound),
-        step.qp_counts,
-    )
+    let svg = if figure {
+        Some(figures::model_plan_figure(kind, p, &step)?)
+    } else {
+        None
+    };
+    Ok(ModelPlanReply {
+        json: render::model_plan(&step, p.config.error_bound),
+        counts: step.qp_counts,
+        svg,
+    })
 }
 
-/// The plan of `req`, as the wire has it, and the QPs it solved.
-pub fn plan(req: &ModelPlanRequest) -> (PlanResponseJson, QpCounts) {
+/// The plan of `req`, as the wire has it, the QPs it solved and, with `figure`, its SVG
+/// figure (thesis Figs. 6.7–6.8).
+///
+/// # Errors
+/// `Internal` if the figure cannot be drawn.
+pub fn plan(req: &ModelPlanRequest, figure: bool) -> Result<ModelPlanReply, ServiceError> {
     match req {
-        ModelPlanRequest::Omni(p) => plan_with(Omni, p),
-        ModelPlanRequest::UnicycleDynamic(p) => plan_with(UnicycleDynamic, p),
+        ModelPlanRequest::Omni(p) => plan_with(Omni, ModelKind::Omni, p, figure),
+        ModelPlanRequest::UnicycleDynamic(p) => {
+            plan_with(UnicycleDynamic, ModelKind::UnicycleDynamic, p, figure)
+        }
     }
 }

@@ -26,6 +26,8 @@ use crate::core::model::omni::Omni;
 use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::planner::QpCounts;
 use crate::core::session::{Certificate, SessionOutcome, SessionStep};
+use crate::core::unicycle::State;
+use crate::plot::FigureStep;
 
 /// A validated POST /v1/sessions request of any model.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,10 +46,14 @@ pub enum StepItem {
     Model(ModelStepItem),
 }
 
-/// A generic model's step, rendered, with what the metrics count.
+/// A generic model's step, rendered, with what the metrics count and what the figure draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelStepItem {
     pub json: SessionStepJson,
+    /// The step without the model's types, for the session figure.
+    pub figure: FigureStep,
+    /// The true state's pose (x, y, θ) with `intersect`.
+    pub true_pose: Option<State>,
     pub certificate: Certificate,
     pub qp_solves: u32,
     pub qp_iterations: u32,
@@ -135,20 +141,6 @@ impl AnySessionRequest {
             Self::Unicycle(r) => r.spec.config.model.kind(),
             Self::Model { session, .. } => session.kind().as_str(),
         }
-    }
-
-    /// "an omni", "a unicycle_dynamic", …: how messages name the model.
-    pub fn kind_with_article(&self) -> String {
-        let kind = self.kind();
-        let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u'])
-            && kind != "unicycle"
-            && kind != "unicycle_dynamic"
-        {
-            "an"
-        } else {
-            "a"
-        };
-        format!("{article} {kind}")
     }
 
     /// Resolves the named scenario (default `"default"`), overlays the request and takes the
@@ -258,6 +250,16 @@ fn model_item<const NX: usize, const NU: usize>(
     let plan = &step.plan;
     ModelStepItem {
         json: render::model_session_step(step, mode, include_plans),
+        figure: FigureStep {
+            k: step.k,
+            time: step.time,
+            state: step.state.clone(),
+            control: step.control.as_slice().to_vec(),
+            applied: step.applied,
+            certificate: step.certificate,
+            clearance: step.clearance,
+        },
+        true_pose: step.true_state.as_ref().map(pose),
         certificate: step.certificate,
         qp_solves: plan.qp_solves,
         qp_iterations: plan.plan.iterations,

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use tokio::sync::watch;
 use tracing::field;
 
+use super::any_plan::ModelPlanReply;
 use super::gate::StepGate;
 use super::runner::{Admission, Runner, RunnerLimits, Slot};
 use super::stream::{self, SessionSink, StreamLimits};
@@ -310,15 +311,49 @@ impl AppState {
         client_deadline: Option<Duration>,
         finish: impl FnOnce(&PlanResponseJson) -> Result<T, ServiceError> + Send + 'static,
     ) -> Result<T, ServiceError> {
+        self.plan_model_then(transport, req, client_deadline, false, move |reply| {
+            finish(&reply.json)
+        })
+        .await
+    }
+
+    /// [`Self::plan_model`] answered with the plan's figure (thesis Figs. 6.7–6.8), drawn on
+    /// the slot: a figure is work like the plan.
+    ///
+    /// # Errors
+    /// As [`Self::plan_model`].
+    pub async fn plan_model_figure(
+        &self,
+        transport: Transport,
+        req: ModelPlanRequest,
+        client_deadline: Option<Duration>,
+    ) -> Result<String, ServiceError> {
+        self.plan_model_then(transport, req, client_deadline, true, |reply| {
+            reply
+                .svg
+                .ok_or_else(|| ServiceError::Internal("the plan figure was not drawn".into()))
+        })
+        .await
+    }
+
+    async fn plan_model_then<T: Send + 'static>(
+        &self,
+        transport: Transport,
+        req: ModelPlanRequest,
+        client_deadline: Option<Duration>,
+        figure: bool,
+        finish: impl FnOnce(ModelPlanReply) -> Result<T, ServiceError> + Send + 'static,
+    ) -> Result<T, ServiceError> {
         let metrics = self.metrics.clone();
         let admission = self.admit(transport, client_deadline)?;
         let out = self
             .run_as("plan", &admission, move |service, _| {
-                let (reply, counts) = service.plan_model(&req)?;
-                metrics.plan_compute.observe(reply.timing_us.total * 1e-6);
-                metrics.observe_qp(reply.solver.iterations, &reply.status);
-                metrics.observe_qp_counts(&counts);
-                finish(&reply)
+                let reply = service.plan_model(&req, figure)?;
+                let json = &reply.json;
+                metrics.plan_compute.observe(json.timing_us.total * 1e-6);
+                metrics.observe_qp(json.solver.iterations, &json.status);
+                metrics.observe_qp_counts(&reply.counts);
+                finish(reply)
             })
             .await;
         self.count_deadline(transport, &out);

@@ -24,13 +24,12 @@ pub mod world;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use crate::api::json::PlanResponseJson;
 use crate::core::conic::SolveOutcome;
 use crate::core::continuation::check_continuations;
 
 use crate::core::ccg::CcgError;
 use crate::core::mpc::QpSettings;
-use crate::core::planner::{PlanStep, QpCounts};
+use crate::core::planner::PlanStep;
 use crate::core::propagation::{propagate, Propagation, PropagationError};
 use crate::core::session::{run_session, SessionOutcome, SessionStep};
 use crate::core::verify::{verify_plan, VerifyError, VerifyReport};
@@ -211,16 +210,18 @@ impl PlannerService {
         )
     }
 
-    /// A `core::generic` model's plan step.
+    /// A `core::generic` model's plan step, with its figure when `figure` asks for it.
     ///
     /// # Errors
-    /// `DeadlineExceeded` when the time is gone; `Internal` for non-finite numbers.
+    /// `DeadlineExceeded` when the time is gone; `Internal` for non-finite numbers or a
+    /// figure that cannot be drawn.
     pub fn plan_model(
         &self,
         req: &ModelPlanRequest,
-    ) -> Result<(PlanResponseJson, QpCounts), ServiceError> {
-        let reply = any_plan::plan(req);
-        ensure_finite_json(&reply.0)?;
+        figure: bool,
+    ) -> Result<any_plan::ModelPlanReply, ServiceError> {
+        let reply = any_plan::plan(req, figure)?;
+        ensure_finite_json(&reply.json)?;
         Ok(reply)
     }
 

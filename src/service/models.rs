@@ -61,7 +61,7 @@ impl ModelKind {
     }
 
     /// The inputs' names, as messages name them.
-    fn inputs(self) -> &'static [&'static str] {
+    pub fn inputs(self) -> &'static [&'static str] {
         match self {
             Self::Omni => &["v_x", "v_y", "ω"],
             Self::UnicycleDynamic => &["a", "α"],

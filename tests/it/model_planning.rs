@@ -505,7 +505,8 @@ async fn the_models_over_rest_replies_and_faults_naming_their_fields() {
             );
         }
     }
-    // The figure draws the unicycle's sessions: a model's is refused by name.
+    // A model's session is drawn too (tests/it/model_figures.rs looks at the figure); a bad
+    // request for a figure is still refused by name.
     let reply = post_text(
         &server,
         "/v1/sessions",
@@ -513,8 +514,22 @@ async fn the_models_over_rest_replies_and_faults_naming_their_fields() {
         Some("image/svg+xml"),
     )
     .await;
+    assert_eq!(
+        (reply.status, reply.content_type.as_str()),
+        (200, "image/svg+xml"),
+        "{}",
+        reply.text
+    );
+    let reply = post_text(
+        &server,
+        "/v1/sessions",
+        json!({"scenario": "omni-doorway", "config": {"input_limits": {"dv_max": 1.0}}})
+            .to_string(),
+        Some("image/svg+xml"),
+    )
+    .await;
     assert_eq!(reply.status, 422, "{}", reply.text);
-    assert_eq!(pointers(&reply.json()), ["/config/model/kind"]);
+    assert_eq!(pointers(&reply.json()), ["/config/input_limits"]);
     server.stop().await;
 }
 
