@@ -24,7 +24,7 @@ use zonoplan::plot::{
 
 use crate::support::requests::{core_session, scenario_request, session_request};
 use crate::support::sample::segment_distance;
-use crate::support::svg::{filled_polygons, render_svg};
+use crate::support::svg::{centroid, filled_polygons, hex, render_svg};
 
 // ---------------------------------------------------------------- data from the real core
 
@@ -810,19 +810,6 @@ fn sets_figure_draws_plain_polygons_and_points() {
 }
 
 // ---------------------------------------------------------------- obstacles and paths
-
-/// A colour as plotters writes it into the SVG.
-fn hex(c: Rgb) -> String {
-    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
-}
-
-fn centroid(points: &[(f64, f64)]) -> (f64, f64) {
-    let n = points.len() as f64;
-    let (x, y) = points
-        .iter()
-        .fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
-    (x / n, y / n)
-}
 
 /// Where the panel shows each obstacle at each of `times` (a still one at the first), as
 /// fills in drawing order: (region, colour, opacity); a position outside the view has none.

@@ -37,3 +37,17 @@ pub fn filled_polygons(svg: &str, fill: &str) -> Vec<(f64, Vec<(f64, f64)>)> {
         })
         .collect()
 }
+
+/// A colour as plotters writes it into the SVG.
+pub fn hex(c: zonoplan::plot::Rgb) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// The mean of pixel points (a centrally symmetric polygon's vertices: its centre).
+pub fn centroid(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (x, y) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
+    (x / n, y / n)
+}
