@@ -411,13 +411,13 @@ def placed(vertices, pose):
 
 
 def assert_generic_controls(page: Page, model: str):
-    """The unicycle-only controls are off, with the note saying why."""
+    """The unicycle-only controls are off, with the note saying why; the figure is on."""
     expect(page.locator("#model-select")).to_have_value(model)
     note = page.locator("#model-note")
     expect(note).to_be_visible()
-    expect(note).to_contain_text("SVG figure")
+    expect(note).not_to_contain_text("SVG figure")
     expect(note).to_contain_text("passive safety")
-    expect(page.locator("#download-svg")).to_be_disabled()
+    expect(page.locator("#download-svg")).to_be_enabled()
     expect(page.locator("#passive-toggle")).to_be_disabled()
     expect(page.locator("#passive-toggle")).not_to_be_checked()
     expect(page.locator("#mode-select option[value='thesis']")).to_be_disabled()
@@ -467,6 +467,13 @@ def test_omni_doorway_runs_from_the_page_with_its_inputs_and_body(page: Page):
         want = placed(vertices, step["state"]["center"])
         got = body_points(page, step["k"])
         assert all(abs(a - b) < 1e-9 for p, q in zip(got, want) for a, b in zip(p, q)), (step["k"], got, want)
+    # The figure of the same run, the model named and its inputs charted.
+    with page.expect_download() as d:
+        page.click("#download-svg")
+    figure = Path(d.value.path()).read_text()
+    assert "</svg>" in figure
+    assert "Closed-loop session (omni)" in figure
+    assert "lateral speed v_y" in figure
     assert page.console_errors == []
     page.requests.assert_same_origin()
 

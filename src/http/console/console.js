@@ -148,8 +148,9 @@ function passiveSafety() {
 }
 
 /** Each control for the models that have it: the wheelbase and steering for the car;
- * passive safety, the thesis error bound and the SVG figure for the unicycle's planner
- * (omni and unicycle_dynamic refuse them, naming the field), with a note saying so. */
+ * passive safety and the thesis error bound for the unicycle's planner (omni and
+ * unicycle_dynamic refuse them, naming the field), with a note saying so. The SVG figure
+ * is every model's. */
 function showModel() {
   const kind = picked();
   const car = kind === "ackermann";
@@ -163,8 +164,6 @@ function showModel() {
   if (other) $("passive-toggle").checked = false;
   $("passive-toggle").disabled = other;
   $("passive-horizon").disabled = other;
-  $("download-svg").disabled = other;
-  $("download-svg").title = other ? "The server draws figures of the unicycle and ackermann models only" : "";
   const note = $("model-note");
   note.hidden = !other;
   if (!other) return;
@@ -175,7 +174,7 @@ function showModel() {
   const source = from === kind ? "the preset's" : `the default; of this ${from} preset the run keeps the world, step, horizon and footprint`;
   note.textContent =
     `Inputs ${inputs}, U = ${u} (${source}). ` +
-    "Off for this model (the unicycle planner's only): passive safety, acceleration limits, the thesis error bound, the SVG figure.";
+    "Off for this model (the unicycle planner's only): passive safety, acceleration limits, the thesis error bound.";
 }
 
 /** `config.model`: the page's choice when it differs from the preset's unicycle default
@@ -454,7 +453,6 @@ const jsonBlob = (v) => new Blob([JSON.stringify(v, null, 1)], { type: "applicat
 
 async function downloadFigure() {
   clearError();
-  if (generic()) return; // the button is disabled: the server draws no figure of these models
   const body = { ...request(), include_plans: false };
   try {
     download(`${preset.name}-${body.config.error_bound}.svg`, await figure("/v1/sessions", body));
