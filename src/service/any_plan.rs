@@ -1,14 +1,24 @@
-//! One plan step of a `core::generic` model (`POST /v1/plan`, gRPC `Plan`), rendered.
+//! One plan step of a `core::generic` model (`POST /v1/plan`, gRPC `Plan`), rendered, and
+//! its figure when asked for (drawn from the step itself, which the reply does not keep).
 
-use super::models::{self, ModelPlanInput, ModelPlanRequest};
-use super::request::{InvalidRequest, PlanRequest};
-use crate::api::json::{PlanRequestJson, PlanResponseJson};
+use super::figures;
+use super::models::{ModelKind, ModelPlanInput, ModelPlanRequest};
+use super::ServiceError;
+use crate::api::json::PlanResponseJson;
 use crate::api::render;
 use crate::core::generic::planner::ModelPlanner;
 use crate::core::model::omni::Omni;
 use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::model::Model;
 use crate::core::planner::QpCounts;
+
+/// A model's plan as the wire has it, the QPs it solved, and its figure when asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelPlanReply {
+    pub json: PlanResponseJson,
+    pub counts: QpCounts,
+    pub svg: Option<String>,
+}
 
 /// The planner of one plan request, its time, warm start and last applied input set.
 pub(super) fn planner_for<M: Model<NX, NU>, const NX: usize, const NU: usize>(
@@ -29,38 +39,33 @@ pub(super) fn planner_for<M: Model<NX, NU>, const NX: usize, const NU: usize>(
 
 fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     model: M,
+    kind: ModelKind,
     p: &ModelPlanInput<NX, NU>,
-) -> (PlanResponseJson, QpCounts) {
+    figure: bool,
+) -> Result<ModelPlanReply, ServiceError> {
     let step = planner_for(model, p).plan(&p.state);
-    (
-        render::model_plan(&step, p.config.error_bound),
-        step.qp_counts,
-    )
+    let svg = if figure {
+        Some(figures::model_plan_figure(kind, p, &step)?)
+    } else {
+        None
+    };
+    Ok(ModelPlanReply {
+        json: render::model_plan(&step, p.config.error_bound),
+        counts: step.qp_counts,
+        svg,
+    })
 }
 
-/// The plan of `req`, as the wire has it, and the QPs it solved.
-pub fn plan(req: &ModelPlanRequest) -> (PlanResponseJson, QpCounts) {
+/// The plan of `req`, as the wire has it, the QPs it solved and, with `figure`, its SVG
+/// figure (thesis Figs. 6.7–6.8).
+///
+/// # Errors
+/// `Internal` if the figure cannot be drawn.
+pub fn plan(req: &ModelPlanRequest, figure: bool) -> Result<ModelPlanReply, ServiceError> {
     match req {
-        ModelPlanRequest::Omni(p) => plan_with(Omni, p),
-        ModelPlanRequest::UnicycleDynamic(p) => plan_with(UnicycleDynamic, p),
-    }
-}
-
-/// A checked plan request of any model (the CLI's `plan`; the transports dispatch on
-/// [`models::kind_of`] themselves, before the compute slot).
-#[derive(Debug, Clone)]
-pub enum AnyPlanRequest {
-    Unicycle(PlanRequest),
-    Model(ModelPlanRequest),
-}
-
-impl TryFrom<PlanRequestJson> for AnyPlanRequest {
-    type Error = InvalidRequest;
-
-    fn try_from(r: PlanRequestJson) -> Result<Self, Self::Error> {
-        match models::kind_of(r.config.as_ref()) {
-            Some(kind) => models::plan_request(kind, &r).map(Self::Model),
-            None => PlanRequest::try_from(r).map(Self::Unicycle),
+        ModelPlanRequest::Omni(p) => plan_with(Omni, ModelKind::Omni, p, figure),
+        ModelPlanRequest::UnicycleDynamic(p) => {
+            plan_with(UnicycleDynamic, ModelKind::UnicycleDynamic, p, figure)
         }
     }
 }

@@ -245,7 +245,7 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         step: h,
         check_truth: intersect,
         failure: spec.failure.map(|f| (f, cfg.horizon)),
-        passive_safety: None,
+        passive_safety: cfg.passive.as_ref().map(|p| p.resolved()),
         path: spec.path.as_ref(),
         start: [c0[0], c0[1]],
     });
