@@ -659,7 +659,7 @@ paths:
         along u* with the `sound` remainder over all of U, and membership is proved by each
         sample's coefficients in the set's generators (the exact LP decides where that proof
         fails, at most 2 000 samples a request). `passive: true` runs all four failures
-        (`brake` included) over N·h; at most 2 000 000 flows (422 at `/passive`).
+        (`brake` included) over N·h; at most 2 000 000 of the dynamic unicycle's flows, 20 000 000 of omni's (422 at `/passive`).
         `unicycle_dynamic`'s default is 2 000 samples (its flow costs ten times more).
       requestBody:
         required: true

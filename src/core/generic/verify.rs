@@ -46,8 +46,9 @@ use crate::core::zonotope::Zonotope;
 /// The most containment LPs one check may solve (each a few milliseconds at the largest
 /// sets): only samples the coefficient proof cannot place need one.
 pub const MAX_LPS: usize = 2_000;
-/// The most flows of a model's passive check: about a second of the dynamic unicycle's.
-pub const MAX_MODEL_FLOWS: u64 = 2_000_000;
+/// The most work of a model's passive check, its flows weighed by `Model::FLOW_WORK`:
+/// about a second (2 000 000 of the dynamic unicycle's flows, 20 000 000 of omni's).
+pub const MAX_CONTINUATION_WORK: u64 = 80_000_000;
 /// Relative size of a residual on an axis with no column of L_j that still counts as zero.
 const RESIDUAL_TOL: f64 = 1e-12;
 
@@ -501,7 +502,8 @@ pub fn verify_model_plan<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
 ///   from the input before (u_{k+j−1}, or the plan's first at j = 0).
 ///
 /// # Errors
-/// `TooManyFlows` above [`MAX_MODEL_FLOWS`]; `PlanMismatch` without a plan.
+/// `TooManyFlows` above [`MAX_CONTINUATION_WORK`] (flows weighed by `Model::FLOW_WORK`);
+/// `PlanMismatch` without a plan.
 #[allow(clippy::too_many_arguments)]
 pub fn check_model_continuations<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
     model: &M,
@@ -524,11 +526,9 @@ pub fn check_model_continuations<M: Vehicle<NX, NU>, const NX: usize, const NU: 
     let work = per_set
         .saturating_mul(predicted.len() as u64)
         .saturating_mul(passive.failures.len() as u64);
-    if work > MAX_MODEL_FLOWS {
-        return Err(VerifyError::TooManyFlows {
-            work,
-            max: MAX_MODEL_FLOWS,
-        });
+    let most = MAX_CONTINUATION_WORK / M::FLOW_WORK;
+    if work > most {
+        return Err(VerifyError::TooManyFlows { work, max: most });
     }
     let total = samples * predicted.len() * passive.failures.len();
     let mut done = 0;
