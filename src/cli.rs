@@ -18,7 +18,7 @@ use crate::api::render;
 use crate::core::config::QpSolverKind;
 use crate::core::passive::{passive_safety, PassiveReport};
 use crate::core::session::{FailureMode, SessionMetrics};
-use crate::service::request::{PlanRequest, SessionRequest};
+use crate::service::request::PlanRequest;
 use crate::service::{
     any_session::StepItem, figures, models, scenarios, AnySessionRequest, AnyVerifyRequest,
     PlannerService, PropagateRequest, ServiceError,
@@ -1263,15 +1263,25 @@ fn verify_passive(
             };
             measure.apply(&mut req);
             args.apply(&mut req.config);
-            let req = SessionRequest::from_json(req).map_err(|e| e.to_string())?;
+            let req = AnySessionRequest::from_json(req).map_err(|e| e.to_string())?;
+            // The unicycle's sessions, or a `core::generic` model's (its own planner).
+            let (horizon, step, steps, update, planned) = match &req {
+                AnySessionRequest::Unicycle(r) => {
+                    let c = &r.spec.config;
+                    let (k, u) = (r.spec.steps(), r.spec.update);
+                    (c.horizon, c.step, k, u, c.passive_safety.clone())
+                }
+                AnySessionRequest::Model { session, .. } => {
+                    let (n, h) = session.horizon_and_step();
+                    let (k, u) = (session.steps(), session.update());
+                    (n, h, k, u, session.passive_safety())
+                }
+            };
             spec_line = format!(
-                "scenario {name}: N = {}, h = {} s, K = {}, measurement {}",
-                req.spec.config.horizon,
-                req.spec.config.step,
-                req.spec.steps(),
-                req.spec.update.as_str()
+                "scenario {name}: N = {horizon}, h = {step} s, K = {steps}, measurement {}",
+                update.as_str()
             );
-            let label = match &req.spec.config.passive_safety {
+            let label = match &planned {
                 Some(p) if *passive => format!(
                     "{} + passive ({}; T = {} s)",
                     bound.as_str(),
@@ -1287,7 +1297,12 @@ fn verify_passive(
                 ),
                 _ => bound.as_str().to_owned(),
             };
-            let report = passive_safety(&req.spec, Default::default(), &modes);
+            let report = match &req {
+                AnySessionRequest::Unicycle(r) => {
+                    passive_safety(&r.spec, Default::default(), &modes)
+                }
+                AnySessionRequest::Model { session, .. } => session.passive_report(&modes),
+            };
             reports.push((label, report));
         }
     }

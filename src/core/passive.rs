@@ -20,9 +20,12 @@
 
 use std::ops::ControlFlow;
 
+use super::config::PassiveSafety;
 use super::conic::SolveOutcome;
 use super::mpc::QpSettings;
-use super::session::{min_opt, run_session, Certificate, Failure, FailureMode, SessionSpec};
+use super::session::{
+    min_opt, run_session, Certificate, Failure, FailureMetrics, FailureMode, SessionSpec,
+};
 
 /// What claims a failure run safe for the window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,13 +57,13 @@ impl Cover {
 /// What covers a failure of `mode` at `at_step`, from the certificates and plan outcomes of
 /// the steps before it (and the failure step's plan).
 fn cover(
-    spec: &SessionSpec,
+    passive: Option<&PassiveSafety>,
     mode: FailureMode,
     at_step: usize,
     certificates: &[Certificate],
     outcomes: &[SolveOutcome],
 ) -> Cover {
-    let Some(passive) = &spec.config.passive_safety else {
+    let Some(passive) = passive else {
         return Cover::Uncovered("none: planned without passive safety");
     };
     if !passive.has(mode) {
@@ -138,26 +141,46 @@ pub struct PassiveReport {
     pub rows: Vec<PassiveRow>,
 }
 
-/// Runs the spec once per failure step and mode.
-pub fn passive_safety(
-    spec: &SessionSpec,
-    settings: QpSettings,
+/// One failure run as the report reads it: every step's certificate and plan outcome, and
+/// the session's failure metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailureRun {
+    pub certificates: Vec<Certificate>,
+    pub outcomes: Vec<SolveOutcome>,
+    pub failure: Option<FailureMetrics>,
+}
+
+/// What the report needs of a session spec of any model.
+#[derive(Debug, Clone, Copy)]
+pub struct ReportSetup<'a> {
+    /// The passive-safety constraint the plans were made under.
+    pub passive: Option<&'a PassiveSafety>,
+    /// N and h.
+    pub horizon: usize,
+    pub step: f64,
+    /// K, the session's steps.
+    pub steps: usize,
+}
+
+/// Runs `run` once per failure step and mode (the session with that failure) and reports
+/// them: the unicycle's [`passive_safety`], and any model's (`core::generic::passive`).
+pub fn report(
+    setup: ReportSetup<'_>,
     modes: &[FailureMode],
+    mut run: impl FnMut(Failure) -> FailureRun,
 ) -> PassiveReport {
-    let steps = spec.steps();
-    let mut rows = Vec::with_capacity(steps * modes.len());
+    let mut rows = Vec::with_capacity(setup.steps * modes.len());
     for &mode in modes {
-        for at_step in 0..steps {
-            let mut run = spec.clone();
-            run.failure = Some(Failure { at_step, mode });
-            let (mut certificates, mut outcomes) = (Vec::new(), Vec::new());
-            let outcome = run_session(&run, settings, |step| {
-                certificates.push(step.certificate);
-                outcomes.push(step.status);
-                ControlFlow::Continue(())
-            });
-            let cover = cover(spec, mode, at_step, &certificates, &outcomes);
-            let Some(f) = outcome.metrics.failure else {
+        for at_step in 0..setup.steps {
+            let trace = run(Failure { at_step, mode });
+            let cover = cover(
+                setup.passive,
+                mode,
+                at_step,
+                &trace.certificates,
+                &trace.outcomes,
+            );
+            let Some(f) = trace.failure else {
                 continue;
             };
             let clear = |d: Option<f64>| d.is_none_or(|d| d >= 0.0);
@@ -175,14 +198,42 @@ pub fn passive_safety(
             });
         }
     }
-    let cfg = &spec.config;
-    let passive = cfg.passive_safety.as_ref();
     PassiveReport {
-        horizon: passive.map_or(cfg.horizon, |p| p.steps(cfg.step)),
-        failure_horizon: passive.map(|p| p.horizon),
-        steps,
+        horizon: setup.passive.map_or(setup.horizon, |p| p.steps(setup.step)),
+        failure_horizon: setup.passive.map(|p| p.horizon),
+        steps: setup.steps,
         rows,
     }
+}
+
+/// Runs the spec once per failure step and mode.
+pub fn passive_safety(
+    spec: &SessionSpec,
+    settings: QpSettings,
+    modes: &[FailureMode],
+) -> PassiveReport {
+    let cfg = &spec.config;
+    let setup = ReportSetup {
+        passive: cfg.passive_safety.as_ref(),
+        horizon: cfg.horizon,
+        step: cfg.step,
+        steps: spec.steps(),
+    };
+    report(setup, modes, |failure| {
+        let mut run = spec.clone();
+        run.failure = Some(failure);
+        let (mut certificates, mut outcomes) = (Vec::new(), Vec::new());
+        let outcome = run_session(&run, settings, |step| {
+            certificates.push(step.certificate);
+            outcomes.push(step.status);
+            ControlFlow::Continue(())
+        });
+        FailureRun {
+            certificates,
+            outcomes,
+            failure: outcome.metrics.failure,
+        }
+    })
 }
 
 impl PassiveReport {

@@ -157,6 +157,38 @@ impl ModelSession {
             Self::UnicycleDynamic(s) => (s.config.horizon, s.config.step),
         }
     }
+
+    pub fn update(&self) -> crate::core::session::MeasurementUpdate {
+        match self {
+            Self::Omni(s) => s.update,
+            Self::UnicycleDynamic(s) => s.update,
+        }
+    }
+
+    /// The passive-safety constraint its plans are made under.
+    pub fn passive_safety(&self) -> Option<crate::core::config::PassiveSafety> {
+        match self {
+            Self::Omni(s) => s.config.passive.as_ref().map(|p| p.resolved()),
+            Self::UnicycleDynamic(s) => s.config.passive.as_ref().map(|p| p.resolved()),
+        }
+    }
+
+    /// The passive-safety report: the session once per failure step and mode
+    /// (`core::generic::passive`).
+    pub fn passive_report(
+        &self,
+        modes: &[crate::core::session::FailureMode],
+    ) -> crate::core::passive::PassiveReport {
+        use crate::core::generic::passive::model_passive_report;
+        match self {
+            Self::Omni(s) => model_passive_report(&crate::core::model::omni::Omni, s, modes),
+            Self::UnicycleDynamic(s) => model_passive_report(
+                &crate::core::model::unicycle_dynamic::UnicycleDynamic,
+                s,
+                modes,
+            ),
+        }
+    }
 }
 
 /// The defaults of a model's config where the request is silent.

@@ -222,3 +222,63 @@ async fn passive_safety_over_rest_for_the_models() {
     assert_eq!(reply.parts().0, 422);
     assert_eq!(pointers(&reply.json()), ["/config/passive_safety"]);
 }
+
+#[test]
+fn the_passive_report_runs_every_failure_step_of_a_model_s_session() {
+    use zonoplan::api::json::SessionRequestJson;
+    use zonoplan::core::generic::passive::model_passive_report;
+    use zonoplan::service::models::ModelSession;
+    use zonoplan::service::AnySessionRequest;
+
+    let session = |body: Value| match AnySessionRequest::from_json(
+        serde_json::from_value::<SessionRequestJson>(body).unwrap(),
+    )
+    .unwrap()
+    {
+        AnySessionRequest::Model { session, .. } => session,
+        AnySessionRequest::Unicycle(_) => panic!("a model's preset"),
+    };
+    // The omni base in the doorway: standing or stuck, it touches nothing for N steps.
+    let ModelSession::Omni(spec) = session(json!({"scenario": "omni-doorway", "duration": 3.0}))
+    else {
+        panic!()
+    };
+    let modes = [FailureMode::Zero, FailureMode::Stuck];
+    let r = model_passive_report(&Omni, &spec, &modes);
+    assert_eq!((r.steps, r.horizon, r.rows.len()), (30, 20, 60));
+    for s in r.summary() {
+        println!(
+            "  omni-doorway / {}: safe for N in {} of {} runs, least clearance {:?}",
+            s.mode.as_str(),
+            s.safe_horizon,
+            s.runs,
+            s.min_true_clearance_horizon
+        );
+        assert_eq!((s.safe_horizon, s.covered), (s.runs, 0));
+    }
+    // The dynamic unicycle planned to survive a coast and a stuck actuator for 0.5 s: every
+    // run is covered by a plan (but `stuck` at k_f = 0, which holds u*, no plan's input), and
+    // none of them is unsafe over its window.
+    let body = json!({
+        "scenario": "dynamic-discs",
+        "duration": 3.0,
+        "config": {"passive_safety": {"failures": ["zero", "stuck"], "horizon": 0.5}},
+    });
+    let ModelSession::UnicycleDynamic(spec) = session(body) else {
+        panic!()
+    };
+    let r = model_passive_report(&UnicycleDynamic, &spec, &modes);
+    assert_eq!((r.horizon, r.failure_horizon), (5, Some(0.5)));
+    for s in r.summary() {
+        println!(
+            "  dynamic-discs + passive / {}: covered {} of {}, unsafe {}, least clearance {:?}",
+            s.mode.as_str(),
+            s.covered,
+            s.runs,
+            s.covered_unsafe,
+            s.min_true_clearance_horizon
+        );
+        let at_start = usize::from(s.mode == FailureMode::Stuck);
+        assert_eq!((s.covered + at_start, s.covered_unsafe), (s.runs, 0));
+    }
+}

@@ -19,6 +19,7 @@
 
 pub mod fail_safe;
 pub mod mpc;
+pub mod passive;
 pub mod planner;
 pub mod session;
 pub mod verify;

@@ -244,7 +244,10 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         world: world.clone(),
         step: h,
         check_truth: intersect,
-        failure: spec.failure.map(|f| (f, cfg.horizon)),
+        // The window the failure metrics watch: N, or ⌈T/h⌉ under passive safety.
+        failure: spec
+            .failure
+            .map(|f| (f, cfg.passive.as_ref().map_or(cfg.horizon, |p| p.steps(h)))),
         passive_safety: cfg.passive.as_ref().map(|p| p.resolved()),
         path: spec.path.as_ref(),
         start: [c0[0], c0[1]],
