@@ -358,16 +358,41 @@ impl Target {
     }
 }
 
-/// Counts of one kind of samples.
-struct Tally {
-    inside: Vec<usize>,
-    excursion: Vec<f64>,
-    max_gauge: Vec<f64>,
-    crossings: usize,
+/// Counts of one kind of samples, per set (every model's check: `core::generic::verify`
+/// counts its own samples in it).
+pub(crate) struct Tally {
+    pub(crate) inside: Vec<usize>,
+    pub(crate) excursion: Vec<f64>,
+    pub(crate) max_gauge: Vec<f64>,
+    pub(crate) crossings: usize,
+}
+
+/// The figures of every horizon index from the two kinds' counts of `samples` each.
+pub(crate) fn horizon_checks(
+    planned: Option<&Tally>,
+    tube: &Tally,
+    samples: usize,
+) -> Vec<HorizonCheck> {
+    let fraction = |count: usize| count as f64 / samples as f64;
+    (0..tube.inside.len())
+        .map(|j| {
+            let excursion_planned = planned.map(|t| t.excursion[j]);
+            HorizonCheck {
+                j,
+                inside_planned: planned.map(|t| fraction(t.inside[j])),
+                inside_tube: fraction(tube.inside[j]),
+                worst_excursion: tube.excursion[j].max(excursion_planned.unwrap_or(0.0)),
+                excursion_planned,
+                excursion_tube: tube.excursion[j],
+                max_gauge_planned: planned.map(|t| t.max_gauge[j]),
+                max_gauge_tube: tube.max_gauge[j],
+            }
+        })
+        .collect()
 }
 
 impl Tally {
-    fn new(sets: usize) -> Self {
+    pub(crate) fn new(sets: usize) -> Self {
         Self {
             inside: vec![0; sets],
             excursion: vec![0.0; sets],
@@ -635,23 +660,7 @@ pub fn verify_plan(
         );
     }
 
-    let fraction = |count: usize| count as f64 / s as f64;
-    let by_j = (0..tube_targets.len())
-        .map(|j| {
-            let p = planned_tally.as_ref();
-            let excursion_planned = p.map(|t| t.excursion[j]);
-            HorizonCheck {
-                j,
-                inside_planned: p.map(|t| fraction(t.inside[j])),
-                inside_tube: fraction(tube_tally.inside[j]),
-                worst_excursion: tube_tally.excursion[j].max(excursion_planned.unwrap_or(0.0)),
-                excursion_planned,
-                excursion_tube: tube_tally.excursion[j],
-                max_gauge_planned: p.map(|t| t.max_gauge[j]),
-                max_gauge_tube: tube_tally.max_gauge[j],
-            }
-        })
-        .collect();
+    let by_j = horizon_checks(planned_tally.as_ref(), &tube_tally, s);
     let wall_crossings_planned = planned_tally.as_ref().map(|t| t.crossings);
     Ok(VerifyReport {
         samples: s,

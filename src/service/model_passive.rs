@@ -74,16 +74,9 @@ pub fn passive<const NX: usize, const NU: usize>(
             _ => ok = false,
         }
     }
-    let default_t = cfg.horizon as f64 * cfg.step;
-    let most = limits::MAX_PASSIVE_STEPS as f64 * cfg.step;
-    let horizon = match p.horizon {
-        Some(t) => {
-            let t = v.positive(&format!("{field}/horizon"), t, most);
-            ok &= t.is_some();
-            t.unwrap_or(default_t)
-        }
-        None => default_t.min(most),
-    };
+    let horizon = super::request::passive_horizon(v, field, p.horizon, (cfg.horizon, cfg.step));
+    ok &= horizon.is_some();
+    let horizon = horizon.unwrap_or(cfg.horizon as f64 * cfg.step);
     failures.sort_by_key(|(m, _)| FailureMode::KNOWN.iter().position(|k| k == m));
     ok.then_some(ModelPassive { failures, horizon })
 }

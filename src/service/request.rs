@@ -405,17 +405,9 @@ fn passive_safety(
         }
         None => modes.extend(FailureMode::ALL),
     }
-    let default_t = cfg.horizon as f64 * cfg.step;
-    let most = limits::MAX_PASSIVE_STEPS as f64 * cfg.step;
-    let horizon = match p.horizon {
-        Some(t) => {
-            let t = v.positive(&format!("{field}/horizon"), t, most);
-            ok &= t.is_some();
-            t.unwrap_or(default_t)
-        }
-        None if default_t <= most => default_t,
-        None => most,
-    };
+    let horizon = passive_horizon(v, field, p.horizon, (cfg.horizon, cfg.step));
+    ok &= horizon.is_some();
+    let horizon = horizon.unwrap_or(cfg.horizon as f64 * cfg.step);
     if cfg.error_bound == ErrorBoundMode::Thesis {
         v.push(
             field,
@@ -431,6 +423,21 @@ fn passive_safety(
         ok = false;
     }
     ok.then(|| PassiveSafety::new(&modes, horizon))
+}
+
+/// `passive_safety.horizon` T of a plan of N steps of h: given, in (0, 64 h]; else N·h (at
+/// most 64 h). `None` (the fault pushed to `v`) when out of range.
+pub(super) fn passive_horizon(
+    v: &mut Violations,
+    field: &str,
+    given: Option<f64>,
+    (horizon, step): (usize, f64),
+) -> Option<f64> {
+    let most = limits::MAX_PASSIVE_STEPS as f64 * step;
+    match given {
+        Some(t) => v.positive(&format!("{field}/horizon"), t, most),
+        None => Some((horizon as f64 * step).min(most)),
+    }
 }
 
 /// The passive-safety rows of a plan in `world` under `cfg` stay within

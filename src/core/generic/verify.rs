@@ -36,9 +36,8 @@ use crate::core::continuation::ContinuationCheck;
 use crate::core::halfspace::Polygon;
 use crate::core::interval::Interval;
 use crate::core::verify::{
-    check_deadline, check_sampling, crosses, random_vertex, uniform_coefficients, vertex,
-    vertex_count_within, HorizonCheck, Sampling, VerifyError, VerifyReport, MAX_WORK,
-    MEMBERSHIP_TOL,
+    check_deadline, check_sampling, crosses, horizon_checks, random_vertex, uniform_coefficients,
+    vertex, vertex_count_within, Sampling, VerifyError, VerifyReport, MAX_WORK, MEMBERSHIP_TOL,
 };
 use crate::core::world::World;
 use crate::core::zonotope::Zonotope;
@@ -121,22 +120,16 @@ impl<const NX: usize> Target<NX> {
     }
 }
 
-/// Counts of one kind of samples, per set.
+/// Counts of one kind of samples, and the LPs they needed.
 struct Tally {
-    inside: Vec<usize>,
-    excursion: Vec<f64>,
-    max_gauge: Vec<f64>,
-    crossings: usize,
+    counts: crate::core::verify::Tally,
     lps: usize,
 }
 
 impl Tally {
     fn new(sets: usize) -> Self {
         Self {
-            inside: vec![0; sets],
-            excursion: vec![0.0; sets],
-            max_gauge: vec![0.0; sets],
-            crossings: 0,
+            counts: crate::core::verify::Tally::new(sets),
             lps: 0,
         }
     }
@@ -163,9 +156,10 @@ impl Tally {
                     .map_err(|e| VerifyError::Containment(e.to_string()))?
             }
         };
-        self.max_gauge[j] = self.max_gauge[j].max(gauge);
+        let c = &mut self.counts;
+        c.max_gauge[j] = c.max_gauge[j].max(gauge);
         if gauge <= 1.0 + MEMBERSHIP_TOL {
-            self.inside[j] += 1;
+            c.inside[j] += 1;
         } else {
             if target.polygon.is_none() {
                 target.polygon = Some(Polygon::projection(&target.set, [0, 1])?);
@@ -174,7 +168,7 @@ impl Tally {
                 .polygon
                 .as_ref()
                 .map_or(0.0, |p| p.distance([x[0], x[1]]));
-            self.excursion[j] = self.excursion[j].max(d);
+            c.excursion[j] = c.excursion[j].max(d);
         }
         Ok(())
     }
@@ -268,7 +262,7 @@ fn trajectory<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
             next_coefficients(zeta, g, &targets[j + 1], &x)
         });
     }
-    tally.crossings += usize::from(crossed);
+    tally.counts.crossings += usize::from(crossed);
     Ok(())
 }
 
@@ -457,24 +451,9 @@ pub fn verify_model_plan<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
         trajectory(model, start(xi), input, &mut targets, &around, &mut tally)?;
     }
 
-    let fraction = |count: usize| count as f64 / s as f64;
-    let by_j = (0..targets.len())
-        .map(|j| {
-            let p = planned_tally.as_ref();
-            let excursion_planned = p.map(|t| t.excursion[j]);
-            HorizonCheck {
-                j,
-                inside_planned: p.map(|t| fraction(t.inside[j])),
-                inside_tube: fraction(tally.inside[j]),
-                worst_excursion: tally.excursion[j].max(excursion_planned.unwrap_or(0.0)),
-                excursion_planned,
-                excursion_tube: tally.excursion[j],
-                max_gauge_planned: p.map(|t| t.max_gauge[j]),
-                max_gauge_tube: tally.max_gauge[j],
-            }
-        })
-        .collect();
-    let wall_crossings_planned = planned_tally.as_ref().map(|t| t.crossings);
+    let planned_counts = planned_tally.as_ref().map(|t| &t.counts);
+    let by_j = horizon_checks(planned_counts, &tally.counts, s);
+    let wall_crossings_planned = planned_counts.map(|t| t.crossings);
     Ok(VerifyReport {
         samples: s,
         seed: sampling.seed,
@@ -483,9 +462,9 @@ pub fn verify_model_plan<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
         tube_mode: ErrorBoundMode::Sound,
         tube: tube_sets,
         by_j,
-        wall_crossings: tally.crossings + wall_crossings_planned.unwrap_or(0),
+        wall_crossings: tally.counts.crossings + wall_crossings_planned.unwrap_or(0),
         wall_crossings_planned,
-        wall_crossings_tube: tally.crossings,
+        wall_crossings_tube: tally.counts.crossings,
         continuations: None,
     })
 }
