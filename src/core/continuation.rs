@@ -40,6 +40,37 @@ pub struct ContinuationCheck {
     pub first_crossing: Option<(usize, f64)>,
 }
 
+/// The exact flows a check of `passive`'s failures evaluates from `sets` predicted sets,
+/// `samples` starts each, `instants` per step of h (at most ⌈T/h⌉ + 1 steps a run).
+pub(crate) fn flows(
+    passive: &PassiveSafety,
+    h: f64,
+    (samples, instants): (usize, usize),
+    sets: usize,
+) -> u64 {
+    let m = passive.steps(h);
+    (samples as u64)
+        .saturating_mul(((m + 1) * instants.max(1) + 1) as u64)
+        .saturating_mul(sets as u64)
+        .saturating_mul(passive.failures.len() as u64)
+}
+
+/// A start's coefficients in a set of `g` generators: its `vertices` enumerated first, then
+/// random vertices up to half the `samples`, then uniform points.
+pub(crate) fn start_coefficients<R: rand::Rng + ?Sized>(
+    (s, samples): (usize, usize),
+    (g, vertices): (usize, usize),
+    rng: &mut R,
+) -> Vec<f64> {
+    if s < vertices {
+        vertex(g, s)
+    } else if s < samples / 2 {
+        random_vertex(g, rng)
+    } else {
+        uniform_coefficients(g, rng)
+    }
+}
+
 /// One step of the brake failure after `last`: toward v = 0, ω = 0 within the limits.
 fn brake_step(config: &PlannerConfig, last: &Input) -> Input {
     config.model.within_steering(&FailureMode::Brake.input(
@@ -71,11 +102,7 @@ pub fn check_continuations(
     let h = config.step;
     let m = passive.steps(h);
     let instants = instants.max(1);
-    // Exact flows evaluated: bounded like the plan check's half-space evaluations.
-    let per_set = (samples as u64).saturating_mul(((m + 1) * instants + 1) as u64);
-    let work = per_set
-        .saturating_mul(predicted.len() as u64)
-        .saturating_mul(passive.failures.len() as u64);
+    let work = flows(passive, h, (samples, instants), predicted.len());
     if work > MAX_FLOWS {
         return Err(VerifyError::TooManyFlows {
             work,
@@ -123,13 +150,7 @@ pub fn check_continuations(
             let vertices = vertex_count_within(g, samples / 2).unwrap_or(0);
             let t0 = time + j as f64 * h;
             for s in 0..samples {
-                let xi = if s < vertices {
-                    vertex(g, s)
-                } else if s < samples / 2 {
-                    random_vertex(g, &mut rng)
-                } else {
-                    uniform_coefficients(g, &mut rng)
-                };
+                let xi = start_coefficients((s, samples), (g, vertices), &mut rng);
                 let x0 = sampler.at(&xi);
                 check.trajectories += 1;
                 done += 1;

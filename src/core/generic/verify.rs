@@ -32,7 +32,7 @@ use super::session::pose;
 use super::{ModelConfig, Vehicle};
 use crate::core::config::{ErrorBoundMode, FailureMode, PassiveSafety};
 use crate::core::conic::SolveOutcome;
-use crate::core::continuation::ContinuationCheck;
+use crate::core::continuation::{flows, start_coefficients, ContinuationCheck};
 use crate::core::halfspace::Polygon;
 use crate::core::interval::Interval;
 use crate::core::verify::{
@@ -501,10 +501,7 @@ pub fn check_model_continuations<M: Vehicle<NX, NU>, const NX: usize, const NU: 
     let h = cfg.step;
     let m = passive.steps(h);
     let instants = instants.max(1);
-    let per_set = (samples as u64).saturating_mul(((m + 1) * instants + 1) as u64);
-    let work = per_set
-        .saturating_mul(predicted.len() as u64)
-        .saturating_mul(passive.failures.len() as u64);
+    let work = flows(passive, h, (samples, instants), predicted.len());
     let most = MAX_CONTINUATION_WORK / M::FLOW_WORK;
     if work > most {
         return Err(VerifyError::TooManyFlows { work, max: most });
@@ -538,13 +535,7 @@ pub fn check_model_continuations<M: Vehicle<NX, NU>, const NX: usize, const NU: 
             let vertices = vertex_count_within(g, samples / 2).unwrap_or(0);
             let t0 = time + j as f64 * h;
             for s in 0..samples {
-                let xi = if s < vertices {
-                    vertex(g, s)
-                } else if s < samples / 2 {
-                    random_vertex(g, &mut rng)
-                } else {
-                    uniform_coefficients(g, &mut rng)
-                };
+                let xi = start_coefficients((s, samples), (g, vertices), &mut rng);
                 let mut x = sampler.at(&xi);
                 check.trajectories += 1;
                 done += 1;
