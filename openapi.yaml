@@ -2767,13 +2767,13 @@ components:
           description: Wall-clock time of the run (ms).
           type: number
         mean_width:
-          description: The mean full widths [x (m), y (m), θ (rad)] of the interval hulls of X_0..X_K.
+          description: The mean full widths of the interval hulls of X_0..X_K, one per state - [x (m), y (m), θ (rad)], and v (m/s), ω (rad/s) for unicycle_dynamic.
           type: array
           items:
             type: number
             minimum: 0
           minItems: 3
-          maxItems: 3
+          maxItems: 5
         estimate_misses:
           description: States k whose set X_k misses the true state (always 0 with `replace`).
           type: integer

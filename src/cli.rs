@@ -969,12 +969,9 @@ fn simulate_model(
         m.violations,
         clearance(m)
     );
-    let w = m.mean_width;
     outln!(
-        "mean widths of X_k {:.5} m, {:.5} m, {:.5} rad; true state outside X_k at {} steps, {} resets",
-        w[0],
-        w[1],
-        w[2],
+        "mean widths of X_k {}; true state outside X_k at {} steps, {} resets",
+        widths(&m.mean_width),
         m.estimate_misses,
         m.estimate_resets
     );
@@ -1065,13 +1062,10 @@ fn simulate_one(
         m.violations,
         clearance(m)
     );
-    let w = m.mean_width;
     outln!(
-        "measurement {}: mean widths of X_k {:.5} m, {:.5} m, {:.5} rad; true state outside X_k at {} steps, {} resets",
+        "measurement {}: mean widths of X_k {}; true state outside X_k at {} steps, {} resets",
         req.spec.update.as_str(),
-        w[0],
-        w[1],
-        w[2],
+        widths(&m.mean_width),
         m.estimate_misses,
         m.estimate_resets
     );
@@ -1126,6 +1120,17 @@ fn simulate_one(
 }
 
 /// A reply as pretty JSON on stdout.
+/// The mean widths of the sets, one per state, with their units: x, y (m), θ (rad), and the
+/// dynamic unicycle's v (m/s), ω (rad/s).
+fn widths(w: &[f64]) -> String {
+    const UNITS: [&str; 5] = ["m", "m", "rad", "m/s", "rad/s"];
+    w.iter()
+        .zip(UNITS)
+        .map(|(w, unit)| format!("{w:.5} {unit}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn print_json(value: &impl serde::Serialize) -> Result<(), String> {
     let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
     outln!("{text}");

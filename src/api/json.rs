@@ -485,7 +485,7 @@ pub struct MetricsJson {
     pub uncertified_steps: usize,
     pub elapsed_ms: f64,
     /// Mean full widths of the interval hulls of X_0..X_K: [x, y, θ].
-    pub mean_width: [f64; 3],
+    pub mean_width: Vec<f64>,
     /// `intersect`: states whose X_k misses the true state, and updates that fell back to M.
     pub estimate_misses: usize,
     pub estimate_resets: usize,

@@ -110,7 +110,7 @@ pub fn metrics(m: &SessionMetrics) -> MetricsJson {
         infeasible_steps: m.infeasible_steps,
         uncertified_steps: m.uncertified_steps,
         elapsed_ms: m.elapsed_ms,
-        mean_width: m.mean_width,
+        mean_width: m.mean_width.clone(),
         estimate_misses: m.estimate_misses,
         estimate_resets: m.estimate_resets,
         qp_solves: m.qp_solves,

@@ -244,7 +244,8 @@ pub struct SessionMetrics {
     /// The same QPs by solver, with the active-set fallbacks to Clarabel among them.
     pub qp_counts: QpCounts,
     /// Mean full widths of the interval hulls of X_0..X_K (x, y, θ).
-    pub mean_width: [f64; 3],
+    /// The mean full widths of X_0..X_K's interval hulls, one per state.
+    pub mean_width: Vec<f64>,
     /// States k whose set X_k does not contain the true state (0 when the estimate is sound).
     pub estimate_misses: usize,
     /// `intersect` steps whose intersection was empty or failed, so X_{k+1} = M_{k+1}.
@@ -588,7 +589,7 @@ pub(crate) struct MetricsTracker {
     best: (f64, usize),
     violations: usize,
     min_clearance: Option<f64>,
-    width_sum: [f64; 3],
+    width_sum: Vec<f64>,
     observed: usize,
     misses: usize,
     after: Option<FailureMetrics>,
@@ -698,7 +699,7 @@ impl MetricsTracker {
             best: (f64::INFINITY, 0),
             violations: 0,
             min_clearance: None,
-            width_sum: [0.0; 3],
+            width_sum: Vec::new(),
             observed: 0,
             misses: 0,
             passive_safety: w.passive_safety,
@@ -733,8 +734,9 @@ impl MetricsTracker {
             self.best = (err, k);
         }
         let r = set.radius();
-        for i in 0..3 {
-            self.width_sum[i] += 2.0 * r[i];
+        self.width_sum.resize(r.len(), 0.0);
+        for (sum, r) in self.width_sum.iter_mut().zip(r.iter()) {
+            *sum += 2.0 * r;
         }
         self.observed += 1;
         let t = k as f64 * self.step;
@@ -847,7 +849,7 @@ impl MetricsTracker {
             elapsed_ms: counts.elapsed_ms,
             qp_solves: counts.qp_counts.total() as usize,
             qp_counts: counts.qp_counts,
-            mean_width: self.width_sum.map(|w| w / n),
+            mean_width: self.width_sum.iter().map(|w| w / n).collect(),
             estimate_misses: self.misses,
             estimate_resets: counts.estimate_resets,
             failure: self.after,

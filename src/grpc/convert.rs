@@ -353,7 +353,7 @@ pub fn metrics(m: &MetricsJson) -> pb::Metrics {
         infeasible_steps: m.infeasible_steps as u64,
         uncertified_steps: m.uncertified_steps as u64,
         elapsed_ms: m.elapsed_ms,
-        mean_width: m.mean_width.to_vec(),
+        mean_width: m.mean_width.clone(),
         estimate_misses: m.estimate_misses as u64,
         estimate_resets: m.estimate_resets as u64,
         qp_solves: m.qp_solves as u64,

@@ -200,6 +200,11 @@ async fn passive_safety_over_rest_for_the_models() {
         s["steps"][0]["plan"]["passive_safety"]["failures"],
         json!(["zero", "stuck"])
     );
+    assert_eq!(s["passive_safety"]["horizon"], 0.5);
+    // One mean width per state: x, y, θ, v, ω.
+    let widths = m["mean_width"].as_array().unwrap();
+    assert_eq!(widths.len(), 5, "{widths:?}");
+    assert!(widths.iter().all(|w| w.as_f64().unwrap() > 0.0));
     // Faults name their fields.
     let body = dynamic_body(Some(
         json!({"failures": ["brake", "sideways"], "horizon": -1}),
