@@ -509,6 +509,17 @@ def test_dynamic_discs_runs_from_the_page_with_its_accelerations_and_speed(page:
     assert abs(float(body.get_attribute("cx")) - centre[0]) < 1e-9
     assert abs(float(body.get_attribute("cy")) - centre[1]) < 1e-9
     shot(page, "dynamic-discs")
+    # The brake failure from the picker: from step 30 the vehicle decelerates to a stop and
+    # stays there (it does not reverse).
+    page.check("#failure-toggle")
+    page.fill("#failure-step", "30")
+    page.select_option("#failure-mode", "brake")
+    run_and_wait(page, DYNAMIC_SETS)
+    session = download_json(page, "#download-session")
+    after = session["steps"][30:]
+    assert all(s["applied"] == "failure" for s in after)
+    speeds = [s["state"]["center"][3] for s in after]
+    assert speeds[0] > 0.1 and abs(speeds[-1]) < 0.02 and min(speeds) > -0.02, speeds
     assert page.console_errors == []
     page.requests.assert_same_origin()
 
