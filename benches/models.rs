@@ -2,16 +2,28 @@
 //! one interface"): one step's flow with its Jacobians, and one remainder bound over a box,
 //! for the unicycle, the omnidirectional base and the dynamic unicycle (whose flow is a
 //! Taylor model on substeps, docs/unicycle-dynamic.md). What a planner linearising a model
-//! along a nominal plan pays per predicted step for its model, before any QP.
+//! along a nominal plan pays per predicted step for its model, before any QP. Then one whole
+//! `tight` plan step of each `core::generic` model on acados' diff_drive world
+//! (examples/requests/diff_drive/, N = 20, three discs): the session's step 100, 10 s along
+//! the path, warm-started as the session did: linearisations, rows and QPs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use std::hint::black_box;
+use std::ops::ControlFlow;
+use zonoplan::api::json::SessionRequestJson;
+use zonoplan::core::config::Reference;
+use zonoplan::core::generic::planner::ModelPlanner;
+use zonoplan::core::generic::session::{run_model_session, ModelSessionSpec};
+use zonoplan::core::generic::Vehicle;
 use zonoplan::core::interval::Interval;
 use zonoplan::core::model::omni::Omni;
 use zonoplan::core::model::unicycle::Unicycle;
 use zonoplan::core::model::unicycle_dynamic::UnicycleDynamic;
 use zonoplan::core::model::{Boxes, Model};
+use zonoplan::core::zonotope::Zonotope;
+use zonoplan::service::models::ModelSession;
+use zonoplan::service::AnySessionRequest;
 
 /// A box of half-width `r` about every component of (x, u).
 fn about<const K: usize>(v: &SVector<f64, K>, r: &[f64; K]) -> [Interval; K] {
@@ -65,5 +77,82 @@ fn models(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, models);
+/// A diff_drive example session's step k (10 s along its path, among its discs): the set, its
+/// time and reference, and the warm start the session gave it (step k − 1's plan shifted).
+struct Midway<const NX: usize, const NU: usize> {
+    state: Zonotope,
+    time: f64,
+    reference: Reference,
+    warm: Vec<SVector<f64, NU>>,
+}
+
+const MIDWAY: usize = 100;
+
+fn midway<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: usize>(
+    model: &M,
+    spec: &ModelSessionSpec<NX, NU>,
+) -> Midway<NX, NU> {
+    let mut previous: Option<Vec<SVector<f64, NU>>> = None;
+    let mut found = None;
+    run_model_session(model, spec, |step| {
+        if step.k == MIDWAY {
+            let mut warm = previous.clone().expect("step k − 1 planned");
+            warm.remove(0);
+            found = Some(Midway {
+                state: step.state.clone(),
+                time: step.time,
+                reference: step.reference.clone(),
+                warm,
+            });
+            return ControlFlow::Break(());
+        }
+        previous = step.plan.plan.controls.clone();
+        ControlFlow::Continue(())
+    });
+    found.expect("the session reaches step k")
+}
+
+fn bench_step<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: usize>(
+    c: &mut Criterion,
+    name: &str,
+    model: &M,
+    spec: &ModelSessionSpec<NX, NU>,
+) {
+    let at = midway(model, spec);
+    let mut planner = ModelPlanner::new(
+        model.clone(),
+        spec.config.clone(),
+        at.reference.clone(),
+        spec.world.clone(),
+    );
+    planner.set_time(at.time);
+    c.bench_function(&format!("{name}_plan_step"), |b| {
+        b.iter(|| {
+            planner.set_warm_start(Some(at.warm.clone()));
+            black_box(planner.plan(black_box(&at.state)))
+        })
+    });
+}
+
+fn plan_steps(c: &mut Criterion) {
+    for example in ["omni", "omni_limits", "unicycle_dynamic"] {
+        let path = format!(
+            "{}/examples/requests/diff_drive/{example}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let wire: SessionRequestJson =
+            serde_json::from_str(&std::fs::read_to_string(path).expect("the example")).unwrap();
+        let AnySessionRequest::Model { session, .. } =
+            AnySessionRequest::from_json(wire).expect("valid")
+        else {
+            panic!("a generic model's session");
+        };
+        match session {
+            ModelSession::Omni(spec) => bench_step(c, example, &Omni, &spec),
+            ModelSession::UnicycleDynamic(spec) => bench_step(c, example, &UnicycleDynamic, &spec),
+        }
+    }
+}
+
+criterion_group!(benches, models, plan_steps);
 criterion_main!(benches);
