@@ -377,9 +377,10 @@ paths:
             `Accept: application/x-ndjson`) one JSON object per line: a `SessionStep` per
             step, then a `SessionSummary`, or a `SessionStreamError` if the run failed
             after the stream started; or (with `Accept: image/svg+xml`) the run's figure
-            (X_k in the plane, x, y and θ against time, v and ω against time, as the
-            thesis's Figs. 6.1-6.3; with `intersect` also the vehicle's true states, with a
-            `failure` its step marked).
+            (X_k in the plane, x, y and θ against time, the model's inputs against time -
+            v and ω for the unicycle, v_x, v_y, ω for omni, a, α for unicycle_dynamic - as
+            the thesis's Figs. 6.1-6.3; with `intersect` also the vehicle's true states, with
+            a `failure` its step marked).
           headers:
             X-Request-Id:
               $ref: "#/components/headers/RequestId"
