@@ -752,6 +752,14 @@ def test_verify_a_dynamic_unicycle_plan_with_its_failures(planner, stubs):
     assert reply.wall_crossings_planned == 0
     assert [c.failure for c in reply.passive] == ["nominal", "zero", "stuck", "brake"]
     assert all(c.trajectories >= 200 * 10 for c in reply.passive)
+    # Passive safety as a constraint: a coast (zero acceleration) of 1 s from every predicted
+    # set stays clear, and the reply echoes it; the check then runs only `zero`.
+    req.config.passive_safety.CopyFrom(pb.PassiveSafety(failures=["zero"], horizon=1.0))
+    reply = planner.Verify(req, timeout=RPC_TIMEOUT_S)
+    assert reply.plan.status == "optimal"
+    assert list(reply.plan.passive_safety.failures) == ["zero"]
+    assert [c.failure for c in reply.passive] == ["zero"]
+    assert reply.passive[0].crossings == 0
     # A field of another model is INVALID_ARGUMENT naming it.
     req.config.model.CopyFrom(pb.Model(kind="unicycle_dynamic", wheelbase=1.0))
     assert_invalid_argument_naming(
