@@ -542,6 +542,34 @@ fn planned_part(plan: &PlanStep, horizon: usize) -> Result<Option<Planned<'_>>, 
     Ok(Some((controls, predicted)))
 }
 
+/// The planned samples' starts in a set of `m` generators (module docs): every vertex in
+/// binary order when 2^m ≤ ⌊S/4⌋ (else ⌊S/4⌋ random vertices), then uniform points.
+pub(crate) struct PlannedStarts {
+    m: usize,
+    vertices: usize,
+    enumerated: bool,
+}
+
+impl PlannedStarts {
+    pub(crate) fn new(m: usize, samples: usize) -> Self {
+        let enumerated = vertex_count_within(m, samples / 4);
+        Self {
+            m,
+            vertices: enumerated.unwrap_or(samples / 4),
+            enumerated: enumerated.is_some(),
+        }
+    }
+
+    /// The coefficients of start i.
+    pub(crate) fn at<R: Rng + ?Sized>(&self, i: usize, rng: &mut R) -> Vec<f64> {
+        match (i < self.vertices, self.enumerated) {
+            (true, true) => vertex(self.m, i),
+            (true, false) => random_vertex(self.m, rng),
+            (false, _) => uniform_coefficients(self.m, rng),
+        }
+    }
+}
+
 /// Verifies a ready plan for the state set X_k it was made for (module docs).
 ///
 /// # Errors
@@ -606,15 +634,10 @@ pub fn verify_plan(
     let planned_tally = match (planned, &planned_targets) {
         (Some((controls, _)), Some(targets)) => {
             let mut tally = Tally::new(targets.len());
-            let enumerated = vertex_count_within(m, s / 4);
-            let vertices = enumerated.unwrap_or(s / 4);
+            let starts = PlannedStarts::new(m, s);
             for i in 0..s {
                 check_deadline(i, 2 * s)?;
-                let xi = match (i < vertices, enumerated) {
-                    (true, Some(_)) => vertex(m, i),
-                    (true, None) => random_vertex(m, &mut rng),
-                    (false, _) => uniform_coefficients(m, &mut rng),
-                };
+                let xi = starts.at(i, &mut rng);
                 trajectory(
                     sampler.at(&xi),
                     |j| controls[j],

@@ -37,7 +37,8 @@ use crate::core::halfspace::Polygon;
 use crate::core::interval::Interval;
 use crate::core::verify::{
     check_deadline, check_sampling, crosses, horizon_checks, random_vertex, uniform_coefficients,
-    vertex, vertex_count_within, Sampling, VerifyError, VerifyReport, MAX_WORK, MEMBERSHIP_TOL,
+    vertex, vertex_count_within, PlannedStarts, Sampling, VerifyError, VerifyReport, MAX_WORK,
+    MEMBERSHIP_TOL,
 };
 use crate::core::world::World;
 use crate::core::zonotope::Zonotope;
@@ -396,15 +397,10 @@ pub fn verify_model_plan<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
                 })
                 .collect();
             let mut tally = Tally::new(targets.len());
-            let enumerated = vertex_count_within(m, s / 4);
-            let vertices = enumerated.unwrap_or(s / 4);
+            let starts = PlannedStarts::new(m, s);
             for i in 0..s {
                 check_deadline(i, 2 * s)?;
-                let xi = match (i < vertices, enumerated) {
-                    (true, Some(_)) => vertex(m, i),
-                    (true, None) => random_vertex(m, &mut rng),
-                    (false, _) => uniform_coefficients(m, &mut rng),
-                };
+                let xi = starts.at(i, &mut rng);
                 let input = |j: usize| (controls[j], Vec::new());
                 trajectory(model, start(xi), input, &mut targets, &around, &mut tally)?;
             }
