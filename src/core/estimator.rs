@@ -8,7 +8,7 @@
 //! fallback, or a failed actuator's), whatever error-bound mode planned it: the estimate
 //! must contain the true state even when the `thesis` planning bound does not.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, SVector};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -42,15 +42,23 @@ pub fn predict(set: &Zonotope, u: &Input, h: f64) -> Zonotope {
     linear.minkowski_sum(&error)
 }
 
-/// y = x + G_M ξ with ξ uniform in [−1, 1]^m: a measurement inside M = (G_M, x).
-pub fn measure(x: &State, generators: &DMatrix<f64>, rng: &mut ChaCha8Rng) -> State {
+/// y = x + G_M ξ with ξ uniform in [−1, 1]^m: a measurement inside M = (G_M, x), of any
+/// model's state.
+pub fn measure<const NX: usize>(
+    x: &SVector<f64, NX>,
+    generators: &DMatrix<f64>,
+    rng: &mut ChaCha8Rng,
+) -> SVector<f64, NX> {
     let xi = DVector::from_fn(generators.ncols(), |_, _| rng.random_range(-1.0..=1.0));
     let noise = generators * xi;
-    State::new(x[0] + noise[0], x[1] + noise[1], x[2] + noise[2])
+    SVector::from_fn(|i, _| x[i] + noise[i])
 }
 
 /// M = (G_M, y), the set of states consistent with the measurement y (5.16, E_v V = G_M).
-pub fn measurement_set(y: &State, generators: &DMatrix<f64>) -> Zonotope {
+pub fn measurement_set<const NX: usize>(
+    y: &SVector<f64, NX>,
+    generators: &DMatrix<f64>,
+) -> Zonotope {
     let c = DVector::from_column_slice(y.as_slice());
     Zonotope::new(c.clone(), generators.clone()).unwrap_or_else(|_| Zonotope::point(c))
 }

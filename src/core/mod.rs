@@ -10,7 +10,8 @@
 //! | (4.5), (5.68)–(5.71) MPC | [`mpc`] |
 //! | (4.5) condensed, Goldfarb–Idnani dual active set (warm-started, allocation-free) | [`qp`] |
 //! | (5.72), (5.16) the next-state estimate and the measurement update | [`estimator`] |
-//! | Algorithm 2 closed loop, actuation failures | [`session`] |
+//! | Algorithm 2's loop for any vehicle: the reference, the certified fallbacks, the plant, the measurement update | [`closed_loop`] |
+//! | Algorithm 2 closed loop of the unicycle, actuation failures, the session metrics | [`session`] |
 //! | paths at a speed: the polyline, arc length, the per-step reference (docs/api.md) | [`path`] |
 //! | the passive-safety report (failure at every step) | [`passive`] |
 //! | passive safety as a constraint: the failures' continuations as QP rows (docs/error-bounds.md) | [`fail_safe`] |
@@ -34,6 +35,7 @@ pub mod acceleration;
 pub mod budget;
 pub mod ccg;
 pub mod certificate;
+pub mod closed_loop;
 pub mod config;
 pub mod conic;
 pub mod continuation;

@@ -47,20 +47,18 @@
 //! planner's choice, so they are neither certified nor counted as uncertified.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 use super::acceleration::braking_reach;
-use super::certificate::{braking_input, segment_clearance, step_clearance, stop_is_certified};
+use super::certificate::{braking_input, segment_clearance, step_clearance};
+use super::closed_loop::{self, LoopSpec, Planned, Plant, Seen, Tail};
 pub use super::config::FailureMode;
 use super::config::{PassiveSafety, Path, PlannerConfig, Reference, Walls};
 use super::conic::SolveOutcome;
 use super::estimator;
 use super::mpc::QpSettings;
-use super::path::{max_speed, Polyline, TimedPath};
+use super::path::{max_speed, Polyline};
 use super::planner::{PlanStep, Planner, QpCounts};
 use super::tight::shift_plan;
 use super::unicycle::{flow, Input, State};
@@ -313,252 +311,186 @@ pub struct SessionOutcome {
 pub fn run_session(
     spec: &SessionSpec,
     settings: QpSettings,
-    mut on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
+    on_step: impl FnMut(SessionStep) -> ControlFlow<()>,
 ) -> SessionOutcome {
-    let started = Instant::now();
     let cfg = &spec.config;
-    let k_total = spec.steps();
-    let intersect = spec.update == MeasurementUpdate::Intersect;
     let world = spec.world();
-    let mut planner = Planner::new(cfg.clone(), spec.reference, world.clone(), settings);
-    let mut waypoint = 0;
     let c0 = spec.initial_state.center();
-    // A path at a speed: the reference moves along it from the centre of X_0.
-    let mut timed = spec.path.as_ref().and_then(|p| {
-        let line = Polyline::new([c0[0], c0[1]], &p.waypoints);
-        p.speed.map(|v| TimedPath::new(line, v, max_speed(cfg)))
-    });
-    let x0 = State::new(c0[0], c0[1], c0[2]);
-    let fixed_op = cfg.operating_state.unwrap_or(x0);
-    let mut rng = ChaCha8Rng::seed_from_u64(spec.measurement_seed);
-    let mut resets = 0;
-    // The vehicle starts at the centre of X_0; with `intersect` it is measured at once and
-    // X̂_0 = X_0 ∩ M_0 (5.16).
-    let mut truth = x0;
-    let mut set = spec.initial_state.clone();
-    let mut measured = None;
-    if intersect {
-        let y = estimator::measure(&truth, &spec.measurement_generators, &mut rng);
-        let m = estimator::measurement_set(&y, &spec.measurement_generators);
-        set = estimator::intersect(&set, &m).unwrap_or_else(|_| {
-            resets += 1;
-            m
-        });
-        measured = Some(y);
+    let mut plant = UnicyclePlant {
+        planner: Planner::new(cfg.clone(), spec.reference, world.clone(), settings),
+        fixed_op: cfg
+            .operating_state
+            .unwrap_or(State::new(c0[0], c0[1], c0[2])),
+        stop: braking_input(cfg),
+        // The stop certifies the plan's horizon, and the failure horizon of passive safety
+        // when that is longer (a stuck actuator holds the braking input that long).
+        stop_horizon: cfg
+            .passive_safety
+            .as_ref()
+            .map_or(0.0, |p| p.horizon)
+            .max(cfg.horizon as f64 * cfg.step),
+        world: world.clone(),
+        cfg,
+    };
+    let run = LoopSpec {
+        initial_state: &spec.initial_state,
+        reference: spec.reference,
+        world: &world,
+        path: spec.path.as_ref(),
+        step: cfg.step,
+        horizon: cfg.horizon,
+        steps: spec.steps(),
+        measurement_generators: &spec.measurement_generators,
+        update: spec.update,
+        measurement_seed: spec.measurement_seed,
+        failure: spec.failure,
+        operating_input: cfg.operating_input,
+    };
+    let out = closed_loop::run(
+        &mut plant,
+        &run,
+        MetricsTracker::new(spec, world.clone()),
+        on_step,
+    );
+    SessionOutcome {
+        final_state: out.final_state,
+        final_true_state: out.final_true_state,
+        metrics: out.metrics,
+        completed: out.completed,
     }
-    let mut tracker = MetricsTracker::new(spec, world.clone());
-    tracker.observe(0, &set, &truth);
-    let mut tail: Option<Tail> = None;
-    let mut last_applied = cfg.operating_input;
-    // Within the acceleration limits, then the yaw rate the steering allows at that speed
-    // (an Ackermann vehicle's: the steering is physical, the limits are on the actuators).
-    let reachable = |u: Input, last: &Input| {
+}
+
+/// The unicycle (or Ackermann vehicle) and its planner ([`Planner`]) in the loop.
+struct UnicyclePlant<'a> {
+    planner: Planner,
+    cfg: &'a PlannerConfig,
+    world: World,
+    /// The operating state x* when the configuration fixes it (else X_0's centre).
+    fixed_op: State,
+    stop: Input,
+    stop_horizon: f64,
+}
+
+impl UnicyclePlant<'_> {
+    /// Within the acceleration limits, then the yaw rate the steering allows at that speed
+    /// (an Ackermann vehicle's: the steering is physical, the limits are on the actuators).
+    fn reachable(&self, u: Input, last: &Input) -> Input {
+        let cfg = self.cfg;
         let u = cfg
             .acceleration_limits
             .map_or(u, |l| l.reachable(&u, last, cfg.step));
         cfg.model.within_steering(&u)
-    };
-    let mut infeasible = 0;
-    let mut uncertified = 0;
-    let stop = braking_input(cfg);
-    // The stop certifies the plan's horizon, and the failure horizon of passive safety
-    // when that is longer (a stuck actuator holds the braking input that long).
-    let stop_horizon = cfg
-        .passive_safety
-        .as_ref()
-        .map_or(0.0, |p| p.horizon)
-        .max(cfg.horizon as f64 * cfg.step);
-    // The speed whose hold over the stop horizon covers the stop: v itself without limits,
-    // else the braking reach (this step at v, then a_min) over the horizon.
-    let stop_speed = |v: f64| {
-        cfg.acceleration_limits.map_or(v.abs(), |l| {
-            braking_reach(&l, cfg.step, v, stop_horizon) / stop_horizon
-        })
-    };
-    let mut qp_counts = QpCounts::default();
-    let mut completed = true;
-    for k in 0..k_total {
-        let c = set.center();
-        let x_k = State::new(c[0], c[1], c[2]);
-        let x_op = planner.operating_state(&set, Some(&fixed_op));
-        let (target, reference) = match (&spec.path, timed.as_mut()) {
-            (Some(_), Some(timed)) => {
-                let refs = timed.references(k, [x_k[0], x_k[1]], cfg.step, cfg.horizon);
-                let last = refs.last().copied().unwrap_or(spec.reference);
-                (last, Reference::PerStep(refs))
-            }
-            (Some(path), None) => {
-                // Waypoints reached stay reached; the last one is never passed.
-                while waypoint + 1 < path.waypoints.len()
-                    && (x_k[0] - path.waypoints[waypoint][0])
-                        .hypot(x_k[1] - path.waypoints[waypoint][1])
-                        <= path.switch_radius
-                {
-                    waypoint += 1;
-                }
-                let w = path.waypoints[waypoint];
-                (w, Reference::Point(w))
-            }
-            (None, _) => (spec.reference, Reference::Point(spec.reference)),
-        };
-        planner.set_reference(reference.clone());
-        planner.set_time(k as f64 * cfg.step);
+    }
+}
+
+impl Plant<3, 2> for UnicyclePlant<'_> {
+    type Plan = PlanStep;
+    type Step = SessionStep;
+
+    fn plan(&mut self, set: &Zonotope, reference: &Reference, t: f64, last: &Input) -> PlanStep {
+        let x_op = self.planner.operating_state(set, Some(&self.fixed_op));
+        self.planner.set_reference(reference.clone());
+        self.planner.set_time(t);
         // The session carries the last applied input (u* before the first step) into the
         // first input's acceleration rows.
-        planner.set_previous_input(cfg.acceleration_limits.map(|_| last_applied));
-        let plan = planner.plan(&set, &x_op);
-        let status = plan.outcome();
-        qp_counts.add(&plan.qp_counts);
-        let t_k = k as f64 * cfg.step;
-        let (control, applied, certificate) = match (&plan.qp.controls, &plan.qp.predicted, status)
-        {
-            (Some(controls), Some(predicted), SolveOutcome::Optimal) => {
-                tail = Some(Tail {
-                    controls: controls.clone(),
-                    predicted: predicted.clone(),
-                    next: 1,
-                });
-                (controls[0], AppliedRule::Plan, Certificate::Plan)
-            }
-            _ => {
-                infeasible += 1;
-                match tail
-                    .as_mut()
-                    .and_then(|t| t.certified_next(&world, t_k, cfg.step))
-                {
-                    Some(u) => (u, AppliedRule::PreviousPlan, Certificate::PreviousPlan),
-                    // Under acceleration limits the stop and u* are approached as fast as the
-                    // limits allow (docs/acceleration-limits.md); the stop's certificate is
-                    // for the speed it applies, which later stops only lower.
-                    None if stop_is_certified(
-                        &world,
-                        t_k,
-                        &set,
-                        stop_horizon,
-                        stop_speed(reachable(stop, &last_applied)[0]),
-                    ) =>
-                    {
-                        (
-                            reachable(stop, &last_applied),
-                            AppliedRule::Stop,
-                            Certificate::Stop,
-                        )
-                    }
-                    None => (
-                        reachable(cfg.operating_input, &last_applied),
-                        AppliedRule::OperatingInput,
-                        Certificate::None,
-                    ),
-                }
-            }
-        };
-        let (control, applied, certificate) = match spec.failure {
-            Some(f) if k >= f.at_step => (
-                cfg.model.within_steering(&f.mode.input(
-                    &last_applied,
-                    &cfg.operating_input,
-                    cfg.acceleration_limits.as_ref(),
-                    cfg.step,
-                )),
-                AppliedRule::Failure,
-                Certificate::Failure,
-            ),
-            _ => (control, applied, certificate),
-        };
-        // Counted after the failure rule: a failed actuator's steps are not the planner's.
-        if certificate == Certificate::None {
-            uncertified += 1;
+        self.planner
+            .set_previous_input(self.cfg.acceleration_limits.map(|_| *last));
+        self.planner.plan(set, &x_op)
+    }
+
+    fn planned(plan: &PlanStep) -> Planned<'_, 2> {
+        Planned {
+            status: plan.outcome(),
+            controls: plan.qp.controls.as_deref(),
+            predicted: plan.qp.predicted.as_deref(),
+            qp_counts: &plan.qp_counts,
         }
-        // Only the plan's own inputs keep its tail valid.
-        if !matches!(applied, AppliedRule::Plan | AppliedRule::PreviousPlan) {
-            tail = None;
-        }
-        last_applied = control;
-        // The next `tight` step starts from this plan, shifted by one.
-        planner.set_warm_start(match (applied, &plan.qp.controls) {
-            (AppliedRule::Plan, Some(controls)) => Some(shift_plan(controls)),
-            _ => None,
+    }
+
+    /// The next `tight` step starts from this plan, shifted by one.
+    fn warm_start(&mut self, applied: AppliedRule, plan: &PlanStep, _tail: Option<&Tail<2>>) {
+        self.planner
+            .set_warm_start(match (applied, &plan.qp.controls) {
+                (AppliedRule::Plan, Some(controls)) => Some(shift_plan(controls)),
+                _ => None,
+            });
+    }
+
+    fn step_clearance(&self, t: f64, from: &Zonotope, to: &Zonotope, u: &Input) -> Option<f64> {
+        step_clearance(&self.world, t, from, to, u, self.cfg.step)
+    }
+
+    fn truth_clearance(
+        &self,
+        world: &World,
+        t: f64,
+        x0: &State,
+        x1: &State,
+        u: &Input,
+    ) -> Option<f64> {
+        segment_clearance(world, t, x0, x1, u, self.cfg.step)
+    }
+
+    /// Under acceleration limits the stop is approached as fast as the limits allow
+    /// (docs/acceleration-limits.md); its certificate is for the speed it applies, which
+    /// later stops only lower: v itself without limits, else the braking reach (this step
+    /// at v, then a_min) over the horizon.
+    fn stop(&self, _set: &Zonotope, last: &Input) -> (Input, f64) {
+        let stop = self.reachable(self.stop, last);
+        let v = stop[0];
+        let speed = self.cfg.acceleration_limits.map_or(v.abs(), |l| {
+            braking_reach(&l, self.cfg.step, v, self.stop_horizon) / self.stop_horizon
         });
-        let step_truth = truth;
-        let step_measured = measured;
-        let next_set = if intersect {
-            truth = flow(&truth, &control, cfg.step);
-            let y = estimator::measure(&truth, &spec.measurement_generators, &mut rng);
-            let m = estimator::measurement_set(&y, &spec.measurement_generators);
-            measured = Some(y);
-            let prediction = estimator::predict(&set, &control, cfg.step);
-            estimator::intersect(&prediction, &m).unwrap_or_else(|_| {
-                resets += 1;
-                m
-            })
-        } else {
-            truth = flow(&x_k, &control, cfg.step);
-            estimator::measurement_set(&truth, &spec.measurement_generators)
-        };
-        let clearance = tracker.observe_step(k, (&set, &next_set), (&step_truth, &truth), &control);
-        let step = SessionStep {
-            k,
-            time: t_k,
-            clearance,
-            target,
-            reference,
-            state: set,
-            control,
-            steering: cfg.model.steering(&control),
-            status,
-            applied,
-            certificate,
+        (stop, speed)
+    }
+
+    fn stop_horizon(&self) -> f64 {
+        self.stop_horizon
+    }
+
+    fn operating(&self, last: &Input) -> Input {
+        self.reachable(self.cfg.operating_input, last)
+    }
+
+    fn failure_input(&self, mode: FailureMode, last: &Input, _now: &State) -> Input {
+        let cfg = self.cfg;
+        cfg.model.within_steering(&mode.input(
+            last,
+            &cfg.operating_input,
+            cfg.acceleration_limits.as_ref(),
+            cfg.step,
+        ))
+    }
+
+    fn flow(&self, x: &State, u: &Input) -> State {
+        flow(x, u, self.cfg.step)
+    }
+
+    fn predict(&self, set: &Zonotope, u: &Input) -> Zonotope {
+        estimator::predict(set, u, self.cfg.step)
+    }
+
+    fn max_speed(&self) -> f64 {
+        max_speed(self.cfg)
+    }
+
+    fn step(&self, seen: Seen<3, 2>, plan: PlanStep) -> SessionStep {
+        SessionStep {
+            k: seen.k,
+            time: seen.time,
+            clearance: seen.clearance,
+            target: seen.target,
+            reference: seen.reference,
+            state: seen.state,
+            control: seen.control,
+            steering: self.cfg.model.steering(&seen.control),
+            status: seen.status,
+            applied: seen.applied,
+            certificate: seen.certificate,
             plan,
-            true_state: intersect.then_some(step_truth),
-            measurement: step_measured,
-        };
-        set = next_set;
-        tracker.observe(k + 1, &set, &truth);
-        if on_step(step).is_break() {
-            completed = false;
-            break;
+            true_state: seen.true_state,
+            measurement: seen.measurement,
         }
-    }
-    let metrics = tracker.finish(RunCounts {
-        steps: k_total,
-        infeasible_steps: infeasible,
-        uncertified_steps: uncertified,
-        qp_counts,
-        estimate_resets: resets,
-        elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
-    });
-    SessionOutcome {
-        final_state: set,
-        final_true_state: intersect.then_some(truth),
-        metrics,
-        completed,
-    }
-}
-
-/// The last optimal plan whose inputs the loop has applied since, and the next of them.
-struct Tail {
-    controls: Vec<Input>,
-    /// X̂_{k0+j}, j = 0..N.
-    predicted: Vec<Zonotope>,
-    next: usize,
-}
-
-impl Tail {
-    /// The next input u_{k0+j} when the tail has one and the swept set of its step, from
-    /// X̂_{k0+j} to X̂_{k0+j+1} at time t (= (k0 + j)·h), is clear (module docs); it is then
-    /// taken.
-    fn certified_next(&mut self, world: &World, t: f64, h: f64) -> Option<Input> {
-        let j = self.next;
-        let (u, from, to) = (
-            *self.controls.get(j)?,
-            self.predicted.get(j)?,
-            self.predicted.get(j + 1)?,
-        );
-        if step_clearance(world, t, from, to, &u, h).is_some_and(|d| d < 0.0) {
-            return None;
-        }
-        self.next += 1;
-        Some(u)
     }
 }
 
@@ -719,12 +651,7 @@ impl MetricsTracker {
     }
 
     /// Observes X_k and the true state x_k (e_p is the vehicle's: for `replace` the true
-    /// state is the centre).
-    fn observe(&mut self, k: usize, set: &Zonotope, truth: &State) {
-        self.observe_state(k, set, truth, truth.as_slice());
-    }
-
-    /// [`Self::observe`] for any model: the true state's pose (x, y, θ) for the clearances
+    /// state is the centre): its pose (x, y, θ) for the clearances
     /// and its whole state for the containment check.
     pub(crate) fn observe_state(&mut self, k: usize, set: &Zonotope, pose: &State, whole: &[f64]) {
         let truth = pose;
@@ -782,27 +709,9 @@ impl MetricsTracker {
         }
     }
 
-    /// Observes step k, from X_k to X_{k+1} under u_k: its swept clearance
-    /// ([`super::certificate::step_clearance`]) counts in `violations` and `min_clearance`.
-    /// After a failure at k_f, the steps k ≥ k_f (ending at k + 1 > k_f) also count, set and
-    /// true state alike, in the failure's least clearances over the horizon and the rest.
-    fn observe_step(
-        &mut self,
-        k: usize,
-        (from, to): (&Zonotope, &Zonotope),
-        (truth_from, truth_to): (&State, &State),
-        u: &Input,
-    ) -> Option<f64> {
-        let t = k as f64 * self.step;
-        let d = step_clearance(&self.world, t, from, to, u, self.step);
-        let h = self.step;
-        self.step_clearances(k, d, |world| {
-            segment_clearance(world, t, truth_from, truth_to, u, h)
-        })
-    }
-
-    /// Step k's swept clearance `d` counts in `violations` and `min_clearance`; after a
-    /// failure at k_f (k ≥ k_f) it and the true state's, `truth_d` (computed only then), count
+    /// Step k's swept clearance `d` (from X_k to X_{k+1} under u_k,
+    /// [`super::certificate::step_clearance`]) counts in `violations` and `min_clearance`;
+    /// after a failure at k_f (k ≥ k_f) it and the true state's, `truth_d` (computed only then), count
     /// in the failure's least clearances over the window and the rest.
     pub(crate) fn step_clearances(
         &mut self,

@@ -247,8 +247,8 @@ pub fn enlarge(guess: &[State], bound: &[State]) -> Vec<State> {
 
 /// The warm start for the next step: the applied plan shifted by one, its last input
 /// repeated (docs/error-bounds.md, "One control step", step 1).
-pub fn shift_plan(controls: &[Input]) -> Vec<Input> {
-    let mut next: Vec<Input> = controls.iter().skip(1).copied().collect();
+pub fn shift_plan<U: Copy>(controls: &[U]) -> Vec<U> {
+    let mut next: Vec<U> = controls.iter().skip(1).copied().collect();
     if let Some(last) = controls.last() {
         next.push(*last);
     }

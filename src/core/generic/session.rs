@@ -20,27 +20,21 @@
 //! bulge, the footprint covered over the headings the step passes through.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector, SVector};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 use super::planner::{ModelPlanner, ModelStep};
 use super::{ModelConfig, Vehicle};
-use crate::core::certificate::{chord_clearance, stop_is_certified, swept_clearance};
+use crate::core::certificate::{chord_clearance, swept_clearance};
+use crate::core::closed_loop::{self, LoopSpec, Planned, Plant, Seen, Tail};
 use crate::core::config::{FailureMode, Path, Reference};
 use crate::core::conic::SolveOutcome;
-use crate::core::estimator;
 use crate::core::interval::Interval;
 use crate::core::model::{step_bulge, Model};
-use crate::core::path::{Polyline, TimedPath};
-use crate::core::planner::QpCounts;
 use crate::core::session::{
-    AppliedRule, Certificate, Failure, MeasurementUpdate, MetricsTracker, RunCounts,
-    SessionMetrics, Watch,
+    AppliedRule, Certificate, Failure, MeasurementUpdate, MetricsTracker, SessionMetrics, Watch,
 };
-use crate::core::tight::linearise_model;
+use crate::core::tight::{linearise_model, shift_plan};
 use crate::core::world::{heading_range, World};
 use crate::core::zonotope::Zonotope;
 
@@ -171,79 +165,23 @@ fn truth_clearance<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     chord_clearance(world, t, (pose(x0), pose(x1)), headings, bulge, h)
 }
 
-/// The pose (x, y, θ) of a state, for what reads only the pose.
-pub fn pose<const NX: usize>(x: &SVector<f64, NX>) -> crate::core::unicycle::State {
-    crate::core::unicycle::State::new(x[0], x[1], x[2])
-}
-
-/// y = x + G_M ξ with ξ uniform in [−1, 1]^m.
-fn measure<const NX: usize>(
-    x: &SVector<f64, NX>,
-    g: &DMatrix<f64>,
-    rng: &mut ChaCha8Rng,
-) -> SVector<f64, NX> {
-    let xi = DVector::from_fn(g.ncols(), |_, _| rng.random_range(-1.0..=1.0));
-    let noise = g * xi;
-    SVector::from_fn(|i, _| x[i] + noise[i])
-}
-
-fn measurement_set<const NX: usize>(y: &SVector<f64, NX>, g: &DMatrix<f64>) -> Zonotope {
-    let c = DVector::from_column_slice(y.as_slice());
-    Zonotope::new(c.clone(), g.clone()).unwrap_or_else(|_| Zonotope::point(c))
-}
-
-/// The last optimal plan whose inputs the loop has applied since.
-struct Tail<const NU: usize> {
-    controls: Vec<SVector<f64, NU>>,
-    predicted: Vec<Zonotope>,
-    next: usize,
-}
+pub use crate::core::closed_loop::pose;
 
 /// Runs Algorithm 2 for `model`, handing every step to `on_step` (which may stop the run).
 pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: usize>(
     model: &M,
     spec: &ModelSessionSpec<NX, NU>,
-    mut on_step: impl FnMut(ModelSessionStep<NX, NU>) -> ControlFlow<()>,
+    on_step: impl FnMut(ModelSessionStep<NX, NU>) -> ControlFlow<()>,
 ) -> ModelSessionOutcome<NX> {
-    let started = Instant::now();
     let cfg = &spec.config;
     let h = cfg.step;
     let world = &spec.world;
-    let k_total = spec.steps();
-    let intersect = spec.update == MeasurementUpdate::Intersect;
-    let mut planner = ModelPlanner::new(
-        model.clone(),
-        cfg.clone(),
-        Reference::Point(spec.reference),
-        world.clone(),
-    );
     let c0 = spec.initial_state.center();
-    let mut timed = spec.path.as_ref().and_then(|p| {
-        let line = Polyline::new([c0[0], c0[1]], &p.waypoints);
-        p.speed
-            .map(|v| TimedPath::new(line, v, model.max_speed(cfg)))
-    });
-    let mut waypoint = 0;
-    let mut rng = ChaCha8Rng::seed_from_u64(spec.measurement_seed);
-    let mut resets = 0;
-    let mut truth = SVector::<f64, NX>::from_column_slice(c0.as_slice());
-    let mut set = spec.initial_state.clone();
-    let mut measured = None;
-    let g_m = &spec.measurement_generators;
-    if intersect {
-        let y = measure(&truth, g_m, &mut rng);
-        set = estimator::intersect(&set, &measurement_set(&y, g_m)).unwrap_or_else(|_| {
-            resets += 1;
-            measurement_set(&y, g_m)
-        });
-        measured = Some(y);
-    }
-    let c0 = spec.initial_state.center();
-    let mut metrics = MetricsTracker::watching(Watch {
+    let metrics = MetricsTracker::watching(Watch {
         reference: spec.reference,
         world: world.clone(),
         step: h,
-        check_truth: intersect,
+        check_truth: spec.update == MeasurementUpdate::Intersect,
         // The window the failure metrics watch: N, or ⌈T/h⌉ under passive safety.
         failure: spec
             .failure
@@ -252,188 +190,192 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         path: spec.path.as_ref(),
         start: [c0[0], c0[1]],
     });
-    metrics.observe_state(0, &set, &pose(&truth), truth.as_slice());
-    let stop = model.stop_input(&cfg.lower, &cfg.upper);
-    let stop_horizon = cfg.horizon as f64 * h;
-    let mut tail: Option<Tail<NU>> = None;
-    let mut last_applied = cfg.operating_input;
-    let (mut infeasible, mut uncertified) = (0, 0);
-    let mut qp_counts = QpCounts::default();
-    let mut completed = true;
-    for k in 0..k_total {
-        let t_k = k as f64 * h;
-        let c = set.center();
-        let (target, reference) = match (&spec.path, timed.as_mut()) {
-            (Some(_), Some(timed)) => {
-                let refs = timed.references(k, [c[0], c[1]], h, cfg.horizon);
-                let last = refs.last().copied().unwrap_or(spec.reference);
-                (last, Reference::PerStep(refs))
-            }
-            (Some(path), None) => {
-                while waypoint + 1 < path.waypoints.len()
-                    && (c[0] - path.waypoints[waypoint][0])
-                        .hypot(c[1] - path.waypoints[waypoint][1])
-                        <= path.switch_radius
-                {
-                    waypoint += 1;
-                }
-                let w = path.waypoints[waypoint];
-                (w, Reference::Point(w))
-            }
-            (None, _) => (spec.reference, Reference::Point(spec.reference)),
-        };
-        planner.set_reference(reference.clone());
-        planner.set_time(t_k);
-        planner.set_previous_input(cfg.rates.map(|_| last_applied));
-        let plan = planner.plan(&set);
-        qp_counts.add(&plan.qp_counts);
-        let status = plan.outcome();
-        let (control, applied, certificate) = match (&plan.plan.controls, &plan.plan.predicted) {
-            (Some(controls), Some(predicted)) if status == SolveOutcome::Optimal => {
-                tail = Some(Tail {
-                    controls: controls.clone(),
-                    predicted: predicted.clone(),
-                    next: 1,
-                });
-                (controls[0], AppliedRule::Plan, Certificate::Plan)
-            }
-            _ => {
-                infeasible += 1;
-                let next = tail.as_mut().and_then(|tl| {
-                    let j = tl.next;
-                    let (u, from, to) = (
-                        *tl.controls.get(j)?,
-                        tl.predicted.get(j)?,
-                        tl.predicted.get(j + 1)?,
-                    );
-                    let d = step_clearance(model, world, t_k, (from, to), &u, h);
-                    if d.is_some_and(|d| d < 0.0) {
-                        return None;
-                    }
-                    tl.next += 1;
-                    Some(u)
-                });
-                // Under rate limits the stop and u* are approached as fast as they allow; a
-                // velocity model's speed then only falls, so the first step's speed covers
-                // the stop's reach.
-                let reachable = |u: SVector<f64, NU>| {
-                    cfg.rates.map_or(u, |r| r.reachable(&u, &last_applied, h))
-                };
-                let (stop, operating) = (reachable(stop), reachable(cfg.operating_input));
-                let reach = model.reach(&hull_ranges(&set), &stop, stop_horizon);
-                match next {
-                    Some(u) => (u, AppliedRule::PreviousPlan, Certificate::PreviousPlan),
-                    None if stop_is_certified(
-                        world,
-                        t_k,
-                        &set,
-                        stop_horizon,
-                        reach / stop_horizon,
-                    ) =>
-                    {
-                        (stop, AppliedRule::Stop, Certificate::Stop)
-                    }
-                    None => (operating, AppliedRule::OperatingInput, Certificate::None),
-                }
-            }
-        };
-        let (control, applied, certificate) = match spec.failure {
-            Some(f) if k >= f.at_step => (
-                match f.mode {
-                    FailureMode::Nominal => cfg.operating_input,
-                    FailureMode::Zero => SVector::zeros(),
-                    FailureMode::Stuck => last_applied,
-                    FailureMode::Brake => {
-                        // The actuator brakes on the vehicle's own speed: the true state's
-                        // under `intersect`, else the set's centre, which `replace` follows.
-                        let now = if intersect {
-                            truth
-                        } else {
-                            SVector::from_column_slice(set.center().as_slice())
-                        };
-                        let brake = model.brake_input(&now, &cfg.lower, &cfg.upper, h);
-                        cfg.rates
-                            .map_or(brake, |r| r.reachable(&brake, &last_applied, h))
-                    }
-                },
-                AppliedRule::Failure,
-                Certificate::Failure,
-            ),
-            _ => (control, applied, certificate),
-        };
-        if certificate == Certificate::None {
-            uncertified += 1;
-        }
-        if !matches!(applied, AppliedRule::Plan | AppliedRule::PreviousPlan) {
-            tail = None;
-        }
-        last_applied = control;
-        // The next step starts from the plan it follows: this one shifted by one, or what is
-        // left of the tail being followed.
-        planner.set_warm_start(match (applied, &plan.plan.controls, &tail) {
-            (AppliedRule::Plan, Some(controls), _) => {
-                let mut next: Vec<_> = controls.iter().skip(1).copied().collect();
-                next.push(*controls.last().expect("N >= 1"));
-                Some(next)
-            }
-            (AppliedRule::PreviousPlan, _, Some(t)) => Some(t.controls[t.next..].to_vec()),
-            _ => None,
-        });
-        let step_truth = truth;
-        let step_measured = measured;
-        let next_set = if intersect {
-            truth = model.flow(&truth, &control, h);
-            let y = measure(&truth, g_m, &mut rng);
-            measured = Some(y);
-            let prediction = predict(model, &set, &control, h);
-            let m = measurement_set(&y, g_m);
-            estimator::intersect(&prediction, &m).unwrap_or_else(|_| {
-                resets += 1;
-                m
-            })
-        } else {
-            let x_k = SVector::<f64, NX>::from_column_slice(set.center().as_slice());
-            truth = model.flow(&x_k, &control, h);
-            measurement_set(&truth, g_m)
-        };
-        let clearance = step_clearance(model, world, t_k, (&set, &next_set), &control, h);
-        metrics.step_clearances(k, clearance, |world| {
-            truth_clearance(model, world, t_k, (&step_truth, &truth), &control, h)
-        });
-        let step = ModelSessionStep {
-            k,
-            time: t_k,
-            state: set,
-            control,
-            status,
-            applied,
-            certificate,
-            plan,
-            true_state: intersect.then_some(step_truth),
-            measurement: step_measured,
-            target,
-            reference,
-            clearance,
-        };
-        set = next_set;
-        metrics.observe_state(k + 1, &set, &pose(&truth), truth.as_slice());
-        if on_step(step).is_break() {
-            completed = false;
-            break;
+    let mut plant = ModelPlant {
+        planner: ModelPlanner::new(
+            model.clone(),
+            cfg.clone(),
+            Reference::Point(spec.reference),
+            world.clone(),
+        ),
+        model,
+        cfg,
+        world,
+        stop: model.stop_input(&cfg.lower, &cfg.upper),
+        stop_horizon: cfg.horizon as f64 * h,
+    };
+    let run = LoopSpec {
+        initial_state: &spec.initial_state,
+        reference: spec.reference,
+        world,
+        path: spec.path.as_ref(),
+        step: h,
+        horizon: cfg.horizon,
+        steps: spec.steps(),
+        measurement_generators: &spec.measurement_generators,
+        update: spec.update,
+        measurement_seed: spec.measurement_seed,
+        failure: spec.failure,
+        operating_input: cfg.operating_input,
+    };
+    let out = closed_loop::run(&mut plant, &run, metrics, on_step);
+    ModelSessionOutcome {
+        final_state: out.final_state,
+        final_true_state: out.final_true_state,
+        metrics: out.metrics,
+        completed: out.completed,
+    }
+}
+
+/// A model and its [`ModelPlanner`] in the loop.
+struct ModelPlant<'a, M, const NX: usize, const NU: usize> {
+    planner: ModelPlanner<M, NX, NU>,
+    model: &'a M,
+    cfg: &'a ModelConfig<NX, NU>,
+    world: &'a World,
+    stop: SVector<f64, NU>,
+    stop_horizon: f64,
+}
+
+impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlant<'_, M, NX, NU> {
+    /// Under rate limits the stop and u* are approached as fast as they allow.
+    fn reachable(&self, u: SVector<f64, NU>, last: &SVector<f64, NU>) -> SVector<f64, NU> {
+        self.cfg
+            .rates
+            .map_or(u, |r| r.reachable(&u, last, self.cfg.step))
+    }
+}
+
+impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> Plant<NX, NU>
+    for ModelPlant<'_, M, NX, NU>
+{
+    type Plan = ModelStep<NX, NU>;
+    type Step = ModelSessionStep<NX, NU>;
+
+    fn plan(
+        &mut self,
+        set: &Zonotope,
+        reference: &Reference,
+        t: f64,
+        last: &SVector<f64, NU>,
+    ) -> ModelStep<NX, NU> {
+        self.planner.set_reference(reference.clone());
+        self.planner.set_time(t);
+        self.planner
+            .set_previous_input(self.cfg.rates.map(|_| *last));
+        self.planner.plan(set)
+    }
+
+    fn planned(plan: &ModelStep<NX, NU>) -> Planned<'_, NU> {
+        Planned {
+            status: plan.outcome(),
+            controls: plan.plan.controls.as_deref(),
+            predicted: plan.plan.predicted.as_deref(),
+            qp_counts: &plan.qp_counts,
         }
     }
-    let metrics = metrics.finish(RunCounts {
-        steps: k_total,
-        infeasible_steps: infeasible,
-        uncertified_steps: uncertified,
-        qp_counts,
-        estimate_resets: resets,
-        elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
-    });
-    ModelSessionOutcome {
-        final_state: set,
-        final_true_state: intersect.then_some(truth),
-        metrics,
-        completed,
+
+    /// The next step starts from the plan it follows: this one shifted by one, or what is
+    /// left of the tail being followed.
+    fn warm_start(
+        &mut self,
+        applied: AppliedRule,
+        plan: &ModelStep<NX, NU>,
+        tail: Option<&Tail<NU>>,
+    ) {
+        self.planner
+            .set_warm_start(match (applied, &plan.plan.controls, tail) {
+                (AppliedRule::Plan, Some(controls), _) => Some(shift_plan(controls)),
+                (AppliedRule::PreviousPlan, _, Some(t)) => Some(t.controls[t.next..].to_vec()),
+                _ => None,
+            });
+    }
+
+    fn step_clearance(
+        &self,
+        t: f64,
+        from: &Zonotope,
+        to: &Zonotope,
+        u: &SVector<f64, NU>,
+    ) -> Option<f64> {
+        step_clearance(self.model, self.world, t, (from, to), u, self.cfg.step)
+    }
+
+    fn truth_clearance(
+        &self,
+        world: &World,
+        t: f64,
+        x0: &SVector<f64, NX>,
+        x1: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+    ) -> Option<f64> {
+        truth_clearance(self.model, world, t, (x0, x1), u, self.cfg.step)
+    }
+
+    /// A velocity model's speed then only falls, so the first step's speed covers the
+    /// stop's reach ([`Vehicle::reach`] over the stop horizon).
+    fn stop(&self, set: &Zonotope, last: &SVector<f64, NU>) -> (SVector<f64, NU>, f64) {
+        let stop = self.reachable(self.stop, last);
+        let reach = self
+            .model
+            .reach(&hull_ranges(set), &stop, self.stop_horizon);
+        (stop, reach / self.stop_horizon)
+    }
+
+    fn stop_horizon(&self) -> f64 {
+        self.stop_horizon
+    }
+
+    fn operating(&self, last: &SVector<f64, NU>) -> SVector<f64, NU> {
+        self.reachable(self.cfg.operating_input, last)
+    }
+
+    fn failure_input(
+        &self,
+        mode: FailureMode,
+        last: &SVector<f64, NU>,
+        now: &SVector<f64, NX>,
+    ) -> SVector<f64, NU> {
+        let cfg = self.cfg;
+        match mode {
+            FailureMode::Nominal => cfg.operating_input,
+            FailureMode::Zero => SVector::zeros(),
+            FailureMode::Stuck => *last,
+            FailureMode::Brake => {
+                let brake = self
+                    .model
+                    .brake_input(now, &cfg.lower, &cfg.upper, cfg.step);
+                self.reachable(brake, last)
+            }
+        }
+    }
+
+    fn flow(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX> {
+        self.model.flow(x, u, self.cfg.step)
+    }
+
+    fn predict(&self, set: &Zonotope, u: &SVector<f64, NU>) -> Zonotope {
+        predict(self.model, set, u, self.cfg.step)
+    }
+
+    fn max_speed(&self) -> f64 {
+        self.model.max_speed(self.cfg)
+    }
+
+    fn step(&self, seen: Seen<NX, NU>, plan: ModelStep<NX, NU>) -> ModelSessionStep<NX, NU> {
+        ModelSessionStep {
+            k: seen.k,
+            time: seen.time,
+            state: seen.state,
+            control: seen.control,
+            status: seen.status,
+            applied: seen.applied,
+            certificate: seen.certificate,
+            plan,
+            true_state: seen.true_state,
+            measurement: seen.measurement,
+            target: seen.target,
+            reference: seen.reference,
+            clearance: seen.clearance,
+        }
     }
 }
