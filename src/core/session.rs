@@ -1,5 +1,7 @@
 //! Algorithm 2: the closed loop. At step k: Algorithm 1, the MPC, apply u_k = du_0 + u*,
-//! step the exact plant (4.1) under zero-order hold, then the measurement update.
+//! step the exact plant (4.1) under zero-order hold, then the measurement update. The loop
+//! itself is [`super::closed_loop`]'s, one for every vehicle; this module gives it the
+//! unicycle's plant (its planner, stop, failures, flow and prediction) and keeps the metrics.
 //!
 //! `replace` is the thesis's Chapter 6 convention: X_{k+1} = M_{k+1} = (G_M, x_{k+1}) with
 //! x_{k+1} the exact plant state from the centre x_k. `intersect` is line 8 as written: the

@@ -1,6 +1,7 @@
 //! Algorithm 2 for any model (docs/motion-models.md, "Sessions"): at step k the planner of
 //! [`super::planner`], apply u_k, step the exact plant under zero-order hold (the model's
-//! flow), then the measurement update, as `core::session` does for the unicycle:
+//! flow), then the measurement update: `core::closed_loop`'s loop, the unicycle's too, with
+//! this module's plant:
 //!
 //! - `replace`: X_{k+1} = M_{k+1} = (G_M, x_{k+1}), x_{k+1} the plant's successor of the
 //!   centre x_k;
