@@ -173,7 +173,7 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         let x_k = SVector::<f64, NX>::from_column_slice(state.center().as_slice());
         let radius = state.radius();
         let start: [Interval; NX] = std::array::from_fn(|i| Interval::centered(x_k[i], radius[i]));
-        let half: SVector<f64, NU> = (hi - lo) * 0.5;
+        let half = trust_basis(&self.model, cfg);
 
         self.mpc.reset();
         let mut counts = QpCounts::default();
@@ -275,6 +275,30 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
     }
 }
 
+/// The half-widths the trust regions' fractions scale: U's, but for an input that is the
+/// rate of a bounded state (`Model::rate_of`) at most the rate that takes the state across
+/// its bound's range and back within N·h, 2 (hi − lo)/(N h): a larger box only widens the
+/// tube with inputs no plan within the bound holds for long. The dynamic unicycle's α of U, ±2.84 rad/s², would
+/// otherwise grow ω's range by up to 0.28 rad/s a step, and with it the remainder bounds
+/// that passive safety's continuations carry over T (docs/motion-models.md, "Passive
+/// safety"). The boxes stay inside U, so the tube is sound whatever the basis.
+fn trust_basis<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    cfg: &ModelConfig<NX, NU>,
+) -> SVector<f64, NU> {
+    let span = cfg.horizon as f64 * cfg.step;
+    SVector::from_fn(|i, _| {
+        let half = (cfg.upper[i] - cfg.lower[i]) * 0.5;
+        model
+            .rate_of(i)
+            .into_iter()
+            .flat_map(|s| cfg.state_bounds.iter().filter(move |b| b.component == s))
+            .map(|b| 2.0 * (b.hi - b.lo) / span)
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .fold(half, f64::min)
+    })
+}
+
 /// The tube along `nominal` over `boxes` from X_k's centre `x_k` and ranges `start`
 /// ([`linearise_model`]), with every L_j widened by the flow's enclosure half-widths at the
 /// expansion point and by [`ROUNDING_ALLOWANCE`]: the planner's tube, and the all-input tube
@@ -297,4 +321,57 @@ pub fn linearise_widened<M: Model<NX, NU>, const NX: usize, const NU: usize>(
         }
     }
     lin
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::footprint::Footprint;
+    use crate::core::generic::StateBound;
+    use crate::core::model::omni::Omni;
+    use crate::core::model::unicycle_dynamic::UnicycleDynamic;
+
+    fn config<const NX: usize, const NU: usize>(
+        lower: [f64; NU],
+        upper: [f64; NU],
+        state_bounds: Vec<StateBound>,
+    ) -> ModelConfig<NX, NU> {
+        ModelConfig {
+            step: 0.1,
+            horizon: 20,
+            operating_input: SVector::zeros(),
+            lower: SVector::from(lower),
+            upper: SVector::from(upper),
+            state_bounds,
+            position_weight: [1e4; 2],
+            terminal_weight: [1e6; 2],
+            input_weight: [100.0; NU],
+            footprint: Footprint::Point,
+            error_bound: ErrorBoundMode::Tight,
+            rates: None,
+            passive: None,
+        }
+    }
+
+    #[test]
+    fn a_rate_s_trust_basis_is_what_crosses_its_state_bound_and_back() {
+        let bound = |component, lo, hi| StateBound { component, lo, hi };
+        // acados' diff_drive: a ∈ [−1, 0.3], |α| ≤ 2.84; v ∈ [0, 1], |ω| ≤ 1; N h = 2 s.
+        let cfg = config::<5, 2>(
+            [-1.0, -2.84],
+            [0.3, 2.84],
+            vec![bound(3, 0.0, 1.0), bound(4, -1.0, 1.0)],
+        );
+        let b = trust_basis(&UnicycleDynamic, &cfg);
+        // a: U's 0.65 (2·1/2 = 1 is more); α: 2·2/2 = 2 (U's 2.84 is more).
+        assert!((b[0] - 0.65).abs() < 1e-12, "{b}");
+        assert!((b[1] - 2.0).abs() < 1e-12, "{b}");
+        // Without state bounds, U's half-widths.
+        let free = config::<5, 2>([-1.0, -2.84], [0.3, 2.84], Vec::new());
+        let b = trust_basis(&UnicycleDynamic, &free);
+        assert!((b[1] - 2.84).abs() < 1e-12, "{b}");
+        // The omni base's inputs are rates of no state.
+        let omni = config::<3, 3>([-0.5; 3], [1.0; 3], vec![bound(2, -0.1, 0.1)]);
+        assert_eq!(trust_basis(&Omni, &omni), SVector::<f64, 3>::repeat(0.75));
+    }
 }

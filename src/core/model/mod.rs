@@ -84,6 +84,14 @@ pub trait Model<const NX: usize, const NU: usize> {
         std::array::from_fn(|i| state[i].hull(&next[i]))
     }
 
+    /// The state component input i is the rate of (ẋ_s = u_i), if any: the dynamic
+    /// unicycle's a of v and α of ω. The `tight` trust regions of `core::generic::planner`
+    /// read it: no more of such an input is useful than moves its state across its bound
+    /// over the horizon.
+    fn rate_of(&self, _input: usize) -> Option<usize> {
+        None
+    }
+
     /// A bound on |p̈|, the acceleration of the position, over states in `ranges` (those of
     /// [`Model::step_ranges`]) and inputs in `input`: a step then strays at most h²|p̈|/8
     /// beyond the chord between its own ends (`core::swept`, the swept rows of

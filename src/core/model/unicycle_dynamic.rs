@@ -560,6 +560,11 @@ impl Model<5, 2> for UnicycleDynamic {
     }
 
     /// p̈ = a (cos θ, sin θ) + v ω (−sin θ, cos θ) (D1), so |p̈| = √(a² + v²ω²).
+    /// v̇ = a and ω̇ = α (D1).
+    fn rate_of(&self, input: usize) -> Option<usize> {
+        [Some(3), Some(4)].get(input).copied().flatten()
+    }
+
     fn position_acceleration(&self, ranges: &[Interval; 5], input: &[Interval; 2]) -> f64 {
         input[0].mag().hypot(ranges[3].mag() * ranges[4].mag())
     }
