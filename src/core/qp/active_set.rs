@@ -21,8 +21,9 @@ use super::QpSettings;
 
 /// A dense QP min ½u'Hu + g'u s.t. C u ≤ d, lo ≤ u ≤ hi (borrowed).
 ///
-/// Constraint k < m is row k of C (row-major, n wide, only the first `row_len[k]` entries
-/// are read); k = m + 2i is u_i ≤ hi_i and k = m + 2i + 1 is u_i ≥ lo_i.
+/// Constraint k < m is row k of C (row-major, n wide, only the entries
+/// `row_start[k]..row_len[k]` are read, the others zero); k = m + 2i is u_i ≤ hi_i and
+/// k = m + 2i + 1 is u_i ≥ lo_i.
 #[derive(Debug, Clone, Copy)]
 pub struct DenseQp<'a, const NX: usize = 3, const NU: usize = 2> {
     pub n: usize,
@@ -31,6 +32,9 @@ pub struct DenseQp<'a, const NX: usize = 3, const NU: usize = 2> {
     pub g: &'a [f64],
     pub c: &'a [f64],
     pub row_len: &'a [usize],
+    /// The first entry of each row that may be nonzero (the rows on consecutive inputs have
+    /// four nonzeros out of up to n).
+    pub row_start: &'a [usize],
     pub d: &'a [f64],
     pub lo: &'a [f64],
     pub hi: &'a [f64],
@@ -70,9 +74,12 @@ impl<const NX: usize, const NU: usize> DenseQp<'_, NX, NU> {
         f
     }
 
-    fn row(&self, k: usize) -> &[f64] {
+    /// Row k's entries `start..` as (start, entries): the ones before are zero, and a sum
+    /// over them left out is the same sum (only a zero's sign could differ).
+    fn row(&self, k: usize) -> (usize, &[f64]) {
         let n = self.n;
-        &self.c[k * n..k * n + self.row_len[k]]
+        let start = self.row_start[k].min(self.row_len[k]);
+        (start, &self.c[k * n + start..k * n + self.row_len[k]])
     }
 
     /// s_k(u) = d_k − c_k'u (≥ 0 when satisfied).
@@ -80,8 +87,8 @@ impl<const NX: usize, const NU: usize> DenseQp<'_, NX, NU> {
     pub fn slack(&self, k: usize, u: &[f64]) -> f64 {
         let m = self.n_rows();
         if k < m {
-            let row = self.row(k);
-            self.d[k] - dot(row, &u[..row.len()])
+            let (start, row) = self.row(k);
+            self.d[k] - dot(row, &u[start..start + row.len()])
         } else {
             let i = (k - m) / 2;
             if (k - m).is_multiple_of(2) {
@@ -102,7 +109,8 @@ impl<const NX: usize, const NU: usize> DenseQp<'_, NX, NU> {
     fn add_row(&self, k: usize, lambda: f64, out: &mut [f64]) {
         let m = self.n_rows();
         if k < m {
-            for (o, c) in out.iter_mut().zip(self.row(k)) {
+            let (start, row) = self.row(k);
+            for (o, c) in out[start..].iter_mut().zip(row) {
                 *o += lambda * c;
             }
         } else {
@@ -300,9 +308,10 @@ impl ActiveSetSolver {
     fn jt_normal<const NX: usize, const NU: usize>(&mut self, qp: &DenseQp<'_, NX, NU>, k: usize) {
         let n = self.n;
         if k < self.m {
-            let row = qp.row(k);
+            let (start, row) = qp.row(k);
             for col in 0..n {
-                self.dv[col] = -dot(&self.j[col * n..col * n + row.len()], row);
+                let from = col * n + start;
+                self.dv[col] = -dot(&self.j[from..from + row.len()], row);
             }
         } else {
             let i = (k - self.m) / 2;

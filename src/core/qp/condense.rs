@@ -40,6 +40,8 @@ pub struct Condensed<const NX: usize = 3, const NU: usize = 2> {
     /// entries; then the extra rows (one of step j uses NU(j + 1) entries, NU·N at j = N).
     c: Vec<f64>,
     row_len: Vec<usize>,
+    /// The first entry of each row that may be nonzero (0 for the state rows).
+    row_start: Vec<usize>,
     d: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
@@ -78,6 +80,7 @@ impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
             g: vec![0.0; n],
             c: vec![0.0; m * n],
             row_len: vec![0; m],
+            row_start: vec![0; m],
             d: vec![0.0; m],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
@@ -99,6 +102,7 @@ impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
             self.g.capacity(),
             self.c.capacity(),
             self.row_len.capacity(),
+            self.row_start.capacity(),
             self.d.capacity(),
             self.lo.capacity(),
             self.hi.capacity(),
@@ -120,6 +124,7 @@ impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
             g: &self.g,
             c: &self.c,
             row_len: &self.row_len,
+            row_start: &self.row_start,
             d: &self.d,
             lo: &self.lo,
             hi: &self.hi,
@@ -262,9 +267,14 @@ impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
             }
             let coeff = SVector::<f64, NX>::from(row.state);
             let c = &mut self.c[dst * n..(dst + 1) * n];
-            for i in 0..j {
-                let v = self.sens[tri(j, i)].transpose() * coeff;
-                c[NU * i..NU * (i + 1)].copy_from_slice(v.as_slice());
+            if row.state == [0.0; NX] {
+                // A row over inputs only (the rates): G_{j,i}'·0 is zero.
+                c[..NU * j].fill(0.0);
+            } else {
+                for i in 0..j {
+                    let v = self.sens[tri(j, i)].transpose() * coeff;
+                    c[NU * i..NU * (i + 1)].copy_from_slice(v.as_slice());
+                }
             }
             let mut len = NU * j;
             if j < nh {
@@ -289,6 +299,16 @@ impl<const NX: usize, const NU: usize> Condensed<NX, NU> {
                 // feasible set and so the optimum are unchanged and the solver skips it.
                 self.row_len[dst] = 0;
                 self.d[dst] = 1.0;
+            } else {
+                // The solver reads only the span of nonzeros: a rate row's four entries
+                // instead of NU(j + 1).
+                let start = c[..len].iter().position(|&x| x != 0.0).unwrap_or(len);
+                let end = c[..len]
+                    .iter()
+                    .rposition(|&x| x != 0.0)
+                    .map_or(start, |e| e + 1);
+                self.row_start[dst] = start;
+                self.row_len[dst] = end;
             }
         }
         true
