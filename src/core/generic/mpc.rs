@@ -83,9 +83,29 @@ pub struct ModelMpc<const NX: usize, const NU: usize> {
     rows_per_step: usize,
     workspace: QpWorkspace<NX, NU>,
     data: MpcQpData<NX, NU>,
-    warm: bool,
+    /// Where the next solve starts.
+    start: Start,
+    /// The active set of the plan the planner kept last ([`Self::keep_active_set`]).
+    kept: Vec<usize>,
+    /// `kept` one step later ([`Self::shift_kept`]): the warm start of a step's first QP.
+    shifted: Vec<usize>,
+    /// The rows over (dx_j, du_j) in their order: 2 per state bound and step j = 1..N, the
+    /// passive rows, then 2·NU rate rows per step j = 0..N−1.
+    bound_rows: usize,
+    passive_rows: usize,
+    rate_rows: usize,
     /// The last applied input, which the first input's rate rows are against.
     previous: Option<SVector<f64, NU>>,
+}
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Start {
+    Cold,
+    /// The last solve's active set (the step's QPs after its first).
+    Previous,
+    /// The kept plan's active set of the step before, shifted by one step.
+    Shifted,
 }
 
 /// The walls (4.4) as half-planes a·p ≤ β.
@@ -172,6 +192,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
             p.row_count(cfg.horizon, cfg.step, walls.len(), world.obstacles.len())
         });
         let extra = (2 * cfg.state_bounds.len() + rates) * cfg.horizon + passive;
+        let n = NU * cfg.horizon;
         Self {
             horizon: cfg.horizon,
             rows_per_step: rows_per_step.max(1),
@@ -184,7 +205,12 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
             data: MpcQpData::with_extra_capacity(cfg.horizon, rows_per_step.max(1), extra),
             world,
             walls,
-            warm: false,
+            start: Start::Cold,
+            kept: Vec::with_capacity(n),
+            shifted: Vec::with_capacity(n),
+            bound_rows: 2 * cfg.state_bounds.len(),
+            passive_rows: passive,
+            rate_rows: rates,
             previous: None,
         }
     }
@@ -203,9 +229,60 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         &self.world
     }
 
-    /// Forgets the last active set (a new step's first QP starts cold).
-    pub fn reset(&mut self) {
-        self.warm = false;
+    /// A new step: its first QP starts from the kept active set of the step before shifted
+    /// by one step when `shifted` (the nominal is that step's plan shifted likewise), else
+    /// cold. Only where the dual method starts changes: it ends at the QP's unique optimum
+    /// whatever active set it starts from (Goldfarb & Idnani 1983, §3; a warm row that is
+    /// dependent or has a negative multiplier is left out, `QpWorkspace::solve`).
+    pub fn reset(&mut self, shifted: bool) {
+        self.start = if shifted {
+            self.shift_kept();
+            Start::Shifted
+        } else {
+            Start::Cold
+        };
+        // A step that keeps no plan leaves nothing for the next.
+        self.kept.clear();
+    }
+
+    /// Remembers the last solve's active set as the kept plan's (`active_set`: the plan is
+    /// the active-set method's, else there is none to keep).
+    pub fn keep_active_set(&mut self, active_set: bool) {
+        self.kept.clear();
+        if active_set {
+            self.kept.extend_from_slice(self.workspace.active_set());
+        }
+    }
+
+    /// `shifted` ← the ids of `kept` one step earlier (constraint j → j − 1, those of the
+    /// first step left out; the passive rows, whose layout is theirs, left out): the rows and
+    /// bounds active at the last plan's step j + 1 are those likely active at the shifted
+    /// plan's step j.
+    fn shift_kept(&mut self) {
+        let (n, rps) = (self.horizon, self.rows_per_step);
+        let state = n * rps;
+        let bounds = self.bound_rows * n;
+        let rates = state + bounds + self.passive_rows;
+        let input = rates + self.rate_rows * n;
+        let (nb, nr) = (self.bound_rows, self.rate_rows);
+        self.shifted.clear();
+        self.shifted.extend(self.kept.iter().filter_map(|&id| {
+            if id < state {
+                // Step j = 1 + id / rps.
+                (id >= rps).then(|| id - rps)
+            } else if id < state + bounds {
+                // Step j = 1 + (id − state) / nb.
+                (id - state >= nb).then(|| id - nb)
+            } else if id < rates {
+                None
+            } else if id < input {
+                // Step j = (id − rates) / nr.
+                (id - rates >= nr).then(|| id - nr)
+            } else {
+                // Step j = (id − input) / (2·NU).
+                (id - input >= 2 * NU).then(|| id - 2 * NU)
+            }
+        }));
     }
 
     /// Builds and solves the QP of `tube` toward `reference(j)`, j = 0..N.
@@ -219,13 +296,13 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         let generators = predicted_generators(tube.state.generators(), tube.lin);
         self.fill(model, cfg, tube, &generators, &reference);
         let view = self.data.view();
-        let warm = if self.warm {
-            WarmStart::Previous
-        } else {
-            WarmStart::Cold
+        let warm = match self.start {
+            Start::Cold => WarmStart::Cold,
+            Start::Previous => WarmStart::Previous,
+            Start::Shifted => WarmStart::Given(&self.shifted),
         };
         let summary = self.workspace.solve(&view, warm);
-        self.warm = true;
+        self.start = Start::Previous;
         let n = self.horizon;
         let (outcome, du, solver, iterations) = match summary.status {
             QpStatus::Optimal => (
@@ -243,7 +320,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
                 summary.iterations as u32,
             ),
             QpStatus::NumericalFailure => {
-                self.warm = false;
+                self.start = Start::Cold;
                 let r = solve_with_clarabel(&view);
                 let du = if r.outcome == SolveOutcome::Optimal {
                     r.u.chunks(NU).map(SVector::from_column_slice).collect()

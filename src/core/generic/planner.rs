@@ -18,6 +18,8 @@
 //! The nominal is the caller's warm start (the last plan shifted by one), else the last
 //! applied input held under acceleration limits (u* may be out of one step's reach), else u*
 //! held.
+//! With a warm start the step's first QP starts its active set from the kept plan's of the
+//! step before, shifted likewise (`ModelMpc::reset`): the same optimum, fewer dual steps.
 
 use std::time::Instant;
 
@@ -175,7 +177,7 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
         let start: [Interval; NX] = std::array::from_fn(|i| Interval::centered(x_k[i], radius[i]));
         let half: SVector<f64, NU> = (hi - lo) * 0.5;
 
-        self.mpc.reset();
+        self.mpc.reset(warm_started);
         let mut counts = QpCounts::default();
         let mut linearise_us = 0.0;
         let mut kept: Option<(ModelPlan<NX, NU>, f64)> = None;
@@ -218,6 +220,9 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
                     // of U) was not held back by the trust region: a larger one would only
                     // widen the tube.
                     let pressed = presses(controls, &boxes, &lo, &hi);
+                    // Where the next step's first QP starts (`ModelMpc::reset`).
+                    self.mpc
+                        .keep_active_set(plan.solver == QpSolverKind::ActiveSet);
                     nominal.clone_from(controls);
                     kept = Some((plan, fraction));
                     if !pressed {
