@@ -175,18 +175,19 @@ async fn passive_safety_over_rest_for_the_models() {
     .await;
     assert_eq!(r["status"], "optimal");
     // The preset's |α| ≤ 2.84 rad/s² turns the tube's ω range fast; with α's trust-region
-    // basis at 2 rad/s² a coast of T = 1 s stays plannable at every step (until then every
-    // step was infeasible, docs/motion-models.md).
+    // basis at 2 rad/s² and the cold start lifted into v ≥ 0, a coast of T = 2 s stays
+    // plannable at every step (before them, every step of T ≥ 1 s was infeasible,
+    // docs/motion-models.md).
     let session = json!({
         "scenario": "dynamic-discs",
         "duration": 6.0,
         "include_plans": true,
-        "config": {"passive_safety": {"failures": ["zero", "stuck"], "horizon": 1.0}},
+        "config": {"passive_safety": {"failures": ["zero", "stuck"], "horizon": 2.0}},
     });
     let s = ok(&server, "/v1/sessions", &session).await;
     let m = &s["metrics"];
     println!(
-        "  dynamic-discs under zero and stuck over 1 s: violations {}, infeasible {}, uncertified {}, least clearance {}",
+        "  dynamic-discs under zero and stuck over 2 s: violations {}, infeasible {}, uncertified {}, least clearance {}",
         m["violations"], m["infeasible_steps"], m["uncertified_steps"], m["min_clearance"]
     );
     assert_eq!(
@@ -201,7 +202,7 @@ async fn passive_safety_over_rest_for_the_models() {
         s["steps"][0]["plan"]["passive_safety"]["failures"],
         json!(["zero", "stuck"])
     );
-    assert_eq!(s["passive_safety"]["horizon"], 1.0);
+    assert_eq!(s["passive_safety"]["horizon"], 2.0);
     // One mean width per state: x, y, θ, v, ω.
     let widths = m["mean_width"].as_array().unwrap();
     assert_eq!(widths.len(), 5, "{widths:?}");

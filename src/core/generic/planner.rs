@@ -167,6 +167,12 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
             .iter()
             .map(|u| clamp(u, &lo, &hi))
             .collect();
+        // A cold start from a set past a state bound (a vehicle at rest whose v spread
+        // reaches below v ≥ 0) has no plan in its smallest regions around a nominal that
+        // leaves it there.
+        if !warm_started {
+            lift_into_bounds(&self.model, cfg, state, &mut nominal);
+        }
         let schedule: &[f64] = match (cfg.error_bound, warm_started) {
             (ErrorBoundMode::Tight, false) => &COLD_SCHEDULE,
             (ErrorBoundMode::Tight, true) => &WARM_SCHEDULE,
@@ -280,6 +286,35 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
     }
 }
 
+/// A cold nominal's first input, for a rate of a bounded state (`Model::rate_of`) whose
+/// set X_k reaches past its bound: the rate that brings the set's centre its own half-width
+/// (and 0.1 % of the bound's range) inside the bound in one step, within U. Only the
+/// nominal moves: the trust regions around it, and so the tube, stay inside U.
+fn lift_into_bounds<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    cfg: &ModelConfig<NX, NU>,
+    state: &Zonotope,
+    nominal: &mut [SVector<f64, NU>],
+) {
+    let Some(first) = nominal.first_mut() else {
+        return;
+    };
+    let (c, r) = (state.center(), state.radius());
+    let h = cfg.step;
+    for i in 0..NU {
+        let Some(s) = model.rate_of(i) else { continue };
+        for b in cfg.state_bounds.iter().filter(|b| b.component == s) {
+            let margin = 1e-3 * (b.hi - b.lo);
+            if c[s] - r[s] < b.lo {
+                first[i] = first[i].max((b.lo + r[s] + margin - c[s]) / h);
+            } else if c[s] + r[s] > b.hi {
+                first[i] = first[i].min((b.hi - r[s] - margin - c[s]) / h);
+            }
+        }
+        first[i] = first[i].max(cfg.lower[i]).min(cfg.upper[i]);
+    }
+}
+
 /// The half-widths the trust regions' fractions scale: U's, but for an input that is the
 /// rate of a bounded state (`Model::rate_of`) at most the rate that takes the state across
 /// its bound's range and back within N·h, 2 (hi − lo)/(N h): a larger box only widens the
@@ -378,5 +413,40 @@ mod tests {
         // The omni base's inputs are rates of no state.
         let omni = config::<3, 3>([-0.5; 3], [1.0; 3], vec![bound(2, -0.1, 0.1)]);
         assert_eq!(trust_basis(&Omni, &omni), SVector::<f64, 3>::repeat(0.75));
+    }
+
+    #[test]
+    fn a_cold_nominal_lifts_a_set_past_its_bound_inside_it() {
+        use nalgebra::DVector;
+        let bound = |component, lo, hi| StateBound { component, lo, hi };
+        let cfg = config::<5, 2>(
+            [-1.0, -2.84],
+            [0.3, 2.84],
+            vec![bound(3, 0.0, 1.0), bound(4, -1.0, 1.0)],
+        );
+        let at = |v: f64, w: f64| {
+            Zonotope::axis_box(
+                DVector::from_vec(vec![0.0, 0.0, 0.0, v, w]),
+                &DVector::from_element(5, 0.01),
+            )
+        };
+        let zero = vec![SVector::<f64, 2>::zeros(); 20];
+        // At rest, v ∈ [−0.01, 0.01]: a = (0 + 0.01 + 0.001 − 0)/0.1 = 0.11 m/s², then held 0.
+        let mut nominal = zero.clone();
+        lift_into_bounds(&UnicycleDynamic, &cfg, &at(0.0, 0.0), &mut nominal);
+        assert!((nominal[0][0] - 0.11).abs() < 1e-12, "{}", nominal[0]);
+        assert_eq!((nominal[0][1], nominal[1]), (0.0, SVector::zeros()));
+        // ω at 0.995 reaches past 1: α = (1 − 0.01 − 0.002 − 0.995)/0.1 = −0.07 rad/s².
+        let mut nominal = zero.clone();
+        lift_into_bounds(&UnicycleDynamic, &cfg, &at(0.5, 0.995), &mut nominal);
+        assert!((nominal[0][1] + 0.07).abs() < 1e-12, "{}", nominal[0]);
+        assert_eq!(nominal[0][0], 0.0);
+        // Inside its bounds the set keeps its nominal; a lift beyond U is clamped to it.
+        let mut nominal = zero.clone();
+        lift_into_bounds(&UnicycleDynamic, &cfg, &at(0.5, 0.0), &mut nominal);
+        assert_eq!(nominal, zero);
+        let mut nominal = zero.clone();
+        lift_into_bounds(&UnicycleDynamic, &cfg, &at(-0.5, 0.0), &mut nominal);
+        assert_eq!(nominal[0][0], 0.3);
     }
 }
