@@ -26,7 +26,7 @@ use std::time::Instant;
 use nalgebra::SVector;
 
 use super::mpc::{ModelMpc, ModelPlan, Tube};
-use super::ModelConfig;
+use super::{ModelConfig, StateBound};
 use crate::core::config::{ErrorBoundMode, PassiveSafety, QpSolverKind, Reference};
 use crate::core::conic::SolveOutcome;
 use crate::core::interval::Interval;
@@ -286,6 +286,18 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU>
     }
 }
 
+/// The bounds on the state input i is the rate of (`Model::rate_of`), if any.
+fn rate_bounds<'a, M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    cfg: &'a ModelConfig<NX, NU>,
+    i: usize,
+) -> impl Iterator<Item = &'a StateBound> {
+    let s = model.rate_of(i);
+    cfg.state_bounds
+        .iter()
+        .filter(move |b| Some(b.component) == s)
+}
+
 /// A cold nominal's first input, for a rate of a bounded state (`Model::rate_of`) whose
 /// set X_k reaches past its bound: the rate that brings the set's centre its own half-width
 /// (and 0.1 % of the bound's range) inside the bound in one step, within U. Only the
@@ -302,8 +314,8 @@ fn lift_into_bounds<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     let (c, r) = (state.center(), state.radius());
     let h = cfg.step;
     for i in 0..NU {
-        let Some(s) = model.rate_of(i) else { continue };
-        for b in cfg.state_bounds.iter().filter(|b| b.component == s) {
+        for b in rate_bounds(model, cfg, i) {
+            let s = b.component;
             let margin = 1e-3 * (b.hi - b.lo);
             if c[s] - r[s] < b.lo {
                 first[i] = first[i].max((b.lo + r[s] + margin - c[s]) / h);
@@ -329,10 +341,7 @@ fn trust_basis<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     let span = cfg.horizon as f64 * cfg.step;
     SVector::from_fn(|i, _| {
         let half = (cfg.upper[i] - cfg.lower[i]) * 0.5;
-        model
-            .rate_of(i)
-            .into_iter()
-            .flat_map(|s| cfg.state_bounds.iter().filter(move |b| b.component == s))
+        rate_bounds(model, cfg, i)
             .map(|b| 2.0 * (b.hi - b.lo) / span)
             .filter(|r| r.is_finite() && *r > 0.0)
             .fold(half, f64::min)
@@ -367,7 +376,6 @@ pub fn linearise_widened<M: Model<NX, NU>, const NX: usize, const NU: usize>(
 mod tests {
     use super::*;
     use crate::core::footprint::Footprint;
-    use crate::core::generic::StateBound;
     use crate::core::model::omni::Omni;
     use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 
@@ -393,15 +401,22 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_rate_s_trust_basis_is_what_crosses_its_state_bound_and_back() {
-        let bound = |component, lo, hi| StateBound { component, lo, hi };
-        // acados' diff_drive: a ∈ [−1, 0.3], |α| ≤ 2.84; v ∈ [0, 1], |ω| ≤ 1; N h = 2 s.
-        let cfg = config::<5, 2>(
+    fn bound(component: usize, lo: f64, hi: f64) -> StateBound {
+        StateBound { component, lo, hi }
+    }
+
+    /// acados' diff_drive: a ∈ [−1, 0.3], |α| ≤ 2.84; v ∈ [0, 1], |ω| ≤ 1; N h = 2 s.
+    fn diff_drive() -> ModelConfig<5, 2> {
+        config(
             [-1.0, -2.84],
             [0.3, 2.84],
             vec![bound(3, 0.0, 1.0), bound(4, -1.0, 1.0)],
-        );
+        )
+    }
+
+    #[test]
+    fn a_rate_s_trust_basis_is_what_crosses_its_state_bound_and_back() {
+        let cfg = diff_drive();
         let b = trust_basis(&UnicycleDynamic, &cfg);
         // a: U's 0.65 (2·1/2 = 1 is more); α: 2·2/2 = 2 (U's 2.84 is more).
         assert!((b[0] - 0.65).abs() < 1e-12, "{b}");
@@ -418,12 +433,7 @@ mod tests {
     #[test]
     fn a_cold_nominal_lifts_a_set_past_its_bound_inside_it() {
         use nalgebra::DVector;
-        let bound = |component, lo, hi| StateBound { component, lo, hi };
-        let cfg = config::<5, 2>(
-            [-1.0, -2.84],
-            [0.3, 2.84],
-            vec![bound(3, 0.0, 1.0), bound(4, -1.0, 1.0)],
-        );
+        let cfg = diff_drive();
         let at = |v: f64, w: f64| {
             Zonotope::axis_box(
                 DVector::from_vec(vec![0.0, 0.0, 0.0, v, w]),
