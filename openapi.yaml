@@ -1497,9 +1497,10 @@ components:
         `input_bounds` with one entry per input, state bounds are given here, and
         `input_limits`, `acceleration_limits` (for unicycle_dynamic), `operating_point.state`,
         `thesis`, `linearization: fixed` and the solvers other than `auto` and `active_set`
-        are refused (422 naming the field); `passive_safety` is a constraint for every model
-        (a `brake` that changes its input as it slows is refused as one); `POST /v1/verify`
-        takes every model.
+        are refused (422 naming the field); `passive_safety` is a constraint for every model,
+        `brake` included (the omni base under acceleration limits and the dynamic unicycle
+        brake by rows that bound how far and through which headings the brake takes them);
+        `POST /v1/verify` takes every model.
       oneOf:
         - type: object
           additionalProperties: false
@@ -1836,7 +1837,7 @@ components:
       additionalProperties: false
       properties:
         failures:
-          description: "The failures to survive (default stuck, zero, nominal; at least one). brake (to v = w = 0 within the acceleration limits, docs/acceleration-limits.md) needs config.acceleration_limits with a_min < 0 (422 otherwise)."
+          description: "The failures to survive (default stuck, zero, nominal; at least one). brake (to v = w = 0 within the acceleration limits, docs/acceleration-limits.md) needs config.acceleration_limits with a_min < 0 for the unicycle and ackermann models (422 otherwise); the omni base brakes to its stop input (within its acceleration limits when it has them) and the dynamic unicycle at its hardest deceleration (docs/motion-models.md, \"Passive safety\")."
           type: [array, "null"]
           minItems: 1
           items:

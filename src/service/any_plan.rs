@@ -7,9 +7,9 @@ use super::ServiceError;
 use crate::api::json::PlanResponseJson;
 use crate::api::render;
 use crate::core::generic::planner::ModelPlanner;
+use crate::core::generic::Vehicle;
 use crate::core::model::omni::Omni;
 use crate::core::model::unicycle_dynamic::UnicycleDynamic;
-use crate::core::model::Model;
 use crate::core::planner::QpCounts;
 
 /// A model's plan as the wire has it, the QPs it solved, and its figure when asked for.
@@ -21,7 +21,7 @@ pub struct ModelPlanReply {
 }
 
 /// The planner of one plan request, its time, warm start and last applied input set.
-pub(super) fn planner_for<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+pub(super) fn planner_for<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
     model: M,
     p: &ModelPlanInput<NX, NU>,
 ) -> ModelPlanner<M, NX, NU> {
@@ -37,7 +37,7 @@ pub(super) fn planner_for<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     planner
 }
 
-fn plan_with<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+fn plan_with<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
     model: M,
     kind: ModelKind,
     p: &ModelPlanInput<NX, NU>,

@@ -8,7 +8,9 @@ use super::validate::{limits, Violations};
 use crate::api::json::PassiveSafetyJson;
 use crate::core::config::FailureMode;
 use crate::core::generic::fail_safe::{FailureInput, ModelPassive};
-use crate::core::generic::ModelConfig;
+use crate::core::generic::{ModelConfig, Vehicle};
+use crate::core::model::omni::Omni;
+use crate::core::model::unicycle_dynamic::UnicycleDynamic;
 use crate::core::world::World;
 
 /// The passive safety of `p` for a model of config `cfg` (its step, horizon, u*, U and
@@ -41,22 +43,19 @@ pub fn passive<const NX: usize, const NU: usize>(
             Some(FailureMode::Stuck) => Some(FailureInput::Stuck),
             Some(FailureMode::Zero) => Some(FailureInput::Held(SVector::zeros())),
             Some(FailureMode::Nominal) => Some(FailureInput::Held(cfg.operating_input)),
-            // Without acceleration limits a velocity model's brake is its stop input, held.
+            // Without acceleration limits a velocity model's brake is its stop input, held
+            // (its continuation sampled as the others'); else the input changes as the
+            // vehicle slows, and the rows bound how far it gets (`Vehicle::brake_reach`).
             Some(FailureMode::Brake) if kind == ModelKind::Omni && cfg.rates.is_none() => {
                 let stop = SVector::from_fn(|i, _| 0.0_f64.max(cfg.lower[i]).min(cfg.upper[i]));
                 Some(FailureInput::Held(stop))
             }
-            Some(FailureMode::Brake) => {
-                v.push(
-                    format!("{field}/failures/{i}"),
-                    format!(
-                        "{} model's brake changes its input as it slows (not one held input): \
-                         as a constraint use stuck, zero or nominal; POST /v1/verify runs brake",
-                        kind.with_article()
-                    ),
-                );
-                None
-            }
+            Some(FailureMode::Brake) => Some(FailureInput::Brake {
+                pieces: match kind {
+                    ModelKind::Omni => <Omni as Vehicle<3, 3>>::BRAKE_PIECES,
+                    ModelKind::UnicycleDynamic => <UnicycleDynamic as Vehicle<5, 2>>::BRAKE_PIECES,
+                },
+            }),
             None => {
                 v.push(
                     format!("{field}/failures/{i}"),

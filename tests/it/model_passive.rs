@@ -163,6 +163,61 @@ fn a_stuck_omni_base_stays_clear_only_under_the_rows() {
     );
 }
 
+/// `body` with its config changed by `edit`.
+fn edited(mut body: Value, edit: impl FnOnce(&mut Value)) -> Value {
+    edit(&mut body["config"]);
+    body
+}
+
+/// The dynamic unicycle that brakes weakly (a ≥ −0.4 m/s²: 0.8 m from 0.8 m/s), and the omni
+/// base under acceleration limits (|a| ≤ 0.5 m/s²): braking from a plan that drives at its
+/// target runs on into the wall and the box; under the `brake` rows (`Vehicle::brake_reach`)
+/// no braking continuation touches either over T = N·h, though the brake's input changes at
+/// every step.
+#[test]
+fn a_braking_vehicle_stays_clear_only_under_the_brake_rows() {
+    let brake = [FailureMode::Brake];
+    let weak = |c: &mut Value| c["input_bounds"]["lower"][0] = json!(-0.4);
+    let ModelPlanRequest::UnicycleDynamic(free) = input(&edited(dynamic_body(None), weak)) else {
+        panic!()
+    };
+    let without = crossings(&continuations(&UnicycleDynamic, &free, &brake));
+    let rows = Some(json!({"failures": ["brake"]}));
+    let ModelPlanRequest::UnicycleDynamic(safe) = input(&edited(dynamic_body(rows), weak)) else {
+        panic!()
+    };
+    let with = crossings(&continuations(&UnicycleDynamic, &safe, &brake));
+    println!("  unicycle_dynamic brake, without the rows: {without:?}\n  with them: {with:?}");
+    assert!(without.iter().any(|(_, c, _)| *c > 0), "{without:?}");
+    assert!(
+        with.iter().all(|(_, c, d)| *c == 0 && *d >= 0.0),
+        "{with:?}"
+    );
+
+    // From standing (`previous_input`), so that the first input is limited too.
+    let limited = |passive: Option<Value>| {
+        let mut body = omni_body(passive);
+        body["config"]["acceleration_limits"] = json!({"linear": [-0.5, 0.5], "angular": 1.0});
+        body["previous_input"] = json!([0.0, 0.0, 0.0]);
+        body
+    };
+    let ModelPlanRequest::Omni(free) = input(&limited(None)) else {
+        panic!()
+    };
+    let without = crossings(&continuations(&Omni, &free, &brake));
+    let rows = Some(json!({"failures": ["brake"]}));
+    let ModelPlanRequest::Omni(safe) = input(&limited(rows)) else {
+        panic!()
+    };
+    let with = crossings(&continuations(&Omni, &safe, &brake));
+    println!("  omni + limits brake, without the rows: {without:?}\n  with them: {with:?}");
+    assert!(without.iter().any(|(_, c, _)| *c > 0), "{without:?}");
+    assert!(
+        with.iter().all(|(_, c, d)| *c == 0 && *d >= 0.0),
+        "{with:?}"
+    );
+}
+
 #[tokio::test]
 async fn passive_safety_over_rest_for_the_models() {
     let server = TestServer::default().await;
@@ -207,20 +262,27 @@ async fn passive_safety_over_rest_for_the_models() {
     let widths = m["mean_width"].as_array().unwrap();
     assert_eq!(widths.len(), 5, "{widths:?}");
     assert!(widths.iter().all(|w| w.as_f64().unwrap() > 0.0));
-    // Faults name their fields.
+    // Faults name their fields; `brake` is one of the failures.
     let body = dynamic_body(Some(
-        json!({"failures": ["brake", "sideways"], "horizon": -1}),
+        json!({"failures": ["sideways", "brake"], "horizon": -1}),
     ));
     let reply = post(&server, "/v1/plan", &body).await;
     assert_eq!(reply.parts().0, 422);
-    let fields = pointers(&reply.json());
-    for f in [
-        "/config/passive_safety/failures/0",
-        "/config/passive_safety/failures/1",
-        "/config/passive_safety/horizon",
-    ] {
-        assert!(fields.contains(&f.to_string()), "{fields:?}");
-    }
+    assert_eq!(
+        pointers(&reply.json()),
+        [
+            "/config/passive_safety/failures/0",
+            "/config/passive_safety/horizon"
+        ]
+    );
+    let r = ok(
+        &server,
+        "/v1/plan",
+        &dynamic_body(Some(json!({"failures": ["brake", "zero"]}))),
+    )
+    .await;
+    assert_eq!(r["status"], "optimal");
+    assert_eq!(r["passive_safety"]["failures"], json!(["zero", "brake"]));
     // 2 failures (zero and nominal at u* = 0 are one) × 64 steps × (3 walls × 12 + 1 box × 22).
     let mut body = omni_body(Some(json!({"horizon": 6.4})));
     body["config"]["horizon"] = json!(64);

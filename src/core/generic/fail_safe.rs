@@ -35,7 +35,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 use super::mpc::{support, Body, Tube, ROW_MARGIN};
 use super::planner::ROUNDING_ALLOWANCE;
-use super::ModelConfig;
+use super::{ModelConfig, Vehicle};
 use crate::core::config::{FailureMode, PassiveSafety};
 use crate::core::geometry::Point;
 use crate::core::interval::Interval;
@@ -53,6 +53,10 @@ pub enum FailureInput<const NU: usize> {
     Held(SVector<f64, NU>),
     /// The input of the step the failure happens in, held.
     Stuck,
+    /// [`Vehicle::brake_input`] at each step's start, within the acceleration limits from the
+    /// input before: an input that changes as the vehicle slows. `pieces` is the model's
+    /// [`Vehicle::BRAKE_PIECES`]: the rows per wall and obstacle at each step.
+    Brake { pieces: usize },
 }
 
 /// Passive safety as a constraint: the failures (named, each with its input) and T (s).
@@ -97,10 +101,17 @@ impl<const NU: usize> ModelPassive<NU> {
     }
 
     /// The rows it adds to a QP of horizon N in a world of `walls` walls and `obstacles`
-    /// obstacles: per failure and predicted step, S + 1 per wall and 2S per obstacle.
+    /// obstacles: per failure and predicted step, S + 1 per wall and 2S per obstacle (one
+    /// per wall and obstacle for `brake`).
     pub fn row_count(&self, horizon: usize, h: f64, walls: usize, obstacles: usize) -> usize {
         let s = self.segments(h);
-        self.distinct().len() * horizon * (walls * (s + 1) + obstacles * 2 * s)
+        self.distinct()
+            .iter()
+            .map(|f| match f {
+                FailureInput::Brake { pieces } => horizon * (walls + obstacles) * pieces,
+                _ => horizon * (walls * (s + 1) + obstacles * 2 * s),
+            })
+            .sum()
     }
 }
 
@@ -116,7 +127,7 @@ struct Sample<const NX: usize, const NU: usize> {
 
 /// Appends the passive rows of the QP of `tube` (module docs) to `rows`.
 #[allow(clippy::too_many_arguments)]
-pub fn push_rows<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+pub fn push_rows<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
     model: &M,
     cfg: &ModelConfig<NX, NU>,
     passive: &ModelPassive<NU>,
@@ -131,6 +142,11 @@ pub fn push_rows<M: Model<NX, NU>, const NX: usize, const NU: usize>(
     let sigma = m as f64 * h / s as f64;
     let u_op = cfg.operating_input;
     for failure in passive.distinct() {
+        if let FailureInput::Brake { pieces } = failure {
+            let at = (world, walls);
+            push_brake_rows(model, cfg, (m, pieces), tube, generators, at, rows);
+            continue;
+        }
         for j in 0..n {
             // The failure's set, its input box, expansion input and first instant.
             let (step, input, ubar, first) = match failure {
@@ -140,7 +156,8 @@ pub fn push_rows<M: Model<NX, NU>, const NX: usize, const NU: usize>(
                     u,
                     0.0,
                 ),
-                FailureInput::Stuck => {
+                // (`brake` wrote its own rows above.)
+                FailureInput::Stuck | FailureInput::Brake { .. } => {
                     let (lo, hi) = tube.boxes[j];
                     let input = std::array::from_fn(|i| Interval::new(lo[i], hi[i]));
                     (j, input, (lo + hi) * 0.5, h)
@@ -212,6 +229,77 @@ pub fn push_rows<M: Model<NX, NU>, const NX: usize, const NU: usize>(
                     push(p, a, beta_start);
                     push(q, a, beta_end);
                 }
+            }
+        }
+    }
+}
+
+/// The `brake` failure's rows (module docs): from X_{k+j}, j = 1..N, braking after u_{k+j−1}
+/// moves the vehicle along a unit a at most [`Vehicle::brake_reach`] = max_p (o_p + s_p·u_{k+j−1})
+/// over the M steps of the window, and turns it within [`Vehicle::brake_headings`] Θ, so the
+/// set, moved so and with the footprint over Θ, stays off a half-plane for the whole window.
+/// Per piece p: a·P dx_j + s_p·du_{j−1} ≤ β − a·P x* − h_{P G_j}(a) − h_{body(Θ)}(a) − o_p −
+/// s_p·u*, β a wall's, or an obstacle's over [t_{k+j}, t_{k+j} + Mh]
+/// (`Obstacle::stop_separator`, the obstacle moving). A bound with fewer pieces than `pieces`
+/// fills the rest with 0 ≤ 1, so that the QP's pattern stays.
+fn push_brake_rows<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    cfg: &ModelConfig<NX, NU>,
+    (steps, pieces): (usize, usize),
+    tube: &Tube<'_, NX, NU>,
+    generators: &[DMatrix<f64>],
+    (world, walls): (&World, &[(Point, f64)]),
+    rows: &mut Vec<ExtraRow<NX, NU>>,
+) {
+    let h = cfg.step;
+    let (x_op, u_op) = (tube.x_op, cfg.operating_input);
+    for j in 1..=cfg.horizon {
+        let (lo, hi) = tube.boxes[j - 1];
+        let previous = std::array::from_fn(|i| Interval::new(lo[i], hi[i]));
+        let ranges = &tube.lin.ranges[j];
+        let reach = |a: Point| model.brake_reach(ranges, &previous, cfg, (steps, a));
+        let body = Body::over(
+            &world.footprint,
+            model.brake_headings(ranges, &previous, cfg, steps),
+        );
+        let g = &generators[j];
+        let extent = |a: Point| {
+            let farthest = reach(a)
+                .iter()
+                .map(|r| r.farthest(&previous))
+                .fold(0.0, f64::max);
+            support(g, a) + body.support(a) + farthest
+        };
+        let centre = tube.lin.centres[j];
+        let t_j = tube.time + j as f64 * h;
+        let obstacles = world
+            .obstacles
+            .iter()
+            .map(|o| o.stop_separator(t_j, steps as f64 * h, [centre[0], centre[1]], extent));
+        for (a, beta) in walls.iter().copied().chain(obstacles) {
+            let mut state = [0.0; NX];
+            state[0] = a[0];
+            state[1] = a[1];
+            let fixed = beta - (a[0] * x_op[0] + a[1] * x_op[1]) - support(g, a) - body.support(a);
+            let reach = reach(a);
+            debug_assert!(reach.len() <= pieces && !reach.is_empty());
+            for p in 0..pieces {
+                rows.push(match reach.get(p) {
+                    Some(r) => ExtraRow {
+                        step: j,
+                        state,
+                        input: [0.0; NU],
+                        previous: r.slope,
+                        bound: fixed - r.at(&u_op) - ROW_MARGIN,
+                    },
+                    None => ExtraRow {
+                        step: j,
+                        state: [0.0; NX],
+                        input: [0.0; NU],
+                        previous: [0.0; NU],
+                        bound: 1.0,
+                    },
+                });
             }
         }
     }

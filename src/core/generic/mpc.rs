@@ -18,13 +18,13 @@
 
 use nalgebra::{DMatrix, SVector};
 
-use super::{fail_safe, ModelConfig};
+use super::{fail_safe, ModelConfig, Vehicle};
 use crate::core::config::QpSolverKind;
 use crate::core::conic::SolveOutcome;
 use crate::core::footprint::Footprint;
 use crate::core::geometry::Point;
 use crate::core::interval::Interval;
-use crate::core::model::{step_bulge, Model};
+use crate::core::model::step_bulge;
 use crate::core::qp::reference::solve_with_clarabel;
 use crate::core::qp::{
     ExtraRow, MpcQpData, QpSettings as ActiveSetSettings, QpStatus, QpWorkspace, WarmStart,
@@ -286,7 +286,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
     }
 
     /// Builds and solves the QP of `tube` toward `reference(j)`, j = 0..N.
-    pub fn solve<M: Model<NX, NU>>(
+    pub fn solve<M: Vehicle<NX, NU>>(
         &mut self,
         model: &M,
         cfg: &ModelConfig<NX, NU>,
@@ -392,7 +392,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
     }
 
     /// The QP's data for `tube` (module docs).
-    fn fill<M: Model<NX, NU>>(
+    fn fill<M: Vehicle<NX, NU>>(
         &mut self,
         model: &M,
         cfg: &ModelConfig<NX, NU>,

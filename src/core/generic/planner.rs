@@ -26,7 +26,7 @@ use std::time::Instant;
 use nalgebra::SVector;
 
 use super::mpc::{ModelMpc, ModelPlan, Tube};
-use super::{ModelConfig, StateBound};
+use super::{ModelConfig, StateBound, Vehicle};
 use crate::core::config::{ErrorBoundMode, PassiveSafety, QpSolverKind, Reference};
 use crate::core::conic::SolveOutcome;
 use crate::core::interval::Interval;
@@ -103,7 +103,7 @@ fn presses<const NU: usize>(
     })
 }
 
-impl<M: Model<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU> {
+impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU> {
     pub fn new(model: M, cfg: ModelConfig<NX, NU>, reference: Reference, world: World) -> Self {
         let mpc = ModelMpc::new(&cfg, world);
         Self {
