@@ -45,7 +45,7 @@ pub fn passive<const NX: usize, const NU: usize>(
             Some(FailureMode::Nominal) => Some(FailureInput::Held(cfg.operating_input)),
             // Without acceleration limits a velocity model's brake is its stop input, held
             // (its continuation sampled as the others'); else the input changes as the
-            // vehicle slows, and the rows bound how far it gets (`Vehicle::brake_reach`).
+            // vehicle slows, and the rows bound how far it gets (`Vehicle::brake_motion`).
             Some(FailureMode::Brake) if kind == ModelKind::Omni && cfg.rates.is_none() => {
                 let stop = SVector::from_fn(|i, _| 0.0_f64.max(cfg.lower[i]).min(cfg.upper[i]));
                 Some(FailureInput::Held(stop))

@@ -171,7 +171,7 @@ fn edited(mut body: Value, edit: impl FnOnce(&mut Value)) -> Value {
 
 /// The dynamic unicycle that brakes weakly (a ≥ −0.4 m/s²: 0.8 m from 0.8 m/s), and the omni
 /// base under acceleration limits (|a| ≤ 0.5 m/s²): braking from a plan that drives at its
-/// target runs on into the wall and the box; under the `brake` rows (`Vehicle::brake_reach`)
+/// target runs on into the wall and the box; under the `brake` rows (`Vehicle::brake_motion`)
 /// no braking continuation touches either over T = N·h, though the brake's input changes at
 /// every step.
 #[test]

@@ -760,6 +760,12 @@ def test_verify_a_dynamic_unicycle_plan_with_its_failures(planner, stubs):
     assert list(reply.plan.passive_safety.failures) == ["zero"]
     assert [c.failure for c in reply.passive] == ["zero"]
     assert reply.passive[0].crossings == 0
+    # The brake (a toward v = 0 at each step's start) as a constraint too.
+    req.config.passive_safety.CopyFrom(pb.PassiveSafety(failures=["brake"], horizon=1.0))
+    reply = planner.Verify(req, timeout=RPC_TIMEOUT_S)
+    assert reply.plan.status == "optimal"
+    assert [c.failure for c in reply.passive] == ["brake"]
+    assert reply.passive[0].crossings == 0 and reply.passive[0].trajectories >= 200 * 10
     # A field of another model is INVALID_ARGUMENT naming it.
     req.config.model.CopyFrom(pb.Model(kind="unicycle_dynamic", wheelbase=1.0))
     assert_invalid_argument_naming(

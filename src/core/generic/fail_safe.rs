@@ -235,8 +235,9 @@ pub fn push_rows<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
 }
 
 /// The `brake` failure's rows (module docs): from X_{k+j}, j = 1..N, braking after u_{k+j−1}
-/// moves the vehicle along a unit a at most [`Vehicle::brake_reach`] = max_p (o_p + s_p·u_{k+j−1})
-/// over the M steps of the window, and turns it within [`Vehicle::brake_headings`] Θ, so the
+/// moves the vehicle along a unit a at most `BrakeMotion::along` = max_p (o_p + s_p·u_{k+j−1})
+/// over the M steps of the window, and turns it within its `headings` Θ
+/// ([`Vehicle::brake_motion`]), so the
 /// set, moved so and with the footprint over Θ, stays off a half-plane for the whole window.
 /// Per piece p: a·P dx_j + s_p·du_{j−1} ≤ β − a·P x* − h_{P G_j}(a) − h_{body(Θ)}(a) − o_p −
 /// s_p·u*, β a wall's, or an obstacle's over [t_{k+j}, t_{k+j} + Mh]
@@ -256,12 +257,9 @@ fn push_brake_rows<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
     for j in 1..=cfg.horizon {
         let (lo, hi) = tube.boxes[j - 1];
         let previous = std::array::from_fn(|i| Interval::new(lo[i], hi[i]));
-        let ranges = &tube.lin.ranges[j];
-        let reach = |a: Point| model.brake_reach(ranges, &previous, cfg, (steps, a));
-        let body = Body::over(
-            &world.footprint,
-            model.brake_headings(ranges, &previous, cfg, steps),
-        );
+        let motion = model.brake_motion(&tube.lin.ranges[j], &previous, cfg, steps);
+        let reach = |a: Point| motion.along(a, &previous);
+        let body = Body::over(&world.footprint, motion.headings);
         let g = &generators[j];
         let extent = |a: Point| {
             let farthest = reach(a)

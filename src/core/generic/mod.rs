@@ -17,6 +17,7 @@
 //! | [`planner`] | one control step: `sound` (one QP over U) or `tight` (trust regions) |
 //! | [`session`] | Algorithm 2: the exact plant, the measurement update, certified fallbacks |
 
+pub mod brake;
 pub mod fail_safe;
 pub mod mpc;
 pub mod passive;
@@ -28,11 +29,11 @@ use nalgebra::SVector;
 
 use super::config::ErrorBoundMode;
 use super::footprint::Footprint;
-use super::geometry::Point;
 use super::interval::Interval;
 use super::model::omni::Omni;
 use super::model::unicycle_dynamic::UnicycleDynamic;
 use super::model::Model;
+use brake::BrakeMotion;
 use fail_safe::ModelPassive;
 
 /// A bound on one state component over every predicted set (the dynamic unicycle's v and ω):
@@ -132,86 +133,20 @@ pub trait Vehicle<const NX: usize, const NU: usize>: Model<NX, NU> {
     /// reference may run (`core::path::TimedPath`).
     fn max_speed(&self, cfg: &ModelConfig<NX, NU>) -> f64;
 
-    /// The most affine pieces [`Self::brake_reach`] returns.
+    /// The most affine pieces [`BrakeMotion::along`] returns for this model.
     const BRAKE_PIECES: usize = 1;
 
-    /// A bound on how far along the unit `direction` the `brake` failure moves the vehicle
-    /// over `steps` steps of h, from a state with components in `ranges` and the input before
-    /// it in `previous` (docs/motion-models.md, "Passive safety"): max a·(p(t) − p(0)) over
-    /// the window. The failure's input is [`Self::brake_input`] at each step's start, within
-    /// the acceleration limits from the one before, as sessions and `verify` apply it. The
-    /// bound is the largest of at most [`Self::BRAKE_PIECES`] functions affine in the input
-    /// before, so that each can be a term of a QP row.
-    fn brake_reach(
-        &self,
-        ranges: &[Interval; NX],
-        previous: &[Interval; NU],
-        cfg: &ModelConfig<NX, NU>,
-        steps_along: (usize, Point),
-    ) -> Vec<BrakeReach<NU>>;
-
-    /// The headings the vehicle passes through over the same window.
-    fn brake_headings(
+    /// What the `brake` failure does over `steps` steps of h from a state with components in
+    /// `ranges` and the input before it in `previous` (`brake`; docs/motion-models.md,
+    /// "Passive safety"): the failure's input is [`Self::brake_input`] at each step's start,
+    /// within the acceleration limits from the one before, as sessions and `verify` apply it.
+    fn brake_motion(
         &self,
         ranges: &[Interval; NX],
         previous: &[Interval; NU],
         cfg: &ModelConfig<NX, NU>,
         steps: usize,
-    ) -> Interval;
-}
-
-/// d ≤ offset + slope·u (m): one affine piece of a brake's reach over a box of inputs u.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BrakeReach<const NU: usize> {
-    pub offset: f64,
-    pub slope: [f64; NU],
-}
-
-impl<const NU: usize> BrakeReach<NU> {
-    fn constant(d: f64) -> Self {
-        Self {
-            offset: outward(d),
-            slope: [0.0; NU],
-        }
-    }
-
-    /// The piece at u.
-    pub fn at(&self, u: &SVector<f64, NU>) -> f64 {
-        self.offset + (0..NU).map(|i| self.slope[i] * u[i]).sum::<f64>()
-    }
-
-    /// Its largest value over the box.
-    pub fn farthest(&self, previous: &[Interval; NU]) -> f64 {
-        let term = |i: usize| (self.slope[i] * previous[i].lo).max(self.slope[i] * previous[i].hi);
-        self.offset + (0..NU).map(term).sum::<f64>()
-    }
-}
-
-/// The chords of a function convex on [lo, hi] through lo, `knot` (when strictly inside) and
-/// hi, as (offset, slope): its linear interpolant there, the largest of these lines, lies
-/// above it.
-fn chords(f: impl Fn(f64) -> f64, lo: f64, knot: f64, hi: f64) -> Vec<(f64, f64)> {
-    let line = |a: f64, b: f64| {
-        let (fa, fb) = (f(a), f(b));
-        let slope = if b > a { (fb - fa) / (b - a) } else { 0.0 };
-        (fa - slope * a, slope)
-    };
-    if lo < knot && knot < hi {
-        vec![line(lo, knot), line(knot, hi)]
-    } else {
-        vec![line(lo, hi)]
-    }
-}
-
-/// Rounding of a reach summed over steps: a relative 1e-9 outward, as the error bounds are
-/// inflated, and 1e-12 m.
-fn outward(d: f64) -> f64 {
-    d * (1.0 + 1e-9) + 1e-12
-}
-
-/// The largest |x| over `i`.
-fn magnitude(i: Interval) -> f64 {
-    i.lo.abs().max(i.hi.abs())
+    ) -> BrakeMotion;
 }
 
 /// The point of [lo, hi] nearest to 0 (max-then-min: no panic on a reversed range).
@@ -239,111 +174,14 @@ impl Vehicle<3, 3> for Omni {
     /// Two chords for each of v_x and v_y.
     const BRAKE_PIECES: usize = 4;
 
-    /// Step i's input is the stop s within the limits from step i − 1's, so i steps after u
-    /// it is f_i(u) = median(s, u + i·lo·h, u + i·hi·h) (lo ≤ 0 ≤ hi; s at once without
-    /// limits). With θ_c the middle of the window's headings and r their half-width,
-    /// a·(p(t) − p(0)) = ∫ b·R(θ − θ_c) v ≤ Σ_c |b_c| D_c(u_c) + 2 sin(r/2)·S (O1), b = R(θ_c)ᵀa,
-    /// D_c(u) = Σ_i h |f_i(u)| ≥ ∫|v_c| and S = Σ_i h·|(max |v_x|, max |v_y|)| over the box ≥ ∫|v|.
-    /// D_c is convex on U (|f_i| is u's distance to an interval when s = 0, and f_i keeps one
-    /// sign when U excludes 0), so below its chords through the box's ends and s: the largest
-    /// of at most four affine pieces. S alone (a·Δp ≤ |Δp|) is taken when it is smaller at the
-    /// box's centre.
-    fn brake_reach(
-        &self,
-        ranges: &[Interval; 3],
-        previous: &[Interval; 3],
-        cfg: &ModelConfig<3, 3>,
-        (steps, direction): (usize, Point),
-    ) -> Vec<BrakeReach<3>> {
-        let h = cfg.step;
-        let brake = OmniBrake::new(self, cfg);
-        let arc: f64 = (1..=steps)
-            .map(|i| {
-                let mag = |c: usize| magnitude(brake.after_box(c, i, previous[c]));
-                h * mag(0).hypot(mag(1))
-            })
-            .sum();
-        let headings = self.brake_headings(ranges, previous, cfg, steps);
-        let (centre, r) = (0.5 * (headings.lo + headings.hi), 0.5 * headings.width());
-        let (sin, cos) = centre.sin_cos();
-        let b = [
-            (direction[0] * cos + direction[1] * sin).abs(),
-            (-direction[0] * sin + direction[1] * cos).abs(),
-        ];
-        let turn = 2.0 * (0.5 * r.min(std::f64::consts::PI)).sin() * arc;
-        let pieces: [Vec<(f64, f64)>; 2] = std::array::from_fn(|c| {
-            let distance = |u: f64| (1..=steps).map(|i| h * brake.after(c, i, u).abs()).sum();
-            chords(distance, previous[c].lo, brake.stop[c], previous[c].hi)
-        });
-        let at_centre: f64 = turn
-            + (0..2)
-                .map(|c| {
-                    let u = 0.5 * (previous[c].lo + previous[c].hi);
-                    let most = pieces[c].iter().map(|(o, s)| o + s * u);
-                    b[c] * most.fold(0.0, f64::max)
-                })
-                .sum::<f64>();
-        if at_centre >= arc {
-            return vec![BrakeReach::constant(arc)];
-        }
-        // Rounding: 1e-9 of the distances outward, as in `outward`.
-        let rounding = 1e-9 * arc + 1e-12;
-        pieces[0]
-            .iter()
-            .flat_map(|&(ox, sx)| {
-                pieces[1].iter().map(move |&(oy, sy)| BrakeReach {
-                    offset: b[0] * ox + b[1] * oy + turn + rounding,
-                    slope: [b[0] * sx, b[1] * sy, 0.0],
-                })
-            })
-            .collect()
-    }
-
-    /// |θ(t) − θ(0)| ≤ Σ_i h |f_i(ω)| over ω's box.
-    fn brake_headings(
+    fn brake_motion(
         &self,
         ranges: &[Interval; 3],
         previous: &[Interval; 3],
         cfg: &ModelConfig<3, 3>,
         steps: usize,
-    ) -> Interval {
-        let brake = OmniBrake::new(self, cfg);
-        let turn: f64 = (1..=steps)
-            .map(|i| cfg.step * magnitude(brake.after_box(2, i, previous[2])))
-            .sum();
-        let turn = outward(turn);
-        Interval::new(ranges[2].lo - turn, ranges[2].hi + turn)
-    }
-}
-
-/// The omni base's brake: its stop input and the limits toward it.
-struct OmniBrake<'a> {
-    stop: SVector<f64, 3>,
-    cfg: &'a ModelConfig<3, 3>,
-}
-
-impl<'a> OmniBrake<'a> {
-    fn new(model: &Omni, cfg: &'a ModelConfig<3, 3>) -> Self {
-        Self {
-            stop: model.stop_input(&cfg.lower, &cfg.upper),
-            cfg,
-        }
-    }
-
-    /// Input c, i steps after u: f_i(u) (monotone in u).
-    fn after(&self, c: usize, i: usize, u: f64) -> f64 {
-        match &self.cfg.rates {
-            Some(r) => {
-                let t = i as f64 * self.cfg.step;
-                self.stop[c].max(u + r.lo[c] * t).min(u + r.hi[c] * t)
-            }
-            None => self.stop[c],
-        }
-    }
-
-    /// Input c, i steps after any input of `u`.
-    fn after_box(&self, c: usize, i: usize, u: Interval) -> Interval {
-        Interval::new(self.after(c, i, u.lo), self.after(c, i, u.hi))
+    ) -> BrakeMotion {
+        brake::omni(self, previous, ranges[2], cfg, steps)
     }
 }
 
@@ -397,218 +235,20 @@ impl Vehicle<5, 2> for UnicycleDynamic {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// v' = a (D2): from v a step of [`Self::brake_input`] ends at v + clamp(−v/h, a_lo, a_hi)·h
-    /// = clamp(0, v + a_lo h, v + a_hi h), monotone in v, so V's ends bound the next V (any a
-    /// of U under rates on a, which this brake does not track). v is linear over the step, so
-    /// its arc ∫|v| is at most h(|v_i| + |v_{i+1}|)/2 (|·| is convex), and a·Δp ≤ |Δp| ≤ ∫|v|.
-    /// A constant: the speed is a state, bounded by the tube's range.
-    fn brake_reach(
-        &self,
-        ranges: &[Interval; 5],
-        _previous: &[Interval; 2],
-        cfg: &ModelConfig<5, 2>,
-        (steps, _direction): (usize, Point),
-    ) -> Vec<BrakeReach<2>> {
-        vec![BrakeReach::constant(braked_integral(
-            ranges[3], 0, cfg, steps,
-        ))]
-    }
-
-    /// ω brakes as v does, by α (D2): |θ(t) − θ(0)| ≤ ∫|ω|.
-    fn brake_headings(
+    fn brake_motion(
         &self,
         ranges: &[Interval; 5],
         _previous: &[Interval; 2],
         cfg: &ModelConfig<5, 2>,
         steps: usize,
-    ) -> Interval {
-        let turn = outward(braked_integral(ranges[4], 1, cfg, steps));
-        Interval::new(ranges[2].lo - turn, ranges[2].hi + turn)
+    ) -> BrakeMotion {
+        brake::unicycle_dynamic(ranges, cfg, steps)
     }
-}
-
-/// ∫|x| over `steps` steps of the dynamic unicycle's brake of the rate x whose derivative is
-/// input `input` (v by a, ω by α), from x in `x` (see `brake_reach`).
-fn braked_integral(x: Interval, input: usize, cfg: &ModelConfig<5, 2>, steps: usize) -> f64 {
-    let h = cfg.step;
-    let (lo, hi) = (cfg.lower[input] * h, cfg.upper[input] * h);
-    let next = |v: Interval| match cfg.rates {
-        None => Interval::new(
-            0.0_f64.max(v.lo + lo).min(v.lo + hi),
-            0.0_f64.max(v.hi + lo).min(v.hi + hi),
-        ),
-        Some(_) => Interval::new(v.lo + lo, v.hi + hi),
-    };
-    let mut v = x;
-    let mut integral = 0.0;
-    for _ in 0..steps {
-        let w = next(v);
-        integral += 0.5 * h * (magnitude(v) + magnitude(w));
-        v = w;
-    }
-    integral
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::footprint::Footprint;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// h = 0.1 s, N = 20 over U = [lower, upper], with `rates`.
-    fn model_config<const NX: usize, const NU: usize>(
-        lower: [f64; NU],
-        upper: [f64; NU],
-        rates: Option<InputRates<NU>>,
-    ) -> ModelConfig<NX, NU> {
-        ModelConfig {
-            step: 0.1,
-            horizon: 20,
-            operating_input: SVector::zeros(),
-            lower: SVector::from(lower),
-            upper: SVector::from(upper),
-            state_bounds: Vec::new(),
-            position_weight: [1.0; 2],
-            terminal_weight: [1.0; 2],
-            input_weight: [1.0; NU],
-            footprint: Footprint::Point,
-            error_bound: ErrorBoundMode::Tight,
-            rates,
-            passive: None,
-        }
-    }
-
-    fn largest<const NU: usize>(pieces: &[BrakeReach<NU>], u: &SVector<f64, NU>) -> f64 {
-        pieces
-            .iter()
-            .map(|p| p.at(u))
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// The farthest along `a` from its start a brake run through the exact flow gets,
-    /// checked at ten instants a step, and its headings: what `brake_reach` and
-    /// `brake_headings` must bound.
-    fn braked<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
-        model: &M,
-        cfg: &ModelConfig<NX, NU>,
-        (x, before): (SVector<f64, NX>, SVector<f64, NU>),
-        (steps, a): (usize, Point),
-    ) -> (f64, Interval) {
-        let (mut x, mut held, h) = (x, before, cfg.step);
-        let (mut farthest, mut headings) = (0.0_f64, Interval::point(x[2]));
-        for _ in 0..steps {
-            let b = model.brake_input(&x, &cfg.lower, &cfg.upper, h);
-            held = cfg.rates.map_or(b, |r| r.reachable(&b, &held, h));
-            for _ in 0..10 {
-                x = model.flow(&x, &held, h / 10.0);
-                farthest = farthest.max(a[0] * x[0] + a[1] * x[1]);
-                headings = Interval::new(headings.lo.min(x[2]), headings.hi.max(x[2]));
-            }
-        }
-        (farthest, headings)
-    }
-
-    #[test]
-    fn the_brake_s_reach_is_exact_on_a_ramp_and_bounds_every_run() {
-        let up: Point = [0.0, 1.0];
-        // The dynamic unicycle from 0.8 m/s at a_min = −0.4: 2 s to the stop, 0.8 m.
-        let cfg = model_config::<5, 2>([-0.4, -0.2], [0.3, 0.2], None);
-        let mut ranges = [Interval::point(0.0); 5];
-        ranges[3] = Interval::point(0.8);
-        let d = UnicycleDynamic.brake_reach(&ranges, &[Interval::point(0.0); 2], &cfg, (20, up));
-        assert_eq!(d.len(), 1);
-        assert!((d[0].offset - 0.8).abs() < 1e-8, "{d:?}");
-        // The omni base at 1 m/s in y, −0.5 m/s² of rate: Σ_{i=1..20} 0.1(1 − 0.05 i) = 0.95 m.
-        let rates = InputRates {
-            lo: [-0.5, -0.5, -1.0],
-            hi: [0.5, 0.5, 1.0],
-        };
-        let omni = model_config::<3, 3>([-1.0, -1.0, -0.5], [1.0, 1.0, 0.5], Some(rates));
-        let still = [Interval::point(0.0); 3];
-        let point = [
-            Interval::point(0.0),
-            Interval::point(1.0),
-            Interval::point(0.0),
-        ];
-        let d = Omni.brake_reach(&still, &point, &omni, (20, up));
-        let at = SVector::<f64, 3>::new(0.0, 1.0, 0.0);
-        assert!((largest(&d, &at) - 0.95).abs() < 1e-8, "{d:?}");
-        // Across the motion, at a fixed heading, it moves nothing.
-        let d = Omni.brake_reach(&still, &point, &omni, (20, [1.0, 0.0]));
-        assert!(largest(&d, &at).abs() < 1e-8, "{d:?}");
-        // Over the whole of U's v_y (both signs): four pieces, the chords through −1, 0, 1;
-        // at 0.5 m/s the bound is 0.475 m, the run 0.225 m.
-        let box_u = [
-            Interval::new(-1.0, 1.0),
-            Interval::new(-1.0, 1.0),
-            Interval::point(0.0),
-        ];
-        let d = Omni.brake_reach(&still, &box_u, &omni, (20, up));
-        assert_eq!(d.len(), 4, "{d:?}");
-        let half = SVector::<f64, 3>::new(0.0, 0.5, 0.0);
-        assert!((largest(&d, &half) - 0.475).abs() < 1e-8, "{d:?}");
-
-        // Monte-Carlo: random states, inputs before and directions; every run's farthest
-        // point and headings within the bounds, and some run past half of the reach (it is
-        // not loose by 2).
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let (mut worst, mut past_half, mut turned) = (0.0_f64, 0, true);
-        let direction = |rng: &mut ChaCha8Rng| {
-            let phi: f64 = rng.random_range(-3.2..3.2);
-            [phi.cos(), phi.sin()]
-        };
-        let span = |rng: &mut ChaCha8Rng, lo: f64, hi: f64| {
-            let (a, b) = (rng.random_range(lo..hi), rng.random_range(lo..hi));
-            Interval::new(f64::min(a, b), f64::max(a, b))
-        };
-        for _ in 0..2000 {
-            let previous = [
-                span(&mut rng, -1.0, 1.0),
-                span(&mut rng, -1.0, 1.0),
-                span(&mut rng, -0.5, 0.5),
-            ];
-            let u = SVector::<f64, 3>::from_fn(|i, _| {
-                rng.random_range(previous[i].lo..=previous[i].hi)
-            });
-            let heading = span(&mut rng, -3.0, 3.0);
-            let x = SVector::<f64, 3>::new(0.0, 0.0, rng.random_range(heading.lo..=heading.hi));
-            let ranges = [Interval::WHOLE, Interval::WHOLE, heading];
-            let a = direction(&mut rng);
-            let bound = largest(&Omni.brake_reach(&ranges, &previous, &omni, (20, a)), &u);
-            let (run, turn) = braked(&Omni, &omni, (x, u), (20, a));
-            let within = Omni.brake_headings(&ranges, &previous, &omni, 20);
-            turned &= within.lo <= turn.lo && turn.hi <= within.hi;
-            worst = worst.max(run / bound);
-            past_half += usize::from(run > 0.5 * bound);
-        }
-        let dynamic = model_config::<5, 2>([-1.0, -2.84], [0.3, 2.84], None);
-        for _ in 0..2000 {
-            let mut ranges = [Interval::WHOLE; 5];
-            ranges[2] = span(&mut rng, -3.0, 3.0);
-            ranges[3] = span(&mut rng, -0.5, 1.0);
-            ranges[4] = span(&mut rng, -1.0, 1.0);
-            let x = SVector::<f64, 5>::from_fn(|i, _| match i {
-                2..=4 => rng.random_range(ranges[i].lo..=ranges[i].hi),
-                _ => 0.0,
-            });
-            let a = direction(&mut rng);
-            let none = [Interval::WHOLE; 2];
-            let pieces = UnicycleDynamic.brake_reach(&ranges, &none, &dynamic, (12, a));
-            let bound = largest(&pieces, &SVector::zeros());
-            let (run, turn) = braked(&UnicycleDynamic, &dynamic, (x, SVector::zeros()), (12, a));
-            let within = UnicycleDynamic.brake_headings(&ranges, &none, &dynamic, 12);
-            turned &= within.lo <= turn.lo && turn.hi <= within.hi;
-            worst = worst.max(run / bound);
-            past_half += usize::from(run > 0.5 * bound);
-        }
-        println!(
-            "  brake runs: farthest / bound at most {worst:.4}; {past_half} of 4000 past half"
-        );
-        assert!(worst <= 1.0, "{worst}");
-        assert!(turned, "a run turned outside its headings");
-        assert!(past_half > 100, "{past_half}");
-    }
 
     #[test]
     fn the_dynamic_reach_is_the_arc_length_of_the_braking() {
