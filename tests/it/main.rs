@@ -25,6 +25,7 @@ mod loadtest;
 mod model_figures;
 mod model_passive;
 mod model_planning;
+mod model_unicycle;
 mod model_verify;
 mod motion_models;
 mod omni;

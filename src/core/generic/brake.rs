@@ -5,10 +5,9 @@
 
 use nalgebra::SVector;
 
-use super::{ModelConfig, Vehicle};
+use super::ModelConfig;
 use crate::core::geometry::Point;
 use crate::core::interval::Interval;
-use crate::core::model::omni::Omni;
 
 /// d ≤ offset + slope·u (m): one affine piece of a brake's reach over a box of inputs u.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,9 +43,11 @@ pub struct BrakeMotion {
     pub arc: f64,
     /// The headings the vehicle passes through.
     pub headings: Interval,
-    /// D_c(u_c) ≥ ∫|v_c| for the body-frame velocities that are inputs 0 and 1, as the
-    /// largest of these chords (offset, slope) in u_c; `None`: the arc alone.
-    pub body: Option<[Vec<(f64, f64)>; 2]>,
+    /// D_c(u_c) ≥ ∫|v_c| for the body-frame velocities v_x and v_y, as the largest of these
+    /// chords (offset, slope) in the input u_c each is (none: v_y = 0); `None`: the arc
+    /// alone.
+    #[allow(clippy::type_complexity)]
+    pub body: Option<([Vec<(f64, f64)>; 2], [Option<usize>; 2])>,
 }
 
 impl BrakeMotion {
@@ -60,7 +61,7 @@ impl BrakeMotion {
         a: Point,
         previous: &[Interval; NU],
     ) -> Vec<BrakeReach<NU>> {
-        let Some(chords) = self.body.as_ref().filter(|_| NU >= 2) else {
+        let Some((chords, inputs)) = &self.body else {
             return vec![BrakeReach::constant(self.arc)];
         };
         let h = self.headings;
@@ -74,7 +75,7 @@ impl BrakeMotion {
         let at_centre: f64 = turn
             + (0..2)
                 .map(|c| {
-                    let u = 0.5 * (previous[c].lo + previous[c].hi);
+                    let u = inputs[c].map_or(0.0, |i| 0.5 * (previous[i].lo + previous[i].hi));
                     let most = chords[c].iter().map(|(o, s)| o + s * u);
                     b[c] * most.fold(0.0, f64::max)
                 })
@@ -89,8 +90,11 @@ impl BrakeMotion {
             .flat_map(|&(ox, sx)| {
                 chords[1].iter().map(move |&(oy, sy)| {
                     let mut slope = [0.0; NU];
-                    slope[0] = b[0] * sx;
-                    slope[1] = b[1] * sy;
+                    for (c, s) in [(0, sx), (1, sy)] {
+                        if let Some(i) = inputs[c] {
+                            slope[i] += b[c] * s;
+                        }
+                    }
                     BrakeReach {
                         offset: b[0] * ox + b[1] * oy + turn + rounding,
                         slope,
@@ -128,21 +132,30 @@ fn magnitude(i: Interval) -> f64 {
     i.lo.abs().max(i.hi.abs())
 }
 
-/// The omni base's brake (O1): step i's input is the stop s within the limits from step
-/// i − 1's, so i steps after u it is f_i(u) = median(s, u + i·lo·h, u + i·hi·h) (lo ≤ 0 ≤ hi;
-/// s at once without limits). D_c(u) = Σ_i h |f_i(u)| ≥ ∫|v_c| is convex on U (|f_i| is u's
-/// distance to an interval when s = 0, and f_i keeps one sign when U excludes 0), so below
-/// its chords through the box's ends and s; S = Σ_i h·|(max |v_x|, max |v_y|)| over the box;
-/// the heading turns by at most Σ_i h·max |ω_i|.
-pub(super) fn omni(
-    model: &Omni,
-    previous: &[Interval; 3],
+/// Which inputs of a velocity-input model are its body-frame velocities and its turn rate:
+/// the omni base's (v_x, v_y, ω), the unicycle's (v, ω) with no lateral velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct VelocityInputs {
+    pub forward: usize,
+    pub lateral: Option<usize>,
+    pub turn: usize,
+}
+
+/// The brake of a velocity-input model ((O1), (4.1)): step i's input is the stop s within the
+/// limits from step i − 1's, so i steps after u it is f_i(u) = median(s, u + i·lo·h,
+/// u + i·hi·h) (lo ≤ 0 ≤ hi; s at once without limits). D_c(u) = Σ_i h |f_i(u)| ≥ ∫|v_c| is
+/// convex on U (|f_i| is u's distance to an interval when s = 0, and f_i keeps one sign when
+/// U excludes 0), so below its chords through the box's ends and s;
+/// S = Σ_i h·|(max |v_x|, max |v_y|)| over the box; the heading turns by at most
+/// Σ_i h·max |ω_i|.
+pub(super) fn velocity_inputs<const NX: usize, const NU: usize>(
+    inputs: VelocityInputs,
+    (stop, previous): (&SVector<f64, NU>, &[Interval; NU]),
     heading: Interval,
-    cfg: &ModelConfig<3, 3>,
+    cfg: &ModelConfig<NX, NU>,
     steps: usize,
 ) -> BrakeMotion {
     let h = cfg.step;
-    let stop = model.stop_input(&cfg.lower, &cfg.upper);
     let after = |c: usize, i: usize, u: f64| match &cfg.rates {
         Some(r) => {
             let t = i as f64 * h;
@@ -150,22 +163,28 @@ pub(super) fn omni(
         }
         None => stop[c],
     };
-    let largest = |c: usize, i: usize| {
-        let u = previous[c];
-        magnitude(Interval::new(after(c, i, u.lo), after(c, i, u.hi)))
+    let largest = |c: Option<usize>, i: usize| {
+        c.map_or(0.0, |c| {
+            let u = previous[c];
+            magnitude(Interval::new(after(c, i, u.lo), after(c, i, u.hi)))
+        })
     };
+    let velocities = [Some(inputs.forward), inputs.lateral];
     let arc: f64 = (1..=steps)
-        .map(|i| h * largest(0, i).hypot(largest(1, i)))
+        .map(|i| h * largest(velocities[0], i).hypot(largest(velocities[1], i)))
         .sum();
-    let turn = outward((1..=steps).map(|i| h * largest(2, i)).sum());
-    let body = std::array::from_fn(|c| {
-        let distance = |u: f64| (1..=steps).map(|i| h * after(c, i, u).abs()).sum();
-        chords(distance, previous[c].lo, stop[c], previous[c].hi)
+    let turn = outward((1..=steps).map(|i| h * largest(Some(inputs.turn), i)).sum());
+    let body = velocities.map(|c| match c {
+        Some(c) => {
+            let distance = |u: f64| (1..=steps).map(|i| h * after(c, i, u).abs()).sum();
+            chords(distance, previous[c].lo, stop[c], previous[c].hi)
+        }
+        None => vec![(0.0, 0.0)],
     });
     BrakeMotion {
         arc,
         headings: Interval::new(heading.lo - turn, heading.hi + turn),
-        body: Some(body),
+        body: Some((body, velocities)),
     }
 }
 
@@ -214,7 +233,9 @@ mod tests {
     use super::*;
     use crate::core::config::ErrorBoundMode;
     use crate::core::footprint::Footprint;
-    use crate::core::generic::InputRates;
+    use crate::core::generic::{InputRates, Vehicle};
+    use crate::core::model::omni::Omni;
+    use crate::core::model::unicycle::Unicycle;
     use crate::core::model::unicycle_dynamic::UnicycleDynamic;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -382,11 +403,32 @@ mod tests {
             worst = worst.max(run / bound);
             past_half += usize::from(run > 0.5 * bound);
         }
+        let rates = InputRates {
+            lo: [-0.5, -2.0],
+            hi: [0.3, 2.0],
+        };
+        let unicycle = model_config::<3, 2>([-0.2, -1.0], [1.0, 1.0], Some(rates));
+        for _ in 0..2000 {
+            let previous = [span(&mut rng, -0.2, 1.0), span(&mut rng, -1.0, 1.0)];
+            let u = SVector::<f64, 2>::from_fn(|i, _| {
+                rng.random_range(previous[i].lo..=previous[i].hi)
+            });
+            let heading = span(&mut rng, -3.0, 3.0);
+            let x = SVector::<f64, 3>::new(0.0, 0.0, rng.random_range(heading.lo..=heading.hi));
+            let ranges = [Interval::WHOLE, Interval::WHOLE, heading];
+            let a = direction(&mut rng);
+            let motion = Unicycle.brake_motion(&ranges, &previous, &unicycle, 20);
+            let bound = largest(&motion.along(a, &previous), &u);
+            let (run, turn) = braked(&Unicycle, &unicycle, (x, u), (20, a));
+            turned &= motion.headings.lo <= turn.lo && turn.hi <= motion.headings.hi;
+            worst = worst.max(run / bound);
+            past_half += usize::from(run > 0.5 * bound);
+        }
         println!(
-            "  brake runs: farthest / bound at most {worst:.4}; {past_half} of 4000 past half"
+            "  brake runs: farthest / bound at most {worst:.4}; {past_half} of 6000 past half"
         );
         assert!(worst <= 1.0, "{worst}");
         assert!(turned, "a run turned outside its headings");
-        assert!(past_half > 100, "{past_half}");
+        assert!(past_half > 150, "{past_half}");
     }
 }

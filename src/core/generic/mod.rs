@@ -31,6 +31,7 @@ use super::config::ErrorBoundMode;
 use super::footprint::Footprint;
 use super::interval::Interval;
 use super::model::omni::Omni;
+use super::model::unicycle::Unicycle;
 use super::model::unicycle_dynamic::UnicycleDynamic;
 use super::model::Model;
 use brake::BrakeMotion;
@@ -181,7 +182,51 @@ impl Vehicle<3, 3> for Omni {
         cfg: &ModelConfig<3, 3>,
         steps: usize,
     ) -> BrakeMotion {
-        brake::omni(self, previous, ranges[2], cfg, steps)
+        let stop = self.stop_input(&cfg.lower, &cfg.upper);
+        let inputs = brake::VelocityInputs {
+            forward: 0,
+            lateral: Some(1),
+            turn: 2,
+        };
+        brake::velocity_inputs(inputs, (&stop, previous), ranges[2], cfg, steps)
+    }
+}
+
+/// The thesis's unicycle (4.1) through this module's planner: the cross-check of
+/// `core::planner`, which plans it in the service (docs/motion-models.md, "One core").
+impl Vehicle<3, 2> for Unicycle {
+    /// v and ω nearest to 0: the unicycle stands when U allows it.
+    fn stop_input(&self, lower: &SVector<f64, 2>, upper: &SVector<f64, 2>) -> SVector<f64, 2> {
+        SVector::from_fn(|i, _| nearest_zero(lower[i], upper[i]))
+    }
+
+    /// The speed |v| is constant under a constant input (4.1).
+    fn reach(&self, _ranges: &[Interval; 3], input: &SVector<f64, 2>, horizon: f64) -> f64 {
+        input[0].abs() * horizon.max(0.0)
+    }
+
+    /// The largest |v| of U.
+    fn max_speed(&self, cfg: &ModelConfig<3, 2>) -> f64 {
+        cfg.lower[0].abs().max(cfg.upper[0].abs())
+    }
+
+    /// Two chords of v.
+    const BRAKE_PIECES: usize = 2;
+
+    fn brake_motion(
+        &self,
+        ranges: &[Interval; 3],
+        previous: &[Interval; 2],
+        cfg: &ModelConfig<3, 2>,
+        steps: usize,
+    ) -> BrakeMotion {
+        let stop = self.stop_input(&cfg.lower, &cfg.upper);
+        let inputs = brake::VelocityInputs {
+            forward: 0,
+            lateral: None,
+            turn: 1,
+        };
+        brake::velocity_inputs(inputs, (&stop, previous), ranges[2], cfg, steps)
     }
 }
 
