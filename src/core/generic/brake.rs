@@ -231,35 +231,22 @@ fn braked_integral(x: Interval, input: usize, cfg: &ModelConfig<5, 2>, steps: us
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::config::ErrorBoundMode;
-    use crate::core::footprint::Footprint;
-    use crate::core::generic::{InputRates, Vehicle};
+    use crate::core::generic::{test_config, InputRates, Vehicle};
     use crate::core::model::omni::Omni;
     use crate::core::model::unicycle::Unicycle;
     use crate::core::model::unicycle_dynamic::UnicycleDynamic;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// h = 0.1 s, N = 20 over U = [lower, upper], with `rates`.
+    /// `test_config` with `rates`.
     fn model_config<const NX: usize, const NU: usize>(
         lower: [f64; NU],
         upper: [f64; NU],
         rates: Option<InputRates<NU>>,
     ) -> ModelConfig<NX, NU> {
         ModelConfig {
-            step: 0.1,
-            horizon: 20,
-            operating_input: SVector::zeros(),
-            lower: SVector::from(lower),
-            upper: SVector::from(upper),
-            state_bounds: Vec::new(),
-            position_weight: [1.0; 2],
-            terminal_weight: [1.0; 2],
-            input_weight: [1.0; NU],
-            footprint: Footprint::Point,
-            error_bound: ErrorBoundMode::Tight,
             rates,
-            passive: None,
+            ..test_config(lower, upper, Vec::new())
         }
     }
 

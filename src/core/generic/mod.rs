@@ -291,6 +291,30 @@ impl Vehicle<5, 2> for UnicycleDynamic {
     }
 }
 
+/// The planner and brake tests' configuration: h = 0.1 s, N = 20 over U = [lower, upper].
+#[cfg(test)]
+pub(crate) fn test_config<const NX: usize, const NU: usize>(
+    lower: [f64; NU],
+    upper: [f64; NU],
+    state_bounds: Vec<StateBound>,
+) -> ModelConfig<NX, NU> {
+    ModelConfig {
+        step: 0.1,
+        horizon: 20,
+        operating_input: SVector::zeros(),
+        lower: SVector::from(lower),
+        upper: SVector::from(upper),
+        state_bounds,
+        position_weight: [1e4; 2],
+        terminal_weight: [1e6; 2],
+        input_weight: [100.0; NU],
+        footprint: Footprint::Point,
+        error_bound: ErrorBoundMode::Tight,
+        rates: None,
+        passive: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -375,31 +375,9 @@ pub fn linearise_widened<M: Model<NX, NU>, const NX: usize, const NU: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::footprint::Footprint;
+    use crate::core::generic::test_config;
     use crate::core::model::omni::Omni;
     use crate::core::model::unicycle_dynamic::UnicycleDynamic;
-
-    fn config<const NX: usize, const NU: usize>(
-        lower: [f64; NU],
-        upper: [f64; NU],
-        state_bounds: Vec<StateBound>,
-    ) -> ModelConfig<NX, NU> {
-        ModelConfig {
-            step: 0.1,
-            horizon: 20,
-            operating_input: SVector::zeros(),
-            lower: SVector::from(lower),
-            upper: SVector::from(upper),
-            state_bounds,
-            position_weight: [1e4; 2],
-            terminal_weight: [1e6; 2],
-            input_weight: [100.0; NU],
-            footprint: Footprint::Point,
-            error_bound: ErrorBoundMode::Tight,
-            rates: None,
-            passive: None,
-        }
-    }
 
     fn bound(component: usize, lo: f64, hi: f64) -> StateBound {
         StateBound { component, lo, hi }
@@ -407,7 +385,7 @@ mod tests {
 
     /// acados' diff_drive: a ∈ [−1, 0.3], |α| ≤ 2.84; v ∈ [0, 1], |ω| ≤ 1; N h = 2 s.
     fn diff_drive() -> ModelConfig<5, 2> {
-        config(
+        test_config(
             [-1.0, -2.84],
             [0.3, 2.84],
             vec![bound(3, 0.0, 1.0), bound(4, -1.0, 1.0)],
@@ -422,11 +400,11 @@ mod tests {
         assert!((b[0] - 0.65).abs() < 1e-12, "{b}");
         assert!((b[1] - 2.0).abs() < 1e-12, "{b}");
         // Without state bounds, U's half-widths.
-        let free = config::<5, 2>([-1.0, -2.84], [0.3, 2.84], Vec::new());
+        let free = test_config::<5, 2>([-1.0, -2.84], [0.3, 2.84], Vec::new());
         let b = trust_basis(&UnicycleDynamic, &free);
         assert!((b[1] - 2.84).abs() < 1e-12, "{b}");
         // The omni base's inputs are rates of no state.
-        let omni = config::<3, 3>([-0.5; 3], [1.0; 3], vec![bound(2, -0.1, 0.1)]);
+        let omni = test_config::<3, 3>([-0.5; 3], [1.0; 3], vec![bound(2, -0.1, 0.1)]);
         assert_eq!(trust_basis(&Omni, &omni), SVector::<f64, 3>::repeat(0.75));
     }
 
