@@ -237,8 +237,8 @@ pub fn push_rows<M: Vehicle<NX, NU>, const NX: usize, const NU: usize>(
 /// The `brake` failure's rows (module docs): from X_{k+j}, j = 1..N, braking after u_{k+j−1}
 /// moves the vehicle along a unit a at most `BrakeMotion::along` = max_p (o_p + s_p·u_{k+j−1})
 /// over the M steps of the window, and turns it within its `headings` Θ
-/// ([`Vehicle::brake_motion`]), so the
-/// set, moved so and with the footprint over Θ, stays off a half-plane for the whole window.
+/// ([`Vehicle::brake_motion`]), so the set, moved so and with the footprint over Θ, stays off
+/// a half-plane for the whole window.
 /// Per piece p: a·P dx_j + s_p·du_{j−1} ≤ β − a·P x* − h_{P G_j}(a) − h_{body(Θ)}(a) − o_p −
 /// s_p·u*, β a wall's, or an obstacle's over [t_{k+j}, t_{k+j} + Mh]
 /// (`Obstacle::stop_separator`, the obstacle moving). A bound with fewer pieces than `pieces`
