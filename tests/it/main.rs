@@ -22,6 +22,7 @@ mod footprint;
 mod input_bounds;
 mod interval;
 mod loadtest;
+mod model_ackermann;
 mod model_figures;
 mod model_passive;
 mod model_planning;

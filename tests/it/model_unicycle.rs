@@ -25,7 +25,7 @@ use zonoplan::core::verify::Sampling;
 use zonoplan::service::{AnySessionRequest, PlannerService};
 
 /// The preset `name` (`update` as given), for the unicycle's planner.
-fn preset(name: &str, update: &str) -> SessionSpec {
+pub(crate) fn preset(name: &str, update: &str) -> SessionSpec {
     let body = json!({"scenario": name, "measurement": {"update": update}});
     let r: SessionRequestJson = serde_json::from_value(body).unwrap();
     let AnySessionRequest::Unicycle(req) = AnySessionRequest::from_json(r).unwrap() else {
@@ -36,7 +36,7 @@ fn preset(name: &str, update: &str) -> SessionSpec {
 
 /// The same session for the motion models' core: U as absolute bounds about u*, the same
 /// weights, world, measurement and failure.
-fn generic(s: &SessionSpec) -> ModelSessionSpec<3, 2> {
+pub(crate) fn generic(s: &SessionSpec) -> ModelSessionSpec<3, 2> {
     let c = &s.config;
     let u = c.input_set();
     ModelSessionSpec {

@@ -270,7 +270,7 @@ mod tests {
         let (mut farthest, mut headings) = (0.0_f64, Interval::point(x[2]));
         for _ in 0..steps {
             let b = model.brake_input(&x, &cfg.lower, &cfg.upper, h);
-            held = cfg.rates.map_or(b, |r| r.reachable(&b, &held, h));
+            held = model.admissible(&cfg.rates.map_or(b, |r| r.reachable(&b, &held, h)));
             for _ in 0..10 {
                 x = model.flow(&x, &held, h / 10.0);
                 farthest = farthest.max(a[0] * x[0] + a[1] * x[1]);

@@ -30,6 +30,7 @@ use nalgebra::SVector;
 use super::config::ErrorBoundMode;
 use super::footprint::Footprint;
 use super::interval::Interval;
+use super::model::ackermann::Ackermann;
 use super::model::omni::Omni;
 use super::model::unicycle::Unicycle;
 use super::model::unicycle_dynamic::UnicycleDynamic;
@@ -123,6 +124,19 @@ pub trait Vehicle<const NX: usize, const NU: usize>: Model<NX, NU> {
         _h: f64,
     ) -> SVector<f64, NU> {
         self.stop_input(lower, upper)
+    }
+
+    /// κ (1/m) when the steering limits the second input, a yaw rate, to |u_1| ≤ κ|u_0| (the
+    /// single-track car, docs/ackermann.md (A4)): the MPC then plans each step in the cone of
+    /// its direction ([`mpc`]); `None`: the vehicle turns freely.
+    fn curvature(&self) -> Option<f64> {
+        None
+    }
+
+    /// What the vehicle makes of an input it is given (a fallback's, a failure's, after the
+    /// acceleration limits): `u` itself, but the car's ω limited by its steering.
+    fn admissible(&self, u: &SVector<f64, NU>) -> SVector<f64, NU> {
+        *u
     }
 
     /// A bound on the distance (m) any state with components in `ranges` travels, as an arc
@@ -227,6 +241,45 @@ impl Vehicle<3, 2> for Unicycle {
             turn: 1,
         };
         brake::velocity_inputs(inputs, (&stop, previous), ranges[2], cfg, steps)
+    }
+}
+
+/// The single-track car (docs/ackermann.md): the unicycle's stop, reach and brake, its yaw
+/// rate held to its steering.
+impl Vehicle<3, 2> for Ackermann {
+    fn stop_input(&self, lower: &SVector<f64, 2>, upper: &SVector<f64, 2>) -> SVector<f64, 2> {
+        Unicycle.stop_input(lower, upper)
+    }
+
+    fn curvature(&self) -> Option<f64> {
+        Some(self.curvature)
+    }
+
+    fn admissible(&self, u: &SVector<f64, 2>) -> SVector<f64, 2> {
+        Ackermann::admissible(self, u)
+    }
+
+    fn reach(&self, ranges: &[Interval; 3], input: &SVector<f64, 2>, horizon: f64) -> f64 {
+        Unicycle.reach(ranges, input, horizon)
+    }
+
+    fn max_speed(&self, cfg: &ModelConfig<3, 2>) -> f64 {
+        Unicycle.max_speed(cfg)
+    }
+
+    const BRAKE_PIECES: usize = 2;
+
+    /// The unicycle's: the steering leaves v as it is, and moves ω toward 0 only, so by
+    /// induction over the steps each applied |ω| stays within the unicycle brake's (whose stop
+    /// is ω = 0 when U holds it, the step from a smaller |ω| reaching no farther).
+    fn brake_motion(
+        &self,
+        ranges: &[Interval; 3],
+        previous: &[Interval; 2],
+        cfg: &ModelConfig<3, 2>,
+        steps: usize,
+    ) -> BrakeMotion {
+        Unicycle.brake_motion(ranges, previous, cfg, steps)
     }
 }
 

@@ -96,6 +96,10 @@ pub struct ModelMpc<const NX: usize, const NU: usize> {
     rate_rows: usize,
     /// The last applied input, which the first input's rate rows are against.
     previous: Option<SVector<f64, NU>>,
+    /// κ of a steering limit ([`Vehicle::curvature`]): 2 steering rows per step j = 0..N−1
+    /// after the rate rows, in the cone of `directions[j]`.
+    curvature: Option<f64>,
+    directions: Vec<f64>,
 }
 
 /// Where a solve starts.
@@ -184,14 +188,17 @@ pub fn predicted_generators<const NX: usize, const NU: usize>(
 }
 
 impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
-    pub fn new(cfg: &ModelConfig<NX, NU>, world: World) -> Self {
+    /// The MPC of `cfg` in `world`, with the steering rows of `curvature` ([`Vehicle::curvature`])
+    /// when there is one.
+    pub fn new(cfg: &ModelConfig<NX, NU>, world: World, curvature: Option<f64>) -> Self {
         let walls = wall_planes(&world);
         let rows_per_step = walls.len() + 2 * world.obstacles.len();
         let rates = if cfg.rates.is_some() { 2 * NU } else { 0 };
         let passive = cfg.passive.as_ref().map_or(0, |p| {
             p.row_count(cfg.horizon, cfg.step, walls.len(), world.obstacles.len())
         });
-        let extra = (2 * cfg.state_bounds.len() + rates) * cfg.horizon + passive;
+        let steering = if curvature.is_some() && NU >= 2 { 2 } else { 0 };
+        let extra = (2 * cfg.state_bounds.len() + rates + steering) * cfg.horizon + passive;
         let n = NU * cfg.horizon;
         Self {
             horizon: cfg.horizon,
@@ -212,6 +219,8 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
             passive_rows: passive,
             rate_rows: rates,
             previous: None,
+            curvature: curvature.filter(|_| NU >= 2),
+            directions: vec![1.0; cfg.horizon],
         }
     }
 
@@ -227,6 +236,14 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
 
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// The direction s_j ∈ {+1, −1} of each step's steering cone (`core::steering::directions`);
+    /// missing steps go forward.
+    pub fn set_directions(&mut self, directions: &[f64]) {
+        for (j, s) in self.directions.iter_mut().enumerate() {
+            *s = directions.get(j).copied().unwrap_or(1.0);
+        }
     }
 
     /// A new step: its first QP starts from the kept active set of the step before shifted
@@ -263,7 +280,9 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         let state = n * rps;
         let bounds = self.bound_rows * n;
         let rates = state + bounds + self.passive_rows;
-        let input = rates + self.rate_rows * n;
+        let steering = rates + self.rate_rows * n;
+        let ns = if self.curvature.is_some() { 2 } else { 0 };
+        let input = steering + ns * n;
         let (nb, nr) = (self.bound_rows, self.rate_rows);
         self.shifted.clear();
         self.shifted.extend(self.kept.iter().filter_map(|&id| {
@@ -275,9 +294,12 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
                 (id - state >= nb).then(|| id - nb)
             } else if id < rates {
                 None
-            } else if id < input {
+            } else if id < steering {
                 // Step j = (id − rates) / nr.
                 (id - rates >= nr).then(|| id - nr)
+            } else if id < input {
+                // Step j = (id − steering) / 2.
+                (id - steering >= ns).then(|| id - ns)
             } else {
                 // Step j = (id − input) / (2·NU).
                 (id - input >= 2 * NU).then(|| id - 2 * NU)
@@ -401,6 +423,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         reference: &impl Fn(usize) -> [f64; 2],
     ) {
         let (n, h) = (self.horizon, cfg.step);
+        let steering = self.curvature.map(|k| (k, self.directions.clone()));
         let lin = tube.lin;
         let u_op = cfg.operating_input;
         let x_op = tube.x_op;
@@ -577,6 +600,26 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
                         input: minus,
                         previous: previous.map(|x| -x),
                         bound: lower - ROW_MARGIN,
+                    });
+                }
+            }
+        }
+
+        // The steering (docs/ackermann.md (A5)) in the cone of each step's direction s_j:
+        // dω_j − s_j κ dv_j ≤ s_j κ v* − ω*, −dω_j − s_j κ dv_j ≤ s_j κ v* + ω*.
+        if let Some((kappa, directions)) = steering {
+            for (j, s) in directions.into_iter().enumerate() {
+                let slope = s * kappa;
+                for sign in [1.0, -1.0] {
+                    let mut input = [0.0; NU];
+                    input[0] = -slope;
+                    input[1] = sign;
+                    d.extra.push(ExtraRow {
+                        step: j,
+                        state: [0.0; NX],
+                        input,
+                        previous: [0.0; NU],
+                        bound: slope * u_op[0] - sign * u_op[1] - ROW_MARGIN,
                     });
                 }
             }

@@ -32,7 +32,9 @@ use crate::core::conic::SolveOutcome;
 use crate::core::interval::Interval;
 use crate::core::model::Model;
 use crate::core::planner::{PlanRule, QpCounts, StepTiming};
+use crate::core::steering;
 use crate::core::tight::{linearise_model, ModelLinearisation};
+use crate::core::unicycle::Input;
 use crate::core::world::World;
 use crate::core::zonotope::Zonotope;
 
@@ -105,7 +107,7 @@ fn presses<const NU: usize>(
 
 impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, NU> {
     pub fn new(model: M, cfg: ModelConfig<NX, NU>, reference: Reference, world: World) -> Self {
-        let mpc = ModelMpc::new(&cfg, world);
+        let mpc = ModelMpc::new(&cfg, world, model.curvature());
         Self {
             model,
             cfg,
@@ -183,6 +185,10 @@ impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, N
         let start: [Interval; NX] = std::array::from_fn(|i| Interval::centered(x_k[i], radius[i]));
         let half = trust_basis(&self.model, cfg);
 
+        if self.model.curvature().is_some() {
+            let directions = self.directions(&x_k, warm_started.then_some(nominal.as_slice()));
+            self.mpc.set_directions(&directions);
+        }
         self.mpc.reset(warm_started);
         let mut counts = QpCounts::default();
         let mut linearise_us = 0.0;
@@ -271,6 +277,23 @@ impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlanner<M, NX, N
                 total_us,
             },
         }
+    }
+
+    /// The direction of each step's steering cone from X_k's centre `x_k`
+    /// (`steering::directions`, as the car's own planner): U's, else the sign of the warm
+    /// nominal's speed, else the side of the heading the step's reference lies on.
+    fn directions(&self, x_k: &SVector<f64, NX>, warm: Option<&[SVector<f64, NU>]>) -> Vec<f64> {
+        let cfg = &self.cfg;
+        let speeds: Option<Vec<Input>> =
+            warm.map(|w| w.iter().map(|u| Input::new(u[0], 0.0)).collect());
+        let (sin, cos) = x_k[2].sin_cos();
+        let reference = &self.reference;
+        let ahead = |j: usize| {
+            let r = reference.at(j);
+            (r[0] - x_k[0]) * cos + (r[1] - x_k[1]) * sin
+        };
+        let v = (cfg.lower[0], cfg.upper[0]);
+        steering::directions(v, speeds.as_deref(), ahead, cfg.horizon)
     }
 
     /// The tube along `nominal` over `boxes` ([`linearise_widened`]).

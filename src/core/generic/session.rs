@@ -238,11 +238,14 @@ struct ModelPlant<'a, M, const NX: usize, const NU: usize> {
 }
 
 impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> ModelPlant<'_, M, NX, NU> {
-    /// Under rate limits the stop and u* are approached as fast as they allow.
+    /// Under rate limits the stop and u* are approached as fast as they allow; what the
+    /// vehicle then makes of it ([`Vehicle::admissible`]).
     fn reachable(&self, u: SVector<f64, NU>, last: &SVector<f64, NU>) -> SVector<f64, NU> {
-        self.cfg
+        let u = self
+            .cfg
             .rates
-            .map_or(u, |r| r.reachable(&u, last, self.cfg.step))
+            .map_or(u, |r| r.reachable(&u, last, self.cfg.step));
+        self.model.admissible(&u)
     }
 }
 

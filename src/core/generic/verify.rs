@@ -545,7 +545,7 @@ pub fn check_model_continuations<M: Vehicle<NX, NU>, const NX: usize, const NU: 
                         FailureMode::Zero => SVector::zeros(),
                         FailureMode::Brake => {
                             let b = model.brake_input(&x, &cfg.lower, &cfg.upper, h);
-                            cfg.rates.map_or(b, |r| r.reachable(&b, &held, h))
+                            model.admissible(&cfg.rates.map_or(b, |r| r.reachable(&b, &held, h)))
                         }
                     };
                     held = u;

@@ -6,6 +6,7 @@
 //! The QP solvers are generic over the state and input sizes (`core::qp`); `core::generic`
 //! plans any model through this interface, the thesis's unicycle keeping its own planner.
 
+pub mod ackermann;
 pub mod omni;
 pub mod unicycle;
 pub mod unicycle_dynamic;
