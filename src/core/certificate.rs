@@ -90,24 +90,165 @@ pub fn swept_clearance(
     if !world.footprint.is_point() {
         return body_step_clearance(world, t, from, to, headings, h, bulge);
     }
-    let (c0, r0) = position_box(from);
-    let (c1, r1) = position_box(to);
-    let walls = match (world.walls.clearance(c0, r0), world.walls.clearance(c1, r1)) {
-        (Some(a), Some(b)) => Some(a.min(b) - bulge),
-        _ => None,
-    };
+    let walls = walls_swept(world, (position_box(from), position_box(to)), bulge);
     if world.obstacles.is_empty() {
         return walls;
     }
     let (Some(p0), Some(p1)) = (position_polygon(from), position_polygon(to)) else {
         return Some(f64::NEG_INFINITY);
     };
+    obstacles_swept(world, t, (&p0, &p1), h, bulge, walls)
+}
+
+/// The least over s ∈ [0, 1] of φ(s) = (1 − s) r₀ + s r₁ − 4B s(1 − s): a lower bound on the
+/// room to a half-plane of every position of a step whose start has room r₀ to it and whose
+/// end has r₁, each trajectory within 4B s(1 − s) of its own chord (module docs; the argument
+/// of the planner's first-step margin, `core::swept::first_step_margin`). Never below
+/// min(r₀, r₁) − B, and larger where the ends' rooms differ.
+pub fn chord_room(r0: f64, r1: f64, bulge: f64) -> f64 {
+    let m = 8.0 * bulge;
+    if !(m > 0.0) {
+        // φ is linear: its least value is at an end.
+        return r0.min(r1);
+    }
+    let s = ((r0 - r1 + 0.5 * m) / m).clamp(0.0, 1.0);
+    let phi = (1.0 - s) * r0 + s * r1 - 0.5 * m * s * (1.0 - s);
+    // Rounding: a few ulps below, never below the plain bound.
+    let phi = phi - 1e-15 * (r0.abs() + r1.abs() + m);
+    phi.max(r0.min(r1) - bulge)
+}
+
+/// The walls' least room over a step between the boxes (centre, half-widths) of its ends:
+/// [`chord_room`] of each wall's rooms at both ends; `None` without walls.
+fn walls_swept(
+    world: &World,
+    ((c0, r0), (c1, r1)): (([f64; 2], [f64; 2]), ([f64; 2], [f64; 2])),
+    bulge: f64,
+) -> Option<f64> {
+    let (start, end) = (world.walls.rooms(c0, r0), world.walls.rooms(c1, r1));
+    start
+        .into_iter()
+        .zip(end)
+        .filter_map(|(a, b)| Some(chord_room(a?, b?, bulge)))
+        .reduce(f64::min)
+}
+
+/// Each obstacle's least clearance over a step between the polygons `p0` (at t) and `p1`
+/// (at t + h): the larger of two sound bounds, the hull of both ends (in the obstacle's
+/// frame) less the bulge, and [`chord_room`] to the obstacle's swept separator
+/// (`Obstacle::swept_separator`, the half-planes the planner's rows use); folded into
+/// `walls`.
+fn obstacles_swept(
+    world: &World,
+    t: f64,
+    (p0, p1): (&[Point], &[Point]),
+    h: f64,
+    bulge: f64,
+    walls: Option<f64>,
+) -> Option<f64> {
+    let centre = |p: &[Point]| {
+        let n = p.len().max(1) as f64;
+        let sum = p.iter().fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]);
+        [sum[0] / n, sum[1] / n]
+    };
+    let farthest = |p: &[Point], a: Point| {
+        p.iter()
+            .map(|v| a[0] * v[0] + a[1] * v[1])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (c0, c1) = (centre(p0), centre(p1));
+    let at = |c: Point, a: Point| a[0] * c[0] + a[1] * c[1];
     let obstacles = world.obstacles.iter().map(|o| {
         let w = o.velocity();
-        let hull = hull_with_shifted(&p0, &p1, [-w[0] * h, -w[1] * h]);
-        o.clearance(t, &hull) - bulge
+        let hull = o.clearance(t, &hull_with_shifted(p0, p1, [-w[0] * h, -w[1] * h])) - bulge;
+        let (a, beta0, beta1) = o.swept_separator(
+            t,
+            h,
+            c0,
+            c1,
+            |a| farthest(p0, a) - at(c0, a),
+            |a| farthest(p1, a) - at(c1, a),
+        );
+        let separated = chord_room(beta0 - farthest(p0, a), beta1 - farthest(p1, a), bulge);
+        // Every supporting line of the obstacle separates. Searching their directions can
+        // add at most the bulge (`chord_room` ≤ the hull's distance), so it runs only where
+        // the step comes within its bulge of the obstacle, where it can decide a violation.
+        let cheap = hull.max(separated);
+        if cheap >= bulge {
+            return cheap;
+        }
+        let along = |angle: f64| {
+            let a = [angle.cos(), angle.sin()];
+            o.support_offset(t, a).map_or(f64::NEG_INFINITY, |beta| {
+                let drift = a[0] * w[0] * h + a[1] * w[1] * h;
+                chord_room(
+                    beta - farthest(p0, a),
+                    beta + drift - farthest(p1, a),
+                    bulge,
+                )
+            })
+        };
+        cheap.max(best_direction(along, a[1].atan2(a[0])))
     });
     obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+}
+
+/// Directions sampled, then golden-section steps about the best sample, when
+/// [`best_direction`] searches.
+const DIRECTION_SAMPLES: usize = 64;
+const DIRECTION_REFINES: usize = 48;
+
+/// The largest `room(angle)` found over the directions: `DIRECTION_SAMPLES` of them evenly
+/// from `start`, then golden-section steps within one spacing of the best. Any direction's
+/// value is a sound bound, so the search need not find the very best.
+fn best_direction(room: impl Fn(f64) -> f64, start: f64) -> f64 {
+    let spacing = std::f64::consts::TAU / DIRECTION_SAMPLES as f64;
+    let (mut best_angle, mut best) = (start, room(start));
+    for i in 1..DIRECTION_SAMPLES {
+        let angle = start + i as f64 * spacing;
+        let r = room(angle);
+        if r > best {
+            (best_angle, best) = (angle, r);
+        }
+    }
+    if best == f64::NEG_INFINITY {
+        return best;
+    }
+    let ratio = 0.5 * (5.0_f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (best_angle - spacing, best_angle + spacing);
+    let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+    let (mut f1, mut f2) = (room(x1), room(x2));
+    for _ in 0..DIRECTION_REFINES {
+        if f1 < f2 {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + ratio * (hi - lo);
+            f2 = room(x2);
+        } else {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - ratio * (hi - lo);
+            f1 = room(x1);
+        }
+    }
+    best.max(f1).max(f2)
+}
+
+/// The (x, y) centre and half-widths of a polygon's bounding box.
+fn polygon_box(p: &[Point]) -> ([f64; 2], [f64; 2]) {
+    let (lo, hi) = p.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), v| {
+            (
+                [lo[0].min(v[0]), lo[1].min(v[1])],
+                [hi[0].max(v[0]), hi[1].max(v[1])],
+            )
+        },
+    );
+    (
+        [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+        [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])],
+    )
 }
 
 /// [`step_clearance`] with a footprint (docs/footprint.md (F3)): the position polygons
@@ -138,18 +279,8 @@ fn hull_clearance(
     h: f64,
     bulge: f64,
 ) -> Option<f64> {
-    let walls = match (
-        walls_clearance(&world.walls, b0),
-        walls_clearance(&world.walls, b1),
-    ) {
-        (Some(a), Some(b)) => Some(a.min(b) - bulge),
-        _ => None,
-    };
-    let obstacles = world.obstacles.iter().map(|o| {
-        let w = o.velocity();
-        o.clearance(t, &hull_with_shifted(b0, b1, [-w[0] * h, -w[1] * h])) - bulge
-    });
-    obstacles.fold(walls, |best, d| Some(best.map_or(d, |b: f64| b.min(d))))
+    let walls = walls_swept(world, (polygon_box(b0), polygon_box(b1)), bulge);
+    obstacles_swept(world, t, (b0, b1), h, bulge, walls)
 }
 
 /// [`step_clearance`] for one vehicle: a sound lower bound on the signed distance of every
@@ -337,12 +468,97 @@ mod tests {
         // ... the step between them is not.
         let d = step_clearance(&world, 0.0, &before, &after, &u, 0.1).unwrap();
         assert!(d < 0.0, "{d}");
-        // A clear step: both ends in front of the wall, turning, the bulge included.
+        // A clear step: both ends in front of the wall, turning. The end is 0.09 m from the
+        // wall, so far that the arc's nearest point is its start: 0.04 m, not 0.04 m less the
+        // bulge (`chord_room`).
         let turn = Input::new(0.5, 0.5);
         let clear = small_box(0.40, 0.02, 0.01);
         let d = step_clearance(&world, 0.0, &before, &clear, &turn, 0.1).unwrap();
-        let expected = 0.5 - 0.46 - arc_bulge(0.1, &turn);
+        let expected = 0.5 - 0.46;
         assert!((d - expected).abs() < 1e-12, "{d} vs {expected}");
+        assert!(d > expected - arc_bulge(0.1, &turn) + 1e-4);
+    }
+
+    #[test]
+    fn the_chord_room_is_the_planner_s_first_step_argument() {
+        let b = 1e-3;
+        // Equal rooms: the trajectory's mid-step is the nearest, r − B.
+        assert!((chord_room(0.01, 0.01, b) - (0.01 - b)).abs() < 1e-15);
+        // Without a bulge: the nearer end.
+        assert_eq!(chord_room(0.02, 0.01, 0.0), 0.01);
+        // The first-step margin of a room r₀ is the least end room with φ ≥ 0 on [0, 1].
+        for r0 in [0.0, 1e-4, 1e-3, 3e-3] {
+            let r1 = crate::core::swept::first_step_margin(r0, b);
+            let d = chord_room(r0, r1, b);
+            assert!((-1e-12..1e-9).contains(&d), "r0 {r0}: {d}");
+            // And above the plain bound min(r₀, r₁) − B whenever the rooms differ.
+            if r0 > r1 {
+                assert!(d > r1 - b + 1e-6, "r0 {r0}: {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_swept_clearance_bounds_every_trajectory_of_the_step() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
+        let h = 0.1;
+        let (mut improved, mut tight) = (0, 0);
+        for _ in 0..2000 {
+            // A set with one heading: its successors are its translate (4.1).
+            let x0 = State::new(0.0, 0.0, rng.gen_range(-3.2..3.2));
+            let u = Input::new(rng.gen_range(0.0..2.0), rng.gen_range(-3.0..3.0));
+            let r = rng.gen_range(0.0..0.02);
+            let x1 = flow(&x0, &u, h);
+            let (from, to) = (small_box_at(x0, r), small_box_at(x1, r));
+            // A disc or a box somewhere beside the arc.
+            let c = [rng.gen_range(-0.4..0.4), rng.gen_range(-0.4..0.4)];
+            let o = if rng.gen_bool(0.5) {
+                Obstacle::disc(c, rng.gen_range(0.01..0.2), [0.0, 0.0]).unwrap()
+            } else {
+                let e = rng.gen_range(0.01..0.2);
+                let v = [
+                    [c[0] - e, c[1] - e],
+                    [c[0] + e, c[1] - e],
+                    [c[0] + e, c[1] + e],
+                    [c[0] - e, c[1] + e],
+                ];
+                Obstacle::polygon(&v, [0.0, 0.0]).unwrap()
+            };
+            let world = World::new(Walls::default(), vec![o.clone()]);
+            let Some(d) = step_clearance(&world, 0.0, &from, &to, &u, h) else {
+                panic!("an obstacle")
+            };
+            // The plain bound: the hull less the bulge.
+            let p = |z: &Zonotope| position_polygon(z).unwrap();
+            let plain = o.clearance(0.0, &hull_with_shifted(&p(&from), &p(&to), [0.0, 0.0]))
+                - arc_bulge(h, &u);
+            let mut truth = f64::INFINITY;
+            let grid = (0..25).map(|i| ((i % 5) as f64 / 2.0 - 1.0, (i / 5) as f64 / 2.0 - 1.0));
+            for (sx, sy) in grid {
+                let start = State::new(x0[0] + sx * r, x0[1] + sy * r, x0[2]);
+                for i in 0..=100 {
+                    let x = flow(&start, &u, h * i as f64 / 100.0);
+                    truth = truth.min(o.clearance(0.0, &[[x[0], x[1]]]));
+                }
+            }
+            assert!(d <= truth + 1e-12, "{d} > {truth}");
+            assert!(d >= plain, "{d} < {plain}");
+            improved += usize::from(d > plain + 1e-9);
+            tight += usize::from(truth - d < 0.25 * arc_bulge(h, &u) && d > plain + 1e-9);
+        }
+        println!(
+            "{improved} of 2000 above the plain bound, {tight} of them within B/4 of the truth"
+        );
+        assert!(improved > 200 && tight > 20, "{improved}, {tight}");
+    }
+
+    fn small_box_at(x: State, r: f64) -> Zonotope {
+        Zonotope::new(
+            DVector::from_vec(vec![x[0], x[1], x[2]]),
+            DMatrix::from_diagonal(&DVector::from_vec(vec![r, r, 0.0])),
+        )
+        .expect("a box")
     }
 
     #[test]

@@ -203,21 +203,21 @@ impl Walls {
     /// The least signed distance from the box c ± r (position part) to any wall:
     /// negative when the box crosses it; `None` without walls.
     pub fn clearance(&self, center: [f64; 2], radius: [f64; 2]) -> Option<f64> {
-        let mut best: Option<f64> = None;
-        let mut take = |d: f64| best = Some(best.map_or(d, |b: f64| b.min(d)));
-        if let Some(q) = self.x_max {
-            take(q - (center[0] + radius[0]));
-        }
-        if let Some(o) = self.x_min {
-            take((center[0] - radius[0]) - o);
-        }
-        if let Some(q) = self.y_max {
-            take(q - (center[1] + radius[1]));
-        }
-        if let Some(o) = self.y_min {
-            take((center[1] - radius[1]) - o);
-        }
-        best
+        self.rooms(center, radius)
+            .into_iter()
+            .flatten()
+            .reduce(f64::min)
+    }
+
+    /// The signed distance from the box c ± r to each wall (x_max, x_min, y_max, y_min; `None`
+    /// where there is none).
+    pub fn rooms(&self, center: [f64; 2], radius: [f64; 2]) -> [Option<f64>; 4] {
+        [
+            self.x_max.map(|q| q - (center[0] + radius[0])),
+            self.x_min.map(|o| (center[0] - radius[0]) - o),
+            self.y_max.map(|q| q - (center[1] + radius[1])),
+            self.y_min.map(|o| (center[1] - radius[1]) - o),
+        ]
     }
 
     pub fn is_empty(&self) -> bool {

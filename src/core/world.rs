@@ -348,6 +348,25 @@ impl Obstacle {
         (a, beta + shift(a))
     }
 
+    /// β(a) = the least a·x over the obstacle at time t, for the unit a: the obstacle lies in
+    /// {p : a·p ≥ β(a)}. `None` for a half-plane obstacle, which lies on one side of no line
+    /// but its own ([`Self::swept_separator`] gives that one).
+    pub fn support_offset(&self, t: f64, a: Point) -> Option<f64> {
+        let s = self.shift(t);
+        match &self.shape {
+            Shape::HalfPlane { .. } => None,
+            Shape::Polygon { vertices } => Some(
+                vertices
+                    .iter()
+                    .map(|v| dot(a, [v[0] + s[0], v[1] + s[1]]))
+                    .fold(f64::INFINITY, f64::min),
+            ),
+            Shape::Disc { center, radius } => {
+                Some(dot(a, [center[0] + s[0], center[1] + s[1]]) - radius)
+            }
+        }
+    }
+
     /// The candidate half-plane (a, β) (obstacle in a·p ≥ β at time t) with the highest
     /// `score`, for a set moving from `p` to `q` in the obstacle's frame.
     fn best_candidate(

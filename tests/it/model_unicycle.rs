@@ -119,12 +119,11 @@ fn the_generic_core_closes_the_thesis_unicycle_s_loop_as_its_own_planner_does() 
             a.estimate_misses,
             b.estimate_misses,
         );
-        // The generic core's sets touch nothing. Under `intersect` the unicycle's own loop
-        // measures one step of `disc-field` and one of `crossing` at −2e-6 and −5e-6 m: its
-        // X_{k+1} is the prediction intersected with the measurement, an over-approximation
-        // that strays beyond the planned set by micrometres. Its true states stay clear.
+        // Neither loop's swept sets touch anything. Measured by the hull alone (without the
+        // first step's argument the rows certify, `certificate::chord_room`), the own loop's
+        // `disc-field` and `crossing` had one step each at −2e-6 and −5e-6 m.
         assert_eq!(b.violations, 0, "{name}");
-        assert!(a.violations <= 1, "{name}");
+        assert_eq!(a.violations, 0, "{name}");
         assert!(
             truth > 0.0,
             "{name}: the own loop's true state touched at {truth}"
