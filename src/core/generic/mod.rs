@@ -2,10 +2,12 @@
 //! over a [`Model`]'s own states and inputs, the `tight` trust regions of
 //! docs/error-bounds.md, and Algorithm 2's closed loop.
 //!
-//! The thesis's unicycle (and the Ackermann vehicle, which is the unicycle under a steering
-//! limit) keeps its own tuned planner (`core::planner`, with the guess-and-check steps,
-//! passive safety as a constraint and the acceleration rows); the omnidirectional base and the
-//! dynamic unicycle are planned here. Every piece here reads the model only through
+//! The service plans the omnidirectional base and the dynamic unicycle here. The thesis's
+//! unicycle and the Ackermann car (the unicycle under a steering limit) are planned here too
+//! (`Unicycle`, `Ackermann`, with the steering as rows, [`Vehicle::curvature`]), checked
+//! against their own tuned planner (`core::planner`: the thesis's (5.47), its `thesis` mode,
+//! the guess-and-check steps), which the service keeps for them and their goldens
+//! (docs/motion-models.md, "One core"). Every piece here reads the model only through
 //! [`Model`] and [`Vehicle`]: the flow and its Jacobians, the remainder bound over the
 //! tube's boxes, the ranges the states keep within and between the samples, the bound on the
 //! position's acceleration that makes a step's swept set, and how the vehicle stops.
