@@ -35,7 +35,7 @@ pub fn arc_bulge(h: f64, u: &Input) -> f64 {
 
 /// The (x, y) centre and half-widths of a set's interval hull (what the walls are checked
 /// against, exact for axis-aligned walls).
-fn position_box(set: &Zonotope) -> ([f64; 2], [f64; 2]) {
+fn position_box(set: &Zonotope) -> PositionBox {
     let (c, r) = (set.center(), set.radius());
     ([c[0], c[1]], [r[0], r[1]])
 }
@@ -107,7 +107,7 @@ pub fn swept_clearance(
 /// min(r₀, r₁) − B, and larger where the ends' rooms differ.
 pub fn chord_room(r0: f64, r1: f64, bulge: f64) -> f64 {
     let m = 8.0 * bulge;
-    if !(m > 0.0) {
+    if m.is_nan() || m <= 0.0 {
         // φ is linear: its least value is at an end.
         return r0.min(r1);
     }
@@ -118,13 +118,13 @@ pub fn chord_room(r0: f64, r1: f64, bulge: f64) -> f64 {
     phi.max(r0.min(r1) - bulge)
 }
 
+/// A position box: its (x, y) centre and half-widths.
+type PositionBox = ([f64; 2], [f64; 2]);
+
 /// The walls' least room over a step between the boxes (centre, half-widths) of its ends:
 /// [`chord_room`] of each wall's rooms at both ends; `None` without walls.
-fn walls_swept(
-    world: &World,
-    ((c0, r0), (c1, r1)): (([f64; 2], [f64; 2]), ([f64; 2], [f64; 2])),
-    bulge: f64,
-) -> Option<f64> {
+fn walls_swept(world: &World, (start, end): (PositionBox, PositionBox), bulge: f64) -> Option<f64> {
+    let ((c0, r0), (c1, r1)) = (start, end);
     let (start, end) = (world.walls.rooms(c0, r0), world.walls.rooms(c1, r1));
     start
         .into_iter()
@@ -235,7 +235,7 @@ fn best_direction(room: impl Fn(f64) -> f64, start: f64) -> f64 {
 }
 
 /// The (x, y) centre and half-widths of a polygon's bounding box.
-fn polygon_box(p: &[Point]) -> ([f64; 2], [f64; 2]) {
+fn polygon_box(p: &[Point]) -> PositionBox {
     let (lo, hi) = p.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         |(lo, hi), v| {
@@ -506,17 +506,17 @@ mod tests {
         let (mut improved, mut tight) = (0, 0);
         for _ in 0..2000 {
             // A set with one heading: its successors are its translate (4.1).
-            let x0 = State::new(0.0, 0.0, rng.gen_range(-3.2..3.2));
-            let u = Input::new(rng.gen_range(0.0..2.0), rng.gen_range(-3.0..3.0));
-            let r = rng.gen_range(0.0..0.02);
+            let x0 = State::new(0.0, 0.0, rng.random_range(-3.2..3.2));
+            let u = Input::new(rng.random_range(0.0..2.0), rng.random_range(-3.0..3.0));
+            let r = rng.random_range(0.0..0.02);
             let x1 = flow(&x0, &u, h);
             let (from, to) = (small_box_at(x0, r), small_box_at(x1, r));
             // A disc or a box somewhere beside the arc.
-            let c = [rng.gen_range(-0.4..0.4), rng.gen_range(-0.4..0.4)];
-            let o = if rng.gen_bool(0.5) {
-                Obstacle::disc(c, rng.gen_range(0.01..0.2), [0.0, 0.0]).unwrap()
+            let c = [rng.random_range(-0.4..0.4), rng.random_range(-0.4..0.4)];
+            let o = if rng.random_bool(0.5) {
+                Obstacle::disc(c, rng.random_range(0.01..0.2), [0.0, 0.0]).unwrap()
             } else {
-                let e = rng.gen_range(0.01..0.2);
+                let e = rng.random_range(0.01..0.2);
                 let v = [
                     [c[0] - e, c[1] - e],
                     [c[0] + e, c[1] - e],
