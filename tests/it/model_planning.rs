@@ -16,6 +16,7 @@ use zonoplan::core::config::Reference;
 use zonoplan::core::generic::planner::ModelPlanner;
 use zonoplan::core::generic::session::{run_model_session, ModelSessionSpec, ModelSessionStep};
 use zonoplan::core::generic::Vehicle;
+use zonoplan::core::interval::Interval;
 use zonoplan::core::model::omni::{self, Omni};
 use zonoplan::core::model::unicycle_dynamic::{self, UnicycleDynamic};
 use zonoplan::core::model::Model;
@@ -276,6 +277,54 @@ fn the_dynamic_unicycle_follows_its_path_around_the_discs_inside_its_sets_and_bo
 /// the largest containment norm (≤ 1: inside) in each predicted set, and the negative
 /// control, how many leave the same tube without its remainder (the first columns of G_j,
 /// X_k's generators moved by the A_j: the sets of an exact linearisation).
+/// Where `sound` has no plan (the remainder over all of U at acados' α range), the dynamic
+/// unicycle at rest certifies its stop by coasting: the hardest braking would back it up
+/// (a = −1 m/s² from v ∈ ±0.01 m/s reaches 2.02 m over the 2 s stop horizon, past the
+/// discs 1.3 m away), a = 0 reaches 0.02 m. Every step is certified, and the vehicle stays
+/// within its own sets' spread of where it started.
+#[test]
+fn a_dynamic_unicycle_at_rest_without_a_plan_holds_still_and_is_certified() {
+    let mut r = request("dynamic-discs", None);
+    r.config = Some(ConfigJson {
+        error_bound: Some("sound".into()),
+        ..ConfigJson::default()
+    });
+    let ModelSession::UnicycleDynamic(spec) = model_session(r) else {
+        panic!("unicycle_dynamic")
+    };
+    let (steps, m) = run(&UnicycleDynamic, &spec);
+    let start = spec.initial_state.center();
+    let drift = steps
+        .iter()
+        .map(|s| {
+            let c = s.state.center();
+            (c[0] - start[0]).hypot(c[1] - start[1])
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "dynamic-discs sound: {} of {} steps infeasible, {} uncertified, largest drift {drift:.4} m",
+        m.infeasible_steps, m.steps, m.uncertified_steps
+    );
+    assert!(
+        m.infeasible_steps > 0,
+        "sound found a plan: nothing to check"
+    );
+    assert_eq!(m.uncertified_steps, 0);
+    assert_eq!(m.violations, 0);
+    for s in &steps {
+        assert_eq!(s.applied, AppliedRule::Stop, "step {}", s.k);
+        assert_eq!(s.control[0], 0.0, "step {}: braked from rest", s.k);
+    }
+    assert!(drift < 1e-9, "{drift}");
+    // The hardest braking from the same set reaches past the discs: it could not be certified.
+    let cfg = &spec.config;
+    let brake = UnicycleDynamic.stop_input(&cfg.lower, &cfg.upper);
+    let (c, w) = (spec.initial_state.center(), spec.initial_state.radius());
+    let ranges: [Interval; 5] = std::array::from_fn(|i| Interval::centered(c[i], w[i]));
+    let reach = UnicycleDynamic.reach(&ranges, &brake, cfg.horizon as f64 * cfg.step);
+    assert!(reach > 2.0, "{reach}");
+}
+
 fn containment<const NX: usize, const NU: usize>(
     dynamics: impl Fn(&SVector<f64, NX>, &SVector<f64, NU>) -> SVector<f64, NX>,
     state: &Zonotope,

@@ -12,9 +12,12 @@
 //!
 //! Fallbacks when a step's QP has no answer, each with its certificate, in this order:
 //! the last optimal plan's next input while its tail lasts and its swept step is clear;
-//! `stop` ([`super::Vehicle::stop_input`]) when the set, moving at most the vehicle's
-//! reach over N·h, stays clear of everything, moving obstacles included; else u*,
-//! uncertified. A failure (`zero`, `stuck`, `nominal`, `brake` = the stop input) stops
+//! `stop` when the set, moving at most the vehicle's reach over N·h, stays clear of
+//! everything, moving obstacles included; else u*, uncertified. The stop is
+//! [`super::Vehicle::stop_input`] or the input of U nearest 0, whichever reaches less
+//! ([`super::Vehicle::reach`]): the same for the velocity models; for the dynamic unicycle
+//! the hardest braking from speed, but coasting (a = 0) from rest, where braking would back it
+//! up. A failure (`zero`, `stuck`, `nominal`, `brake` = `Vehicle::brake_input`) stops
 //! obeying the planner from its step on.
 //!
 //! Every step's clearance is its swept set's: the hull of X_k and X_{k+1} less the step's
@@ -202,6 +205,7 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         cfg,
         world,
         stop: model.stop_input(&cfg.lower, &cfg.upper),
+        hold: SVector::from_fn(|i, _| 0.0_f64.max(cfg.lower[i]).min(cfg.upper[i])),
         stop_horizon: cfg.horizon as f64 * h,
     };
     let run = LoopSpec {
@@ -234,6 +238,8 @@ struct ModelPlant<'a, M, const NX: usize, const NU: usize> {
     cfg: &'a ModelConfig<NX, NU>,
     world: &'a World,
     stop: SVector<f64, NU>,
+    /// The input of U nearest 0, the other candidate of the stop.
+    hold: SVector<f64, NU>,
     stop_horizon: f64,
 }
 
@@ -315,14 +321,20 @@ impl<M: Vehicle<NX, NU>, const NX: usize, const NU: usize> Plant<NX, NU>
         truth_clearance(self.model, world, t, (x0, x1), u, self.cfg.step)
     }
 
-    /// A velocity model's speed then only falls, so the first step's speed covers the
-    /// stop's reach ([`Vehicle::reach`] over the stop horizon).
+    /// Of the stop input and the input nearest 0 (as the limits allow them from `last`), the
+    /// one whose hold reaches less over the stop horizon ([`Vehicle::reach`] from the set's
+    /// ranges: a velocity model's speed then only falls, so the first step's speed covers
+    /// it); ties go to the stop input.
     fn stop(&self, set: &Zonotope, last: &SVector<f64, NU>) -> (SVector<f64, NU>, f64) {
+        let ranges = hull_ranges(set);
+        let reach = |u: &SVector<f64, NU>| self.model.reach(&ranges, u, self.stop_horizon);
         let stop = self.reachable(self.stop, last);
-        let reach = self
-            .model
-            .reach(&hull_ranges(set), &stop, self.stop_horizon);
-        (stop, reach / self.stop_horizon)
+        let hold = self.reachable(self.hold, last);
+        let (u, d) = match (reach(&stop), reach(&hold)) {
+            (s, h) if h < s => (hold, h),
+            (s, _) => (stop, s),
+        };
+        (u, d / self.stop_horizon)
     }
 
     fn stop_horizon(&self) -> f64 {
