@@ -24,7 +24,7 @@ use super::config::PlannerConfig;
 use super::geometry::{convex_hull, Point};
 use super::interval::Interval;
 use super::unicycle::{Input, State};
-use super::world::{heading_range, position_polygon, walls_clearance, World};
+use super::world::{heading_range, polygon_box, position_polygon, walls_clearance, World};
 use super::zonotope::Zonotope;
 
 /// B = h²·|v|·|ω|/8 (m): how far the exact flow of one step under the constant input u
@@ -232,23 +232,6 @@ fn best_direction(room: impl Fn(f64) -> f64, start: f64) -> f64 {
         }
     }
     best.max(f1).max(f2)
-}
-
-/// The (x, y) centre and half-widths of a polygon's bounding box.
-fn polygon_box(p: &[Point]) -> PositionBox {
-    let (lo, hi) = p.iter().fold(
-        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
-        |(lo, hi), v| {
-            (
-                [lo[0].min(v[0]), lo[1].min(v[1])],
-                [hi[0].max(v[0]), hi[1].max(v[1])],
-            )
-        },
-    );
-    (
-        [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
-        [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])],
-    )
 }
 
 /// [`step_clearance`] with a footprint (docs/footprint.md (F3)): the position polygons

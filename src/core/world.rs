@@ -564,6 +564,12 @@ pub fn heading_range(set: &Zonotope) -> Interval {
 /// The least signed distance from a polygon to the walls (through its bounding box, exact
 /// for axis-aligned walls); `None` without walls.
 pub fn walls_clearance(walls: &Walls, polygon: &[Point]) -> Option<f64> {
+    let (centre, radius) = polygon_box(polygon);
+    walls.clearance(centre, radius)
+}
+
+/// The (x, y) centre and half-widths of a polygon's bounding box.
+pub fn polygon_box(polygon: &[Point]) -> ([f64; 2], [f64; 2]) {
     let (lo, hi) = polygon.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         |(lo, hi), p| {
@@ -573,8 +579,10 @@ pub fn walls_clearance(walls: &Walls, polygon: &[Point]) -> Option<f64> {
             )
         },
     );
-    let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
-    walls.clearance(centre, [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])])
+    (
+        [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+        [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])],
+    )
 }
 
 impl World {

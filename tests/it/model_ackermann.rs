@@ -9,11 +9,8 @@ use std::ops::ControlFlow;
 
 use nalgebra::SVector;
 
-use zonoplan::core::config::{ErrorBoundMode, FailureMode, InputBounds, PassiveSafety, Reference};
-use zonoplan::core::generic::fail_safe::{FailureInput, ModelPassive};
-use zonoplan::core::generic::planner::ModelPlanner;
+use zonoplan::core::config::{ErrorBoundMode, InputBounds};
 use zonoplan::core::generic::session::{run_model_session, ModelSessionOutcome};
-use zonoplan::core::generic::verify::check_model_continuations;
 use zonoplan::core::generic::{InputRates, Vehicle};
 use zonoplan::core::model::ackermann::Ackermann;
 use zonoplan::core::model::unicycle::Unicycle;
@@ -21,7 +18,9 @@ use zonoplan::core::session::SessionSpec;
 use zonoplan::core::unicycle::{flow, Input};
 use zonoplan::service::{PlannerService, SessionRequest};
 
-use crate::model_unicycle::{generic, preset};
+use crate::model_unicycle::{
+    ends_apart, generic, preset, side_by_side, stuck_and_brake_stay_clear,
+};
 
 /// The preset's car: L = 0.25 m, δ_max = 0.55 rad.
 fn car(spec: &SessionSpec) -> Ackermann {
@@ -88,25 +87,13 @@ fn the_generic_core_makes_the_car_s_turn_within_its_steering_as_its_own_planner_
             .unwrap();
         let (g, controls, truth) = generic_session(&car, &spec);
         let (a, b) = (&own.metrics, &g.metrics);
-        let end = |c: &nalgebra::DVector<f64>| [c[0], c[1]];
-        let (p, q) = (end(own.final_state.center()), end(g.final_state.center()));
-        let apart = (p[0] - q[0]).hypot(p[1] - q[1]);
+        let apart = ends_apart(&own.final_state, &g.final_state);
         let worst = worst_turn(&controls, car.curvature);
         println!(
-            "  ackermann-turn {mode} (own / generic): e_p {:.4} / {:.4} m, least clearance \
-             {:?} / {:?}, violations {} / {}, infeasible {} / {}, misses {} / {}, ends \
-             {apart:.4} m apart; worst |ω| − κ|v| {:.2e} / {worst:.2e}; the generic loop's true \
-             state at least {truth:.4} m clear",
-            a.min_position_error,
-            b.min_position_error,
-            a.min_clearance,
-            b.min_clearance,
-            a.violations,
-            b.violations,
-            a.infeasible_steps,
-            b.infeasible_steps,
-            a.estimate_misses,
-            b.estimate_misses,
+            "  ackermann-turn {mode} (own / generic): {}, ends {apart:.4} m apart; worst \
+             |ω| − κ|v| {:.2e} / {worst:.2e}; the generic loop's true state at least \
+             {truth:.4} m clear",
+            side_by_side(a, b),
             worst_turn(&own_controls, car.curvature),
         );
         assert!(
@@ -161,55 +148,13 @@ fn with_reverse_in_u_the_generic_core_backs_the_car_up_within_its_steering() {
 fn the_car_s_brake_and_stuck_steering_stay_clear_as_constraints_of_the_generic_core() {
     let spec = preset("ackermann-turn", "replace");
     let car = car(&spec);
-    let mut cfg = generic(&spec).config;
-    cfg.rates = Some(InputRates {
+    let spec = generic(&spec);
+    let rates = InputRates {
         lo: [-0.5, -2.0],
         hi: [0.5, 2.0],
-    });
-    let horizon = cfg.horizon as f64 * cfg.step;
-    cfg.passive = Some(ModelPassive {
-        failures: vec![
-            (FailureMode::Stuck, FailureInput::Stuck),
-            (
-                FailureMode::Brake,
-                FailureInput::Brake {
-                    pieces: <Ackermann as Vehicle<3, 2>>::BRAKE_PIECES,
-                },
-            ),
-        ],
-        horizon,
-    });
-    let previous = cfg.operating_input;
-    let mut planner = ModelPlanner::new(
-        car,
-        cfg.clone(),
-        Reference::Point(spec.reference),
-        spec.world(),
-    );
-    planner.set_previous_input(Some(previous));
-    let step = planner.plan(&spec.initial_state);
+    };
+    let previous = spec.config.operating_input;
+    let step = stuck_and_brake_stay_clear(&car, ("ackermann-turn", &spec), rates, previous);
     let controls = step.plan.controls.as_ref().expect("a plan under both rows");
     assert!(worst_turn(controls, car.curvature) <= 0.0);
-    let modes = [FailureMode::Stuck, FailureMode::Brake];
-    let checks = check_model_continuations(
-        &car,
-        &step,
-        (&spec.world(), 0.0),
-        &cfg,
-        Some(previous),
-        &PassiveSafety::new(&modes, horizon),
-        (40, 10, 5),
-    )
-    .unwrap();
-    for c in &checks {
-        println!(
-            "  ackermann-turn, {}: {} of {} continuations cross, least clearance {:?}",
-            c.mode.as_str(),
-            c.crossings,
-            c.trajectories,
-            c.least_clearance
-        );
-        assert_eq!(c.crossings, 0, "{c:?}");
-        assert!(c.trajectories > 0);
-    }
 }

@@ -14,14 +14,15 @@ use serde_json::json;
 use zonoplan::api::json::SessionRequestJson;
 use zonoplan::core::config::{FailureMode, PassiveSafety, Reference};
 use zonoplan::core::generic::fail_safe::{FailureInput, ModelPassive};
-use zonoplan::core::generic::planner::ModelPlanner;
+use zonoplan::core::generic::planner::{ModelPlanner, ModelStep};
 use zonoplan::core::generic::session::{run_model_session, ModelSessionSpec};
 use zonoplan::core::generic::verify::{check_model_continuations, verify_model_plan};
-use zonoplan::core::generic::{ModelConfig, Vehicle};
+use zonoplan::core::generic::{InputRates, ModelConfig, Vehicle};
 use zonoplan::core::model::unicycle::Unicycle;
-use zonoplan::core::session::{MeasurementUpdate, SessionSpec};
+use zonoplan::core::session::{MeasurementUpdate, SessionMetrics, SessionSpec};
 use zonoplan::core::unicycle::flow;
 use zonoplan::core::verify::Sampling;
+use zonoplan::core::zonotope::Zonotope;
 use zonoplan::service::{AnySessionRequest, PlannerService};
 
 /// The preset `name` (`update` as given), for the unicycle's planner.
@@ -101,23 +102,11 @@ fn the_generic_core_closes_the_thesis_unicycle_s_loop_as_its_own_planner_does() 
             .unwrap();
         let g = run_model_session(&Unicycle, &generic(&spec), |_| ControlFlow::Continue(()));
         let (a, b) = (&own.metrics, &g.metrics);
-        let end = |c: &nalgebra::DVector<f64>| [c[0], c[1]];
-        let (p, q) = (end(own.final_state.center()), end(g.final_state.center()));
-        let apart = (p[0] - q[0]).hypot(p[1] - q[1]);
+        let apart = ends_apart(&own.final_state, &g.final_state);
         println!(
-            "  {name} (own / generic): e_p {:.4} / {:.4} m, least clearance {:?} / {:?}, \
-             violations {} / {}, infeasible {} / {}, misses {} / {}, ends {apart:.4} m apart; \
-             the own loop's true state at least {truth:.4} m clear",
-            a.min_position_error,
-            b.min_position_error,
-            a.min_clearance,
-            b.min_clearance,
-            a.violations,
-            b.violations,
-            a.infeasible_steps,
-            b.infeasible_steps,
-            a.estimate_misses,
-            b.estimate_misses,
+            "  {name} (own / generic): {}, ends {apart:.4} m apart; the own loop's true state \
+             at least {truth:.4} m clear",
+            side_by_side(a, b)
         );
         // Neither loop's swept sets touch anything. Measured by the hull alone (without the
         // first step's argument the rows certify, `certificate::chord_room`), the own loop's
@@ -166,13 +155,28 @@ fn the_generic_core_s_unicycle_plans_pass_the_exact_unicycle_s_checks() {
     assert_eq!(report.wall_crossings_planned, Some(0));
     // Passive safety as a constraint through the same core: the brake (v toward 0 within
     // acceleration limits) and a stuck actuator from every predicted set stay clear.
-    let mut cfg = cfg;
-    cfg.rates = Some(zonoplan::core::generic::InputRates {
+    let rates = InputRates {
         lo: [-1.0, -2.0],
         hi: [0.5, 2.0],
-    });
-    let pieces = <Unicycle as Vehicle<3, 2>>::BRAKE_PIECES;
+    };
+    let previous = SVector::<f64, 2>::new(0.05, 0.0);
+    stuck_and_brake_stay_clear(&Unicycle, ("disc-field", &spec), rates, previous);
+    assert_eq!(spec.update, MeasurementUpdate::Replace);
+}
+
+/// One step of `model` from `spec`'s start under `rates`, with `stuck` and `brake` (the input
+/// before: `previous`) as constraints, and 40 sampled continuations of each failure from every
+/// predicted set: none may cross. The step, for the caller's own checks.
+pub(crate) fn stuck_and_brake_stay_clear<V: Vehicle<3, 2> + Clone>(
+    model: &V,
+    (name, spec): (&str, &ModelSessionSpec<3, 2>),
+    rates: InputRates<2>,
+    previous: SVector<f64, 2>,
+) -> ModelStep<3, 2> {
+    let mut cfg = spec.config.clone();
+    cfg.rates = Some(rates);
     let horizon = cfg.horizon as f64 * cfg.step;
+    let pieces = V::BRAKE_PIECES;
     cfg.passive = Some(ModelPassive {
         failures: vec![
             (FailureMode::Stuck, FailureInput::Stuck),
@@ -180,19 +184,14 @@ fn the_generic_core_s_unicycle_plans_pass_the_exact_unicycle_s_checks() {
         ],
         horizon,
     });
-    let previous = SVector::<f64, 2>::new(0.05, 0.0);
-    let mut planner = ModelPlanner::new(
-        Unicycle,
-        cfg.clone(),
-        Reference::Point(spec.reference),
-        spec.world.clone(),
-    );
+    let reference = Reference::Point(spec.reference);
+    let mut planner = ModelPlanner::new(model.clone(), cfg.clone(), reference, spec.world.clone());
     planner.set_previous_input(Some(previous));
     let step = planner.plan(&spec.initial_state);
     assert!(step.plan.predicted.is_some(), "{:?}", step.plan.outcome);
     let modes = [FailureMode::Stuck, FailureMode::Brake];
     let checks = check_model_continuations(
-        &Unicycle,
+        model,
         &step,
         (&spec.world, 0.0),
         &cfg,
@@ -203,13 +202,39 @@ fn the_generic_core_s_unicycle_plans_pass_the_exact_unicycle_s_checks() {
     .unwrap();
     for c in &checks {
         println!(
-            "  disc-field, {}: {} of {} continuations cross, least clearance {:?}",
+            "  {name}, {}: {} of {} continuations cross, least clearance {:?}",
             c.mode.as_str(),
             c.crossings,
             c.trajectories,
             c.least_clearance
         );
         assert_eq!(c.crossings, 0, "{c:?}");
+        assert!(c.trajectories > 0, "{c:?}");
     }
-    assert_eq!(spec.update, MeasurementUpdate::Replace);
+    step
+}
+
+/// How far apart the centres of two loops' last sets are (m).
+pub(crate) fn ends_apart(own: &Zonotope, generic: &Zonotope) -> f64 {
+    let (p, q) = (own.center(), generic.center());
+    (p[0] - q[0]).hypot(p[1] - q[1])
+}
+
+/// Two loops' metrics, own / generic: e_p, least clearance, violations, infeasible steps and
+/// estimate misses.
+pub(crate) fn side_by_side(a: &SessionMetrics, b: &SessionMetrics) -> String {
+    format!(
+        "e_p {:.4} / {:.4} m, least clearance {:?} / {:?}, violations {} / {}, infeasible {} / \
+         {}, misses {} / {}",
+        a.min_position_error,
+        b.min_position_error,
+        a.min_clearance,
+        b.min_clearance,
+        a.violations,
+        b.violations,
+        a.infeasible_steps,
+        b.infeasible_steps,
+        a.estimate_misses,
+        b.estimate_misses,
+    )
 }
