@@ -167,7 +167,7 @@ pub trait Vehicle<const NX: usize, const NU: usize>: Model<NX, NU> {
 }
 
 /// The point of [lo, hi] nearest to 0 (max-then-min: no panic on a reversed range).
-fn nearest_zero(lo: f64, hi: f64) -> f64 {
+pub(super) fn nearest_zero(lo: f64, hi: f64) -> f64 {
     0.0_f64.max(lo).min(hi)
 }
 

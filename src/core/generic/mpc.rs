@@ -423,7 +423,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         reference: &impl Fn(usize) -> [f64; 2],
     ) {
         let (n, h) = (self.horizon, cfg.step);
-        let steering = self.curvature.map(|k| (k, self.directions.clone()));
+        let steering = self.curvature.map(|k| (k, self.directions.as_slice()));
         let lin = tube.lin;
         let u_op = cfg.operating_input;
         let x_op = tube.x_op;
@@ -608,7 +608,7 @@ impl<const NX: usize, const NU: usize> ModelMpc<NX, NU> {
         // The steering (docs/ackermann.md (A5)) in the cone of each step's direction s_j:
         // dω_j − s_j κ dv_j ≤ s_j κ v* − ω*, −dω_j − s_j κ dv_j ≤ s_j κ v* + ω*.
         if let Some((kappa, directions)) = steering {
-            for (j, s) in directions.into_iter().enumerate() {
+            for (j, &s) in directions.iter().enumerate() {
                 let slope = s * kappa;
                 for sign in [1.0, -1.0] {
                     let mut input = [0.0; NU];

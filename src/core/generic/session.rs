@@ -205,7 +205,7 @@ pub fn run_model_session<M: Vehicle<NX, NU> + Clone, const NX: usize, const NU: 
         cfg,
         world,
         stop: model.stop_input(&cfg.lower, &cfg.upper),
-        hold: SVector::from_fn(|i, _| 0.0_f64.max(cfg.lower[i]).min(cfg.upper[i])),
+        hold: SVector::from_fn(|i, _| super::nearest_zero(cfg.lower[i], cfg.upper[i])),
         stop_horizon: cfg.horizon as f64 * h,
     };
     let run = LoopSpec {
